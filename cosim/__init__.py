@@ -1,0 +1,1 @@
+"""Co-simulation of the RTL against the golden model (``fireflyp.cosim``)."""

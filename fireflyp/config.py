@@ -1,0 +1,229 @@
+"""Network and hardware configuration: frozen, validated, JSON round trip.
+
+Every constant the accelerator holds in a register is an IEEE binary16 value. A
+constant that float16 cannot represent exactly (``lam=0.9``) is rejected with the
+nearest representable value in the message instead of being rounded silently, so
+the golden model, the RTL registers and the JSON file always hold the same bits.
+
+Examples
+--------
+>>> net = NetworkConfig(sizes=[28, 128, 8], neurons=["lif", "linear"])
+>>> NetworkConfig.from_dict(net.to_dict()) == net
+True
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import re
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+NEURON_KINDS = ("lif", "linear")
+
+
+def _fail(field: str, value: Any, why: str) -> None:
+    raise ValueError(f"{field}={value!r}: {why}")
+
+
+def _fp16_constant(field: str, value: Any, *, allow_none: bool = False) -> float | None:
+    """Check that ``value`` is a finite float exactly representable in binary16."""
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        _fail(field, value, "must be a number")
+    value = float(value)
+    if not math.isfinite(value):
+        _fail(field, value, "must be finite")
+    nearest = float(np.float16(value))
+    if nearest != value:
+        _fail(field, value, f"is not exactly representable in float16; the nearest value is {nearest!r}")
+    return value
+
+
+def _positive_int(field: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        _fail(field, value, "must be an integer")
+    if value < 1:
+        _fail(field, value, "must be >= 1")
+    return int(value)
+
+
+def _check_keys(cls: type, d: Any, where: str) -> None:
+    if not isinstance(d, dict):
+        raise ValueError(f"{where}: expected a JSON object, got {type(d).__name__}")
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(d) - names)
+    if unknown:
+        raise ValueError(f"{where}: unknown field(s) {unknown}; known fields are {sorted(names)}")
+
+
+class _JsonMixin:
+    """``to_dict``/``from_dict`` and ``to_json``/``from_json`` shared by the configs."""
+
+    def to_dict(self) -> dict:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, d: dict, *, where: str | None = None):
+        where = where or cls.__name__
+        _check_keys(cls, d, where)
+        try:
+            return cls(**d)
+        except ValueError as err:
+            raise ValueError(f"{where}: {err}") from None
+        except TypeError as err:  # missing required field
+            raise ValueError(f"{where}: {err}") from None
+
+    def to_json(self, path: str | Path | None = None) -> str:
+        text = json.dumps(self.to_dict(), indent=2) + "\n"
+        if path is not None:
+            Path(path).write_text(text)
+        return text
+
+    @classmethod
+    def from_json(cls, source: str | Path):
+        """Load from a JSON file path or a JSON string; errors name the file."""
+        path = Path(source) if not str(source).lstrip().startswith("{") else None
+        where = str(path) if path else f"{cls.__name__} JSON"
+        if path is not None:
+            try:
+                text = path.read_text()
+            except OSError as err:
+                raise ValueError(f"{where}: cannot read ({err.strerror})") from None
+        else:
+            text = str(source)
+        try:
+            d = json.loads(text)
+        except json.JSONDecodeError as err:
+            raise ValueError(f"{where}: invalid JSON at line {err.lineno}, column {err.colno}: {err.msg}") from None
+        return cls.from_dict(d, where=where)
+
+
+@dataclasses.dataclass(frozen=True)
+class NetworkConfig(_JsonMixin):
+    """A feed-forward plastic SNN, as in DESIGN §3.
+
+    Parameters
+    ----------
+    sizes : sequence of int
+        ``[n0, n1, ..., nL]``: input width then the width of each of the ``L >= 1``
+        weight layers.
+    neurons : sequence of {"lif", "linear"}, optional
+        Neuron kind per weight layer. Default: ``lif`` for hidden layers and
+        ``linear`` for the output layer (a psum readout).
+    lam : float
+        Trace decay λ (binary16-exact).
+    v_th, v_reset : float
+        LIF threshold and reset potential (binary16-exact).
+    w_max : float or None
+        If set, every weight is clipped to ``[-w_max, w_max]`` after its update.
+    plastic : sequence of bool, optional
+        Per-layer plasticity enable (default: all layers plastic).
+
+    Raises
+    ------
+    ValueError
+        Naming the field, for any invalid value.
+    """
+
+    sizes: tuple[int, ...]
+    neurons: tuple[str, ...] | None = None
+    lam: float = 0.5
+    v_th: float = 0.5
+    v_reset: float = 0.0
+    w_max: float | None = None
+    plastic: tuple[bool, ...] | None = None
+
+    def __post_init__(self):
+        set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen)
+        sizes = self.sizes
+        if isinstance(sizes, (str, bytes)) or not isinstance(sizes, Sequence):
+            _fail("sizes", sizes, "must be a list of layer widths")
+        if len(sizes) < 2:
+            _fail("sizes", sizes, "needs an input width and at least one layer (L >= 1)")
+        set_("sizes", tuple(_positive_int(f"sizes[{i}]", n) for i, n in enumerate(sizes)))
+        n_layers = len(self.sizes) - 1
+
+        neurons = self.neurons
+        if neurons is None:
+            neurons = ["lif"] * (n_layers - 1) + ["linear"]
+        if isinstance(neurons, str) or not isinstance(neurons, Sequence) or len(neurons) != n_layers:
+            _fail("neurons", neurons, f"must list one neuron kind per layer ({n_layers})")
+        for i, kind in enumerate(neurons):
+            if kind not in NEURON_KINDS:
+                _fail(f"neurons[{i}]", kind, f"unknown neuron kind; choose from {list(NEURON_KINDS)}")
+        set_("neurons", tuple(neurons))
+
+        for name in ("lam", "v_th", "v_reset"):
+            set_(name, _fp16_constant(name, getattr(self, name)))
+        set_("w_max", _fp16_constant("w_max", self.w_max, allow_none=True))
+        if self.w_max is not None and self.w_max <= 0:
+            _fail("w_max", self.w_max, "must be > 0 (or None for no clip)")
+
+        plastic = self.plastic
+        if plastic is None:
+            plastic = [True] * n_layers
+        if isinstance(plastic, (str, bool)) or not isinstance(plastic, Sequence) or len(plastic) != n_layers:
+            _fail("plastic", plastic, f"must list one bool per layer ({n_layers})")
+        for i, flag in enumerate(plastic):
+            if not isinstance(flag, (bool, np.bool_)):
+                _fail(f"plastic[{i}]", flag, "must be true or false")
+        set_("plastic", tuple(bool(f) for f in plastic))
+
+    @property
+    def n_layers(self) -> int:
+        """Number of weight layers ``L``."""
+        return len(self.sizes) - 1
+
+    def layer_shape(self, layer: int) -> tuple[int, int]:
+        """``(n_out, n_in)`` of weight layer ``layer`` (0-based: layer 0 is ``W[1]`` of DESIGN §3)."""
+        return self.sizes[layer + 1], self.sizes[layer]
+
+    @property
+    def synapses(self) -> int:
+        return sum(a * b for a, b in zip(self.sizes[:-1], self.sizes[1:]))
+
+
+_PART = re.compile(r"^xc[0-9a-z]+-[0-9a-z]+$")
+
+
+@dataclasses.dataclass(frozen=True)
+class HardwareConfig(_JsonMixin):
+    """Elaboration parameters of the accelerator.
+
+    Parameters
+    ----------
+    lanes : int
+        Processing elements per engine (P in the paper).
+    clock_mhz : float
+        Core clock used to turn cycle counts into time.
+    part : str
+        Target FPGA part, e.g. ``xc7a35tcpg236-1`` (the Cmod A7-35T).
+    add_latency, mul_latency : int
+        Pipeline depth in cycles of the FP16 adder and multiplier. The adder's
+        depth is also the recurrence length of the psum accumulation.
+    mem_latency : int
+        Read latency of the block RAMs.
+    """
+
+    lanes: int = 16
+    clock_mhz: float = 200.0
+    part: str = "xc7a35tcpg236-1"
+    add_latency: int = 2
+    mul_latency: int = 2
+    mem_latency: int = 1
+
+    def __post_init__(self):
+        for name in ("lanes", "add_latency", "mul_latency", "mem_latency"):
+            object.__setattr__(self, name, _positive_int(name, getattr(self, name)))
+        clock = self.clock_mhz
+        if isinstance(clock, bool) or not isinstance(clock, (int, float)) or not math.isfinite(clock) or clock <= 0:
+            _fail("clock_mhz", clock, "must be a positive finite number")
+        object.__setattr__(self, "clock_mhz", float(clock))
+        if not isinstance(self.part, str) or not _PART.match(self.part.lower()):
+            _fail("part", self.part, "must be a Xilinx part name like 'xc7a35tcpg236-1'")

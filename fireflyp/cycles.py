@@ -1,0 +1,187 @@
+"""Analytic cycle model of the FireFly-P schedule.
+
+The RTL is held to these numbers exactly (DESIGN §5), so every term below names the
+piece of hardware that spends the cycles. This is the first model, written before
+the RTL; the accelerator issue pins the per-unit latencies when the RTL exists.
+
+Engines, per weight layer with ``n_in`` inputs, ``n_out`` outputs and ``P`` lanes:
+
+* **Forward engine** (psum-stationary): the outputs form ``ceil(n_out / P)`` tiles
+  of ``P`` neurons, one per lane. A psum accumulates sequentially (the numeric
+  contract forbids reassociation), so a lane can add into the same neuron only
+  once per adder latency ``k``; the engine therefore interleaves groups of ``k``
+  tiles, one tile per cycle, and visits only the non-zero inputs (events). Each
+  group costs ``k`` cycles per event (bubbles where the last group has fewer than
+  ``k`` tiles), and at least one event slot even when no input is active. Neuron
+  dynamics and the trace update stream behind the psum and add a fixed drain.
+* **Plasticity engine**: every synapse updates every timestep (the δ term makes the
+  update dense), ``P`` synapses per cycle: ``ceil(n_out / P) * n_in`` cycles plus
+  the pipeline drain.
+
+Schedule of one timestep (the paper's pipelined phases, generalised to ``L``
+layers): phase ``l`` runs ``F_l`` (forward of layer ``l``) beside ``U_{l-1}`` (the
+update of the previous layer, whose traces ``F_l``'s predecessor has just
+produced); phase 1 runs ``F_1`` beside ``U_L`` of the *previous* timestep. A phase
+lasts as long as its longer engine. With ``L = 1`` forward and update share one
+weight memory and run one after the other. The first timestep after a reset has
+no previous update (the prologue); a run ends with ``U_L`` alone (the epilogue).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Sequence
+
+import numpy as np
+
+from .config import HardwareConfig, NetworkConfig
+
+
+# --- per-unit latencies (pipeline fill and drain, in cycles) --------------------------
+
+
+def forward_latency(hw: HardwareConfig, neuron: str) -> int:
+    """Drain of the forward engine after its last psum slot is issued.
+
+    Weight read, multiply (bypassed with equal delay for spikes), the last psum
+    add, then for ``lif`` the add ``V + I``, the exact halving and the
+    compare/reset (one cycle each), and the trace update ``λ·S + a``.
+    """
+    neuron_stage = hw.add_latency + 2 if neuron == "lif" else 0
+    trace_stage = hw.mul_latency + hw.add_latency
+    return hw.mem_latency + hw.mul_latency + hw.add_latency + neuron_stage + trace_stage
+
+
+def update_latency(hw: HardwareConfig) -> int:
+    """Drain of the plasticity engine: read, ``p = S·S``, ``α·p``, two adder-tree
+    levels, ``W + Δ``, clip, write back."""
+    return hw.mem_latency + 2 * hw.mul_latency + 3 * hw.add_latency + 2
+
+
+# --- per-engine cycle counts -----------------------------------------------------------
+
+
+def forward_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, neuron: str = "lif") -> int:
+    """Cycles of one layer's forward engine with ``active`` non-zero inputs."""
+    if not 0 <= active <= n_in:
+        raise ValueError(f"active={active}: must be between 0 and n_in={n_in}")
+    tiles = math.ceil(n_out / hw.lanes)
+    k = hw.add_latency
+    groups = math.ceil(tiles / k)
+    return groups * k * max(active, 1) + forward_latency(hw, neuron)
+
+
+def update_cycles(n_in: int, n_out: int, hw: HardwareConfig) -> int:
+    """Cycles of one layer's plasticity engine (dense: every synapse, every step)."""
+    return math.ceil(n_out / hw.lanes) * n_in + update_latency(hw)
+
+
+# --- the schedule ----------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class Phase:
+    """One phase of a timestep: the engines that run side by side and its length."""
+
+    forward_layer: int | None  # 0-based layer whose forward engine runs, or None
+    update_layer: int | None   # 0-based layer whose plasticity engine runs, or None
+    forward: int               # cycles the forward engine needs (0 if idle)
+    update: int                # cycles the plasticity engine needs (0 if idle)
+
+    @property
+    def cycles(self) -> int:
+        return max(self.forward, self.update)
+
+
+def _active_list(net: NetworkConfig, active) -> list[int]:
+    if active is None:  # worst case: every input non-zero
+        return list(net.sizes[:-1])
+    active = [int(a) for a in np.asarray(active).reshape(-1)]
+    if len(active) != net.n_layers:
+        raise ValueError(f"active: expected {net.n_layers} counts (one per layer), got {len(active)}")
+    return active
+
+
+def _update(net, hw, layer, plasticity):
+    if layer is None or not (plasticity and net.plastic[layer]):
+        return None, 0
+    n_out, n_in = net.layer_shape(layer)
+    return layer, update_cycles(n_in, n_out, hw)
+
+
+def timestep_phases(net: NetworkConfig, hw: HardwareConfig, active=None, *, first: bool = False,
+                    plasticity: bool = True) -> list[Phase]:
+    """Phases of one timestep.
+
+    ``active``: per layer, the number of non-zero inputs of its psum (as recorded
+    by ``Golden.active_inputs``); ``None`` is the worst case. ``first``: the
+    timestep right after a reset (no previous ``U_L`` to overlap). With
+    ``L = 1`` the update follows the forward pass in a phase of its own.
+    """
+    active = _active_list(net, active)
+    L = net.n_layers
+    phases = []
+    for l in range(L):
+        n_out, n_in = net.layer_shape(l)
+        fwd = forward_cycles(n_in, n_out, active[l], hw, net.neurons[l])
+        if l == 0:
+            previous = None if (first or L == 1) else L - 1
+        else:
+            previous = l - 1
+        up_layer, up = _update(net, hw, previous, plasticity)
+        phases.append(Phase(l, up_layer, fwd, up))
+    if L == 1:
+        up_layer, up = _update(net, hw, 0, plasticity)
+        phases.append(Phase(None, up_layer, 0, up))
+    return phases
+
+
+def timestep_cycles(net: NetworkConfig, hw: HardwareConfig, active=None, *, first: bool = False,
+                    plasticity: bool = True) -> int:
+    """Cycles from the start of one timestep to the start of the next, in a run."""
+    return sum(p.cycles for p in timestep_phases(net, hw, active, first=first, plasticity=plasticity))
+
+
+def epilogue_cycles(net: NetworkConfig, hw: HardwareConfig, *, plasticity: bool = True) -> int:
+    """The last layer's update that closes a run (0 when ``L = 1``: already serial)."""
+    if net.n_layers == 1:
+        return 0
+    return _update(net, hw, net.n_layers - 1, plasticity)[1]
+
+
+def run_cycles(net: NetworkConfig, hw: HardwareConfig, active_per_step: Sequence | int, *,
+               plasticity: bool = True) -> int:
+    """Cycles of a run of timesteps starting right after a reset, epilogue included.
+
+    ``active_per_step``: a sequence with one ``active`` entry per timestep (each
+    ``None`` or a per-layer list), or an int ``T`` for ``T`` worst-case steps.
+    """
+    if isinstance(active_per_step, (int, np.integer)):
+        active_per_step = [None] * int(active_per_step)
+    if len(active_per_step) < 1:
+        raise ValueError("active_per_step: a run needs at least one timestep")
+    total = sum(
+        timestep_cycles(net, hw, act, first=(t == 0), plasticity=plasticity)
+        for t, act in enumerate(active_per_step)
+    )
+    return total + epilogue_cycles(net, hw, plasticity=plasticity)
+
+
+def control_step_cycles(net: NetworkConfig, hw: HardwareConfig, active=None, *, plasticity: bool = True) -> int:
+    """Latency of one control step: one timestep, inference and plasticity, with
+    the device idle before and after (the host steps the environment between)."""
+    return run_cycles(net, hw, [active], plasticity=plasticity)
+
+
+def lower_bound_cycles(net: NetworkConfig, hw: HardwareConfig) -> int:
+    """``synapses / P``: every synapse must be updated once per timestep."""
+    return math.ceil(net.synapses / hw.lanes)
+
+
+def microseconds(cycles: int, hw: HardwareConfig) -> float:
+    return cycles / hw.clock_mhz
+
+
+def frames_per_second(cycles_per_frame: int, hw: HardwareConfig) -> float:
+    return hw.clock_mhz * 1e6 / cycles_per_frame

@@ -1,0 +1,1 @@
+"""The FireFly-P accelerator in MyHDL (``fireflyp.hdl``)."""

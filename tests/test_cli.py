@@ -1,0 +1,36 @@
+import subprocess
+import sys
+
+from fireflyp.cli import main
+
+
+def test_help_lists_the_commands(capsys):
+    try:
+        main(["--help"])
+    except SystemExit as exit_:
+        assert exit_.code == 0
+    out = capsys.readouterr().out
+    assert "info" in out and "demo" in out
+
+
+def test_info_reports_versions_and_tools(capsys):
+    assert main(["info"]) == 0
+    out = capsys.readouterr().out
+    for word in ("numpy", "myhdl", "verilator", "iverilog", "yosys", "myhdl.vpi", "cache"):
+        assert word in out
+
+
+def test_demo_prints_a_report():
+    # Through the installed console script, as a user runs it.
+    out = subprocess.run([sys.executable, "-m", "fireflyp.cli", "demo", "--images", "2", "--timesteps", "2"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "Layer-2 outputs" in out.stdout and "frames/s" in out.stdout and "mean |W1|" in out.stdout
+
+
+def test_demo_rejects_bad_arguments(capsys):
+    try:
+        main(["demo", "--images", "0"])
+    except SystemExit as exit_:
+        assert exit_.code == 2
+    assert "must be >= 1" in capsys.readouterr().err

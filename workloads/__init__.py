@@ -1,0 +1,1 @@
+"""Workloads run on FireFly-P: MNIST plasticity learning and Brax control."""

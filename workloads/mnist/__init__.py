@@ -1,0 +1,5 @@
+"""MNIST 784-1024-10 with learned plasticity."""
+
+from .data import MnistDataError, mnist_arrays, mnist_dataset, mnist_root
+
+__all__ = ["MnistDataError", "mnist_arrays", "mnist_dataset", "mnist_root"]
