@@ -1,0 +1,302 @@
+"""Three simulators behind one interface.
+
+``get_backend("myhdl" | "icarus" | "verilator")`` returns a :class:`Backend` whose
+:meth:`Backend.stream` drives a :class:`~fireflyp.hdl.units.Design` with one input
+word per port per clock cycle and returns every output port sampled each cycle,
+just before the rising edge. The same call on every backend, so one vector source
+drives all three:
+
+* ``myhdl``: MyHDL's own simulator on the MyHDL source.
+* ``icarus``: the converted Verilog under Icarus ``vvp``, driven by the *same*
+  MyHDL testbench through :class:`myhdl.Cosimulation` and MyHDL's VPI module.
+* ``verilator``: the converted Verilog compiled by Verilator into a shared library
+  with a small generated C++ shim (the cycle loop runs in C); driven through ctypes.
+"""
+
+from __future__ import annotations
+
+import abc
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from fireflyp.hdl.units import Design, convert
+from fireflyp.paths import cache_dir
+from fireflyp.tools import myhdl_vpi_path
+
+BACKENDS = ("myhdl", "icarus", "verilator")
+
+
+class SimulatorNotFound(RuntimeError):
+    """A simulator this backend needs is not installed; the message says how to get it."""
+
+
+def _check_inputs(design: Design, inputs: dict) -> int:
+    names = {p.name for p in design.inputs}
+    if set(inputs) != names:
+        raise ValueError(f"inputs: expected arrays for ports {sorted(names)}, got {sorted(inputs)}")
+    lengths = {len(v) for v in inputs.values()}
+    if len(lengths) != 1:
+        raise ValueError(f"inputs: all port streams need the same length, got {sorted(lengths)}")
+    return lengths.pop()
+
+
+def _ctype_for(width: int):
+    for bits, np_type, c_type in ((8, np.uint8, "uint8_t"), (16, np.uint16, "uint16_t"),
+                                  (32, np.uint32, "uint32_t"), (64, np.uint64, "uint64_t")):
+        if width <= bits:
+            return np_type, c_type
+    raise ValueError(f"port width {width} > 64 is not supported by the stream shim")
+
+
+class Backend(abc.ABC):
+    """One simulator. Caveats of each live in its docstring."""
+
+    name: str
+
+    @abc.abstractmethod
+    def check(self) -> None:
+        """Raise :class:`SimulatorNotFound` if the simulator cannot run here."""
+
+    @abc.abstractmethod
+    def stream(self, design: Design, inputs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Apply ``inputs[port][i]`` in cycle ``i``; return each output sampled in
+        cycle ``i`` before the rising edge (so a ``latency``-register pipeline
+        answers input ``i`` at output index ``i + latency``)."""
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.name!r}>"
+
+
+class _MyHDLDriven(Backend):
+    """Shared MyHDL testbench: sets the inputs with the clock low, lets the logic
+    settle, samples the outputs, then raises the clock."""
+
+    def _run(self, dut, signals, design: Design, inputs: dict, n: int) -> dict:
+        from myhdl import Simulation, StopSimulation, delay, instance
+
+        clk = signals[design.clock]
+        results = {p.name: np.zeros(n, _ctype_for(p.width)[0]) for p in design.outputs}
+        columns = {name: np.asarray(v).tolist() for name, v in inputs.items()}
+
+        @instance
+        def driver():
+            for i in range(n):
+                for name, column in columns.items():
+                    signals[name].next = column[i]
+                clk.next = 0
+                yield delay(5)
+                for name, out in results.items():
+                    out[i] = int(signals[name].val)
+                clk.next = 1
+                yield delay(5)
+            raise StopSimulation
+
+        Simulation(dut, driver).run(quiet=1)
+        return results
+
+
+class MyHDLBackend(_MyHDLDriven):
+    """MyHDL's simulator: slow (pure Python, ~10^3-10^4 cycles/s), but it runs the
+    source itself and needs nothing else."""
+
+    name = "myhdl"
+
+    def check(self) -> None:
+        pass
+
+    def stream(self, design, inputs):
+        n = _check_inputs(design, inputs)
+        signals = design.signals()
+        return self._run(design.factory(**signals), signals, design, inputs, n)
+
+
+class IcarusBackend(_MyHDLDriven):
+    """Icarus Verilog through :class:`myhdl.Cosimulation`.
+
+    Needs ``iverilog``, ``vvp`` and MyHDL's VPI module ``myhdl.vpi``, which the
+    MyHDL wheel does not ship; ``make`` builds it into ``.venv/lib/`` (or point
+    ``FIREFLYP_MYHDL_VPI`` at one). Each call converts and compiles afresh, in a
+    temporary folder, and the cosimulation runs at ~10^3 cycles/s.
+    """
+
+    name = "icarus"
+
+    def check(self) -> None:
+        for exe in ("iverilog", "vvp"):
+            if shutil.which(exe) is None:
+                raise SimulatorNotFound(f"{exe} not found; install it with: apt-get install iverilog")
+        if myhdl_vpi_path() is None:
+            raise SimulatorNotFound("myhdl.vpi not found; `make setup` builds it into .venv/lib/ "
+                                    "(or set FIREFLYP_MYHDL_VPI)")
+
+    def stream(self, design, inputs):
+        from myhdl import Cosimulation
+
+        self.check()
+        n = _check_inputs(design, inputs)
+        with tempfile.TemporaryDirectory(prefix="fireflyp-icarus-") as tmp:
+            verilog = convert(design, tmp, testbench=True)
+            vvp = Path(tmp, design.name + ".vvp")
+            subprocess.run(["iverilog", "-o", str(vvp), str(verilog), str(Path(tmp, f"tb_{design.name}.v"))],
+                           check=True, capture_output=True, text=True)
+            signals = design.signals()
+            cosim = Cosimulation(f"vvp -m {myhdl_vpi_path()} {vvp}", **signals)
+            return self._run(cosim, signals, design, inputs, n)
+
+
+_SHIM = """// Generated by fireflyp: the cycle loop of {top}, called through ctypes.
+#include <cstdint>
+#include "verilated.h"
+#include "V{top}.h"
+
+double sc_time_stamp() {{ return 0; }}
+
+extern "C" {{
+void* ff_create() {{
+    VerilatedContext* context = new VerilatedContext;
+    return new V{top}{{context}};
+}}
+void ff_destroy(void* handle) {{
+    V{top}* model = static_cast<V{top}*>(handle);
+    VerilatedContext* context = model->contextp();
+    model->final();
+    delete model;
+    delete context;
+}}
+// Cycle i: drive the inputs with the clock low, settle, sample the outputs, rising edge.
+void ff_stream(void* handle, uint64_t n{params}) {{
+    V{top}* model = static_cast<V{top}*>(handle);
+    for (uint64_t i = 0; i < n; ++i) {{
+{drive}        model->{clock} = 0;
+        model->eval();
+{sample}        model->{clock} = 1;
+        model->eval();
+    }}
+}}
+}}
+"""
+
+
+class VerilatorModel:
+    """A compiled Verilator model of one design, loaded through ctypes.
+
+    The model keeps its state between :meth:`stream` calls, so long vector
+    streams can be fed in chunks.
+    """
+
+    def __init__(self, library: Path, design: Design):
+        self.design = design
+        self._lib = ctypes.CDLL(str(library))
+        self._lib.ff_create.restype = ctypes.c_void_p
+        self._lib.ff_destroy.argtypes = [ctypes.c_void_p]
+        ports = [*design.inputs, *design.outputs]
+        self._lib.ff_stream.argtypes = [ctypes.c_void_p, ctypes.c_uint64] + [ctypes.c_void_p] * len(ports)
+        self._handle = self._lib.ff_create()
+
+    def stream(self, inputs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        n = _check_inputs(self.design, inputs)
+        args = []
+        for port in self.design.inputs:
+            args.append(np.ascontiguousarray(inputs[port.name], _ctype_for(port.width)[0]))
+        outputs = {p.name: np.zeros(n, _ctype_for(p.width)[0]) for p in self.design.outputs}
+        args.extend(outputs.values())
+        self._lib.ff_stream(self._handle, n, *(a.ctypes.data for a in args))
+        return outputs
+
+    def close(self) -> None:
+        if self._handle:
+            self._lib.ff_destroy(self._handle)
+            self._handle = None
+
+    def __del__(self):
+        self.close()
+
+
+class VerilatorBackend(Backend):
+    """Verilator-compiled model with a C cycle loop (10^6-10^7 cycles/s).
+
+    Builds are cached under ``<cache>/verilator/<hash>/``, keyed by the Verilog
+    text, the shim, the options and the Verilator version, and rebuilt when any of
+    them changes. The clock is a plain input toggled by the shim; the design must
+    not contain delays (MyHDL's converted RTL does not).
+    """
+
+    name = "verilator"
+    VERILATOR_FLAGS = ("-O3", "--x-assign", "fast", "--x-initial", "fast", "--noassert")
+    CXX_FLAGS = ("-O2", "-std=c++17", "-fPIC", "-shared", "-pthread")
+
+    def check(self) -> None:
+        for exe in ("verilator", "g++"):
+            if shutil.which(exe) is None:
+                raise SimulatorNotFound(f"{exe} not found; install it with: apt-get install verilator g++")
+
+    def _shim(self, design: Design) -> str:
+        ports = [*design.inputs, *design.outputs]
+        params = "".join(
+            f", {'const ' if p.direction == 'in' else ''}{_ctype_for(p.width)[1]}* {p.direction}_{p.name}"
+            for p in ports)
+        drive = "".join(f"        model->{p.name} = in_{p.name}[i];\n" for p in design.inputs)
+        sample = "".join(f"        out_{p.name}[i] = model->{p.name};\n" for p in design.outputs)
+        return _SHIM.format(top=design.name, params=params, drive=drive, sample=sample, clock=design.clock)
+
+    def build(self, design: Design) -> VerilatorModel:
+        """Compile (or reuse the cached build of) ``design``; return the loaded model."""
+        self.check()
+        with tempfile.TemporaryDirectory(prefix="fireflyp-verilog-") as tmp:
+            verilog_text = convert(design, tmp).read_text()
+        verilog_text = "\n".join(l for l in verilog_text.splitlines() if not l.startswith("// Date:"))
+        shim = self._shim(design)
+        version = subprocess.run(["verilator", "--version"], capture_output=True, text=True).stdout.strip()
+        key = hashlib.sha256("\0".join([verilog_text, shim, version, *self.VERILATOR_FLAGS,
+                                        *self.CXX_FLAGS]).encode()).hexdigest()[:16]
+        folder = cache_dir("verilator", f"{design.name}-{key}")
+        library = folder / f"lib{design.name}.so"
+        if not library.is_file():
+            self._compile(design, folder, verilog_text, shim, library)
+        return VerilatorModel(library, design)
+
+    def _compile(self, design, folder: Path, verilog_text: str, shim: str, library: Path) -> None:
+        (folder / f"{design.name}.v").write_text(verilog_text)
+        (folder / "shim.cpp").write_text(shim)
+        obj = folder / "obj"
+        self._run(["verilator", "--cc", f"{design.name}.v", "--top-module", design.name, "--Mdir", "obj",
+                   *self.VERILATOR_FLAGS], folder)
+        root = Path(subprocess.run(["verilator", "--getenv", "VERILATOR_ROOT"], capture_output=True,
+                                   text=True).stdout.strip())
+        sources = sorted(str(p) for p in obj.glob("*.cpp"))
+        support = [str(root / "include" / f) for f in ("verilated.cpp", "verilated_threads.cpp")]
+        partial = library.with_suffix(".part.so")
+        self._run(["g++", *self.CXX_FLAGS, "-I", str(obj), "-I", str(root / "include"),
+                   "-I", str(root / "include" / "vltstd"), *sources, *support, "shim.cpp",
+                   "-o", str(partial)], folder)
+        os.replace(partial, library)  # atomic: a killed build is never mistaken for a finished one
+
+    @staticmethod
+    def _run(cmd, cwd) -> None:
+        out = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+        if out.returncode != 0:
+            raise RuntimeError(f"{cmd[0]} failed in {cwd}:\n{out.stdout[-4000:]}{out.stderr[-4000:]}")
+
+    def stream(self, design, inputs):
+        model = self.build(design)
+        try:
+            return model.stream(inputs)
+        finally:
+            model.close()
+
+
+_BACKEND_TYPES = {"myhdl": MyHDLBackend, "icarus": IcarusBackend, "verilator": VerilatorBackend}
+
+
+def get_backend(name: str) -> Backend:
+    """The backend called ``name``; ``ValueError`` lists the known names."""
+    if name not in _BACKEND_TYPES:
+        raise ValueError(f"backend {name!r}: unknown; choose from {list(BACKENDS)}")
+    return _BACKEND_TYPES[name]()

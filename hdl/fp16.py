@@ -1,0 +1,458 @@
+"""IEEE 754 binary16 arithmetic units in MyHDL.
+
+All units compute exactly what ``numpy.float16`` computes: round to nearest even,
+subnormals in and out (no flush to zero), and one canonical NaN (``0x7E00``) for
+every NaN result. Ports are 16-bit bit patterns.
+
+Pipelined units (:func:`fp16_add`, :func:`fp16_mul`) are three combinational stages
+with a register slot after each::
+
+    unpack/align (add) or unpack/multiply (mul)  -> slot 1
+    add + normalise (add) or normalise (mul)     -> slot 2
+    round to nearest even + pack                 -> slot 3 (the output register)
+
+``latency`` chooses how many slots hold a register: 0 is fully combinational, 1 puts
+one register at the output, 2 adds the register after normalisation, 3 registers
+all three; every cycle beyond 3 is one more output register (for retiming).
+Results appear ``latency`` rising edges after the operands; a new pair may enter
+every cycle. The multiplier's 11x11 significand product sits alone in stage 1 with
+a register behind it, the shape Vivado and Yosys map to one DSP48E1.
+
+Helpers for the engines are combinational: :func:`fp16_ge` (``a >= b``, false when
+either is NaN), :func:`fp16_half` (``a * 0.5``, exact except where the result is
+subnormal, then rounded to nearest even), :func:`fp16_clip` (``a`` clipped to
+``[-limit, limit]``; NaN passes through).
+"""
+
+from __future__ import annotations
+
+from myhdl import Signal, always, always_comb, block, concat, intbv
+
+CANONICAL_NAN = 0x7E00
+INF = 0x7C00
+EXP_MAX = 31
+
+# stage-1/2 special-case codes, resolved by the round-and-pack stage
+NORMAL, IS_NAN, IS_INF, IS_ZERO = 0, 1, 2, 3
+
+
+def _slots(latency: int) -> tuple[bool, bool, bool, int]:
+    """Which of the three register slots are used, and the extra output registers."""
+    if isinstance(latency, bool) or not isinstance(latency, int) or latency < 0:
+        raise ValueError(f"latency={latency!r}: must be an integer >= 0")
+    return latency >= 3, latency >= 2, latency >= 1, max(latency - 3, 0)
+
+
+@block
+def stage(d, q, clk, registered: bool):
+    """A pipeline slot: ``q`` is ``d`` delayed one clock if ``registered``, else a wire.
+
+    Ports: ``d`` (in), ``q`` (out), ``clk`` (in).
+    """
+    if registered:
+        @always(clk.posedge)
+        def reg():
+            q.next = d
+        return reg
+
+    @always_comb
+    def wire():
+        q.next = d
+    return wire
+
+
+def _like(sig):
+    return Signal(intbv(0)[len(sig):]) if len(sig) > 1 else Signal(bool(0))
+
+
+@block
+def round_pack(code, sign, exp, sig11, guard, sticky, y):
+    """Round a normalised significand to nearest even and pack binary16.
+
+    ``sig11`` carries the hidden bit at bit 10; when it is clear the value is
+    subnormal (``exp`` is then 1) and packs with exponent field 0. Adding the
+    round bit to the packed magnitude carries naturally from mantissa into
+    exponent, from the largest subnormal into the smallest normal and from the
+    largest normal into infinity. Ports: all in but ``y`` (out, 16 bits).
+    """
+
+    @always_comb
+    def pack():
+        mag = intbv(0)[15:]
+        if code == IS_NAN:
+            y.next = CANONICAL_NAN
+        elif code == IS_INF:
+            y.next = concat(sign, intbv(INF)[15:])
+        elif code == IS_ZERO:
+            y.next = concat(sign, intbv(0)[15:])
+        elif exp >= EXP_MAX:
+            y.next = concat(sign, intbv(INF)[15:])
+        else:
+            if sig11[10]:
+                mag[:] = concat(exp[5:], sig11[10:])
+            else:
+                mag[:] = concat(intbv(0)[5:], sig11[10:])
+            if guard and (sticky or sig11[0]):
+                mag[:] = mag + 1
+            y.next = concat(sign, mag)
+
+    return pack
+
+
+@block
+def _delay_line(d, q, clk, cycles: int):
+    """``q`` is ``d`` delayed by ``cycles`` registers (``cycles >= 0``)."""
+    if cycles == 0:
+        return stage(d, q, clk, False)
+    chain = [d, *(_like(d) for _ in range(cycles - 1)), q]
+    regs = []
+    for i in range(cycles):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
+        regs.append(stage(chain[i], chain[i + 1], clk, True))
+    return regs
+
+
+@block
+def fp16_add(a, b, y, clk, latency: int = 2):
+    """``y = a + b`` in binary16, ``latency`` cycles later.
+
+    Ports: ``a``, ``b`` (in, 16 bits), ``y`` (out, 16 bits), ``clk`` (in).
+    """
+    reg1, reg2, reg3, extra = _slots(latency)
+
+    # stage 1 -> slot 1: classify, order by magnitude, align the smaller operand
+    c1, s1, z1, sub1, e1 = (Signal(intbv(0)[2:]), Signal(bool(0)), Signal(bool(0)), Signal(bool(0)),
+                            Signal(intbv(0)[5:]))
+    hi1, lo1 = Signal(intbv(0)[14:]), Signal(intbv(0)[14:])
+    c1q, s1q, z1q, sub1q, e1q, hi1q, lo1q = map(_like, (c1, s1, z1, sub1, e1, hi1, lo1))
+
+    @always_comb
+    def align():
+        mag_a = intbv(0)[15:]
+        mag_b = intbv(0)[15:]
+        hi = intbv(0)[15:]       # the operand of larger magnitude ('big' and 'small'
+        lo = intbv(0)[15:]       # are Verilog keywords)
+        e_hi = intbv(0)[5:]
+        e_lo = intbv(0)[5:]
+        sig_hi = intbv(0)[14:]
+        sig_lo = intbv(0)[14:]
+        shift = intbv(0)[5:]
+        aligned = intbv(0)[14:]
+        back = intbv(0)[14:]
+        mag_a[:] = a[15:0]
+        mag_b[:] = b[15:0]
+        a_nan = a[15:10] == EXP_MAX and a[10:0] != 0
+        b_nan = b[15:10] == EXP_MAX and b[10:0] != 0
+        a_inf = mag_a == INF
+        b_inf = mag_b == INF
+        if a_nan or b_nan or (a_inf and b_inf and a[15] != b[15]):
+            c1.next = IS_NAN
+        elif a_inf or b_inf:
+            c1.next = IS_INF
+        else:
+            c1.next = NORMAL
+        if mag_b > mag_a:
+            hi[:] = mag_b
+            lo[:] = mag_a
+            s1.next = b[15]
+        else:
+            hi[:] = mag_a
+            lo[:] = mag_b
+            s1.next = a[15]
+        z1.next = a[15] and b[15]          # the sign of an exact zero sum
+        sub1.next = a[15] != b[15]
+        # subnormals: no hidden bit, effective exponent 1
+        if hi[15:10] == 0:
+            e_hi[:] = 1
+            sig_hi[:] = concat(intbv(0)[1:], hi[10:0], intbv(0)[3:])
+        else:
+            e_hi[:] = hi[15:10]
+            sig_hi[:] = concat(intbv(1)[1:], hi[10:0], intbv(0)[3:])
+        if lo[15:10] == 0:
+            e_lo[:] = 1
+            sig_lo[:] = concat(intbv(0)[1:], lo[10:0], intbv(0)[3:])
+        else:
+            e_lo[:] = lo[15:10]
+            sig_lo[:] = concat(intbv(1)[1:], lo[10:0], intbv(0)[3:])
+        shift[:] = e_hi - e_lo
+        if shift >= 14:
+            aligned[:] = 0
+            if sig_lo != 0:
+                aligned[:] = 1             # everything lands in the sticky bit
+        else:
+            aligned[:] = sig_lo >> shift
+            back[:] = aligned << shift
+            if back != sig_lo:
+                aligned[0] = 1             # sticky: a bit was shifted out
+        e1.next = e_hi
+        hi1.next = sig_hi
+        lo1.next = aligned
+
+    # stage 2 -> slot 2: add or subtract, normalise (left shift bounded by the exponent)
+    c2, s2, e2 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[6:])
+    sig2, g2, st2 = Signal(intbv(0)[11:]), Signal(bool(0)), Signal(bool(0))
+    c2q, s2q, e2q, sig2q, g2q, st2q = map(_like, (c2, s2, e2, sig2, g2, st2))
+
+    @always_comb
+    def normalise():
+        total = intbv(0)[15:]
+        norm = intbv(0)[14:]
+        x = intbv(0)[14:]
+        e = intbv(0)[6:]
+        lz = intbv(0)[5:]
+        shift = intbv(0)[5:]
+        ex = intbv(0)[5:]
+        e[:] = concat(intbv(0)[1:], e1q)
+        if sub1q:
+            total[:] = hi1q - lo1q
+        else:
+            total[:] = hi1q + lo1q
+        c2.next = c1q
+        s2.next = s1q
+        e2.next = e
+        if c1q == NORMAL and total == 0:
+            c2.next = IS_ZERO
+            s2.next = z1q
+        if total[14]:
+            norm[:] = total[15:1]
+            norm[0] = total[1] or total[0]
+            e2.next = e + 1
+        else:
+            # leading zeros of total[13:0], by halving search
+            x[:] = total[14:0]
+            if x[14:6] == 0:
+                x[:] = concat(x[6:0], intbv(0)[8:])
+                lz[3] = 1
+            if x[14:10] == 0:
+                x[:] = concat(x[10:0], intbv(0)[4:])
+                lz[2] = 1
+            if x[14:12] == 0:
+                x[:] = concat(x[12:0], intbv(0)[2:])
+                lz[1] = 1
+            if not x[13]:
+                lz[0] = 1
+            # the left shift stops at exponent 1: below that the result is subnormal
+            if lz < e1q:
+                shift[:] = lz
+            elif e1q != 0:                 # (e1q is 0 only in an unfilled pipeline)
+                shift[:] = e1q - 1
+            norm[:] = total[14:0] << shift
+            ex[:] = e1q - shift
+            e2.next = concat(intbv(0)[1:], ex)
+        sig2.next = norm[14:3]
+        g2.next = norm[2]
+        st2.next = norm[1] or norm[0]
+
+    slots = []
+    for d, q in zip((c1, s1, z1, sub1, e1, hi1, lo1), (c1q, s1q, z1q, sub1q, e1q, hi1q, lo1q)):
+        slots.append(stage(d, q, clk, reg1))
+    for d, q in zip((c2, s2, e2, sig2, g2, st2), (c2q, s2q, e2q, sig2q, g2q, st2q)):
+        slots.append(stage(d, q, clk, reg2))
+    y3 = _like(y)
+    return (align, normalise, slots, round_pack(c2q, s2q, e2q, sig2q, g2q, st2q, y3),
+            _output(y3, y, clk, reg3, extra))
+
+
+@block
+def _output(d, q, clk, registered: bool, extra: int):
+    """The output slot plus ``extra`` further registers."""
+    return _delay_line(d, q, clk, int(registered) + extra)
+
+
+@block
+def fp16_mul(a, b, y, clk, latency: int = 2):
+    """``y = a * b`` in binary16, ``latency`` cycles later.
+
+    Ports: ``a``, ``b`` (in, 16 bits), ``y`` (out, 16 bits), ``clk`` (in).
+    """
+    reg1, reg2, reg3, extra = _slots(latency)
+
+    # stage 1 -> slot 1: classify, the 11x11 significand product, exponent sum
+    c1, s1 = Signal(intbv(0)[2:]), Signal(bool(0))
+    prod1, esum1 = Signal(intbv(0)[22:]), Signal(intbv(0)[6:])
+    c1q, s1q, prod1q, esum1q = map(_like, (c1, s1, prod1, esum1))
+    sig_a, sig_b = Signal(intbv(0)[11:]), Signal(intbv(0)[11:])
+
+    @always_comb
+    def unpack():
+        ea = intbv(0)[5:]
+        eb = intbv(0)[5:]
+        a_nan = a[15:10] == EXP_MAX and a[10:0] != 0
+        b_nan = b[15:10] == EXP_MAX and b[10:0] != 0
+        a_inf = a[15:0] == INF
+        b_inf = b[15:0] == INF
+        a_zero = a[15:0] == 0
+        b_zero = b[15:0] == 0
+        if a_nan or b_nan or (a_inf and b_zero) or (b_inf and a_zero):
+            c1.next = IS_NAN
+        elif a_inf or b_inf:
+            c1.next = IS_INF
+        elif a_zero or b_zero:
+            c1.next = IS_ZERO
+        else:
+            c1.next = NORMAL
+        s1.next = a[15] != b[15]
+        if a[15:10] == 0:
+            ea[:] = 1
+            sig_a.next = concat(intbv(0)[1:], a[10:0])
+        else:
+            ea[:] = a[15:10]
+            sig_a.next = concat(intbv(1)[1:], a[10:0])
+        if b[15:10] == 0:
+            eb[:] = 1
+            sig_b.next = concat(intbv(0)[1:], b[10:0])
+        else:
+            eb[:] = b[15:10]
+            sig_b.next = concat(intbv(1)[1:], b[10:0])
+        esum1.next = ea + eb
+
+    @always_comb
+    def multiply():
+        prod1.next = sig_a * sig_b
+
+    # stage 2 -> slot 2: normalise the product into [1, 2), or denormalise below 2^-14
+    c2, s2, e2 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[6:])
+    sig2, g2, st2 = Signal(intbv(0)[11:]), Signal(bool(0)), Signal(bool(0))
+    c2q, s2q, e2q, sig2q, g2q, st2q = map(_like, (c2, s2, e2, sig2, g2, st2))
+
+    @always_comb
+    def normalise():
+        norm = intbv(0)[22:]
+        back = intbv(0)[22:]
+        x = intbv(0)[22:]
+        lz = intbv(0)[5:]
+        limit = intbv(0)[6:]
+        shift = intbv(0)[6:]
+        exp = intbv(0)[6:]
+        # leading zeros of the product, by halving search
+        x[:] = prod1q
+        if x[22:6] == 0:
+            x[:] = concat(x[6:0], intbv(0)[16:])
+            lz[4] = 1
+        if x[22:14] == 0:
+            x[:] = concat(x[14:0], intbv(0)[8:])
+            lz[3] = 1
+        if x[22:18] == 0:
+            x[:] = concat(x[18:0], intbv(0)[4:])
+            lz[2] = 1
+        if x[22:20] == 0:
+            x[:] = concat(x[20:0], intbv(0)[2:])
+            lz[1] = 1
+        if not x[21]:
+            lz[0] = 1
+        # With the leading one moved to bit 21 the biased exponent is
+        # esum - 14 - lz; below 1 the value is subnormal and is aligned to
+        # exponent 1 instead (a shorter left shift, or a right shift).
+        limit[:] = lz + 15
+        if esum1q >= limit:
+            norm[:] = prod1q << lz
+            exp[:] = esum1q - limit
+            exp[:] = exp + 1
+        elif esum1q >= 15:
+            shift[:] = esum1q - 15
+            norm[:] = prod1q << shift
+            exp[:] = 1
+        else:
+            shift[:] = 15 - esum1q
+            if shift > 22:
+                shift[:] = 22
+            norm[:] = prod1q >> shift
+            back[:] = norm << shift
+            if back != prod1q:
+                norm[0] = 1                # sticky
+            exp[:] = 1
+        e2.next = exp
+        c2.next = c1q
+        s2.next = s1q
+        sig2.next = norm[22:11]
+        g2.next = norm[10]
+        st2.next = norm[10:0] != 0
+
+    slots = []
+    for d, q in zip((c1, s1, prod1, esum1), (c1q, s1q, prod1q, esum1q)):
+        slots.append(stage(d, q, clk, reg1))
+    for d, q in zip((c2, s2, e2, sig2, g2, st2), (c2q, s2q, e2q, sig2q, g2q, st2q)):
+        slots.append(stage(d, q, clk, reg2))
+    y3 = _like(y)
+    return (unpack, multiply, normalise, slots, round_pack(c2q, s2q, e2q, sig2q, g2q, st2q, y3),
+            _output(y3, y, clk, reg3, extra))
+
+
+@block
+def fp16_ge(a, b, y):
+    """``y = a >= b`` (combinational); false if either operand is NaN; ``-0 >= +0``.
+
+    Ports: ``a``, ``b`` (in, 16 bits), ``y`` (out, bool).
+    """
+
+    @always_comb
+    def compare():
+        a_nan = a[15:10] == EXP_MAX and a[10:0] != 0
+        b_nan = b[15:10] == EXP_MAX and b[10:0] != 0
+        both_zero = a[15:0] == 0 and b[15:0] == 0
+        if a_nan or b_nan:
+            y.next = 0
+        elif both_zero:
+            y.next = 1
+        elif a[15] != b[15]:
+            y.next = b[15]                 # a positive, b negative
+        elif a[15]:
+            y.next = a[15:0] <= b[15:0]    # both negative: smaller magnitude is larger
+        else:
+            y.next = a[15:0] >= b[15:0]
+
+    return compare
+
+
+@block
+def fp16_half(a, y):
+    """``y = a * 0.5`` (combinational): an exponent decrement for normals above
+    2^-13, else a one-bit right shift of the significand rounded to nearest even.
+
+    Ports: ``a`` (in, 16 bits), ``y`` (out, 16 bits).
+    """
+
+    @always_comb
+    def halve():
+        sig = intbv(0)[11:]
+        halved = intbv(0)[11:]
+        exp = intbv(0)[5:]
+        if a[15:10] == EXP_MAX:
+            if a[10:0] != 0:
+                y.next = CANONICAL_NAN
+            else:
+                y.next = a
+        elif a[15:10] >= 2:
+            exp[:] = a[15:10] - 1
+            y.next = concat(a[15], exp, a[10:0])
+        else:
+            # exponent field 0 or 1: the result is subnormal; its bits are the
+            # 11-bit significand (hidden bit included) shifted right once.
+            sig[:] = concat(intbv(0)[1:], a[10:0])
+            if a[15:10] == 1:
+                sig[10] = 1
+            halved[:] = sig >> 1
+            if sig[0] and halved[0]:
+                halved[:] = halved + 1     # tie: round to even
+            y.next = concat(a[15], intbv(0)[4:], halved)
+
+    return halve
+
+
+@block
+def fp16_clip(a, limit, y):
+    """``y = min(max(a, -limit), limit)`` for ``limit > 0`` (combinational); NaN
+    passes through unchanged as the canonical NaN.
+
+    Ports: ``a``, ``limit`` (in, 16 bits), ``y`` (out, 16 bits).
+    """
+
+    @always_comb
+    def clip():
+        if a[15:10] == EXP_MAX and a[10:0] != 0:
+            y.next = CANONICAL_NAN
+        elif a[15:0] > limit[15:0]:
+            y.next = concat(a[15], limit[15:0])
+        else:
+            y.next = a
+
+    return clip

@@ -1,0 +1,128 @@
+"""The FP16 units as stand-alone designs: one uniform vector harness per operation,
+conversion to Verilog and Verilator lint.
+
+Every harness has the ports ``a``, ``b`` (in, 16 bits), ``y`` (out, 16 bits) and
+``clk`` (in), so one testbench, one C shim and one vector source serve all units.
+Unary units ignore ``b``; ``ge`` returns 0 or 1 in ``y``. Combinational units get
+``latency`` output registers so that every unit can be pipelined the same way.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Callable
+
+from myhdl import Signal, always_comb, block, intbv
+
+from .fp16 import _delay_line, fp16_add, fp16_clip, fp16_ge, fp16_half, fp16_mul
+
+
+@dataclasses.dataclass(frozen=True)
+class Port:
+    name: str
+    width: int
+    direction: str  # "in" or "out"
+
+
+@dataclasses.dataclass(frozen=True)
+class Design:
+    """A convertible top-level block and its flat port list (clock first)."""
+
+    name: str
+    factory: Callable  # factory(**signals) -> MyHDL block instance
+    ports: tuple[Port, ...]
+    clock: str = "clk"
+
+    def signals(self) -> dict:
+        return {p.name: Signal(intbv(0)[p.width:]) if p.width > 1 else Signal(bool(0)) for p in self.ports}
+
+    @property
+    def inputs(self) -> list[Port]:
+        return [p for p in self.ports if p.direction == "in" and p.name != self.clock]
+
+    @property
+    def outputs(self) -> list[Port]:
+        return [p for p in self.ports if p.direction == "out"]
+
+
+VECTOR_PORTS = (Port("clk", 1, "in"), Port("a", 16, "in"), Port("b", 16, "in"), Port("y", 16, "out"))
+
+
+@block
+def _add_harness(clk, a, b, y, latency):
+    return fp16_add(a, b, y, clk, latency=latency)
+
+
+@block
+def _mul_harness(clk, a, b, y, latency):
+    return fp16_mul(a, b, y, clk, latency=latency)
+
+
+@block
+def _ge_harness(clk, a, b, y, latency):
+    flag = Signal(bool(0))
+    wide = Signal(intbv(0)[16:])
+
+    @always_comb
+    def widen():
+        wide.next = flag
+
+    return fp16_ge(a, b, flag), widen, _delay_line(wide, y, clk, latency)
+
+
+@block
+def _half_harness(clk, a, b, y, latency):
+    half = Signal(intbv(0)[16:])
+    return fp16_half(a, half), _delay_line(half, y, clk, latency)
+
+
+@block
+def _clip_harness(clk, a, b, y, latency):
+    clipped = Signal(intbv(0)[16:])
+    return fp16_clip(a, b, clipped), _delay_line(clipped, y, clk, latency)
+
+
+HARNESSES = {"add": _add_harness, "mul": _mul_harness, "ge": _ge_harness, "half": _half_harness,
+             "clip": _clip_harness}
+DEFAULT_LATENCY = {"add": 2, "mul": 2, "ge": 0, "half": 0, "clip": 0}
+UNITS = tuple(HARNESSES)
+
+
+def unit_design(op: str, latency: int | None = None) -> Design:
+    """The vector harness of unit ``op`` (one of :data:`UNITS`)."""
+    if op not in HARNESSES:
+        raise ValueError(f"unit {op!r}: unknown; choose from {list(UNITS)}")
+    latency = DEFAULT_LATENCY[op] if latency is None else latency
+    if isinstance(latency, bool) or not isinstance(latency, int) or latency < 0:
+        raise ValueError(f"latency={latency!r}: must be an integer >= 0")
+    harness = HARNESSES[op]
+    return Design(name=f"fp16_{op}_l{latency}", factory=lambda **sig: harness(**sig, latency=latency),
+                  ports=VECTOR_PORTS)
+
+
+def convert(design: Design, out_dir: str | Path, *, testbench: bool = False) -> Path:
+    """Write ``<out_dir>/<design.name>.v`` (and MyHDL's cosimulation ``tb_*.v`` if
+    ``testbench``); return the Verilog path."""
+    import warnings
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    instance = design.factory(**design.signals())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "port not used: clk" for latency 0 (see docs/fp16.md)
+        instance.convert(hdl="Verilog", path=str(out_dir), name=design.name, testbench=testbench)
+    return out_dir / f"{design.name}.v"
+
+
+def lint(verilog: str | Path) -> list[str]:
+    """``verilator --lint-only -Wall``: the warning lines (empty when clean)."""
+    if shutil.which("verilator") is None:
+        raise FileNotFoundError("verilator not found; install it with: apt-get install verilator")
+    verilog = Path(verilog)
+    out = subprocess.run(["verilator", "--lint-only", "-Wall", verilog.name], cwd=verilog.parent,
+                         capture_output=True, text=True)
+    return [line for line in (out.stdout + out.stderr).splitlines() if line.startswith("%")
+            and not line.startswith("%Error: Exiting due to")]
