@@ -14,7 +14,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps test test-slow demo bench info clean
+.PHONY: setup sysdeps test test-slow demo bench bench-sim verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 
@@ -62,6 +62,13 @@ info: setup
 
 bench: setup
 	$(PY) benchmarks/golden.py
+
+bench-sim: setup
+	$(PY) benchmarks/simulators.py
+
+# All 2^32 operand pairs of add and of mul on Verilator, both cores, resumable.
+verify-fp16-exhaustive: setup
+	$(PY) -m fireflyp.cosim.exhaustive --workers 2
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -85,8 +85,16 @@ class _MyHDLDriven(Backend):
         results = {p.name: np.zeros(n, _ctype_for(p.width)[0]) for p in design.outputs}
         columns = {name: np.asarray(v).tolist() for name, v in inputs.items()}
 
+        widths = {p.name: p.width for p in design.inputs}
+
         @instance
         def driver():
+            # Without a clock edge, give every input an event before cycle 0: an
+            # HDL process sensitive to an input that starts at its initial value
+            # would otherwise never run (seen with Icarus for combinational units).
+            for name, column in columns.items():
+                signals[name].next = ~column[0] & ((1 << widths[name]) - 1) if column else 0
+            yield delay(1)
             for i in range(n):
                 for name, column in columns.items():
                     signals[name].next = column[i]
@@ -229,7 +237,7 @@ class VerilatorBackend(Backend):
     """
 
     name = "verilator"
-    VERILATOR_FLAGS = ("-O3", "--x-assign", "fast", "--x-initial", "fast", "--noassert")
+    VERILATOR_FLAGS = ("-O3", "--x-assign", "fast", "--x-initial", "fast", "--noassert", "-Wno-fatal")
     CXX_FLAGS = ("-O2", "-std=c++17", "-fPIC", "-shared", "-pthread")
 
     def check(self) -> None:
@@ -246,17 +254,20 @@ class VerilatorBackend(Backend):
         sample = "".join(f"        out_{p.name}[i] = model->{p.name};\n" for p in design.outputs)
         return _SHIM.format(top=design.name, params=params, drive=drive, sample=sample, clock=design.clock)
 
-    def build(self, design: Design) -> VerilatorModel:
-        """Compile (or reuse the cached build of) ``design``; return the loaded model."""
-        self.check()
+    def build_folder(self, design: Design) -> tuple[Path, str, str]:
+        """The cache folder of ``design``'s build, with the Verilog and shim it hashes."""
         with tempfile.TemporaryDirectory(prefix="fireflyp-verilog-") as tmp:
             verilog_text = convert(design, tmp).read_text()
-        verilog_text = "\n".join(l for l in verilog_text.splitlines() if not l.startswith("// Date:"))
         shim = self._shim(design)
         version = subprocess.run(["verilator", "--version"], capture_output=True, text=True).stdout.strip()
         key = hashlib.sha256("\0".join([verilog_text, shim, version, *self.VERILATOR_FLAGS,
                                         *self.CXX_FLAGS]).encode()).hexdigest()[:16]
-        folder = cache_dir("verilator", f"{design.name}-{key}")
+        return cache_dir("verilator", f"{design.name}-{key}"), verilog_text, shim
+
+    def build(self, design: Design) -> VerilatorModel:
+        """Compile (or reuse the cached build of) ``design``; return the loaded model."""
+        self.check()
+        folder, verilog_text, shim = self.build_folder(design)
         library = folder / f"lib{design.name}.so"
         if not library.is_file():
             self._compile(design, folder, verilog_text, shim, library)

@@ -47,6 +47,58 @@ def _cmd_demo(args) -> int:
     return 0
 
 
+def _unit_design(args):
+    from .hdl.units import unit_design
+
+    return unit_design(args.unit, args.latency)
+
+
+def _cmd_convert(args) -> int:
+    from .hdl.units import convert, harness_only_ports, lint
+
+    design = _unit_design(args)
+    path = convert(design, args.out)
+    print(f"wrote {path}")
+    if args.no_lint:
+        return 0
+    try:
+        warnings = lint(path)
+    except FileNotFoundError as err:
+        print(f"lint skipped: {err}", file=sys.stderr)
+        return 0
+    expected = harness_only_ports(args.unit, _latency(args))
+    for w in warnings:
+        print(w)
+    real = [w for w in warnings if not ("UNUSEDSIGNAL" in w and any(f"'{p}'" in w for p in expected))]
+    if real:
+        print(f"verilator --lint-only -Wall: {len(real)} warning(s)", file=sys.stderr)
+        return 1
+    note = f" (expected: unused harness port(s) {sorted(expected)})" if warnings else ""
+    print(f"verilator --lint-only -Wall: clean{note}")
+    return 0
+
+
+def _latency(args) -> int:
+    from .hdl.units import DEFAULT_LATENCY
+
+    return DEFAULT_LATENCY[args.unit] if args.latency is None else args.latency
+
+
+def _cmd_estimate(args) -> int:
+    from .bitstream.yosys import estimate_design
+
+    design = _unit_design(args)
+    try:
+        util = estimate_design(design)
+    except (FileNotFoundError, RuntimeError) as err:
+        print(f"fireflyp estimate: {err}", file=sys.stderr)
+        return 2
+    print(f"{design.name}: {util.source}, family xc7")
+    for name, value in util.rows():
+        print(f"  {name:<11}{value:>8g}")
+    return 0
+
+
 def _positive(text: str) -> int:
     value = int(text)
     if value < 1:
@@ -72,12 +124,29 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--lanes", type=_positive, default=16, help="processing elements P (default 16)")
     demo.add_argument("--clock-mhz", type=float, default=200.0, help="core clock (default 200)")
     demo.set_defaults(func=_cmd_demo)
+
+    from .hdl.units import UNITS
+
+    for verb, helptext, func in (("convert", "convert an FP16 unit to Verilog and lint it", _cmd_convert),
+                                 ("estimate", "Yosys synth_xilinx resource estimate of an FP16 unit",
+                                  _cmd_estimate)):
+        cmd = sub.add_parser(verb, help=helptext)
+        cmd.add_argument("unit", choices=UNITS, help="the unit")
+        cmd.add_argument("--latency", type=int, default=None, help="pipeline registers (default: the unit's)")
+        if verb == "convert":
+            cmd.add_argument("--out", required=True, help="output folder")
+            cmd.add_argument("--no-lint", action="store_true", help="skip verilator --lint-only -Wall")
+        cmd.set_defaults(func=func)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except ValueError as err:  # bad configs and arguments: say what, not where in the code
+        print(f"fireflyp {args.command}: {err}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -10,12 +10,13 @@ Unary units ignore ``b``; ``ge`` returns 0 or 1 in ``y``. Combinational units ge
 from __future__ import annotations
 
 import dataclasses
+import re
 import shutil
 import subprocess
 from pathlib import Path
 from typing import Callable
 
-from myhdl import Signal, always_comb, block, intbv
+from myhdl import Signal, always_comb, block, concat, intbv
 
 from .fp16 import _delay_line, fp16_add, fp16_clip, fp16_ge, fp16_half, fp16_mul
 
@@ -68,7 +69,7 @@ def _ge_harness(clk, a, b, y, latency):
 
     @always_comb
     def widen():
-        wide.next = flag
+        wide.next = concat(intbv(0)[15:], flag)
 
     return fp16_ge(a, b, flag), widen, _delay_line(wide, y, clk, latency)
 
@@ -91,6 +92,14 @@ DEFAULT_LATENCY = {"add": 2, "mul": 2, "ge": 0, "half": 0, "clip": 0}
 UNITS = tuple(HARNESSES)
 
 
+def harness_only_ports(op: str, latency: int) -> set[str]:
+    """Ports of the uniform harness that unit ``op`` does not use, which Verilator's
+    lint reports as UNUSEDSIGNAL: ``b`` of the unary ``half`` and the clock of a
+    combinational (latency 0) instance."""
+    unused = {"b"} if op == "half" else set()
+    return unused | ({"clk"} if latency == 0 else set())
+
+
 def unit_design(op: str, latency: int | None = None) -> Design:
     """The vector harness of unit ``op`` (one of :data:`UNITS`)."""
     if op not in HARNESSES:
@@ -110,11 +119,44 @@ def convert(design: Design, out_dir: str | Path, *, testbench: bool = False) -> 
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    _reset_instance_names()
     instance = design.factory(**design.signals())
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # "port not used: clk" for latency 0 (see docs/fp16.md)
         instance.convert(hdl="Verilog", path=str(out_dir), name=design.name, testbench=testbench)
-    return out_dir / f"{design.name}.v"
+    path = out_dir / f"{design.name}.v"
+    path.write_text(deterministic(path.read_text()))
+    return path
+
+
+def _reset_instance_names() -> None:
+    """MyHDL names instances (and so the signals in the Verilog) by per-block call
+    counters that grow with every elaboration in the process; start them afresh
+    so that a design converts to the same text whatever was elaborated before."""
+    import myhdl._block
+    import myhdl._simulator
+
+    for decorator in myhdl._simulator._blocks:
+        decorator.calls = 0
+    myhdl._block._name_set.clear()
+    myhdl._block._inst_name_set.clear()
+
+
+_SENSITIVITY = re.compile(r"^(always @\()([^)]*)(\))", re.MULTILINE)
+
+
+def deterministic(verilog: str) -> str:
+    """The same Verilog for the same design in every process: MyHDL orders the
+    sensitivity lists of combinational blocks by Python's per-process string
+    hashing and stamps the date and output path; sort the former, drop the latter."""
+    def sort_list(m):
+        names = [n.strip() for n in m.group(2).split(",")]
+        if any(n.startswith(("posedge", "negedge")) for n in names):
+            return m.group(0)
+        return m.group(1) + ", ".join(sorted(names)) + m.group(3)
+
+    lines = [l for l in verilog.splitlines() if not l.startswith(("// Date:", "// File:"))]
+    return _SENSITIVITY.sub(sort_list, "\n".join(lines) + "\n")
 
 
 def lint(verilog: str | Path) -> list[str]:

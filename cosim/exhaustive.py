@@ -1,0 +1,116 @@
+"""All 2^32 operand pairs of an FP16 unit on Verilator, against numpy.float16.
+
+    python -m fireflyp.cosim.exhaustive [--ops add mul] [--workers 2] [--state FILE]
+
+The pairs are split into 65 536 blocks (one per value of ``a``, all ``b``); workers
+take blocks in batches, and every finished batch is recorded in a JSON state file,
+so a killed run resumes where it stopped. Progress shows blocks per op. The result
+(mismatch count, first mismatches, wall time summed over resumed runs) is written
+to the state file and printed at the end.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fireflyp.paths import cache_dir
+
+BLOCK = 1 << 16          # one value of a, every b
+BATCH = 256              # blocks per task: 2^24 pairs
+TASKS = (1 << 16) // BATCH
+
+
+def _check_batch(args):
+    op, task = args
+    from .fp16_units import mismatches, reference, run
+
+    b = np.arange(BLOCK, dtype=np.uint32).astype(np.uint16)
+    a_values = np.arange(task * BATCH, (task + 1) * BATCH, dtype=np.uint32).astype(np.uint16)
+    a = np.repeat(a_values, BLOCK)
+    bb = np.tile(b, BATCH)
+    bad = mismatches(reference(op, a, bb), run(op, a, bb, backend="verilator"), op)
+    first = [(int(a[i]), int(bb[i])) for i in bad[:5]]
+    return op, task, int(len(bad)), first
+
+
+def _load(path: Path, ops) -> dict:
+    if path.is_file():
+        state = json.loads(path.read_text())
+    else:
+        state = {}
+    for op in ops:
+        state.setdefault(op, {"done": [], "mismatches": 0, "first": []})
+    state.setdefault("wall_seconds", 0.0)
+    return state
+
+
+def _save(path: Path, state: dict) -> None:
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(state, indent=1))
+    os.replace(tmp, path)
+
+
+def verify(ops=("add", "mul"), workers: int = 2, state_path: Path | None = None, progress: bool = True) -> dict:
+    from tqdm import tqdm
+
+    from .fp16_units import verilator_model
+
+    state_path = Path(state_path or cache_dir() / "fp16-exhaustive.json")
+    state = _load(state_path, ops)
+    for op in ops:               # build once, before the workers load the cached library
+        verilator_model(op, 2)
+    done = {op: set(state[op]["done"]) for op in ops}
+    todo = [(op, t) for op in ops for t in range(TASKS) if t not in done[op]]
+    bars = {op: tqdm(total=TASKS, initial=len(state[op]["done"]), desc=f"{op} blocks of 2^24 pairs",
+                     disable=not progress) for op in ops}
+    last = time.time()
+    with mp.get_context("spawn").Pool(workers) as pool:
+        for op, task, bad, first in pool.imap_unordered(_check_batch, todo):
+            entry = state[op]
+            entry["done"].append(task)
+            entry["mismatches"] += bad
+            entry["first"] = (entry["first"] + first)[:10]
+            now = time.time()
+            state["wall_seconds"] += now - last   # summed over resumed runs
+            last = now
+            _save(state_path, state)
+            bars[op].update(1)
+    for bar in bars.values():
+        bar.close()
+    for op in ops:
+        entry = state[op]
+        entry["complete"] = len(set(entry["done"])) == TASKS
+    state["state_file"] = str(state_path)
+    _save(state_path, state)
+    return state
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description="exhaustive FP16 unit check on Verilator")
+    parser.add_argument("--ops", nargs="+", default=["add", "mul"], choices=["add", "mul"])
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 2)
+    parser.add_argument("--state", type=Path, help="checkpoint file (default: in the cache)")
+    parser.add_argument("--restart", action="store_true", help="discard the checkpoint first")
+    args = parser.parse_args()
+    state_path = args.state or cache_dir() / "fp16-exhaustive.json"
+    if args.restart and state_path.exists():
+        state_path.unlink()
+    state = verify(args.ops, args.workers, state_path)
+    for op in args.ops:
+        entry = state[op]
+        pairs = len(set(entry["done"])) * BATCH * BLOCK
+        print(f"{op}: {pairs:,} pairs checked, {entry['mismatches']} mismatches, "
+              f"complete={entry['complete']}, first={entry['first'][:3]}")
+    print(f"wall time {state['wall_seconds']:.0f} s with {args.workers} workers (state: {state_path})")
+    raise SystemExit(0 if all(state[op]["mismatches"] == 0 and state[op]["complete"] for op in args.ops) else 1)
+
+
+if __name__ == "__main__":
+    main()
