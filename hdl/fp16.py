@@ -117,7 +117,7 @@ def fp16_add(a, b, y, clk, latency: int = 2):
 
     Ports: ``a``, ``b`` (in, 16 bits), ``y`` (out, 16 bits), ``clk`` (in).
     """
-    reg1, reg2, reg3, extra = _slots(latency)
+    reg1 = _slots(latency)[0]
 
     # stage 1 -> slot 1: classify, order by magnitude, align the smaller operand
     c1, s1, z1, sub1, e1 = (Signal(intbv(0)[2:]), Signal(bool(0)), Signal(bool(0)), Signal(bool(0)),
@@ -188,9 +188,7 @@ def fp16_add(a, b, y, clk, latency: int = 2):
         lo1.next = aligned
 
     # stage 2 -> slot 2: add or subtract, normalise (left shift bounded by the exponent)
-    c2, s2, e2 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[6:])
-    sig2, g2, st2 = Signal(intbv(0)[11:]), Signal(bool(0)), Signal(bool(0))
-    c2q, s2q, e2q, sig2q, g2q, st2q = map(_like, (c2, s2, e2, sig2, g2, st2))
+    c2, s2, e2, sig2, g2, st2 = _normalised_signals()
 
     @always_comb
     def normalise():
@@ -245,17 +243,26 @@ def fp16_add(a, b, y, clk, latency: int = 2):
     slots = []
     for d, q in zip((c1, s1, z1, sub1, e1, hi1, lo1), (c1q, s1q, z1q, sub1q, e1q, hi1q, lo1q)):
         slots.append(stage(d, q, clk, reg1))
-    for d, q in zip((c2, s2, e2, sig2, g2, st2), (c2q, s2q, e2q, sig2q, g2q, st2q)):
-        slots.append(stage(d, q, clk, reg2))
-    y3 = _like(y)
-    return (align, normalise, slots, round_pack(c2q, s2q, e2q, sig2q, g2q, st2q, y3),
-            _output(y3, y, clk, reg3, extra))
+    return align, normalise, slots, _round_and_output(c2, s2, e2, sig2, g2, st2, y, clk, latency)
+
+
+def _normalised_signals():
+    """What stage 2 of both units hands on: special-case code, sign, exponent,
+    11-bit significand (hidden bit at bit 10), guard bit, sticky bit."""
+    return (Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[6:]), Signal(intbv(0)[11:]),
+            Signal(bool(0)), Signal(bool(0)))
 
 
 @block
-def _output(d, q, clk, registered: bool, extra: int):
-    """The output slot plus ``extra`` further registers."""
-    return _delay_line(d, q, clk, int(registered) + extra)
+def _round_and_output(code, sign, exp, sig11, guard, sticky, y, clk, latency: int):
+    """Slot 2, round-and-pack, then slot 3 and any extra output registers."""
+    _, reg2, reg3, extra = _slots(latency)
+    held = [_like(s) for s in (code, sign, exp, sig11, guard, sticky)]
+    slots = []
+    for d, q in zip((code, sign, exp, sig11, guard, sticky), held):
+        slots.append(stage(d, q, clk, reg2))
+    packed = _like(y)
+    return slots, round_pack(*held, packed), _delay_line(packed, y, clk, int(reg3) + extra)
 
 
 @block
@@ -264,7 +271,7 @@ def fp16_mul(a, b, y, clk, latency: int = 2):
 
     Ports: ``a``, ``b`` (in, 16 bits), ``y`` (out, 16 bits), ``clk`` (in).
     """
-    reg1, reg2, reg3, extra = _slots(latency)
+    reg1 = _slots(latency)[0]
 
     # stage 1 -> slot 1: classify, the 11x11 significand product, exponent sum
     c1, s1 = Signal(intbv(0)[2:]), Signal(bool(0))
@@ -310,9 +317,7 @@ def fp16_mul(a, b, y, clk, latency: int = 2):
         prod1.next = sig_a * sig_b
 
     # stage 2 -> slot 2: normalise the product into [1, 2), or denormalise below 2^-14
-    c2, s2, e2 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[6:])
-    sig2, g2, st2 = Signal(intbv(0)[11:]), Signal(bool(0)), Signal(bool(0))
-    c2q, s2q, e2q, sig2q, g2q, st2q = map(_like, (c2, s2, e2, sig2, g2, st2))
+    c2, s2, e2, sig2, g2, st2 = _normalised_signals()
 
     @always_comb
     def normalise():
@@ -370,11 +375,7 @@ def fp16_mul(a, b, y, clk, latency: int = 2):
     slots = []
     for d, q in zip((c1, s1, prod1, esum1), (c1q, s1q, prod1q, esum1q)):
         slots.append(stage(d, q, clk, reg1))
-    for d, q in zip((c2, s2, e2, sig2, g2, st2), (c2q, s2q, e2q, sig2q, g2q, st2q)):
-        slots.append(stage(d, q, clk, reg2))
-    y3 = _like(y)
-    return (unpack, multiply, normalise, slots, round_pack(c2q, s2q, e2q, sig2q, g2q, st2q, y3),
-            _output(y3, y, clk, reg3, extra))
+    return unpack, multiply, normalise, slots, _round_and_output(c2, s2, e2, sig2, g2, st2, y, clk, latency)
 
 
 @block
