@@ -150,3 +150,16 @@ def test_bad_vectors_are_rejected_clearly():
         run("add", a, a, backend="modelsim")
     with pytest.raises(ValueError, match="latency=-1"):
         unit_design("add", -1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+@pytest.mark.parametrize("op", ["add", "mul"])
+def test_every_pair_with_a_subnormal_or_zero_operand(op, backend):
+    """2 x 1024 subnormal/zero values of a against all 65 536 b: 134 M pairs per op."""
+    every_b = np.arange(1 << 16, dtype=np.uint32).astype(np.uint16)
+    for start in (0x0000, 0x8000):
+        for chunk in range(start, start + 0x400, 128):
+            a = np.repeat(np.arange(chunk, chunk + 128, dtype=np.uint32).astype(np.uint16), 1 << 16)
+            b = np.tile(every_b, 128)
+            assert_exact(op, a, b, run(op, a, b, backend=backend))
