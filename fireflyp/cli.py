@@ -99,6 +99,41 @@ def _cmd_estimate(args) -> int:
     return 0
 
 
+def _cmd_mnist_train(args) -> int:
+    from .workloads.mnist.train import TrainConfig, train
+
+    config = TrainConfig(epochs=args.epochs, timesteps=args.timesteps, variant=args.variant, seed=args.seed,
+                         batch=args.batch, lr=args.lr, fp16_finetune=args.fp16_finetune, limit=args.limit)
+    meta = train(args.out, config)
+    print(f"float32 test accuracy {meta['test_accuracy_float32']:.4f}; coefficients in {args.out}/coeffs.npz")
+    return 0
+
+
+def _cmd_mnist_eval(args) -> int:
+    from .workloads.mnist.evaluate import evaluate, write_json
+
+    result = evaluate(args.coeffs, backend=args.backend, start=args.start, limit=args.limit,
+                      timesteps=args.timesteps, batch=args.batch, plasticity=args.gate == "on",
+                      engine=args.engine, encoding=args.encoding)
+    print(f"{result['correct']}/{result['count']} correct: accuracy {result['accuracy']:.4f} "
+          f"(FP16 {result['backend']}, T={result['timesteps']}, plasticity {args.gate}); "
+          f"cycle model: {result['predicted_cycles_per_image']:,.0f} cycles/image, "
+          f"{result['predicted_fps']:,.0f} frames/s at {result['clock_mhz']:g} MHz")
+    if args.json:
+        write_json(result, args.json)
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _cmd_mnist_ablations(args) -> int:
+    from .workloads.mnist.ablations import run_ablations
+
+    for row in run_ablations(args.out, epochs=args.epochs, eval_limit=args.eval_limit, seed=args.seed):
+        f32 = "" if row["float32_test_accuracy"] is None else f", float32 {row['float32_test_accuracy']:.4f}"
+        print(f"{row['run']:<18} FP16 {row['fp16_accuracy']:.4f} on {row['fp16_images']} images{f32}")
+    return 0
+
+
 def _positive(text: str) -> int:
     value = int(text)
     if value < 1:
@@ -124,6 +159,40 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--lanes", type=_positive, default=16, help="processing elements P (default 16)")
     demo.add_argument("--clock-mhz", type=float, default=200.0, help="core clock (default 200)")
     demo.set_defaults(func=_cmd_demo)
+
+    mnist = sub.add_parser("mnist", help="MNIST 784-1024-10 with learned plasticity: train, eval")
+    mnist_sub = mnist.add_subparsers(dest="mnist_command", metavar="COMMAND")
+    mnist_sub.required = True
+    tr = mnist_sub.add_parser("train", help="train the coefficients (checkpoints each epoch, resumes)")
+    tr.add_argument("--out", required=True, help="run folder: checkpoint.pt, log.jsonl, coeffs.npz")
+    tr.add_argument("--epochs", type=_positive, default=5)
+    tr.add_argument("--timesteps", type=_positive, default=4)
+    tr.add_argument("--variant", choices=["full", "delta_only", "shared"], default="full")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--batch", type=_positive, default=128)
+    tr.add_argument("--lr", type=float, default=1e-3)
+    tr.add_argument("--fp16-finetune", type=int, default=1, help="last epochs with float16-rounded coefficients")
+    tr.add_argument("--limit", type=_positive, default=None, help="first N training images only")
+    tr.set_defaults(func=_cmd_mnist_train)
+    ev = mnist_sub.add_parser("eval", help="on-chip (FP16) accuracy on the test set")
+    ev.add_argument("--coeffs", default=None, help="coeffs.npz (default: the shipped T=4 rule)")
+    ev.add_argument("--backend", choices=["golden", "verilator", "icarus"], default="golden")
+    ev.add_argument("--engine", choices=["torch", "numpy"], default="torch",
+                    help="golden model engine (bit-identical; torch is faster)")
+    ev.add_argument("--start", type=int, default=0)
+    ev.add_argument("--limit", type=_positive, default=None)
+    ev.add_argument("--timesteps", type=_positive, default=None, help="default: the T it was trained with")
+    ev.add_argument("--batch", type=_positive, default=32)
+    ev.add_argument("--gate", choices=["on", "off"], default="on", help="global plasticity gate")
+    ev.add_argument("--encoding", choices=["direct", "bernoulli"], default="direct")
+    ev.add_argument("--json", help="write the result here")
+    ev.set_defaults(func=_cmd_mnist_eval)
+    ab = mnist_sub.add_parser("ablations", help="full rule vs delta-only, shared, gate off, T varied")
+    ab.add_argument("--out", required=True)
+    ab.add_argument("--epochs", type=_positive, default=5)
+    ab.add_argument("--eval-limit", type=_positive, default=2000, help="FP16 test images per variant")
+    ab.add_argument("--seed", type=int, default=0)
+    ab.set_defaults(func=_cmd_mnist_ablations)
 
     from .hdl.units import UNITS
 

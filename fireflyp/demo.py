@@ -15,8 +15,8 @@ import numpy as np
 from . import cycles
 from .config import HardwareConfig, NetworkConfig
 from .golden import COEFF_NAMES, F16, Golden
+from .workloads.mnist.network import MNIST_NET
 
-MNIST_NET = NetworkConfig(sizes=[784, 1024, 10], neurons=["lif", "linear"], lam=0.5, v_th=0.5, v_reset=0.0)
 PAPER_MNIST_FPS = 32.0
 # Initial scales that make layer-1 neurons spike from the first images (FINDINGS.md).
 DEMO_SCALES = ((0.01, 0.05, 0.01, 0.05), (1e-3, 0.01, 1e-3, 0.01))

@@ -1,0 +1,84 @@
+"""The closed-form training model equals a literal per-image simulation, and training learns."""
+
+import json
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from fireflyp.golden import COEFF_NAMES  # noqa: E402
+from fireflyp.workloads.mnist.data import mnist_arrays  # noqa: E402
+from fireflyp.workloads.mnist.model import MNIST_NET, PlasticMnist  # noqa: E402
+from fireflyp.workloads.mnist.shipped import load_coeffs, save_coeffs  # noqa: E402
+from fireflyp.workloads.mnist.train import TrainConfig, images_as_float, train  # noqa: E402
+
+
+def literal(coeffs, x, timesteps, lam=0.5, v_th=0.5, v_reset=0.0):
+    """DESIGN §3 in float64 with explicit per-image weight matrices."""
+    c = [{n: coeffs[l][n].astype(np.float64) for n in COEFF_NAMES} for l in range(2)]
+    w = [np.zeros((1024, 784)), np.zeros((10, 1024))]
+    v1, s = np.zeros(1024), [np.zeros(784), np.zeros(1024), np.zeros(10)]
+    out = np.zeros(10)
+    for _ in range(timesteps):
+        s[0] = lam * s[0] + x
+        v1 = (v1 + w[0] @ x) * 0.5
+        a1 = (v1 >= v_th).astype(float)
+        v1 = np.where(a1 > 0, v_reset, v1)
+        s[1] = lam * s[1] + a1
+        a2 = w[1] @ a1
+        s[2] = lam * s[2] + a2
+        out += a2
+        for l in range(2):
+            pre, post = s[l][None, :], s[l + 1][:, None]
+            w[l] = w[l] + (c[l]["alpha"] * pre * post + c[l]["beta"] * pre + c[l]["gamma"] * post + c[l]["delta"])
+    return out
+
+
+def test_closed_form_equals_literal_simulation():
+    model = PlasticMnist(MNIST_NET, "full", seed=3).double()
+    images, _ = mnist_arrays(train=False)
+    x = images_as_float(images[:3]).double()
+    coeffs = [{n: model.coeff(l, n).detach().numpy() for n in COEFF_NAMES} for l in range(2)]
+    with torch.no_grad():
+        fast = model(x, timesteps=4).numpy()
+    for b in range(3):
+        np.testing.assert_allclose(fast[b], literal(coeffs, x[b].numpy(), 4), rtol=1e-9, atol=1e-9)
+
+
+def test_variants_tie_coefficients_as_documented():
+    delta_only = PlasticMnist(MNIST_NET, "delta_only")
+    assert not delta_only.coeff(0, "alpha").requires_grad and not delta_only.coeff(0, "alpha").any()
+    assert delta_only.coeff(0, "delta").requires_grad
+    shared = PlasticMnist(MNIST_NET, "shared")
+    assert sum(p.numel() for p in shared.parameters()) == 8
+    with pytest.raises(ValueError, match="variant='hebb'"):
+        PlasticMnist(MNIST_NET, "hebb")
+
+
+def test_tiny_training_reduces_the_loss_and_resumes(tmp_path, capsys):
+    config = TrainConfig(epochs=2, timesteps=2, limit=512, batch=64, fp16_finetune=1)
+    meta = train(tmp_path, config, progress=False)
+    log = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
+    assert [r["epoch"] for r in log] == [1, 2]
+    assert log[1]["loss"] < log[0]["loss"] < np.log(10) + 0.5
+    assert meta["test_accuracy_float32"] > 0.5   # 512 images, 2 epochs: well above chance
+    coeffs, saved = load_coeffs(tmp_path / "coeffs.npz")
+    assert coeffs[0]["alpha"].shape == (1024, 784) and coeffs[0]["alpha"].dtype == np.float16
+    assert saved["train"]["timesteps"] == 2
+    train(tmp_path, config, progress=False)   # already finished: resumes after epoch 2, trains nothing more
+    assert "resuming" in capsys.readouterr().out
+    assert len((tmp_path / "log.jsonl").read_text().splitlines()) == 2
+    with pytest.raises(ValueError, match="checkpoint was made with"):
+        train(tmp_path, TrainConfig(epochs=3, timesteps=2, limit=512, batch=64), progress=False)
+
+
+def test_coefficient_files_are_validated(tmp_path):
+    with pytest.raises(ValueError, match="not found"):
+        load_coeffs(tmp_path / "missing.npz")
+    (tmp_path / "junk.npz").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="not a fireflyp coefficient file"):
+        load_coeffs(tmp_path / "junk.npz")
+    coeffs = [{n: np.zeros(MNIST_NET.layer_shape(l), np.float32) for n in COEFF_NAMES} for l in range(2)]
+    path = save_coeffs(tmp_path / "c.npz", coeffs, {"net": MNIST_NET.to_dict(), "train": {"timesteps": 4}})
+    assert load_coeffs(path)[0][1]["delta"].dtype == np.float16  # saved as float16

@@ -1,0 +1,70 @@
+"""What the plasticity contributes: the full rule against ablations at the same
+training budget, each evaluated by the FP16 golden model.
+
+    fireflyp mnist ablations --out runs/mnist [--epochs 5] [--eval-limit 2000]
+
+Variants: the full rule at T = 4 (and T = 2, 8), δ only (α = β = γ = 0: weights
+ramp as (t-1)·δ, a static network in disguise), shared coefficients (one scalar per
+term and layer), and the full rule with the plasticity gate off at test time
+(weights stay 0, no training needed). Every training resumes from its checkpoint,
+so a killed run picks up where it stopped. Writes ``ablations.json`` and
+``ablations.png`` into ``--out``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .evaluate import evaluate
+from .train import TrainConfig, train
+
+RUNS = (  # name, variant, timesteps
+    ("full_T4", "full", 4),
+    ("delta_only_T4", "delta_only", 4),
+    ("shared_T4", "shared", 4),
+    ("full_T2", "full", 2),
+    ("full_T8", "full", 8),
+)
+
+
+def run_ablations(out: str | Path, epochs: int = 5, eval_limit: int | None = 2000, seed: int = 0) -> list[dict]:
+    out = Path(out)
+    rows = []
+    for name, variant, timesteps in RUNS:
+        folder = out / name
+        meta = train(folder, TrainConfig(epochs=epochs, timesteps=timesteps, variant=variant, seed=seed))
+        fp16 = evaluate(folder / "coeffs.npz", limit=eval_limit)
+        rows.append({"run": name, "variant": variant, "timesteps": timesteps, "epochs": epochs,
+                     "float32_test_accuracy": meta["test_accuracy_float32"], "fp16_accuracy": fp16["accuracy"],
+                     "fp16_images": fp16["count"], "train_seconds": meta["wall_seconds"], "gate": "on"})
+        if name == "full_T4":
+            gated = evaluate(folder / "coeffs.npz", limit=eval_limit, plasticity=False)
+            rows.append({"run": "full_T4_gate_off", "variant": variant, "timesteps": timesteps, "epochs": epochs,
+                         "float32_test_accuracy": None, "fp16_accuracy": gated["accuracy"],
+                         "fp16_images": gated["count"], "train_seconds": 0.0, "gate": "off"})
+        (out / "ablations.json").write_text(json.dumps(rows, indent=1) + "\n")
+    plot(rows, out / "ablations.png")
+    return rows
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [r["run"] for r in rows]
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    ax.bar(range(len(rows)), [100 * r["fp16_accuracy"] for r in rows], color="tab:blue", label="FP16 golden")
+    f32 = [(i, 100 * r["float32_test_accuracy"]) for i, r in enumerate(rows) if r["float32_test_accuracy"]]
+    ax.plot([i for i, _ in f32], [v for _, v in f32], "o", color="tab:orange", label="float32 (10k test)")
+    ax.axhline(97.5, color="gray", ls="--", lw=1, label="paper 97.5 %")
+    ax.set_xticks(range(len(rows)), names, rotation=20, ha="right")
+    ax.set_ylabel("test accuracy (%)")
+    ax.set_ylim(0, 100)
+    ax.legend(loc="lower left", fontsize=8)
+    ax.set_title("MNIST 784-1024-10: what the plasticity contributes (same budget)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

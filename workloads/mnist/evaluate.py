@@ -1,0 +1,86 @@
+"""On-chip accuracy of a trained rule: the FP16 golden model (or, once it lands,
+the RTL) runs every test image as its own episode."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fireflyp import cycles
+from fireflyp.config import HardwareConfig, NetworkConfig
+from fireflyp.golden import Golden
+
+from .data import mnist_arrays
+from .shipped import load_coeffs
+
+BACKENDS = ("golden", "verilator", "icarus")
+
+
+def pixels_fp16(images: np.ndarray) -> np.ndarray:
+    return (images.reshape(len(images), -1).astype(np.float32) / 256).astype(np.float16)
+
+
+def evaluate(coeffs_path=None, *, backend: str = "golden", start: int = 0, limit: int | None = None,
+             timesteps: int | None = None, batch: int = 32, plasticity: bool = True, engine: str = "torch",
+             encoding: str = "direct", seed: int = 0, hw: HardwareConfig | None = None,
+             progress: bool = True) -> dict:
+    """Accuracy on test images ``start .. start+limit``, with per-image predictions
+    and the cycle model's frames/s for the activity actually seen."""
+    from tqdm import tqdm
+
+    if backend not in BACKENDS:
+        raise ValueError(f"backend {backend!r}: unknown; choose from {list(BACKENDS)}")
+    if backend != "golden":
+        raise ValueError(f"backend {backend!r}: the accelerator RTL (issue 4) has not landed yet; "
+                         f"only 'golden' runs today")
+    if encoding not in ("direct", "bernoulli"):
+        raise ValueError(f"encoding {encoding!r}: choose 'direct' or 'bernoulli'")
+    coeffs, meta = load_coeffs(coeffs_path)
+    net = NetworkConfig.from_dict(meta["net"])
+    timesteps = timesteps or meta["train"]["timesteps"]
+    hw = hw or HardwareConfig()
+    images, labels = mnist_arrays(train=False)
+    stop = len(images) if limit is None else min(start + limit, len(images))
+    if not 0 <= start < stop:
+        raise ValueError(f"start={start}, limit={limit}: no test images in that range (there are {len(images)})")
+    if engine == "torch":
+        from fireflyp.golden_torch import TorchGolden as Model
+    elif engine == "numpy":
+        Model = Golden
+    else:
+        raise ValueError(f"engine {engine!r}: choose 'torch' or 'numpy'")
+    model = Model(net, coeffs, plasticity=plasticity)
+    rng = np.random.default_rng(seed)
+    predictions, image_cycles = [], []
+    began = time.time()
+    for i in tqdm(range(start, stop, batch), desc=f"FP16 {engine} golden, T={timesteps}", disable=not progress):
+        chunk = slice(i, min(i + batch, stop))
+        x = pixels_fp16(images[chunk])
+        model.reset(batch=len(x))
+        total = np.zeros((len(x), net.sizes[-1]), np.float64)
+        activity = []
+        for _ in range(timesteps):
+            step_x = x if encoding == "direct" else (rng.random(x.shape) < x).astype(np.float16)
+            total += model.step(step_x)
+            activity.append(np.stack(model.active_inputs, axis=1))
+        predictions.extend(total.argmax(axis=1).tolist())
+        activity = np.stack(activity)  # (T, B, L)
+        image_cycles.extend(cycles.run_cycles(net, hw, list(activity[:, b])) for b in range(len(x)))
+    predictions = np.array(predictions)
+    hits = int((predictions == labels[start:stop]).sum())
+    mean_cycles = float(np.mean(image_cycles))
+    return {"backend": backend, "engine": engine, "coeffs": str(coeffs_path or "shipped"), "start": start,
+            "count": stop - start, "correct": hits, "accuracy": hits / (stop - start), "timesteps": timesteps,
+            "plasticity": plasticity, "encoding": encoding, "wall_seconds": time.time() - began,
+            "predicted_cycles_per_image": mean_cycles,
+            "predicted_fps": cycles.frames_per_second(mean_cycles, hw), "clock_mhz": hw.clock_mhz,
+            "lanes": hw.lanes, "cycles_source": "fireflyp.cycles model on the golden model's activity (not RTL)",
+            "predictions": predictions.tolist()}
+
+
+def write_json(result: dict, path: str | Path) -> None:
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(json.dumps(result, indent=1) + "\n")

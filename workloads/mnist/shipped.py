@@ -1,0 +1,43 @@
+"""Reading and writing trained coefficients: one compressed ``.npz`` of float16
+arrays (``l{layer}_{term}``) with the training metadata as JSON inside it."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from fireflyp.golden import COEFF_NAMES
+
+SHIPPED_DIR = Path(__file__).parent / "trained"
+SHIPPED = SHIPPED_DIR / "coeffs_T4.npz"
+
+
+def save_coeffs(path: str | Path, coeffs: list[dict], meta: dict) -> Path:
+    arrays = {f"l{l}_{name}": np.asarray(c[name], np.float16) for l, c in enumerate(coeffs) for name in COEFF_NAMES}
+    path = Path(path)
+    tmp = path.with_name(path.stem + ".part.npz")
+    np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **arrays)
+    tmp.replace(path)
+    return path
+
+
+def load_coeffs(path: str | Path | None = None) -> tuple[list[dict], dict]:
+    """``(coeffs, meta)`` from ``path`` (default: the shipped T = 4 rule)."""
+    path = Path(path) if path is not None else SHIPPED
+    try:
+        with np.load(path) as data:
+            meta = json.loads(str(data["meta"]))
+            layers = len(meta["net"]["sizes"]) - 1
+            coeffs = [{name: data[f"l{l}_{name}"] for name in COEFF_NAMES} for l in range(layers)]
+    except FileNotFoundError:
+        raise ValueError(f"{path}: coefficient file not found") from None
+    except (KeyError, OSError, ValueError, zipfile.BadZipFile, json.JSONDecodeError) as err:
+        raise ValueError(f"{path}: not a fireflyp coefficient file ({err})") from None
+    for l, c in enumerate(coeffs):
+        for name, array in c.items():
+            if array.dtype != np.float16:
+                raise ValueError(f"{path}: l{l}_{name} has dtype {array.dtype}, expected float16")
+    return coeffs, meta

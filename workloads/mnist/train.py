@@ -1,0 +1,134 @@
+"""Offline training of the MNIST plasticity coefficients (torch, float32).
+
+Surrogate-gradient backpropagation through time over the closed-form model of
+:mod:`.model`; cross-entropy on the summed layer-2 outputs; Adam with cosine decay
+to 0 and gradient-norm clipping. The last ``fp16_finetune`` epochs see the
+coefficients rounded to float16 (straight-through), so the rule that ships is the
+rule that was trained. A checkpoint is written after every epoch and a killed run
+resumes from the last one; every epoch appends a line to ``log.jsonl``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from .data import mnist_arrays
+from .model import PlasticMnist
+from .network import MNIST_NET
+from .shipped import save_coeffs
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    epochs: int = 5
+    timesteps: int = 4
+    variant: str = "full"
+    seed: int = 0
+    batch: int = 128
+    lr: float = 1e-3
+    clip: float = 1.0
+    fp16_finetune: int = 1
+    limit: int | None = None          # first N training images only (tests, quick runs)
+
+    def __post_init__(self):
+        for name in ("epochs", "timesteps", "batch"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name}={value!r}: must be an integer >= 1")
+        if not 0 <= self.fp16_finetune <= self.epochs:
+            raise ValueError(f"fp16_finetune={self.fp16_finetune}: must be between 0 and epochs={self.epochs}")
+        if self.limit is not None and self.limit < 1:
+            raise ValueError(f"limit={self.limit}: must be >= 1")
+
+
+def images_as_float(images: np.ndarray) -> torch.Tensor:
+    """uint8 pixels ``k`` -> ``k/256`` (exact in float16), ``(N, 784)``."""
+    return torch.from_numpy(images.reshape(len(images), -1).astype(np.float32) / 256)
+
+
+def accuracy(model: PlasticMnist, x: torch.Tensor, y: torch.Tensor, timesteps: int, batch: int = 1000) -> float:
+    with torch.no_grad():
+        hits = sum(int((model(x[i:i + batch], timesteps).argmax(1) == y[i:i + batch]).sum())
+                   for i in range(0, len(x), batch))
+    return hits / len(x)
+
+
+def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bool = True) -> dict:
+    """Train (or resume) into ``out_dir``; return the final metadata."""
+    from tqdm import tqdm
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ckpt_path, log_path = out / "checkpoint.pt", out / "log.jsonl"
+    torch.manual_seed(config.seed)
+    images, labels = mnist_arrays(train=True)
+    if config.limit:
+        images, labels = images[:config.limit], labels[:config.limit]
+    x_train, y_train = images_as_float(images), torch.from_numpy(labels.astype(np.int64))
+    test_images, test_labels = mnist_arrays(train=False)
+    x_test, y_test = images_as_float(test_images), torch.from_numpy(test_labels.astype(np.int64))
+
+    net = MNIST_NET
+    model = PlasticMnist(net, config.variant, config.seed)
+    params = [p for p in model.parameters() if p.requires_grad]
+    optimizer = torch.optim.Adam(params, lr=config.lr)
+    steps_per_epoch = math.ceil(len(x_train) / config.batch)
+    schedule = torch.optim.lr_scheduler.LambdaLR(
+        optimizer, lambda s: 0.5 * (1 + math.cos(math.pi * min(s / (config.epochs * steps_per_epoch), 1.0))))
+    start_epoch, wall = 0, 0.0
+    if ckpt_path.is_file():
+        state = torch.load(ckpt_path, weights_only=False)
+        if state["config"] != dataclasses.asdict(config):
+            raise ValueError(f"{ckpt_path}: checkpoint was made with {state['config']}, not {dataclasses.asdict(config)};"
+                             f" use another --out folder or delete the checkpoint")
+        model.load_state_dict(state["model"])
+        optimizer.load_state_dict(state["optimizer"])
+        schedule.load_state_dict(state["schedule"])
+        torch.set_rng_state(state["rng"])
+        start_epoch, wall = state["epoch"], state["wall_seconds"]
+        print(f"resuming {out} after epoch {start_epoch}")
+
+    loss_fn = nn.CrossEntropyLoss()
+    for epoch in range(start_epoch, config.epochs):
+        began = time.time()
+        fp16 = epoch >= config.epochs - config.fp16_finetune
+        order = torch.randperm(len(x_train))
+        total, seen = 0.0, 0
+        bar = tqdm(range(0, len(x_train), config.batch), desc=f"epoch {epoch + 1}/{config.epochs}"
+                   + (" (fp16 coefficients)" if fp16 else ""), disable=not progress, leave=False)
+        for i in bar:
+            idx = order[i:i + config.batch]
+            loss = loss_fn(model(x_train[idx], config.timesteps, fp16_coeffs=fp16), y_train[idx])
+            optimizer.zero_grad()
+            loss.backward()
+            nn.utils.clip_grad_norm_(params, config.clip)
+            optimizer.step()
+            schedule.step()
+            total += float(loss.detach()) * len(idx)
+            seen += len(idx)
+            bar.set_postfix(loss=f"{total / seen:.4f}")
+        wall += time.time() - began
+        record = {"epoch": epoch + 1, "loss": total / seen, "fp16_coeffs": fp16,
+                  "test_accuracy_float32": accuracy(model, x_test, y_test, config.timesteps),
+                  "epoch_seconds": time.time() - began}
+        with open(log_path, "a") as f:
+            f.write(json.dumps(record) + "\n")
+        print(json.dumps(record))
+        torch.save({"model": model.state_dict(), "optimizer": optimizer.state_dict(),
+                    "schedule": schedule.state_dict(), "rng": torch.get_rng_state(), "epoch": epoch + 1,
+                    "wall_seconds": wall, "config": dataclasses.asdict(config)}, ckpt_path.with_suffix(".tmp"))
+        ckpt_path.with_suffix(".tmp").replace(ckpt_path)  # atomic: a kill never leaves half a checkpoint
+
+    meta = {"net": net.to_dict(), "train": dataclasses.asdict(config), "wall_seconds": wall,
+            "test_accuracy_float32": accuracy(model, x_test, y_test, config.timesteps),
+            "input": "pixels k/256 held for every timestep; class = argmax of summed layer-2 outputs"}
+    save_coeffs(out / "coeffs.npz", model.fp16_coeffs(), meta)
+    return meta
