@@ -24,13 +24,16 @@ def _psum(w: torch.Tensor, a: torch.Tensor) -> torch.Tensor:
     acc = torch.zeros((batch, n_out), dtype=HALF)
     active = a != 0
     columns = w.transpose(1, 2).contiguous()  # (B, n_in, n_out): column j is contiguous
+    # With finite weights, adding the product of a zero input changes nothing: it is
+    # ±0, and a sum that starts at +0 is never -0. So the skip needs no mask then.
+    masked = not bool(torch.isfinite(columns).all())
     for j in torch.nonzero(active.any(dim=0)).flatten().tolist():
         term = columns[:, j, :] * a[:, j, None]
         rows = active[:, j]
-        if bool(rows.all()):
+        if masked and not bool(rows.all()):
+            acc = torch.where(rows[:, None], acc + term, acc)  # episodes whose input j is zero keep their sum
+        else:
             acc += term
-        else:  # episodes whose input j is zero keep their sum (select, not a masked add)
-            acc = torch.where(rows[:, None], acc + term, acc)
     return acc
 
 

@@ -54,3 +54,17 @@ def test_mnist_sized_network_on_digits():
     for _ in range(3):
         assert same(ref.step(x), fast.step(x))
     assert_same_state(ref, fast)
+
+
+def test_non_finite_weights_with_partly_zero_inputs():
+    # inf * 0 would be NaN: where some episodes' input is zero the skip must be exact.
+    net = NetworkConfig(sizes=[3, 2], neurons=["linear"], plastic=[False])
+    coeffs = random_coeffs(net, np.random.default_rng(0))
+    ref, fast = Golden(net, coeffs), TorchGolden(net, coeffs)
+    for g in (ref, fast):
+        g.reset(batch=2)
+        g.weights[0][:] = np.float16([[np.inf, 1.0, -2.0], [3.0, np.nan, 0.5]])
+    x = np.float16([[0.0, 1.0, 2.0], [1.0, 0.0, -0.0]])
+    y_ref, y_fast = ref.step(x), fast.step(x)
+    assert same(y_ref, y_fast)
+    assert y_ref[0, 0] == -3.0 and np.isinf(y_ref[1, 0]) and y_ref[1, 1] == 3.0
