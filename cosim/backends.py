@@ -152,8 +152,10 @@ class IcarusBackend(_MyHDLDriven):
         with tempfile.TemporaryDirectory(prefix="fireflyp-icarus-") as tmp:
             verilog = convert(design, tmp, testbench=True)
             vvp = Path(tmp, design.name + ".vvp")
-            subprocess.run(["iverilog", "-o", str(vvp), str(verilog), str(Path(tmp, f"tb_{design.name}.v"))],
-                           check=True, capture_output=True, text=True)
+            built = subprocess.run(["iverilog", "-o", str(vvp), str(verilog), str(Path(tmp, f"tb_{design.name}.v"))],
+                                   capture_output=True, text=True)
+            if built.returncode != 0:
+                raise RuntimeError(f"iverilog failed on {design.name}:\n{built.stderr[-3000:]}")
             signals = design.signals()
             cosim = Cosimulation(f"vvp -m {myhdl_vpi_path()} {vvp}", **signals)
             return self._run(cosim, signals, design, inputs, n)

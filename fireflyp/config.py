@@ -205,8 +205,8 @@ class HardwareConfig(_JsonMixin):
     part : str
         Target FPGA part, e.g. ``xc7a35tcpg236-1`` (the Cmod A7-35T).
     add_latency, mul_latency : int
-        Pipeline depth in cycles of the FP16 adder and multiplier. The adder's
-        depth is also the recurrence length of the psum accumulation.
+        Pipeline depth in cycles of the FP16 adder (>= 1: its depth is also the
+        recurrence length of the psum accumulation) and multiplier (>= 0).
     mem_latency : int
         Read latency of the block RAMs.
     """
@@ -219,8 +219,12 @@ class HardwareConfig(_JsonMixin):
     mem_latency: int = 1
 
     def __post_init__(self):
-        for name in ("lanes", "add_latency", "mul_latency", "mem_latency"):
+        for name in ("lanes", "add_latency", "mem_latency"):
             object.__setattr__(self, name, _positive_int(name, getattr(self, name)))
+        mul = self.mul_latency
+        if isinstance(mul, bool) or not isinstance(mul, (int, np.integer)) or mul < 0:
+            _fail("mul_latency", mul, "must be an integer >= 0")
+        object.__setattr__(self, "mul_latency", int(mul))
         clock = self.clock_mhz
         if isinstance(clock, bool) or not isinstance(clock, (int, float)) or not math.isfinite(clock) or clock <= 0:
             _fail("clock_mhz", clock, "must be a positive finite number")

@@ -41,16 +41,23 @@ from .config import HardwareConfig, NetworkConfig
 # --- per-unit latencies (pipeline fill and drain, in cycles) --------------------------
 
 
+def psum_latency(hw: HardwareConfig) -> int:
+    """From the last psum slot issued to its sum written: event-list read and
+    weight read (one block-RAM read each), multiply, the last add. Pinned by the
+    RTL's psum unit (``hdl/psum.py``, ``tests/test_psum.py``)."""
+    return 2 * hw.mem_latency + hw.mul_latency + hw.add_latency
+
+
 def forward_latency(hw: HardwareConfig, neuron: str) -> int:
     """Drain of the forward engine after its last psum slot is issued.
 
-    Weight read, multiply (bypassed with equal delay for spikes), the last psum
-    add, then for ``lif`` the add ``V + I``, the exact halving and the
-    compare/reset (one cycle each), and the trace update ``λ·S + a``.
+    The psum unit's own latency, then for ``lif`` the add ``V + I``, the exact
+    halving and the compare/reset (one cycle each), and the trace update
+    ``λ·S + a``. The neuron and trace terms are not yet pinned by RTL.
     """
     neuron_stage = hw.add_latency + 2 if neuron == "lif" else 0
     trace_stage = hw.mul_latency + hw.add_latency
-    return hw.mem_latency + hw.mul_latency + hw.add_latency + neuron_stage + trace_stage
+    return psum_latency(hw) + neuron_stage + trace_stage
 
 
 def update_latency(hw: HardwareConfig) -> int:
@@ -62,14 +69,22 @@ def update_latency(hw: HardwareConfig) -> int:
 # --- per-engine cycle counts -----------------------------------------------------------
 
 
-def forward_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, neuron: str = "lif") -> int:
-    """Cycles of one layer's forward engine with ``active`` non-zero inputs."""
+def _psum_issue(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
     if not 0 <= active <= n_in:
         raise ValueError(f"active={active}: must be between 0 and n_in={n_in}")
     tiles = math.ceil(n_out / hw.lanes)
     k = hw.add_latency
-    groups = math.ceil(tiles / k)
-    return groups * k * max(active, 1) + forward_latency(hw, neuron)
+    return math.ceil(tiles / k) * k * max(active, 1)
+
+
+def psum_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
+    """Cycles of one layer's psum unit, ``start`` to ``done``, with ``active`` events."""
+    return _psum_issue(n_in, n_out, active, hw) + psum_latency(hw)
+
+
+def forward_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, neuron: str = "lif") -> int:
+    """Cycles of one layer's forward engine with ``active`` non-zero inputs."""
+    return _psum_issue(n_in, n_out, active, hw) + forward_latency(hw, neuron)
 
 
 def update_cycles(n_in: int, n_out: int, hw: HardwareConfig) -> int:

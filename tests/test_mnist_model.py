@@ -57,7 +57,7 @@ def test_variants_tie_coefficients_as_documented():
 
 
 def test_tiny_training_reduces_the_loss_and_resumes(tmp_path, capsys):
-    config = TrainConfig(epochs=2, timesteps=2, limit=512, batch=64, fp16_finetune=1)
+    config = TrainConfig(epochs=2, timesteps=2, limit=512, batch=64, fp16_finetune=1, test_limit=500)
     meta = train(tmp_path, config, progress=False)
     log = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
     assert [r["epoch"] for r in log] == [1, 2]
@@ -70,7 +70,7 @@ def test_tiny_training_reduces_the_loss_and_resumes(tmp_path, capsys):
     assert "resuming" in capsys.readouterr().out
     assert len((tmp_path / "log.jsonl").read_text().splitlines()) == 2
     with pytest.raises(ValueError, match="checkpoint was made with"):
-        train(tmp_path, TrainConfig(epochs=3, timesteps=2, limit=512, batch=64), progress=False)
+        train(tmp_path, TrainConfig(epochs=3, timesteps=2, limit=512, batch=64, test_limit=500), progress=False)
 
 
 def test_coefficient_files_are_validated(tmp_path):

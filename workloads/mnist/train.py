@@ -37,6 +37,7 @@ class TrainConfig:
     clip: float = 1.0
     fp16_finetune: int = 1
     limit: int | None = None          # first N training images only (tests, quick runs)
+    test_limit: int | None = None     # first N test images for the per-epoch float32 accuracy
 
     def __post_init__(self):
         for name in ("epochs", "timesteps", "batch"):
@@ -45,8 +46,10 @@ class TrainConfig:
                 raise ValueError(f"{name}={value!r}: must be an integer >= 1")
         if not 0 <= self.fp16_finetune <= self.epochs:
             raise ValueError(f"fp16_finetune={self.fp16_finetune}: must be between 0 and epochs={self.epochs}")
-        if self.limit is not None and self.limit < 1:
-            raise ValueError(f"limit={self.limit}: must be >= 1")
+        for name in ("limit", "test_limit"):
+            value = getattr(self, name)
+            if value is not None and value < 1:
+                raise ValueError(f"{name}={value}: must be >= 1")
 
 
 def images_as_float(images: np.ndarray) -> torch.Tensor:
@@ -74,6 +77,7 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
         images, labels = images[:config.limit], labels[:config.limit]
     x_train, y_train = images_as_float(images), torch.from_numpy(labels.astype(np.int64))
     test_images, test_labels = mnist_arrays(train=False)
+    test_images, test_labels = test_images[:config.test_limit], test_labels[:config.test_limit]
     x_test, y_test = images_as_float(test_images), torch.from_numpy(test_labels.astype(np.int64))
 
     net = MNIST_NET

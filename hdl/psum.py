@@ -1,0 +1,312 @@
+"""The psum unit of the forward engine: P lanes, psum-stationary, event-driven.
+
+Output neurons are grouped into tiles of ``P`` (tile ``t`` holds neurons
+``t*P .. t*P+P-1``, one per lane). Each psum is a sequential chain of FP16 adds over
+the non-zero inputs in ascending order (the numeric contract forbids reordering), so
+a lane can only add into a given neuron once per adder latency ``k``. The unit
+therefore interleaves ``k`` tiles: in a group of ``k`` tiles, cycle ``c`` serves
+tile ``c mod k`` with event ``c div k``, and each adder's output feeds straight back
+into its own input ``k`` cycles later. Events whose value is exactly 1.0 (spikes)
+bypass the multiplier (the weight itself is the product, delayed to match).
+
+Pipeline (one issue per cycle)::
+
+    A  sequencer (group, event, slot) -> event-list read address
+    B  event (j, a) arrives          -> weight read address tile*n_in + j
+    C  weight word (P lanes) arrives -> P multipliers (or bypass)     mul_latency
+    D  product + running sum         -> P adders                      add_latency
+    E  final sum of a tile           -> result write; ``done`` with the very last
+
+From ``start`` (sampled at a rising edge) to ``done`` takes
+``groups * k * max(events, 1) + 2 + mul_latency + add_latency`` cycles, which is
+:func:`fireflyp.cycles.psum_cycles`. With no events each group still issues one
+slot, of +0 products, so every neuron's sum is +0.
+
+Memories live outside the unit: the weight RAM (``tiles * n_in`` words of ``16*P``
+bits, address ``tile*n_in + j``), the event list (``j`` above the 16-bit value)
+and the result RAM (``tiles`` words of ``16*P`` bits).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
+
+from .fp16 import _delay_line, fp16_add, fp16_mul
+from .memory import address_bits, sdp_ram
+
+ONE = 0x3C00
+
+
+@dataclasses.dataclass(frozen=True)
+class PsumGeometry:
+    """Elaboration constants of one layer's psum unit."""
+
+    n_in: int
+    n_out: int
+    lanes: int
+    add_latency: int = 2
+    mul_latency: int = 2
+
+    def __post_init__(self):
+        for name in ("n_in", "n_out", "lanes", "add_latency"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name}={getattr(self, name)}: must be >= 1")
+        if self.mul_latency < 0:
+            raise ValueError(f"mul_latency={self.mul_latency}: must be >= 0")
+
+    @classmethod
+    def for_layer(cls, net, hw, layer: int) -> "PsumGeometry":
+        if hw.mem_latency != 1:
+            raise ValueError(f"mem_latency={hw.mem_latency}: the RTL's block RAMs have a read latency of 1")
+        n_out, n_in = net.layer_shape(layer)
+        return cls(n_in, n_out, hw.lanes, hw.add_latency, hw.mul_latency)
+
+    @property
+    def tiles(self) -> int:
+        return math.ceil(self.n_out / self.lanes)
+
+    @property
+    def groups(self) -> int:
+        return math.ceil(self.tiles / self.add_latency)
+
+    @property
+    def event_bits(self) -> int:
+        return address_bits(self.n_in)
+
+    @property
+    def count_bits(self) -> int:
+        return self.n_in.bit_length()
+
+    @property
+    def tile_bits(self) -> int:
+        return address_bits(self.groups * self.add_latency)
+
+    @property
+    def row_bits(self) -> int:
+        """Width of a weight-word address as the unit computes it (tile*n_in + j)."""
+        return max(address_bits(self.groups * self.add_latency * self.n_in), self.event_bits + 1)
+
+    @property
+    def weight_depth(self) -> int:
+        return self.tiles * self.n_in
+
+
+@block
+def psum_unit(clk, start, n_events, ev_addr, ev_data, w_addr, w_data, res_we, res_addr, res_data, done,
+              geo: PsumGeometry):
+    """Ports: ``start`` (in, pulse), ``n_events`` (in: events in the list),
+    ``ev_addr`` (out) / ``ev_data`` (in: ``{j, a}``), ``w_addr`` (out) / ``w_data``
+    (in: one ``16*P``-bit word), ``res_we``, ``res_addr``, ``res_data`` (out: one
+    tile's sums), ``done`` (out, pulse with the last result), ``clk`` (in)."""
+    K, G, T, N_IN, P = geo.add_latency, geo.groups, geo.tiles, geo.n_in, geo.lanes
+    tb, eb, cb = geo.tile_bits, geo.event_bits, geo.count_bits
+    rb = geo.row_bits
+
+    # A: the sequencer. tile = group*k + slot and row = tile*n_in are kept as
+    # counters, so no multiplier is needed to address the weights.
+    busy = Signal(bool(0))
+    g = Signal(intbv(0)[address_bits(G):])
+    e = Signal(intbv(0)[cb:])               # event index, as wide as the event count
+    s = Signal(intbv(0)[address_bits(K):])
+    base, tile = Signal(intbv(0)[tb:]), Signal(intbv(0)[tb:])
+    group_row, row = Signal(intbv(0)[rb:]), Signal(intbv(0)[rb:])
+    last_e = Signal(intbv(0)[cb:])
+    valid_a, first_a, last_a, final_a, dummy_a = (Signal(bool(0)) for _ in range(5))
+
+    @always_comb
+    def event_count():
+        if n_events == 0:
+            last_e.next = 0
+        else:
+            last_e.next = n_events - 1
+
+    @always_comb
+    def stage_a():
+        ev_addr.next = e[eb:]
+        valid_a.next = busy and tile <= T - 1
+        first_a.next = e == 0
+        last_a.next = e == last_e
+        final_a.next = busy and s == K - 1 and e == last_e and g == G - 1
+        dummy_a.next = n_events == 0
+
+    @always(clk.posedge)
+    def sequencer():
+        if not busy:
+            if start:
+                busy.next = 1
+                g.next = 0
+                e.next = 0
+                s.next = 0
+                base.next = 0
+                tile.next = 0
+                group_row.next = 0
+                row.next = 0
+        elif s != K - 1:
+            s.next = s + 1
+            tile.next = tile + 1
+            row.next = row + N_IN
+        else:
+            s.next = 0
+            if e != last_e:
+                e.next = e + 1
+                tile.next = base
+                row.next = group_row
+            else:
+                e.next = 0
+                if g != G - 1:
+                    g.next = g + 1
+                    base.next = base + K
+                    tile.next = base + K
+                    group_row.next = group_row + K * N_IN
+                    row.next = group_row + K * N_IN
+                else:
+                    busy.next = 0
+
+    # B: the event arrives; address the weight word
+    tile_b = Signal(intbv(0)[tb:])
+    row_b = Signal(intbv(0)[rb:])
+    valid_b, first_b, last_b, final_b, dummy_b = (Signal(bool(0)) for _ in range(5))
+
+    @always(clk.posedge)
+    def to_b():
+        tile_b.next = tile
+        row_b.next = row
+        valid_b.next = valid_a
+        first_b.next = first_a
+        last_b.next = last_a
+        final_b.next = final_a
+        dummy_b.next = dummy_a
+
+    @always_comb
+    def stage_b():
+        j = intbv(0)[rb:]
+        addr = intbv(0)[rb:]
+        j[:] = concat(intbv(0)[rb - eb:], ev_data[eb + 16:16])
+        addr[:] = row_b + j
+        if valid_b and not dummy_b:
+            w_addr.next = addr
+        else:
+            w_addr.next = 0
+
+    # C: the weight word arrives; multiply (or bypass spikes)
+    tile_c = Signal(intbv(0)[tb:])
+    a_c = Signal(intbv(0)[16:])
+    valid_c, first_c, last_c, final_c, dummy_c, spike_c = (Signal(bool(0)) for _ in range(6))
+
+    @always(clk.posedge)
+    def to_c():
+        tile_c.next = tile_b
+        valid_c.next = valid_b
+        first_c.next = first_b
+        last_c.next = last_b
+        final_c.next = final_b
+        dummy_c.next = dummy_b
+        a_c.next = ev_data[16:0]
+        spike_c.next = ev_data[16:0] == ONE
+
+    # tags travel beside the data: C -> D (multiplier latency) -> E (adder latency)
+    tag_c = ConcatSignal(final_c, valid_c, first_c, last_c, dummy_c, spike_c, tile_c)
+    tag_d = Signal(intbv(0)[len(tag_c):])
+    top = len(tag_c) - 1
+    first_d, dummy_d, spike_d = tag_d(top - 2), tag_d(top - 4), tag_d(top - 5)
+    tag_de = Signal(intbv(0)[3 + tb:])      # what E still needs: final, valid, last, tile
+    tag_e = Signal(intbv(0)[3 + tb:])
+    top_e = 2 + tb
+
+    @always_comb
+    def narrow_tag():
+        tag_de.next = concat(tag_d[top], tag_d[top - 1], tag_d[top - 3], tag_d[tb:0])
+
+    parts = [_delay_line(tag_c, tag_d, clk, geo.mul_latency), _delay_line(tag_de, tag_e, clk, K)]
+    sums = []
+    for p in range(P):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
+        weight, product, weight_d, term, acc_in, acc = (Signal(intbv(0)[16:]) for _ in range(6))
+        parts.append(lane_slice(w_data, p, weight))
+        parts.append(fp16_mul(weight, a_c, product, clk, latency=geo.mul_latency))
+        parts.append(_delay_line(weight, weight_d, clk, geo.mul_latency))
+        parts.append(_lane_accumulate(product, weight_d, dummy_d, spike_d, first_d, acc, term, acc_in))
+        parts.append(fp16_add(term, acc_in, acc, clk, latency=K))
+        sums.append(acc)
+    gathered = ConcatSignal(*reversed(sums)) if P > 1 else sums[0]
+
+    @always_comb
+    def stage_e():
+        res_we.next = tag_e[top_e - 1] and tag_e[top_e - 2]      # valid and last event of the tile
+        res_addr.next = tag_e[len(res_addr):0]
+        res_data.next = gathered
+        done.next = tag_e[top_e]
+
+    return (event_count, stage_a, sequencer, to_b, stage_b, to_c, narrow_tag, parts, stage_e)
+
+
+@block
+def lane_slice(bus, lane: int, out):
+    """``out`` is lane ``lane`` (16 bits) of a ``16*P``-bit word. A real signal
+    rather than a shadow slice, so that the units' own bit selects convert to
+    plain Verilog-2001 (Icarus rejects a select of a select)."""
+    lo, hi = 16 * lane, 16 * lane + 16
+
+    @always_comb
+    def pick():
+        out.next = bus[hi:lo]
+
+    return pick
+
+
+@block
+def _lane_accumulate(product, weight_d, dummy_d, spike_d, first_d, acc, term, acc_in):
+    """The adder's operands: the product (the weight itself for a spike, +0 for
+    the dummy slot of an empty event list) and the running sum (+0 to start)."""
+
+    @always_comb
+    def select():
+        if dummy_d:
+            term.next = 0
+        elif spike_d:
+            term.next = weight_d
+        else:
+            term.next = product
+        if first_d:
+            acc_in.next = 0
+        else:
+            acc_in.next = acc
+
+    return select
+
+
+@block
+def psum_test_top(clk, host_we, host_sel, host_addr, host_data, n_events, start, res_raddr, res_rdata, done,
+                  geo: PsumGeometry):
+    """The psum unit with its three memories, loadable from flat ports, for testing
+    on every backend: ``host_sel`` 0 writes weight word ``host_addr``, 1 writes
+    event ``host_addr`` (``{j, a}`` in ``host_data``); results are read back
+    through ``res_raddr``/``res_rdata`` one cycle later."""
+    width = 16 * geo.lanes
+    w_we, e_we = Signal(bool(0)), Signal(bool(0))
+    w_waddr = Signal(intbv(0)[address_bits(geo.weight_depth):])
+    w_raddr = Signal(intbv(0)[geo.row_bits:])
+    w_wdata, w_rdata = Signal(intbv(0)[width:]), Signal(intbv(0)[width:])
+    ev_waddr, ev_raddr = Signal(intbv(0)[geo.event_bits:]), Signal(intbv(0)[geo.event_bits:])
+    ev_wdata, ev_rdata = Signal(intbv(0)[geo.event_bits + 16:]), Signal(intbv(0)[geo.event_bits + 16:])
+    r_we = Signal(bool(0))
+    r_waddr = Signal(intbv(0)[address_bits(geo.tiles):])
+    r_wdata = Signal(intbv(0)[width:])
+
+    @always_comb
+    def host_writes():
+        w_we.next = host_we and not host_sel
+        e_we.next = host_we and host_sel
+        w_waddr.next = host_addr[len(w_waddr):]
+        ev_waddr.next = host_addr[len(ev_waddr):]
+        w_wdata.next = host_data[width:]
+        ev_wdata.next = host_data[len(ev_wdata):]
+
+    return (host_writes,
+            sdp_ram(clk, w_we, w_waddr, w_wdata, w_raddr, w_rdata, geo.weight_depth),
+            sdp_ram(clk, e_we, ev_waddr, ev_wdata, ev_raddr, ev_rdata, geo.n_in),
+            sdp_ram(clk, r_we, r_waddr, r_wdata, res_raddr, res_rdata, geo.tiles),
+            psum_unit(clk, start, n_events, ev_raddr, ev_rdata, w_raddr, w_rdata, r_we, r_waddr, r_wdata, done,
+                      geo))

@@ -1,0 +1,72 @@
+"""The forward engine's psum unit against the golden model's psum: bit for bit,
+and cycle for cycle against ``fireflyp.cycles.psum_cycles``."""
+
+import numpy as np
+import pytest
+
+from fireflyp import cycles
+from fireflyp.config import HardwareConfig
+from fireflyp.cosim.psum_check import psum_design, run_psum
+from fireflyp.hdl.psum import PsumGeometry
+from fireflyp.hdl.units import convert, lint
+
+F16 = np.float16
+
+
+def inputs(rng, n_in, kind):
+    if kind == "zeros":
+        return np.zeros(n_in, F16)
+    if kind == "dense":
+        return (rng.standard_normal(n_in) * 2).astype(F16)
+    choice = rng.integers(0, 4, n_in)   # zero, -0, spike, value
+    values = rng.standard_normal(n_in).astype(F16)
+    return np.select([choice == 0, choice == 1, choice == 2], [0.0, -0.0, 1.0], values).astype(F16)
+
+
+def check(geo, rng, backend, kind="mixed", weights=None):
+    w = weights if weights is not None else (rng.standard_normal((geo.n_out, geo.n_in)) * 3).astype(F16)
+    a = inputs(rng, geo.n_in, kind)
+    run = run_psum(geo, w, a, backend)
+    same = (run.sums.view(np.uint16) == run.expected.view(np.uint16)) | (np.isnan(run.sums) & np.isnan(run.expected))
+    assert same.all(), f"{geo}: neuron {np.flatnonzero(~same)[0]}: RTL {run.sums[~same][0]} golden {run.expected[~same][0]}"
+    hw = HardwareConfig(lanes=geo.lanes, add_latency=geo.add_latency, mul_latency=geo.mul_latency)
+    assert run.cycles == cycles.psum_cycles(geo.n_in, geo.n_out, run.events, hw), geo
+    return run
+
+
+@pytest.mark.parametrize("geo", [PsumGeometry(5, 3, 2, 2, 2), PsumGeometry(4, 7, 2, 1, 0)], ids=str)
+def test_small_units_on_every_backend(geo, backend):
+    rng = np.random.default_rng(geo.n_in * 7 + geo.n_out)
+    check(geo, rng, backend)
+
+
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+@pytest.mark.parametrize("geo", [
+    PsumGeometry(28, 16, 4, 3, 2),
+    pytest.param(PsumGeometry(9, 11, 4, 2, 2), marks=pytest.mark.slow),
+    pytest.param(PsumGeometry(8, 1, 1, 2, 3), marks=pytest.mark.slow),
+    pytest.param(PsumGeometry(3, 9, 3, 3, 1), marks=pytest.mark.slow),
+], ids=str)
+def test_seeded_sweep_on_verilator(geo, backend):
+    rng = np.random.default_rng(len(str(geo)))
+    for kind in ("mixed", "dense", "zeros", "mixed", "mixed"):
+        check(geo, rng, backend, kind)
+
+
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_zero_inputs_are_skipped_even_against_infinite_weights(backend):
+    geo = PsumGeometry(6, 5, 2, 2, 2)
+    rng = np.random.default_rng(5)
+    w = (rng.standard_normal((5, 6))).astype(F16)
+    w[:, ::2] = np.inf                      # inf * 0 would be NaN
+    a = np.zeros(6, F16)
+    a[1::2] = [0.5, 1.0, -3.0]
+    run = run_psum(geo, w, a, backend)
+    assert np.isfinite(run.sums).all() and np.array_equal(run.sums.view(np.uint16), run.expected.view(np.uint16))
+
+
+def test_converted_psum_unit_passes_lint(tmp_path):
+    # Clean for this geometry; some edge geometries (power-of-two depths, a single
+    # group) still draw WIDTH/UNUSED warnings from counters sized for the general
+    # case: listed in docs/accelerator-status.md.
+    assert lint(convert(psum_design(PsumGeometry(6, 7, 2, 2, 2)), tmp_path)) == []
