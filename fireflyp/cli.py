@@ -39,7 +39,7 @@ def _cmd_demo(args) -> int:
 
     try:
         result = run_demo(n_images=args.images, timesteps=args.timesteps, seed=args.seed,
-                          hw=HardwareConfig(lanes=args.lanes, clock_mhz=args.clock_mhz))
+                          hw=HardwareConfig(lanes=args.lanes, clock_mhz=args.clock_mhz), trained=not args.random)
     except (MnistDataError, ValueError) as err:
         print(f"fireflyp demo: {err}", file=sys.stderr)
         return 2
@@ -155,6 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="run a plastic 784-1024-10 network on MNIST digits and report")
     demo.add_argument("--images", type=_positive, default=4, help="MNIST test digits (default 4)")
     demo.add_argument("--timesteps", type=_positive, default=4, help="timesteps per digit (default 4)")
+    demo.add_argument("--random", action="store_true", help="random coefficients instead of the trained rule")
     demo.add_argument("--seed", type=int, default=0, help="seed of the random coefficients")
     demo.add_argument("--lanes", type=_positive, default=16, help="processing elements P (default 16)")
     demo.add_argument("--clock-mhz", type=float, default=200.0, help="core clock (default 200)")

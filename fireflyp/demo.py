@@ -1,9 +1,10 @@
 """``fireflyp demo``: a plastic 784-1024-10 network on a few MNIST digits.
 
-The coefficients are random (the trained ones come with the MNIST workload), so the
-predictions mean nothing yet; the report shows what the golden model computes at
-each timestep, how the weights grow from zero by the rule alone, and what the cycle
-model predicts for the accelerator on exactly this activity.
+By default the network runs the shipped, trained plasticity rule
+(``workloads/mnist/trained``); ``--random`` uses random coefficients instead. The
+report shows what the FP16 golden model computes at each timestep, how the weights
+grow from zero by the rule alone, and what the cycle model predicts for the
+accelerator on exactly this activity.
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ class DemoResult:
     image_cycles: np.ndarray      # (B,) predicted cycles per image, epilogue included
     hw: HardwareConfig
     net: NetworkConfig
+    trained: bool = True
 
     @property
     def predictions(self) -> np.ndarray:
@@ -57,14 +59,16 @@ class DemoResult:
 
 
 def run_demo(n_images: int = 4, timesteps: int = 4, seed: int = 0, hw: HardwareConfig | None = None,
-             progress: bool = True) -> DemoResult:
+             progress: bool = True, trained: bool = True) -> DemoResult:
     from fireflyp.workloads.mnist import mnist_arrays
+    from fireflyp.workloads.mnist.shipped import load_coeffs
 
     hw = hw or HardwareConfig()
     net = MNIST_NET
     images, labels = mnist_arrays(train=False)
     x = pixels_to_fp16(images[:n_images])
-    golden = Golden(net, demo_coeffs(net, seed))
+    coeffs = load_coeffs()[0] if trained else demo_coeffs(net, seed)
+    golden = Golden(net, coeffs)
     golden.reset(batch=n_images)
     outputs, spikes, mean_w, max_w, activity = [], [], [], [], []
     steps = range(timesteps)
@@ -83,7 +87,7 @@ def run_demo(n_images: int = 4, timesteps: int = 4, seed: int = 0, hw: HardwareC
                              for b in range(n_images)] for t in range(timesteps)])
     image_cycles = np.array([cycles.run_cycles(net, hw, list(activity[:, b])) for b in range(n_images)])
     return DemoResult(labels[:n_images].copy(), np.stack(outputs), np.stack(spikes), np.array(mean_w),
-                      np.array(max_w), step_cycles, image_cycles, hw, net)
+                      np.array(max_w), step_cycles, image_cycles, hw, net, trained)
 
 
 def print_report(result: DemoResult, console=None) -> None:
@@ -94,8 +98,9 @@ def print_report(result: DemoResult, console=None) -> None:
     net, hw = result.net, result.hw
     T, B, _ = result.outputs.shape
     console.print(f"[bold]FireFly-P golden model[/bold]: {'-'.join(map(str, net.sizes))} "
-                  f"({', '.join(net.neurons)}), λ={net.lam}, v_th={net.v_th}, random plasticity "
-                  f"coefficients, weights start at 0, {B} MNIST test digits, T={T}")
+                  f"({', '.join(net.neurons)}), λ={net.lam}, v_th={net.v_th}, "
+                  f"{'the shipped trained' if result.trained else 'random'} plasticity coefficients, "
+                  f"weights start at 0, {B} MNIST test digits, T={T}")
 
     steps = Table(title="Per timestep (all digits)")
     for col in ("t", "hidden spikes / digit", "mean |W1|", "max |W1|", "mean |W2|", "max |W2|", "cycles / digit"):
@@ -122,4 +127,9 @@ def print_report(result: DemoResult, console=None) -> None:
         f"Cycle model at P={hw.lanes}, {hw.clock_mhz:g} MHz: {result.image_cycles.mean():,.0f} cycles per image "
         f"({cycles.microseconds(result.image_cycles.mean(), hw):,.1f} µs) → [bold]{result.fps:,.0f} frames/s[/bold] "
         f"(paper: {PAPER_MNIST_FPS:g} FPS); lower bound synapses/P = {lower:,} cycles per timestep.")
-    console.print("[dim]Random coefficients: predictions are not meaningful until the MNIST rule is trained.[/dim]")
+    correct = int((result.predictions == result.labels).sum())
+    if result.trained:
+        console.print(f"{correct}/{B} digits classified correctly by the learned rule alone "
+                      f"(on the full test set `fireflyp mnist eval` measured 98.14 %: docs/mnist.md).")
+    else:
+        console.print("[dim]Random coefficients: the predictions mean nothing; drop --random for the trained rule.[/dim]")

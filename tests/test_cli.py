@@ -26,6 +26,7 @@ def test_demo_prints_a_report():
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert "Layer-2 outputs" in out.stdout and "frames/s" in out.stdout and "mean |W1|" in out.stdout
+    assert "classified correctly by the learned rule" in out.stdout
 
 
 def test_demo_rejects_bad_arguments(capsys):
