@@ -2,7 +2,8 @@
 
     python benchmarks/golden.py [--repeats N] [--naive-rows R] [--json OUT]
 
-Prints MNIST 784-1024-10 timesteps/s and synapse updates/s (synapses x timesteps per
+Prints MNIST 784-1024-10 timesteps/s of the numpy golden model and of its torch
+engine (TorchGolden, bit-identical) and synapse updates/s (synapses x timesteps per
 second, whole timestep: psum, neurons, traces and plasticity) at batch 1 and 32, plus
 the plasticity update alone (real test digits as input, random coefficients), and the same
 work done the naive way: Python loops over numpy.float16 scalars, one numpy call
@@ -91,8 +92,17 @@ def main() -> None:
     print(f"{'implementation':<34}{'batch':>6}{'timesteps/s':>14}{'synapse updates/s':>20}"
           f"{'plasticity alone':>20}")
 
+    from fireflyp.golden_torch import TorchGolden
+
     for batch in (1, 32):
         x = pixels_to_fp16(images[:batch])
+        fast = TorchGolden(MNIST_NET, coeffs)
+        fast.reset(batch=batch)
+        fast.step(x)
+        fast_s = best_time(lambda: fast.step(x), args.repeats)
+        results[f"torch_golden_batch{batch}"] = {"timesteps_per_s": batch / fast_s,
+                                                 "synapse_updates_per_s": synapses * batch / fast_s}
+        print(f"{'TorchGolden (same bits)':<34}{batch:>6}{batch / fast_s:>14.2f}{synapses * batch / fast_s:>20.3e}")
         golden = Golden(MNIST_NET, coeffs)
         golden.reset(batch=batch)
         golden.step(x)  # warm up: weights become non-zero as in a real run

@@ -9,11 +9,12 @@ Engines, per weight layer with ``n_in`` inputs, ``n_out`` outputs and ``P`` lane
 * **Forward engine** (psum-stationary): the outputs form ``ceil(n_out / P)`` tiles
   of ``P`` neurons, one per lane. A psum accumulates sequentially (the numeric
   contract forbids reassociation), so a lane can add into the same neuron only
-  once per adder latency ``k``; the engine therefore interleaves groups of ``k``
-  tiles, one tile per cycle, and visits only the non-zero inputs (events). Each
-  group costs ``k`` cycles per event (bubbles where the last group has fewer than
-  ``k`` tiles), and at least one event slot even when no input is active. Neuron
-  dynamics and the trace update stream behind the psum and add a fixed drain.
+  once per adder latency ``k``; the psum unit therefore interleaves groups of
+  ``k`` tiles, one tile per cycle, and visits only the non-zero inputs (events).
+  Each group costs ``k`` cycles per event (bubbles where the last group has fewer
+  than ``k`` tiles), and at least one event slot even when no input is active.
+  Then the neuron unit walks the neurons one per cycle (neuron dynamics, trace
+  update, the next layer's event list in ascending order) and drains.
 * **Plasticity engine**: every synapse updates every timestep (the δ term makes the
   update dense), ``P`` synapses per cycle: ``ceil(n_out / P) * n_in`` cycles plus
   the pipeline drain.
@@ -48,16 +49,15 @@ def psum_latency(hw: HardwareConfig) -> int:
     return 2 * hw.mem_latency + hw.mul_latency + hw.add_latency
 
 
-def forward_latency(hw: HardwareConfig, neuron: str) -> int:
-    """Drain of the forward engine after its last psum slot is issued.
-
-    The psum unit's own latency, then for ``lif`` the add ``V + I``, the exact
-    halving and the compare/reset (one cycle each), and the trace update
-    ``λ·S + a``. The neuron and trace terms are not yet pinned by RTL.
-    """
-    neuron_stage = hw.add_latency + 2 if neuron == "lif" else 0
-    trace_stage = hw.mul_latency + hw.add_latency
-    return psum_latency(hw) + neuron_stage + trace_stage
+def neuron_cycles(n_out: int, hw: HardwareConfig, neuron: str = "lif") -> int:
+    """Cycles of the neuron and trace unit, ``start`` to ``done``: one neuron per
+    cycle, then the drain. The output ``a`` is known ``1 + add`` cycles after a
+    neuron is issued (``lif``: ``V + I``, then the combinational halving and
+    compare) or 1 (``linear``); the trace add starts when both ``a`` and ``λ·S``
+    (issued at cycle 1) are there and takes ``add`` more. Pinned by the RTL
+    (``hdl/neuron.py``, ``tests/test_neuron.py``)."""
+    a_ready = 1 + hw.add_latency if neuron == "lif" else 1
+    return n_out + max(a_ready, 1 + hw.mul_latency) + hw.add_latency
 
 
 def update_latency(hw: HardwareConfig) -> int:
@@ -83,8 +83,9 @@ def psum_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
 
 
 def forward_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, neuron: str = "lif") -> int:
-    """Cycles of one layer's forward engine with ``active`` non-zero inputs."""
-    return _psum_issue(n_in, n_out, active, hw) + forward_latency(hw, neuron)
+    """Cycles of one layer's forward engine with ``active`` non-zero inputs: the
+    psum unit, then the neuron unit, started in the cycle the psum unit is done."""
+    return psum_cycles(n_in, n_out, active, hw) + neuron_cycles(n_out, hw, neuron)
 
 
 def update_cycles(n_in: int, n_out: int, hw: HardwareConfig) -> int:

@@ -34,7 +34,7 @@ import math
 
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
 
-from .fp16 import _delay_line, fp16_add, fp16_mul
+from .fp16 import _delay_line, fp16_add, fp16_mul, stage
 from .memory import address_bits, sdp_ram
 
 ONE = 0x3C00
@@ -165,62 +165,47 @@ def psum_unit(clk, start, n_events, ev_addr, ev_data, w_addr, w_data, res_we, re
                 else:
                     busy.next = 0
 
+    # A -> B -> C: the control flags travel as one tag word per stage
+    tag_a = ConcatSignal(final_a, valid_a, first_a, last_a, dummy_a, tile, row)
+    tag_b = Signal(intbv(0)[len(tag_a):])
+    flags_c = Signal(intbv(0)[5 + tb:])       # final, valid, first, last, dummy, tile
+    a_c, spike_c = Signal(intbv(0)[16:]), Signal(bool(0))
+    VALID_B, DUMMY_B = rb + tb + 3, rb + tb
+
     # B: the event arrives; address the weight word
-    tile_b = Signal(intbv(0)[tb:])
-    row_b = Signal(intbv(0)[rb:])
-    valid_b, first_b, last_b, final_b, dummy_b = (Signal(bool(0)) for _ in range(5))
-
-    @always(clk.posedge)
-    def to_b():
-        tile_b.next = tile
-        row_b.next = row
-        valid_b.next = valid_a
-        first_b.next = first_a
-        last_b.next = last_a
-        final_b.next = final_a
-        dummy_b.next = dummy_a
-
     @always_comb
     def stage_b():
         j = intbv(0)[rb:]
         addr = intbv(0)[rb:]
         j[:] = concat(intbv(0)[rb - eb:], ev_data[eb + 16:16])
-        addr[:] = row_b + j
-        if valid_b and not dummy_b:
+        addr[:] = tag_b[rb:0] + j
+        if tag_b[VALID_B] and not tag_b[DUMMY_B]:
             w_addr.next = addr
         else:
             w_addr.next = 0
 
     # C: the weight word arrives; multiply (or bypass spikes)
-    tile_c = Signal(intbv(0)[tb:])
-    a_c = Signal(intbv(0)[16:])
-    valid_c, first_c, last_c, final_c, dummy_c, spike_c = (Signal(bool(0)) for _ in range(6))
-
     @always(clk.posedge)
     def to_c():
-        tile_c.next = tile_b
-        valid_c.next = valid_b
-        first_c.next = first_b
-        last_c.next = last_b
-        final_c.next = final_b
-        dummy_c.next = dummy_b
+        flags_c.next = tag_b[len(tag_b):rb]
         a_c.next = ev_data[16:0]
         spike_c.next = ev_data[16:0] == ONE
 
-    # tags travel beside the data: C -> D (multiplier latency) -> E (adder latency)
-    tag_c = ConcatSignal(final_c, valid_c, first_c, last_c, dummy_c, spike_c, tile_c)
+    # ... then beside the data: C -> D (multiplier latency) -> E (adder latency)
+    tag_c = ConcatSignal(flags_c, spike_c)
     tag_d = Signal(intbv(0)[len(tag_c):])
     top = len(tag_c) - 1
-    first_d, dummy_d, spike_d = tag_d(top - 2), tag_d(top - 4), tag_d(top - 5)
+    first_d, dummy_d, spike_d = tag_d(top - 2), tag_d(top - 4), tag_d(0)
     tag_de = Signal(intbv(0)[3 + tb:])      # what E still needs: final, valid, last, tile
     tag_e = Signal(intbv(0)[3 + tb:])
     top_e = 2 + tb
 
     @always_comb
     def narrow_tag():
-        tag_de.next = concat(tag_d[top], tag_d[top - 1], tag_d[top - 3], tag_d[tb:0])
+        tag_de.next = concat(tag_d[top], tag_d[top - 1], tag_d[top - 3], tag_d[tb + 1:1])
 
-    parts = [_delay_line(tag_c, tag_d, clk, geo.mul_latency), _delay_line(tag_de, tag_e, clk, K)]
+    parts = [stage(tag_a, tag_b, clk, True), _delay_line(tag_c, tag_d, clk, geo.mul_latency),
+             _delay_line(tag_de, tag_e, clk, K)]
     sums = []
     for p in range(P):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
         weight, product, weight_d, term, acc_in, acc = (Signal(intbv(0)[16:]) for _ in range(6))
@@ -239,7 +224,7 @@ def psum_unit(clk, start, n_events, ev_addr, ev_data, w_addr, w_data, res_we, re
         res_data.next = gathered
         done.next = tag_e[top_e]
 
-    return (event_count, stage_a, sequencer, to_b, stage_b, to_c, narrow_tag, parts, stage_e)
+    return (event_count, stage_a, sequencer, stage_b, to_c, narrow_tag, parts, stage_e)
 
 
 @block

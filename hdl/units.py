@@ -123,7 +123,8 @@ def convert(design: Design, out_dir: str | Path, *, testbench: bool = False) -> 
     instance = design.factory(**design.signals())
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # "port not used: clk" for latency 0 (see docs/fp16.md)
-        instance.convert(hdl="Verilog", path=str(out_dir), name=design.name, testbench=testbench)
+        instance.convert(hdl="Verilog", path=str(out_dir), name=design.name, testbench=testbench,
+                         initial_values=True)
     path = out_dir / f"{design.name}.v"
     path.write_text(deterministic(path.read_text()))
     return path

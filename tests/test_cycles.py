@@ -11,20 +11,24 @@ HW = HardwareConfig(lanes=4, add_latency=2, mul_latency=2, mem_latency=1)
 def test_latencies_by_hand():
     # psum: event read 1 + weight read 1 + mul 2 + last add 2
     assert cycles.psum_latency(HW) == 6
-    # psum 6 + (V+I add 2, halve 1, compare 1) + trace (mul 2 + add 2)
-    assert cycles.forward_latency(HW, "lif") == 14
-    assert cycles.forward_latency(HW, "linear") == 10
+    # neuron walk: n_out, then a known after 1 + add (lif) or 1 (linear), the trace add
+    # waits for λ·S (1 + mul), then add: 7 + max(3, 3) + 2 and 7 + max(1, 3) + 2
+    assert cycles.neuron_cycles(7, HW, "lif") == 12
+    assert cycles.neuron_cycles(7, HW, "linear") == 12
+    slow_mul = HardwareConfig(lanes=4, add_latency=3, mul_latency=1)
+    assert cycles.neuron_cycles(7, slow_mul, "lif") == 7 + 4 + 3
+    assert cycles.neuron_cycles(7, slow_mul, "linear") == 7 + 2 + 3
     # read 1 + two muls 4 + three adds 6 + clip 1 + write 1
     assert cycles.update_latency(HW) == 13
 
 
 def test_forward_interleaves_tiles_by_adder_latency():
     # 10 outputs on 4 lanes: 3 tiles, groups of 2 -> 2 groups x 2 slots per event.
-    assert cycles.forward_cycles(n_in=6, n_out=10, active=5, hw=HW) == 2 * 2 * 5 + 14
+    assert cycles.forward_cycles(n_in=6, n_out=10, active=5, hw=HW) == (2 * 2 * 5 + 6) + (10 + 5)
     # one tile still waits the adder latency between events (bubbles).
-    assert cycles.forward_cycles(n_in=6, n_out=3, active=5, hw=HW) == 2 * 5 + 14
+    assert cycles.forward_cycles(n_in=6, n_out=3, active=5, hw=HW) == (2 * 5 + 6) + (3 + 5)
     # no event: one slot per group to emit the zero currents.
-    assert cycles.forward_cycles(n_in=6, n_out=3, active=0, hw=HW) == 2 + 14
+    assert cycles.forward_cycles(n_in=6, n_out=3, active=0, hw=HW) == (2 + 6) + (3 + 5)
     with pytest.raises(ValueError, match="active=7"):
         cycles.forward_cycles(n_in=6, n_out=3, active=7, hw=HW)
 
@@ -35,7 +39,7 @@ def test_update_is_dense():
 
 def test_two_layer_schedule_overlaps_update_with_next_forward():
     net = NetworkConfig(sizes=[6, 10, 3], neurons=["lif", "linear"])
-    f1, f2 = 2 * 2 * 6 + 14, 2 * 10 + 10           # worst case: every input active
+    f1, f2 = (2 * 2 * 6 + 6) + (10 + 5), (2 * 10 + 6) + (3 + 5)           # worst case: every input active
     u1, u2 = 3 * 6 + 13, 1 * 10 + 13
     first = cycles.timestep_phases(net, HW, first=True)
     assert [(p.forward_layer, p.update_layer) for p in first] == [(0, None), (1, 0)]
@@ -49,7 +53,7 @@ def test_two_layer_schedule_overlaps_update_with_next_forward():
 
 def test_single_layer_runs_update_after_forward():
     net = NetworkConfig(sizes=[6, 10], neurons=["lif"])
-    f1, u1 = 2 * 2 * 6 + 14, 3 * 6 + 13
+    f1, u1 = (2 * 2 * 6 + 6) + (10 + 5), 3 * 6 + 13
     assert cycles.timestep_cycles(net, HW) == f1 + u1
     assert cycles.epilogue_cycles(net, HW) == 0
     assert cycles.run_cycles(net, HW, 2) == 2 * (f1 + u1)
@@ -57,13 +61,13 @@ def test_single_layer_runs_update_after_forward():
 
 def test_gates_remove_updates():
     net = NetworkConfig(sizes=[6, 10, 3], plastic=[False, True])
-    f1 = 2 * 2 * 6 + 14
+    f1 = (2 * 2 * 6 + 6) + (10 + 5)
     u2 = 10 + 13
     assert cycles.timestep_phases(net, HW, first=True)[1].update == 0
     # global gate off: the forward passes alone
-    assert cycles.timestep_cycles(net, HW, plasticity=False) == f1 + (2 * 10 + 10)
+    assert cycles.timestep_cycles(net, HW, plasticity=False) == f1 + ((2 * 10 + 6) + (3 + 5))
     assert cycles.epilogue_cycles(net, HW, plasticity=False) == 0
-    assert cycles.timestep_cycles(net, HW, [6, 10]) == max(f1, u2) + (2 * 10 + 10)
+    assert cycles.timestep_cycles(net, HW, [6, 10]) == max(f1, u2) + ((2 * 10 + 6) + (3 + 5))
 
 
 def test_activity_only_shrinks_the_forward_pass():

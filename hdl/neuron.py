@@ -1,0 +1,315 @@
+"""The neuron dynamics and trace update units of the forward engine.
+
+After the psum unit has written one layer's currents (one ``16*P``-bit word per
+tile), this unit walks the neurons one per cycle, in ascending order:
+
+* ``lif``: ``V <- (V + I) * 0.5`` (an add, then the exact halving), spike where
+  ``V >= v_th`` (never on NaN), spiking neurons reset to ``v_reset``; the output
+  ``a`` is 1.0 or 0.0. ``linear``: ``a = I``.
+* trace: ``S <- λ*S + a`` (a multiply issued as soon as the old trace is read,
+  then an add once ``a`` is known), read from the previous timestep's trace memory
+  and written to this timestep's (the two swap every timestep, so the plasticity
+  engine of the next layer can still read the old one).
+* every non-zero ``a`` is appended to the next layer's event list ``{i, a}``; the
+  ascending walk keeps the list in the order the next psum needs. Every ``a`` is
+  also written to the activation memory (the host reads the last layer's outputs
+  there).
+
+Timing: neuron ``i`` is issued ``i + 1`` cycles after ``start``; its ``a`` is known
+``A`` cycles later (``A = 1 + add_latency`` for ``lif``, 1 for ``linear``), the trace
+add starts at ``D = max(A, 1 + mul_latency)`` and its result is written ``add_latency``
+cycles after that. ``done`` comes with the last trace write:
+``n_out + D + add_latency`` cycles after ``start`` (:func:`fireflyp.cycles.neuron_cycles`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from myhdl import Signal, always, always_comb, block, concat, intbv
+
+from .fp16 import _delay_line, fp16_add, fp16_ge, fp16_half, fp16_mul, stage
+from .psum import lane_slice
+from .memory import address_bits, sdp_ram
+
+ONE = 0x3C00
+
+
+@dataclasses.dataclass(frozen=True)
+class NeuronGeometry:
+    n_out: int
+    lanes: int
+    kind: str = "lif"
+    add_latency: int = 2
+    mul_latency: int = 2
+
+    def __post_init__(self):
+        if self.kind not in ("lif", "linear"):
+            raise ValueError(f"kind={self.kind!r}: choose 'lif' or 'linear'")
+        if self.n_out < 1 or self.lanes < 1 or self.add_latency < 1 or self.mul_latency < 0:
+            raise ValueError(f"{self}: sizes and add_latency must be >= 1, mul_latency >= 0")
+
+    @property
+    def tiles(self) -> int:
+        return math.ceil(self.n_out / self.lanes)
+
+    @property
+    def neuron_bits(self) -> int:
+        return address_bits(self.n_out)
+
+    @property
+    def count_bits(self) -> int:
+        return self.n_out.bit_length()
+
+    @property
+    def a_ready(self) -> int:
+        """Cycles from issuing a neuron to knowing its output ``a``."""
+        return 1 + self.add_latency if self.kind == "lif" else 1
+
+    @property
+    def trace_start(self) -> int:
+        return max(self.a_ready, 1 + self.mul_latency)
+
+
+@block
+def neuron_unit(clk, start, done, lam, v_th, v_reset, p_addr, p_data, v_raddr, v_rdata, v_we, v_waddr, v_wdata,
+                s_raddr, s_rdata, s_we, s_waddr, s_wdata, ev_we, ev_waddr, ev_wdata, act_we, act_waddr, act_wdata,
+                n_events, geo: NeuronGeometry):
+    """Ports: ``start`` (in), ``done`` (out pulse); the constants ``lam``, ``v_th``,
+    ``v_reset`` (in, 16 bits); read ports of the psum, V and old-trace memories
+    (``*_addr``/``*_raddr`` out, ``*_data``/``*_rdata`` in); write ports of the V,
+    new-trace, event-list and activation memories (out); ``n_events`` (out: events
+    written so far since ``start``); ``clk`` (in)."""
+    N, P, K, M = geo.n_out, geo.lanes, geo.add_latency, geo.mul_latency
+    nb, lb, tbits = geo.neuron_bits, address_bits(P), address_bits(geo.tiles)
+    A, D = geo.a_ready, geo.trace_start
+
+    busy = Signal(bool(0))
+    i, tile, lane = Signal(intbv(0)[nb:]), Signal(intbv(0)[tbits:]), Signal(intbv(0)[lb:])
+
+    @always(clk.posedge)
+    def walk():
+        if not busy:
+            if start:
+                busy.next = 1
+                i.next = 0
+                tile.next = 0
+                lane.next = 0
+        elif i == N - 1:
+            busy.next = 0
+        else:
+            i.next = i + 1
+            if lane == P - 1:
+                lane.next = 0
+                tile.next = tile + 1
+            else:
+                lane.next = lane + 1
+
+    @always_comb
+    def issue():
+        p_addr.next = tile
+        v_raddr.next = i
+        s_raddr.next = i
+
+    # cycle 1 after issue: the memories answer; pick this neuron's lane
+    tag0 = Signal(intbv(0)[2 + nb + lb:])    # issued, last, i, lane
+    tag1 = Signal(intbv(0)[2 + nb + lb:])
+    current = Signal(intbv(0)[16:])
+
+    @always_comb
+    def make_tag():
+        last = bool(0)
+        last = busy and i == N - 1
+        tag0.next = concat(busy, last, i, lane)
+
+    parts = [walk, issue, make_tag, stage(tag0, tag1, clk, True)]
+    # this neuron's lane of the psum word: a tree of 2-way muxes on the lane bits
+    level = []
+    for p in range(P):  # plain loops: MyHDL wants sub-blocks created in the block's own frame
+        lane_value = Signal(intbv(0)[16:])
+        parts.append(lane_slice(p_data, p, lane_value))
+        level.append(lane_value)
+    bit = 0
+    while len(level) > 1:
+        select = tag1(bit)
+        merged = []
+        for k in range(0, len(level), 2):
+            if k + 1 == len(level):
+                merged.append(level[k])
+                continue
+            chosen = Signal(intbv(0)[16:])
+            parts.append(_mux2(select, level[k], level[k + 1], chosen))
+            merged.append(chosen)
+        level, bit = merged, bit + 1
+    parts.append(stage(level[0], current, clk, False))
+
+    # the neuron's output a, A cycles after issue
+    a_out = Signal(intbv(0)[16:])
+    tag_a = Signal(intbv(0)[len(tag1):])
+    if geo.kind == "lif":
+        total, halved, fired = Signal(intbv(0)[16:]), Signal(intbv(0)[16:]), Signal(bool(0))
+        parts += [fp16_add(v_rdata, current, total, clk, latency=K), fp16_half(total, halved),
+                  fp16_ge(halved, v_th, fired), _delay_line(tag1, tag_a, clk, K)]
+
+        @always_comb
+        def dynamics():
+            v_we.next = tag_a[len(tag_a) - 1]
+            v_waddr.next = tag_a[nb + lb:lb]
+            if fired:
+                a_out.next = ONE
+                v_wdata.next = v_reset
+            else:
+                a_out.next = 0
+                v_wdata.next = halved
+
+        parts.append(dynamics)
+    else:
+        @always_comb
+        def passthrough():
+            a_out.next = current
+            tag_a.next = tag1
+            v_we.next = 0
+            v_waddr.next = 0
+            v_wdata.next = 0
+
+        parts.append(passthrough)
+
+    # trace: λ*S issued at cycle 1, added to a at cycle D, written K cycles later
+    decayed, decayed_d, a_d, s_new = (Signal(intbv(0)[16:]) for _ in range(4))
+    tag_n, tag_d, tag_s = (Signal(intbv(0)[2 + nb:]) for _ in range(3))   # issued, last, i (lane dropped)
+    parts += [fp16_mul(lam, s_rdata, decayed, clk, latency=M),
+              _delay_line(decayed, decayed_d, clk, D - 1 - M),
+              _delay_line(a_out, a_d, clk, D - A), _delay_line(tag_n, tag_d, clk, D - A),
+              fp16_add(decayed_d, a_d, s_new, clk, latency=K), _delay_line(tag_d, tag_s, clk, K)]
+
+    count = Signal(intbv(0)[geo.count_bits:])
+
+    @always_comb
+    def narrow_tag():
+        tag_n.next = tag_a[len(tag_a):lb]
+
+    @always_comb
+    def outputs():
+        ev_we.next = tag_d[nb + 1] and a_d[15:0] != 0       # ±0 is no event
+        ev_waddr.next = count[nb:]
+        ev_wdata.next = concat(tag_d[nb:0], a_d)
+        act_we.next = tag_d[nb + 1]
+        act_waddr.next = tag_d[nb:0]
+        act_wdata.next = a_d
+        s_we.next = tag_s[nb + 1]
+        s_waddr.next = tag_s[nb:0]
+        s_wdata.next = s_new
+        done.next = tag_s[nb]
+        n_events.next = count
+
+    @always(clk.posedge)
+    def events():
+        if start and not busy:
+            count.next = 0
+        elif tag_d[nb + 1] and a_d[15:0] != 0:
+            count.next = count + 1
+
+    parts += [narrow_tag, outputs, events]
+    return parts
+
+
+@block
+def _mux2(select, low, high, y):
+    """``y = high if select else low``."""
+
+    @always_comb
+    def mux():
+        if select:
+            y.next = high
+        else:
+            y.next = low
+
+    return mux
+
+
+@block
+def neuron_test_top(clk, host_we, host_sel, host_addr, host_data, lam, v_th, v_reset, start, read_sel, read_addr,
+                    read_data, done, n_events, geo: NeuronGeometry):
+    """The unit with its memories, loadable from flat ports for testing: ``host_sel``
+    0 writes psum word ``host_addr``, 1 writes V, 2 writes the old trace; ``read_sel``
+    0 reads V, 1 the new trace, 2 an event ``{i, a}``, 3 an activation (one cycle later)."""
+    N, W = geo.n_out, 16 * geo.lanes
+    nb, tbits = geo.neuron_bits, address_bits(geo.tiles)
+    sig = lambda bits: Signal(intbv(0)[bits:]) if bits > 1 else Signal(bool(0))  # noqa: E731
+    p_we, so_we = sig(1), sig(1)
+    p_waddr, p_raddr, p_rdata = sig(tbits), sig(tbits), sig(W)
+    v_raddr, v_rdata, v_we, v_waddr, v_wdata = sig(nb), sig(16), sig(1), sig(nb), sig(16)
+    v_mem_we, v_mem_waddr, v_mem_wdata, v_mem_raddr = sig(1), sig(nb), sig(16), sig(nb)
+    so_raddr, so_rdata = sig(nb), sig(16)
+    s_we, s_waddr, s_wdata, sn_raddr, sn_rdata = sig(1), sig(nb), sig(16), sig(nb), sig(16)
+    ev_we, ev_waddr, ev_wdata, ev_raddr, ev_rdata = sig(1), sig(nb), sig(nb + 16), sig(nb), sig(nb + 16)
+    act_we, act_waddr, act_wdata, act_raddr, act_rdata = sig(1), sig(nb), sig(16), sig(nb), sig(16)
+    v_out = sig(16)
+    sel_q = sig(2)
+
+    @always_comb
+    def host():
+        p_we.next = host_we and host_sel == 0
+        so_we.next = host_we and host_sel == 2
+        p_waddr.next = host_addr[tbits:]
+        # the V memory is shared by the host (load) and the unit (update)
+        if host_we and host_sel == 1:
+            v_mem_we.next = 1
+            v_mem_waddr.next = host_addr[nb:]
+            v_mem_wdata.next = host_data[16:]
+        else:
+            v_mem_we.next = v_we
+            v_mem_waddr.next = v_waddr
+            v_mem_wdata.next = v_wdata
+        v_mem_raddr.next = v_raddr
+        sn_raddr.next = read_addr[nb:]
+        ev_raddr.next = read_addr[nb:]
+        act_raddr.next = read_addr[nb:]
+
+    @always(clk.posedge)
+    def remember_sel():
+        sel_q.next = read_sel
+
+    @always_comb
+    def read_mux():
+        if sel_q == 0:
+            read_data.next = concat(intbv(0)[nb:], v_out)
+        elif sel_q == 1:
+            read_data.next = concat(intbv(0)[nb:], sn_rdata)
+        elif sel_q == 2:
+            read_data.next = ev_rdata
+        else:
+            read_data.next = concat(intbv(0)[nb:], act_rdata)
+
+    # a second read port on V for the host: a copy written alongside
+    v_copy_raddr = sig(nb)
+
+    @always_comb
+    def v_host_read():
+        v_copy_raddr.next = read_addr[nb:]
+
+    so_waddr, so_wdata = sig(nb), sig(16)
+
+    @always_comb
+    def old_trace_load():
+        so_waddr.next = host_addr[nb:]
+        so_wdata.next = host_data[16:]
+
+    p_wdata = sig(W)
+
+    @always_comb
+    def psum_load():
+        p_wdata.next = host_data[W:]
+
+    return (host, remember_sel, read_mux, v_host_read, old_trace_load, psum_load,
+            sdp_ram(clk, p_we, p_waddr, p_wdata, p_raddr, p_rdata, geo.tiles),
+            sdp_ram(clk, v_mem_we, v_mem_waddr, v_mem_wdata, v_mem_raddr, v_rdata, N),
+            sdp_ram(clk, v_mem_we, v_mem_waddr, v_mem_wdata, v_copy_raddr, v_out, N),
+            sdp_ram(clk, so_we, so_waddr, so_wdata, so_raddr, so_rdata, N),
+            sdp_ram(clk, s_we, s_waddr, s_wdata, sn_raddr, sn_rdata, N),
+            sdp_ram(clk, ev_we, ev_waddr, ev_wdata, ev_raddr, ev_rdata, N),
+            sdp_ram(clk, act_we, act_waddr, act_wdata, act_raddr, act_rdata, N),
+            neuron_unit(clk, start, done, lam, v_th, v_reset, p_raddr, p_rdata, v_raddr, v_rdata, v_we, v_waddr,
+                        v_wdata, so_raddr, so_rdata, s_we, s_waddr, s_wdata, ev_we, ev_waddr, ev_wdata, act_we,
+                        act_waddr, act_wdata, n_events, geo))
