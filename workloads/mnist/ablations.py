@@ -68,3 +68,14 @@ def plot(rows: list[dict], path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def markdown_table(rows: list[dict]) -> str:
+    """The ablation rows as the Markdown table of docs/mnist.md."""
+    lines = ["| run | variant | T | gate | float32, 10 k test | FP16 golden, first 2 000 | train wall (s) |",
+             "|---|---|---:|---|---:|---:|---:|"]
+    for r in rows:
+        f32 = "—" if r["float32_test_accuracy"] is None else f"{100 * r['float32_test_accuracy']:.2f} %"
+        lines.append(f"| {r['run']} | {r['variant']} | {r['timesteps']} | {r['gate']} | {f32} | "
+                     f"{100 * r['fp16_accuracy']:.2f} % | {r['train_seconds']:.0f} |")
+    return "\n".join(lines)
