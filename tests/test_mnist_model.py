@@ -82,3 +82,15 @@ def test_coefficient_files_are_validated(tmp_path):
     coeffs = [{n: np.zeros(MNIST_NET.layer_shape(l), np.float32) for n in COEFF_NAMES} for l in range(2)]
     path = save_coeffs(tmp_path / "c.npz", coeffs, {"net": MNIST_NET.to_dict(), "train": {"timesteps": 4}})
     assert load_coeffs(path)[0][1]["delta"].dtype == np.float16  # saved as float16
+
+
+def test_ablation_table_lists_every_run():
+    from fireflyp.workloads.mnist.ablations import markdown_table
+
+    rows = [{"run": "full_T4", "variant": "full", "timesteps": 4, "gate": "on", "float32_test_accuracy": 0.9812,
+             "fp16_accuracy": 0.975, "train_seconds": 214.0},
+            {"run": "full_T4_gate_off", "variant": "full", "timesteps": 4, "gate": "off",
+             "float32_test_accuracy": None, "fp16_accuracy": 0.0875, "train_seconds": 0.0}]
+    lines = markdown_table(rows).splitlines()
+    assert len(lines) == 4 and "| full_T4 | full | 4 | on | 98.12 % | 97.50 % | 214 |" in lines
+    assert "| — | 8.75 % |" in lines[3]

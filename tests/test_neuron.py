@@ -58,3 +58,10 @@ def test_seeded_sweep_on_verilator(geo, backend):
 
 def test_lif_converts_lint_clean(tmp_path):
     assert lint(convert(neuron_design(NeuronGeometry(7, 2, "lif")), tmp_path)) == []
+
+
+def test_bad_geometry_is_rejected():
+    with pytest.raises(ValueError, match="kind='relu'"):
+        NeuronGeometry(4, 2, "relu")
+    with pytest.raises(ValueError, match="add_latency must be >= 1"):
+        NeuronGeometry(4, 2, "lif", add_latency=0)
