@@ -20,7 +20,8 @@ import time
 
 import numpy as np
 
-from fireflyp.demo import MNIST_NET, demo_coeffs, pixels_to_fp16
+from fireflyp.demo import MNIST_NET, demo_coeffs
+from fireflyp.workloads.mnist import pixels_fp16
 from fireflyp.golden import F16, Golden, plasticity_update
 from fireflyp.workloads.mnist import mnist_arrays
 
@@ -95,7 +96,7 @@ def main() -> None:
     from fireflyp.golden_torch import TorchGolden
 
     for batch in (1, 32):
-        x = pixels_to_fp16(images[:batch])
+        x = pixels_fp16(images[:batch])
         fast = TorchGolden(MNIST_NET, coeffs)
         fast.reset(batch=batch)
         fast.step(x)
@@ -116,7 +117,7 @@ def main() -> None:
         print(f"{'Golden (vectorised numpy.float16)':<34}{batch:>6}{batch / step_s:>14.2f}"
               f"{synapses * batch / step_s:>20.3e}{layer1 / upd_s:>20.3e}")
 
-    naive_s, rows = naive_timestep_seconds(coeffs, pixels_to_fp16(images[:1])[0], args.naive_rows)
+    naive_s, rows = naive_timestep_seconds(coeffs, pixels_fp16(images[:1])[0], args.naive_rows)
     results["naive_batch1"] = {"timesteps_per_s": 1 / naive_s, "synapse_updates_per_s": synapses / naive_s,
                                "rows_timed_per_layer": rows}
     print(f"{'naive per-op numpy.float16':<34}{1:>6}{1 / naive_s:>14.4f}{synapses / naive_s:>20.3e}"

@@ -54,7 +54,7 @@ def _unit_design(args):
 
 
 def _cmd_convert(args) -> int:
-    from .hdl.units import convert, harness_only_ports, lint
+    from .hdl.units import convert, harness_only_ports, lint, unexpected_warnings
 
     design = _unit_design(args)
     path = convert(design, args.out)
@@ -66,14 +66,14 @@ def _cmd_convert(args) -> int:
     except FileNotFoundError as err:
         print(f"lint skipped: {err}", file=sys.stderr)
         return 0
-    expected = harness_only_ports(args.unit, _latency(args))
     for w in warnings:
         print(w)
-    real = [w for w in warnings if not ("UNUSEDSIGNAL" in w and any(f"'{p}'" in w for p in expected))]
+    real = unexpected_warnings(warnings, args.unit, _latency(args))
     if real:
         print(f"verilator --lint-only -Wall: {len(real)} warning(s)", file=sys.stderr)
         return 1
-    note = f" (expected: unused harness port(s) {sorted(expected)})" if warnings else ""
+    expected = sorted(harness_only_ports(args.unit, _latency(args)))
+    note = f" (expected: unused harness port(s) {expected})" if warnings else ""
     print(f"verilator --lint-only -Wall: clean{note}")
     return 0
 

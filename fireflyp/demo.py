@@ -31,11 +31,6 @@ def demo_coeffs(net: NetworkConfig, seed: int) -> list[dict]:
     ]
 
 
-def pixels_to_fp16(images: np.ndarray) -> np.ndarray:
-    """uint8 pixels ``k`` -> float16 ``k/256`` (exact), flattened to ``(N, 784)``."""
-    return (images.reshape(len(images), -1).astype(np.float32) / 256).astype(F16)
-
-
 @dataclasses.dataclass
 class DemoResult:
     labels: np.ndarray            # (B,)
@@ -60,13 +55,13 @@ class DemoResult:
 
 def run_demo(n_images: int = 4, timesteps: int = 4, seed: int = 0, hw: HardwareConfig | None = None,
              progress: bool = True, trained: bool = True) -> DemoResult:
-    from fireflyp.workloads.mnist import mnist_arrays
+    from fireflyp.workloads.mnist import mnist_arrays, pixels_fp16
     from fireflyp.workloads.mnist.shipped import load_coeffs
 
     hw = hw or HardwareConfig()
     net = MNIST_NET
     images, labels = mnist_arrays(train=False)
-    x = pixels_to_fp16(images[:n_images])
+    x = pixels_fp16(images[:n_images])
     coeffs = load_coeffs()[0] if trained else demo_coeffs(net, seed)
     golden = Golden(net, coeffs)
     golden.reset(batch=n_images)

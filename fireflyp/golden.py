@@ -102,6 +102,16 @@ def plasticity_update(w, pre, post, coeffs: Mapping[str, np.ndarray], w_max: np.
     return w
 
 
+def bits_equal(a, b) -> bool:
+    """Equal as binary16 bit patterns, with any NaN equal to any NaN (DESIGN §3:
+    the RTL may emit one canonical NaN)."""
+    a, b = np.asarray(a, F16), np.asarray(b, F16)
+    if a.shape != b.shape:
+        return False
+    both_nan = np.isnan(a) & np.isnan(b)
+    return bool(np.array_equal(np.where(both_nan, 0, a.view(np.uint16)), np.where(both_nan, 0, b.view(np.uint16))))
+
+
 # --- the stateful wrapper ------------------------------------------------------------
 
 

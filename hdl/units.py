@@ -100,6 +100,12 @@ def harness_only_ports(op: str, latency: int) -> set[str]:
     return unused | ({"clk"} if latency == 0 else set())
 
 
+def unexpected_warnings(warnings: list[str], op: str, latency: int) -> list[str]:
+    """The lint warnings of unit ``op`` other than its :func:`harness_only_ports`."""
+    unused = harness_only_ports(op, latency)
+    return [w for w in warnings if not ("UNUSEDSIGNAL" in w and any(f"'{p}'" in w for p in unused))]
+
+
 def unit_design(op: str, latency: int | None = None) -> Design:
     """The vector harness of unit ``op`` (one of :data:`UNITS`)."""
     if op not in HARNESSES:

@@ -5,7 +5,7 @@ import pytest
 
 from fireflyp.cosim.backends import VerilatorBackend
 from fireflyp.cosim.fp16_units import mismatches, reference, run
-from fireflyp.hdl.units import convert, harness_only_ports, lint, unit_design
+from fireflyp.hdl.units import convert, lint, unexpected_warnings, unit_design
 
 F16 = np.float16
 SPECIAL_VALUES = [
@@ -120,9 +120,8 @@ def test_results_arrive_after_exactly_latency_cycles():
                                            ("ge", [0, 1]), ("half", [0, 1]), ("clip", [0, 1])])
 def test_converted_verilog_passes_verilator_lint(op, latencies, tmp_path):
     for latency in latencies:
-        warnings = lint(convert(unit_design(op, latency), tmp_path))
-        unused = harness_only_ports(op, latency)  # ports the uniform harness keeps but the unit ignores
-        warnings = [w for w in warnings if not ("UNUSEDSIGNAL" in w and any(f"'{p}'" in w for p in unused))]
+        # ports the uniform harness keeps but the unit ignores are expected
+        warnings = unexpected_warnings(lint(convert(unit_design(op, latency), tmp_path)), op, latency)
         assert warnings == [], f"{op} latency {latency}: {warnings}"
 
 

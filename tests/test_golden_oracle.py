@@ -9,6 +9,7 @@ import pytest
 
 from fireflyp.config import NetworkConfig
 from fireflyp.golden import Golden, random_coeffs
+from fireflyp.golden import bits_equal as same_bits
 
 
 def r(x: float) -> float:
@@ -71,12 +72,6 @@ class ScalarOracle:
                             wij = min(max(wij, -net.w_max), net.w_max)
                         w[i][j] = wij
         return a
-
-
-def same_bits(a, b):
-    a, b = np.asarray(a, np.float16), np.asarray(b, np.float16)
-    both_nan = np.isnan(a) & np.isnan(b)
-    return np.array_equal(np.where(both_nan, 0, a.view(np.uint16)), np.where(both_nan, 0, b.view(np.uint16)))
 
 
 def random_inputs(rng, steps, batch, n0):

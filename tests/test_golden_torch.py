@@ -6,14 +6,11 @@ import pytest
 pytest.importorskip("torch")
 
 from fireflyp.config import NetworkConfig  # noqa: E402
-from fireflyp.demo import MNIST_NET, demo_coeffs, pixels_to_fp16  # noqa: E402
+from fireflyp.demo import MNIST_NET, demo_coeffs  # noqa: E402
+from fireflyp.workloads.mnist import pixels_fp16  # noqa: E402
 from fireflyp.golden import Golden, random_coeffs  # noqa: E402
+from fireflyp.golden import bits_equal as same  # noqa: E402
 from fireflyp.golden_torch import TorchGolden  # noqa: E402
-
-
-def same(a, b):
-    nan = np.isnan(a) & np.isnan(b)
-    return np.array_equal(np.where(nan, 0, a.view(np.uint16)), np.where(nan, 0, b.view(np.uint16)))
 
 
 def assert_same_state(ref, fast):
@@ -46,7 +43,7 @@ def test_mnist_sized_network_on_digits():
     from fireflyp.workloads.mnist import mnist_arrays
 
     images, _ = mnist_arrays(train=False)
-    x = pixels_to_fp16(images[:3])
+    x = pixels_fp16(images[:3])
     coeffs = demo_coeffs(MNIST_NET, seed=1)
     ref, fast = Golden(MNIST_NET, coeffs), TorchGolden(MNIST_NET, coeffs)
     ref.reset(batch=3)

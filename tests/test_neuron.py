@@ -6,16 +6,12 @@ import pytest
 
 from fireflyp import cycles
 from fireflyp.config import HardwareConfig
+from fireflyp.golden import bits_equal as same
 from fireflyp.cosim.neuron_check import neuron_design, run_neuron
 from fireflyp.hdl.neuron import NeuronGeometry
 from fireflyp.hdl.units import convert, lint
 
 F16 = np.float16
-
-
-def same(a, b):
-    return np.array_equal(np.where(np.isnan(a), 0, a.view(np.uint16)), np.where(np.isnan(b), 0, b.view(np.uint16))) \
-        and np.array_equal(np.isnan(a), np.isnan(b))
 
 
 def check(geo, rng, backend, **constants):

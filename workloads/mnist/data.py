@@ -151,6 +151,17 @@ def mnist_arrays(train: bool = True, root: str | Path | None = None) -> tuple[np
     return images, labels
 
 
+def pixels_float32(images: np.ndarray) -> np.ndarray:
+    """uint8 pixels ``k`` -> ``k/256`` as float32 ``(N, 784)``: the encoding every
+    MNIST path uses (training, evaluation, the demo); exact in float16 too."""
+    return images.reshape(len(images), -1).astype(np.float32) / 256
+
+
+def pixels_fp16(images: np.ndarray) -> np.ndarray:
+    """The same encoding as the float16 inputs of the golden model and the RTL."""
+    return pixels_float32(images).astype(np.float16)
+
+
 def mnist_dataset(train: bool = True, root: str | Path | None = None, transform=None, target_transform=None):
     """``torchvision.datasets.MNIST`` served from the packaged data (never downloads)."""
     try:

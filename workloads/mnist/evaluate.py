@@ -13,14 +13,10 @@ from fireflyp import cycles
 from fireflyp.config import HardwareConfig, NetworkConfig
 from fireflyp.golden import Golden
 
-from .data import mnist_arrays
+from .data import mnist_arrays, pixels_fp16
 from .shipped import load_coeffs
 
 BACKENDS = ("golden", "verilator", "icarus")
-
-
-def pixels_fp16(images: np.ndarray) -> np.ndarray:
-    return (images.reshape(len(images), -1).astype(np.float32) / 256).astype(np.float16)
 
 
 def evaluate(coeffs_path=None, *, backend: str = "golden", start: int = 0, limit: int | None = None,

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from .data import mnist_arrays
+from .data import mnist_arrays, pixels_float32
 from .model import PlasticMnist
 from .network import MNIST_NET
 from .shipped import save_coeffs
@@ -54,7 +54,7 @@ class TrainConfig:
 
 def images_as_float(images: np.ndarray) -> torch.Tensor:
     """uint8 pixels ``k`` -> ``k/256`` (exact in float16), ``(N, 784)``."""
-    return torch.from_numpy(images.reshape(len(images), -1).astype(np.float32) / 256)
+    return torch.from_numpy(pixels_float32(images))
 
 
 def accuracy(model: PlasticMnist, x: torch.Tensor, y: torch.Tensor, timesteps: int, batch: int = 1000) -> float:
