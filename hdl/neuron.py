@@ -30,7 +30,7 @@ import math
 from myhdl import Signal, always, always_comb, block, concat, intbv
 
 from .fp16 import _delay_line, fp16_add, fp16_ge, fp16_half, fp16_mul, stage
-from .psum import lane_slice
+from .lanes import lane_select
 from .memory import address_bits, sdp_ram
 
 ONE = 0x3C00
@@ -123,26 +123,10 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p_addr, p_data, v_raddr, v
         last = busy and i == N - 1
         tag0.next = concat(busy, last, i, lane)
 
-    parts = [walk, issue, make_tag, stage(tag0, tag1, clk, True)]
-    # this neuron's lane of the psum word: a tree of 2-way muxes on the lane bits
-    level = []
-    for p in range(P):  # plain loops: MyHDL wants sub-blocks created in the block's own frame
-        lane_value = Signal(intbv(0)[16:])
-        parts.append(lane_slice(p_data, p, lane_value))
-        level.append(lane_value)
-    bit = 0
-    while len(level) > 1:
-        select = tag1(bit)
-        merged = []
-        for k in range(0, len(level), 2):
-            if k + 1 == len(level):
-                merged.append(level[k])
-                continue
-            chosen = Signal(intbv(0)[16:])
-            parts.append(_mux2(select, level[k], level[k + 1], chosen))
-            merged.append(chosen)
-        level, bit = merged, bit + 1
-    parts.append(stage(level[0], current, clk, False))
+    picked = Signal(intbv(0)[16:])
+    parts = [walk, issue, make_tag, stage(tag0, tag1, clk, True),
+             lane_select(p_data, tag1, picked, P),   # this neuron's lane of the psum word
+             stage(picked, current, clk, False)]
 
     # the neuron's output a, A cycles after issue
     a_out = Signal(intbv(0)[16:])
@@ -212,20 +196,6 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p_addr, p_data, v_raddr, v
 
     parts += [narrow_tag, outputs, events]
     return parts
-
-
-@block
-def _mux2(select, low, high, y):
-    """``y = high if select else low``."""
-
-    @always_comb
-    def mux():
-        if select:
-            y.next = high
-        else:
-            y.next = low
-
-    return mux
 
 
 @block

@@ -35,6 +35,7 @@ import math
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
 
 from .fp16 import _delay_line, fp16_add, fp16_mul, stage
+from .lanes import lane_slice
 from .memory import address_bits, sdp_ram
 
 ONE = 0x3C00
@@ -225,20 +226,6 @@ def psum_unit(clk, start, n_events, ev_addr, ev_data, w_addr, w_data, res_we, re
         done.next = tag_e[top_e]
 
     return (event_count, stage_a, sequencer, stage_b, to_c, narrow_tag, parts, stage_e)
-
-
-@block
-def lane_slice(bus, lane: int, out):
-    """``out`` is lane ``lane`` (16 bits) of a ``16*P``-bit word. A real signal
-    rather than a shadow slice, so that the units' own bit selects convert to
-    plain Verilog-2001 (Icarus rejects a select of a select)."""
-    lo, hi = 16 * lane, 16 * lane + 16
-
-    @always_comb
-    def pick():
-        out.next = bus[hi:lo]
-
-    return pick
 
 
 @block

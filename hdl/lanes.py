@@ -1,0 +1,67 @@
+"""Lanes of a wide word: one ``16*P``-bit memory word holds ``P`` binary16 values,
+lane ``p`` in bits ``16p .. 16p+15``."""
+
+from __future__ import annotations
+
+from myhdl import Signal, always_comb, block, intbv
+
+
+@block
+def lane_slice(bus, lane: int, out, width: int = 16):
+    """``out`` is lane ``lane`` of ``bus``. A real signal rather than a shadow
+    slice, so that the units' own bit selects convert to plain Verilog-2001
+    (Icarus rejects a select of a select)."""
+    lo, hi = width * lane, width * lane + width
+
+    @always_comb
+    def pick():
+        out.next = bus[hi:lo]
+
+    return pick
+
+
+@block
+def lane_select(bus, select, out, lanes: int):
+    """``out`` is lane ``select`` of ``bus`` (combinational): a tree of 2-way
+    muxes on the bits of ``select``, whose low ``ceil(log2 P)`` bits are used."""
+    parts, level = [], []
+    for p in range(lanes):  # plain loops: MyHDL wants sub-blocks created in the block's own frame
+        value = Signal(intbv(0)[16:])
+        parts.append(lane_slice(bus, p, value))
+        level.append(value)
+    bit = 0
+    while len(level) > 1:
+        merged = []
+        for k in range(0, len(level), 2):
+            if k + 1 == len(level):
+                merged.append(level[k])
+                continue
+            chosen = Signal(intbv(0)[16:])
+            parts.append(_mux2(select(bit), level[k], level[k + 1], chosen))
+            merged.append(chosen)
+        level, bit = merged, bit + 1
+    parts.append(_wire(level[0], out))
+    return parts
+
+
+@block
+def _mux2(select, low, high, y):
+    """``y = high if select else low``."""
+
+    @always_comb
+    def mux():
+        if select:
+            y.next = high
+        else:
+            y.next = low
+
+    return mux
+
+
+@block
+def _wire(d, q):
+    @always_comb
+    def connect():
+        q.next = d
+
+    return connect
