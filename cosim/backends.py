@@ -194,6 +194,44 @@ void ff_stream(void* handle, uint64_t n{params}) {{
 """
 
 
+_TRANSACT = """
+// The host stream port's handshake loop: offer cmd[] one word per cycle while
+// cmd_ready takes them, keep rsp_ready high, collect responses; stop when all
+// commands are taken and n_rsp responses came, or after max_cycles.
+// stats: cycles, commands taken, responses seen.
+void ff_transact(void* handle, const uint32_t* cmd, uint64_t n_cmd, uint32_t* rsp, uint64_t n_rsp,
+                 uint64_t max_cycles, uint64_t* stats) {{
+    V{top}* model = static_cast<V{top}*>(handle);
+    uint64_t ci = 0, ri = 0, cyc = 0;
+    while ((ci < n_cmd || ri < n_rsp) && cyc < max_cycles) {{
+        model->cmd_valid = ci < n_cmd;
+        model->cmd_data = ci < n_cmd ? cmd[ci] : 0;
+        model->rsp_ready = 1;
+        model->{clock} = 0;
+        model->eval();
+        if (model->cmd_valid && model->cmd_ready) ++ci;
+        if (model->rsp_valid) {{
+            if (ri < n_rsp) rsp[ri] = model->rsp_data;
+            ++ri;
+        }}
+        model->{clock} = 1;
+        model->eval();
+        ++cyc;
+    }}
+    stats[0] = cyc;
+    stats[1] = ci;
+    stats[2] = ri;
+}}
+}}
+"""
+
+HOST_PORT_NAMES = {"cmd_valid", "cmd_ready", "cmd_data", "rsp_valid", "rsp_ready", "rsp_data"}
+
+
+def has_host_port(design: Design) -> bool:
+    return HOST_PORT_NAMES <= {p.name for p in design.ports}
+
+
 class VerilatorModel:
     """A compiled Verilator model of one design, loaded through ctypes.
 
@@ -208,7 +246,20 @@ class VerilatorModel:
         self._lib.ff_destroy.argtypes = [ctypes.c_void_p]
         ports = [*design.inputs, *design.outputs]
         self._lib.ff_stream.argtypes = [ctypes.c_void_p, ctypes.c_uint64] + [ctypes.c_void_p] * len(ports)
+        if has_host_port(design):
+            self._lib.ff_transact.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_uint64, ctypes.c_void_p,
+                                              ctypes.c_uint64, ctypes.c_uint64, ctypes.c_void_p]
         self._handle = self._lib.ff_create()
+
+    def transact(self, words: np.ndarray, n_responses: int, max_cycles: int):
+        """Run the host port's handshake loop (designs with a host port only);
+        return ``(responses, cycles, commands_taken, responses_seen)``."""
+        words = np.ascontiguousarray(words, np.uint32)
+        rsp = np.zeros(max(n_responses, 1), np.uint32)
+        stats = np.zeros(3, np.uint64)
+        self._lib.ff_transact(self._handle, words.ctypes.data, len(words), rsp.ctypes.data, n_responses,
+                              max_cycles, stats.ctypes.data)
+        return rsp[:n_responses], int(stats[0]), int(stats[1]), int(stats[2])
 
     def stream(self, inputs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         n = _check_inputs(self.design, inputs)
@@ -254,7 +305,10 @@ class VerilatorBackend(Backend):
             for p in ports)
         drive = "".join(f"        model->{p.name} = in_{p.name}[i];\n" for p in design.inputs)
         sample = "".join(f"        out_{p.name}[i] = model->{p.name};\n" for p in design.outputs)
-        return _SHIM.format(top=design.name, params=params, drive=drive, sample=sample, clock=design.clock)
+        shim = _SHIM.format(top=design.name, params=params, drive=drive, sample=sample, clock=design.clock)
+        if has_host_port(design):
+            shim = shim.rstrip()[:-1] + _TRANSACT.format(top=design.name, clock=design.clock)  # inside extern "C"
+        return shim
 
     def build_folder(self, design: Design) -> tuple[Path, str, str]:
         """The cache folder of ``design``'s build, with the Verilog and shim it hashes."""

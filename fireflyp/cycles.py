@@ -60,10 +60,18 @@ def neuron_cycles(n_out: int, hw: HardwareConfig, neuron: str = "lif") -> int:
     return n_out + max(a_ready, 1 + hw.mul_latency) + hw.add_latency
 
 
+def input_cycles(n0: int, hw: HardwareConfig) -> int:
+    """The input stage: a ``linear`` neuron unit over the ``n0`` inputs that
+    updates the input trace and writes layer 0's event list (``hdl/accelerator.py``)."""
+    return neuron_cycles(n0, hw, "linear")
+
+
 def update_latency(hw: HardwareConfig) -> int:
-    """Drain of the plasticity engine: read, ``p = S·S``, ``α·p``, two adder-tree
-    levels, ``W + Δ``, clip, write back."""
-    return hw.mem_latency + 2 * hw.mul_latency + 3 * hw.add_latency + 2
+    """Drain of the plasticity engine after its last word: the memory read, then
+    ``S·S`` and ``α·p`` (two multiplies), two adder-tree levels and ``W + Δ``
+    (three adds); the clip is combinational and the write is the last cycle.
+    Pinned by the RTL (``hdl/plasticity.py``, ``tests/test_accelerator.py``)."""
+    return hw.mem_latency + 2 * hw.mul_latency + 3 * hw.add_latency
 
 
 # --- per-engine cycle counts -----------------------------------------------------------
@@ -142,6 +150,7 @@ def timestep_phases(net: NetworkConfig, hw: HardwareConfig, active=None, *, firs
         n_out, n_in = net.layer_shape(l)
         fwd = forward_cycles(n_in, n_out, active[l], hw, net.neurons[l])
         if l == 0:
+            fwd += input_cycles(net.sizes[0], hw)
             previous = None if (first or L == 1) else L - 1
         else:
             previous = l - 1

@@ -17,6 +17,10 @@ def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int):
     return the old word.
 
     Ports: ``we``, ``waddr``, ``wdata``, ``raddr`` (in), ``rdata`` (out), ``clk`` (in).
+
+    Where the read address can name a word past ``depth`` (shared read addresses
+    such as the host's), such a read keeps the old ``rdata`` instead of reading
+    outside the array.
     """
     mem = [Signal(intbv(0)[len(wdata):]) for _ in range(depth)]
 
@@ -24,6 +28,14 @@ def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int):
     def write():
         if we:
             mem[waddr].next = wdata
+
+    if (1 << len(raddr)) > depth:
+        @always(clk.posedge)
+        def guarded_read():
+            if raddr < depth:
+                rdata.next = mem[raddr]
+
+        return write, guarded_read
 
     @always(clk.posedge)
     def read():

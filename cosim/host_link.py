@@ -1,0 +1,172 @@
+"""Links to a simulated accelerator's host stream port, one per backend.
+
+A link keeps the simulation alive between calls (the device keeps its state) and
+moves 32-bit words with the port's valid/ready handshake: :meth:`HostLink.transact`
+offers the command words one per cycle while ``cmd_ready`` takes them, keeps
+``rsp_ready`` high, and returns once every command is taken and the expected
+number of response words has come back.
+
+* ``verilator``: the cycle loop runs in the generated C shim (``ff_transact``).
+* ``myhdl`` / ``icarus``: one persistent :class:`myhdl.Simulation` (the Icarus
+  one through ``Cosimulation``), resumed in chunks. MyHDL keeps its simulator
+  state in module globals, so only one such link can be open per process; close
+  it (or use ``with``) before running another MyHDL simulation.
+"""
+
+from __future__ import annotations
+
+import abc
+import collections
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from fireflyp.hdl.units import Design, convert
+from fireflyp.tools import myhdl_vpi_path
+
+from .backends import BACKENDS, get_backend
+
+_open_myhdl_link = None
+
+
+class DeviceTimeout(RuntimeError):
+    """The device did not take every command or give every response in time."""
+
+
+class HostLink(abc.ABC):
+    cycles_run = 0   # clock cycles simulated by this link so far (host transfers included)
+
+    def transact(self, words, n_responses: int, max_cycles: int = 50_000_000) -> np.ndarray:
+        words = np.ascontiguousarray(words, np.uint32).reshape(-1)
+        responses = self._transact(words, int(n_responses), int(max_cycles))
+        return responses
+
+    @abc.abstractmethod
+    def _transact(self, words: np.ndarray, n_responses: int, max_cycles: int) -> np.ndarray: ...
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class VerilatorLink(HostLink):
+    def __init__(self, design: Design):
+        self._model = get_backend("verilator").build(design)
+
+    def _transact(self, words, n_responses, max_cycles):
+        rsp, cycles, taken, received = self._model.transact(words, n_responses, max_cycles)
+        self.cycles_run += cycles
+        _check(len(words), n_responses, received, cycles, max_cycles, taken)
+        return rsp
+
+    def close(self):
+        self._model.close()
+
+
+class MyHDLLink(HostLink):
+    """``icarus=False``: MyHDL's simulator on the source; ``True``: the converted
+    Verilog under Icarus through MyHDL's Cosimulation."""
+
+    CHUNK = 64  # cycles per resume
+
+    def __init__(self, design: Design, icarus: bool = False, vcd: str | None = None):
+        global _open_myhdl_link
+        from myhdl import Cosimulation, Simulation, delay, instance, traceSignals
+
+        if _open_myhdl_link is not None:
+            raise RuntimeError("a myhdl/icarus accelerator link is already open in this process; close it first "
+                               "(MyHDL keeps one simulator per process)")
+        get_backend("icarus" if icarus else "myhdl").check()
+        signals = design.signals()
+        self._tmp = None
+        if icarus:
+            self._tmp = tempfile.TemporaryDirectory(prefix="fireflyp-icarus-")
+            verilog = convert(design, self._tmp.name, testbench=True)
+            vvp = Path(self._tmp.name, design.name + ".vvp")
+            built = subprocess.run(["iverilog", "-o", str(vvp), str(verilog),
+                                    str(Path(self._tmp.name, f"tb_{design.name}.v"))], capture_output=True, text=True)
+            if built.returncode != 0:
+                raise RuntimeError(f"iverilog failed on {design.name}:\n{built.stderr[-3000:]}")
+            dut = Cosimulation(f"vvp -m {myhdl_vpi_path()} {vvp}", **signals)
+        elif vcd:
+            traced = traceSignals(design.factory, **signals)
+            traced.name = vcd
+            dut = traced
+        else:
+            dut = design.factory(**signals)
+        self._commands = collections.deque()
+        self._responses = []
+        s = signals
+
+        @instance
+        def host():
+            s["cmd_valid"].next = 1   # an event before cycle 0 (see backends._MyHDLDriven)
+            yield delay(1)
+            while True:
+                s["cmd_valid"].next = 1 if self._commands else 0
+                s["cmd_data"].next = self._commands[0] if self._commands else 0
+                s["rsp_ready"].next = 1
+                s["clk"].next = 0
+                yield delay(5)
+                if s["cmd_valid"].val and s["cmd_ready"].val:
+                    self._commands.popleft()
+                if s["rsp_valid"].val:
+                    self._responses.append(int(s["rsp_data"].val))
+                s["clk"].next = 1
+                yield delay(5)
+
+        self._sim = Simulation(dut, host)
+        self._sim.run(1, quiet=1)
+        _open_myhdl_link = self
+
+    def _transact(self, words, n_responses, max_cycles):
+        self._commands.extend(int(w) for w in words)
+        self._responses.clear()
+        cycles = 0
+        while (self._commands or len(self._responses) < n_responses) and cycles < max_cycles:
+            self._sim.run(10 * self.CHUNK, quiet=1)
+            cycles += self.CHUNK
+        self.cycles_run += cycles
+        taken = len(words) - len(self._commands)
+        self._commands.clear()
+        _check(len(words), n_responses, len(self._responses), cycles, max_cycles, taken)
+        return np.array(self._responses, np.uint32)
+
+    def close(self):
+        global _open_myhdl_link
+        if _open_myhdl_link is self:
+            self._sim.quit()
+            _open_myhdl_link = None
+            if self._tmp is not None:
+                self._tmp.cleanup()
+
+    def __del__(self):
+        self.close()
+
+
+def _check(n_words, n_responses, received, cycles, max_cycles, taken):
+    if received > n_responses:
+        raise RuntimeError(f"the device sent {received} response words, {n_responses} expected: "
+                           "the command stream and the device disagree on the protocol")
+    if received < n_responses or (taken is not None and taken < n_words):
+        raise DeviceTimeout(f"after {cycles} cycles (limit {max_cycles}) the device took "
+                            f"{taken} of {n_words} command words and sent "
+                            f"{received} of {n_responses} response words")
+
+
+def open_link(design: Design, backend: str, vcd: str | None = None) -> HostLink:
+    """A live link to ``design`` on ``backend`` (``myhdl``, ``icarus`` or ``verilator``)."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend {backend!r}: unknown; choose from {list(BACKENDS)}")
+    if vcd and backend != "myhdl":
+        raise ValueError(f"vcd: waveform dumps are written by the myhdl backend, not {backend!r}")
+    if backend == "verilator":
+        return VerilatorLink(design)
+    return MyHDLLink(design, icarus=backend == "icarus", vcd=vcd)

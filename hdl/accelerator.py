@@ -1,0 +1,516 @@
+"""The FireFly-P accelerator: forward and plasticity engines per layer, the
+scheduler, the memory system and the host stream port, as one convertible top.
+
+Per weight layer ``l`` (``n_in -> n_out``, ``tiles = ceil(n_out / P)``):
+
+* weight memory ``W_l``: ``tiles*n_in`` words of ``16*P`` bits (word ``(tile, j)``
+  at ``tile*n_in + j``, lane ``p`` = synapse ``(tile*P + p, j)``), read by the psum
+  unit, read and written by the plasticity engine, never both at once (the
+  schedule keeps ``F_l`` and ``U_l`` in different phases);
+* coefficient memory ``C_l``: the same words, ``64*P`` bits (``{δ,γ,β,α}`` per lane);
+* psum results ``R_l``, the event list of its inputs ``E_l``, membrane ``V_l``;
+* the forward engine (``psum_unit`` then ``neuron_unit``) and the plasticity
+  engine (``plasticity_unit``).
+
+Per neuron group ``g`` (0 = the input, then each layer's outputs), two trace
+memories, each in two banks chosen by timestep parity: one fp16 per word (the
+producer's old/new traces and host reads) and the lane-packed copy (one ``16*P``
+word per tile, written by a packer as the traces stream out) that the plasticity
+engines read, ``P`` post-synaptic traces at once or the word holding ``S_pre[j]``.
+
+The input vector passes through an input stage, a ``linear`` neuron unit over the
+``n0`` inputs, which updates the input trace and writes layer 0's event list.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
+
+from .host_port import host_port
+from .memory import address_bits, sdp_ram
+from .neuron import NeuronGeometry, neuron_unit
+from .plasticity import PlasticityGeometry, plasticity_unit
+from .protocol import COUNT_BITS, MAX_LAYERS, ReadKind, Reg, WriteKind
+from .psum import PsumGeometry, psum_unit
+from .scheduler import scheduler
+from .units import Design, Port
+
+
+@dataclasses.dataclass(frozen=True)
+class AcceleratorGeometry:
+    """Elaboration constants of the whole accelerator."""
+
+    sizes: tuple
+    neurons: tuple
+    lanes: int = 16
+    add_latency: int = 2
+    mul_latency: int = 2
+
+    @classmethod
+    def from_configs(cls, net, hw) -> "AcceleratorGeometry":
+        if hw.mem_latency != 1:
+            raise ValueError(f"mem_latency={hw.mem_latency}: the RTL's block RAMs have a read latency of 1")
+        return cls(tuple(net.sizes), tuple(net.neurons), hw.lanes, hw.add_latency, hw.mul_latency)
+
+    def __post_init__(self):
+        if not 1 <= self.layers <= MAX_LAYERS:
+            raise ValueError(f"sizes={list(self.sizes)}: the accelerator supports 1 to {MAX_LAYERS} layers")
+        if max(self.sizes) > 1 << COUNT_BITS or max(self.words(l) for l in range(self.layers)) > 1 << COUNT_BITS:
+            raise ValueError(f"sizes={list(self.sizes)}: a memory would exceed the protocol's 2^{COUNT_BITS} words")
+
+    @property
+    def layers(self) -> int:
+        return len(self.sizes) - 1
+
+    def tiles(self, n: int) -> int:
+        return math.ceil(n / self.lanes)
+
+    def words(self, layer: int) -> int:
+        return self.tiles(self.sizes[layer + 1]) * self.sizes[layer]
+
+    @property
+    def name(self) -> str:
+        kinds = "".join("l" if k == "lif" else "n" for k in self.neurons)
+        return (f"fireflyp_{'_'.join(map(str, self.sizes))}_{kinds}_p{self.lanes}"
+                f"_a{self.add_latency}_m{self.mul_latency}")
+
+
+HOST_PORTS = (Port("clk", 1, "in"), Port("cmd_valid", 1, "in"), Port("cmd_ready", 1, "out"),
+              Port("cmd_data", 32, "in"), Port("rsp_valid", 1, "out"), Port("rsp_ready", 1, "in"),
+              Port("rsp_data", 32, "out"))
+
+
+def accelerator_design(geo: AcceleratorGeometry) -> Design:
+    """The top as a :class:`~fireflyp.hdl.units.Design` (convertible, simulatable)."""
+    return Design(geo.name, lambda **sig: accelerator(**sig, geo=geo), HOST_PORTS)
+
+
+def _sig(bits: int):
+    return Signal(intbv(0)[bits:])
+
+
+def _flag():
+    return Signal(bool(0))
+
+
+def _vector(bits: list):
+    """One ``intbv`` signal whose bit ``k`` follows ``bits[k]``."""
+    if len(bits) > 1:
+        return ConcatSignal(*reversed(bits)), []
+    vec = Signal(intbv(0)[1:])
+    return vec, [_copy(bits[0], vec)]
+
+
+@block
+def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, geo: AcceleratorGeometry):
+    L, P, K, M = geo.layers, geo.lanes, geo.add_latency, geo.mul_latency
+    WIDE = 16 * P
+    parts = []
+
+    # --- host port and config registers -------------------------------------------
+    h_we, h_wkind, h_reading, cfg_we = _flag(), _flag(), _flag(), _flag()
+    h_layer, h_rkind, cfg_reg = _sig(4), _sig(4), _sig(4)
+    h_waddr, h_raddr, run_steps = _sig(COUNT_BITS), _sig(COUNT_BITS), _sig(COUNT_BITS)
+    h_wdata = _sig(64 * P)
+    h_rdata = _sig(max(WIDE, 32))
+    cfg_val = _sig(16)
+    reset_req, run_req, drain_req, sched_done, pending = (_flag() for _ in range(5))
+    cycles = _sig(32)
+    parts.append(host_port(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, h_we, h_wkind,
+                           h_layer, h_waddr, h_wdata, h_reading, h_rkind, h_raddr, h_rdata, cfg_we, cfg_reg,
+                           cfg_val, reset_req, run_req, drain_req, run_steps, sched_done, pending, cycles, P))
+
+    lam, v_th, v_reset, w_max, flags = (_sig(16) for _ in range(5))
+
+    @always(clk.posedge)
+    def config():
+        if cfg_we:
+            if cfg_reg == int(Reg.LAM):
+                lam.next = cfg_val
+            elif cfg_reg == int(Reg.V_TH):
+                v_th.next = cfg_val
+            elif cfg_reg == int(Reg.V_RESET):
+                v_reset.next = cfg_val
+            elif cfg_reg == int(Reg.W_MAX):
+                w_max.next = cfg_val
+            elif cfg_reg == int(Reg.FLAGS):
+                flags.next = cfg_val
+
+    upd_en = Signal(intbv(0)[L:])
+
+    @always_comb
+    def enables():
+        for l in range(L):
+            upd_en.next[l] = flags[1] and flags[2 + l]
+
+    clip_en = flags(0)
+    parts += [config, enables]
+
+    # --- scheduler ------------------------------------------------------------------
+    psum_start, upd_start, fresh = (Signal(intbv(0)[L:]) for _ in range(3))
+    input_start, input_done, par, first = _flag(), _flag(), _flag(), _flag()
+    neuron_done = [_flag() for _ in range(L)]
+    plast_done = [_flag() for _ in range(L)]
+    fwd_done, extra = _vector(neuron_done)
+    parts += extra
+    upd_done, extra = _vector(plast_done)
+    parts += extra
+    npar = _flag()
+    parts.append(_invert(par, npar))
+    parts.append(scheduler(clk, reset_req, run_req, drain_req, run_steps, fwd_done, upd_done, upd_en, input_start,
+                           psum_start, upd_start, sched_done, pending, par, first, fresh, cycles, L))
+
+    # --- neuron groups: producers' ports and the trace memories ------------------------
+    sizes = geo.sizes
+    prod = [_NeuronPorts(n, geo.tiles(n), P) for n in sizes]      # group g's producer
+    packed = []                                                   # group g: (write side, read addr, read data)
+    host_trace = []
+    for g, n in enumerate(sizes):
+        pr = prod[g]
+        nb, tb = address_bits(n), address_bits(geo.tiles(n))
+        s_wa, s_ra, s_raw = _sig(nb + 1), _sig(nb + 1), _sig(16)
+        parts += [_concat2(par, pr.s_waddr, s_wa), _bank_read(npar, h_reading, h_raddr, pr.s_raddr, s_ra),
+                  sdp_ram(clk, pr.s_we, s_wa, pr.s_wdata, s_ra, s_raw, 2 << nb),
+                  _mask(first, s_raw, pr.s_rdata)]
+        host_trace.append(pr.s_rdata)
+        q_we, q_waddr, q_wdata = _flag(), _sig(tb), _sig(WIDE)
+        q_wa, q_ra, q_rdata = _sig(tb + 1), _sig(tb + 1), _sig(WIDE)
+        parts += [_packer(clk, pr.s_we, pr.s_waddr, pr.s_wdata, q_we, q_waddr, q_wdata, n, P),
+                  _concat2(par, q_waddr, q_wa), sdp_ram(clk, q_we, q_wa, q_wdata, q_ra, q_rdata, 2 << tb)]
+        packed.append((q_ra, q_rdata, tb))
+
+    # the input stage: a linear neuron unit over the inputs
+    n0, t0 = sizes[0], geo.tiles(sizes[0])
+    in_we, in_rdata = _flag(), _sig(WIDE)
+    in_waddr = _sig(address_bits(t0))
+    zero16 = _sig(16)   # the input stage has no V: an undriven +0
+    pr = prod[0]
+    parts += [_host_write(h_we, h_wkind, h_layer, int(WriteKind.INPUT), 0, h_waddr, in_we, in_waddr),
+              sdp_ram(clk, in_we, in_waddr, h_wdata(WIDE, 0), pr.p_addr, in_rdata, t0)]
+    parts.append(_neuron(clk, input_start, input_done, lam, v_th, v_reset, in_rdata, zero16, pr,
+                         NeuronGeometry(n0, P, "linear", K, M)))
+
+    # --- the layers -----------------------------------------------------------------------
+    host_weights, host_v = [], []
+    for l in range(L):
+        n_in, n_out = sizes[l], sizes[l + 1]
+        pg, ng = PsumGeometry(n_in, n_out, P, K, M), NeuronGeometry(n_out, P, geo.neurons[l], K, M)
+        ug = PlasticityGeometry(n_in, n_out, P, K, M)
+        src, out = prod[l], prod[l + 1]
+        words, ab = geo.words(l), address_bits(geo.words(l))
+        tiles, tbits = geo.tiles(n_out), address_bits(geo.tiles(n_out))
+
+        # the event list of this layer's inputs, written by their producer
+        ev_raddr, ev_rdata = _sig(pg.event_bits), _sig(pg.event_bits + 16)
+        parts.append(sdp_ram(clk, src.ev_we, src.ev_waddr, src.ev_wdata, ev_raddr, ev_rdata, n_in))
+
+        # weights: one reader at a time (host, plasticity engine or psum unit)
+        psum_waddr, w_ra, w_raw, w_eff = _sig(pg.row_bits), _sig(ab), _sig(WIDE), _sig(WIDE)
+        u_raddr, u_we, u_waddr, u_wdata = _sig(ab), _flag(), _sig(ab), _sig(WIDE)
+        upd_busy = _flag()
+        parts += [_busy(clk, upd_start(l), plast_done[l], upd_busy),
+                  _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_waddr, w_ra),
+                  sdp_ram(clk, u_we, u_waddr, u_wdata, w_ra, w_raw, words), _mask(fresh(l), w_raw, w_eff)]
+        host_weights.append(w_eff)
+
+        # the forward engine
+        res_we, res_addr, res_data, psum_done = _flag(), _sig(tbits), _sig(WIDE), _flag()
+        r_rdata = _sig(WIDE)
+        start = input_done if l == 0 else psum_start(l)
+        parts += [psum_unit(clk, start, src.n_events, ev_raddr, ev_rdata, psum_waddr, w_eff, res_we, res_addr,
+                            res_data, psum_done, pg),
+                  sdp_ram(clk, res_we, res_addr, res_data, out.p_addr, r_rdata, tiles)]
+        v_rdata = _sig(16)
+        if ng.kind == "lif":
+            v_ra, v_raw = _sig(ng.neuron_bits), _sig(16)
+            parts += [_host_or(h_reading, h_raddr, out.v_raddr, v_ra),
+                      sdp_ram(clk, out.v_we, out.v_waddr, out.v_wdata, v_ra, v_raw, n_out), _mask(first, v_raw, v_rdata)]
+        # a linear layer has no V memory: v_rdata stays an undriven +0 (a constant wire)
+        host_v.append(v_rdata)
+        parts.append(_neuron(clk, psum_done, neuron_done[l], lam, v_th, v_reset, r_rdata, v_rdata, out, ng))
+
+        # the plasticity engine; U_{L-1} (L >= 2) runs in the next timestep: old bank
+        c_we, c_waddr, c_raddr, c_rdata = _flag(), _sig(ab), _sig(ab), _sig(64 * P)
+        pre_ra, post_ra = _sig(packed[l][2]), _sig(packed[l + 1][2])
+        parts += [_host_write(h_we, h_wkind, h_layer, int(WriteKind.COEFF), l, h_waddr, c_we, c_waddr),
+                  sdp_ram(clk, c_we, c_waddr, h_wdata, c_raddr, c_rdata, words),
+                  plasticity_unit(clk, upd_start(l), plast_done[l], clip_en, w_max, c_raddr, c_rdata, pre_ra,
+                                  packed[l][1], post_ra, packed[l + 1][1], u_raddr, w_eff, u_we, u_waddr, u_wdata,
+                                  ug)]
+        old_bank = L >= 2 and l == L - 1
+        packed[l] += (pre_ra, upd_busy, old_bank)
+        packed[l + 1] += (post_ra, upd_busy, old_bank)
+
+    # packed trace read ports: the plasticity engine that reads the group now
+    for g in range(L + 1):
+        q_ra, _, tb, *readers = packed[g]
+        readers = [readers[k:k + 3] for k in range(0, len(readers), 3)]
+        parts.append(_packed_read(par, npar, readers, q_ra))
+
+    # the last layer's outputs, for the host
+    out = prod[L]
+    act_rdata = _sig(16)
+    parts.append(sdp_ram(clk, out.act_we, out.act_waddr, out.act_wdata, h_raddr(out.nb, 0), act_rdata, sizes[L]))
+
+    # --- host reads ---------------------------------------------------------------------------
+    candidates = [(int(ReadKind.WEIGHT), l, host_weights[l]) for l in range(L)]
+    candidates += [(int(ReadKind.V), l, host_v[l]) for l in range(L)]
+    candidates += [(int(ReadKind.TRACE), g, host_trace[g]) for g in range(L + 1)]
+    candidates += [(int(ReadKind.OUTPUT), -1, act_rdata), (int(ReadKind.CYCLES), -1, cycles)]
+    parts.append(_read_mux(h_rkind, h_layer, candidates, h_rdata))
+    return parts
+
+
+class _NeuronPorts:
+    """The signals of one neuron unit (the producer of a neuron group)."""
+
+    def __init__(self, n: int, tiles: int, lanes: int):
+        self.nb = nb = address_bits(n)
+        self.p_addr = _sig(address_bits(tiles))
+        self.v_raddr, self.v_we, self.v_waddr, self.v_wdata = _sig(nb), _flag(), _sig(nb), _sig(16)
+        self.s_raddr, self.s_rdata, self.s_we, self.s_waddr, self.s_wdata = _sig(nb), _sig(16), _flag(), _sig(nb), _sig(16)
+        self.ev_we, self.ev_waddr, self.ev_wdata = _flag(), _sig(nb), _sig(nb + 16)
+        self.act_we, self.act_waddr, self.act_wdata = _flag(), _sig(nb), _sig(16)
+        self.n_events = _sig(n.bit_length())
+
+
+@block
+def _neuron(clk, start, done, lam, v_th, v_reset, p_data, v_rdata, pr: _NeuronPorts, geo: NeuronGeometry):
+    return neuron_unit(clk, start, done, lam, v_th, v_reset, pr.p_addr, p_data, pr.v_raddr, v_rdata, pr.v_we,
+                       pr.v_waddr, pr.v_wdata, pr.s_raddr, pr.s_rdata, pr.s_we, pr.s_waddr, pr.s_wdata, pr.ev_we,
+                       pr.ev_waddr, pr.ev_wdata, pr.act_we, pr.act_waddr, pr.act_wdata, pr.n_events, geo)
+
+
+@block
+def _copy(d, q):
+    @always_comb
+    def wire():
+        q.next = d
+
+    return wire
+
+
+@block
+def _invert(d, q):
+    @always_comb
+    def wire():
+        q.next = not d
+
+    return wire
+
+
+@block
+def _mask(zero, d, q):
+    """``q = +0 if zero else d``: state that a reset made zero reads as zero."""
+
+    @always_comb
+    def pick():
+        if zero:
+            q.next = 0
+        else:
+            q.next = d
+
+    return pick
+
+
+@block
+def _concat2(high, low, q):
+    @always_comb
+    def join():
+        q.next = concat(high, low)
+
+    return join
+
+
+@block
+def _bank_read(npar, h_reading, h_raddr, raddr, q):
+    """The old-trace bank (``not par``, which is also the newest for the host)."""
+    nb = len(raddr)
+
+    @always_comb
+    def select():
+        if h_reading:
+            q.next = concat(npar, h_raddr[nb:])
+        else:
+            q.next = concat(npar, raddr)
+
+    return select
+
+
+@block
+def _host_or(h_reading, h_raddr, raddr, q):
+    nb = len(q)
+
+    @always_comb
+    def select():
+        if h_reading:
+            q.next = h_raddr[nb:]
+        else:
+            q.next = raddr
+
+    return select
+
+
+@block
+def _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_raddr, q):
+    ab = len(q)
+
+    @always_comb
+    def select():
+        if h_reading:
+            q.next = h_raddr[ab:]
+        elif upd_busy:
+            q.next = u_raddr
+        else:
+            q.next = psum_raddr[ab:]
+
+    return select
+
+
+@block
+def _host_write(h_we, h_wkind, h_layer, kind: int, layer: int, h_waddr, we, waddr):
+    ab = len(waddr)
+
+    @always_comb
+    def decode():
+        we.next = h_we and h_wkind == kind and h_layer == layer
+        waddr.next = h_waddr[ab:]
+
+    return decode
+
+
+@block
+def _busy(clk, start, done, busy):
+    @always(clk.posedge)
+    def track():
+        if start:
+            busy.next = 1
+        elif done:
+            busy.next = 0
+
+    return track
+
+
+@block
+def _packed_read(par, npar, readers, q):
+    """Read address of a packed trace memory: ``readers`` is one or two
+    ``(addr, busy, old_bank)``; the first busy one wins."""
+    tb = len(q) - 1
+    (a0, b0, old0), (a1, b1, old1) = readers[0], readers[-1]
+    bank0, bank1 = (npar if old0 else par), (npar if old1 else par)
+
+    @always_comb
+    def select():
+        if b0:
+            q.next = concat(bank0, a0[tb:])
+        else:
+            q.next = concat(bank1, a1[tb:])
+
+    return select
+
+
+@block
+def _packer(clk, we, waddr, wdata, q_we, q_waddr, q_wdata, n: int, lanes: int):
+    """Streams of ascending traces (one per cycle, from index 0) -> lane-packed
+    words, written in the cycle of each tile's last trace."""
+    P, lb = lanes, address_bits(lanes)
+    lane, tile = Signal(intbv(0)[lb:]), Signal(intbv(0)[len(q_waddr):])
+    cur_lane, cur_tile = Signal(intbv(0)[lb:]), Signal(intbv(0)[len(q_waddr):])
+    held = [Signal(intbv(0)[16:]) for _ in range(P)]
+    merged = [Signal(intbv(0)[16:]) for _ in range(P)]
+
+    @always_comb
+    def position():
+        if waddr == 0:
+            cur_lane.next = 0
+            cur_tile.next = 0
+        else:
+            cur_lane.next = lane
+            cur_tile.next = tile
+
+    @always_comb
+    def write():
+        q_we.next = we and (cur_lane == P - 1 or waddr == n - 1)
+        q_waddr.next = cur_tile
+
+    @always(clk.posedge)
+    def advance():
+        if we:
+            if cur_lane == P - 1:
+                lane.next = 0
+                tile.next = cur_tile + 1
+            else:
+                lane.next = cur_lane + 1
+                tile.next = cur_tile
+
+    parts = [position, write, advance]
+    for p in range(P):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
+        parts.append(_packer_lane(clk, we, cur_lane, wdata, held[p], merged[p], p))
+    parts.append(_copy(ConcatSignal(*reversed(merged)), q_wdata) if P > 1 else _copy(merged[0], q_wdata))
+    return parts
+
+
+@block
+def _packer_lane(clk, we, cur_lane, wdata, held, merged, p: int):
+    @always_comb
+    def merge():
+        if we and cur_lane == p:
+            merged.next = wdata
+        else:
+            merged.next = held
+
+    @always(clk.posedge)
+    def hold():
+        if we and cur_lane == p:
+            held.next = wdata
+
+    return merge, hold
+
+
+@block
+def _read_mux(kind, layer, candidates, out):
+    """``out`` = the candidate ``(kind, layer, signal)`` that matches (``layer`` -1:
+    any), zero-extended; +0 when none does."""
+    previous = Signal(intbv(0)[len(out):])   # undriven: the constant +0 that ends the chain
+    links = []
+    for k, (want_kind, want_layer, value) in enumerate(candidates):  # a chain of 2-way muxes
+        link = Signal(intbv(0)[len(out):])
+        links.append(_read_link(kind, layer, want_kind, want_layer, value, previous, link))
+        previous = link
+    links.append(_copy(previous, out))
+    return links
+
+
+@block
+def _read_link(kind, layer, want_kind: int, want_layer: int, value, previous, out):
+    any_layer = want_layer < 0
+    wanted = max(want_layer, 0)
+    pad = len(out) - len(value)
+    wide = value
+    parts = []
+    if pad > 0:
+        wide = Signal(intbv(0)[len(out):])
+        parts.append(_zero_extend(value, wide))
+
+    @always_comb
+    def pick():
+        if kind == want_kind and (any_layer or layer == wanted):
+            out.next = wide
+        else:
+            out.next = previous
+
+    return parts + [pick]
+
+
+@block
+def _zero_extend(d, q):
+    pad = len(q) - len(d)
+
+    @always_comb
+    def extend():
+        q.next = concat(intbv(0)[pad:], d)
+
+    return extend
