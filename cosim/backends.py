@@ -16,6 +16,7 @@ drives all three:
 from __future__ import annotations
 
 import abc
+import concurrent.futures
 import ctypes
 import hashlib
 import os
@@ -291,7 +292,9 @@ class VerilatorBackend(Backend):
 
     name = "verilator"
     VERILATOR_FLAGS = ("-O3", "--x-assign", "fast", "--x-initial", "fast", "--noassert", "-Wno-fatal")
-    CXX_FLAGS = ("-O2", "-std=c++17", "-fPIC", "-shared", "-pthread")
+    CXX_FLAGS = ("-std=c++17", "-fPIC", "-pthread")
+    # -O1 compiles large models ~4x faster than -O2; the __Slow (construction) code at -O0
+    OPT_FAST, OPT_SLOW = "-O1", "-O0"
 
     def check(self) -> None:
         for exe in ("verilator", "g++"):
@@ -310,14 +313,18 @@ class VerilatorBackend(Backend):
             shim = shim.rstrip()[:-1] + _TRANSACT.format(top=design.name, clock=design.clock)  # inside extern "C"
         return shim
 
-    def build_folder(self, design: Design) -> tuple[Path, str, str]:
-        """The cache folder of ``design``'s build, with the Verilog and shim it hashes."""
-        with tempfile.TemporaryDirectory(prefix="fireflyp-verilog-") as tmp:
-            verilog_text = convert(design, tmp).read_text()
+    def build_folder(self, design: Design) -> tuple[Path, str | None, str]:
+        """The cache folder of ``design``'s build, with the Verilog (``None`` when the
+        design has a ``source_key``: then the key hashes that instead of the
+        converted text, so a cached build needs no conversion) and the shim."""
+        verilog_text = None
+        if design.source_key is None:
+            with tempfile.TemporaryDirectory(prefix="fireflyp-verilog-") as tmp:
+                verilog_text = convert(design, tmp).read_text()
         shim = self._shim(design)
         version = subprocess.run(["verilator", "--version"], capture_output=True, text=True).stdout.strip()
-        key = hashlib.sha256("\0".join([verilog_text, shim, version, *self.VERILATOR_FLAGS,
-                                        *self.CXX_FLAGS]).encode()).hexdigest()[:16]
+        key = hashlib.sha256("\0".join([verilog_text or design.source_key, shim, version, *self.VERILATOR_FLAGS,
+                                        *self.CXX_FLAGS, self.OPT_FAST, self.OPT_SLOW]).encode()).hexdigest()[:16]
         return cache_dir("verilator", f"{design.name}-{key}"), verilog_text, shim
 
     def build(self, design: Design) -> VerilatorModel:
@@ -326,6 +333,9 @@ class VerilatorBackend(Backend):
         folder, verilog_text, shim = self.build_folder(design)
         library = folder / f"lib{design.name}.so"
         if not library.is_file():
+            if verilog_text is None:
+                with tempfile.TemporaryDirectory(prefix="fireflyp-verilog-") as tmp:
+                    verilog_text = convert(design, tmp).read_text()
             self._compile(design, folder, verilog_text, shim, library)
         return VerilatorModel(library, design)
 
@@ -337,12 +347,21 @@ class VerilatorBackend(Backend):
                    *self.VERILATOR_FLAGS], folder)
         root = Path(subprocess.run(["verilator", "--getenv", "VERILATOR_ROOT"], capture_output=True,
                                    text=True).stdout.strip())
-        sources = sorted(str(p) for p in obj.glob("*.cpp"))
-        support = [str(root / "include" / f) for f in ("verilated.cpp", "verilated_threads.cpp")]
+        sources = sorted(obj.glob("*.cpp"))
+        sources += [root / "include" / f for f in ("verilated.cpp", "verilated_threads.cpp")]
+        sources.append(folder / "shim.cpp")
+        includes = ["-I", str(obj), "-I", str(root / "include"), "-I", str(root / "include" / "vltstd")]
+
+        def compile_one(source: Path) -> str:
+            opt = self.OPT_SLOW if source.stem.endswith("__Slow") else self.OPT_FAST
+            target = obj / f"{source.stem}.o"
+            self._run(["g++", opt, *self.CXX_FLAGS, *includes, "-c", str(source), "-o", str(target)], folder)
+            return str(target)
+
+        with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+            objects = list(pool.map(compile_one, sources))
         partial = library.with_suffix(".part.so")
-        self._run(["g++", *self.CXX_FLAGS, "-I", str(obj), "-I", str(root / "include"),
-                   "-I", str(root / "include" / "vltstd"), *sources, *support, "shim.cpp",
-                   "-o", str(partial)], folder)
+        self._run(["g++", "-shared", *self.CXX_FLAGS, *objects, "-o", str(partial)], folder)
         os.replace(partial, library)  # atomic: a killed build is never mistaken for a finished one
 
     @staticmethod

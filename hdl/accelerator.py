@@ -36,7 +36,7 @@ from .plasticity import PlasticityGeometry, plasticity_unit
 from .protocol import COUNT_BITS, MAX_LAYERS, ReadKind, Reg, WriteKind
 from .psum import PsumGeometry, psum_unit
 from .scheduler import scheduler
-from .units import Design, Port
+from .units import Design, Port, hdl_source_key
 
 
 @dataclasses.dataclass(frozen=True)
@@ -85,7 +85,8 @@ HOST_PORTS = (Port("clk", 1, "in"), Port("cmd_valid", 1, "in"), Port("cmd_ready"
 
 def accelerator_design(geo: AcceleratorGeometry) -> Design:
     """The top as a :class:`~fireflyp.hdl.units.Design` (convertible, simulatable)."""
-    return Design(geo.name, lambda **sig: accelerator(**sig, geo=geo), HOST_PORTS)
+    return Design(geo.name, lambda **sig: accelerator(**sig, geo=geo), HOST_PORTS,
+                  source_key=hdl_source_key("accelerator", geo))
 
 
 def _sig(bits: int):
@@ -126,7 +127,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     lam, v_th, v_reset, w_max, flags = (_sig(16) for _ in range(5))
 
     @always(clk.posedge)
-    def config():
+    def config_registers():
         if cfg_we:
             if cfg_reg == int(Reg.LAM):
                 lam.next = cfg_val
@@ -147,7 +148,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
             upd_en.next[l] = flags[1] and flags[2 + l]
 
     clip_en = flags(0)
-    parts += [config, enables]
+    parts += [config_registers, enables]
 
     # --- scheduler ------------------------------------------------------------------
     psum_start, upd_start, fresh = (Signal(intbv(0)[L:]) for _ in range(3))

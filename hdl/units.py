@@ -36,6 +36,9 @@ class Design:
     factory: Callable  # factory(**signals) -> MyHDL block instance
     ports: tuple[Port, ...]
     clock: str = "clk"
+    # what determines the Verilog completely (elaboration constants + HDL sources):
+    # lets a build cache skip the conversion; None: hash the converted Verilog
+    source_key: str | None = None
 
     def signals(self) -> dict:
         return {p.name: Signal(intbv(0)[p.width:]) if p.width > 1 else Signal(bool(0)) for p in self.ports}
@@ -104,6 +107,19 @@ def unexpected_warnings(warnings: list[str], op: str, latency: int) -> list[str]
     """The lint warnings of unit ``op`` other than its :func:`harness_only_ports`."""
     unused = harness_only_ports(op, latency)
     return [w for w in warnings if not ("UNUSEDSIGNAL" in w and any(f"'{p}'" in w for p in unused))]
+
+
+def hdl_source_key(*constants) -> str:
+    """A key that changes whenever the Verilog of a design could: its elaboration
+    constants, every HDL source file and the MyHDL version."""
+    import hashlib
+
+    import myhdl
+
+    digest = hashlib.sha256(repr(constants).encode() + myhdl.__version__.encode())
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
 
 
 def unit_design(op: str, latency: int | None = None) -> Design:
