@@ -98,11 +98,9 @@ def _flag():
 
 
 def _vector(bits: list):
-    """One ``intbv`` signal whose bit ``k`` follows ``bits[k]``."""
-    if len(bits) > 1:
-        return ConcatSignal(*reversed(bits)), []
-    vec = Signal(intbv(0)[1:])
-    return vec, [_copy(bits[0], vec)]
+    """One ``intbv`` signal whose bit ``k`` follows ``bits[k]`` (for one bit, a plain
+    signal the caller drives with ``_copy``: MyHDL's ConcatSignal needs two)."""
+    return ConcatSignal(*reversed(bits)) if len(bits) > 1 else Signal(intbv(0)[1:])
 
 
 @block
@@ -155,10 +153,9 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     input_start, input_done, par, first = _flag(), _flag(), _flag(), _flag()
     neuron_done = [_flag() for _ in range(L)]
     plast_done = [_flag() for _ in range(L)]
-    fwd_done, extra = _vector(neuron_done)
-    parts += extra
-    upd_done, extra = _vector(plast_done)
-    parts += extra
+    fwd_done, upd_done = _vector(neuron_done), _vector(plast_done)
+    if L == 1:
+        parts += [_copy(neuron_done[0], fwd_done), _copy(plast_done[0], upd_done)]
     npar = _flag()
     parts.append(_invert(par, npar))
     parts.append(scheduler(clk, reset_req, run_req, drain_req, run_steps, fwd_done, upd_done, upd_en, input_start,

@@ -6,6 +6,7 @@ from fireflyp import cycles
 from fireflyp.config import HardwareConfig, NetworkConfig
 
 HW = HardwareConfig(lanes=4, add_latency=2, mul_latency=2, mem_latency=1)
+IN6 = 6 + 3 + 2  # the input stage over 6 inputs: a linear neuron walk (input trace, event list)
 
 
 def test_latencies_by_hand():
@@ -18,8 +19,9 @@ def test_latencies_by_hand():
     slow_mul = HardwareConfig(lanes=4, add_latency=3, mul_latency=1)
     assert cycles.neuron_cycles(7, slow_mul, "lif") == 7 + 4 + 3
     assert cycles.neuron_cycles(7, slow_mul, "linear") == 7 + 2 + 3
-    # read 1 + two muls 4 + three adds 6 + clip 1 + write 1
-    assert cycles.update_latency(HW) == 13
+    assert cycles.input_cycles(6, HW) == IN6
+    # read 1 + two muls 4 + three adds 6 (the clip is combinational, in the write cycle)
+    assert cycles.update_latency(HW) == 11
 
 
 def test_forward_interleaves_tiles_by_adder_latency():
@@ -34,13 +36,13 @@ def test_forward_interleaves_tiles_by_adder_latency():
 
 
 def test_update_is_dense():
-    assert cycles.update_cycles(n_in=6, n_out=10, hw=HW) == 3 * 6 + 13
+    assert cycles.update_cycles(n_in=6, n_out=10, hw=HW) == 3 * 6 + 11
 
 
 def test_two_layer_schedule_overlaps_update_with_next_forward():
     net = NetworkConfig(sizes=[6, 10, 3], neurons=["lif", "linear"])
-    f1, f2 = (2 * 2 * 6 + 6) + (10 + 5), (2 * 10 + 6) + (3 + 5)           # worst case: every input active
-    u1, u2 = 3 * 6 + 13, 1 * 10 + 13
+    f1, f2 = IN6 + (2 * 2 * 6 + 6) + (10 + 5), (2 * 10 + 6) + (3 + 5)     # worst case: every input active
+    u1, u2 = 3 * 6 + 11, 1 * 10 + 11
     first = cycles.timestep_phases(net, HW, first=True)
     assert [(p.forward_layer, p.update_layer) for p in first] == [(0, None), (1, 0)]
     assert cycles.timestep_cycles(net, HW, first=True) == f1 + max(f2, u1)
@@ -53,7 +55,7 @@ def test_two_layer_schedule_overlaps_update_with_next_forward():
 
 def test_single_layer_runs_update_after_forward():
     net = NetworkConfig(sizes=[6, 10], neurons=["lif"])
-    f1, u1 = (2 * 2 * 6 + 6) + (10 + 5), 3 * 6 + 13
+    f1, u1 = IN6 + (2 * 2 * 6 + 6) + (10 + 5), 3 * 6 + 11
     assert cycles.timestep_cycles(net, HW) == f1 + u1
     assert cycles.epilogue_cycles(net, HW) == 0
     assert cycles.run_cycles(net, HW, 2) == 2 * (f1 + u1)
@@ -61,8 +63,8 @@ def test_single_layer_runs_update_after_forward():
 
 def test_gates_remove_updates():
     net = NetworkConfig(sizes=[6, 10, 3], plastic=[False, True])
-    f1 = (2 * 2 * 6 + 6) + (10 + 5)
-    u2 = 10 + 13
+    f1 = IN6 + (2 * 2 * 6 + 6) + (10 + 5)
+    u2 = 10 + 11
     assert cycles.timestep_phases(net, HW, first=True)[1].update == 0
     # global gate off: the forward passes alone
     assert cycles.timestep_cycles(net, HW, plasticity=False) == f1 + ((2 * 10 + 6) + (3 + 5))

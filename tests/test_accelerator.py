@@ -1,0 +1,119 @@
+"""The whole accelerator against the golden model: bit for bit (outputs, weights,
+V, traces after every timestep) and cycle for cycle (the device's own counter
+against fireflyp.cycles), on the three backends, through the host stream port."""
+
+import numpy as np
+import pytest
+
+from fireflyp.config import HardwareConfig, NetworkConfig
+from fireflyp.cosim.accelerator import Accelerator
+from fireflyp.cosim.accelerator_check import compare, first_difference, random_inputs
+from fireflyp.golden import F16, random_coeffs
+from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
+from fireflyp.hdl.units import convert, lint
+
+
+def _net(sizes, seed=0, **kw):
+    rng = np.random.default_rng(seed)
+    neurons = kw.pop("neurons", ["lif"] * (len(sizes) - 2) + ["linear"] if len(sizes) > 2 else ["lif"])
+    net = NetworkConfig(sizes=sizes, neurons=neurons, **kw)
+    return net, random_coeffs(net, rng, scale=(0.5, 0.5, 0.5, 0.3)), rng
+
+
+def _check(net, coeffs, rng, hw, backend, steps=4, kind="mixed", **kw):
+    result = compare(net, coeffs, hw, backend, random_inputs(rng, steps, net.sizes[0], kind), **kw)
+    assert result.ok, str(result.divergence)
+    assert result.rtl_cycles == result.model_cycles
+    return result
+
+
+def test_tiny_two_layers_myhdl():
+    net, coeffs, rng = _net([3, 5, 2], w_max=1.0)
+    _check(net, coeffs, rng, HardwareConfig(lanes=2), "myhdl")
+
+
+def test_single_layer_and_overlap_icarus():
+    # L = 1: forward and update share the weight memory and run one after the other
+    net, coeffs, rng = _net([4, 3], seed=1, neurons=["lif"], lam=0.75, v_th=0.25)
+    _check(net, coeffs, rng, HardwareConfig(lanes=2), "icarus", steps=3)
+
+
+def test_three_layers_overlapped_icarus():
+    # state read only at the end: the last layer's update overlaps the next step
+    net, coeffs, rng = _net([4, 7, 5, 3], seed=2, w_max=2.0)
+    _check(net, coeffs, rng, HardwareConfig(lanes=3), "icarus", steps=4, state_every_step=False)
+
+
+SWEEP = [  # sizes, lanes, add/mul latency, options
+    ([5, 9, 4], 4, 2, 2, dict()),
+    ([6, 17, 3], 5, 3, 1, dict(w_max=0.5)),
+    ([7, 4, 6, 2], 1, 1, 0, dict(neurons=["lif", "linear", "lif"], plastic=[True, False, True])),
+    ([9, 12, 5], 8, 2, 2, dict(neurons=["linear", "lif"], v_reset=-0.25)),
+]
+
+
+@pytest.mark.parametrize("case", range(len(SWEEP)))
+def test_seeded_sweep_verilator(case):
+    sizes, lanes, add, mul, options = SWEEP[case]
+    net, coeffs, rng = _net(sizes, seed=10 + case, **options)
+    hw = HardwareConfig(lanes=lanes, add_latency=add, mul_latency=mul)
+    for state_every_step in (True, False):
+        _check(net, coeffs, rng, hw, "verilator", steps=5, state_every_step=state_every_step)
+
+
+def test_global_gate_off_verilator():
+    net, coeffs, rng = _net([5, 9, 4], seed=3)
+    result = _check(net, coeffs, rng, HardwareConfig(lanes=4), "verilator", steps=3, plasticity=False)
+    assert result.model_cycles > 0
+
+
+def test_ant_control_config_verilator():
+    net, coeffs, rng = _net([28, 128, 8], seed=4)
+    hw = HardwareConfig(lanes=16)
+    _check(net, coeffs, rng, hw, "verilator", steps=4, kind="spikes")
+    _check(net, coeffs, rng, hw, "verilator", steps=6, kind="values", state_every_step=False)
+
+
+@pytest.mark.slow
+def test_mnist_config_verilator():
+    net, coeffs, rng = _net([784, 1024, 10], seed=5)
+    _check(net, coeffs, rng, HardwareConfig(lanes=16), "verilator", steps=3, kind="values", state_every_step=False)
+
+
+def test_divergence_names_step_layer_index_and_values():
+    net, coeffs, rng = _net([3, 5, 2], seed=6)
+    hw = HardwareConfig(lanes=2)
+    xs = random_inputs(rng, 3, 3, "spikes")
+    wrong = [dict(c) for c in coeffs]
+    wrong[1] = {k: v.copy() for k, v in coeffs[1].items()}
+    wrong[1]["delta"][1, 2] = F16(0.125) + wrong[1]["delta"][1, 2]
+    with Accelerator(net, wrong, hw, "verilator") as acc:   # the device holds other coefficients
+        result = compare(net, coeffs, hw, "verilator", xs, accelerator=acc)
+    assert not result.ok
+    assert (result.divergence.step, result.divergence.quantity, result.divergence.layer) == (0, "weights", 1)
+    assert result.divergence.index == (1, 2)
+    assert "timestep 0: weights[1][1, 2]: RTL" in str(result.divergence)
+
+
+def test_first_difference_treats_nan_as_equal():
+    a = np.array([1.0, np.nan, 2.0], F16)
+    assert first_difference(a, a.copy()) is None
+    assert first_difference(a, np.array([1.0, np.nan, 3.0], F16)) == (2,)
+
+
+def test_driver_rejects_bad_input():
+    net, coeffs, _ = _net([3, 5, 2])
+    with Accelerator(net, coeffs, HardwareConfig(lanes=2), "verilator") as acc:
+        with pytest.raises(ValueError, match="one episode"):
+            acc.reset(batch=2)
+        with pytest.raises(ValueError, match="x"):
+            acc.step(np.zeros((1, 4), F16))
+    with pytest.raises(ValueError, match="backend"):
+        Accelerator(net, coeffs, HardwareConfig(lanes=2), "modelsim")
+
+
+def test_top_lints_clean(tmp_path):
+    net = NetworkConfig(sizes=[6, 10, 3], neurons=["lif", "linear"])
+    design = accelerator_design(AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=4)))
+    warnings = lint(convert(design, tmp_path))
+    assert warnings == [], "\n".join(warnings[:20])
