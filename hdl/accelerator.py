@@ -89,6 +89,19 @@ def accelerator_design(geo: AcceleratorGeometry) -> Design:
                   source_key=hdl_source_key("accelerator", geo))
 
 
+def lint_waived(warning: str) -> bool:
+    """Verilator ``-Wall`` warnings the converted top is allowed to raise, both
+    consequences of building it from general units, neither a logic problem:
+
+    * ``UNUSEDSIGNAL``: outputs a unit drives that this top does not consume (the
+      input stage's V and activation ports, the last layer's event list), address
+      bits above a memory's depth on shared address buses, carry bits.
+    * ``CASEINCOMPLETE``: MyHDL writes the host port's state machine (the only
+      ``case`` in the top) without a ``default``; every state is covered.
+    """
+    return warning.startswith(("%Warning-UNUSEDSIGNAL", "%Warning-CASEINCOMPLETE"))
+
+
 def _sig(bits: int):
     return Signal(intbv(0)[bits:])
 
@@ -97,10 +110,12 @@ def _flag():
     return Signal(bool(0))
 
 
+VECTOR_BITS = 16  # per-layer flag vectors, indexed by the scheduler's 4-bit phase
+
+
 def _vector(bits: list):
-    """One ``intbv`` signal whose bit ``k`` follows ``bits[k]`` (for one bit, a plain
-    signal the caller drives with ``_copy``: MyHDL's ConcatSignal needs two)."""
-    return ConcatSignal(*reversed(bits)) if len(bits) > 1 else Signal(intbv(0)[1:])
+    """A 16-bit signal whose bit ``k`` follows ``bits[k]`` (the rest 0)."""
+    return ConcatSignal(intbv(0)[VECTOR_BITS - len(bits):], *reversed(bits))
 
 
 @block
@@ -138,7 +153,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
             elif cfg_reg == int(Reg.FLAGS):
                 flags.next = cfg_val
 
-    upd_en = Signal(intbv(0)[L:])
+    upd_en = Signal(intbv(0)[VECTOR_BITS:])
 
     @always_comb
     def enables():
@@ -149,13 +164,12 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     parts += [config_registers, enables]
 
     # --- scheduler ------------------------------------------------------------------
-    psum_start, upd_start, fresh = (Signal(intbv(0)[L:]) for _ in range(3))
+    psum_start, upd_start = [_flag() for _ in range(L)], [_flag() for _ in range(L)]
+    fresh = Signal(intbv(0)[VECTOR_BITS:])
     input_start, input_done, par, first = _flag(), _flag(), _flag(), _flag()
     neuron_done = [_flag() for _ in range(L)]
     plast_done = [_flag() for _ in range(L)]
     fwd_done, upd_done = _vector(neuron_done), _vector(plast_done)
-    if L == 1:
-        parts += [_copy(neuron_done[0], fwd_done), _copy(plast_done[0], upd_done)]
     npar = _flag()
     parts.append(_invert(par, npar))
     parts.append(scheduler(clk, reset_req, run_req, drain_req, run_steps, fwd_done, upd_done, upd_en, input_start,
@@ -209,7 +223,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         psum_waddr, w_ra, w_raw, w_eff = _sig(pg.row_bits), _sig(ab), _sig(WIDE), _sig(WIDE)
         u_raddr, u_we, u_waddr, u_wdata = _sig(ab), _flag(), _sig(ab), _sig(WIDE)
         upd_busy = _flag()
-        parts += [_busy(clk, upd_start(l), plast_done[l], upd_busy),
+        parts += [_busy(clk, upd_start[l], plast_done[l], upd_busy),
                   _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_waddr, w_ra),
                   sdp_ram(clk, u_we, u_waddr, u_wdata, w_ra, w_raw, words), _mask(fresh(l), w_raw, w_eff)]
         host_weights.append(w_eff)
@@ -217,7 +231,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         # the forward engine
         res_we, res_addr, res_data, psum_done = _flag(), _sig(tbits), _sig(WIDE), _flag()
         r_rdata = _sig(WIDE)
-        start = input_done if l == 0 else psum_start(l)
+        start = input_done if l == 0 else psum_start[l]
         parts += [psum_unit(clk, start, src.n_events, ev_raddr, ev_rdata, psum_waddr, w_eff, res_we, res_addr,
                             res_data, psum_done, pg),
                   sdp_ram(clk, res_we, res_addr, res_data, out.p_addr, r_rdata, tiles)]
@@ -235,7 +249,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         pre_ra, post_ra = _sig(packed[l][2]), _sig(packed[l + 1][2])
         parts += [_host_write(h_we, h_wkind, h_layer, int(WriteKind.COEFF), l, h_waddr, c_we, c_waddr),
                   sdp_ram(clk, c_we, c_waddr, h_wdata, c_raddr, c_rdata, words),
-                  plasticity_unit(clk, upd_start(l), plast_done[l], clip_en, w_max, c_raddr, c_rdata, pre_ra,
+                  plasticity_unit(clk, upd_start[l], plast_done[l], clip_en, w_max, c_raddr, c_rdata, pre_ra,
                                   packed[l][1], post_ra, packed[l + 1][1], u_raddr, w_eff, u_we, u_waddr, u_wdata,
                                   ug)]
         old_bank = L >= 2 and l == L - 1

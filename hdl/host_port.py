@@ -56,7 +56,7 @@ def host_port(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_dat
             if cmd_valid:
                 op.next = cmd_data[32:28]
                 h_wkind.next = cmd_data[25:24]
-                h_rkind.next = cmd_data[27:24]
+                h_rkind.next = cmd_data[28:24]
                 h_layer.next = cmd_data[24:20]
                 count.next = cmd_data[COUNT_BITS:]
                 run_steps.next = cmd_data[COUNT_BITS:]

@@ -135,19 +135,19 @@ def plasticity_unit(clk, start, done, clip_en, w_max, c_addr, c_data, pre_addr, 
     # D0: the memories answer; pick S_pre[j] from its lane
     s_pre = Signal(intbv(0)[16:])
     wide_tag = Signal(intbv(0)[2 + ab:])         # issued, last, address
-    tag_w, tag_out = Signal(intbv(0)[2 + ab:]), Signal(intbv(0)[2 + ab:])
+    tag_w, tag_out = Signal(intbv(0)[ab:]), Signal(intbv(0)[2 + ab:])   # the weight address; all
 
     @always_comb
     def narrow():
         wide_tag.next = tag1[len(tag1):lb]
 
     parts = [sequencer, issue, narrow, stage(tag0, tag1, clk, True), lane_select(pre_data, tag1, s_pre, P),
-             _delay_line(wide_tag, tag_w, clk, geo.weight_delay - 1),   # weight read issued here
+             _delay_line(tag1(lb + ab, lb), tag_w, clk, geo.weight_delay - 1),   # weight read issued here
              _delay_line(wide_tag, tag_out, clk, geo.latency - 1)]
 
     @always_comb
     def weight_read():
-        w_raddr.next = tag_w[ab:]
+        w_raddr.next = tag_w
 
     lanes = []
     for p in range(P):  # plain loops: MyHDL wants sub-blocks created in the block's own frame

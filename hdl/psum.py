@@ -83,12 +83,13 @@ class PsumGeometry:
 
     @property
     def tile_bits(self) -> int:
-        return address_bits(self.groups * self.add_latency)
+        """Wide enough for ``base + k`` after the last group."""
+        return (self.groups * self.add_latency).bit_length()
 
     @property
     def row_bits(self) -> int:
         """Width of a weight-word address as the unit computes it (tile*n_in + j)."""
-        return max(address_bits(self.groups * self.add_latency * self.n_in), self.event_bits + 1)
+        return max((self.groups * self.add_latency * self.n_in).bit_length(), self.event_bits + 1)
 
     @property
     def weight_depth(self) -> int:

@@ -28,12 +28,12 @@ from .protocol import COUNT_BITS
 @block
 def scheduler(clk, reset_req, run_req, drain_req, run_steps, fwd_done, upd_done, upd_en, input_start, psum_start,
               upd_start, done, pending, par, first, fresh, cycles, layers: int):
-    """``fwd_done``, ``upd_done``, ``upd_en`` (in) and ``psum_start``, ``upd_start``,
-    ``fresh`` (out) hold one bit per layer; ``psum_start`` bit 0 is unused (the
-    input stage's ``done`` starts layer 0's psum)."""
+    """``fwd_done``, ``upd_done``, ``upd_en`` (in) and ``fresh`` (out) hold one bit
+    per layer (16-bit vectors, so that the 4-bit phase indexes them); ``psum_start``
+    and ``upd_start`` are lists of one start line per layer (``psum_start[0]`` stays
+    low: the input stage's ``done`` starts layer 0's psum)."""
     L = layers
     DRAIN = L                      # the update-only phase
-    CYCLE_MAX = (1 << len(cycles)) - 1
     running, kick = Signal(bool(0)), Signal(bool(0))
     phase, sp, sp_layer = Signal(intbv(0)[4:]), Signal(intbv(0)[4:]), Signal(intbv(0)[4:])
     steps = Signal(intbv(0)[COUNT_BITS:])
@@ -101,10 +101,11 @@ def scheduler(clk, reset_req, run_req, drain_req, run_steps, fwd_done, upd_done,
     @always_comb
     def starts():
         input_start.next = go and sp == 0
-        for l in range(L):
-            psum_start.next[l] = go and sp == l and l > 0
-            upd_start.next[l] = go and sp_upd and sp_layer == l
         done.next = run_end
+
+    layer_starts = []
+    for l in range(L):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
+        layer_starts.append(_layer_start(go, sp, sp_upd, sp_layer, psum_start[l], upd_start[l], l))
 
     @always(clk.posedge)
     def control():
@@ -125,10 +126,9 @@ def scheduler(clk, reset_req, run_req, drain_req, run_steps, fwd_done, upd_done,
                 phase.next = DRAIN
                 steps.next = 1
             if running:
-                if cycles == CYCLE_MAX:
-                    cycles.next = 0
-                else:
-                    cycles.next = cycles + 1
+                counted = intbv(0)[len(cycles) + 1:]
+                counted[:] = cycles + 1
+                cycles.next = counted[len(cycles):]   # wraps around
             if go:
                 running.next = 1
                 phase.next = sp
@@ -153,4 +153,18 @@ def scheduler(clk, reset_req, run_req, drain_req, run_steps, fwd_done, upd_done,
                 if upd_done[l]:
                     fresh.next[l] = 0
 
-    return progress, next_phase, start_lines, starts, control
+    return progress, next_phase, start_lines, starts, control, layer_starts
+
+
+@block
+def _layer_start(go, sp, sp_upd, sp_layer, psum_start, upd_start, layer: int):
+    """Start lines of one layer's psum unit (phase ``layer``; layer 0's psum is
+    started by the input stage instead) and plasticity engine."""
+    forward_phase = layer if layer > 0 else (1 << len(sp)) - 1   # unreachable (phases <= 14) for layer 0
+
+    @always_comb
+    def lines():
+        psum_start.next = go and sp == forward_phase
+        upd_start.next = go and sp_upd and sp_layer == layer
+
+    return lines
