@@ -115,10 +115,16 @@ def _cmd_mnist_eval(args) -> int:
     result = evaluate(args.coeffs, backend=args.backend, start=args.start, limit=args.limit,
                       timesteps=args.timesteps, batch=args.batch, plasticity=args.gate == "on",
                       engine=args.engine, encoding=args.encoding)
+    if result["backend"] == "golden":
+        timing = (f"cycle model: {result['predicted_cycles_per_image']:,.0f} cycles/image, "
+                  f"{result['predicted_fps']:,.0f} frames/s")
+    else:
+        timing = (f"RTL: {result['rtl_cycles_per_image']:,.0f} cycles/image, {result['rtl_fps']:,.0f} frames/s; "
+                  f"predictions == golden: {result['predictions_match_golden']}, "
+                  f"state mismatches: {len(result['state_mismatches'])}")
     print(f"{result['correct']}/{result['count']} correct: accuracy {result['accuracy']:.4f} "
           f"(FP16 {result['backend']}, T={result['timesteps']}, plasticity {args.gate}); "
-          f"cycle model: {result['predicted_cycles_per_image']:,.0f} cycles/image, "
-          f"{result['predicted_fps']:,.0f} frames/s at {result['clock_mhz']:g} MHz")
+          f"{timing} at {result['clock_mhz']:g} MHz")
     if args.json:
         write_json(result, args.json)
         print(f"wrote {args.json}")

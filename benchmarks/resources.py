@@ -1,0 +1,53 @@
+"""Yosys ``synth_xilinx -family xc7`` estimate of the whole accelerator.
+
+    python benchmarks/resources.py [--sizes 28 128 8] [--lanes 16] [--json OUT]
+
+Converts the top for the network, synthesises it with Yosys and prints LUT / FF /
+DSP / BRAM next to the paper's Table I and the capacity of the target part
+(xc7a35t: 20 800 LUT, 41 600 FF, 90 DSP48E1, 50 BRAM tiles). Synthesis of the
+ant config at P = 16 takes tens of minutes on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+
+from fireflyp.bitstream.yosys import estimate
+from fireflyp.config import HardwareConfig, NetworkConfig
+from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
+from fireflyp.hdl.units import convert
+
+PAPER = {"LUT": 10_900, "FF": 16_600, "DSP48E1": 47, "BRAM tiles": 20.5}
+XC7A35T = {"LUT": 20_800, "FF": 41_600, "DSP48E1": 90, "BRAM tiles": 50}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[28, 128, 8])
+    parser.add_argument("--lanes", type=int, default=16)
+    parser.add_argument("--json", help="write the figures here")
+    args = parser.parse_args()
+    neurons = ["lif"] * (len(args.sizes) - 2) + ["linear"]
+    net = NetworkConfig(sizes=args.sizes, neurons=neurons)
+    design = accelerator_design(AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=args.lanes)))
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        util = estimate(convert(design, tmp), design.name, timeout=4 * 3600)
+    wall = time.perf_counter() - start
+    figures = dict(util.rows())
+    print(f"{design.name}: Yosys synth_xilinx -family xc7 ({wall:.0f} s)")
+    print(f"{'resource':<12}{'ours':>10}{'paper':>10}{'xc7a35t':>10}  fits")
+    for name in ("LUT", "FF", "DSP48E1", "BRAM tiles"):
+        ours = figures[name]
+        print(f"{name:<12}{ours:>10g}{PAPER[name]:>10g}{XC7A35T[name]:>10g}  {'yes' if ours <= XC7A35T[name] else 'NO'}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"design": design.name, "source": util.source, "figures": figures, "paper": PAPER,
+                       "xc7a35t": XC7A35T, "wall_s": wall}, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()
