@@ -78,7 +78,7 @@ class MyHDLLink(HostLink):
 
     def __init__(self, design: Design, icarus: bool = False, vcd: str | None = None):
         global _open_myhdl_link
-        from myhdl import Cosimulation, Simulation, delay, instance, traceSignals
+        from myhdl import Cosimulation, Simulation, delay, instance
 
         if _open_myhdl_link is not None:
             raise RuntimeError("a myhdl/icarus accelerator link is already open in this process; close it first "
@@ -95,12 +95,10 @@ class MyHDLLink(HostLink):
             if built.returncode != 0:
                 raise RuntimeError(f"iverilog failed on {design.name}:\n{built.stderr[-3000:]}")
             dut = Cosimulation(f"vvp -m {myhdl_vpi_path()} {vvp}", **signals)
-        elif vcd:
-            traced = traceSignals(design.factory, **signals)
-            traced.name = vcd
-            dut = traced
         else:
             dut = design.factory(**signals)
+            if vcd:   # MyHDL writes <vcd>.vcd into the working directory
+                dut.config_sim(trace=True, name=vcd, tracebackup=False)
         self._commands = collections.deque()
         self._responses = []
         s = signals

@@ -44,10 +44,26 @@ def _cmd_demo(args) -> int:
         print(f"fireflyp demo: {err}", file=sys.stderr)
         return 2
     print_report(result)
+    if args.rtl != "none":
+        from rich.console import Console
+
+        from .demo_rtl import print_cosim
+
+        print_cosim(args.rtl, HardwareConfig(lanes=args.lanes, clock_mhz=args.clock_mhz), Console(soft_wrap=True))
     return 0
 
 
 def _unit_design(args):
+    """The FP16 unit named on the command line, or the whole accelerator for
+    ``--net``/``--hw`` (defaults: the ant control net, P = 16)."""
+    if args.unit == "accelerator":
+        from .config import HardwareConfig, NetworkConfig
+        from .hdl.accelerator import AcceleratorGeometry, accelerator_design
+
+        net = NetworkConfig.from_json(args.net) if args.net else NetworkConfig(sizes=[28, 128, 8],
+                                                                               neurons=["lif", "linear"])
+        hw = HardwareConfig.from_json(args.hw) if args.hw else HardwareConfig()
+        return accelerator_design(AcceleratorGeometry.from_configs(net, hw))
     from .hdl.units import unit_design
 
     return unit_design(args.unit, args.latency)
@@ -68,12 +84,20 @@ def _cmd_convert(args) -> int:
         return 0
     for w in warnings:
         print(w)
-    real = unexpected_warnings(warnings, args.unit, _latency(args))
+    if args.unit == "accelerator":
+        from .hdl.accelerator import lint_waived
+
+        real = [w for w in warnings if not lint_waived(w)]
+    else:
+        real = unexpected_warnings(warnings, args.unit, _latency(args))
     if real:
         print(f"verilator --lint-only -Wall: {len(real)} warning(s)", file=sys.stderr)
         return 1
-    expected = sorted(harness_only_ports(args.unit, _latency(args)))
-    note = f" (expected: unused harness port(s) {expected})" if warnings else ""
+    if args.unit == "accelerator":
+        note = " (waived: unused unit outputs and address bits, the FSM case; see lint_waived)" if warnings else ""
+    else:
+        expected = sorted(harness_only_ports(args.unit, _latency(args)))
+        note = f" (expected: unused harness port(s) {expected})" if warnings else ""
     print(f"verilator --lint-only -Wall: clean{note}")
     return 0
 
@@ -165,6 +189,8 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--seed", type=int, default=0, help="seed of the random coefficients")
     demo.add_argument("--lanes", type=_positive, default=16, help="processing elements P (default 16)")
     demo.add_argument("--clock-mhz", type=float, default=200.0, help="core clock (default 200)")
+    demo.add_argument("--rtl", choices=["all", "control", "none"], default="all",
+                      help="co-simulate the RTL on Verilator: ant and MNIST configs (all), ant only, or none")
     demo.set_defaults(func=_cmd_demo)
 
     mnist = sub.add_parser("mnist", help="MNIST 784-1024-10 with learned plasticity: train, eval")
@@ -203,11 +229,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .hdl.units import UNITS
 
-    for verb, helptext, func in (("convert", "convert an FP16 unit to Verilog and lint it", _cmd_convert),
-                                 ("estimate", "Yosys synth_xilinx resource estimate of an FP16 unit",
-                                  _cmd_estimate)):
+    for verb, helptext, func in (("convert", "convert an FP16 unit or the accelerator to Verilog and lint it",
+                                  _cmd_convert),
+                                 ("estimate", "Yosys synth_xilinx resource estimate of an FP16 unit or the "
+                                  "accelerator", _cmd_estimate)):
         cmd = sub.add_parser(verb, help=helptext)
-        cmd.add_argument("unit", choices=UNITS, help="the unit")
+        cmd.add_argument("unit", choices=[*UNITS, "accelerator"], help="an FP16 unit, or the whole accelerator")
+        cmd.add_argument("--net", help="accelerator: NetworkConfig JSON (default: ant 28-128-8)")
+        cmd.add_argument("--hw", help="accelerator: HardwareConfig JSON (default: P = 16, 200 MHz)")
         cmd.add_argument("--latency", type=int, default=None, help="pipeline registers (default: the unit's)")
         if verb == "convert":
             cmd.add_argument("--out", required=True, help="output folder")

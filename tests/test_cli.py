@@ -22,11 +22,13 @@ def test_info_reports_versions_and_tools(capsys):
 
 def test_demo_prints_a_report():
     # Through the installed console script, as a user runs it.
-    out = subprocess.run([sys.executable, "-m", "fireflyp.cli", "demo", "--images", "2", "--timesteps", "2"],
-                         capture_output=True, text=True, timeout=300)
+    out = subprocess.run([sys.executable, "-m", "fireflyp.cli", "demo", "--images", "2", "--timesteps", "2",
+                          "--rtl", "control"], capture_output=True, text=True, timeout=900)
     assert out.returncode == 0, out.stderr
     assert "Layer-2 outputs" in out.stdout and "frames/s" in out.stdout and "mean |W1|" in out.stdout
     assert "classified correctly by the learned rule" in out.stdout
+    assert "ant 28-128-8, 5 timesteps: outputs, W, V, traces bit-identical" in out.stdout, out.stdout[-2000:]
+    assert "= model" in out.stdout and ": True;" in out.stdout
 
 
 def test_demo_rejects_bad_arguments(capsys):

@@ -1,0 +1,118 @@
+"""Latency of the accelerator: cycles per timestep, µs per control step, MNIST
+frames/s, beside the paper and the lower bound ``synapses / P``; and the
+Verilator model's simulation speed.
+
+    python benchmarks/latency.py [--steps 20] [--json docs/results/latency.json]
+
+For each config at P = 16 and 200 MHz:
+
+* ``worst``: the cycle model with every input active (an upper bound);
+* ``rtl``: the Verilator RTL's own cycle counter over ``--steps`` timesteps of
+  random inputs (control: signed observation values, so every layer-1 input is
+  active, and the LIF layer spikes as it does) with random coefficients, in the
+  steady state where the last layer's update overlaps the next step (one SNN
+  timestep per environment step); the model's prediction for the same activity
+  is checked equal;
+* MNIST: the shipped rule on test image 0, T = 4, cycles per image as counted by
+  the device (the last update of an image is dropped by the next reset).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from fireflyp import cycles
+from fireflyp.config import HardwareConfig, NetworkConfig
+from fireflyp.cosim.accelerator import Accelerator
+from fireflyp.cosim.accelerator_check import random_inputs
+from fireflyp.golden import Golden, random_coeffs
+
+PAPER_CONTROL_US, PAPER_FPS = 8.0, 32.0
+CONTROL = {"ant": [28, 128, 8], "halfcheetah": [18, 128, 6]}
+
+
+def control_config(name: str, sizes, hw: HardwareConfig, steps: int, seed: int = 0) -> dict:
+    net = NetworkConfig(sizes=sizes, neurons=["lif", "linear"])
+    rng = np.random.default_rng(seed)
+    coeffs = random_coeffs(net, rng)
+    xs = random_inputs(rng, steps, sizes[0], "values")
+    golden = Golden(net, coeffs)
+    with Accelerator(net, coeffs, hw, "verilator") as acc:
+        acc.reset()
+        start, counts, predicted = time.perf_counter(), [], []
+        for t, x in enumerate(xs):
+            acc.step(x[None])
+            golden.step(x[None])
+            counts.append(acc.cycles)
+            predicted.append(cycles.timestep_cycles(net, hw, [int(a[0]) for a in golden.active_inputs],
+                                                    first=t == 0))
+        wall = time.perf_counter() - start
+        simulated = acc._link.cycles_run
+    per_step = np.diff([0, *counts])
+    steady = per_step[1:]
+    worst = cycles.timestep_cycles(net, hw)
+    bound = cycles.lower_bound_cycles(net, hw)
+    return {
+        "config": name, "sizes": sizes,
+        "worst_cycles_per_step": worst, "worst_us": cycles.microseconds(worst, hw),
+        "worst_isolated_step_cycles": cycles.control_step_cycles(net, hw),
+        "rtl_cycles_per_step_mean": float(steady.mean()), "rtl_cycles_per_step_max": int(steady.max()),
+        "rtl_us_per_step_mean": cycles.microseconds(float(steady.mean()), hw),
+        "rtl_equals_model": bool(np.array_equal(per_step, predicted)),
+        "lower_bound_cycles": bound, "worst_over_bound": worst / bound,
+        "rtl_over_bound": float(steady.mean()) / bound, "paper_us": PAPER_CONTROL_US,
+        "verilator_cycles_per_s": simulated / wall, "device_cycles_per_s": counts[-1] / wall,
+    }
+
+
+def mnist_config(hw: HardwareConfig) -> dict:
+    from fireflyp.workloads.mnist.evaluate import evaluate
+
+    start = time.perf_counter()
+    result = evaluate(backend="verilator", limit=1, hw=hw, progress=False)
+    net = NetworkConfig(sizes=[784, 1024, 10], neurons=["lif", "linear"])
+    worst = cycles.timestep_cycles(net, hw)
+    return {
+        "config": "mnist", "sizes": [784, 1024, 10], "timesteps": result["timesteps"],
+        "rtl_cycles_per_image": result["rtl_cycles_per_image"], "rtl_fps": result["rtl_fps"],
+        "rtl_equals_model": result["model_cycles_match"], "worst_cycles_per_step": worst,
+        "lower_bound_cycles": cycles.lower_bound_cycles(net, hw),
+        "rtl_over_bound": result["rtl_cycles_per_image"] / result["timesteps"] / cycles.lower_bound_cycles(net, hw),
+        "paper_fps": PAPER_FPS, "wall_s_incl_build": time.perf_counter() - start,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--steps", type=int, default=20)
+    parser.add_argument("--no-mnist", action="store_true")
+    parser.add_argument("--json")
+    args = parser.parse_args()
+    hw = HardwareConfig(lanes=16, clock_mhz=200)
+    rows = [control_config(name, sizes, hw, args.steps) for name, sizes in CONTROL.items()]
+    print(f"P = {hw.lanes}, {hw.clock_mhz:g} MHz; RTL = Verilator model's cycle counter, steady state")
+    print(f"{'config':<12}{'worst cyc':>10}{'worst µs':>9}{'RTL cyc':>9}{'RTL µs':>8}{'bound':>7}"
+          f"{'RTL/bound':>10}{'paper µs':>9}{'model==RTL':>11}{'sim cyc/s':>11}")
+    for r in rows:
+        print(f"{r['config']:<12}{r['worst_cycles_per_step']:>10}{r['worst_us']:>9.2f}"
+              f"{r['rtl_cycles_per_step_mean']:>9.0f}{r['rtl_us_per_step_mean']:>8.2f}{r['lower_bound_cycles']:>7}"
+              f"{r['rtl_over_bound']:>10.2f}{r['paper_us']:>9.1f}{str(r['rtl_equals_model']):>11}"
+              f"{r['verilator_cycles_per_s']:>11.3g}")
+    if not args.no_mnist:
+        m = mnist_config(hw)
+        rows.append(m)
+        print(f"mnist T={m['timesteps']}: {m['rtl_cycles_per_image']:,.0f} cycles/image = {m['rtl_fps']:,.0f} frames/s "
+              f"(paper {PAPER_FPS:g}); {m['rtl_over_bound']:.2f}x the bound per timestep; "
+              f"model == RTL: {m['rtl_equals_model']}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"lanes": hw.lanes, "clock_mhz": hw.clock_mhz, "rows": rows}, f, indent=2)
+        print(f"wrote {args.json}")
+
+
+if __name__ == "__main__":
+    main()
