@@ -1,8 +1,9 @@
 """Analytic cycle model of the FireFly-P schedule.
 
 The RTL is held to these numbers exactly (DESIGN §5), so every term below names the
-piece of hardware that spends the cycles. This is the first model, written before
-the RTL; the accelerator issue pins the per-unit latencies when the RTL exists.
+piece of hardware that spends the cycles. Every term is pinned by the RTL: the
+device's own cycle counter equals these predictions on every configuration the
+tests run (``tests/test_accelerator.py``, three simulators).
 
 Engines, per weight layer with ``n_in`` inputs, ``n_out`` outputs and ``P`` lanes:
 
@@ -19,13 +20,21 @@ Engines, per weight layer with ``n_in`` inputs, ``n_out`` outputs and ``P`` lane
   update dense), ``P`` synapses per cycle: ``ceil(n_out / P) * n_in`` cycles plus
   the pipeline drain.
 
+* **Input stage**: a ``linear`` neuron walk over the ``n0`` inputs (input trace,
+  layer 0's event list) before layer 0's psum.
+
 Schedule of one timestep (the paper's pipelined phases, generalised to ``L``
 layers): phase ``l`` runs ``F_l`` (forward of layer ``l``) beside ``U_{l-1}`` (the
 update of the previous layer, whose traces ``F_l``'s predecessor has just
-produced); phase 1 runs ``F_1`` beside ``U_L`` of the *previous* timestep. A phase
-lasts as long as its longer engine. With ``L = 1`` forward and update share one
-weight memory and run one after the other. The first timestep after a reset has
-no previous update (the prologue); a run ends with ``U_L`` alone (the epilogue).
+produced); phase 1 runs the input stage and ``F_1`` beside ``U_L`` of the
+*previous* timestep. A phase lasts as long as its longer engine; the next starts
+in the cycle the last engine of this one is done. With ``L = 1`` forward and
+update share one weight memory and run one after the other.
+
+``first=True`` is a timestep with no update of the previous one pending: after a
+reset, or after the device drained it (it does so before the host reads weights
+or writes coefficients or config). The drain (``epilogue_cycles``) is ``U_L``
+alone; a run of timesteps the host reads state after ends with it.
 """
 
 from __future__ import annotations

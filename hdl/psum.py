@@ -268,6 +268,12 @@ def psum_test_top(clk, host_we, host_sel, host_addr, host_data, n_events, start,
     r_waddr = Signal(intbv(0)[address_bits(geo.tiles):])
     r_wdata = Signal(intbv(0)[width:])
 
+    w_ra = Signal(intbv(0)[address_bits(geo.weight_depth):])
+
+    @always_comb
+    def weight_address():
+        w_ra.next = w_raddr[len(w_ra):]
+
     @always_comb
     def host_writes():
         w_we.next = host_we and not host_sel
@@ -277,8 +283,8 @@ def psum_test_top(clk, host_we, host_sel, host_addr, host_data, n_events, start,
         w_wdata.next = host_data[width:]
         ev_wdata.next = host_data[len(ev_wdata):]
 
-    return (host_writes,
-            sdp_ram(clk, w_we, w_waddr, w_wdata, w_raddr, w_rdata, geo.weight_depth),
+    return (host_writes, weight_address,
+            sdp_ram(clk, w_we, w_waddr, w_wdata, w_ra, w_rdata, geo.weight_depth),
             sdp_ram(clk, e_we, ev_waddr, ev_wdata, ev_raddr, ev_rdata, geo.n_in),
             sdp_ram(clk, r_we, r_waddr, r_wdata, res_raddr, res_rdata, geo.tiles),
             psum_unit(clk, start, n_events, ev_raddr, ev_rdata, w_raddr, w_rdata, r_we, r_waddr, r_wdata, done,
