@@ -14,7 +14,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps test test-slow demo bench bench-sim verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps test test-slow demo bench bench-sim bench-latency bench-resources verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 
@@ -65,6 +65,14 @@ bench: setup
 
 bench-sim: setup
 	$(PY) benchmarks/simulators.py
+
+# cycles per timestep / µs per control step / MNIST frames/s, RTL vs model vs paper
+bench-latency: setup
+	$(PY) benchmarks/latency.py --json docs/results/latency.json
+
+# Yosys synth_xilinx of the whole accelerator (ant config, P = 16): tens of minutes
+bench-resources: setup
+	$(PY) benchmarks/resources.py --json docs/results/resources_ant_p16.json
 
 # All 2^32 operand pairs of add and of mul on Verilator, both cores, resumable.
 verify-fp16-exhaustive: setup

@@ -123,6 +123,24 @@ def _cmd_estimate(args) -> int:
     return 0
 
 
+def _cmd_report(args) -> int:
+    from pathlib import Path
+
+    from .bitstream.compare import gather, markdown, write
+    from .bitstream.reports import ReportParseError
+
+    try:
+        figures = gather(Path(args.results), args.vivado)
+    except ReportParseError as err:
+        print(f"fireflyp report: {err}", file=sys.stderr)
+        return 2
+    print(markdown(figures), end="")
+    if args.out:
+        md, js = write(figures, Path(args.out))
+        print(f"wrote {md} and {js}")
+    return 0
+
+
 def _cmd_mnist_train(args) -> int:
     from .workloads.mnist.train import TrainConfig, train
 
@@ -226,6 +244,12 @@ def build_parser() -> argparse.ArgumentParser:
     ab.add_argument("--eval-limit", type=_positive, default=2000, help="FP16 test images per variant")
     ab.add_argument("--seed", type=int, default=0)
     ab.set_defaults(func=_cmd_mnist_ablations)
+
+    rep = sub.add_parser("report", help="our measured figures beside the paper's, each with its source")
+    rep.add_argument("--results", default="docs/results", help="folder of result JSON files")
+    rep.add_argument("--vivado", default=None, help="a Vivado build folder with its .rpt files")
+    rep.add_argument("--out", default=None, help="write report.md and report.json here")
+    rep.set_defaults(func=_cmd_report)
 
     from .hdl.units import UNITS
 

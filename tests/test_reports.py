@@ -202,3 +202,25 @@ def test_malformed_reports_name_file_and_line(tmp_path):
         parse_power(no_total)
     with pytest.raises(ReportParseError, match="cannot read"):
         parse(tmp_path / "missing.rpt")
+
+
+def test_report_puts_sources_beside_the_paper(tmp_path):
+    import json
+
+    from fireflyp.bitstream.compare import gather, markdown, write
+
+    results, vivado = tmp_path / "results", tmp_path / "vivado"
+    results.mkdir()
+    vivado.mkdir()
+    (results / "mnist_fp16_full_test.json").write_text(json.dumps({"accuracy": 0.9814, "count": 10000}))
+    (vivado / "utilization.rpt").write_text(utilization_text())
+    (vivado / "power.rpt").write_text(power_text())
+    figures = {f.name: f for f in gather(results, vivado)}
+    assert figures["MNIST accuracy (%)"].ours == 98.14 and figures["MNIST accuracy (%)"].paper == 97.5
+    assert figures["LUT"].ours == 10893 and "Vivado 2023.2" in figures["LUT"].source
+    assert figures["power (W)"].ours == 0.713 and "confidence Low" in figures["power (W)"].source
+    assert figures["MNIST frames/s"].ours is None and figures["MNIST frames/s"].source == "missing"
+    table = markdown(list(figures.values()))
+    assert "| MNIST frames/s | missing | 32 | missing |" in table and "| LUT | 10,893 | 10,900 |" in table
+    md, js = write(list(figures.values()), tmp_path / "out")
+    assert md.read_text().startswith("# fireflyp against the paper") and json.loads(js.read_text())
