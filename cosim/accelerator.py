@@ -45,16 +45,17 @@ class Accelerator:
     """One episode at a time on the RTL, with :class:`fireflyp.golden.Golden`'s interface."""
 
     def __init__(self, net: NetworkConfig, coeffs, hw: HardwareConfig | None = None, backend: str = "verilator", *,
-                 plasticity: bool = True, vcd: str | None = None):
+                 plasticity: bool = True, vcd: str | None = None, link=None):
         if not isinstance(net, NetworkConfig):
             raise ValueError(f"net: expected a NetworkConfig, got {type(net).__name__}")
         self.net, self.hw = net, hw or HardwareConfig()
         self.coeffs = check_coeffs(net, coeffs)
         self.plasticity = bool(plasticity)
-        self.backend = backend
+        self.backend = backend if link is None else type(link).__name__
         self.geometry = AcceleratorGeometry.from_configs(net, self.hw)
         self.design = accelerator_design(self.geometry)
-        self._link = open_link(self.design, backend, vcd=vcd)
+        # ``link``: an open HostLink instead (a serial port to the board, ``host_link.SerialLink``)
+        self._link = link if link is not None else open_link(self.design, backend, vcd=vcd)
         self._configure()
         self.reset()
 

@@ -226,6 +226,60 @@ void ff_transact(void* handle, const uint32_t* cmd, uint64_t n_cmd, uint32_t* rs
 }}
 """
 
+_UART = """
+// The board top's UART at bit level: send tx[] as 8N1 frames on uart_txd_in,
+// clks_per_bit cycles per bit, back to back; decode uart_rxd_out into rx[].
+// Stops when everything is sent, n_rx bytes came and the line has been quiet for
+// idle_after cycles, or after max_cycles. stats: cycles, bytes sent, bytes
+// received, framing errors.
+void ff_uart(void* handle, const uint8_t* tx, uint64_t n_tx, uint8_t* rx, uint64_t n_rx, uint64_t cpb,
+             uint64_t max_cycles, uint64_t idle_after, uint64_t* stats) {{
+    V{top}* model = static_cast<V{top}*>(handle);
+    uint64_t ti = 0, tbit = 0, tcount = 0, ri = 0, cyc = 0, quiet = 0, errors = 0;
+    uint64_t rcount = 0, rbits = 0;
+    bool receiving = false;
+    uint8_t byte = 0;
+    while (cyc < max_cycles) {{
+        int line = 1;
+        if (ti < n_tx) line = tbit == 0 ? 0 : (tbit <= 8 ? (tx[ti] >> (tbit - 1)) & 1 : 1);
+        model->uart_txd_in = line;
+        model->{clock} = 0;
+        model->eval();
+        int out = model->uart_rxd_out;
+        model->{clock} = 1;
+        model->eval();
+        ++cyc;
+        if (ti < n_tx && ++tcount == cpb) {{
+            tcount = 0;
+            if (++tbit == 10) {{ tbit = 0; ++ti; }}
+        }}
+        if (!receiving) {{
+            if (!out) {{ receiving = true; rcount = 0; rbits = 0; byte = 0; }}
+        }} else if (++rcount == cpb / 2 + (rbits + 1) * cpb) {{
+            if (rbits < 8) {{
+                byte |= (uint8_t)(out << rbits);
+                ++rbits;
+            }} else {{
+                if (!out) ++errors;
+                if (ri < n_rx) rx[ri] = byte;
+                ++ri;
+                receiving = false;
+            }}
+        }}
+        bool done = ti >= n_tx && ri >= n_rx && !receiving;
+        quiet = done ? quiet + 1 : 0;
+        if (done && quiet >= idle_after) break;
+    }}
+    stats[0] = cyc;
+    stats[1] = ti;
+    stats[2] = ri;
+    stats[3] = errors;
+}}
+}}
+"""
+
+UART_PORT_NAMES = {"uart_txd_in", "uart_rxd_out"}
+
 HOST_PORT_NAMES = {"cmd_valid", "cmd_ready", "cmd_data", "rsp_valid", "rsp_ready", "rsp_data"}
 
 
@@ -247,10 +301,24 @@ class VerilatorModel:
         self._lib.ff_destroy.argtypes = [ctypes.c_void_p]
         ports = [*design.inputs, *design.outputs]
         self._lib.ff_stream.argtypes = [ctypes.c_void_p, ctypes.c_uint64] + [ctypes.c_void_p] * len(ports)
+        if UART_PORT_NAMES <= {p.name for p in design.ports}:
+            self._lib.ff_uart.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_uint64, ctypes.c_void_p,
+                                          ctypes.c_uint64, ctypes.c_uint64, ctypes.c_uint64, ctypes.c_uint64,
+                                          ctypes.c_void_p]
         if has_host_port(design):
             self._lib.ff_transact.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_uint64, ctypes.c_void_p,
                                               ctypes.c_uint64, ctypes.c_uint64, ctypes.c_void_p]
         self._handle = self._lib.ff_create()
+
+    def uart(self, data: bytes, n_rx: int, clks_per_bit: int, max_cycles: int, idle_after: int):
+        """Bit-level UART exchange (board designs only): ``(received bytes,
+        cycles, bytes sent, framing errors)``."""
+        tx = np.frombuffer(bytes(data), np.uint8) if data else np.zeros(1, np.uint8)
+        rx = np.zeros(max(n_rx, 1), np.uint8)
+        stats = np.zeros(4, np.uint64)
+        self._lib.ff_uart(self._handle, tx.ctypes.data, len(data), rx.ctypes.data, n_rx, clks_per_bit, max_cycles,
+                          idle_after, stats.ctypes.data)
+        return rx[:min(n_rx, int(stats[2]))].tobytes(), int(stats[0]), int(stats[1]), int(stats[3])
 
     def transact(self, words: np.ndarray, n_responses: int, max_cycles: int):
         """Run the host port's handshake loop (designs with a host port only);
@@ -311,6 +379,8 @@ class VerilatorBackend(Backend):
         shim = _SHIM.format(top=design.name, params=params, drive=drive, sample=sample, clock=design.clock)
         if has_host_port(design):
             shim = shim.rstrip()[:-1] + _TRANSACT.format(top=design.name, clock=design.clock)  # inside extern "C"
+        if UART_PORT_NAMES <= {p.name for p in design.ports}:
+            shim = shim.rstrip()[:-1] + _UART.format(top=design.name, clock=design.clock)
         return shim
 
     def build_folder(self, design: Design) -> tuple[Path, str | None, str]:

@@ -168,3 +168,76 @@ def open_link(design: Design, backend: str, vcd: str | None = None) -> HostLink:
     if backend == "verilator":
         return VerilatorLink(design)
     return MyHDLLink(design, icarus=backend == "icarus", vcd=vcd)
+
+
+class SerialLink(HostLink):
+    """The host stream protocol over a serial port: each 32-bit word as four
+    bytes, little-endian (the board top's UART bridge, ``hdl/uart.py``).
+
+    ``port`` is anything with pyserial's ``write(bytes)``, ``read(n)`` and
+    ``flush()``: a ``serial.Serial`` for the board (:func:`open_serial`), or a
+    :class:`SimulatedBoard` for the Verilator model of the board top.
+    """
+
+    def __init__(self, port):
+        self._port = port
+
+    def _transact(self, words, n_responses, max_cycles):
+        self._port.write(words.astype("<u4").tobytes())
+        if n_responses == 0:
+            self._port.flush()
+            return np.zeros(0, np.uint32)
+        data = self._port.read(4 * n_responses)
+        if len(data) < 4 * n_responses:
+            raise DeviceTimeout(f"serial: {len(data)} of {4 * n_responses} response bytes arrived")
+        return np.frombuffer(data, "<u4").astype(np.uint32)
+
+    def close(self):
+        close = getattr(self._port, "close", None)
+        if close:
+            close()
+
+
+def open_serial(device: str, baud: int = 1_000_000, timeout: float = 5.0) -> SerialLink:
+    """A :class:`SerialLink` on a real serial port (needs ``pip install pyserial``)."""
+    try:
+        import serial
+    except ImportError:
+        raise RuntimeError("the serial driver needs pyserial: pip install pyserial") from None
+    return SerialLink(serial.Serial(device, baudrate=baud, timeout=timeout))
+
+
+class SimulatedBoard:
+    """The Verilator model of the board top behind pyserial's port interface,
+    with the UART simulated bit by bit (``clks_per_bit`` core cycles per bit)."""
+
+    def __init__(self, design: Design, clks_per_bit: int, max_cycles: int = 2_000_000_000):
+        self._model = get_backend("verilator").build(design)
+        self.clks_per_bit, self.max_cycles = clks_per_bit, max_cycles
+        self._pending = b""
+        self.cycles_run = 0
+        self.framing_errors = 0
+
+    def write(self, data: bytes) -> int:
+        self._pending += bytes(data)
+        return len(data)
+
+    def _exchange(self, n_rx: int) -> bytes:
+        # after the last byte, a few bit times for the bridge to hand the word on
+        rx, cycles, sent, errors = self._model.uart(self._pending, n_rx, self.clks_per_bit, self.max_cycles,
+                                                    idle_after=4 * self.clks_per_bit)
+        self.cycles_run += cycles
+        self.framing_errors += errors
+        if sent < len(self._pending):
+            raise DeviceTimeout(f"simulated UART: sent {sent} of {len(self._pending)} bytes in {cycles} cycles")
+        self._pending = b""
+        return rx
+
+    def flush(self) -> None:
+        self._exchange(0)
+
+    def read(self, n: int) -> bytes:
+        return self._exchange(n)
+
+    def close(self) -> None:
+        self._model.close()

@@ -1,0 +1,146 @@
+"""The Cmod A7-35T board top: 12 MHz clock -> MMCM -> core clock, the UART
+bridge onto the host stream port, two status LEDs.
+
+Pins (Digilent's Cmod A7 master XDC names): ``sysclk`` L17 (12 MHz),
+``uart_txd_in`` J17 (the FPGA's serial input), ``uart_rxd_out`` J18 (its output),
+``led[0]`` A17 (heartbeat: the core clock runs), ``led[1]`` C16 (UART overrun).
+
+``mmcm=None`` builds the simulation variant: the core clock is ``sysclk`` itself
+(Verilator and MyHDL have no MMCM model); the UART timing is the same in core
+clock cycles, so the bit-level co-simulation covers the bridge and the port.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from myhdl import Signal, always, always_comb, block, intbv
+
+from .accelerator import AcceleratorGeometry, accelerator
+from .uart import uart_bridge
+from .units import Design, Port, hdl_source_key
+
+
+@dataclasses.dataclass(frozen=True)
+class Mmcm:
+    """MMCME2 settings: VCO = f_in * mult / divclk (600-1200 MHz on -1 parts),
+    f_out = VCO / out_div."""
+
+    f_in_mhz: float
+    mult: float
+    divclk: int
+    out_div: float
+
+    @property
+    def f_out_mhz(self) -> float:
+        return self.f_in_mhz * self.mult / self.divclk / self.out_div
+
+    @classmethod
+    def for_frequency(cls, f_in_mhz: float, f_out_mhz: float) -> "Mmcm":
+        """The exact (or nearest) setting; ``ValueError`` when nothing is within 0.5 %."""
+        best = None
+        for divclk in range(1, 11):
+            for mult8 in range(16, 513):            # CLKFBOUT_MULT_F 2.000-64.000 in 1/8 steps
+                mult = mult8 / 8
+                vco = f_in_mhz * mult / divclk
+                if not 600 <= vco <= 1200:
+                    continue
+                for out8 in range(8, 1025):        # CLKOUT0_DIVIDE_F 1.000-128.000 in 1/8 steps
+                    f = vco / (out8 / 8)
+                    err = abs(f - f_out_mhz)
+                    if best is None or err < best[0] - 1e-9:
+                        best = (err, cls(f_in_mhz, mult, divclk, out8 / 8))
+        if best is None or best[0] > 0.005 * f_out_mhz:
+            raise ValueError(f"core clock {f_out_mhz} MHz: no MMCM setting from {f_in_mhz} MHz within 0.5 %")
+        return best[1]
+
+
+@dataclasses.dataclass(frozen=True)
+class BoardConfig:
+    core_mhz: float = 200.0
+    baud: int = 1_000_000
+    clock_in_mhz: float = 12.0
+
+    @property
+    def clks_per_bit(self) -> int:
+        cpb = round(self.core_mhz * 1e6 / self.baud)
+        if cpb < 4:
+            raise ValueError(f"baud={self.baud}: needs at least 4 core clock cycles per bit at {self.core_mhz} MHz")
+        return cpb
+
+
+BOARD_PORTS = (Port("sysclk", 1, "in"), Port("uart_txd_in", 1, "in"), Port("uart_rxd_out", 1, "out"),
+               Port("led", 2, "out"))
+
+
+def board_design(geo: AcceleratorGeometry, clks_per_bit: int, mmcm: Mmcm | None = None) -> Design:
+    name = f"board_{geo.name}_b{clks_per_bit}" + ("" if mmcm is None else "_mmcm")
+    return Design(name, lambda **sig: board_top(**sig, geo=geo, clks_per_bit=clks_per_bit, mmcm=mmcm), BOARD_PORTS,
+                  clock="sysclk", source_key=hdl_source_key("board", geo, clks_per_bit, mmcm))
+
+
+@block
+def board_top(sysclk, uart_txd_in, uart_rxd_out, led, geo: AcceleratorGeometry, clks_per_bit: int,
+              mmcm: Mmcm | None = None):
+    parts = []
+    if mmcm is None:
+        core = sysclk
+    else:
+        core, locked = Signal(bool(0)), Signal(bool(0))
+        parts.append(mmcm_clock(sysclk, core, locked, round(1000.0 / mmcm.f_in_mhz, 3), mmcm.mult, mmcm.divclk,
+                                mmcm.out_div))
+    cmd_valid, cmd_ready, rsp_valid, rsp_ready, overrun = (Signal(bool(0)) for _ in range(5))
+    cmd_data, rsp_data = Signal(intbv(0)[32:]), Signal(intbv(0)[32:])
+    heartbeat = Signal(intbv(0)[27:])   # the top bit toggles every 0.67 s at 200 MHz
+    parts += [accelerator(core, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, geo),
+              uart_bridge(core, uart_txd_in, uart_rxd_out, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready,
+                          rsp_data, overrun, clks_per_bit)]
+
+    @always(core.posedge)
+    def beat():
+        counted = intbv(0)[28:]
+        counted[:] = heartbeat + 1
+        heartbeat.next = counted[27:]   # wraps around
+
+    @always_comb
+    def leds():
+        led.next[0] = heartbeat[len(heartbeat) - 1]
+        led.next[1] = overrun
+
+    return parts + [beat, leds]
+
+
+@block
+def mmcm_clock(clk_in, clk_out, locked, period: float, mult: float, divclk: int, out_div: float):
+    """MMCME2_BASE + BUFGCE (the core clock stops until the MMCM has locked, so
+    the initial-value state is never disturbed by an unstable clock). In MyHDL
+    simulation a stand-in passes the input clock through."""
+
+    @always_comb
+    def stand_in():
+        clk_out.next = clk_in
+
+    clk_out.driven = "wire"
+    locked.driven = "wire"
+    return stand_in
+
+
+mmcm_clock.verilog_code = """
+wire fireflyp_mmcm_feedback;
+wire fireflyp_mmcm_clk0;
+MMCME2_BASE #(
+    .CLKIN1_PERIOD($period),
+    .CLKFBOUT_MULT_F($mult),
+    .DIVCLK_DIVIDE($divclk),
+    .CLKOUT0_DIVIDE_F($out_div)
+) fireflyp_mmcm (
+    .CLKIN1($clk_in),
+    .CLKFBIN(fireflyp_mmcm_feedback),
+    .CLKFBOUT(fireflyp_mmcm_feedback),
+    .CLKOUT0(fireflyp_mmcm_clk0),
+    .LOCKED($locked),
+    .PWRDWN(1'b0),
+    .RST(1'b0)
+);
+BUFGCE fireflyp_core_bufg (.I(fireflyp_mmcm_clk0), .CE($locked), .O($clk_out));
+"""
