@@ -123,6 +123,38 @@ def _cmd_estimate(args) -> int:
     return 0
 
 
+EXIT_NO_VIVADO = 3
+
+
+def _cmd_bitstream(args) -> int:
+    from pathlib import Path
+
+    from .bitstream.vivado import REPORTS, run_vivado, vivado_available, write_build
+    from .config import HardwareConfig, NetworkConfig
+    from .hdl.board import BoardConfig
+
+    net = NetworkConfig.from_json(args.net)
+    hw = HardwareConfig.from_json(args.hw) if args.hw else HardwareConfig()
+    built = write_build(net, hw, args.out, BoardConfig(core_mhz=hw.clock_mhz, baud=args.baud))
+    m = built["mmcm"]
+    print(f"wrote {built['verilog']}, board.xdc, build.tcl into {args.out} (top {built['top']}; MMCM "
+          f"{m.f_in_mhz:g} MHz x {m.mult:g} / {m.divclk} / {m.out_div:g} = {m.f_out_mhz:g} MHz; UART {args.baud} baud)")
+    if not vivado_available():
+        print(f"vivado is not on PATH: the folder is ready; run `cd {args.out} && vivado -mode batch -source "
+              f"build.tcl`, then `fireflyp report --vivado {args.out}`", file=sys.stderr)
+        return EXIT_NO_VIVADO
+    done = run_vivado(args.out)
+    if done.returncode != 0:
+        print(f"vivado failed (exit {done.returncode}): see {Path(args.out) / 'vivado.log'}", file=sys.stderr)
+        return 1
+    missing = [r for r in REPORTS if not (Path(args.out) / r).is_file()]
+    if missing:
+        print(f"vivado finished but did not write {missing}", file=sys.stderr)
+        return 1
+    args.results, args.vivado, args.out = "docs/results", args.out, None
+    return _cmd_report(args)
+
+
 def _cmd_report(args) -> int:
     from pathlib import Path
 
@@ -245,6 +277,13 @@ def build_parser() -> argparse.ArgumentParser:
     ab.add_argument("--seed", type=int, default=0)
     ab.set_defaults(func=_cmd_mnist_ablations)
 
+    bit = sub.add_parser("bitstream", help="Verilog, XDC and Vivado Tcl for the Cmod A7-35T; runs Vivado if present "
+                                           f"(exit {EXIT_NO_VIVADO} when it is not)")
+    bit.add_argument("--net", required=True, help="NetworkConfig JSON")
+    bit.add_argument("--hw", default=None, help="HardwareConfig JSON (default: P = 16, 200 MHz)")
+    bit.add_argument("--out", required=True, help="build folder")
+    bit.add_argument("--baud", type=_positive, default=1_000_000, help="UART baud rate (default 1 000 000)")
+    bit.set_defaults(func=_cmd_bitstream)
     rep = sub.add_parser("report", help="our measured figures beside the paper's, each with its source")
     rep.add_argument("--results", default="docs/results", help="folder of result JSON files")
     rep.add_argument("--vivado", default=None, help="a Vivado build folder with its .rpt files")

@@ -1,0 +1,80 @@
+"""The Cmod A7 board top: clock settings, the Vivado build folder, lint, and the
+serial host driver against the Verilator model with the UART at bit level."""
+
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from fireflyp.bitstream.vivado import write_build
+from fireflyp.config import HardwareConfig, NetworkConfig
+from fireflyp.cosim.accelerator import Accelerator
+from fireflyp.cosim.accelerator_check import compare, random_inputs
+from fireflyp.cosim.host_link import SerialLink, SimulatedBoard
+from fireflyp.golden import random_coeffs
+from fireflyp.hdl.accelerator import AcceleratorGeometry, lint_waived
+from fireflyp.hdl.board import BoardConfig, Mmcm, board_design
+from fireflyp.hdl.units import convert, lint
+
+NET = NetworkConfig(sizes=[3, 5, 2], neurons=["lif", "linear"], w_max=1.0)
+HW = HardwareConfig(lanes=2)
+
+
+def test_mmcm_settings():
+    m = Mmcm.for_frequency(12, 200)
+    assert (m.mult, m.divclk, m.out_div, m.f_out_mhz) == (50.0, 1, 3.0, 200.0)
+    assert 600 <= 12 * m.mult / m.divclk <= 1200
+    assert Mmcm.for_frequency(12, 100).f_out_mhz == 100.0
+    with pytest.raises(ValueError, match="no MMCM setting"):
+        Mmcm.for_frequency(12, 2000)
+    assert BoardConfig(core_mhz=200, baud=1_000_000).clks_per_bit == 200
+    with pytest.raises(ValueError, match="baud"):
+        BoardConfig(core_mhz=12, baud=6_000_000).clks_per_bit
+
+
+def test_bitstream_folder_without_vivado(tmp_path):
+    if shutil.which("vivado"):
+        pytest.skip("vivado is installed: the command would run the whole flow")
+    (tmp_path / "net.json").write_text(NET.to_json())
+    (tmp_path / "hw.json").write_text(HW.to_json())
+    out = tmp_path / "build"
+    done = subprocess.run([sys.executable, "-m", "fireflyp.cli", "bitstream", "--net", str(tmp_path / "net.json"),
+                           "--hw", str(tmp_path / "hw.json"), "--out", str(out)], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 3, done.stderr            # the distinct "no Vivado" exit code
+    assert "vivado is not on PATH" in done.stderr and "MMCM 12 MHz x 50 / 1 / 3 = 200 MHz" in done.stdout
+    xdc = (out / "board.xdc").read_text()
+    for needle in ("PACKAGE_PIN L17", "PACKAGE_PIN J17 IOSTANDARD LVCMOS33 } [get_ports uart_txd_in]",
+                   "PACKAGE_PIN J18 IOSTANDARD LVCMOS33 } [get_ports uart_rxd_out]", "-period 83.333",
+                   "CONFIG_VOLTAGE 3.3", "CFGBVS VCCO"):
+        assert needle in xdc
+    tcl = (out / "build.tcl").read_text()
+    for step in ("synth_design", "opt_design", "place_design", "route_design", "report_utilization -hierarchical",
+                 "report_power", "report_timing_summary", "write_bitstream"):
+        assert step in tcl
+    verilog = next(out.glob("board_*.v")).read_text()
+    assert "MMCME2_BASE" in verilog and ".CLKFBOUT_MULT_F(50.0)" in verilog and "BUFGCE" in verilog
+
+
+def test_build_rejects_another_part(tmp_path):
+    with pytest.raises(ValueError, match="Cmod A7"):
+        write_build(NET, HardwareConfig(lanes=2, part="xc7a100tcsg324-1"), tmp_path)
+
+
+def test_board_top_lints_clean(tmp_path):
+    design = board_design(AcceleratorGeometry.from_configs(NET, HW), clks_per_bit=8)
+    serious = [w for w in lint(convert(design, tmp_path)) if not lint_waived(w)]
+    assert serious == [], "\n".join(serious[:20])
+
+
+def test_serial_driver_against_the_board_model_bit_level_uart():
+    rng = np.random.default_rng(0)
+    coeffs = random_coeffs(NET, rng, scale=(0.5, 0.5, 0.5, 0.3))
+    board = SimulatedBoard(board_design(AcceleratorGeometry.from_configs(NET, HW), clks_per_bit=8), 8)
+    with Accelerator(NET, coeffs, HW, link=SerialLink(board)) as acc:
+        result = compare(NET, coeffs, HW, "verilator", random_inputs(rng, 3, 3), accelerator=acc)
+    assert result.ok, str(result.divergence)
+    assert result.rtl_cycles == result.model_cycles
+    assert board.framing_errors == 0 and board.cycles_run > 8 * 10 * 4   # the bytes really went bit by bit
