@@ -15,13 +15,12 @@ import json
 import tempfile
 import time
 
-from fireflyp.bitstream.yosys import estimate
+from fireflyp.bitstream.yosys import estimate, fit_check
 from fireflyp.config import HardwareConfig, NetworkConfig
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
 from fireflyp.hdl.units import convert
 
 PAPER = {"LUT": 10_900, "FF": 16_600, "DSP48E1": 47, "BRAM tiles": 20.5}
-XC7A35T = {"LUT": 20_800, "FF": 41_600, "DSP48E1": 90, "BRAM tiles": 50}
 
 
 def main() -> None:
@@ -38,15 +37,16 @@ def main() -> None:
         util = estimate(convert(design, tmp), design.name, timeout=4 * 3600)
     wall = time.perf_counter() - start
     figures = dict(util.rows())
+    fit = fit_check(util, "xc7a35t")
     print(f"{design.name}: Yosys synth_xilinx -family xc7 ({wall:.0f} s)")
     print(f"{'resource':<12}{'ours':>10}{'paper':>10}{'xc7a35t':>10}  fits")
-    for name in ("LUT", "FF", "DSP48E1", "BRAM tiles"):
-        ours = figures[name]
-        print(f"{name:<12}{ours:>10g}{PAPER[name]:>10g}{XC7A35T[name]:>10g}  {'yes' if ours <= XC7A35T[name] else 'NO'}")
+    for name, used, avail, fits in fit:
+        print(f"{name:<12}{used:>10g}{PAPER[name]:>10g}{avail:>10g}  {'yes' if fits else 'NO'}")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"design": design.name, "source": util.source, "figures": figures, "paper": PAPER,
-                       "xc7a35t": XC7A35T, "wall_s": wall}, f, indent=2)
+                       "fit_xc7a35t": {name: {"used": u, "available": a, "fits": ok} for name, u, a, ok in fit},
+                       "cells": util.cells, "wall_s": wall}, f, indent=2)
 
 
 if __name__ == "__main__":

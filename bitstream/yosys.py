@@ -42,6 +42,29 @@ class Utilization:
                 ("RAMB18", self.ramb18), ("RAMB36", self.ramb36), ("BRAM tiles", self.bram_tile)]
 
 
+# capacity of the target parts (7-series data sheet DS180): LUT, FF, CARRY4 (= slices), DSP48E1, RAMB18, RAMB36
+CAPACITY = {
+    # 50 BRAM tiles (each one RAMB36 or two RAMB18): counted as 50 RAMB36 so bram_tile is 50
+    "xc7a35t": Utilization(lut=20_800, ff=41_600, carry4=8_150, dsp=90, ramb18=0, ramb36=50, source="DS180"),
+}
+
+
+def capacity(part: str) -> Utilization:
+    """The capacity of ``part`` (any package/speed suffix: ``xc7a35tcpg236-1``)."""
+    for name, cap in CAPACITY.items():
+        if part.lower().startswith(name):
+            return cap
+    raise ValueError(f"part {part!r}: no capacity table; known: {sorted(CAPACITY)}")
+
+
+def fit_check(util: Utilization, part: str) -> list[tuple[str, float, float, bool]]:
+    """(resource, used, available, fits) for LUT, FF, DSP and BRAM tiles."""
+    cap = capacity(part)
+    return [(name, used, avail, used <= avail) for name, used, avail in
+            (("LUT", util.lut, cap.lut), ("FF", util.ff, cap.ff), ("DSP48E1", util.dsp, cap.dsp),
+             ("BRAM tiles", util.bram_tile, cap.bram_tile))]
+
+
 def utilization_from_cells(cells: dict[str, int], source: str = "yosys synth_xilinx") -> Utilization:
     count = lambda names: sum(cells.get(n, 0) for n in names)  # noqa: E731
     return Utilization(lut=count(LUT_CELLS), ff=count(FF_CELLS), carry4=cells.get("CARRY4", 0),

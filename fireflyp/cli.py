@@ -120,6 +120,11 @@ def _cmd_estimate(args) -> int:
     print(f"{design.name}: {util.source}, family xc7")
     for name, value in util.rows():
         print(f"  {name:<11}{value:>8g}")
+    if args.unit == "accelerator":
+        from .bitstream.yosys import fit_check
+
+        for name, used, avail, fits in fit_check(util, "xc7a35t"):
+            print(f"  xc7a35t {name}: {used:g} of {avail:g} -> {'fits' if fits else 'DOES NOT FIT'}")
     return 0
 
 
