@@ -231,38 +231,27 @@ def parse_utilization(source) -> UtilizationReport:
                              sites, str(path))
 
 
+_HIERARCHY_COLUMNS = {"lut": ("Total LUTs",), "ff": ("FFs",), "ramb36": ("RAMB36",), "ramb18": ("RAMB18",),
+                      "dsp": ("DSP Blocks", "DSP48 Blocks", "DSPs")}   # names across Vivado versions
+
+
 @dataclasses.dataclass(frozen=True)
 class HierarchyRow:
     instance: str
     module: str
     depth: int                 # 0 for the top, 1 for its children, ...
     values: dict               # column name -> float or None
+    lut: float | None = None
+    ff: float | None = None
+    ramb36: float | None = None
+    ramb18: float | None = None
+    dsp: float | None = None
 
-    def get(self, *names):
-        for n in names:
-            if n in self.values:
-                return self.values[n]
-        return None
-
-    @property
-    def lut(self):
-        return self.get("Total LUTs")
-
-    @property
-    def ff(self):
-        return self.get("FFs")
-
-    @property
-    def ramb36(self):
-        return self.get("RAMB36")
-
-    @property
-    def ramb18(self):
-        return self.get("RAMB18")
-
-    @property
-    def dsp(self):
-        return self.get("DSP Blocks", "DSP48 Blocks", "DSPs")
+    @classmethod
+    def from_values(cls, instance: str, module: str, depth: int, values: dict) -> "HierarchyRow":
+        picked = {field: next((values[n] for n in names if n in values), None)
+                  for field, names in _HIERARCHY_COLUMNS.items()}
+        return cls(instance, module, depth, values, **picked)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -294,7 +283,7 @@ def parse_hierarchical_utilization(source) -> HierarchicalUtilization:
     for line, cells, indent in rows:
         values = {header[k]: _number(lines, c, line, header[k]).value
                   for k, c in enumerate(cells) if k not in (inst, mod)}
-        parsed.append(HierarchyRow(cells[inst], cells[mod], max(0, (indent - base) // 2), values))
+        parsed.append(HierarchyRow.from_values(cells[inst], cells[mod], max(0, (indent - base) // 2), values))
     return HierarchicalUtilization(lines.header(), parsed, str(path))
 
 

@@ -30,6 +30,7 @@ import math
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
 
 from .host_port import host_port
+from .lanes import connect
 from .memory import address_bits, sdp_ram
 from .neuron import NeuronGeometry, neuron_unit
 from .plasticity import PlasticityGeometry, plasticity_unit
@@ -297,15 +298,6 @@ def _neuron(clk, start, done, lam, v_th, v_reset, p_data, v_rdata, pr: _NeuronPo
 
 
 @block
-def _copy(d, q):
-    @always_comb
-    def wire():
-        q.next = d
-
-    return wire
-
-
-@block
 def _invert(d, q):
     @always_comb
     def wire():
@@ -461,7 +453,7 @@ def _packer(clk, we, waddr, wdata, q_we, q_waddr, q_wdata, n: int, lanes: int):
     parts = [position, write, advance]
     for p in range(P):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
         parts.append(_packer_lane(clk, we, cur_lane, wdata, held[p], merged[p], p))
-    parts.append(_copy(ConcatSignal(*reversed(merged)), q_wdata) if P > 1 else _copy(merged[0], q_wdata))
+    parts.append(connect(ConcatSignal(*reversed(merged)), q_wdata) if P > 1 else connect(merged[0], q_wdata))
     return parts
 
 
@@ -492,7 +484,7 @@ def _read_mux(kind, layer, candidates, out):
         link = Signal(intbv(0)[len(out):])
         links.append(_read_link(kind, layer, want_kind, want_layer, value, previous, link))
         previous = link
-    links.append(_copy(previous, out))
+    links.append(connect(previous, out))
     return links
 
 

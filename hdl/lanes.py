@@ -40,7 +40,7 @@ def lane_select(bus, select, out, lanes: int):
             parts.append(_mux2(select(bit), level[k], level[k + 1], chosen))
             merged.append(chosen)
         level, bit = merged, bit + 1
-    parts.append(_wire(level[0], out))
+    parts.append(connect(level[0], out))
     return parts
 
 
@@ -59,9 +59,11 @@ def _mux2(select, low, high, y):
 
 
 @block
-def _wire(d, q):
+def connect(d, q):
+    """``q`` follows ``d`` (a named wire between two signals)."""
+
     @always_comb
-    def connect():
+    def follow():
         q.next = d
 
-    return connect
+    return follow
