@@ -131,6 +131,32 @@ def _cmd_estimate(args) -> int:
 EXIT_NO_VIVADO = 3
 
 
+def _cmd_cosim(args) -> int:
+    import numpy as np
+
+    from .config import HardwareConfig, NetworkConfig
+    from .cosim.accelerator_check import compare, random_inputs
+    from .golden import random_coeffs
+
+    net = NetworkConfig.from_json(args.net) if args.net else NetworkConfig(sizes=[28, 128, 8],
+                                                                           neurons=["lif", "linear"])
+    hw = HardwareConfig.from_json(args.hw) if args.hw else HardwareConfig()
+    rng = np.random.default_rng(args.seed)
+    coeffs = random_coeffs(net, rng)
+    xs = random_inputs(rng, args.steps, net.sizes[0], args.inputs)
+    result = compare(net, coeffs, hw, args.backend, xs, state_every_step=args.state_every_step,
+                     vcd=args.vcd)
+    sizes = "-".join(map(str, net.sizes))
+    if result.ok:
+        print(f"{sizes} on {args.backend}, {args.steps} timesteps: outputs, W, V, traces bit-identical to the golden "
+              f"model; device cycles {result.rtl_cycles:,} = model {result.model_cycles:,} ({result.wall_s:.1f} s)")
+    else:
+        print(f"{sizes} on {args.backend}: first divergence at {result.divergence}", file=sys.stderr)
+    if args.vcd:
+        print(f"waveform: {args.vcd}.vcd")
+    return 0 if result.ok else 1
+
+
 def _cmd_bitstream(args) -> int:
     from pathlib import Path
 
@@ -282,6 +308,17 @@ def build_parser() -> argparse.ArgumentParser:
     ab.add_argument("--seed", type=int, default=0)
     ab.set_defaults(func=_cmd_mnist_ablations)
 
+    co = sub.add_parser("cosim", help="run the accelerator RTL beside the golden model on random inputs")
+    co.add_argument("--net", help="NetworkConfig JSON (default: ant 28-128-8)")
+    co.add_argument("--hw", help="HardwareConfig JSON (default: P = 16)")
+    co.add_argument("--backend", choices=["myhdl", "icarus", "verilator"], default="verilator")
+    co.add_argument("--steps", type=_positive, default=5)
+    co.add_argument("--inputs", choices=["mixed", "spikes", "values"], default="mixed")
+    co.add_argument("--seed", type=int, default=0)
+    co.add_argument("--state-every-step", action="store_true",
+                    help="read W, V, traces after every step (drains the pending update each time)")
+    co.add_argument("--vcd", help="myhdl backend: write the waveform to VCD.vcd for GTKWave")
+    co.set_defaults(func=_cmd_cosim)
     bit = sub.add_parser("bitstream", help="Verilog, XDC and Vivado Tcl for the Cmod A7-35T; runs Vivado if present "
                                            f"(exit {EXIT_NO_VIVADO} when it is not)")
     bit.add_argument("--net", required=True, help="NetworkConfig JSON")

@@ -37,3 +37,14 @@ def test_demo_rejects_bad_arguments(capsys):
     except SystemExit as exit_:
         assert exit_.code == 2
     assert "must be >= 1" in capsys.readouterr().err
+
+
+def test_cosim_reports_agreement_and_writes_a_vcd(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "net.json").write_text('{"sizes": [3, 5, 2], "neurons": ["lif", "linear"]}')
+    (tmp_path / "hw.json").write_text('{"lanes": 2}')
+    assert main(["cosim", "--net", "net.json", "--hw", "hw.json", "--backend", "myhdl", "--steps", "2",
+                 "--vcd", "wave"]) == 0
+    out = capsys.readouterr().out
+    assert "bit-identical to the golden model" in out and "waveform: wave.vcd" in out
+    assert (tmp_path / "wave.vcd").stat().st_size > 1000
