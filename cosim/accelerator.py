@@ -136,17 +136,26 @@ class Accelerator:
         """``count`` scalar fp16 values of memory ``kind`` (V, TRACE, OUTPUT)."""
         return (self.read_raw(kind, layer, count) & 0xFFFF).astype(np.uint16).view(F16)
 
+    def set_plasticity(self, on: bool) -> None:
+        """The global plasticity gate (``Golden.plasticity``). The device first
+        finishes an update still pending from the last step, made under the old gate."""
+        self.plasticity = bool(on)
+        self._send([self._flags_word()])
+        self._state = None
+
+    def _flags_word(self) -> int:
+        flags = FLAG_GATE if self.plasticity else 0
+        flags |= FLAG_CLIP if self.net.w_max is not None else 0
+        for l, plastic in enumerate(self.net.plastic):
+            flags |= flag_plastic(l) if plastic else 0
+        return header(Op.CONFIG, Reg.FLAGS, count=flags)
+
     def _configure(self) -> None:
         net = self.net
-        flags = FLAG_GATE if self.plasticity else 0
-        flags |= FLAG_CLIP if net.w_max is not None else 0
-        for l, plastic in enumerate(net.plastic):
-            flags |= flag_plastic(l) if plastic else 0
         regs = {Reg.LAM: net.lam, Reg.V_TH: net.v_th, Reg.V_RESET: net.v_reset,
                 Reg.W_MAX: 0.0 if net.w_max is None else net.w_max}
         words = [header(Op.CONFIG, reg, count=int(np.float16(v).view(np.uint16))) for reg, v in regs.items()]
-        words.append(header(Op.CONFIG, Reg.FLAGS, count=flags))
-        self._send(words)
+        self._send(words + [self._flags_word()])
         for l in range(net.n_layers):
             self._write(WriteKind.COEFF, l, self.geometry.words(l), self._coefficient_words(l))
 

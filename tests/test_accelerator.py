@@ -8,7 +8,8 @@ import pytest
 from fireflyp.config import HardwareConfig, NetworkConfig
 from fireflyp.cosim.accelerator import Accelerator
 from fireflyp.cosim.accelerator_check import compare, first_difference, random_inputs
-from fireflyp.golden import F16, random_coeffs
+from fireflyp import cycles
+from fireflyp.golden import F16, Golden, random_coeffs
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design, lint_waived
 from fireflyp.hdl.units import convert, lint
 
@@ -93,6 +94,25 @@ def test_divergence_names_step_layer_index_and_values():
     assert (result.divergence.step, result.divergence.quantity, result.divergence.layer) == (0, "weights", 1)
     assert result.divergence.index == (1, 2)
     assert "timestep 0: weights[1][1, 2]: RTL" in str(result.divergence)
+
+
+def test_config_write_drains_the_pending_update_first():
+    net, coeffs, rng = _net([3, 5, 2], seed=7)
+    hw = HardwareConfig(lanes=2)
+    xs = random_inputs(rng, 4, 3, "spikes")
+    golden = Golden(net, coeffs)
+    with Accelerator(net, coeffs, hw, "verilator") as acc:
+        for x in xs[:2]:
+            acc.step(x[None])
+            golden.step(x[None])
+        before = acc.cycles
+        acc.set_plasticity(False)       # a CONFIG write: the last layer's pending update runs first
+        assert acc.cycles == before + cycles.epilogue_cycles(net, hw)
+        golden.plasticity = False
+        for x in xs[2:]:
+            assert first_difference(acc.step(x[None]), golden.step(x[None])) is None
+        for l in range(net.n_layers):
+            assert first_difference(acc.weights[l], golden.weights[l]) is None
 
 
 def test_first_difference_treats_nan_as_equal():
