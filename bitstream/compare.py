@@ -88,6 +88,16 @@ def gather(results: Path, vivado: Path | None = None) -> list[Figure]:
         f = (yosys or {}).get("figures", {})
         for name, key in (("LUT", "LUT"), ("FF", "FF"), ("BRAM tiles", "BRAM tiles"), ("DSP", "DSP48E1")):
             add(name, f.get(key), src)
+    hier_path = None if vivado is None else Path(vivado) / "utilization_hierarchical.rpt"
+    if hier_path is not None and hier_path.is_file():   # Table I: resources by component
+        from .reports import parse_hierarchical_utilization
+
+        for row in parse_hierarchical_utilization(hier_path).rows:
+            if 1 <= row.depth <= 2:
+                for name, value in (("LUT", row.lut), ("FF", row.ff), ("DSP", row.dsp)):
+                    figures.append(Figure(f"{name}: {row.instance}", value,
+                                          "Vivado report_utilization -hierarchical" if value is not None else "missing",
+                                          None))
     add("power (W)", None if power is None else power.total_w,
         f"Vivado report_power (confidence {power.confidence})" if power else "")
     if timing is not None:

@@ -56,14 +56,19 @@ def _cmd_demo(args) -> int:
 def _unit_design(args):
     """The FP16 unit named on the command line, or the whole accelerator for
     ``--net``/``--hw`` (defaults: the ant control net, P = 16)."""
-    if args.unit == "accelerator":
+    if args.unit in ("accelerator", "board"):
         from .config import HardwareConfig, NetworkConfig
         from .hdl.accelerator import AcceleratorGeometry, accelerator_design
+        from .hdl.board import BoardConfig, Mmcm, board_design
 
         net = NetworkConfig.from_json(args.net) if args.net else NetworkConfig(sizes=[28, 128, 8],
                                                                                neurons=["lif", "linear"])
         hw = HardwareConfig.from_json(args.hw) if args.hw else HardwareConfig()
-        return accelerator_design(AcceleratorGeometry.from_configs(net, hw))
+        geo = AcceleratorGeometry.from_configs(net, hw)
+        if args.unit == "accelerator":
+            return accelerator_design(geo)
+        board = BoardConfig(core_mhz=hw.clock_mhz)   # as `fireflyp bitstream` builds it
+        return board_design(geo, board.clks_per_bit, Mmcm.for_frequency(board.clock_in_mhz, board.core_mhz))
     from .hdl.units import unit_design
 
     return unit_design(args.unit, args.latency)
@@ -84,7 +89,7 @@ def _cmd_convert(args) -> int:
         return 0
     for w in warnings:
         print(w)
-    if args.unit == "accelerator":
+    if args.unit in ("accelerator", "board"):
         from .hdl.accelerator import lint_waived
 
         real = [w for w in warnings if not lint_waived(w)]
@@ -93,7 +98,7 @@ def _cmd_convert(args) -> int:
     if real:
         print(f"verilator --lint-only -Wall: {len(real)} warning(s)", file=sys.stderr)
         return 1
-    if args.unit == "accelerator":
+    if args.unit in ("accelerator", "board"):
         note = " (waived: unused unit outputs and address bits, the FSM case; see lint_waived)" if warnings else ""
     else:
         expected = sorted(harness_only_ports(args.unit, _latency(args)))
@@ -120,7 +125,7 @@ def _cmd_estimate(args) -> int:
     print(f"{design.name}: {util.source}, family xc7")
     for name, value in util.rows():
         print(f"  {name:<11}{value:>8g}")
-    if args.unit == "accelerator":
+    if args.unit in ("accelerator", "board"):
         from .bitstream.yosys import fit_check
 
         for name, used, avail, fits in fit_check(util, "xc7a35t"):
@@ -339,7 +344,8 @@ def build_parser() -> argparse.ArgumentParser:
                                  ("estimate", "Yosys synth_xilinx resource estimate of an FP16 unit or the "
                                   "accelerator", _cmd_estimate)):
         cmd = sub.add_parser(verb, help=helptext)
-        cmd.add_argument("unit", choices=[*UNITS, "accelerator"], help="an FP16 unit, or the whole accelerator")
+        cmd.add_argument("unit", choices=[*UNITS, "accelerator", "board"],
+                         help="an FP16 unit, the whole accelerator, or the Cmod A7 board top around it")
         cmd.add_argument("--net", help="accelerator: NetworkConfig JSON (default: ant 28-128-8)")
         cmd.add_argument("--hw", help="accelerator: HardwareConfig JSON (default: P = 16, 200 MHz)")
         cmd.add_argument("--latency", type=int, default=None, help="pipeline registers (default: the unit's)")

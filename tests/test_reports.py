@@ -215,7 +215,9 @@ def test_report_puts_sources_beside_the_paper(tmp_path):
     (results / "mnist_fp16_full_test.json").write_text(json.dumps({"accuracy": 0.9814, "count": 10000}))
     (vivado / "utilization.rpt").write_text(utilization_text())
     (vivado / "power.rpt").write_text(power_text())
+    (vivado / "utilization_hierarchical.rpt").write_text(hierarchical_text())
     figures = {f.name: f for f in gather(results, vivado)}
+    assert figures["DSP: plasticity_unit0"].ours == 32 and figures["LUT: core"].ours == 10773
     assert figures["MNIST accuracy (%)"].ours == 98.14 and figures["MNIST accuracy (%)"].paper == 97.5
     assert figures["LUT"].ours == 10893 and "Vivado 2023.2" in figures["LUT"].source
     assert figures["power (W)"].ours == 0.713 and "confidence Low" in figures["power (W)"].source
