@@ -82,8 +82,11 @@ def _cmd_convert(args) -> int:
     print(f"wrote {path}")
     if args.no_lint:
         return 0
+    library = None
+    if args.unit == "board":
+        from .hdl.board import PRIMITIVES_FOR_LINT as library
     try:
-        warnings = lint(path)
+        warnings = lint(path, library)
     except FileNotFoundError as err:
         print(f"lint skipped: {err}", file=sys.stderr)
         return 0

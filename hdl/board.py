@@ -3,7 +3,8 @@ bridge onto the host stream port, two status LEDs.
 
 Pins (Digilent's Cmod A7 master XDC names): ``sysclk`` L17 (12 MHz),
 ``uart_txd_in`` J17 (the FPGA's serial input), ``uart_rxd_out`` J18 (its output),
-``led[0]`` A17 (heartbeat: the core clock runs), ``led[1]`` C16 (UART overrun).
+``led[0]`` A17 (heartbeat: the core clock runs), ``led[1]`` C16 (UART overrun, or
+the MMCM not locked).
 
 ``mmcm=None`` builds the simulation variant: the core clock is ``sysclk`` itself
 (Verilator and MyHDL have no MMCM model); the UART timing is the same in core
@@ -84,7 +85,7 @@ def board_top(sysclk, uart_txd_in, uart_rxd_out, led, geo: AcceleratorGeometry, 
               mmcm: Mmcm | None = None):
     parts = []
     if mmcm is None:
-        core = sysclk
+        core, locked = sysclk, Signal(bool(1))   # undriven: a constant "locked"
     else:
         core, locked = Signal(bool(0)), Signal(bool(0))
         parts.append(mmcm_clock(sysclk, core, locked, round(1000.0 / mmcm.f_in_mhz, 3), mmcm.mult, mmcm.divclk,
@@ -105,7 +106,7 @@ def board_top(sysclk, uart_txd_in, uart_rxd_out, led, geo: AcceleratorGeometry, 
     @always_comb
     def leds():
         led.next[0] = heartbeat[len(heartbeat) - 1]
-        led.next[1] = overrun
+        led.next[1] = overrun or not locked   # lit: the UART lost a word, or the MMCM has not locked
 
     return parts + [beat, leds]
 
@@ -143,4 +144,20 @@ MMCME2_BASE #(
     .RST(1'b0)
 );
 BUFGCE fireflyp_core_bufg (.I(fireflyp_mmcm_clk0), .CE($locked), .O($clk_out));
+"""
+
+
+# Behavioural stand-ins of the two Xilinx primitives, for Verilator's lint only
+PRIMITIVES_FOR_LINT = """
+module MMCME2_BASE #(parameter real CLKIN1_PERIOD = 10.0, parameter real CLKFBOUT_MULT_F = 5.0,
+                     parameter integer DIVCLK_DIVIDE = 1, parameter real CLKOUT0_DIVIDE_F = 1.0)
+                    (input CLKIN1, input CLKFBIN, output CLKFBOUT, output CLKOUT0, output LOCKED,
+                     input PWRDWN, input RST);
+    assign CLKFBOUT = CLKFBIN;
+    assign CLKOUT0 = CLKIN1;
+    assign LOCKED = !RST && !PWRDWN;
+endmodule
+module BUFGCE (input I, input CE, output O);
+    assign O = I & CE;
+endmodule
 """

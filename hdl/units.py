@@ -182,12 +182,18 @@ def deterministic(verilog: str) -> str:
     return _SENSITIVITY.sub(sort_list, "\n".join(lines) + "\n")
 
 
-def lint(verilog: str | Path) -> list[str]:
-    """``verilator --lint-only -Wall``: the warning lines (empty when clean)."""
+def lint(verilog: str | Path, library: str | None = None) -> list[str]:
+    """``verilator --lint-only -Wall``: the warning lines (empty when clean).
+    ``library``: Verilog of modules the design instantiates but does not define
+    (vendor primitives); its own warnings are not reported."""
     if shutil.which("verilator") is None:
         raise FileNotFoundError("verilator not found; install it with: apt-get install verilator")
     verilog = Path(verilog)
-    out = subprocess.run(["verilator", "--lint-only", "-Wall", verilog.name], cwd=verilog.parent,
-                         capture_output=True, text=True)
+    files = [verilog.name]
+    if library is not None:
+        (verilog.parent / "lint_library.v").write_text(library)
+        files.append("lint_library.v")
+    out = subprocess.run(["verilator", "--lint-only", "-Wall", "--top-module", verilog.stem, *files],
+                         cwd=verilog.parent, capture_output=True, text=True)
     return [line for line in (out.stdout + out.stderr).splitlines() if line.startswith("%")
-            and not line.startswith("%Error: Exiting due to")]
+            and not line.startswith("%Error: Exiting due to") and "lint_library.v" not in line]

@@ -15,7 +15,7 @@ from fireflyp.cosim.accelerator_check import compare, random_inputs
 from fireflyp.cosim.host_link import SerialLink, SimulatedBoard
 from fireflyp.golden import random_coeffs
 from fireflyp.hdl.accelerator import AcceleratorGeometry, lint_waived
-from fireflyp.hdl.board import BoardConfig, Mmcm, board_design
+from fireflyp.hdl.board import PRIMITIVES_FOR_LINT, BoardConfig, Mmcm, board_design
 from fireflyp.hdl.units import convert, lint
 
 NET = NetworkConfig(sizes=[3, 5, 2], neurons=["lif", "linear"], w_max=1.0)
@@ -63,9 +63,11 @@ def test_build_rejects_another_part(tmp_path):
         write_build(NET, HardwareConfig(lanes=2, part="xc7a100tcsg324-1"), tmp_path)
 
 
-def test_board_top_lints_clean(tmp_path):
-    design = board_design(AcceleratorGeometry.from_configs(NET, HW), clks_per_bit=8)
-    serious = [w for w in lint(convert(design, tmp_path)) if not lint_waived(w)]
+@pytest.mark.parametrize("with_mmcm", [False, True], ids=["simulation", "vivado"])
+def test_board_top_lints_clean(tmp_path, with_mmcm):
+    mmcm = Mmcm.for_frequency(12, 200) if with_mmcm else None
+    design = board_design(AcceleratorGeometry.from_configs(NET, HW), clks_per_bit=8, mmcm=mmcm)
+    serious = [w for w in lint(convert(design, tmp_path), PRIMITIVES_FOR_LINT) if not lint_waived(w)]
     assert serious == [], "\n".join(serious[:20])
 
 
