@@ -66,7 +66,7 @@ def gather(results: Path, vivado: Path | None = None) -> list[Figure]:
     rows = {r["config"]: r for r in (latency or {}).get("rows", [])}
     ant = rows.get("ant")
     add("control step (µs)", None if ant is None else ant["rtl_us_per_step_mean"],
-        "RTL cycle counter, ant 28-128-8, P=16, 200 MHz, steady state" if ant else "")
+        "RTL cycle counter, ant 28-128-8, P=16, 200 MHz, steady state, random inputs and coefficients" if ant else "")
     if ant is not None:
         add("control step, worst case (µs)", ant["worst_us"], "cycle model (= RTL), every input active")
 
