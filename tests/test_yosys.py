@@ -30,6 +30,7 @@ def test_fp16_multiplier_maps_its_mantissa_product_to_one_dsp():
 def test_small_accelerator_estimate_has_block_rams_and_dsps():
     net = NetworkConfig(sizes=[6, 10, 3], neurons=["lif", "linear"])
     util = estimate_design(accelerator_design(AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=4))))
-    # 2 layers x (4 psum + 4 lanes x 4 plasticity) multipliers, each one DSP48E1
-    assert util.dsp == 2 * (4 + 16)
+    # per layer 4 psum lanes + 4 plasticity lanes x 4 multipliers, plus one trace
+    # multiplier per neuron unit (input stage and two layers): one DSP48E1 each
+    assert util.dsp == 2 * (4 + 16) + 3
     assert util.ramb18 + util.ramb36 > 0
