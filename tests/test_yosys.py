@@ -27,10 +27,15 @@ def test_fp16_multiplier_maps_its_mantissa_product_to_one_dsp():
 
 
 @pytest.mark.slow
-def test_small_accelerator_estimate_has_block_rams_and_dsps():
+def test_small_accelerator_costs_what_its_fp16_operators_cost():
+    # ~10 min of Yosys. Measured once: 30 618 LUT, 6 772 FF, 43 DSP48E1 (its small
+    # memories map to LUT RAM, not block RAM).
     net = NetworkConfig(sizes=[6, 10, 3], neurons=["lif", "linear"])
     util = estimate_design(accelerator_design(AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=4))))
     # per layer 4 psum lanes + 4 plasticity lanes x 4 multipliers, plus one trace
     # multiplier per neuron unit (input stage and two layers): one DSP48E1 each
-    assert util.dsp == 2 * (4 + 16) + 3
-    assert util.ramb18 + util.ramb36 > 0
+    muls = 2 * (4 + 16) + 3
+    adds = 2 * (4 + 16) + 4            # and the adds: LIF V + I, three trace adds
+    assert util.dsp == muls
+    derived = muls * 361 + adds * 314  # the per-unit LUT counts of docs/fp16.md
+    assert abs(util.lut - derived) < 0.15 * derived
