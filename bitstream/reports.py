@@ -161,6 +161,17 @@ def _number(lines: _Lines, cell: str, line: int, what: str) -> Number:
         lines.fail(line, f"{what}: {err}")
 
 
+def _open_section(source, title: str, kind: str) -> tuple[_Lines, int]:
+    """The report's lines and the index of its section ``title``; a report
+    without it is not of ``kind``."""
+    text, path = _read(source)
+    lines = _Lines(text, path)
+    at = lines.section(title)
+    if at is None:
+        lines.fail(None, f"no {title!r} section: not a {kind} report")
+    return lines, at
+
+
 def _read(source) -> tuple[str, object]:
     path = Path(source)
     try:
@@ -268,11 +279,7 @@ class HierarchicalUtilization:
 
 
 def parse_hierarchical_utilization(source) -> HierarchicalUtilization:
-    text, path = _read(source)
-    lines = _Lines(text, path)
-    at = lines.section("Utilization by Hierarchy")
-    if at is None:
-        lines.fail(None, "no 'Utilization by Hierarchy' section: not a hierarchical utilization report")
+    lines, at = _open_section(source, "Utilization by Hierarchy", "hierarchical utilization")
     header, rows = lines.table(at, "Utilization by Hierarchy")
     inst = _column(lines, header, ("Instance",), "Utilization by Hierarchy", at + 1)
     mod = _column(lines, header, ("Module",), "Utilization by Hierarchy", at + 1)
@@ -284,7 +291,7 @@ def parse_hierarchical_utilization(source) -> HierarchicalUtilization:
         values = {header[k]: _number(lines, c, line, header[k]).value
                   for k, c in enumerate(cells) if k not in (inst, mod)}
         parsed.append(HierarchyRow.from_values(cells[inst], cells[mod], max(0, (indent - base) // 2), values))
-    return HierarchicalUtilization(lines.header(), parsed, str(path))
+    return HierarchicalUtilization(lines.header(), parsed, str(lines.path))
 
 
 # --- power -------------------------------------------------------------------------------------------
@@ -311,11 +318,7 @@ class PowerReport:
 
 
 def parse_power(source) -> PowerReport:
-    text, path = _read(source)
-    lines = _Lines(text, path)
-    at = lines.section("Summary")
-    if at is None:
-        lines.fail(None, "no 'Summary' section: not a power report")
+    lines, at = _open_section(source, "Summary", "power")
     _, rows = lines.table(at, "power summary", header_is_data=True)   # a key/value table: no header row
     summary, where = {}, {}
     for line, cells, _ in rows:
@@ -348,7 +351,7 @@ def parse_power(source) -> PowerReport:
             components[cells[name]] = PowerComponent(cells[name], p.value, p.below, u, a)
     confidence = summary.get("confidence level")
     return PowerReport(lines.header(), total, value("dynamic"), value("device static"), value("junction temperature"),
-                       confidence.strip() if confidence else None, components, str(path))
+                       confidence.strip() if confidence else None, components, str(lines.path))
 
 
 # --- timing ------------------------------------------------------------------------------------------
@@ -385,11 +388,7 @@ class TimingReport:
 
 
 def parse_timing(source) -> TimingReport:
-    text, path = _read(source)
-    lines = _Lines(text, path)
-    at = lines.section("Design Timing Summary")
-    if at is None:
-        lines.fail(None, "no 'Design Timing Summary' section: not a timing summary report")
+    lines, at = _open_section(source, "Design Timing Summary", "timing summary")
     i = at + 1
     while i < len(lines.lines) and "WNS(ns)" not in lines.lines[i]:
         i += 1
@@ -433,7 +432,7 @@ def parse_timing(source) -> TimingReport:
                                 len(m.group(1)) // 2))
             j += 1
     return TimingReport(lines.header(), row.get("WNS(ns)"), row.get("TNS(ns)"), count("TNS Failing Endpoints"),
-                        row.get("WHS(ns)"), row.get("THS(ns)"), count("THS Failing Endpoints"), met, clocks, str(path))
+                        row.get("WHS(ns)"), row.get("THS(ns)"), count("THS Failing Endpoints"), met, clocks, str(lines.path))
 
 
 # --- any ---------------------------------------------------------------------------------------------

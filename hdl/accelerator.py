@@ -179,7 +179,8 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     # --- neuron groups: producers' ports and the trace memories ------------------------
     sizes = geo.sizes
     prod = [_NeuronPorts(n, geo.tiles(n), P) for n in sizes]      # group g's producer
-    packed = []                                                   # group g: (write side, read addr, read data)
+    packed = []            # group g: (read address, read data, address bits) of its packed trace memory
+    packed_readers = [[] for _ in sizes]   # group g: the (address, busy, old bank) of each engine reading it
     host_trace = []
     for g, n in enumerate(sizes):
         pr = prod[g]
@@ -254,14 +255,12 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
                                   packed[l][1], post_ra, packed[l + 1][1], u_raddr, w_eff, u_we, u_waddr, u_wdata,
                                   ug)]
         old_bank = L >= 2 and l == L - 1
-        packed[l] += (pre_ra, upd_busy, old_bank)
-        packed[l + 1] += (post_ra, upd_busy, old_bank)
+        packed_readers[l].append((pre_ra, upd_busy, old_bank))
+        packed_readers[l + 1].append((post_ra, upd_busy, old_bank))
 
     # packed trace read ports: the plasticity engine that reads the group now
     for g in range(L + 1):
-        q_ra, _, tb, *readers = packed[g]
-        readers = [readers[k:k + 3] for k in range(0, len(readers), 3)]
-        parts.append(_packed_read(par, npar, readers, q_ra))
+        parts.append(_packed_read(par, npar, packed_readers[g], packed[g][0]))
 
     # the last layer's outputs, for the host
     out = prod[L]
