@@ -102,11 +102,10 @@ def plasticity_unit(clk, start, done, clip_en, w_max, c_addr, c_data, pre_addr, 
                 tile.next = 0
                 jt.next = 0
                 jl.next = 0
+        elif addr == N - 1:       # the last word: stop (advancing would run tile past its last value)
+            busy.next = 0
         else:
-            if addr == N - 1:
-                busy.next = 0
-            else:
-                addr.next = addr + 1
+            addr.next = addr + 1
             if j == N_IN - 1:
                 j.next = 0
                 jt.next = 0

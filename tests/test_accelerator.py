@@ -33,6 +33,13 @@ def test_tiny_two_layers_myhdl():
     _check(net, coeffs, rng, HardwareConfig(lanes=2), "myhdl")
 
 
+def test_power_of_two_tile_count_myhdl():
+    # 5 outputs on 3 lanes = 2 tiles: MyHDL's bounds checks catch a counter that
+    # steps past its last value (Verilog would wrap silently)
+    net, coeffs, rng = _net([4, 7, 5, 3], seed=2)
+    _check(net, coeffs, rng, HardwareConfig(lanes=3), "myhdl", steps=2)
+
+
 def test_single_layer_and_overlap_icarus():
     # L = 1: forward and update share the weight memory and run one after the other
     net, coeffs, rng = _net([4, 3], seed=1, neurons=["lif"], lam=0.75, v_th=0.25)
