@@ -1,0 +1,104 @@
+"""Training checkpoints and resumes exactly; trained policies evaluate in float32, in
+FP16 on the golden model, and on the RTL (bit-identical, cycle-exact)."""
+
+import json
+
+import jax
+import numpy as np
+import pytest
+
+from fireflyp.workloads.control.evaluate import evaluate, fp16_episodes, rtl_episode, task_of
+from fireflyp.workloads.control.policy import RunningNorm, control_net, param_scale
+from fireflyp.workloads.control.policy_file import Policy, load_policy, save_policy
+from fireflyp.workloads.control.rollout import Perturbation
+from fireflyp.workloads.control.train import TrainConfig, train
+
+TINY = dict(task="halfcheetah_vel", controller="plastic", population=4, episode_length=4, seed=3)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("control")
+    whole = train(root / "whole", TrainConfig(generations=3, **TINY), progress=False)
+    train(root / "resumed", TrainConfig(generations=2, **TINY), progress=False)
+    # a kill after the log line but before the checkpoint leaves a line of generation 2 behind
+    log = root / "resumed" / "log.jsonl"
+    log.write_text(log.read_text() + json.dumps({"generation": 2, "partial": True}) + "\n")
+    resumed = train(root / "resumed", TrainConfig(generations=3, **TINY), progress=False)
+    return root, whole, resumed
+
+
+def test_resume_gives_the_uninterrupted_run(runs):
+    root, whole, resumed = runs
+    np.testing.assert_array_equal(whole.theta, resumed.theta)
+    np.testing.assert_array_equal(whole.norm.total, resumed.norm.total)
+    lines = [json.loads(line) for line in (root / "resumed" / "log.jsonl").read_text().splitlines()]
+    assert [line["generation"] for line in lines] == [0, 1, 2]
+    assert "partial" not in lines[-1]
+    assert whole.meta["env_steps"] == 3 * 5 * 8 * 4       # (population + mean) x 8 targets x 4 steps
+    assert np.abs(whole.theta).max() > 0                    # PGPE moved the mean
+
+
+def test_checkpoint_of_other_settings_is_refused(runs):
+    root, _, _ = runs
+    with pytest.raises(ValueError, match="population"):
+        train(root / "whole", TrainConfig(generations=4, **{**TINY, "population": 6}), progress=False)
+
+
+def test_policy_file_round_trip_and_bad_files(runs, tmp_path):
+    root, whole, _ = runs
+    loaded = load_policy(root / "whole" / "policy.npz")
+    np.testing.assert_array_equal(loaded.theta, whole.theta)
+    assert loaded.net == whole.net and loaded.task == "halfcheetah_vel"
+    (tmp_path / "bad.npz").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="bad.npz: not a fireflyp control policy"):
+        load_policy(tmp_path / "bad.npz")
+    with pytest.raises(ValueError, match="policy file not found"):
+        load_policy(tmp_path / "missing.npz")
+
+
+def test_fp16_deployment_tracks_float32(runs):
+    """The golden model in the loop: same episodes as float32, returns close (float16
+    rounding only; the episodes are short, so trajectories have no time to diverge)."""
+    _, whole, _ = runs
+    targets = [[2.0], [7.5]]
+    f32 = evaluate(whole, targets=targets, progress=False, record=True)
+    f16 = evaluate(whole, targets=targets, numerics="fp16", progress=False)
+    np.testing.assert_allclose(f16["returns"], f32["returns"], rtol=0.02, atol=0.02)
+    assert np.isfinite(f16["reward"]).all() and np.shape(f16["reward"]) == (1, 2, 4)
+
+
+def _random_policy(task_name, episode_length, seed=0, controller="plastic"):
+    """A strong random rule (5x the search scale), so every actuator moves from the first steps."""
+    meta = {"training": {"episode_length": episode_length, "backend": None}}
+    task = task_of(Policy(task_name, controller, None, None, None, meta), episode_length)
+    net = control_net(task.input_size, task.action_size, controller)
+    scale = param_scale(net, controller)
+    theta = (np.random.default_rng(seed).standard_normal(scale.size) * scale * 5).astype(np.float32)
+    return Policy(task_name, controller, net, theta, RunningNorm.empty(task.obs_size), meta)
+
+
+@pytest.mark.parametrize("controller", ["plastic", "weights"])
+def test_perturbations_change_the_episode_from_their_step_on(controller):
+    policy = _random_policy("halfcheetah_vel", 8, controller=controller)
+    targets = [[5.0]]
+    clean = np.asarray(evaluate(policy, targets=targets, record=True, progress=False)["reward"])
+    for perturbation in (Perturbation(fail_step=4, fail_actuator=0), Perturbation(injury_step=4)):
+        hit = np.asarray(evaluate(policy, targets=targets, record=True, progress=False,
+                                  perturbation=perturbation)["reward"])
+        np.testing.assert_array_equal(hit[..., :4], clean[..., :4])
+        assert not np.array_equal(hit[..., 4:], clean[..., 4:])
+    with pytest.raises(ValueError, match="targets: halfcheetah_vel takes 1 number"):
+        evaluate(policy, targets=[[1.0, 2.0]], progress=False)
+
+
+def test_ant_episode_on_the_rtl_is_bit_identical_and_cycle_exact(tmp_path):
+    policy = _random_policy("ant_dir", 6)
+    save_policy(tmp_path / "ant.npz", policy)
+    result = rtl_episode(tmp_path / "ant.npz", [0.3], steps=6, progress=False)
+    assert result["bit_identical"], result["mismatches"]
+    assert result["cycles_equal_model"]
+    assert len(result["cycles_per_step"]) == 6 and min(result["cycles_per_step"]) > 0
+    # and the same controller drove the same environment in the golden-only FP16 path
+    fp16 = fp16_episodes(task_of(policy, 6), policy, np.array([[0.3]]), jax.random.PRNGKey(0))
+    assert fp16["returns"][0] == pytest.approx(result["rtl_return"], rel=1e-5)

@@ -1,0 +1,228 @@
+"""Evaluating trained controllers: target sweeps, perturbations, FP16 deployment, RTL.
+
+* ``numerics="float32"``: the JAX controller (:mod:`.rollout`), what training ran;
+* ``numerics="fp16"``: the bit-exact FP16 golden model (:class:`fireflyp.golden.Golden`)
+  drives the environment — what the chip would do. Observations are normalized
+  on the host in float32, then rounded to float16; the outputs come back as
+  float16 and are clipped to the action range in float32.
+
+Both use the same environment keys and injury masks, so for a given seed they
+face the same episodes.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from tqdm import tqdm
+
+from fireflyp.golden import COEFF_NAMES, F16, Golden, bits_equal
+
+from .policy import normalize
+from .policy_file import Policy, load_policy
+from .rollout import NO_PERTURBATION, Perturbation, episode_keys, injury_masks, make_rollout
+from .tasks import N_TRAIN, make_task
+
+NUMERICS = ("float32", "fp16")
+
+
+def task_of(policy: Policy, episode_length: int | None = None, backend: str | None = None):
+    training = policy.meta.get("training", {})
+    return make_task(policy.task, backend or training.get("backend"),
+                     episode_length or training.get("episode_length", 200))
+
+
+def evaluate(policy: Policy | str | Path, *, targets=None, episodes: int = 1, numerics: str = "float32",
+             perturbation: Perturbation = NO_PERTURBATION, seed: int = 0, record: bool = False,
+             episode_length: int | None = None, progress: bool = True) -> dict:
+    """Returns of ``policy`` on ``targets`` (default: the 72-target sweep), ``episodes`` each.
+
+    The result's ``returns`` is ``(episodes, targets)``; ``train_mean`` and
+    ``novel_mean`` split the default sweep into its 8 training and 64 novel
+    targets. With ``record``: per-step ``reward`` and ``progress`` ``(episodes,
+    targets, T)``.
+    """
+    if not isinstance(policy, Policy):
+        policy = load_policy(policy)
+    if numerics not in NUMERICS:
+        raise ValueError(f"numerics={numerics!r}: expected one of {NUMERICS}")
+    if episodes < 1:
+        raise ValueError(f"episodes={episodes}: must be >= 1")
+    task = task_of(policy, episode_length)
+    sweep = targets is None
+    targets = task.sweep_targets() if sweep else _check_targets(task, targets)
+    run = (_float32_runner(task, policy, record) if numerics == "float32"
+           else lambda key: fp16_episodes(task, policy, targets, key, perturbation))
+    episodes_out = []
+    for e in tqdm(range(episodes), desc=f"{policy.task} {policy.controller} {numerics}", disable=not progress):
+        key = jax.random.fold_in(jax.random.PRNGKey(seed), e)
+        episodes_out.append(run(key) if numerics == "fp16" else run(targets, key, perturbation))
+    returns = np.stack([o["returns"] for o in episodes_out])
+    result = dict(task=policy.task, controller=policy.controller, numerics=numerics, episodes=episodes,
+                  episode_length=task.episode_length, seed=seed, perturbation=perturbation.__dict__,
+                  targets=np.asarray(targets).tolist(), returns=returns.tolist(),
+                  mean_return=float(returns.mean()), policy=policy.meta.get("path"))
+    if sweep:
+        result.update(train_mean=float(returns[:, :N_TRAIN].mean()), novel_mean=float(returns[:, N_TRAIN:].mean()))
+    if record or numerics == "fp16":
+        for name in ("reward", "progress"):
+            if name in episodes_out[0]:
+                result[name] = np.stack([o[name] for o in episodes_out]).tolist()
+    return result
+
+
+def _check_targets(task, targets) -> np.ndarray:
+    targets = np.asarray(targets, np.float64)
+    if targets.ndim == 1 and task.target_size == 1:
+        targets = targets[:, None]
+    if targets.ndim != 2 or targets.shape[1] != task.target_size or len(targets) < 1:
+        raise ValueError(f"targets: {task.name} takes {task.target_size} number(s) per target, "
+                         f"got an array of shape {targets.shape}")
+    if not np.isfinite(targets).all():
+        raise ValueError("targets: contains NaN or infinity")
+    return targets
+
+
+def _float32_runner(task, policy: Policy, record: bool):
+    rollout = make_rollout(task, policy.net, policy.controller, record=record)
+
+    def run(targets, key, perturbation):
+        out = rollout(policy.theta[None], targets, policy.norm.mean, policy.norm.std, key, perturbation)
+        return {name: value[0] for name, value in out.items() if np.ndim(value) >= 2}
+
+    return run
+
+
+# --- FP16: the golden model in the loop ----------------------------------------------------
+
+def golden_controller(policy: Policy) -> Golden:
+    """A :class:`Golden` holding the policy in float16; plastic W starts at 0, fixed W is loaded
+    by :func:`start_episodes`."""
+    layers = policy.layers16()
+    if policy.controller == "plastic":
+        return Golden(policy.net, layers)
+    zeros = [{name: np.zeros(policy.net.layer_shape(l), F16) for name in COEFF_NAMES}
+             for l in range(policy.net.n_layers)]
+    golden = Golden(policy.net, zeros, plasticity=False)
+    golden.fixed_weights = [layer["weight"] for layer in layers]
+    return golden
+
+
+def start_episodes(golden: Golden, batch: int) -> None:
+    golden.reset(batch=batch)
+    for l, w in enumerate(getattr(golden, "fixed_weights", [])):
+        golden.weights[l][:] = w
+
+
+class HostLoop:
+    """The host's side of a control step, jitted over a batch of episodes: observe, encode
+    the target, step the environment."""
+
+    def __init__(self, task, policy: Policy):
+        self.task = task
+        mean, std = jnp.asarray(policy.norm.mean, jnp.float32), jnp.asarray(policy.norm.std, jnp.float32)
+
+        def inputs(state):
+            x = jnp.concatenate([normalize(task.observe(state), mean, std, jnp), task.features(state)])
+            return x.astype(jnp.float16)
+
+        self.reset = jax.jit(jax.vmap(task.reset))
+        self.inputs = jax.jit(jax.vmap(inputs))
+        self.step = jax.jit(jax.vmap(task.step))
+        self.progress = jax.jit(jax.vmap(task.progress))
+
+    @staticmethod
+    def actions(y16: np.ndarray, t: int, perturbation: Perturbation) -> np.ndarray:
+        action = np.clip(y16.astype(np.float32), -1.0, 1.0)
+        if 0 <= perturbation.fail_step <= t:
+            action[:, perturbation.fail_actuator] = 0.0
+        return action
+
+
+def fp16_episodes(task, policy: Policy, targets, key, perturbation: Perturbation = NO_PERTURBATION) -> dict:
+    """One episode per target with the FP16 golden model as the controller."""
+    loop = HostLoop(task, policy)
+    golden = golden_controller(policy)
+    keys = episode_keys(key, len(targets))
+    masks = [jax.vmap(lambda k: injury_masks(policy.net, k, perturbation.injury_fraction)[l])(keys[:, 1])
+             for l in range(policy.net.n_layers)]
+    state = loop.reset(keys[:, 0], jnp.asarray(targets, jnp.float32))
+    start_episodes(golden, len(targets))
+    alive = np.ones(len(targets))
+    rewards, progress = [], []
+    for t in range(task.episode_length):
+        if t == perturbation.injury_step:
+            for l, mask in enumerate(masks):
+                golden.weights[l] = np.where(np.asarray(mask), golden.weights[l], F16(0))
+        y = golden.step(np.asarray(loop.inputs(state)))
+        state = loop.step(state, jnp.asarray(loop.actions(y, t, perturbation)))
+        rewards.append(np.asarray(state.reward) * alive)
+        progress.append(np.asarray(loop.progress(state)))
+        alive = alive * (1.0 - np.asarray(state.done))
+    reward = np.stack(rewards, axis=1)
+    return dict(returns=reward.sum(axis=1), reward=reward, progress=np.stack(progress, axis=1))
+
+
+# --- one episode through the RTL --------------------------------------------------------------
+
+def rtl_episode(policy: Policy | str | Path, target, *, steps: int = 100, seed: int = 0, hw=None,
+                backend: str = "verilator", progress: bool = True) -> dict:
+    """One episode with the Verilator RTL as the controller and the FP16 golden model beside it.
+
+    Every step's outputs must be bit-identical; W, V and traces are compared at the
+    end. ``cycles_per_step`` is the device's own counter, step by step.
+    """
+    from fireflyp import cycles
+    from fireflyp.config import HardwareConfig
+    from fireflyp.cosim.accelerator import Accelerator
+
+    if not isinstance(policy, Policy):
+        policy = load_policy(policy)
+    if policy.controller != "plastic":
+        raise ValueError("rtl_episode: the accelerator runs the plastic controller (W starts at zero)")
+    hw = hw or HardwareConfig()
+    task = task_of(policy, steps)
+    loop = HostLoop(task, policy)
+    golden = golden_controller(policy)
+    targets = _check_targets(task, [target])
+    keys = episode_keys(jax.random.PRNGKey(seed), 1)
+    state = loop.reset(keys[:, 0], jnp.asarray(targets, jnp.float32))
+    start_episodes(golden, 1)
+    mismatches, counts, predicted, total = [], [], [], 0.0
+    started = time.perf_counter()
+    with Accelerator(policy.net, policy.layers16(), hw, backend) as acc:
+        acc.reset()
+        for t in tqdm(range(steps), desc="RTL episode", disable=not progress):
+            x = np.asarray(loop.inputs(state))
+            y_rtl, y_gold = acc.step(x), golden.step(x)
+            if not bits_equal(y_rtl, y_gold):
+                mismatches.append(f"step {t}: outputs differ")
+            counts.append(acc.cycles)
+            predicted.append(cycles.timestep_cycles(policy.net, hw, [int(a[0]) for a in golden.active_inputs],
+                                                    first=t == 0))
+            state = loop.step(state, jnp.asarray(loop.actions(y_rtl, t, NO_PERTURBATION)))
+            total += float(state.reward[0])
+        for name in ("weights", "v", "traces"):
+            for l, (a, b) in enumerate(zip(getattr(acc, name), getattr(golden, name))):
+                if not bits_equal(a, b):
+                    mismatches.append(f"end: {name}[{l}] differ")
+    per_step = np.diff([0, *counts])
+    steady = per_step[1:] if steps > 1 else per_step
+    return dict(task=policy.task, target=targets[0].tolist(), steps=steps, backend=backend, lanes=hw.lanes,
+                clock_mhz=hw.clock_mhz, bit_identical=not mismatches, mismatches=mismatches[:20],
+                cycles_per_step=per_step.tolist(), cycles_equal_model=bool(np.array_equal(per_step, predicted)),
+                cycles_per_step_mean=float(steady.mean()), cycles_per_step_max=int(steady.max()),
+                us_per_step_mean=cycles.microseconds(float(steady.mean()), hw), rtl_return=total,
+                wall_s=time.perf_counter() - started)
+
+
+def write_json(result: dict, path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(result, indent=1))
+    return path

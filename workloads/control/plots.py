@@ -1,0 +1,111 @@
+"""Figures of the control results (matplotlib, Agg): learning curves like the paper's
+Fig. 3, the target sweeps (polar for the ant, return vs velocity for the cheetah,
+per-goal returns for the arm), and the perturbation recovery curves."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+COLORS = {"plastic": "tab:red", "weights": "tab:blue"}
+LABELS = {"plastic": "plastic rule (W from 0)", "weights": "weight-trained SNN"}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def read_log(path) -> list[dict]:
+    path = Path(path)
+    rows = []
+    for number, line in enumerate(path.read_text().splitlines(), 1):
+        if line.strip():
+            try:
+                rows.append(json.loads(line))
+            except json.JSONDecodeError as err:
+                raise ValueError(f"{path}:{number}: not a JSON line ({err.msg})") from None
+    return rows
+
+
+def learning_curves(logs: dict, out, title: str) -> Path:
+    """``logs``: controller → log.jsonl path. Mean-policy return per target vs environment steps."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5, 3.4))
+    for controller, path in logs.items():
+        rows = read_log(path)
+        steps = np.array([r["env_steps"] for r in rows]) / 1e6
+        ax.plot(steps, [r["mean_policy_return"] for r in rows], color=COLORS[controller], label=LABELS[controller])
+        ax.plot(steps, [r["fitness_max"] / len(r["mean_policy_returns"]) for r in rows], color=COLORS[controller],
+                alpha=0.3, lw=0.8)
+    ax.set_xlabel("environment steps (millions)")
+    ax.set_ylabel("return per training target")
+    ax.set_title(f"{title}: mean policy (line), best candidate (faint)", fontsize=9)
+    ax.legend(fontsize=8)
+    return _save(fig, out)
+
+
+def sweep(results: dict, out) -> Path:
+    """``results``: controller → an ``evaluate`` result of the 72-target sweep."""
+    plt = _plt()
+    first = next(iter(results.values()))
+    task = first["task"]
+    polar = task == "ant_dir"
+    fig = plt.figure(figsize=(5, 4))
+    ax = fig.add_subplot(projection="polar" if polar else None)
+    for controller, result in results.items():
+        targets = np.asarray(result["targets"])
+        returns = np.asarray(result["returns"]).mean(axis=0)
+        train = np.arange(len(returns)) < 8
+        if task == "ur5e_reach":
+            x = np.arange(len(returns))
+        else:
+            x = targets[:, 0]
+        order = np.argsort(x)
+        ax.plot(x[order], returns[order], color=COLORS[controller], lw=1, label=LABELS[controller])
+        ax.scatter(x[train], returns[train], color=COLORS[controller], marker="*", s=60, zorder=3)
+    if polar:
+        ax.set_title("ant: return per target direction (★ training)", fontsize=9)
+    else:
+        ax.set_xlabel("target velocity v* (m/s)" if task == "halfcheetah_vel" else "goal (first 8: training)")
+        ax.set_ylabel("return")
+        ax.set_title(f"{task}: return per target (★ training)", fontsize=9)
+    ax.legend(fontsize=7, loc="lower left" if not polar else "upper right")
+    return _save(fig, out)
+
+
+def recovery(results: dict, out, *, window: int = 10) -> Path:
+    """``results``: controller → a recorded perturbation ``evaluate`` result (per-step rewards)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    kind = None
+    for controller, result in results.items():
+        reward = np.asarray(result["reward"]).mean(axis=(0, 1))
+        smooth = np.convolve(reward, np.ones(window) / window, mode="valid")
+        ax.plot(np.arange(len(smooth)) + window - 1, smooth, color=COLORS[controller], label=LABELS[controller])
+        p = result["perturbation"]
+        kind = ("leg failure", p["fail_step"]) if p["fail_step"] >= 0 else ("neural injury", p["injury_step"])
+    if kind:
+        ax.axvline(kind[1], color="k", ls="--", lw=0.8)
+        ax.set_title(f"{result['task']}: {kind[0]} at step {kind[1]} (reward, {window}-step mean)", fontsize=9)
+    ax.set_xlabel("control step")
+    ax.set_ylabel("reward per step")
+    ax.legend(fontsize=8)
+    return _save(fig, out)
+
+
+def _save(fig, out) -> Path:
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    _plt().close(fig)
+    return out
+
+

@@ -1,0 +1,76 @@
+"""The controller network of a task, parameter scales, observation normalization."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from fireflyp.config import NetworkConfig
+
+from . import snn
+
+HIDDEN = 128
+W_MAX = 2.0
+CLIP_OBS = 5.0
+# θ = scale ⊙ z: PGPE searches z with one σ; these put each term where an episode of a
+# few hundred steps keeps W well inside ±W_MAX (W grows like δ·t: FINDINGS.md)
+PLASTIC_SCALE = dict(alpha=0.05, beta=0.01, gamma=0.01, delta=0.001)
+WEIGHT_SCALE = (0.3, 0.1)   # input → hidden, hidden → readout
+
+
+def control_net(input_size: int, action_size: int, controller: str) -> NetworkConfig:
+    """obs → 128 LIF → actions (linear readout), DESIGN §3; plastic only for ``plastic``."""
+    plastic = controller == "plastic"
+    return NetworkConfig(sizes=[input_size, HIDDEN, action_size], neurons=["lif", "linear"], lam=0.5, v_th=0.5,
+                         v_reset=0.0, w_max=W_MAX if plastic else None, plastic=[plastic, plastic])
+
+
+def param_scale(net: NetworkConfig, controller: str) -> np.ndarray:
+    """Per-parameter scale of the search space, in :func:`snn.param_shapes` order."""
+    blocks = []
+    for name, layer, (rows, cols) in snn.param_shapes(net, controller):
+        scale = PLASTIC_SCALE[name] if controller == "plastic" else WEIGHT_SCALE[layer]
+        blocks.append(np.full(rows * cols, scale))
+    return np.concatenate(blocks)
+
+
+@dataclasses.dataclass
+class RunningNorm:
+    """Running mean/variance of raw observations (summed moments, merged per generation)."""
+    count: float
+    total: np.ndarray
+    total_sq: np.ndarray
+
+    @classmethod
+    def empty(cls, size: int) -> "RunningNorm":
+        return cls(0.0, np.zeros(size), np.zeros(size))
+
+    def update(self, count, total, total_sq) -> None:
+        self.count += float(count)
+        self.total = self.total + np.asarray(total, np.float64)
+        self.total_sq = self.total_sq + np.asarray(total_sq, np.float64)
+
+    @property
+    def mean(self) -> np.ndarray:
+        return self.total / max(self.count, 1.0)
+
+    @property
+    def std(self) -> np.ndarray:
+        if self.count < 2:
+            return np.ones_like(self.total)
+        var = self.total_sq / self.count - self.mean ** 2
+        return np.sqrt(np.maximum(var, 1e-4))
+
+    def to_arrays(self, prefix="norm_") -> dict:
+        return {f"{prefix}count": np.array(self.count), f"{prefix}total": self.total,
+                f"{prefix}total_sq": self.total_sq}
+
+    @classmethod
+    def from_arrays(cls, data, prefix="norm_") -> "RunningNorm":
+        return cls(float(data[f"{prefix}count"]), np.asarray(data[f"{prefix}total"], np.float64),
+                   np.asarray(data[f"{prefix}total_sq"], np.float64))
+
+
+def normalize(obs, mean, std, xp=np):
+    return xp.clip((obs - mean) / std, -CLIP_OBS, CLIP_OBS)

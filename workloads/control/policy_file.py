@@ -1,0 +1,84 @@
+"""Trained controllers on disk: one ``.npz`` with θ (float32), the observation
+statistics and the run's metadata as JSON (task, controller, net, budget, command)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from fireflyp.config import NetworkConfig
+from fireflyp.golden import F16
+
+from . import CONTROLLERS, snn
+from .policy import RunningNorm
+
+SHIPPED_DIR = Path(__file__).parent / "trained"
+
+
+@dataclasses.dataclass
+class Policy:
+    task: str
+    controller: str
+    net: NetworkConfig
+    theta: np.ndarray          # float32, snn.param_shapes order (θ = scale ⊙ z, already scaled)
+    norm: RunningNorm
+    meta: dict
+
+    def layers16(self) -> list[dict]:
+        """Per layer float16 arrays: ``{alpha, beta, gamma, delta}`` or ``{weight}``."""
+        layers = snn.unflatten(self.net, self.controller, self.theta.astype(F16))
+        for l, layer in enumerate(layers):
+            for name, array in layer.items():
+                if not np.isfinite(array).all():
+                    raise ValueError(f"{self.meta.get('path', 'policy')}: layer {l} {name} overflows float16")
+        return layers
+
+
+def save_policy(path, policy: Policy) -> Path:
+    path = Path(path)
+    meta = {**policy.meta, "task": policy.task, "controller": policy.controller, "net": policy.net.to_dict()}
+    tmp = path.with_name(path.stem + ".part.npz")
+    np.savez_compressed(tmp, theta=policy.theta.astype(np.float32), meta=np.array(json.dumps(meta)),
+                        **policy.norm.to_arrays())
+    tmp.replace(path)
+    return path
+
+
+def load_policy(path) -> Policy:
+    path = Path(path)
+    try:
+        with np.load(path) as data:
+            meta = json.loads(str(data["meta"]))
+            theta = np.asarray(data["theta"], np.float32)
+            norm = RunningNorm.from_arrays(data)
+        task, controller, net_dict = meta["task"], meta["controller"], meta["net"]
+    except FileNotFoundError:
+        raise ValueError(f"{path}: policy file not found") from None
+    except (KeyError, OSError, ValueError, zipfile.BadZipFile, json.JSONDecodeError) as err:
+        raise ValueError(f"{path}: not a fireflyp control policy ({type(err).__name__}: {err})") from None
+    net = NetworkConfig.from_dict(net_dict, where=f"{path}: meta.net")
+    if controller not in CONTROLLERS:
+        raise ValueError(f"{path}: controller={controller!r}, expected one of {CONTROLLERS}")
+    expected = snn.n_params(net, controller)
+    if theta.shape != (expected,):
+        raise ValueError(f"{path}: theta has shape {theta.shape}, the {controller} controller of "
+                         f"{net.sizes} needs ({expected},)")
+    if norm.total.shape != (net.sizes[0] - _feature_size(task),):
+        raise ValueError(f"{path}: observation statistics of size {norm.total.shape} do not fit the net")
+    return Policy(task, controller, net, theta, norm, {**meta, "path": str(path)})
+
+
+def _feature_size(task: str) -> int:
+    from .tasks import FEATURE_SIZE
+
+    if task not in FEATURE_SIZE:
+        raise ValueError(f"task={task!r}: unknown")
+    return FEATURE_SIZE[task]
+
+
+def shipped_policy(task: str, controller: str) -> Path:
+    return SHIPPED_DIR / f"{task}_{controller}.npz"

@@ -1,0 +1,110 @@
+"""Episodes of a task under the JAX SNN controller, batched over candidates and targets.
+
+One compiled function runs ``(candidates, targets)`` episodes in ``lax.scan``;
+candidates share the environment keys (common random numbers, so PGPE ranks
+policies, not luck). Perturbations are traced values, so one compile serves all:
+
+* leg failure: from step ``fail_step`` on, actuator ``fail_actuator`` is held at 0;
+* neural injury: at step ``injury_step``, a random ``injury_fraction`` of every
+  layer's synapses is set to 0 (the plastic rule may regrow them; fixed weights
+  stay cut).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import snn
+from .policy import normalize
+
+
+@dataclasses.dataclass(frozen=True)
+class Perturbation:
+    fail_step: int = -1          # -1: off
+    fail_actuator: int = 0
+    injury_step: int = -1        # -1: off
+    injury_fraction: float = 0.5
+
+    def as_array(self):
+        return jnp.asarray([self.fail_step, self.fail_actuator, self.injury_step, self.injury_fraction],
+                           jnp.float32)
+
+
+NO_PERTURBATION = Perturbation()
+
+
+def episode_keys(key, n_targets: int):
+    """Per target ``(env reset key, injury mask key)``: shared by the float32 and FP16 runs."""
+    keys = jax.random.split(key, n_targets)
+    return jax.vmap(jax.random.split)(keys)
+
+
+def injury_masks(net, key, fraction):
+    """Per layer, 1 where a synapse survives the injury (``fraction`` of them are cut)."""
+    return tuple(jax.random.uniform(jax.random.fold_in(key, l), net.layer_shape(l)) >= fraction
+                 for l in range(net.n_layers))
+
+
+def make_rollout(task, net, controller: str, *, record: bool = False):
+    """``fn(thetas (C, D), targets (K, t), mean, std, key, perturbation) -> dict`` (jitted).
+
+    Returns ``returns (C, K)``, ``length (C, K)`` (steps before termination), the
+    observation moments ``obs_count, obs_sum, obs_sq`` over every live step, the
+    hidden layer's mean spike rate ``hidden_rate (C, K)``, and with ``record``
+    per-step ``reward``, ``progress`` and ``alive`` ``(C, K, T)``.
+    """
+    length = task.episode_length
+
+    def episode(theta, target, mean, std, keys, perturb):
+        params = snn.unflatten(net, controller, theta)
+        env_state = task.reset(keys[0], target)
+        snn_state = snn.initial_state(net, controller, params)
+        masks = injury_masks(net, keys[1], perturb[3])
+        fail_mask = 1.0 - jax.nn.one_hot(perturb[1].astype(jnp.int32), task.action_size)
+
+        def body(carry, t):
+            env_state, snn_state, alive = carry
+            snn_state = jax.lax.cond(t == perturb[2], lambda s: snn.injure(s, masks), lambda s: s, snn_state)
+            obs = task.observe(env_state)
+            x = jnp.concatenate([normalize(obs, mean, std, jnp), task.features(env_state)])
+            snn_state, y = snn.step(net, controller, params, snn_state, x)
+            action = jnp.clip(y, -1.0, 1.0)
+            action = jnp.where((perturb[0] >= 0) & (t >= perturb[0]), action * fail_mask, action)
+            env_state = task.step(env_state, action)
+            hidden = jnp.mean(snn_state.traces[1] - net.lam * carry[1].traces[1])  # this step's spikes
+            out = dict(reward=env_state.reward * alive, obs=obs, alive=alive, hidden=hidden * alive,
+                       progress=task.progress(env_state))
+            alive = alive * (1.0 - env_state.done)
+            return (env_state, snn_state, alive), out
+
+        _, out = jax.lax.scan(body, (env_state, snn_state, jnp.ones(())), jnp.arange(length))
+        alive = out["alive"]
+        result = dict(returns=out["reward"].sum(), length=alive.sum(),
+                      obs_count=alive.sum(), obs_sum=(out["obs"] * alive[:, None]).sum(0),
+                      obs_sq=(out["obs"] ** 2 * alive[:, None]).sum(0),
+                      hidden_rate=out["hidden"].sum() / jnp.maximum(alive.sum(), 1.0))
+        if record:
+            result.update(reward=out["reward"], progress=out["progress"], alive=alive)
+        return result
+
+    per_target = jax.vmap(episode, in_axes=(None, 0, None, None, 0, None))
+
+    @jax.jit
+    def run(thetas, targets, mean, std, key, perturb):
+        keys = episode_keys(key, targets.shape[0])
+        out = jax.vmap(per_target, in_axes=(0, None, None, None, None, None))(thetas, targets, mean, std, keys,
+                                                                              perturb)
+        for name in ("obs_count", "obs_sum", "obs_sq"):
+            out[name] = out[name].sum(axis=(0, 1))
+        return out
+
+    def call(thetas, targets, mean, std, key, perturbation: Perturbation = NO_PERTURBATION):
+        out = run(jnp.asarray(thetas, jnp.float32), jnp.asarray(targets, jnp.float32),
+                  jnp.asarray(mean, jnp.float32), jnp.asarray(std, jnp.float32), key, perturbation.as_array())
+        return jax.tree_util.tree_map(np.asarray, out)
+
+    return call

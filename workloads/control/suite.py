@@ -1,0 +1,132 @@
+"""The whole control evaluation behind docs/results/control: for every task, both
+controllers on the 72-target sweep in float32 and in FP16, the perturbations, the
+learning curves, one ant episode on the Verilator RTL; JSON beside every figure.
+
+    fireflyp control suite --out docs/results/control [--rtl-steps 100]
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from fireflyp.workloads.control import CONTROLLERS, TASKS
+
+from . import plots
+from .evaluate import evaluate, rtl_episode, write_json
+from .policy_file import load_policy, shipped_policy
+from .rollout import Perturbation
+
+
+def perturbations(episode_length: int) -> dict:
+    """Leg failure (actuator 0 held at 0) and neural injury (half the synapses cut), mid-episode."""
+    middle = episode_length // 2
+    return {"leg_failure": Perturbation(fail_step=middle, fail_actuator=0),
+            "neural_injury": Perturbation(injury_step=middle, injury_fraction=0.5)}
+
+
+def run_suite(out, *, tasks=TASKS, trained_dir=None, episodes: int = 2, rtl_steps: int = 100,
+              progress: bool = True) -> dict:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = {"tasks": {}, "files": {}}
+    for task in tasks:
+        paths = {c: (Path(trained_dir) / f"{task}_{c}.npz" if trained_dir else shipped_policy(task, c))
+                 for c in CONTROLLERS}
+        policies = {c: load_policy(p) for c, p in paths.items() if p.exists()}
+        if not policies:
+            continue
+        rows = {}
+        for controller, policy in policies.items():
+            row = rows[controller] = {"policy": str(paths[controller]), "training": policy.meta.get("training"),
+                                      "env_steps": policy.meta.get("env_steps")}
+            for numerics, n in (("float32", episodes), ("fp16", 1)):
+                result = evaluate(policy, episodes=n, numerics=numerics, progress=progress)
+                name = f"sweep_{task}_{controller}_{numerics}.json"
+                write_json(result, out / name)
+                row[numerics] = {"train_mean": result["train_mean"], "novel_mean": result["novel_mean"],
+                                 "episodes": n, "file": name}
+            length = policy.meta["training"]["episode_length"]
+            training_targets = result["targets"][:8]
+            clean = evaluate(policy, targets=training_targets, episodes=episodes, record=True, progress=False)
+            for kind, perturbation in perturbations(length).items():
+                hit = evaluate(policy, targets=training_targets, episodes=episodes, perturbation=perturbation,
+                               record=True, progress=False)
+                name = f"{kind}_{task}_{controller}.json"
+                write_json(hit, out / name)
+                row[kind] = {"clean_return": clean["mean_return"], "perturbed_return": hit["mean_return"],
+                             **_halves(clean, hit, length // 2), "file": name}
+        summary["tasks"][task] = rows
+        logs = {c: str(_log_of(paths[c])) for c in policies if _log_of(paths[c]).exists()}
+        summary.setdefault("logs", {})[task] = logs
+        summary["files"][task] = _figures(out, task, rows, logs)
+    if rtl_steps and "ant_dir" in summary["tasks"] and "plastic" in summary["tasks"]["ant_dir"]:
+        rtl = rtl_episode(shipped_policy("ant_dir", "plastic") if not trained_dir
+                          else Path(trained_dir) / "ant_dir_plastic.npz", [0.0], steps=rtl_steps, progress=progress)
+        write_json(rtl, out / "rtl_episode_ant_dir.json")
+        summary["rtl_episode"] = {k: v for k, v in rtl.items() if k != "cycles_per_step"}
+    write_json(summary, out / "summary.json")
+    return summary
+
+
+def _log_of(policy_path: Path) -> Path:
+    return policy_path.with_name(policy_path.stem + ".log.jsonl")
+
+
+def _figures(out: Path, task: str, rows: dict, logs: dict) -> dict:
+    """Every figure of a task from the JSON files the suite wrote (``replot`` redraws them)."""
+    read = lambda name: json.loads((out / name).read_text())  # noqa: E731
+    figures = {"sweep": plots.sweep({c: read(r["float32"]["file"]) for c, r in rows.items()}, out / f"sweep_{task}.png")}
+    for kind in perturbations(1):
+        figures[kind] = plots.recovery({c: read(r[kind]["file"]) for c, r in rows.items()}, out / f"{kind}_{task}.png")
+    if logs:
+        figures["learning"] = plots.learning_curves(logs, out / f"learning_{task}.png", task)
+    return {k: v.name for k, v in figures.items()}
+
+
+def replot(out) -> list[str]:
+    """Redraw the figures of a suite folder from its summary.json and result files."""
+    out = Path(out)
+    try:
+        summary = json.loads((out / "summary.json").read_text())
+    except FileNotFoundError:
+        raise ValueError(f"{out}: no summary.json (run `fireflyp control suite --out {out}` first)") from None
+    names = []
+    for task, rows in summary["tasks"].items():
+        logs = {c: p for c, p in summary.get("logs", {}).get(task, {}).items() if Path(p).exists()}
+        names += _figures(out, task, rows, logs).values()
+    return names
+
+
+def _halves(clean: dict, hit: dict, split: int) -> dict:
+    """Mean reward per step before and after the perturbation, and the clean run's after."""
+    def per_step(result, part):
+        reward = np.asarray(result["reward"]).mean(axis=(0, 1))
+        return float(reward[:split].mean() if part == "before" else reward[split:].mean())
+
+    return {"reward_per_step_before": per_step(hit, "before"), "reward_per_step_after": per_step(hit, "after"),
+            "clean_reward_per_step_after": per_step(clean, "after")}
+
+
+def markdown(summary: dict) -> str:
+    lines = ["| task | controller | train targets (f32) | novel targets (f32) | novel (FP16) | "
+             "leg failure: reward/step after (clean) | injury: after (clean) |", "|---|---|---|---|---|---|---|"]
+    for task, rows in summary["tasks"].items():
+        for controller, r in rows.items():
+            leg, inj = r["leg_failure"], r["neural_injury"]
+            lines.append(f"| {task} | {controller} | {r['float32']['train_mean']:.1f} | "
+                         f"{r['float32']['novel_mean']:.1f} | {r['fp16']['novel_mean']:.1f} | "
+                         f"{leg['reward_per_step_after']:.3f} ({leg['clean_reward_per_step_after']:.3f}) | "
+                         f"{inj['reward_per_step_after']:.3f} ({inj['clean_reward_per_step_after']:.3f}) |")
+    rtl = summary.get("rtl_episode")
+    if rtl:
+        lines.append("")
+        lines.append(f"RTL ant episode ({rtl['steps']} steps, P = {rtl['lanes']}): bit-identical to the golden "
+                     f"model: {rtl['bit_identical']}; cycles == model: {rtl['cycles_equal_model']}; "
+                     f"{rtl['cycles_per_step_mean']:.0f} cycles = {rtl['us_per_step_mean']:.2f} µs per control step "
+                     f"at {rtl['clock_mhz']:g} MHz (max {rtl['cycles_per_step_max']})")
+    return "\n".join(lines) + "\n"
+
+

@@ -1,0 +1,266 @@
+"""The three control tasks: Brax environments with a target that the policy sees.
+
+Every task keeps its current target in ``state.info["target"]``; the controller's
+input is the normalized raw observation followed by :meth:`Task.features` of the
+target (not normalized: the encodings are already of unit scale).
+
+* ``ant_dir``: reward = velocity along (cos θ, sin θ) + healthy bonus − control
+  cost − contact cost (Brax's ant terms); the episode ends when the torso leaves
+  the healthy height range. Targets: θ; training θ_k = −π + 2πk/8; the 64 novel
+  angles sit half-way between the points of a 64-grid, so none is a training one.
+* ``halfcheetah_vel``: reward = −|v_x − v*| − 0.01‖a‖²; v* ∈ [1, 10) m/s;
+  8 training velocities at bin centres of [1, 10), 64 novel ones likewise on a
+  64-grid (never equal to a training one).
+* ``ur5e_reach``: the UR5e arm of :mod:`.ur5e`; goals drawn at random in the
+  reachable shell around the shoulder; reward = 10·(progress toward the goal) −
+  0.01‖a‖², plus 1 on reaching it (within 5 cm), after which a new goal is drawn.
+  Targets are the first goal of an episode; later goals come from the episode's key.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from fireflyp.paths import cache_dir
+
+from . import BACKENDS, TASKS, ur5e  # noqa: F401  (TASKS re-exported)
+
+warnings.filterwarnings("ignore", message="Brax System, piplines and environments")
+# compiled rollouts are reused across runs (compiling a Brax episode takes 20-60 s on 2 cores)
+if "JAX_COMPILATION_CACHE_DIR" not in os.environ:
+    jax.config.update("jax_compilation_cache_dir", str(cache_dir("jax")))
+from brax import envs  # noqa: E402  (after the warning filter)
+from brax.envs.base import PipelineEnv, State  # noqa: E402
+from brax.io import mjcf  # noqa: E402
+
+N_TRAIN, N_NOVEL = 8, 64
+FEATURE_SIZE = {"ant_dir": 2, "halfcheetah_vel": 1, "ur5e_reach": 3}   # target encodings
+
+
+class Task:
+    """A Brax environment, its target, and the reward of the task."""
+
+    name: str
+    target_size: int
+
+    def __init__(self, backend: str, episode_length: int):
+        if backend not in BACKENDS:
+            raise ValueError(f"backend={backend!r}: expected one of {BACKENDS}")
+        if episode_length < 1:
+            raise ValueError(f"episode_length={episode_length}: must be >= 1")
+        self.backend, self.episode_length = backend, int(episode_length)
+
+    @property
+    def obs_size(self) -> int:
+        return self.env.observation_size
+
+    @property
+    def action_size(self) -> int:
+        return self.env.action_size
+
+    @property
+    def input_size(self) -> int:
+        return self.obs_size + self.feature_size
+
+    def reset(self, key, target):
+        state = self.env.reset(key)
+        return state.replace(info={**state.info, "target": jnp.asarray(target, jnp.float32)})
+
+    def observe(self, state):
+        """The raw observation (before normalization)."""
+        return state.obs
+
+    def features(self, state):
+        raise NotImplementedError
+
+    def training_targets(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def novel_targets(self, seed: int = 0) -> np.ndarray:
+        raise NotImplementedError
+
+    def sweep_targets(self, seed: int = 0) -> np.ndarray:
+        """The 8 training targets, then 64 novel ones: the 72-target sweep."""
+        return np.concatenate([self.training_targets(), self.novel_targets(seed)])
+
+
+class AntDir(Task):
+    name, target_size = "ant_dir", 1
+    feature_size = FEATURE_SIZE[name]
+
+    # the ant-direction task of the meta-RL literature (Finn et al. 2017, rllab's AntDir):
+    # a control cost of 0.005‖a‖² and a survival bonus of 0.05, so that standing still
+    # is not the best a policy can do (FINDINGS.md: with Brax's 0.5 and 1.0 it was)
+    def __init__(self, backend="spring", episode_length=200, healthy_reward=0.05, ctrl_cost_weight=0.005):
+        super().__init__(backend, episode_length)
+        self.env = envs.get_environment("ant", backend=backend, healthy_reward=healthy_reward,
+                                        ctrl_cost_weight=ctrl_cost_weight)
+
+    def step(self, state, action):
+        nxt = self.env.step(state, action)
+        theta = state.info["target"][0]
+        m = nxt.metrics
+        reward = (jnp.cos(theta) * m["x_velocity"] + jnp.sin(theta) * m["y_velocity"]
+                  + m["reward_survive"] + m["reward_ctrl"] + m["reward_contact"])
+        return nxt.replace(reward=reward, info={**nxt.info, "target": state.info["target"]})
+
+    def progress(self, state):
+        """Displacement along the target direction (m): the number the plots show."""
+        theta = state.info["target"][0]
+        return jnp.cos(theta) * state.metrics["x_position"] + jnp.sin(theta) * state.metrics["y_position"]
+
+    def features(self, state):
+        theta = state.info["target"][0]
+        return jnp.stack([jnp.cos(theta), jnp.sin(theta)])
+
+    def training_targets(self):
+        return (-math.pi + 2 * math.pi * np.arange(N_TRAIN) / N_TRAIN)[:, None]
+
+    def novel_targets(self, seed=0):
+        return (-math.pi + 2 * math.pi * (np.arange(N_NOVEL) + 0.5) / N_NOVEL)[:, None]
+
+
+class HalfCheetahVel(Task):
+    name, target_size = "halfcheetah_vel", 1
+    feature_size = FEATURE_SIZE[name]
+    V_LOW, V_HIGH = 1.0, 10.0
+
+    def __init__(self, backend="spring", episode_length=200):
+        super().__init__(backend, episode_length)
+        self.env = envs.get_environment("halfcheetah", backend=backend)
+
+    def step(self, state, action):
+        nxt = self.env.step(state, action)
+        v_target = state.info["target"][0]
+        reward = -jnp.abs(nxt.metrics["x_velocity"] - v_target) - 0.01 * jnp.sum(action ** 2)
+        return nxt.replace(reward=reward, info={**nxt.info, "target": state.info["target"]})
+
+    def progress(self, state):
+        return state.metrics["x_velocity"]
+
+    def features(self, state):
+        mid, half = (self.V_HIGH + self.V_LOW) / 2, (self.V_HIGH - self.V_LOW) / 2
+        return (state.info["target"][:1] - mid) / half
+
+    def _grid(self, n):
+        return (self.V_LOW + (self.V_HIGH - self.V_LOW) * (np.arange(n) + 0.5) / n)[:, None]
+
+    def training_targets(self):
+        return self._grid(N_TRAIN)
+
+    def novel_targets(self, seed=0):
+        return self._grid(N_NOVEL)
+
+
+class Ur5eReach(Task):
+    name, target_size = "ur5e_reach", 3
+    feature_size = FEATURE_SIZE[name]
+    REACHED = 0.05          # m
+    BONUS = 1.0
+    PROGRESS_GAIN = 10.0
+
+    def __init__(self, backend="generalized", episode_length=200):
+        super().__init__(backend, episode_length)
+        self.env = Ur5eEnv(backend=backend)
+
+    def reset(self, key, target):
+        key_env, key_goals = jax.random.split(key)
+        state = self.env.reset(key_env)
+        goal = jnp.asarray(target, jnp.float32)
+        return state.replace(info={**state.info, "target": goal, "goal_key": key_goals,
+                                   "distance": jnp.linalg.norm(self.env.ee(state.pipeline_state) - goal)})
+
+    def step(self, state, action):
+        nxt = self.env.step(state, action)
+        goal = state.info["target"]
+        distance = jnp.linalg.norm(self.env.ee(nxt.pipeline_state) - goal)
+        reached = distance < self.REACHED
+        key, sub = jax.random.split(state.info["goal_key"])
+        new_goal = jnp.where(reached, sample_goals(sub, ()), goal)
+        reward = (self.PROGRESS_GAIN * (state.info["distance"] - distance) + self.BONUS * reached
+                  - 0.01 * jnp.sum(action ** 2))
+        new_distance = jnp.where(reached, jnp.linalg.norm(self.env.ee(nxt.pipeline_state) - new_goal), distance)
+        metrics = {**nxt.metrics, "reached": nxt.metrics["reached"] + reached}
+        return nxt.replace(reward=reward, metrics=metrics,
+                           info={**nxt.info, "target": new_goal, "goal_key": key, "distance": new_distance})
+
+    def progress(self, state):
+        return state.metrics["reached"]
+
+    def observe(self, state):
+        return self.env.observe(state)
+
+    def features(self, state):
+        return state.info["target"]
+
+    def training_targets(self):
+        return np.asarray(sample_goals(jax.random.PRNGKey(1234), (N_TRAIN,)))
+
+    def novel_targets(self, seed=0):
+        return np.asarray(sample_goals(jax.random.PRNGKey(5678 + seed), (N_NOVEL,)))
+
+
+def sample_goals(key, shape):
+    """Uniform in radius 0.3–0.7 m around the shoulder, any azimuth, elevation −0.2…1.2 rad."""
+    k_r, k_az, k_el = jax.random.split(key, 3)
+    r = jax.random.uniform(k_r, shape, minval=0.3, maxval=0.7)
+    az = jax.random.uniform(k_az, shape, minval=-math.pi, maxval=math.pi)
+    el = jax.random.uniform(k_el, shape, minval=-0.2, maxval=1.2)
+    offset = jnp.stack([jnp.cos(el) * jnp.cos(az), jnp.cos(el) * jnp.sin(az), jnp.sin(el)], axis=-1)
+    return jnp.asarray(ur5e.SHOULDER) + r[..., None] * offset
+
+
+class Ur5eEnv(PipelineEnv):
+    """Brax pipeline environment of the arm: obs = cos q, sin q, q̇, end effector, end effector − goal."""
+
+    def __init__(self, backend="generalized", n_frames=2, reset_noise=0.05):
+        super().__init__(sys=mjcf.loads(ur5e.mjcf()), backend=backend, n_frames=n_frames)
+        self.reset_noise = reset_noise
+
+    @property
+    def observation_size(self) -> int:
+        return 6 * 3 + 3 + 3
+
+    def ee(self, pipeline_state):
+        """World position of the ``ee`` site: link 6's frame applied to the site offset."""
+        x = pipeline_state.x
+        offset = jnp.asarray((ur5e.DH_A[5], 0.0, ur5e.DH_D[5]), jnp.float32)
+        return x.pos[-1] + _rotate(x.rot[-1], offset)
+
+    def reset(self, rng):
+        q = jnp.asarray(ur5e.HOME, jnp.float32) + self.reset_noise * jax.random.normal(rng, (6,))
+        ps = self.pipeline_init(q, jnp.zeros(6))
+        zero = jnp.zeros(())
+        return State(ps, jnp.zeros(self.observation_size), zero, zero, {"reached": zero}, {})
+
+    def step(self, state, action):
+        ps = self.pipeline_step(state.pipeline_state, jnp.clip(action, -1.0, 1.0))
+        return state.replace(pipeline_state=ps, done=jnp.zeros(()))
+
+    def observe(self, state):
+        ps = state.pipeline_state
+        ee = self.ee(ps)
+        return jnp.concatenate([jnp.cos(ps.q), jnp.sin(ps.q), ps.qd, ee, ee - state.info["target"]])
+
+
+def _rotate(quat, vec):
+    """Rotate ``vec`` by the unit quaternion ``quat`` (w, x, y, z)."""
+    w, u = quat[0], quat[1:]
+    return vec + 2 * jnp.cross(u, jnp.cross(u, vec) + w * vec)
+
+
+DEFAULT_BACKEND = {"ant_dir": "spring", "halfcheetah_vel": "spring", "ur5e_reach": "generalized"}
+
+
+def make_task(name: str, backend: str | None = None, episode_length: int = 200) -> Task:
+    """``backend=None``: the task's default (spring; generalized for the arm, see :mod:`.ur5e`)."""
+    classes = {"ant_dir": AntDir, "halfcheetah_vel": HalfCheetahVel, "ur5e_reach": Ur5eReach}
+    if name not in classes:
+        raise ValueError(f"task={name!r}: expected one of {TASKS}")
+    return classes[name](backend=backend or DEFAULT_BACKEND[name], episode_length=episode_length)

@@ -1,0 +1,143 @@
+"""PGPE training of a controller (plastic rule or weights) on a task's 8 training targets.
+
+Fitness of a candidate = the sum of its returns over the training targets. Each
+generation also runs the current mean (the policy that gets deployed), so the
+log has its learning curve at no extra compile. The run folder holds:
+
+* ``checkpoint.npz``: PGPE state (mean, σ, ClipUp velocity, RNG), observation
+  statistics, generation — written atomically every generation; a killed run
+  resumes where it stopped (same numbers as an uninterrupted one);
+* ``log.jsonl``: one line per generation;
+* ``policy.npz``: the mean θ and the observation statistics (``policy_file``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+from tqdm import tqdm
+
+from . import snn
+from .pgpe import Pgpe, PgpeConfig
+from .policy import RunningNorm, control_net, param_scale
+from .policy_file import Policy, save_policy
+from .rollout import make_rollout
+from .tasks import make_task
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    task: str = "ant_dir"
+    controller: str = "plastic"
+    generations: int = 100
+    population: int = 32
+    episode_length: int = 200
+    backend: str | None = None      # None: the task's default
+    seed: int = 0
+    sigma_init: float = 1.0
+    max_speed: float = 0.15
+
+    def pgpe(self) -> PgpeConfig:
+        return PgpeConfig(population=self.population, sigma_init=self.sigma_init, max_speed=self.max_speed)
+
+
+def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int):
+    with np.load(path, allow_pickle=False) as data:
+        saved = json.loads(str(data["config"]))
+        asked = dataclasses.asdict(config)
+        diff = {k: (saved.get(k), v) for k, v in asked.items() if k != "generations" and saved.get(k) != v}
+        if diff:  # more generations than before is a resume that goes further
+            raise ValueError(f"{path}: checkpoint of a different run (saved vs asked: {diff}); "
+                             "use another --out or the same settings")
+        pgpe.load_state_dict(dict(mean=data["mean"], sigma=data["sigma"], velocity=data["velocity"],
+                                  generation=data["generation"], rng=json.loads(str(data["rng"]))))
+        norm = RunningNorm.from_arrays(data)
+        env_steps = int(data["env_steps"])
+    if norm.total.shape != (norm_size,):
+        raise ValueError(f"{path}: observation statistics of size {norm.total.shape}, expected ({norm_size},)")
+    return norm, env_steps
+
+
+def _save_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm: RunningNorm, env_steps: int) -> None:
+    state = pgpe.state_dict()
+    tmp = path.with_name(path.stem + ".part.npz")
+    np.savez(tmp, config=np.array(json.dumps(dataclasses.asdict(config))), mean=state["mean"],
+             sigma=state["sigma"], velocity=state["velocity"], generation=np.array(state["generation"]),
+             rng=np.array(json.dumps(state["rng"])), env_steps=np.array(env_steps), **norm.to_arrays())
+    tmp.replace(path)
+
+
+def _trim_log(log: Path, generations: int) -> None:
+    """Drop log lines of generations after the checkpoint (a run killed between the two writes)."""
+    if not log.exists():
+        return
+    lines = [line for line in log.read_text().splitlines() if line.strip()]
+    kept = [line for line in lines if json.loads(line)["generation"] < generations]
+    log.write_text("".join(line + "\n" for line in kept))
+
+
+def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Policy:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    task = make_task(config.task, config.backend, config.episode_length)
+    net = control_net(task.input_size, task.action_size, config.controller)
+    scale = param_scale(net, config.controller)
+    pgpe = Pgpe(snn.n_params(net, config.controller), config.pgpe(), seed=config.seed)
+    norm, env_steps = RunningNorm.empty(task.obs_size), 0
+    checkpoint, log = out / "checkpoint.npz", out / "log.jsonl"
+    if checkpoint.exists():
+        norm, env_steps = _load_checkpoint(checkpoint, config, pgpe, task.obs_size)
+    _trim_log(log, pgpe.generation)
+    rollout = make_rollout(task, net, config.controller)
+    targets = task.training_targets()
+    base_key = jax.random.PRNGKey(config.seed)
+    started = time.time()
+    bar = tqdm(range(pgpe.generation, config.generations), initial=pgpe.generation, total=config.generations,
+               desc=f"{config.task} {config.controller}", disable=not progress, file=sys.stderr)
+    for generation in bar:
+        z = pgpe.ask()
+        thetas = np.concatenate([z, pgpe.mean[None]]) * scale       # the last row: the current mean
+        result = rollout(thetas, targets, norm.mean, norm.std, jax.random.fold_in(base_key, generation))
+        returns = result["returns"]
+        fitness = returns[:-1].sum(axis=1)
+        mean_returns = returns[-1]
+        pgpe.tell(fitness)
+        norm.update(result["obs_count"], result["obs_sum"], result["obs_sq"])
+        env_steps += int(result["length"].sum())
+        entry = dict(generation=generation, fitness_mean=float(fitness.mean()), fitness_max=float(fitness.max()),
+                     mean_policy_return=float(mean_returns.mean()), mean_policy_returns=mean_returns.tolist(),
+                     sigma_mean=float(pgpe.sigma.mean()), hidden_rate=float(result["hidden_rate"].mean()),
+                     episode_length=float(result["length"].mean()), env_steps=env_steps,
+                     seconds=round(time.time() - started, 1))
+        with log.open("a") as f:
+            f.write(json.dumps(entry) + "\n")
+        _save_checkpoint(checkpoint, config, pgpe, norm, env_steps)
+        bar.set_postfix(mean_return=f"{entry['mean_policy_return']:.1f}", best=f"{fitness.max() / len(targets):.1f}")
+    meta = dict(training=dataclasses.asdict(config), generations_done=pgpe.generation, env_steps=env_steps,
+                command=" ".join(_command(config, out)))
+    policy = Policy(config.task, config.controller, net, (pgpe.mean * scale).astype(np.float32), norm, meta)
+    save_policy(out / "policy.npz", policy)
+    return policy
+
+
+def _command(config: TrainConfig, out: Path) -> list[str]:
+    return ["fireflyp", "control", "train", "--task", config.task, "--controller", config.controller,
+            "--generations", str(config.generations), "--population", str(config.population),
+            "--episode-length", str(config.episode_length), "--seed", str(config.seed), "--out", str(out),
+            *(["--backend", config.backend] if config.backend else [])]
+
+
+def run_label(run) -> tuple[str, Path]:
+    """``(controller, log.jsonl)`` of a run folder, from its checkpoint's settings."""
+    run = Path(run)
+    log, checkpoint = run / "log.jsonl", run / "checkpoint.npz"
+    if not log.exists() or not checkpoint.exists():
+        raise ValueError(f"{run}: not a `fireflyp control train` run folder (no log.jsonl/checkpoint.npz)")
+    with np.load(checkpoint) as data:
+        return json.loads(str(data["config"]))["controller"], log
