@@ -102,3 +102,22 @@ def test_ant_episode_on_the_rtl_is_bit_identical_and_cycle_exact(tmp_path):
     # and the same controller drove the same environment in the golden-only FP16 path
     fp16 = fp16_episodes(task_of(policy, 6), policy, np.array([[0.3]]), jax.random.PRNGKey(0))
     assert fp16["returns"][0] == pytest.approx(result["rtl_return"], rel=1e-5)
+
+
+def test_cli_eval_and_plot(runs, tmp_path, capsys):
+    from fireflyp.cli import main
+
+    root, _, _ = runs
+    policy = str(root / "whole" / "policy.npz")
+    out = tmp_path / "eval.json"
+    assert main(["control", "eval", "--task", "halfcheetah_vel", "--policy", policy, "--targets", "2", "5",
+                 "--episode-length", "4", "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert result["targets"] == [[2.0], [5.0]] and np.shape(result["returns"]) == (1, 2)
+    assert "mean return" in capsys.readouterr().out
+    assert main(["control", "plot", "--runs", str(root / "whole"), str(root / "resumed"),
+                 "--out", str(tmp_path / "curves.png")]) == 0
+    assert (tmp_path / "curves.png").stat().st_size > 1000
+    # a policy of another task is refused by name
+    assert main(["control", "eval", "--task", "ant_dir", "--policy", policy]) == 2
+    assert "holds halfcheetah_vel/plastic, not ant_dir/plastic" in capsys.readouterr().err

@@ -35,15 +35,17 @@ def read_log(path) -> list[dict]:
 
 
 def learning_curves(logs: dict, out, title: str) -> Path:
-    """``logs``: controller → log.jsonl path. Mean-policy return per target vs environment steps."""
+    """``logs``: label → ``(controller, log.jsonl path)``. Mean-policy return per training
+    target against environment steps (the paper's Fig. 3), best candidate faint."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 3.4))
-    for controller, path in logs.items():
+    for number, (label, (controller, path)) in enumerate(logs.items()):
         rows = read_log(path)
         steps = np.array([r["env_steps"] for r in rows]) / 1e6
-        ax.plot(steps, [r["mean_policy_return"] for r in rows], color=COLORS[controller], label=LABELS[controller])
-        ax.plot(steps, [r["fitness_max"] / len(r["mean_policy_returns"]) for r in rows], color=COLORS[controller],
-                alpha=0.3, lw=0.8)
+        style = dict(color=COLORS[controller], ls=("-", "--", ":")[number // 2 % 3])
+        ax.plot(steps, [r["mean_policy_return"] for r in rows], label=label, **style)
+        ax.plot(steps, [r["fitness_max"] / len(r["mean_policy_returns"]) for r in rows], alpha=0.3, lw=0.8,
+                **style)
     ax.set_xlabel("environment steps (millions)")
     ax.set_ylabel("return per training target")
     ax.set_title(f"{title}: mean policy (line), best candidate (faint)", fontsize=9)

@@ -59,7 +59,7 @@ def run_suite(out, *, tasks=TASKS, trained_dir=None, episodes: int = 2, rtl_step
                 row[kind] = {"clean_return": clean["mean_return"], "perturbed_return": hit["mean_return"],
                              **_halves(clean, hit, length // 2), "file": name}
         summary["tasks"][task] = rows
-        logs = {c: str(_log_of(paths[c])) for c in policies if _log_of(paths[c]).exists()}
+        logs = {plots.LABELS[c]: (c, str(_log_of(paths[c]))) for c in policies if _log_of(paths[c]).exists()}
         summary.setdefault("logs", {})[task] = logs
         summary["files"][task] = _figures(out, task, rows, logs)
     if rtl_steps and "ant_dir" in summary["tasks"] and "plastic" in summary["tasks"]["ant_dir"]:
@@ -95,7 +95,7 @@ def replot(out) -> list[str]:
         raise ValueError(f"{out}: no summary.json (run `fireflyp control suite --out {out}` first)") from None
     names = []
     for task, rows in summary["tasks"].items():
-        logs = {c: p for c, p in summary.get("logs", {}).get(task, {}).items() if Path(p).exists()}
+        logs = {k: v for k, v in summary.get("logs", {}).get(task, {}).items() if Path(v[1]).exists()}
         names += _figures(out, task, rows, logs).values()
     return names
 
