@@ -14,7 +14,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps test test-slow demo bench bench-sim bench-latency bench-resources verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps test test-slow demo bench bench-sim bench-latency bench-resources control-train control-suite verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 
@@ -73,6 +73,24 @@ bench-latency: setup
 # Yosys synth_xilinx of the whole accelerator (ant config, P = 16): tens of minutes
 bench-resources: setup
 	$(PY) benchmarks/resources.py --json docs/results/resources_ant_p16.json
+
+# Brax control: the reduced 2-core budget the shipped policies were trained with
+# (one seed each; ~70 min on 2 cores), then copied into workloads/control/trained/
+CONTROL_RUNS := runs/control
+control-train: setup
+	@set -e; for c in plastic weights; do \
+	  $(VENV)/bin/fireflyp control train --task ant_dir --controller $$c --generations 80 --population 32 --episode-length 200 --out $(CONTROL_RUNS)/ant_dir_$$c; \
+	  $(VENV)/bin/fireflyp control train --task halfcheetah_vel --controller $$c --generations 50 --population 32 --episode-length 200 --out $(CONTROL_RUNS)/halfcheetah_vel_$$c; \
+	  $(VENV)/bin/fireflyp control train --task ur5e_reach --controller $$c --generations 40 --population 32 --episode-length 100 --out $(CONTROL_RUNS)/ur5e_reach_$$c; \
+	done; \
+	for run in $(CONTROL_RUNS)/*_plastic $(CONTROL_RUNS)/*_weights; do \
+	  name=$$(basename $$run); cp $$run/policy.npz workloads/control/trained/$$name.npz; \
+	  cp $$run/log.jsonl workloads/control/trained/$$name.log.jsonl; \
+	done
+
+# sweeps (float32, FP16), perturbations, learning curves, one ant episode on the RTL
+control-suite: setup
+	$(VENV)/bin/fireflyp control suite --out docs/results/control
 
 # All 2^32 operand pairs of add and of mul on Verilator, both cores, resumable.
 verify-fp16-exhaustive: setup

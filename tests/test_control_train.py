@@ -121,3 +121,29 @@ def test_cli_eval_and_plot(runs, tmp_path, capsys):
     # a policy of another task is refused by name
     assert main(["control", "eval", "--task", "ant_dir", "--policy", policy]) == 2
     assert "holds halfcheetah_vel/plastic, not ant_dir/plastic" in capsys.readouterr().err
+
+
+def test_suite_writes_results_figures_and_a_table(runs, tmp_path):
+    from fireflyp.workloads.control.suite import markdown, replot, run_suite
+
+    root, _, _ = runs
+    trained = tmp_path / "trained"
+    trained.mkdir()
+    weights = train(root / "weights", TrainConfig(generations=1, **{**TINY, "controller": "weights"}), progress=False)
+    save_policy(trained / "halfcheetah_vel_weights.npz", weights)
+    (trained / "halfcheetah_vel_plastic.npz").write_bytes((root / "whole" / "policy.npz").read_bytes())
+    (trained / "halfcheetah_vel_plastic.log.jsonl").write_text((root / "whole" / "log.jsonl").read_text())
+    out = tmp_path / "results"
+    summary = run_suite(out, tasks=("halfcheetah_vel",), trained_dir=trained, episodes=1, rtl_steps=0,
+                        progress=False)
+    rows = summary["tasks"]["halfcheetah_vel"]
+    assert set(rows) == {"plastic", "weights"}
+    for row in rows.values():
+        assert np.isfinite([row["float32"]["novel_mean"], row["fp16"]["novel_mean"],
+                            row["leg_failure"]["reward_per_step_after"]]).all()
+    assert set(summary["files"]["halfcheetah_vel"]) == {"sweep", "leg_failure", "neural_injury", "learning"}
+    sweep = json.loads((out / "sweep_halfcheetah_vel_plastic_fp16.json").read_text())
+    assert np.shape(sweep["returns"]) == (1, 72)
+    assert "| halfcheetah_vel | plastic |" in markdown(summary)
+    assert sorted(replot(out)) == sorted(f"{k}_halfcheetah_vel.png" for k in
+                                         ("sweep", "leg_failure", "neural_injury", "learning"))
