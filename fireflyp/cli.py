@@ -332,7 +332,8 @@ def _cmd_control_plot(args) -> int:
 def _cmd_control_suite(args) -> int:
     from .workloads.control.suite import markdown, run_suite
 
-    summary = run_suite(args.out, trained_dir=args.trained, episodes=args.episodes, rtl_steps=args.rtl_steps)
+    summary = run_suite(args.out, tasks=args.tasks, trained_dir=args.trained, episodes=args.episodes,
+                        rtl_steps=args.rtl_steps)
     text = markdown(summary)
     Path(args.out, "summary.md").write_text(text)
     print(text)
@@ -390,6 +391,7 @@ def _control_parsers(sub) -> None:
     su = control_sub.add_parser("suite", help="every task and controller: sweeps (float32, FP16), perturbations, "
                                               "learning curves, one ant RTL episode")
     su.add_argument("--out", default="docs/results/control")
+    su.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS))
     su.add_argument("--trained", default=None, help="folder of {task}_{controller}.npz (default: the shipped ones)")
     su.add_argument("--episodes", type=_positive, default=2, help="float32 episodes per target")
     su.add_argument("--rtl-steps", type=int, default=100, help="0: no RTL episode")

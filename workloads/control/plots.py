@@ -82,15 +82,22 @@ def sweep(results: dict, out) -> Path:
     return _save(fig, out)
 
 
-def recovery(results: dict, out, *, window: int = 10) -> Path:
-    """``results``: controller → a recorded perturbation ``evaluate`` result (per-step rewards)."""
+def recovery(results: dict, out, *, clean: dict | None = None, window: int = 10) -> Path:
+    """``results``: controller → a recorded perturbation ``evaluate`` result (per-step
+    rewards); ``clean``: the same episodes unperturbed, drawn faint for reference."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 3.2))
     kind = None
-    for controller, result in results.items():
+
+    def curve(result, **style):
         reward = np.asarray(result["reward"]).mean(axis=(0, 1))
         smooth = np.convolve(reward, np.ones(window) / window, mode="valid")
-        ax.plot(np.arange(len(smooth)) + window - 1, smooth, color=COLORS[controller], label=LABELS[controller])
+        ax.plot(np.arange(len(smooth)) + window - 1, smooth, **style)
+
+    for controller, result in results.items():
+        curve(result, color=COLORS[controller], label=LABELS[controller])
+        if clean and controller in clean:
+            curve(clean[controller], color=COLORS[controller], alpha=0.35, ls=":", label=f"{controller}, unperturbed")
         p = result["perturbation"]
         kind = ("leg failure", p["fail_step"]) if p["fail_step"] >= 0 else ("neural injury", p["injury_step"])
     if kind:

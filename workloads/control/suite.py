@@ -31,7 +31,10 @@ def run_suite(out, *, tasks=TASKS, trained_dir=None, episodes: int = 2, rtl_step
               progress: bool = True) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    summary = {"tasks": {}, "files": {}}
+    summary = {"tasks": {}, "files": {}, "logs": {}}
+    previous = out / "summary.json"
+    if previous.exists():  # a suite of some tasks updates theirs and keeps the others'
+        summary.update(json.loads(previous.read_text()))
     for task in tasks:
         paths = {c: (Path(trained_dir) / f"{task}_{c}.npz" if trained_dir else shipped_policy(task, c))
                  for c in CONTROLLERS}
@@ -40,7 +43,7 @@ def run_suite(out, *, tasks=TASKS, trained_dir=None, episodes: int = 2, rtl_step
             continue
         rows = {}
         for controller, policy in policies.items():
-            row = rows[controller] = {"policy": str(paths[controller]), "training": policy.meta.get("training"),
+            row = rows[controller] = {"policy": _relative(paths[controller]), "training": policy.meta.get("training"),
                                       "env_steps": policy.meta.get("env_steps")}
             for numerics, n in (("float32", episodes), ("fp16", 1)):
                 result = evaluate(policy, episodes=n, numerics=numerics, progress=progress)
@@ -51,6 +54,8 @@ def run_suite(out, *, tasks=TASKS, trained_dir=None, episodes: int = 2, rtl_step
             length = policy.meta["training"]["episode_length"]
             training_targets = result["targets"][:8]
             clean = evaluate(policy, targets=training_targets, episodes=episodes, record=True, progress=False)
+            write_json(clean, out / f"unperturbed_{task}_{controller}.json")
+            row["unperturbed_file"] = f"unperturbed_{task}_{controller}.json"
             for kind, perturbation in perturbations(length).items():
                 hit = evaluate(policy, targets=training_targets, episodes=episodes, perturbation=perturbation,
                                record=True, progress=False)
@@ -59,16 +64,24 @@ def run_suite(out, *, tasks=TASKS, trained_dir=None, episodes: int = 2, rtl_step
                 row[kind] = {"clean_return": clean["mean_return"], "perturbed_return": hit["mean_return"],
                              **_halves(clean, hit, length // 2), "file": name}
         summary["tasks"][task] = rows
-        logs = {plots.LABELS[c]: (c, str(_log_of(paths[c]))) for c in policies if _log_of(paths[c]).exists()}
-        summary.setdefault("logs", {})[task] = logs
+        logs = {plots.LABELS[c]: (c, _relative(_log_of(paths[c]))) for c in policies if _log_of(paths[c]).exists()}
+        summary["logs"][task] = logs
         summary["files"][task] = _figures(out, task, rows, logs)
-    if rtl_steps and "ant_dir" in summary["tasks"] and "plastic" in summary["tasks"]["ant_dir"]:
+    if rtl_steps and "ant_dir" in tasks and "plastic" in summary["tasks"].get("ant_dir", {}):
         rtl = rtl_episode(shipped_policy("ant_dir", "plastic") if not trained_dir
                           else Path(trained_dir) / "ant_dir_plastic.npz", [0.0], steps=rtl_steps, progress=progress)
         write_json(rtl, out / "rtl_episode_ant_dir.json")
         summary["rtl_episode"] = {k: v for k, v in rtl.items() if k != "cycles_per_step"}
     write_json(summary, out / "summary.json")
     return summary
+
+
+def _relative(path: Path) -> str:
+    """Paths in the results relative to the working directory where possible (the repository)."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
 
 
 def _log_of(policy_path: Path) -> Path:
@@ -80,7 +93,8 @@ def _figures(out: Path, task: str, rows: dict, logs: dict) -> dict:
     read = lambda name: json.loads((out / name).read_text())  # noqa: E731
     figures = {"sweep": plots.sweep({c: read(r["float32"]["file"]) for c, r in rows.items()}, out / f"sweep_{task}.png")}
     for kind in perturbations(1):
-        figures[kind] = plots.recovery({c: read(r[kind]["file"]) for c, r in rows.items()}, out / f"{kind}_{task}.png")
+        figures[kind] = plots.recovery({c: read(r[kind]["file"]) for c, r in rows.items()}, out / f"{kind}_{task}.png",
+                                       clean={c: read(r["unperturbed_file"]) for c, r in rows.items()})
     if logs:
         figures["learning"] = plots.learning_curves(logs, out / f"learning_{task}.png", task)
     return {k: v.name for k, v in figures.items()}
