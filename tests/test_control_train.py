@@ -147,3 +147,20 @@ def test_suite_writes_results_figures_and_a_table(runs, tmp_path):
     assert "| halfcheetah_vel | plastic |" in markdown(summary)
     assert sorted(replot(out)) == sorted(f"{k}_halfcheetah_vel.png" for k in
                                          ("sweep", "leg_failure", "neural_injury", "learning"))
+
+
+@pytest.mark.slow
+def test_shipped_ant_rule_on_the_rtl_reproduces_the_recorded_episode():
+    """docs/results/control/rtl_episode_ant_dir.json, re-run: the same 100 steps, bit-identical
+    to the golden model, the same cycles per step and the same return."""
+    from pathlib import Path
+
+    from fireflyp.workloads.control.policy_file import shipped_policy
+
+    recorded = json.loads((Path(__file__).parent.parent / "docs/results/control/rtl_episode_ant_dir.json").read_text())
+    result = rtl_episode(shipped_policy("ant_dir", "plastic"), recorded["target"], steps=recorded["steps"],
+                         progress=False)
+    assert result["bit_identical"], result["mismatches"]
+    assert result["cycles_equal_model"]
+    assert result["cycles_per_step"] == recorded["cycles_per_step"]
+    assert result["rtl_return"] == pytest.approx(recorded["rtl_return"], rel=1e-6)
