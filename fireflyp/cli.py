@@ -296,8 +296,7 @@ def _cmd_control_eval(args) -> int:
         raise ValueError(f"{policy.meta['path']}: holds {policy.task}/{policy.controller}, "
                          f"not {args.task}/{args.controller}")
     if args.rtl:
-        target = args.targets[0] if args.targets else 0.0
-        result = rtl_episode(policy, [target], steps=args.episode_length or 100, seed=args.seed)
+        result = rtl_episode(policy, args.targets, steps=args.episode_length or 100, seed=args.seed)
         print(f"RTL episode ({result['steps']} steps): bit-identical {result['bit_identical']}, cycles == model "
               f"{result['cycles_equal_model']}, {result['cycles_per_step_mean']:.0f} cycles = "
               f"{result['us_per_step_mean']:.2f} µs per control step at {result['clock_mhz']:g} MHz")
@@ -379,7 +378,8 @@ def _control_parsers(sub) -> None:
     ev.add_argument("--actuator", type=int, default=0, help="leg failure: the actuator held at 0")
     ev.add_argument("--injury-fraction", type=float, default=0.5, help="injury: fraction of synapses cut")
     ev.add_argument("--rtl", action="store_true",
-                    help="one episode on the Verilator RTL beside the golden model (first target; plastic)")
+                    help="one episode on the Verilator RTL beside the golden model (--targets: one target, "
+                         "default the first training one; plastic only)")
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--json", help="write the result here")
     ev.set_defaults(func=_cmd_control_eval)

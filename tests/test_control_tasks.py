@@ -85,3 +85,14 @@ def test_unknown_names_are_rejected():
         make_task("hopper")
     with pytest.raises(ValueError, match="backend='physx'"):
         make_task("ant_dir", backend="physx")
+
+
+def test_target_lists_from_the_command_line_are_grouped_per_task():
+    from fireflyp.workloads.control.evaluate import _check_targets
+
+    arm = make_task("ur5e_reach", episode_length=5)
+    assert _check_targets(arm, [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]).shape == (2, 3)
+    with pytest.raises(ValueError, match="ur5e_reach takes 3 number"):
+        _check_targets(arm, [0.1, 0.2, 0.3, 0.4])
+    with pytest.raises(ValueError, match="NaN"):
+        _check_targets(make_task("ant_dir", episode_length=5), [float("nan")])

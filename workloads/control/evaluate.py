@@ -78,8 +78,8 @@ def evaluate(policy: Policy | str | Path, *, targets=None, episodes: int = 1, nu
 
 def _check_targets(task, targets) -> np.ndarray:
     targets = np.asarray(targets, np.float64)
-    if targets.ndim == 1 and task.target_size == 1:
-        targets = targets[:, None]
+    if targets.ndim == 1 and targets.size % task.target_size == 0:  # a flat list, as the command line gives
+        targets = targets.reshape(-1, task.target_size)
     if targets.ndim != 2 or targets.shape[1] != task.target_size or len(targets) < 1:
         raise ValueError(f"targets: {task.name} takes {task.target_size} number(s) per target, "
                          f"got an array of shape {targets.shape}")
@@ -170,12 +170,13 @@ def fp16_episodes(task, policy: Policy, targets, key, perturbation: Perturbation
 
 # --- one episode through the RTL --------------------------------------------------------------
 
-def rtl_episode(policy: Policy | str | Path, target, *, steps: int = 100, seed: int = 0, hw=None,
+def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, seed: int = 0, hw=None,
                 backend: str = "verilator", progress: bool = True) -> dict:
     """One episode with the Verilator RTL as the controller and the FP16 golden model beside it.
 
     Every step's outputs must be bit-identical; W, V and traces are compared at the
-    end. ``cycles_per_step`` is the device's own counter, step by step.
+    end. ``cycles_per_step`` is the device's own counter, step by step. ``target``:
+    one target (default: the task's first training target).
     """
     from fireflyp import cycles
     from fireflyp.config import HardwareConfig
@@ -189,7 +190,9 @@ def rtl_episode(policy: Policy | str | Path, target, *, steps: int = 100, seed: 
     task = task_of(policy, steps)
     loop = HostLoop(task, policy)
     golden = golden_controller(policy)
-    targets = _check_targets(task, [target])
+    targets = task.training_targets()[:1] if target is None else _check_targets(task, [target])
+    if len(targets) != 1:
+        raise ValueError(f"target: one {task.name} target, got {len(targets)}")
     keys = episode_keys(jax.random.PRNGKey(seed), 1)
     state = loop.reset(keys[:, 0], jnp.asarray(targets, jnp.float32))
     start_episodes(golden, 1)
