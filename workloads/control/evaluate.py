@@ -56,12 +56,15 @@ def evaluate(policy: Policy | str | Path, *, targets=None, episodes: int = 1, nu
     task = task_of(policy, episode_length)
     sweep = targets is None
     targets = task.sweep_targets() if sweep else _check_targets(task, targets)
-    run = (_float32_runner(task, policy, record) if numerics == "float32"
-           else lambda key: fp16_episodes(task, policy, targets, key, perturbation))
+    if numerics == "float32":
+        run = _float32_runner(task, policy, targets, perturbation, record)
+    else:
+        loop = HostLoop(task, policy)   # compiled once; a fresh golden model per episode (W from 0)
+        run = lambda key: host_episodes(loop, golden_controller(policy, len(targets)), targets, key,  # noqa: E731
+                                        perturbation)
     episodes_out = []
     for e in tqdm(range(episodes), desc=f"{policy.task} {policy.controller} {numerics}", disable=not progress):
-        key = jax.random.fold_in(jax.random.PRNGKey(seed), e)
-        episodes_out.append(run(key) if numerics == "fp16" else run(targets, key, perturbation))
+        episodes_out.append(run(jax.random.fold_in(jax.random.PRNGKey(seed), e)))
     returns = np.stack([o["returns"] for o in episodes_out])
     result = dict(task=policy.task, controller=policy.controller, numerics=numerics, episodes=episodes,
                   episode_length=task.episode_length, seed=seed, perturbation=perturbation.__dict__,
@@ -88,10 +91,10 @@ def _check_targets(task, targets) -> np.ndarray:
     return targets
 
 
-def _float32_runner(task, policy: Policy, record: bool):
+def _float32_runner(task, policy: Policy, targets, perturbation: Perturbation, record: bool):
     rollout = make_rollout(task, policy.net, policy.controller, record=record)
 
-    def run(targets, key, perturbation):
+    def run(key):
         out = rollout(policy.theta[None], targets, policy.norm.mean, policy.norm.std, key, perturbation)
         return {name: value[0] for name, value in out.items() if np.ndim(value) >= 2}
 
@@ -100,23 +103,21 @@ def _float32_runner(task, policy: Policy, record: bool):
 
 # --- FP16: the golden model in the loop ----------------------------------------------------
 
-def golden_controller(policy: Policy) -> Golden:
-    """A :class:`Golden` holding the policy in float16; plastic W starts at 0, fixed W is loaded
-    by :func:`start_episodes`."""
+def golden_controller(policy: Policy, batch: int) -> Golden:
+    """A :class:`Golden` holding the policy in float16, reset to ``batch`` episodes: plastic
+    W starts at 0; the weight-trained controller gets its fixed W (plasticity off)."""
     layers = policy.layers16()
     if policy.controller == "plastic":
-        return Golden(policy.net, layers)
+        golden = Golden(policy.net, layers)
+        golden.reset(batch=batch)
+        return golden
     zeros = [{name: np.zeros(policy.net.layer_shape(l), F16) for name in COEFF_NAMES}
              for l in range(policy.net.n_layers)]
     golden = Golden(policy.net, zeros, plasticity=False)
-    golden.fixed_weights = [layer["weight"] for layer in layers]
-    return golden
-
-
-def start_episodes(golden: Golden, batch: int) -> None:
     golden.reset(batch=batch)
-    for l, w in enumerate(getattr(golden, "fixed_weights", [])):
-        golden.weights[l][:] = w
+    for l, layer in enumerate(layers):
+        golden.weights[l][:] = layer["weight"]
+    return golden
 
 
 class HostLoop:
@@ -144,28 +145,53 @@ class HostLoop:
         return action
 
 
-def fp16_episodes(task, policy: Policy, targets, key, perturbation: Perturbation = NO_PERTURBATION) -> dict:
-    """One episode per target with the FP16 golden model as the controller."""
-    loop = HostLoop(task, policy)
-    golden = golden_controller(policy)
+def host_episodes(loop: HostLoop, controller, targets, key, perturbation: Perturbation = NO_PERTURBATION, *,
+                  progress: str | None = None) -> dict:
+    """One episode per target with ``controller`` (a fresh :func:`golden_controller`, or
+    anything with its ``step``) in the loop; an injury cuts ``controller.weights``.
+    ``progress``: a label for a progress bar over the steps."""
     keys = episode_keys(key, len(targets))
-    masks = [jax.vmap(lambda k: injury_masks(policy.net, k, perturbation.injury_fraction)[l])(keys[:, 1])
-             for l in range(policy.net.n_layers)]
     state = loop.reset(keys[:, 0], jnp.asarray(targets, jnp.float32))
-    start_episodes(golden, len(targets))
     alive = np.ones(len(targets))
     rewards, progress = [], []
-    for t in range(task.episode_length):
+    for t in tqdm(range(loop.task.episode_length), desc=progress, disable=progress is None):
         if t == perturbation.injury_step:
+            masks = jax.vmap(lambda k: injury_masks(controller.net, k, perturbation.injury_fraction))(keys[:, 1])
             for l, mask in enumerate(masks):
-                golden.weights[l] = np.where(np.asarray(mask), golden.weights[l], F16(0))
-        y = golden.step(np.asarray(loop.inputs(state)))
+                controller.weights[l] = np.where(np.asarray(mask), controller.weights[l], F16(0))
+        y = controller.step(np.asarray(loop.inputs(state)))
         state = loop.step(state, jnp.asarray(loop.actions(y, t, perturbation)))
         rewards.append(np.asarray(state.reward) * alive)
         progress.append(np.asarray(loop.progress(state)))
         alive = alive * (1.0 - np.asarray(state.done))
     reward = np.stack(rewards, axis=1)
     return dict(returns=reward.sum(axis=1), reward=reward, progress=np.stack(progress, axis=1))
+
+
+def fp16_episodes(task, policy: Policy, targets, key, perturbation: Perturbation = NO_PERTURBATION) -> dict:
+    """One episode per target with the FP16 golden model as the controller."""
+    return host_episodes(HostLoop(task, policy), golden_controller(policy, len(targets)), targets, key, perturbation)
+
+
+class _Lockstep:
+    """The RTL as the controller with the golden model beside it: each step's outputs
+    compared bit for bit, the device's cycle counter and the cycle model's prediction kept."""
+
+    def __init__(self, acc, golden: Golden, hw):
+        self.acc, self.golden, self.hw = acc, golden, hw
+        self.mismatches, self.counts, self.predicted = [], [], []
+
+    def step(self, x):
+        from fireflyp import cycles
+
+        t = len(self.counts)
+        y_rtl, y_gold = self.acc.step(x), self.golden.step(x)
+        if not bits_equal(y_rtl, y_gold):
+            self.mismatches.append(f"step {t}: outputs differ")
+        self.counts.append(self.acc.cycles)
+        active = [int(a[0]) for a in self.golden.active_inputs]
+        self.predicted.append(cycles.timestep_cycles(self.golden.net, self.hw, active, first=t == 0))
+        return y_rtl
 
 
 # --- one episode through the RTL --------------------------------------------------------------
@@ -188,39 +214,29 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
         raise ValueError("rtl_episode: the accelerator runs the plastic controller (W starts at zero)")
     hw = hw or HardwareConfig()
     task = task_of(policy, steps)
-    loop = HostLoop(task, policy)
-    golden = golden_controller(policy)
     targets = task.training_targets()[:1] if target is None else _check_targets(task, [target])
     if len(targets) != 1:
         raise ValueError(f"target: one {task.name} target, got {len(targets)}")
-    keys = episode_keys(jax.random.PRNGKey(seed), 1)
-    state = loop.reset(keys[:, 0], jnp.asarray(targets, jnp.float32))
-    start_episodes(golden, 1)
-    mismatches, counts, predicted, total = [], [], [], 0.0
     started = time.perf_counter()
     with Accelerator(policy.net, policy.layers16(), hw, backend) as acc:
         acc.reset()
-        for t in tqdm(range(steps), desc="RTL episode", disable=not progress):
-            x = np.asarray(loop.inputs(state))
-            y_rtl, y_gold = acc.step(x), golden.step(x)
-            if not bits_equal(y_rtl, y_gold):
-                mismatches.append(f"step {t}: outputs differ")
-            counts.append(acc.cycles)
-            predicted.append(cycles.timestep_cycles(policy.net, hw, [int(a[0]) for a in golden.active_inputs],
-                                                    first=t == 0))
-            state = loop.step(state, jnp.asarray(loop.actions(y_rtl, t, NO_PERTURBATION)))
-            total += float(state.reward[0])
+        lockstep = _Lockstep(acc, golden_controller(policy, 1), hw)
+        episode = host_episodes(HostLoop(task, policy), lockstep, targets, jax.random.PRNGKey(seed),
+                                progress="RTL episode" if progress else None)
+        mismatches, counts = lockstep.mismatches, lockstep.counts
         for name in ("weights", "v", "traces"):
-            for l, (a, b) in enumerate(zip(getattr(acc, name), getattr(golden, name))):
+            for l, (a, b) in enumerate(zip(getattr(acc, name), getattr(lockstep.golden, name))):
                 if not bits_equal(a, b):
                     mismatches.append(f"end: {name}[{l}] differ")
     per_step = np.diff([0, *counts])
     steady = per_step[1:] if steps > 1 else per_step
     return dict(task=policy.task, target=targets[0].tolist(), steps=steps, backend=backend, lanes=hw.lanes,
                 clock_mhz=hw.clock_mhz, bit_identical=not mismatches, mismatches=mismatches[:20],
-                cycles_per_step=per_step.tolist(), cycles_equal_model=bool(np.array_equal(per_step, predicted)),
+                cycles_per_step=per_step.tolist(),
+                cycles_equal_model=bool(np.array_equal(per_step, lockstep.predicted)),
                 cycles_per_step_mean=float(steady.mean()), cycles_per_step_max=int(steady.max()),
-                us_per_step_mean=cycles.microseconds(float(steady.mean()), hw), rtl_return=total,
+                us_per_step_mean=cycles.microseconds(float(steady.mean()), hw),
+                rtl_return=float(episode["returns"][0]),
                 wall_s=time.perf_counter() - started)
 
 
