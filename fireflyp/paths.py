@@ -12,3 +12,15 @@ def cache_dir(*parts: str) -> Path:
     path = Path(root, *parts)
     path.mkdir(parents=True, exist_ok=True)
     return path
+
+
+def save_npz_atomically(path: str | Path, *, compressed: bool = False, **arrays) -> Path:
+    """``numpy.savez`` to ``path`` through a temporary file, so a kill mid-write never
+    leaves a truncated file where a complete one was (checkpoints, trained files)."""
+    import numpy as np
+
+    path = Path(path)
+    tmp = path.with_name(path.stem + ".part.npz")
+    (np.savez_compressed if compressed else np.savez)(tmp, **arrays)
+    tmp.replace(path)
+    return path

@@ -23,6 +23,8 @@ import jax
 import numpy as np
 from tqdm import tqdm
 
+from fireflyp.paths import save_npz_atomically
+
 from . import snn
 from .pgpe import Pgpe, PgpeConfig
 from .policy import RunningNorm, control_net, param_scale
@@ -66,11 +68,9 @@ def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int
 
 def _save_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm: RunningNorm, env_steps: int) -> None:
     state = pgpe.state_dict()
-    tmp = path.with_name(path.stem + ".part.npz")
-    np.savez(tmp, config=np.array(json.dumps(dataclasses.asdict(config))), mean=state["mean"],
-             sigma=state["sigma"], velocity=state["velocity"], generation=np.array(state["generation"]),
-             rng=np.array(json.dumps(state["rng"])), env_steps=np.array(env_steps), **norm.to_arrays())
-    tmp.replace(path)
+    save_npz_atomically(path, config=np.array(json.dumps(dataclasses.asdict(config))), mean=state["mean"],
+                        sigma=state["sigma"], velocity=state["velocity"], generation=np.array(state["generation"]),
+                        rng=np.array(json.dumps(state["rng"])), env_steps=np.array(env_steps), **norm.to_arrays())
 
 
 def _trim_log(log: Path, generations: int) -> None:

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from fireflyp.golden import COEFF_NAMES
+from fireflyp.paths import save_npz_atomically
 
 SHIPPED_DIR = Path(__file__).parent / "trained"
 SHIPPED = SHIPPED_DIR / "coeffs_T4.npz"
@@ -17,11 +18,7 @@ SHIPPED = SHIPPED_DIR / "coeffs_T4.npz"
 
 def save_coeffs(path: str | Path, coeffs: list[dict], meta: dict) -> Path:
     arrays = {f"l{l}_{name}": np.asarray(c[name], np.float16) for l, c in enumerate(coeffs) for name in COEFF_NAMES}
-    path = Path(path)
-    tmp = path.with_name(path.stem + ".part.npz")
-    np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **arrays)
-    tmp.replace(path)
-    return path
+    return save_npz_atomically(path, compressed=True, meta=np.array(json.dumps(meta)), **arrays)
 
 
 def load_coeffs(path: str | Path | None = None) -> tuple[list[dict], dict]:
