@@ -276,12 +276,12 @@ def _policy_path(args):
     return args.policy or shipped_policy(args.task, args.controller)
 
 
-def _perturbation(args):
+def _perturbation(args, episode_length: int):
     from .workloads.control.rollout import Perturbation
 
     if args.perturb == "none":
         return Perturbation()
-    step = args.perturb_step if args.perturb_step is not None else args.episode_length_or_default // 2
+    step = args.perturb_step if args.perturb_step is not None else episode_length // 2
     if args.perturb == "leg":
         return Perturbation(fail_step=step, fail_actuator=args.actuator)
     return Perturbation(injury_step=step, injury_fraction=args.injury_fraction)
@@ -301,9 +301,9 @@ def _cmd_control_eval(args) -> int:
               f"{result['cycles_equal_model']}, {result['cycles_per_step_mean']:.0f} cycles = "
               f"{result['us_per_step_mean']:.2f} µs per control step at {result['clock_mhz']:g} MHz")
     else:
-        args.episode_length_or_default = args.episode_length or policy.meta["training"]["episode_length"]
+        length = args.episode_length or policy.meta["training"]["episode_length"]
         result = evaluate(policy, targets=args.targets, episodes=args.episodes, numerics=args.numerics,
-                          perturbation=_perturbation(args), seed=args.seed, episode_length=args.episode_length,
+                          perturbation=_perturbation(args, length), seed=args.seed, episode_length=args.episode_length,
                           record=args.perturb != "none")
         split = (f"; 8 training targets {result['train_mean']:.2f}, 64 novel {result['novel_mean']:.2f}"
                  if "novel_mean" in result else "")

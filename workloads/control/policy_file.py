@@ -12,8 +12,9 @@ import numpy as np
 
 from fireflyp.config import NetworkConfig
 from fireflyp.golden import F16
+from fireflyp.paths import save_npz_atomically
 
-from . import CONTROLLERS, snn
+from . import CONTROLLERS, FEATURE_SIZE, snn
 from .policy import RunningNorm
 
 SHIPPED_DIR = Path(__file__).parent / "trained"
@@ -39,13 +40,9 @@ class Policy:
 
 
 def save_policy(path, policy: Policy) -> Path:
-    path = Path(path)
     meta = {**policy.meta, "task": policy.task, "controller": policy.controller, "net": policy.net.to_dict()}
-    tmp = path.with_name(path.stem + ".part.npz")
-    np.savez_compressed(tmp, theta=policy.theta.astype(np.float32), meta=np.array(json.dumps(meta)),
-                        **policy.norm.to_arrays())
-    tmp.replace(path)
-    return path
+    return save_npz_atomically(path, compressed=True, theta=policy.theta.astype(np.float32),
+                               meta=np.array(json.dumps(meta)), **policy.norm.to_arrays())
 
 
 def load_policy(path) -> Policy:
@@ -67,17 +64,11 @@ def load_policy(path) -> Policy:
     if theta.shape != (expected,):
         raise ValueError(f"{path}: theta has shape {theta.shape}, the {controller} controller of "
                          f"{net.sizes} needs ({expected},)")
-    if norm.total.shape != (net.sizes[0] - _feature_size(task),):
+    if task not in FEATURE_SIZE:
+        raise ValueError(f"{path}: task={task!r}, expected one of {sorted(FEATURE_SIZE)}")
+    if norm.total.shape != (net.sizes[0] - FEATURE_SIZE[task],):
         raise ValueError(f"{path}: observation statistics of size {norm.total.shape} do not fit the net")
     return Policy(task, controller, net, theta, norm, {**meta, "path": str(path)})
-
-
-def _feature_size(task: str) -> int:
-    from .tasks import FEATURE_SIZE
-
-    if task not in FEATURE_SIZE:
-        raise ValueError(f"task={task!r}: unknown")
-    return FEATURE_SIZE[task]
 
 
 def shipped_policy(task: str, controller: str) -> Path:

@@ -18,6 +18,7 @@ from . import plots
 from .evaluate import evaluate, rtl_episode, write_json
 from .policy_file import load_policy, shipped_policy
 from .rollout import Perturbation
+from .tasks import N_TRAIN
 
 
 def perturbations(episode_length: int) -> dict:
@@ -47,12 +48,12 @@ def run_suite(out, *, tasks=TASKS, trained_dir=None, episodes: int = 2, rtl_step
                                       "env_steps": policy.meta.get("env_steps")}
             for numerics, n in (("float32", episodes), ("fp16", 1)):
                 result = evaluate(policy, episodes=n, numerics=numerics, progress=progress)
+                training_targets = result["targets"][:N_TRAIN]
                 name = f"sweep_{task}_{controller}_{numerics}.json"
                 write_json(result, out / name)
                 row[numerics] = {"train_mean": result["train_mean"], "novel_mean": result["novel_mean"],
                                  "episodes": n, "file": name}
             length = policy.meta["training"]["episode_length"]
-            training_targets = result["targets"][:8]
             clean = evaluate(policy, targets=training_targets, episodes=episodes, record=True, progress=False)
             write_json(clean, out / f"unperturbed_{task}_{controller}.json")
             row["unperturbed_file"] = f"unperturbed_{task}_{controller}.json"

@@ -29,7 +29,7 @@ import numpy as np
 
 from fireflyp.paths import cache_dir
 
-from . import BACKENDS, TASKS, ur5e  # noqa: F401  (TASKS re-exported)
+from . import BACKENDS, FEATURE_SIZE, TASKS, ur5e  # noqa: F401  (TASKS re-exported)
 
 warnings.filterwarnings("ignore", message="Brax System, piplines and environments")
 # compiled rollouts are reused across runs (compiling a Brax episode takes 20-60 s on 2 cores)
@@ -40,7 +40,6 @@ from brax.envs.base import PipelineEnv, State  # noqa: E402
 from brax.io import mjcf  # noqa: E402
 
 N_TRAIN, N_NOVEL = 8, 64
-FEATURE_SIZE = {"ant_dir": 2, "halfcheetah_vel": 1, "ur5e_reach": 3}   # target encodings
 
 
 class Task:
@@ -108,7 +107,7 @@ class AntDir(Task):
         m = nxt.metrics
         reward = (jnp.cos(theta) * m["x_velocity"] + jnp.sin(theta) * m["y_velocity"]
                   + m["reward_survive"] + m["reward_ctrl"] + m["reward_contact"])
-        return nxt.replace(reward=reward, info={**nxt.info, "target": state.info["target"]})
+        return nxt.replace(reward=reward)   # Brax's step keeps state.info, the target with it
 
     def progress(self, state):
         """Displacement along the target direction (m): the number the plots show."""
@@ -139,7 +138,7 @@ class HalfCheetahVel(Task):
         nxt = self.env.step(state, action)
         v_target = state.info["target"][0]
         reward = -jnp.abs(nxt.metrics["x_velocity"] - v_target) - 0.01 * jnp.sum(action ** 2)
-        return nxt.replace(reward=reward, info={**nxt.info, "target": state.info["target"]})
+        return nxt.replace(reward=reward)   # Brax's step keeps state.info, the target with it
 
     def progress(self, state):
         return state.metrics["x_velocity"]
