@@ -15,7 +15,6 @@ exact for this loop since every output neuron costs the same.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
@@ -24,6 +23,7 @@ from fireflyp.demo import MNIST_NET, demo_coeffs
 from fireflyp.workloads.mnist import pixels_fp16
 from fireflyp.golden import F16, Golden, plasticity_update
 from fireflyp.workloads.mnist import mnist_arrays
+from fireflyp.provenance import write_result
 
 
 def best_time(fn, repeats: int) -> float:
@@ -126,8 +126,7 @@ def main() -> None:
     print(f"Golden vs naive at batch 1: {speedup:,.0f}x")
     results["speedup_batch1"] = speedup
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump(results, f, indent=2)
+        write_result(args.json, results)
 
 
 if __name__ == "__main__":

@@ -6,7 +6,10 @@ Verilator model's simulation speed.
 
 For each config at P = 16 and 200 MHz:
 
-* ``worst``: the cycle model with every input active (an upper bound);
+* ``worst``: the cycle model with every input active (an upper bound), and the
+  RTL's count for a step where every input of every layer really was active
+  (all coefficients positive, all inputs 1.0: from the third step every hidden
+  neuron spikes), so the worst case is measured, not only predicted;
 * ``rtl``: the Verilator RTL's own cycle counter over ``--steps`` timesteps of
   random inputs (control: signed observation values, so every layer-1 input is
   active, and the LIF layer spikes as it does) with random coefficients, in the
@@ -20,19 +23,38 @@ For each config at P = 16 and 200 MHz:
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
 
 from fireflyp import cycles
-from fireflyp.config import HardwareConfig, NetworkConfig
+from fireflyp.config import HardwareConfig, NetworkConfig, ant_net
 from fireflyp.cosim.accelerator import Accelerator
 from fireflyp.cosim.accelerator_check import random_inputs
 from fireflyp.golden import Golden, random_coeffs
+from fireflyp.provenance import write_result
 
 PAPER_CONTROL_US, PAPER_FPS = 8.0, 32.0
-CONTROL = {"ant": [28, 128, 8], "halfcheetah": [18, 128, 6]}
+# the deployed controllers: observation + target encoding, 128 LIF, one output per actuator
+CONTROL = {"ant": ant_net().sizes, "halfcheetah": [18, 128, 6]}
+
+
+def fully_active_step(net: NetworkConfig, hw: HardwareConfig, steps: int = 4) -> dict:
+    """The RTL's cycles on the first step in which every layer's every input is non-zero."""
+    coeffs = [{name: np.full(net.layer_shape(l), 0.25, np.float16) for name in ("alpha", "beta", "gamma", "delta")}
+              for l in range(net.n_layers)]
+    x = np.ones((1, net.sizes[0]), np.float16)
+    golden = Golden(net, coeffs)
+    with Accelerator(net, coeffs, hw, "verilator") as acc:
+        acc.reset()
+        previous = 0
+        for t in range(steps):
+            acc.step(x)
+            golden.step(x)
+            spent, previous = acc.cycles - previous, acc.cycles
+            if t > 0 and [int(a[0]) for a in golden.active_inputs] == list(net.sizes[:-1]):
+                return {"step": t, "rtl_cycles": spent, "model_cycles": cycles.timestep_cycles(net, hw)}
+    raise RuntimeError(f"{net.sizes}: no fully active step within {steps} steps")
 
 
 def control_config(name: str, sizes, hw: HardwareConfig, steps: int, seed: int = 0) -> dict:
@@ -55,10 +77,12 @@ def control_config(name: str, sizes, hw: HardwareConfig, steps: int, seed: int =
     per_step = np.diff([0, *counts])
     steady = per_step[1:]
     worst = cycles.timestep_cycles(net, hw)
+    full = fully_active_step(net, hw)
     bound = cycles.lower_bound_cycles(net, hw)
     return {
         "config": name, "sizes": sizes,
         "worst_cycles_per_step": worst, "worst_us": cycles.microseconds(worst, hw),
+        "worst_rtl_cycles": full["rtl_cycles"], "worst_equals_rtl": full["rtl_cycles"] == worst,
         "worst_isolated_step_cycles": cycles.control_step_cycles(net, hw),
         "rtl_cycles_per_step_mean": float(steady.mean()), "rtl_cycles_per_step_max": int(steady.max()),
         "rtl_us_per_step_mean": cycles.microseconds(float(steady.mean()), hw),
@@ -109,8 +133,7 @@ def main() -> None:
               f"(paper {PAPER_FPS:g}); {m['rtl_over_bound']:.2f}x the bound per timestep; "
               f"model == RTL: {m['rtl_equals_model']}")
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump({"lanes": hw.lanes, "clock_mhz": hw.clock_mhz, "rows": rows}, f, indent=2)
+        write_result(args.json, {"lanes": hw.lanes, "clock_mhz": hw.clock_mhz, "rows": rows})
         print(f"wrote {args.json}")
 
 

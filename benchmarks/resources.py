@@ -11,21 +11,21 @@ ant config at P = 16 takes tens of minutes on 2 cores.
 from __future__ import annotations
 
 import argparse
-import json
 import tempfile
 import time
 
 from fireflyp.bitstream.yosys import estimate, fit_check
-from fireflyp.config import HardwareConfig, NetworkConfig
+from fireflyp.config import HardwareConfig, NetworkConfig, ant_net
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
 from fireflyp.hdl.units import convert
+from fireflyp.provenance import write_result
 
 PAPER = {"LUT": 10_900, "FF": 16_600, "DSP48E1": 47, "BRAM tiles": 20.5}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--sizes", type=int, nargs="+", default=[28, 128, 8])
+    parser.add_argument("--sizes", type=int, nargs="+", default=ant_net().sizes)
     parser.add_argument("--lanes", type=int, default=16)
     parser.add_argument("--json", help="write the figures here")
     args = parser.parse_args()
@@ -43,10 +43,10 @@ def main() -> None:
     for name, used, avail, fits in fit:
         print(f"{name:<12}{used:>10g}{PAPER[name]:>10g}{avail:>10g}  {'yes' if fits else 'NO'}")
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump({"design": design.name, "source": util.source, "figures": figures, "paper": PAPER,
-                       "fit_xc7a35t": {name: {"used": u, "available": a, "fits": ok} for name, u, a, ok in fit},
-                       "cells": util.cells, "wall_s": wall}, f, indent=2)
+        write_result(args.json, {"design": design.name, "source": util.source, "figures": figures, "paper": PAPER,
+                                 "fit_xc7a35t": {name: {"used": u, "available": a, "fits": ok}
+                                                 for name, u, a, ok in fit},
+                                 "cells": util.cells, "wall_s": wall})
 
 
 if __name__ == "__main__":

@@ -12,12 +12,12 @@ build is cached and not counted.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
 
 from fireflyp.cosim.fp16_units import run
+from fireflyp.provenance import write_result
 
 SHORT = 50
 
@@ -57,8 +57,7 @@ def main() -> None:
     slowest = results["myhdl"]["cycles_per_s"]
     print("speed-up over MyHDL: " + ", ".join(f"{k} {v['cycles_per_s'] / slowest:,.0f}x" for k, v in results.items()))
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump(results, f, indent=2)
+        write_result(args.json, results)
 
 
 if __name__ == "__main__":

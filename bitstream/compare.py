@@ -19,7 +19,9 @@ import dataclasses
 import json
 from pathlib import Path
 
-PAPER = {  # FireFly-P, DESIGN §6
+from fireflyp.provenance import write_result
+
+PAPER = {  # FireFly-P, docs/design.md §6
     "MNIST accuracy (%)": 97.5, "MNIST frames/s": 32.0, "control step (µs)": 8.0, "LUT": 10_900,
     "FF": 16_600, "BRAM tiles": 20.5, "DSP": 47, "power (W)": 0.713,
 }
@@ -116,5 +118,5 @@ def write(figures: list[Figure], out: Path) -> tuple[Path, Path]:
     out.mkdir(parents=True, exist_ok=True)
     md, js = out / "report.md", out / "report.json"
     md.write_text("# fireflyp against the paper\n\n" + markdown(figures))
-    js.write_text(json.dumps([dataclasses.asdict(f) for f in figures], indent=1) + "\n")
+    write_result(js, [dataclasses.asdict(f) for f in figures])
     return md, js

@@ -1,17 +1,25 @@
 """All 2^32 operand pairs of an FP16 unit on Verilator, against numpy.float16.
 
-    python -m fireflyp.cosim.exhaustive [--ops add mul] [--workers 2] [--state FILE]
+    python -m fireflyp.cosim.exhaustive [--ops add mul] [--workers 2] [--state FILE] [--json FILE]
 
 The pairs are split into 65 536 blocks (one per value of ``a``, all ``b``); workers
 take blocks in batches, and every finished batch is recorded in a JSON state file,
 so a killed run resumes where it stopped. Progress shows blocks per op. The result
 (mismatch count, first mismatches, wall time summed over resumed runs) is written
-to the state file and printed at the end.
+to the state file and printed at the end; ``--json`` also writes it, with its
+provenance, where it is kept (``make verify-fp16-exhaustive``: docs/results/).
+
+The checkpoint belongs to one design: its ``design_key`` hashes the sources that
+define the units and how they are simulated (:data:`DESIGN_SOURCES`) with the
+Verilator and numpy versions. A checkpoint with another key (a source edited, even
+a comment, or another simulator) is discarded and the run starts over, so "0
+mismatches, complete" always speaks of the code that is there now.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import multiprocessing as mp
 import os
@@ -21,6 +29,10 @@ from pathlib import Path
 import numpy as np
 
 from fireflyp.paths import cache_dir
+
+# what decides the result: the units' RTL, the harness around them, the
+# Verilator build and shim, the reference and this checker
+DESIGN_SOURCES = ("hdl/fp16.py", "hdl/units.py", "cosim/backends.py", "cosim/fp16_units.py", "cosim/exhaustive.py")
 
 BLOCK = 1 << 16          # one value of a, every b
 BATCH = 256              # blocks per task: 2^24 pairs
@@ -40,11 +52,30 @@ def _check_batch(args):
     return op, task, int(len(bad)), first
 
 
-def _load(path: Path, ops) -> dict:
-    if path.is_file():
-        state = json.loads(path.read_text())
-    else:
+def _source_file(relative: str) -> Path:
+    """``hdl/fp16.py`` beside ``cosim/`` in a checkout, or in the installed ``fireflyp/``: same layout."""
+    return Path(__file__).resolve().parent.parent / relative
+
+
+def design_key() -> dict:
+    """The hash that ties a checkpoint to the sources and simulator it checked."""
+    from fireflyp.tools import tool_version
+
+    digest = hashlib.sha256()
+    for relative in DESIGN_SOURCES:
+        digest.update(relative.encode() + b"\0" + _source_file(relative).read_bytes() + b"\0")
+    versions = {"verilator": tool_version("verilator"), "numpy": np.__version__}
+    digest.update(json.dumps(versions, sort_keys=True).encode())
+    return {"design_key": digest.hexdigest()[:16], "sources": list(DESIGN_SOURCES), **versions}
+
+
+def _load(path: Path, ops, key: dict) -> dict:
+    state = json.loads(path.read_text()) if path.is_file() else {}
+    if state and state.get("design_key") != key["design_key"]:
+        print(f"{path}: checkpoint is of design {state.get('design_key')}, the sources now give "
+              f"{key['design_key']}: starting over")
         state = {}
+    state.update(key)
     for op in ops:
         state.setdefault(op, {"done": [], "mismatches": 0, "first": []})
     state.setdefault("wall_seconds", 0.0)
@@ -63,7 +94,7 @@ def verify(ops=("add", "mul"), workers: int = 2, state_path: Path | None = None,
     from .fp16_units import verilator_model
 
     state_path = Path(state_path or cache_dir() / "fp16-exhaustive.json")
-    state = _load(state_path, ops)
+    state = _load(state_path, ops, design_key())
     for op in ops:               # build once, before the workers load the cached library
         verilator_model(op, 2)
     done = {op: set(state[op]["done"]) for op in ops}
@@ -98,18 +129,34 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 2)
     parser.add_argument("--state", type=Path, help="checkpoint file (default: in the cache)")
     parser.add_argument("--restart", action="store_true", help="discard the checkpoint first")
+    parser.add_argument("--json", type=Path, help="also write the finished result here, with its provenance")
     args = parser.parse_args()
     state_path = args.state or cache_dir() / "fp16-exhaustive.json"
     if args.restart and state_path.exists():
         state_path.unlink()
     state = verify(args.ops, args.workers, state_path)
-    for op in args.ops:
-        entry = state[op]
-        pairs = len(set(entry["done"])) * BATCH * BLOCK
-        print(f"{op}: {pairs:,} pairs checked, {entry['mismatches']} mismatches, "
+    summary = summarize(state, args.ops, args.workers)
+    for op, entry in summary["ops"].items():
+        print(f"{op}: {entry['pairs_checked']:,} pairs checked, {entry['mismatches']} mismatches, "
               f"complete={entry['complete']}, first={entry['first'][:3]}")
-    print(f"wall time {state['wall_seconds']:.0f} s with {args.workers} workers (state: {state_path})")
-    raise SystemExit(0 if all(state[op]["mismatches"] == 0 and state[op]["complete"] for op in args.ops) else 1)
+    print(f"design {summary['design_key']} (Verilator {summary['verilator']}), wall time "
+          f"{summary['wall_seconds']:.0f} s with {args.workers} workers (state: {state_path})")
+    if args.json and summary["passed"]:
+        from fireflyp.provenance import write_result
+
+        write_result(args.json, summary)
+        print(f"wrote {args.json}")
+    raise SystemExit(0 if summary["passed"] else 1)
+
+
+def summarize(state: dict, ops, workers: int) -> dict:
+    """The result worth keeping: counts per op and the design it belongs to (no block lists)."""
+    per_op = {op: {"pairs_checked": len(set(state[op]["done"])) * BATCH * BLOCK, "mismatches": state[op]["mismatches"],
+                   "complete": state[op]["complete"], "first": state[op]["first"]} for op in ops}
+    return {"check": "every binary16 operand pair against numpy.float16 on Verilator, NaN = NaN",
+            **{k: state[k] for k in ("design_key", "sources", "verilator", "numpy")},
+            "ops": per_op, "wall_seconds": state["wall_seconds"], "workers": workers,
+            "passed": all(e["complete"] and e["mismatches"] == 0 for e in per_op.values())}
 
 
 if __name__ == "__main__":

@@ -106,7 +106,7 @@ class _JsonMixin:
 
 @dataclasses.dataclass(frozen=True)
 class NetworkConfig(_JsonMixin):
-    """A feed-forward plastic SNN, as in DESIGN §3.
+    """A feed-forward plastic SNN, as in docs/design.md §3.
 
     Parameters
     ----------
@@ -181,12 +181,18 @@ class NetworkConfig(_JsonMixin):
         return len(self.sizes) - 1
 
     def layer_shape(self, layer: int) -> tuple[int, int]:
-        """``(n_out, n_in)`` of weight layer ``layer`` (0-based: layer 0 is ``W[1]`` of DESIGN §3)."""
+        """``(n_out, n_in)`` of weight layer ``layer`` (0-based: layer 0 is ``W[1]`` of docs/design.md §3)."""
         return self.sizes[layer + 1], self.sizes[layer]
 
     @property
     def synapses(self) -> int:
         return sum(a * b for a, b in zip(self.sizes[:-1], self.sizes[1:]))
+
+
+def ant_net() -> NetworkConfig:
+    """The deployed ant controller, the default network of the CLI, demo and benchmarks:
+    27 observations + the target direction as (cos θ, sin θ), 128 LIF, 8 actuators."""
+    return NetworkConfig(sizes=[29, 128, 8], neurons=["lif", "linear"])
 
 
 _PART = re.compile(r"^xc[0-9a-z]+-[0-9a-z]+$")

@@ -1,6 +1,6 @@
 """Analytic cycle model of the FireFly-P schedule.
 
-The RTL is held to these numbers exactly (DESIGN §5), so every term below names the
+The RTL is held to these numbers exactly (docs/design.md §5), so every term below names the
 piece of hardware that spends the cycles. Every term is pinned by the RTL: the
 device's own cycle counter equals these predictions on every configuration the
 tests run (``tests/test_accelerator.py``, three simulators).

@@ -19,7 +19,7 @@ from .golden import COEFF_NAMES, F16, Golden
 from .workloads.mnist.network import MNIST_NET
 
 PAPER_MNIST_FPS = 32.0
-# Initial scales that make layer-1 neurons spike from the first images (FINDINGS.md).
+# Initial scales that make layer-1 neurons spike from the first images (docs/design.md §7).
 DEMO_SCALES = ((0.01, 0.05, 0.01, 0.05), (1e-3, 0.01, 1e-3, 0.01))
 
 

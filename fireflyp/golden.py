@@ -5,7 +5,7 @@ IEEE binary16 operation rounded to nearest even with subnormals kept (numpy comp
 in float32 and rounds once; float32 has more than ``2*11 + 2`` significand bits, so
 that double rounding is exact for ``+`` and ``*``). No fused multiply-add anywhere.
 
-One timestep, for input :math:`a_0 = x(t)` (DESIGN §3):
+One timestep, for input :math:`a_0 = x(t)` (docs/design.md §3):
 
 1. input trace :math:`S_0 \leftarrow \lambda S_0 + a_0`
 2. for each weight layer :math:`l = 1 \dots L`:
@@ -24,7 +24,7 @@ The step functions are pure (state in, state out); :class:`Golden` holds the sta
 of ``B`` independent episodes and applies them in order.
 
 Indexing: ``weights``, ``v`` and ``coeffs`` are 0-based lists over the ``L`` weight
-layers (``weights[0]`` is DESIGN's ``W[1]``); ``traces`` has ``L + 1`` entries and
+layers (``weights[0]`` is the design's ``W[1]``); ``traces`` has ``L + 1`` entries and
 ``traces[0]`` is the input trace, so ``traces[l]`` is the pre-synaptic trace of
 ``weights[l]`` and ``traces[l + 1]`` its post-synaptic trace.
 """
@@ -103,7 +103,7 @@ def plasticity_update(w, pre, post, coeffs: Mapping[str, np.ndarray], w_max: np.
 
 
 def bits_equal(a, b) -> bool:
-    """Equal as binary16 bit patterns, with any NaN equal to any NaN (DESIGN §3:
+    """Equal as binary16 bit patterns, with any NaN equal to any NaN (docs/design.md §3:
     the RTL may emit one canonical NaN)."""
     a, b = np.asarray(a, F16), np.asarray(b, F16)
     if a.shape != b.shape:
@@ -146,7 +146,7 @@ def check_coeffs(net: NetworkConfig, coeffs: Sequence[Mapping[str, np.ndarray]])
 
 
 class Golden:
-    """Batched FP16 reference of the accelerator (DESIGN §4).
+    """Batched FP16 reference of the accelerator (docs/design.md §4).
 
     Parameters
     ----------

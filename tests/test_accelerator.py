@@ -5,7 +5,7 @@ against fireflyp.cycles), on the three backends, through the host stream port.""
 import numpy as np
 import pytest
 
-from fireflyp.config import HardwareConfig, NetworkConfig
+from fireflyp.config import HardwareConfig, NetworkConfig, ant_net
 from fireflyp.cosim.accelerator import Accelerator
 from fireflyp.cosim.accelerator_check import compare, first_difference, random_inputs
 from fireflyp import cycles
@@ -76,7 +76,7 @@ def test_global_gate_off_verilator():
 
 
 def test_ant_control_config_verilator():
-    net, coeffs, rng = _net([28, 128, 8], seed=4)
+    net, coeffs, rng = _net(ant_net().sizes, seed=4)
     hw = HardwareConfig(lanes=16)
     _check(net, coeffs, rng, hw, "verilator", steps=4, kind="spikes")
     _check(net, coeffs, rng, hw, "verilator", steps=6, kind="values", state_every_step=False)

@@ -23,7 +23,7 @@ def _jax_run(net, controller, theta, xs):
 
 
 def _psum_float32(w, a):
-    """DESIGN §3's psum (ascending j, zero inputs skipped) accumulated in float32
+    """docs/design.md §3's psum (ascending j, zero inputs skipped) accumulated in float32
     (``golden.psum`` accumulates in float16)."""
     acc = np.zeros(w.shape[:2], np.float32)
     for j in np.flatnonzero(a[0]):

@@ -1,7 +1,9 @@
-"""The FP16 units, bit-exact against numpy.float16 on every backend (NaN = NaN)."""
+"""The FP16 units, bit-exact against numpy.float16 on every backend (NaN = NaN), and
+numpy.float16 itself held to a second, independent oracle: Berkeley SoftFloat."""
 
 import numpy as np
 import pytest
+import softfloatpy as sf
 
 from fireflyp.cosim.backends import VerilatorBackend
 from fireflyp.cosim.fp16_units import mismatches, reference, run
@@ -24,8 +26,38 @@ def special_pairs():
     return a.ravel(), b.ravel()
 
 
+SOFTFLOAT_OPS = {"add": sf.f16_add, "mul": sf.f16_mul}
+SOFTFLOAT_SAMPLE = 200_000   # pairs per check held to SoftFloat too (about 0.2 s)
+
+
+def softfloat(op, a, b):
+    """Berkeley SoftFloat's binary16 result, round to nearest even, as bit patterns
+    (softfloatpy takes big-endian bytes). ``half`` is a multiplication by 0.5."""
+    sf.set_rounding_mode(sf.RoundingMode.NEAR_EVEN)
+    if op == "half":
+        op, b = "mul", np.full_like(a, 0x3800)
+    fn, f16 = SOFTFLOAT_OPS[op], sf.Float16.from_bytes
+    out = [fn(f16(int(x).to_bytes(2, "big")), f16(int(y).to_bytes(2, "big"))).to_bytes()
+           for x, y in zip(a.tolist(), b.tolist())]
+    return np.frombuffer(b"".join(out), ">u2").astype(np.uint16)
+
+
+def assert_numpy_is_softfloat(op, a, b, expected):
+    """numpy.float16's results equal SoftFloat's on (a sample of) the vectors."""
+    if op not in ("add", "mul", "half"):
+        return
+    pick = np.arange(len(a)) if len(a) <= SOFTFLOAT_SAMPLE else \
+        np.random.default_rng(len(a)).choice(len(a), SOFTFLOAT_SAMPLE, replace=False)
+    oracle = softfloat(op, a[pick], b[pick])
+    bad = mismatches(oracle, expected[pick], op)
+    detail = [f"{op}({a[pick][i]:#06x}, {b[pick][i]:#06x}): numpy {expected[pick][i]:#06x}, "
+              f"SoftFloat {oracle[i]:#06x}" for i in bad[:5]]
+    assert len(bad) == 0, f"numpy and SoftFloat disagree on {len(bad)} of {len(pick)}: " + "; ".join(detail)
+
+
 def assert_exact(op, a, b, y):
     expected = reference(op, a, b)
+    assert_numpy_is_softfloat(op, a, b, expected)
     bad = mismatches(expected, y, op)
     detail = [f"{op}({a[i]:#06x}, {b[i]:#06x}) = {y[i]:#06x}, numpy {expected[i]:#06x}" for i in bad[:5]]
     assert len(bad) == 0, f"{len(bad)} of {len(a)} differ: " + "; ".join(detail)
@@ -96,6 +128,24 @@ def test_compare_and_clip_random_on_verilator(op, backend):
     if op == "clip":
         b = positive_limits(b)
     assert_exact(op, a, b, run(op, a, b, backend=backend))
+
+
+@pytest.mark.parametrize("op", ["add", "mul"])
+def test_numpy_reference_equals_softfloat_without_a_simulator(op):
+    """The reference every unit test uses, on specials, hard cases and uniform bits."""
+    a, b = special_pairs()
+    assert_numpy_is_softfloat(op, a, b, reference(op, a, b))
+    a, b = hard_cases(np.random.default_rng(7), SOFTFLOAT_SAMPLE // 5)
+    assert_numpy_is_softfloat(op, a, b, reference(op, a, b))
+
+
+def test_softfloat_oracle_sees_a_wrong_result():
+    """The second oracle is not vacuous: one flipped bit of numpy's answer is caught."""
+    a, b = special_pairs()
+    wrong = reference("add", a, b).copy()
+    wrong[5] ^= 1
+    with pytest.raises(AssertionError, match="numpy and SoftFloat disagree on 1 "):
+        assert_numpy_is_softfloat("add", a, b, wrong)
 
 
 @pytest.mark.parametrize("op", ["add", "mul"])

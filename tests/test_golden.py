@@ -1,4 +1,4 @@
-"""Hand-worked trajectories for each step of the numeric contract (DESIGN §3)."""
+"""Hand-worked trajectories for each step of the numeric contract (docs/design.md §3)."""
 
 import numpy as np
 import pytest

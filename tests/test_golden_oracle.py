@@ -27,7 +27,7 @@ def mul(a, b):
 
 
 class ScalarOracle:
-    """DESIGN §3 written with Python floats and explicit loops, one sample at a time."""
+    """docs/design.md §3 written with Python floats and explicit loops, one sample at a time."""
 
     def __init__(self, net, coeffs, plasticity=True):
         self.net, self.plasticity = net, plasticity

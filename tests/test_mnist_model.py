@@ -15,7 +15,7 @@ from fireflyp.workloads.mnist.train import TrainConfig, images_as_float, train  
 
 
 def literal(coeffs, x, timesteps, lam=0.5, v_th=0.5, v_reset=0.0):
-    """DESIGN §3 in float64 with explicit per-image weight matrices."""
+    """docs/design.md §3 in float64 with explicit per-image weight matrices."""
     c = [{n: coeffs[l][n].astype(np.float64) for n in COEFF_NAMES} for l in range(2)]
     w = [np.zeros((1024, 784)), np.zeros((10, 1024))]
     v1, s = np.zeros(1024), [np.zeros(784), np.zeros(1024), np.zeros(10)]
@@ -57,12 +57,12 @@ def test_variants_tie_coefficients_as_documented():
 
 
 def test_tiny_training_reduces_the_loss_and_resumes(tmp_path, capsys):
-    config = TrainConfig(epochs=2, timesteps=2, limit=512, batch=64, fp16_finetune=1, test_limit=500)
+    config = TrainConfig(epochs=2, timesteps=2, limit=512, batch=64, fp16_finetune=1, validation_limit=500)
     meta = train(tmp_path, config, progress=False)
     log = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
     assert [r["epoch"] for r in log] == [1, 2]
     assert log[1]["loss"] < log[0]["loss"] < np.log(10) + 0.5
-    assert meta["test_accuracy_float32"] > 0.5   # 512 images, 2 epochs: well above chance
+    assert meta["validation_accuracy_float32"] > 0.5   # 512 images, 2 epochs: well above chance
     coeffs, saved = load_coeffs(tmp_path / "coeffs.npz")
     assert coeffs[0]["alpha"].shape == (1024, 784) and coeffs[0]["alpha"].dtype == np.float16
     assert saved["train"]["timesteps"] == 2
@@ -70,7 +70,7 @@ def test_tiny_training_reduces_the_loss_and_resumes(tmp_path, capsys):
     assert "resuming" in capsys.readouterr().out
     assert len((tmp_path / "log.jsonl").read_text().splitlines()) == 2
     with pytest.raises(ValueError, match="checkpoint was made with"):
-        train(tmp_path, TrainConfig(epochs=3, timesteps=2, limit=512, batch=64, test_limit=500), progress=False)
+        train(tmp_path, TrainConfig(epochs=3, timesteps=2, limit=512, batch=64, validation_limit=500), progress=False)
 
 
 def test_coefficient_files_are_validated(tmp_path):
@@ -84,13 +84,28 @@ def test_coefficient_files_are_validated(tmp_path):
     assert load_coeffs(path)[0][1]["delta"].dtype == np.float16  # saved as float16
 
 
+ABLATION_ROWS = [
+    {"run": "full_T4", "variant": "full", "timesteps": 4, "gate": "on", "float32_validation_accuracy": 0.9812,
+     "fp16_validation_accuracy": 0.975, "fp16_images": 2000, "train_seconds": 214.0},
+    {"run": "full_T4_gate_off", "variant": "full", "timesteps": 4, "gate": "off",
+     "float32_validation_accuracy": None, "fp16_validation_accuracy": 0.0875, "fp16_images": 2000,
+     "train_seconds": 0.0},
+    {"run": "delta_only_T4", "variant": "delta_only", "timesteps": 4, "gate": "on",
+     "float32_validation_accuracy": 0.99, "fp16_validation_accuracy": 0.99, "fp16_images": 2000, "train_seconds": 20.0},
+    {"run": "full_T8", "variant": "full", "timesteps": 8, "gate": "on", "float32_validation_accuracy": 0.97,
+     "fp16_validation_accuracy": 0.97, "fp16_images": 2000, "train_seconds": 400.0},
+]
+
+
 def test_ablation_table_lists_every_run():
     from fireflyp.workloads.mnist.ablations import markdown_table
 
-    rows = [{"run": "full_T4", "variant": "full", "timesteps": 4, "gate": "on", "float32_test_accuracy": 0.9812,
-             "fp16_accuracy": 0.975, "train_seconds": 214.0},
-            {"run": "full_T4_gate_off", "variant": "full", "timesteps": 4, "gate": "off",
-             "float32_test_accuracy": None, "fp16_accuracy": 0.0875, "train_seconds": 0.0}]
-    lines = markdown_table(rows).splitlines()
-    assert len(lines) == 4 and "| full_T4 | full | 4 | on | 98.12 % | 97.50 % | 214 |" in lines
-    assert "| — | 8.75 % |" in lines[3]
+    lines = markdown_table(ABLATION_ROWS).splitlines()
+    assert len(lines) == 6 and "| full_T4 | full | 4 | on | 98.12 % | 97.50 % (2000) | 214 |" in lines
+    assert "| — | 8.75 % (2000) |" in lines[3]
+
+
+def test_the_shipped_run_is_the_best_full_rule_on_validation():
+    from fireflyp.workloads.mnist.ablations import chosen
+
+    assert chosen(ABLATION_ROWS)["run"] == "full_T4"   # not delta_only (an ablation), not gate off

@@ -12,7 +12,6 @@ face the same episodes.
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -230,7 +229,7 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
                     mismatches.append(f"end: {name}[{l}] differ")
     per_step = np.diff([0, *counts])
     steady = per_step[1:] if steps > 1 else per_step
-    return dict(task=policy.task, target=targets[0].tolist(), steps=steps, backend=backend, lanes=hw.lanes,
+    return dict(task=policy.task, policy=policy.meta.get("path"), target=targets[0].tolist(), steps=steps, backend=backend, lanes=hw.lanes,
                 clock_mhz=hw.clock_mhz, bit_identical=not mismatches, mismatches=mismatches[:20],
                 cycles_per_step=per_step.tolist(),
                 cycles_equal_model=bool(np.array_equal(per_step, lockstep.predicted)),
@@ -240,8 +239,10 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
                 wall_s=time.perf_counter() - started)
 
 
-def write_json(result: dict, path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=1))
-    return path
+def write_json(result: dict, path, inputs: dict | None = None) -> Path:
+    """The result with its provenance; ``inputs`` defaults to the policy file it names."""
+    from fireflyp.provenance import write_result
+
+    if inputs is None:
+        inputs = {"policy": result["policy"]} if result.get("policy") else {}
+    return write_result(path, result, inputs=inputs)

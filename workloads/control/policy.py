@@ -14,13 +14,13 @@ HIDDEN = 128
 W_MAX = 2.0
 CLIP_OBS = 5.0
 # θ = scale ⊙ z: PGPE searches z with one σ; these put each term where an episode of a
-# few hundred steps keeps W well inside ±W_MAX (W grows like δ·t: FINDINGS.md)
+# few hundred steps keeps W well inside ±W_MAX (W grows like δ·t: docs/design.md §7)
 PLASTIC_SCALE = dict(alpha=0.05, beta=0.01, gamma=0.01, delta=0.001)
 WEIGHT_SCALE = (0.3, 0.1)   # input → hidden, hidden → readout
 
 
 def control_net(input_size: int, action_size: int, controller: str) -> NetworkConfig:
-    """obs → 128 LIF → actions (linear readout), DESIGN §3; plastic only for ``plastic``."""
+    """obs → 128 LIF → actions (linear readout), docs/design.md §3; plastic only for ``plastic``."""
     plastic = controller == "plastic"
     return NetworkConfig(sizes=[input_size, HIDDEN, action_size], neurons=["lif", "linear"], lam=0.5, v_th=0.5,
                          v_reset=0.0, w_max=W_MAX if plastic else None, plastic=[plastic, plastic])

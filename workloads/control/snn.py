@@ -1,4 +1,4 @@
-"""The SNN controller in JAX (float32): DESIGN §3 step for step, for training.
+"""The SNN controller in JAX (float32): docs/design.md §3 step for step, for training.
 
 The same network the golden model and the RTL run — obs → LIF hidden → linear
 readout — with every FP16 operation replaced by its float32 counterpart and the

@@ -35,7 +35,7 @@ def run_suite(out, *, tasks=TASKS, trained_dir=None, episodes: int = 2, rtl_step
     summary = {"tasks": {}, "files": {}, "logs": {}}
     previous = out / "summary.json"
     if previous.exists():  # a suite of some tasks updates theirs and keeps the others'
-        summary.update(json.loads(previous.read_text()))
+        summary.update({k: v for k, v in json.loads(previous.read_text()).items() if k != "provenance"})
     for task in tasks:
         paths = {c: (Path(trained_dir) / f"{task}_{c}.npz" if trained_dir else shipped_policy(task, c))
                  for c in CONTROLLERS}
@@ -73,7 +73,8 @@ def run_suite(out, *, tasks=TASKS, trained_dir=None, episodes: int = 2, rtl_step
                           else Path(trained_dir) / "ant_dir_plastic.npz", [0.0], steps=rtl_steps, progress=progress)
         write_json(rtl, out / "rtl_episode_ant_dir.json")
         summary["rtl_episode"] = {k: v for k, v in rtl.items() if k != "cycles_per_step"}
-    write_json(summary, out / "summary.json")
+    policies_used = {f"{task}_{c}": row["policy"] for task, rows in summary["tasks"].items() for c, row in rows.items()}
+    write_json(summary, out / "summary.json", inputs=policies_used)
     return summary
 
 

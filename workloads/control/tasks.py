@@ -95,7 +95,7 @@ class AntDir(Task):
 
     # the ant-direction task of the meta-RL literature (Finn et al. 2017, rllab's AntDir):
     # a control cost of 0.005‖a‖² and a survival bonus of 0.05, so that standing still
-    # is not the best a policy can do (FINDINGS.md: with Brax's 0.5 and 1.0 it was)
+    # is not the best a policy can do (docs/design.md §7: with Brax's 0.5 and 1.0 it was)
     def __init__(self, backend="spring", episode_length=200, healthy_reward=0.05, ctrl_cost_weight=0.005):
         super().__init__(backend, episode_length)
         self.env = envs.get_environment("ant", backend=backend, healthy_reward=healthy_reward,

@@ -9,7 +9,6 @@ drops it, so it is not counted (``fireflyp.cycles.run_cycles`` minus the drain).
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -19,18 +18,20 @@ from fireflyp import cycles
 from fireflyp.config import HardwareConfig, NetworkConfig
 from fireflyp.golden import Golden
 
-from .data import mnist_arrays, pixels_fp16
-from .shipped import load_coeffs
+from .data import pixels_fp16, split_arrays
+from .shipped import SHIPPED, load_coeffs
 
 BACKENDS = ("golden", "verilator", "icarus")
 
 
-def evaluate(coeffs_path=None, *, backend: str = "golden", start: int = 0, limit: int | None = None,
+def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", start: int = 0,
+             limit: int | None = None,
              timesteps: int | None = None, batch: int = 32, plasticity: bool = True, engine: str = "torch",
              encoding: str = "direct", seed: int = 0, hw: HardwareConfig | None = None,
              progress: bool = True) -> dict:
-    """Accuracy on test images ``start .. start+limit``, with per-image predictions
-    and the cycle model's frames/s for the activity actually seen."""
+    """Accuracy on images ``start .. start+limit`` of ``split`` (``test``, or
+    ``validation`` to compare choices), with per-image predictions and the cycle
+    model's frames/s for the activity actually seen."""
     from tqdm import tqdm
 
     if backend not in BACKENDS:
@@ -41,14 +42,14 @@ def evaluate(coeffs_path=None, *, backend: str = "golden", start: int = 0, limit
     net = NetworkConfig.from_dict(meta["net"])
     timesteps = timesteps or meta["train"]["timesteps"]
     hw = hw or HardwareConfig()
-    images, labels = mnist_arrays(train=False)
+    images, labels = split_arrays(split)
     stop = len(images) if limit is None else min(start + limit, len(images))
     if not 0 <= start < stop:
-        raise ValueError(f"start={start}, limit={limit}: no test images in that range (there are {len(images)})")
+        raise ValueError(f"start={start}, limit={limit}: no {split} images in that range (there are {len(images)})")
     if backend != "golden":
         return _evaluate_rtl(net, coeffs, hw, backend, images, labels, start, stop, timesteps, plasticity,
                              encoding, rng=np.random.default_rng(seed), progress=progress,
-                             coeffs_name=str(coeffs_path or "shipped"))
+                             coeffs_name=str(coeffs_path or "shipped"), split=split)
     if engine == "torch":
         from fireflyp.golden_torch import TorchGolden as Model
     elif engine == "numpy":
@@ -75,7 +76,8 @@ def evaluate(coeffs_path=None, *, backend: str = "golden", start: int = 0, limit
     predictions = np.array(predictions)
     hits = int((predictions == labels[start:stop]).sum())
     mean_cycles = float(np.mean(image_cycles))
-    return {"backend": backend, "engine": engine, "coeffs": str(coeffs_path or "shipped"), "start": start,
+    return {"backend": backend, "engine": engine, "coeffs": str(coeffs_path or "shipped"), "split": split,
+            "start": start,
             "count": stop - start, "correct": hits, "accuracy": hits / (stop - start), "timesteps": timesteps,
             "plasticity": plasticity, "encoding": encoding, "wall_seconds": time.time() - began,
             "predicted_cycles_per_image": mean_cycles,
@@ -90,7 +92,7 @@ def _image_cycles(net, hw, activity, plasticity) -> int:
 
 
 def _evaluate_rtl(net, coeffs, hw, backend, images, labels, start, stop, timesteps, plasticity, encoding, *, rng,
-                  progress, coeffs_name) -> dict:
+                  progress, coeffs_name, split) -> dict:
     """The RTL beside the numpy golden model, one image at a time: predictions,
     the device's cycle counter per image, and whether the outputs of every
     timestep and the final state (W, V, traces) are bit-identical."""
@@ -128,7 +130,8 @@ def _evaluate_rtl(net, coeffs, hw, backend, images, labels, start, stop, timeste
     predictions = np.array(predictions)
     hits = int((predictions == labels[start:stop]).sum())
     mean_cycles = float(np.mean(image_cycles))
-    return {"backend": backend, "engine": "rtl", "coeffs": coeffs_name, "start": start, "count": stop - start,
+    return {"backend": backend, "engine": "rtl", "coeffs": coeffs_name, "split": split, "start": start,
+            "count": stop - start,
             "correct": hits, "accuracy": hits / (stop - start), "timesteps": timesteps, "plasticity": plasticity,
             "encoding": encoding, "wall_seconds": time.time() - began,
             "rtl_cycles_per_image": mean_cycles, "rtl_fps": cycles.frames_per_second(mean_cycles, hw),
@@ -138,6 +141,9 @@ def _evaluate_rtl(net, coeffs, hw, backend, images, labels, start, stop, timeste
             "state_mismatches": mismatches, "predictions": predictions.tolist()}
 
 
-def write_json(result: dict, path: str | Path) -> None:
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(result, indent=1) + "\n")
+def write_json(result: dict, path: str | Path) -> Path:
+    """The result with its provenance, the coefficient file's digest among it."""
+    from fireflyp.provenance import write_result
+
+    coeffs = SHIPPED if result["coeffs"] == "shipped" else Path(result["coeffs"])
+    return write_result(path, result, inputs={"coeffs": coeffs})

@@ -3,7 +3,7 @@ r"""The MNIST plastic SNN in torch (float32), for training the coefficients.
 Each image is one episode: W = 0, V = 0, traces = 0; the image ``x`` (pixels
 ``k/256``) is the input at every one of ``T`` timesteps; layer 1 is LIF, layer 2 is
 ``linear`` and the class is the argmax of layer 2's outputs summed over timesteps.
-Semantics are those of DESIGN §3 (the golden model), in float32.
+Semantics are those of docs/design.md §3 (the golden model), in float32.
 
 Because the input is constant, the input trace is :math:`S_0(t) = c_t x` with
 :math:`c_t = \sum_{k<t} \lambda^k`, and since :math:`\Delta w` does not depend on
@@ -32,7 +32,7 @@ from fireflyp.golden import COEFF_NAMES
 from .network import MNIST_NET  # noqa: F401  (re-exported)
 
 MNIST_SIZES = (784, 1024, 10)
-# Initial scales per layer and term (alpha, beta, gamma, delta): FINDINGS.md
+# Initial scales per layer and term (alpha, beta, gamma, delta): docs/design.md §7
 INIT_SCALES = ((0.01, 0.05, 0.01, 0.05), (1e-3, 0.01, 1e-3, 0.01))
 VARIANTS = ("full", "delta_only", "shared")
 

@@ -6,6 +6,10 @@ to 0 and gradient-norm clipping. The last ``fp16_finetune`` epochs see the
 coefficients rounded to float16 (straight-through), so the rule that ships is the
 rule that was trained. A checkpoint is written after every epoch and a killed run
 resumes from the last one; every epoch appends a line to ``log.jsonl``.
+
+Training sees the first 50 000 training images only; the float32 accuracy logged
+per epoch is on the validation split (the last 10 000), where every choice is
+made. The test set is not touched here.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from .data import mnist_arrays, pixels_float32
+from .data import pixels_float32, split_arrays
 from .model import PlasticMnist
 from .network import MNIST_NET
 from .shipped import save_coeffs
@@ -36,8 +40,8 @@ class TrainConfig:
     lr: float = 1e-3
     clip: float = 1.0
     fp16_finetune: int = 1
-    limit: int | None = None          # first N training images only (tests, quick runs)
-    test_limit: int | None = None     # first N test images for the per-epoch float32 accuracy
+    limit: int | None = None              # first N training images only (tests, quick runs)
+    validation_limit: int | None = None   # first N validation images for the per-epoch float32 accuracy
 
     def __post_init__(self):
         for name in ("epochs", "timesteps", "batch"):
@@ -46,7 +50,7 @@ class TrainConfig:
                 raise ValueError(f"{name}={value!r}: must be an integer >= 1")
         if not 0 <= self.fp16_finetune <= self.epochs:
             raise ValueError(f"fp16_finetune={self.fp16_finetune}: must be between 0 and epochs={self.epochs}")
-        for name in ("limit", "test_limit"):
+        for name in ("limit", "validation_limit"):
             value = getattr(self, name)
             if value is not None and value < 1:
                 raise ValueError(f"{name}={value}: must be >= 1")
@@ -72,13 +76,13 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
     out.mkdir(parents=True, exist_ok=True)
     ckpt_path, log_path = out / "checkpoint.pt", out / "log.jsonl"
     torch.manual_seed(config.seed)
-    images, labels = mnist_arrays(train=True)
+    images, labels = split_arrays("train")
     if config.limit:
         images, labels = images[:config.limit], labels[:config.limit]
     x_train, y_train = images_as_float(images), torch.from_numpy(labels.astype(np.int64))
-    test_images, test_labels = mnist_arrays(train=False)
-    test_images, test_labels = test_images[:config.test_limit], test_labels[:config.test_limit]
-    x_test, y_test = images_as_float(test_images), torch.from_numpy(test_labels.astype(np.int64))
+    val_images, val_labels = split_arrays("validation")
+    val_images, val_labels = val_images[:config.validation_limit], val_labels[:config.validation_limit]
+    x_val, y_val = images_as_float(val_images), torch.from_numpy(val_labels.astype(np.int64))
 
     net = MNIST_NET
     model = PlasticMnist(net, config.variant, config.seed)
@@ -121,7 +125,7 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
             bar.set_postfix(loss=f"{total / seen:.4f}")
         wall += time.time() - began
         record = {"epoch": epoch + 1, "loss": total / seen, "fp16_coeffs": fp16,
-                  "test_accuracy_float32": accuracy(model, x_test, y_test, config.timesteps),
+                  "validation_accuracy_float32": accuracy(model, x_val, y_val, config.timesteps),
                   "epoch_seconds": time.time() - began}
         with open(log_path, "a") as f:
             f.write(json.dumps(record) + "\n")
@@ -132,7 +136,8 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
         ckpt_path.with_suffix(".tmp").replace(ckpt_path)  # atomic: a kill never leaves half a checkpoint
 
     meta = {"net": net.to_dict(), "train": dataclasses.asdict(config), "wall_seconds": wall,
-            "test_accuracy_float32": accuracy(model, x_test, y_test, config.timesteps),
+            "validation_accuracy_float32": accuracy(model, x_val, y_val, config.timesteps),
+            "data": "trained on MNIST training images 0-49999; validation = training images 50000-59999",
             "input": "pixels k/256 held for every timestep; class = argmax of summed layer-2 outputs"}
     save_coeffs(out / "coeffs.npz", model.fp16_coeffs(), meta)
     return meta

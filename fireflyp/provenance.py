@@ -1,0 +1,140 @@
+"""Where a result came from: every JSON the project writes carries a ``provenance`` record.
+
+A figure is only worth quoting with the code, the inputs and the tools that produced
+it. :func:`provenance` gathers them; :func:`write_result` is the one JSON writer of
+the package's results (``--json`` of the CLI, ``docs/results/``, benchmarks), so
+every file has the same fields::
+
+    {"provenance": {"commit": "c092f83…", "dirty": false, "inputs": {"coeffs": "sha256:…"},
+                    "packages": {"numpy": "2.3.4", …}, "tools": {"verilator": "5.006", …},
+                    "python": "3.11.7", "cores": 2, "date": "2026-12-16T03:04:05Z",
+                    "command": "fireflyp mnist eval --json out.json"}, …}
+
+``dirty`` counts tracked files that differ from the commit, except results
+(``docs/results/``): rewriting one result must not mark the next as produced by
+modified code.
+"""
+
+from __future__ import annotations
+
+import datetime
+import functools
+import hashlib
+import json
+import os
+import platform
+import re
+import shlex
+import subprocess
+import sys
+from importlib import metadata
+from pathlib import Path
+from typing import Mapping
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+# the packages whose version changes a number we report
+PACKAGES = ("numpy", "torch", "jax", "jaxlib", "brax", "mujoco", "mujoco-mjx", "myhdl")
+# the simulators and the synthesis tool (fireflyp.tools knows how to ask each)
+TOOLS = ("verilator", "iverilog", "yosys")
+RESULTS_DIR = "docs/results/"
+FIELDS = ("commit", "dirty", "inputs", "packages", "tools", "python", "cores", "date", "command")
+
+
+def file_digest(path: str | Path) -> str:
+    """``sha256:<hex>`` of a file's bytes (coefficients, a policy, an HDL source)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            digest.update(chunk)
+    return "sha256:" + digest.hexdigest()
+
+
+def _git(*args: str) -> str | None:
+    try:
+        done = subprocess.run(["git", "-C", str(REPO_ROOT), *args], capture_output=True, text=True, timeout=20)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return done.stdout if done.returncode == 0 else None
+
+
+def git_state() -> dict:
+    """``commit`` (None outside a git checkout), ``dirty`` and the files that make it so."""
+    commit = _git("rev-parse", "HEAD")
+    if commit is None:
+        return {"commit": None, "dirty": None}
+    status = _git("status", "--porcelain", "--untracked-files=no") or ""
+    changed = [line[3:] for line in status.splitlines() if not line[3:].startswith(RESULTS_DIR)]
+    state = {"commit": commit.strip(), "dirty": bool(changed)}
+    if changed:
+        state["dirty_files"] = changed[:20]
+    return state
+
+
+@functools.lru_cache(maxsize=None)
+def tool_version(name: str) -> str | None:
+    """The version number a simulator or Yosys prints (``5.006``), None when absent."""
+    from .tools import tool_version as banner
+
+    text = banner(name)
+    if text is None:
+        return None
+    match = re.search(r"\d+\.\d+(?:\.\d+)?(?:\+\d+)?", text)
+    return match.group(0) if match else text
+
+
+def package_versions() -> dict[str, str | None]:
+    out = {}
+    for name in PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def command_line(argv: list[str] | None = None) -> str:
+    """The command as a user would type it again (``fireflyp mnist eval …``)."""
+    argv = list(sys.argv if argv is None else argv)
+    spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+    if argv and argv[0].endswith(".py") and spec is not None:     # python -m package.module
+        argv[0] = "python -m " + spec.name.removesuffix(".__main__")
+    elif argv:
+        argv[0] = Path(argv[0]).name
+    return " ".join([argv[0], *map(shlex.quote, argv[1:])]) if argv else ""
+
+
+def provenance(inputs: Mapping[str, str | Path] | None = None, command: str | None = None) -> dict:
+    """The record of :data:`FIELDS`; ``inputs`` maps a role (``coeffs``, ``policy``) to a file."""
+    return {**git_state(),
+            "inputs": {role: file_digest(path) for role, path in (inputs or {}).items()},
+            "packages": package_versions(),
+            "tools": {name: tool_version(name) for name in TOOLS},
+            "python": platform.python_version(),
+            "cores": os.cpu_count(),
+            "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+            "command": command if command is not None else command_line()}
+
+
+def write_result(path: str | Path, result, *, inputs: Mapping[str, str | Path] | None = None,
+                 record: dict | None = None) -> Path:
+    """Write ``result`` as JSON with its provenance first, through a temporary file.
+
+    A dict gains a ``provenance`` key; a list becomes ``{"provenance": …, "rows": [...]}``.
+    ``record`` passes a provenance gathered earlier (a long run records it at its start)."""
+    record = record if record is not None else provenance(inputs)
+    if isinstance(result, Mapping):
+        body = {"provenance": record, **{k: v for k, v in result.items() if k != "provenance"}}
+    else:
+        body = {"provenance": record, "rows": list(result)}
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(json.dumps(body, indent=1) + "\n")
+    tmp.replace(path)
+    return path
+
+
+def rows(document):
+    """The rows of a result written by :func:`write_result` from a list (or of an older bare list)."""
+    return document["rows"] if isinstance(document, Mapping) and "rows" in document else document
