@@ -1,6 +1,6 @@
 """Yosys ``synth_xilinx -family xc7`` estimate of the whole accelerator.
 
-    python benchmarks/resources.py [--sizes 28 128 8] [--lanes 16] [--json OUT]
+    python benchmarks/resources.py [--sizes 29 128 8] [--lanes 16] [--json OUT]
 
 Converts the top for the network, synthesises it with Yosys and prints LUT / FF /
 DSP / BRAM next to the paper's Table I and the capacity of the target part
@@ -43,7 +43,7 @@ def main() -> None:
     for name, used, avail, fits in fit:
         print(f"{name:<12}{used:>10g}{PAPER[name]:>10g}{avail:>10g}  {'yes' if fits else 'NO'}")
     if args.json:
-        write_result(args.json, {"design": design.name, "source": util.source, "figures": figures, "paper": PAPER,
+        write_result(args.json, {"design": design.name, "sizes": args.sizes, "lanes": args.lanes, "source": util.source, "figures": figures, "paper": PAPER,
                                  "fit_xc7a35t": {name: {"used": u, "available": a, "fits": ok}
                                                  for name, u, a, ok in fit},
                                  "cells": util.cells, "wall_s": wall})

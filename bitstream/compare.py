@@ -6,11 +6,19 @@ Sources, in the order they are looked for:
 * accuracy: ``docs/results/mnist_fp16_full_test.json`` (FP16 golden model, 10 k
   test images) and ``docs/results/mnist_rtl_first200.json`` (the RTL);
 * frames/s and cycles: the RTL result, else ``docs/results/latency.json``;
-* µs per control step: ``docs/results/latency.json`` (the RTL's cycle counter);
-* resources: a Vivado build folder (``utilization.rpt``, ``power.rpt``,
-  ``timing_summary.rpt``, parsed by :mod:`fireflyp.bitstream.reports`) if given,
-  else ``docs/results/resources_ant_p16.json`` (Yosys), else missing;
-* power: a Vivado power report only (no open-source estimate exists).
+* µs per control step: the shipped ant rule's real episode on the Verilator RTL
+  (``docs/results/control/rtl_episode_ant_dir.json``); the worst case from
+  ``docs/results/latency.json``, labelled "= RTL" only where the RTL ran a step
+  with every input active and counted the same cycles;
+* resources, power and timing: the Vivado reports found at ``--vivado`` (a report,
+  a run folder or a project folder: :mod:`fireflyp.bitstream.discover` picks each
+  kind by what the files contain), else ``docs/results/resources_ant_p16.json``
+  (Yosys) for resources, else missing; power only from Vivado (no open-source
+  estimate exists).
+
+Every time figure is a cycle count converted at the configured clock (200 MHz):
+no timing closure exists for it (no Vivado run here), and host transfers are not
+included. :data:`TIME_CONDITIONS` says so beside each such figure.
 """
 
 from __future__ import annotations
@@ -21,6 +29,9 @@ from pathlib import Path
 
 from fireflyp.provenance import write_result
 
+from .discover import VivadoRun, discover, parse_chosen, relative
+
+TIME_CONDITIONS = "cycles at an assumed clock, no timing closure, host transfers excluded"
 PAPER = {  # FireFly-P, docs/design.md §6
     "MNIST accuracy (%)": 97.5, "MNIST frames/s": 32.0, "control step (µs)": 8.0, "LUT": 10_900,
     "FF": 16_600, "BRAM tiles": 20.5, "DSP": 47, "power (W)": 0.713,
@@ -30,12 +41,12 @@ PAPER = {  # FireFly-P, docs/design.md §6
 @dataclasses.dataclass(frozen=True)
 class Figure:
     name: str
-    ours: float | None
-    source: str           # where ours comes from ("missing" when it is not measured)
+    ours: float | str | None   # a number, a verdict ("met"), or None when nobody measured it
+    source: str                # where ours comes from ("missing" when it is not measured)
     paper: float | None
 
     def row(self) -> list[str]:
-        ours = "missing" if self.ours is None else _show(self.ours)
+        ours = "missing" if self.ours is None else self.ours if isinstance(self.ours, str) else _show(self.ours)
         paper = "" if self.paper is None else _show(self.paper)
         return [self.name, ours, paper, self.source]
 
@@ -48,7 +59,9 @@ def _load(path: Path):
     return json.loads(path.read_text()) if path.is_file() else None
 
 
-def gather(results: Path, vivado: Path | None = None) -> list[Figure]:
+def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | None = None) -> list[Figure]:
+    """Our figures beside the paper's. ``vivado``: a report file, a run or project
+    folder (see :mod:`fireflyp.bitstream.discover`), or a run already discovered."""
     results = Path(results)
     figures = []
     golden = _load(results / "mnist_fp16_full_test.json")
@@ -62,48 +75,55 @@ def gather(results: Path, vivado: Path | None = None) -> list[Figure]:
     if rtl is not None:
         add("MNIST accuracy on the RTL (%)", 100 * rtl["accuracy"],
             f"Verilator RTL, first {rtl['count']} test images (predictions == golden: {rtl['predictions_match_golden']})")
-        add("MNIST frames/s", rtl["rtl_fps"], f"RTL cycle counter, T={rtl['timesteps']}, {rtl['clock_mhz']:g} MHz")
+        add("MNIST frames/s", rtl["rtl_fps"], f"RTL cycle counter, T={rtl['timesteps']}, {rtl['clock_mhz']:g} MHz "
+            f"({TIME_CONDITIONS})")
     else:
         add("MNIST frames/s", None, "")
-    rows = {r["config"]: r for r in (latency or {}).get("rows", [])}
-    ant = rows.get("ant")
-    add("control step (µs)", None if ant is None else ant["rtl_us_per_step_mean"],
-        "RTL cycle counter, ant 28-128-8, P=16, 200 MHz, steady state, random inputs and coefficients" if ant else "")
+    episode = _load(results / "control" / "rtl_episode_ant_dir.json")
+    add("control step (µs)", None if episode is None else episode["us_per_step_mean"],
+        f"RTL cycle counter, shipped ant rule, {episode['steps']}-step episode, P={episode['lanes']}, "
+        f"{episode['clock_mhz']:g} MHz, mean ({TIME_CONDITIONS})" if episode else "")
+    ant = {r["config"]: r for r in (latency or {}).get("rows", [])}.get("ant")
     if ant is not None:
-        add("control step, worst case (µs)", ant["worst_us"], "cycle model (= RTL), every input active")
+        measured = "= RTL, measured on a fully active step" if ant.get("worst_equals_rtl") else "model only"
+        add("control step, worst case (µs)", ant["worst_us"],
+            f"cycle model ({measured}), ant {'-'.join(map(str, ant['sizes']))}, every input active "
+            f"({TIME_CONDITIONS})")
 
-    util = power = timing = None
-    if vivado is not None:
-        from .reports import parse_power, parse_timing, parse_utilization
-
-        vivado = Path(vivado)
-        util = parse_utilization(vivado / "utilization.rpt") if (vivado / "utilization.rpt").is_file() else None
-        power = parse_power(vivado / "power.rpt") if (vivado / "power.rpt").is_file() else None
-        timing = parse_timing(vivado / "timing_summary.rpt") if (vivado / "timing_summary.rpt").is_file() else None
+    run = vivado if isinstance(vivado, VivadoRun) or vivado is None else discover(vivado, top)
+    parsed = parse_chosen(run) if run is not None else {}
+    source = lambda kind, what: f"Vivado {run.chosen[kind].tool_version} {what} ({run.chosen[kind].state}), " \
+        f"{relative(run.chosen[kind].path, run.root)}"  # noqa: E731
+    util = parsed.get("utilization")
     if util is not None:
-        src = f"Vivado {util.header.tool_version} report_utilization ({util.header.design_state})"
         for name, res in (("LUT", util.lut), ("FF", util.ff), ("BRAM tiles", util.bram_tile), ("DSP", util.dsp)):
-            add(name, None if res is None else res.used, src)
+            add(name, None if res is None else res.used, source("utilization", "report_utilization"))
     else:
         yosys = _load(results / "resources_ant_p16.json")
-        src = "Yosys synth_xilinx estimate, ant 28-128-8, P=16" if yosys else ""
+        src = (f"Yosys synth_xilinx estimate, {'-'.join(map(str, yosys['sizes']))}, P={yosys['lanes']}"
+               if yosys else "")
         f = (yosys or {}).get("figures", {})
         for name, key in (("LUT", "LUT"), ("FF", "FF"), ("BRAM tiles", "BRAM tiles"), ("DSP", "DSP48E1")):
             add(name, f.get(key), src)
-    hier_path = None if vivado is None else Path(vivado) / "utilization_hierarchical.rpt"
-    if hier_path is not None and hier_path.is_file():   # Table I: resources by component
-        from .reports import parse_hierarchical_utilization
-
-        for row in parse_hierarchical_utilization(hier_path).rows:
+    hier = parsed.get("hierarchical")
+    if hier is not None:   # the paper's Table I: resources by component
+        for row in hier.rows:
             if 1 <= row.depth <= 2:
                 for name, value in (("LUT", row.lut), ("FF", row.ff), ("DSP", row.dsp)):
                     figures.append(Figure(f"{name}: {row.instance}", value,
-                                          "Vivado report_utilization -hierarchical" if value is not None else "missing",
-                                          None))
+                                          source("hierarchical", "report_utilization -hierarchical")
+                                          if value is not None else "missing", None))
+    power = parsed.get("power")
     add("power (W)", None if power is None else power.total_w,
-        f"Vivado report_power (confidence {power.confidence})" if power else "")
+        source("power", f"report_power, confidence {power.confidence}") if power else "")
+    timing = parsed.get("timing")
     if timing is not None:
-        add("WNS (ns)", timing.wns, "Vivado report_timing_summary")
+        src = source("timing", "report_timing_summary")
+        for name, value in (("WNS (ns)", timing.wns), ("TNS (ns)", timing.tns), ("WHS (ns)", timing.whs),
+                            ("THS (ns)", timing.ths)):
+            add(name, value, src)
+        met = {True: "met", False: "NOT met", None: "not stated"}[timing.constraints_met]
+        figures.append(Figure("timing constraints", met, src, None))
     return figures
 
 

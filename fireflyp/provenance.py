@@ -135,6 +135,17 @@ def write_result(path: str | Path, result, *, inputs: Mapping[str, str | Path] |
     return path
 
 
-def rows(document):
-    """The rows of a result written by :func:`write_result` from a list (or of an older bare list)."""
-    return document["rows"] if isinstance(document, Mapping) and "rows" in document else document
+def backfill(path: str | Path, commit: str, note: str) -> Path:
+    """Give a result written before provenance existed the record it can honestly have.
+
+    Only the commit it was committed in is known (its producing code is that commit's
+    or older); versions, tools, date and command were not recorded and stay None.
+    ``note`` says what changed since, so a reader knows how far to trust it."""
+    path = Path(path)
+    body = json.loads(path.read_text())
+    if isinstance(body, Mapping) and "provenance" in body:
+        raise ValueError(f"{path}: already has a provenance record")
+    record = {"commit": commit, "dirty": None, "inputs": {}, "packages": dict.fromkeys(PACKAGES),
+              "tools": dict.fromkeys(TOOLS), "python": None, "cores": None, "date": None, "command": None,
+              "backfilled": f"recorded after the fact: committed in {commit[:12]}; {note}"}
+    return write_result(path, body if isinstance(body, Mapping) else list(body), record=record)

@@ -16,7 +16,7 @@ def test_help_lists_the_commands(capsys):
 def test_info_reports_versions_and_tools(capsys):
     assert main(["info"]) == 0
     out = capsys.readouterr().out
-    for word in ("numpy", "myhdl", "verilator", "iverilog", "yosys", "myhdl.vpi", "cache"):
+    for word in ("numpy", "myhdl", "mujoco", "lock", "verilator", "iverilog", "yosys", "myhdl.vpi", "cache"):
         assert word in out
 
 

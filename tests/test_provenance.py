@@ -1,0 +1,60 @@
+"""Every result carries where it came from: the CLI's --json files and docs/results/."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from fireflyp import provenance
+from fireflyp.workloads.mnist.shipped import SHIPPED
+
+RESULTS = Path(__file__).resolve().parent.parent / "docs" / "results"
+
+
+def assert_provenance(record: dict, where: str) -> None:
+    missing = [field for field in provenance.FIELDS if field not in record]
+    assert not missing, f"{where}: provenance lacks {missing}"
+    for name in ("numpy", "torch", "jax", "brax", "mujoco", "myhdl"):
+        assert name in record["packages"], f"{where}: no {name} version"
+    for name in ("verilator", "iverilog", "yosys"):
+        assert name in record["tools"], f"{where}: no {name} version"
+
+
+def test_mnist_eval_json_names_commit_versions_and_the_coefficients(tmp_path):
+    out = tmp_path / "eval.json"
+    done = subprocess.run([sys.executable, "-m", "fireflyp.cli", "mnist", "eval", "--limit", "2",
+                           "--split", "validation", "--json", str(out)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    result = json.loads(out.read_text())
+    record = result["provenance"]
+    assert_provenance(record, str(out))
+    assert record["inputs"] == {"coeffs": provenance.file_digest(SHIPPED)}
+    assert record["command"].startswith("cli.py mnist eval") or "mnist eval --limit 2" in record["command"]
+    assert len(record["commit"]) == 40 and isinstance(record["dirty"], bool)
+    assert result["split"] == "validation" and result["count"] == 2
+
+
+def test_a_list_result_is_wrapped_and_the_digest_follows_the_bytes(tmp_path):
+    data = tmp_path / "coeffs.npz"
+    data.write_bytes(b"one")
+    path = provenance.write_result(tmp_path / "rows.json", [{"a": 1}], inputs={"coeffs": data})
+    first = json.loads(path.read_text())
+    assert first["rows"] == [{"a": 1}]
+    data.write_bytes(b"two")
+    second = json.loads(provenance.write_result(tmp_path / "rows.json", [], inputs={"coeffs": data}).read_text())
+    assert first["provenance"]["inputs"]["coeffs"] != second["provenance"]["inputs"]["coeffs"]
+
+
+def test_dirty_ignores_rewritten_results_but_not_code(monkeypatch):
+    monkeypatch.setattr(provenance, "_git", lambda *args: {
+        ("rev-parse", "HEAD"): "abc\n",
+        ("status", "--porcelain", "--untracked-files=no"): " M docs/results/latency.json\n M hdl/fp16.py\n"}[args])
+    state = provenance.git_state()
+    assert state == {"commit": "abc", "dirty": True, "dirty_files": ["hdl/fp16.py"]}
+
+
+@pytest.mark.parametrize("path", sorted(RESULTS.rglob("*.json")), ids=lambda p: str(p.relative_to(RESULTS)))
+def test_every_committed_result_carries_its_provenance(path):
+    assert_provenance(json.loads(path.read_text())["provenance"], str(path))
