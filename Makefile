@@ -19,7 +19,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps lock check-lock test test-slow demo bench bench-sim bench-latency bench-resources control-train control-suite verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps lock check-lock smoke test test-slow demo bench bench-sim bench-latency bench-resources control-train control-suite verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 	@$(VENV)/bin/fireflyp mnist fetch >/dev/null
@@ -80,11 +80,19 @@ $(VPI): $(STAMP)
 	cd $$dir/myhdl-$$ver/cosimulation/icarus && iverilog-vpi myhdl.c myhdl_table.c >/dev/null; \
 	cd - >/dev/null; mkdir -p $(dir $(VPI)); cp $$dir/myhdl-$$ver/cosimulation/icarus/myhdl.vpi $(VPI)
 
+# JUnit XML of every tier, for CI dashboards
+JUNIT := build/junit
+
+# the two-minute tier for every push: golden vs oracle, FP16 units and one small
+# accelerator co-simulation per backend, report parsers, every --help, the lock
+smoke: check-lock
+	$(PYTEST) -q -m "smoke and not slow" --junitxml=$(JUNIT)/smoke.xml
+
 test: check-lock
-	$(PYTEST) -q -m "not slow"
+	$(PYTEST) -q -m "not slow" --junitxml=$(JUNIT)/test.xml
 
 test-slow: check-lock
-	$(PYTEST) -q -m slow
+	$(PYTEST) -q -m slow --junitxml=$(JUNIT)/slow.xml
 
 demo: setup
 	$(VENV)/bin/fireflyp demo

@@ -37,7 +37,8 @@ def _cmd_info(args) -> int:
     print(f"  {'myhdl.vpi':<12} {vpi or 'not found (make builds it into .venv/lib/)'}")
     print("paths:")
     print(f"  cache        {cache_dir()}")
-    print(f"  mnist        {cache_dir('mnist')} (pickle {'fetched' if fetched_pickle().is_file() else 'not fetched: fireflyp mnist fetch'})")
+    pickle_state = "fetched" if fetched_pickle().is_file() else "not fetched: fireflyp mnist fetch"
+    print(f"  mnist        {cache_dir('mnist')} (pickle {pickle_state})")
     return 0
 
 
@@ -144,7 +145,16 @@ def _cmd_estimate(args) -> int:
     return 0
 
 
-EXIT_NO_VIVADO = 3
+EXIT_BAD_INPUT = 2         # a bad argument, config or file content (argparse uses 2 too)
+EXIT_NO_VIVADO = 3         # `bitstream` wrote the build folder but there is no Vivado to run it
+EXIT_NO_SIMULATOR = 4      # Icarus, Verilator or Yosys is not installed
+EXIT_FILESYSTEM = 5        # a path that cannot be read or written
+EXIT_NO_DATA = 6           # the MNIST data is missing or corrupt
+EXIT_INTERRUPTED = 130     # Ctrl-C
+EXIT_STATUS = {0: "success", 1: "a check failed (divergence, failed build)", EXIT_BAD_INPUT: "bad input",
+               EXIT_NO_VIVADO: "no Vivado", EXIT_NO_SIMULATOR: "a simulator is missing",
+               EXIT_FILESYSTEM: "a file or folder cannot be used", EXIT_NO_DATA: "MNIST data missing",
+               EXIT_INTERRUPTED: "interrupted"}
 
 
 def _cmd_cosim(args) -> int:
@@ -161,6 +171,15 @@ def _cmd_cosim(args) -> int:
     xs = random_inputs(rng, args.steps, net.sizes[0], args.inputs)
     result = compare(net, coeffs, hw, args.backend, xs, state_every_step=args.state_every_step,
                      vcd=args.vcd)
+    if args.json or args.junit:
+        from .cosim.ci_report import cosim_record, write_junit
+        from .provenance import write_result
+
+        record = cosim_record(result, net=net, hw=hw, backend=args.backend, inputs=args.inputs, seed=args.seed)
+        if args.json:
+            print(f"wrote {write_result(args.json, record)}")
+        if args.junit:
+            print(f"wrote {write_junit(args.junit, record)}")
     sizes = "-".join(map(str, net.sizes))
     if result.ok:
         print(f"{sizes} on {args.backend}, {args.steps} timesteps: outputs, W, V, traces bit-identical to the golden "
@@ -284,7 +303,8 @@ def _cmd_mnist_ablations(args) -> int:
 
     rows = run_ablations(args.out, epochs=args.epochs, eval_limit=args.eval_limit, seed=args.seed)
     for row in rows:
-        f32 = "" if row["float32_validation_accuracy"] is None else f", float32 {row['float32_validation_accuracy']:.4f}"
+        f32 = row["float32_validation_accuracy"]
+        f32 = "" if f32 is None else f", float32 {f32:.4f}"
         print(f"{row['run']:<18} FP16 {row['fp16_validation_accuracy']:.4f} on {row['fp16_images']} "
               f"validation images{f32}")
     print(f"chosen on validation: {chosen(rows)['run']} ({chosen(rows)['coeffs']})")
@@ -389,7 +409,8 @@ def _control_parsers(sub) -> None:
                                               "resumes)")
     tr.add_argument("--task", choices=TASKS, required=True)
     tr.add_argument("--controller", choices=CONTROLLERS, default="plastic")
-    tr.add_argument("--out", required=True, help="run folder: checkpoint.npz, log.jsonl, policy.npz")
+    tr.add_argument("--out", type=_output_folder,
+                    required=True, help="run folder: checkpoint.npz, log.jsonl, policy.npz")
     tr.add_argument("--generations", type=_positive, default=100)
     tr.add_argument("--population", type=_positive, default=32)
     tr.add_argument("--episode-length", type=_positive, default=200)
@@ -414,16 +435,16 @@ def _control_parsers(sub) -> None:
                     help="one episode on the Verilator RTL beside the golden model (--targets: one target, "
                          "default the first training one; plastic only)")
     ev.add_argument("--seed", type=int, default=0)
-    ev.add_argument("--json", help="write the result here")
+    ev.add_argument("--json", type=_output_file, help="write the result here")
     ev.set_defaults(func=_cmd_control_eval)
     pl = control_sub.add_parser("plot", help="learning curves of run folders, or redraw a suite's figures")
     pl.add_argument("--runs", nargs="+", help="`control train` run folders (learning curves into --out)")
-    pl.add_argument("--out", default="learning.png")
+    pl.add_argument("--out", default="learning.png", type=_output_file)
     pl.add_argument("--results", default="docs/results/control", help="a `control suite` folder to redraw")
     pl.set_defaults(func=_cmd_control_plot)
     su = control_sub.add_parser("suite", help="every task and controller: sweeps (float32, FP16), perturbations, "
                                               "learning curves, one ant RTL episode")
-    su.add_argument("--out", default="docs/results/control")
+    su.add_argument("--out", default="docs/results/control", type=_output_folder)
     su.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS))
     su.add_argument("--trained", default=None, help="folder of {task}_{controller}.npz (default: the shipped ones)")
     su.add_argument("--episodes", type=_positive, default=2, help="float32 episodes per target")
@@ -434,8 +455,12 @@ def _control_parsers(sub) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="fireflyp",
-        description="FireFly-P: spiking networks with learned on-chip plasticity, from the FP16 golden model to RTL.")
+        description="FireFly-P: spiking networks with learned on-chip plasticity, from the FP16 golden model to RTL.",
+        epilog="exit status: " + "; ".join(f"{code} {what}" for code, what in EXIT_STATUS.items())
+               + ". --debug (or FIREFLYP_DEBUG=1) shows the traceback of an error, for bug reports.",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"fireflyp {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
@@ -457,7 +482,8 @@ def build_parser() -> argparse.ArgumentParser:
     mnist_sub = mnist.add_subparsers(dest="mnist_command", metavar="COMMAND")
     mnist_sub.required = True
     tr = mnist_sub.add_parser("train", help="train the coefficients (checkpoints each epoch, resumes)")
-    tr.add_argument("--out", required=True, help="run folder: checkpoint.pt, log.jsonl, coeffs.npz")
+    tr.add_argument("--out", type=_output_folder,
+                    required=True, help="run folder: checkpoint.pt, log.jsonl, coeffs.npz")
     tr.add_argument("--epochs", type=_positive, default=5)
     tr.add_argument("--timesteps", type=_positive, default=4)
     tr.add_argument("--variant", choices=["full", "delta_only", "shared"], default="full")
@@ -482,10 +508,10 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--batch", type=_positive, default=32)
     ev.add_argument("--gate", choices=["on", "off"], default="on", help="global plasticity gate")
     ev.add_argument("--encoding", choices=["direct", "bernoulli"], default="direct")
-    ev.add_argument("--json", help="write the result here")
+    ev.add_argument("--json", type=_output_file, help="write the result here")
     ev.set_defaults(func=_cmd_mnist_eval)
     ab = mnist_sub.add_parser("ablations", help="full rule vs delta-only, shared, gate off, T varied")
-    ab.add_argument("--out", required=True)
+    ab.add_argument("--out", required=True, type=_output_folder)
     ab.add_argument("--epochs", type=_positive, default=5)
     ab.add_argument("--eval-limit", type=_positive, default=2000, help="FP16 validation images per variant")
     ab.add_argument("--seed", type=int, default=0)
@@ -503,12 +529,16 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("--state-every-step", action="store_true",
                     help="read W, V, traces after every step (drains the pending update each time)")
     co.add_argument("--vcd", help="myhdl backend: write the waveform to VCD.vcd for GTKWave")
+    co.add_argument("--json", type=_output_file,
+                    help="write the outcome (pass/fail per timestep, first divergence, cycles) here")
+    co.add_argument("--junit", type=_output_file,
+                    help="write a JUnit XML report here (a test case per timestep) for CI")
     co.set_defaults(func=_cmd_cosim)
     bit = sub.add_parser("bitstream", help="Verilog, XDC and Vivado Tcl for the Cmod A7-35T; runs Vivado if present "
                                            f"(exit {EXIT_NO_VIVADO} when it is not)")
     bit.add_argument("--net", required=True, help="NetworkConfig JSON")
     bit.add_argument("--hw", default=None, help="HardwareConfig JSON (default: P = 16, 200 MHz)")
-    bit.add_argument("--out", required=True, help="build folder")
+    bit.add_argument("--out", required=True, help="build folder", type=_output_folder)
     bit.add_argument("--baud", type=_positive, default=1_000_000, help="UART baud rate (default 1 000 000)")
     bit.set_defaults(func=_cmd_bitstream)
     rep = sub.add_parser("report", help="our measured figures beside the paper's, each with its source")
@@ -517,7 +547,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="a Vivado report, run folder (impl_1, synth_1) or project folder: reports are found by "
                           "their contents, routed over placed over synthesized, newest first")
     rep.add_argument("--top", default=None, help="the design to report when the folder holds several")
-    rep.add_argument("--out", default=None, help="write report.md and report.json here")
+    rep.add_argument("--out", default=None, help="write report.md and report.json here", type=_output_folder)
     rep.set_defaults(func=_cmd_report)
 
     from .hdl.units import UNITS
@@ -533,19 +563,89 @@ def build_parser() -> argparse.ArgumentParser:
         cmd.add_argument("--hw", help="accelerator: HardwareConfig JSON (default: P = 16, 200 MHz)")
         cmd.add_argument("--latency", type=int, default=None, help="pipeline registers (default: the unit's)")
         if verb == "convert":
-            cmd.add_argument("--out", required=True, help="output folder")
+            cmd.add_argument("--out", required=True, help="output folder", type=_output_folder)
             cmd.add_argument("--no-lint", action="store_true", help="skip verilator --lint-only -Wall")
         cmd.set_defaults(func=func)
     return parser
 
 
+def _nearest_existing(path):
+    from pathlib import Path
+
+    path = Path(path).absolute()
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    return path
+
+
+def _output_file(value: str) -> str:
+    """An output file, checked before any work: not a folder, and its folder can be made and written."""
+    import os
+    from pathlib import Path
+
+    path = Path(value)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{value}: is a folder; give a file name")
+    base = _nearest_existing(path.parent if str(path.parent) else ".")
+    if not base.is_dir():
+        raise argparse.ArgumentTypeError(f"{value}: {base} is a file, not a folder")
+    if not os.access(base, os.W_OK):
+        raise argparse.ArgumentTypeError(f"{value}: {base} is not writable")
+    return value
+
+
+def _output_folder(value: str) -> str:
+    """An output folder, checked before any work: not an existing file, and creatable and writable."""
+    import os
+    from pathlib import Path
+
+    path = Path(value)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{value}: is a file; give a folder")
+    base = _nearest_existing(path)
+    if not base.is_dir():
+        raise argparse.ArgumentTypeError(f"{value}: {base} is a file, not a folder")
+    if not os.access(base, os.W_OK):
+        raise argparse.ArgumentTypeError(f"{value}: {base} is not writable")
+    return value
+
+
+def _expected_failures():
+    """(exception classes, exit status) of the failures a user can cause and fix,
+    most specific first. Imports stay light: the simulator and data errors live in
+    modules without heavy dependencies."""
+    from .cosim.backends import SimulatorNotFound
+    from .workloads.mnist.data import MnistDataError
+
+    return ((SimulatorNotFound, EXIT_NO_SIMULATOR), (MnistDataError, EXIT_NO_DATA), (ValueError, EXIT_BAD_INPUT),
+            (OSError, EXIT_FILESYSTEM))
+
+
 def main(argv: list[str] | None = None) -> int:
+    import os
+
     args = build_parser().parse_args(argv)
+    debug = args.debug or os.environ.get("FIREFLYP_DEBUG") == "1"
     try:
         return args.func(args)
-    except ValueError as err:  # bad configs and arguments: say what, not where in the code
-        print(f"fireflyp {args.command}: {err}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        print(f"fireflyp {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as err:  # expected failures: say what and where, not where in the code
+        for kinds, status in _expected_failures():
+            if isinstance(err, kinds) and not debug:
+                print(f"fireflyp {args.command}: {_describe(err)}", file=sys.stderr)
+                return status
+        raise
+
+
+def _describe(err: BaseException) -> str:
+    """One line for an error; an OSError names its file (``[Errno 21] Is a directory: 'x'`` reads badly)."""
+    if isinstance(err, OSError) and err.filename is not None:
+        return f"{err.filename}: {err.strerror or err}"
+    return str(err)
 
 
 if __name__ == "__main__":

@@ -28,6 +28,7 @@ def _check(net, coeffs, rng, hw, backend, steps=4, kind="mixed", **kw):
     return result
 
 
+@pytest.mark.smoke
 def test_tiny_two_layers_myhdl():
     net, coeffs, rng = _net([3, 5, 2], w_max=1.0)
     _check(net, coeffs, rng, HardwareConfig(lanes=2), "myhdl")
@@ -40,6 +41,7 @@ def test_power_of_two_tile_count_myhdl():
     _check(net, coeffs, rng, HardwareConfig(lanes=3), "myhdl", steps=2)
 
 
+@pytest.mark.smoke
 def test_single_layer_and_overlap_icarus():
     # L = 1: forward and update share the weight memory and run one after the other
     net, coeffs, rng = _net([4, 3], seed=1, neurons=["lif"], lam=0.75, v_th=0.25)
@@ -60,7 +62,7 @@ SWEEP = [  # sizes, lanes, add/mul latency, options
 ]
 
 
-@pytest.mark.parametrize("case", range(len(SWEEP)))
+@pytest.mark.parametrize("case", [pytest.param(0, marks=pytest.mark.smoke), *range(1, len(SWEEP))])
 def test_seeded_sweep_verilator(case):
     sizes, lanes, add, mul, options = SWEEP[case]
     net, coeffs, rng = _net(sizes, seed=10 + case, **options)

@@ -1,9 +1,35 @@
 import subprocess
 import sys
 
+import pytest
+
 from fireflyp.cli import main
 
 
+@pytest.mark.smoke
+def test_every_command_has_a_help(capsys):
+    """`--help` of every command and subcommand, as a user (or a CI smoke job) tries them."""
+    import argparse
+
+    from fireflyp.cli import build_parser
+
+    def walk(parser, path):
+        yield path
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    yield from walk(sub, path + [name])
+
+    commands = list(walk(build_parser(), []))
+    assert len(commands) > 15
+    for command in commands:
+        with pytest.raises(SystemExit) as exit_:
+            main(command + ["--help"])
+        assert exit_.value.code == 0, command
+        assert "usage: fireflyp" in capsys.readouterr().out, command
+
+
+@pytest.mark.smoke
 def test_help_lists_the_commands(capsys):
     try:
         main(["--help"])

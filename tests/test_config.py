@@ -4,6 +4,8 @@ import pytest
 
 from fireflyp.config import HardwareConfig, NetworkConfig
 
+pytestmark = pytest.mark.smoke   # part of `make smoke`
+
 
 def test_defaults_and_round_trip():
     net = NetworkConfig(sizes=[28, 128, 8])

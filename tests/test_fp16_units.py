@@ -68,6 +68,7 @@ def positive_limits(b):
     return (b % 0x7BFF + 1).astype(np.uint16)
 
 
+@pytest.mark.smoke
 @pytest.mark.parametrize("op", ["add", "mul"])
 def test_special_pairs(op, backend):
     a, b = special_pairs()
@@ -130,6 +131,7 @@ def test_compare_and_clip_random_on_verilator(op, backend):
     assert_exact(op, a, b, run(op, a, b, backend=backend))
 
 
+@pytest.mark.smoke
 @pytest.mark.parametrize("op", ["add", "mul"])
 def test_numpy_reference_equals_softfloat_without_a_simulator(op):
     """The reference every unit test uses, on specials, hard cases and uniform bits."""

@@ -6,6 +6,8 @@ import pytest
 from fireflyp.config import NetworkConfig
 from fireflyp.golden import COEFF_NAMES, Golden, random_coeffs
 
+pytestmark = pytest.mark.smoke   # part of `make smoke`
+
 F16 = np.float16
 NAN, INF = float("nan"), float("inf")
 

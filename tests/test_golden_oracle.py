@@ -80,7 +80,7 @@ def random_inputs(rng, steps, batch, n0):
     return np.select([kind == 0, kind == 1], [0.0, 1.0], values).astype(np.float16)
 
 
-@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("seed", [pytest.param(s, marks=pytest.mark.smoke) if s < 2 else s for s in range(8)])
 def test_golden_equals_scalar_oracle_on_random_networks(seed):
     rng = np.random.default_rng(seed)
     n_layers = int(rng.integers(1, 4))

@@ -7,6 +7,8 @@ import pytest
 
 from fireflyp import lock
 
+pytestmark = pytest.mark.smoke   # part of `make smoke`
+
 
 def test_this_venv_is_the_lock():
     diffs = lock.differences(lock.read_lock(), lock.installed())

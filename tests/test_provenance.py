@@ -55,6 +55,7 @@ def test_dirty_ignores_rewritten_results_but_not_code(monkeypatch):
     assert state == {"commit": "abc", "dirty": True, "dirty_files": ["hdl/fp16.py"]}
 
 
+@pytest.mark.smoke
 @pytest.mark.parametrize("path", sorted(RESULTS.rglob("*.json")), ids=lambda p: str(p.relative_to(RESULTS)))
 def test_every_committed_result_carries_its_provenance(path):
     assert_provenance(json.loads(path.read_text())["provenance"], str(path))

@@ -9,6 +9,8 @@ from fireflyp.bitstream.compare import gather
 from fireflyp.bitstream.discover import VivadoRunError, classify, discover, state_rank
 from fireflyp.cli import main
 
+pytestmark = pytest.mark.smoke   # part of `make smoke`
+
 TOP = "fireflyp_board"
 
 

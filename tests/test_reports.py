@@ -13,6 +13,8 @@ from fireflyp.bitstream.reports import (HierarchicalUtilization, PowerReport, Re
                                         parse_power, parse_timing, parse_utilization)
 from vivado_reports import hierarchical_text, power_text, timing_text, utilization_text
 
+pytestmark = pytest.mark.smoke   # part of `make smoke`
+
 
 def test_utilization_routed_2023(tmp_path):
     path = tmp_path / "util.rpt"

@@ -53,6 +53,7 @@ def evaluate(policy: Policy | str | Path, *, targets=None, episodes: int = 1, nu
     if episodes < 1:
         raise ValueError(f"episodes={episodes}: must be >= 1")
     task = task_of(policy, episode_length)
+    perturbation.check(policy.net.sizes[-1], task.episode_length)
     sweep = targets is None
     targets = task.sweep_targets() if sweep else _check_targets(task, targets)
     if numerics == "float32":

@@ -29,6 +29,20 @@ class Perturbation:
     injury_step: int = -1        # -1: off
     injury_fraction: float = 0.5
 
+    def check(self, n_actuators: int, episode_length: int) -> "Perturbation":
+        """Refuse what a traced rollout would silently ignore (an out-of-range actuator
+        one-hot encodes to all zeros; a step past the episode never comes)."""
+        for name in ("fail_step", "injury_step"):
+            step = getattr(self, name)
+            if step != -1 and not 0 <= step < episode_length:
+                raise ValueError(f"{name}={step}: must be in 0..{episode_length - 1} (the episode has "
+                                 f"{episode_length} steps), or -1 for none")
+        if self.fail_step != -1 and not 0 <= self.fail_actuator < n_actuators:
+            raise ValueError(f"fail_actuator={self.fail_actuator}: this task has actuators 0..{n_actuators - 1}")
+        if self.injury_step != -1 and not 0.0 <= self.injury_fraction <= 1.0:
+            raise ValueError(f"injury_fraction={self.injury_fraction}: must be between 0 and 1")
+        return self
+
     def as_array(self):
         return jnp.asarray([self.fail_step, self.fail_actuator, self.injury_step, self.injury_fraction],
                            jnp.float32)

@@ -1,0 +1,71 @@
+"""A co-simulation's outcome in the forms a CI reads: JSON and JUnit XML.
+
+``fireflyp cosim --json out.json --junit out.xml`` writes both. Each timestep is one
+test case: the steps before the first divergence passed, the diverging one failed
+(its message is the divergence: quantity, layer, index, RTL and golden values with
+their bits), the steps after it were not run (skipped). A CI dashboard then shows
+which step of which configuration broke, without anyone writing Python.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+from .accelerator_check import Comparison
+
+
+def step_outcomes(result: Comparison) -> list[dict]:
+    """``[{"step": t, "status": "passed" | "failed" | "skipped", "message": ...}]``."""
+    failed_at = result.divergence.step if result.divergence is not None else None
+    outcomes = []
+    for t in range(result.steps):
+        if failed_at is None or t < failed_at:
+            outcomes.append({"step": t, "status": "passed"})
+        elif t == failed_at:
+            outcomes.append({"step": t, "status": "failed", "message": str(result.divergence)})
+        else:
+            outcomes.append({"step": t, "status": "skipped", "message": f"not run: timestep {failed_at} diverged"})
+    return outcomes
+
+
+def cosim_record(result: Comparison, *, net, hw, backend: str, inputs: str, seed: int) -> dict:
+    """The JSON body of a co-simulation (``fireflyp.provenance.write_result`` adds provenance)."""
+    divergence = result.divergence
+    return {
+        "passed": result.ok, "backend": backend, "net": net.to_dict(), "hw": hw.to_dict(), "inputs": inputs,
+        "seed": seed, "steps": result.steps, "rtl_cycles": result.rtl_cycles, "model_cycles": result.model_cycles,
+        "wall_s": result.wall_s,
+        "first_divergence": None if divergence is None else {
+            "step": divergence.step, "quantity": divergence.quantity, "layer": divergence.layer,
+            "index": list(divergence.index), "text": str(divergence)},
+        "per_step": step_outcomes(result),
+    }
+
+
+def write_junit(path: str | Path, record: dict) -> Path:
+    """JUnit XML (the schema GitHub Actions, GitLab and Jenkins read): one suite, a case per timestep."""
+    sizes = "-".join(map(str, record["net"]["sizes"]))
+    name = f"fireflyp cosim {sizes} P={record['hw']['lanes']} on {record['backend']}"
+    cases = record["per_step"]
+    suite = ET.Element("testsuite", name=name, tests=str(len(cases)),
+                       failures=str(sum(c["status"] == "failed" for c in cases)),
+                       skipped=str(sum(c["status"] == "skipped" for c in cases)), errors="0",
+                       time=f"{record['wall_s']:.3f}")
+    for case in cases:
+        element = ET.SubElement(suite, "testcase", classname=f"cosim.{record['backend']}.{sizes}",
+                                name=f"timestep {case['step']}")
+        if case["status"] == "failed":
+            ET.SubElement(element, "failure", message=case["message"], type="divergence").text = case["message"]
+        elif case["status"] == "skipped":
+            ET.SubElement(element, "skipped", message=case["message"])
+    cycles = ET.SubElement(suite, "system-out")
+    cycles.text = f"device cycles {record['rtl_cycles']}, cycle model {record['model_cycles']}"
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tree = ET.ElementTree(ET.Element("testsuites", name="fireflyp", tests=suite.get("tests"),
+                                     failures=suite.get("failures")))
+    tree.getroot().append(suite)
+    ET.indent(tree)
+    tree.write(path, encoding="utf-8", xml_declaration=True)
+    return path

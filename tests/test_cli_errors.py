@@ -1,0 +1,97 @@
+"""Bad input ends in one line naming the argument or file and a documented exit
+status, before any long work starts; never a traceback, never a silently ignored value."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from fireflyp import cli
+from fireflyp.cli import EXIT_BAD_INPUT, EXIT_FILESYSTEM, EXIT_INTERRUPTED, EXIT_NO_SIMULATOR, main
+
+ARGUMENT_CASES = [  # argv, what stderr must say (argparse: exit 2 before anything runs)
+    (["cosim", "--json", "{tmp}"], "argument --json: {tmp}: is a folder; give a file name"),
+    (["mnist", "eval", "--json", "{file}/x.json"], "argument --json: {file}/x.json: {file} is a file, not a folder"),
+    (["mnist", "train", "--out", "{file}"], "argument --out: {file}: is a file; give a folder"),
+    (["control", "train", "--task", "ant_dir", "--out", "{file}"], "argument --out: {file}: is a file"),
+    (["report", "--out", "{file}"], "argument --out: {file}: is a file; give a folder"),
+    (["cosim", "--steps", "0"], "argument --steps"),
+]
+
+
+@pytest.mark.smoke
+@pytest.mark.parametrize("argv, message", ARGUMENT_CASES, ids=lambda v: " ".join(v) if isinstance(v, list) else "")
+def test_bad_arguments_stop_before_any_work(argv, message, tmp_path, capsys):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    fill = lambda text: text.format(tmp=tmp_path, file=a_file)  # noqa: E731
+    with pytest.raises(SystemExit) as exit_:
+        main([fill(a) for a in argv])
+    assert exit_.value.code == EXIT_BAD_INPUT
+    assert fill(message) in capsys.readouterr().err
+
+
+@pytest.mark.smoke
+def test_report_on_a_missing_vivado_folder_fails(capsys):
+    assert main(["report", "--vivado", "/nonexistent/run"]) == EXIT_BAD_INPUT
+    assert "/nonexistent/run: no such file or folder" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--perturb", "leg", "--actuator", "99"], "fail_actuator=99: this task has actuators 0..7"),
+    (["--perturb", "leg", "--perturb-step", "-5"], "fail_step=-5: must be in 0..9"),
+    (["--perturb", "injury", "--injury-fraction", "2"], "injury_fraction=2.0: must be between 0 and 1"),
+    (["--perturb", "injury", "--perturb-step", "10"], "injury_step=10: must be in 0..9"),
+])
+def test_perturbations_out_of_range_are_refused_not_ignored(extra, message, capsys):
+    argv = ["control", "eval", "--task", "ant_dir", "--targets", "0", "--episode-length", "10", *extra]
+    assert main(argv) == EXIT_BAD_INPUT
+    assert message in capsys.readouterr().err
+
+
+def test_an_unusable_cache_is_one_line_with_its_path(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    env = {**os.environ, "FIREFLYP_CACHE": str(blocker / "cache")}
+    done = subprocess.run([sys.executable, "-m", "fireflyp.cli", "info"], capture_output=True, text=True, env=env)
+    assert done.returncode == EXIT_FILESYSTEM
+    assert done.stderr.strip() == f"fireflyp info: {blocker / 'cache'}: Not a directory"
+
+
+def test_a_missing_simulator_names_the_install(tmp_path):
+    bin_only = Path(sys.executable).parent     # the venv's python, none of the simulators
+    net = tmp_path / "net.json"
+    net.write_text('{"sizes": [3, 2]}')
+    env = {**os.environ, "PATH": str(bin_only), "FIREFLYP_CACHE": str(tmp_path / "cache")}
+    done = subprocess.run([sys.executable, "-m", "fireflyp.cli", "cosim", "--net", str(net), "--backend", "verilator"],
+                          capture_output=True, text=True, env=env)
+    assert done.returncode == EXIT_NO_SIMULATOR, done.stderr[-1500:]
+    assert "Traceback" not in done.stderr and "apt-get install" in done.stderr
+
+
+@pytest.mark.smoke
+def test_ctrl_c_is_one_line_and_debug_shows_the_traceback(monkeypatch, capsys):
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    def broken(args):
+        raise ValueError("bad thing")
+
+    monkeypatch.setattr(cli, "_cmd_info", interrupted)
+    assert main(["info"]) == EXIT_INTERRUPTED
+    assert capsys.readouterr().err == "fireflyp info: interrupted\n"
+    monkeypatch.setattr(cli, "_cmd_info", broken)
+    assert main(["info"]) == EXIT_BAD_INPUT
+    with pytest.raises(ValueError, match="bad thing"):
+        main(["--debug", "info"])
+
+
+@pytest.mark.smoke
+def test_help_documents_the_exit_statuses(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = capsys.readouterr().out
+    for status in ("2 bad input", "4 a simulator is missing", "5 a file or folder cannot be used", "130 interrupted"):
+        assert status in out
