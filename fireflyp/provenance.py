@@ -10,9 +10,9 @@ every file has the same fields::
                     "python": "3.11.7", "cores": 2, "date": "2026-12-16T03:04:05Z",
                     "command": "fireflyp mnist eval --json out.json"}, …}
 
-``dirty`` counts tracked files that differ from the commit, except results
-(``docs/results/``): rewriting one result must not mark the next as produced by
-modified code.
+``dirty`` counts tracked files that differ from the commit, except what cannot
+change a result: the docs (``docs/``, ``*.md``), results included (rewriting one
+result must not mark the next as produced by modified code).
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("numpy", "torch", "jax", "jaxlib", "brax", "mujoco", "mujoco-mjx", "myhdl")
 # the simulators and the synthesis tool (fireflyp.tools knows how to ask each)
 TOOLS = ("verilator", "iverilog", "yosys")
-RESULTS_DIR = "docs/results/"
+NOT_CODE = ("docs/",)          # prefixes of tracked paths that cannot change a result (and *.md)
 FIELDS = ("commit", "dirty", "inputs", "packages", "tools", "python", "cores", "date", "command")
 
 
@@ -64,7 +64,8 @@ def git_state() -> dict:
     if commit is None:
         return {"commit": None, "dirty": None}
     status = _git("status", "--porcelain", "--untracked-files=no") or ""
-    changed = [line[3:] for line in status.splitlines() if not line[3:].startswith(RESULTS_DIR)]
+    changed = [path for path in (line[3:] for line in status.splitlines())
+               if not path.startswith(NOT_CODE) and not path.endswith(".md")]
     state = {"commit": commit.strip(), "dirty": bool(changed)}
     if changed:
         state["dirty_files"] = changed[:20]

@@ -47,10 +47,11 @@ def test_a_list_result_is_wrapped_and_the_digest_follows_the_bytes(tmp_path):
     assert first["provenance"]["inputs"]["coeffs"] != second["provenance"]["inputs"]["coeffs"]
 
 
-def test_dirty_ignores_rewritten_results_but_not_code(monkeypatch):
+def test_dirty_ignores_rewritten_results_and_docs_but_not_code(monkeypatch):
     monkeypatch.setattr(provenance, "_git", lambda *args: {
         ("rev-parse", "HEAD"): "abc\n",
-        ("status", "--porcelain", "--untracked-files=no"): " M docs/results/latency.json\n M hdl/fp16.py\n"}[args])
+        ("status", "--porcelain", "--untracked-files=no"):
+            " M docs/results/latency.json\n M docs/mnist.md\n M README.md\n M hdl/fp16.py\n"}[args])
     state = provenance.git_state()
     assert state == {"commit": "abc", "dirty": True, "dirty_files": ["hdl/fp16.py"]}
 
