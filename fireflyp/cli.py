@@ -624,7 +624,10 @@ def _expected_failures():
 def main(argv: list[str] | None = None) -> int:
     import os
 
+    from .provenance import git_state
+
     args = build_parser().parse_args(argv)
+    git_state()          # the commit this run starts from, for the provenance of what it writes
     debug = args.debug or os.environ.get("FIREFLYP_DEBUG") == "1"
     try:
         return args.func(args)

@@ -17,6 +17,7 @@ result must not mark the next as produced by modified code).
 
 from __future__ import annotations
 
+import copy
 import datetime
 import functools
 import hashlib
@@ -58,8 +59,12 @@ def _git(*args: str) -> str | None:
     return done.stdout if done.returncode == 0 else None
 
 
+@functools.lru_cache(maxsize=None)
 def git_state() -> dict:
-    """``commit`` (None outside a git checkout), ``dirty`` and the files that make it so."""
+    """``commit`` (None outside a git checkout), ``dirty`` and the files that make it so.
+
+    Read once per process: a long run records the code it started with, even when a
+    commit lands before it writes its result (``fireflyp`` calls this at start-up)."""
     commit = _git("rev-parse", "HEAD")
     if commit is None:
         return {"commit": None, "dirty": None}
@@ -107,7 +112,7 @@ def command_line(argv: list[str] | None = None) -> str:
 
 def provenance(inputs: Mapping[str, str | Path] | None = None, command: str | None = None) -> dict:
     """The record of :data:`FIELDS`; ``inputs`` maps a role (``coeffs``, ``policy``) to a file."""
-    return {**git_state(),
+    return {**copy.deepcopy(git_state()),
             "inputs": {role: file_digest(path) for role, path in (inputs or {}).items()},
             "packages": package_versions(),
             "tools": {name: tool_version(name) for name in TOOLS},

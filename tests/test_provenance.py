@@ -52,7 +52,9 @@ def test_dirty_ignores_rewritten_results_and_docs_but_not_code(monkeypatch):
         ("rev-parse", "HEAD"): "abc\n",
         ("status", "--porcelain", "--untracked-files=no"):
             " M docs/results/latency.json\n M docs/mnist.md\n M README.md\n M hdl/fp16.py\n"}[args])
+    provenance.git_state.cache_clear()
     state = provenance.git_state()
+    provenance.git_state.cache_clear()
     assert state == {"commit": "abc", "dirty": True, "dirty_files": ["hdl/fp16.py"]}
 
 
