@@ -114,6 +114,10 @@ def test_cli_eval_and_plot(runs, tmp_path, capsys):
                  "--episode-length", "4", "--json", str(out)]) == 0
     result = json.loads(out.read_text())
     assert result["targets"] == [[2.0], [5.0]] and np.shape(result["returns"]) == (1, 2)
+    from fireflyp.provenance import FIELDS, file_digest
+
+    assert set(FIELDS) <= set(result["provenance"])
+    assert result["provenance"]["inputs"] == {"policy": file_digest(policy)}
     assert "mean return" in capsys.readouterr().out
     assert main(["control", "plot", "--runs", str(root / "whole"), str(root / "resumed"),
                  "--out", str(tmp_path / "curves.png")]) == 0
