@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from fireflyp.hdl.units import Design, convert
-from fireflyp.paths import cache_dir
+from fireflyp.paths import cache_dir, exclusive
 from fireflyp.tools import myhdl_vpi_path
 
 BACKENDS = ("myhdl", "icarus", "verilator")
@@ -403,10 +403,12 @@ class VerilatorBackend(Backend):
         folder, verilog_text, shim = self.build_folder(design)
         library = folder / f"lib{design.name}.so"
         if not library.is_file():
-            if verilog_text is None:
-                with tempfile.TemporaryDirectory(prefix="fireflyp-verilog-") as tmp:
-                    verilog_text = convert(design, tmp).read_text()
-            self._compile(design, folder, verilog_text, shim, library)
+            with exclusive(folder / "build.lock"):   # one build per model, whoever asks first
+                if not library.is_file():            # another process may have built it meanwhile
+                    if verilog_text is None:
+                        with tempfile.TemporaryDirectory(prefix="fireflyp-verilog-") as tmp:
+                            verilog_text = convert(design, tmp).read_text()
+                    self._compile(design, folder, verilog_text, shim, library)
         return VerilatorModel(library, design)
 
     def _compile(self, design, folder: Path, verilog_text: str, shim: str, library: Path) -> None:

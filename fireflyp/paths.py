@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
 from pathlib import Path
 
@@ -24,3 +26,18 @@ def save_npz_atomically(path: str | Path, *, compressed: bool = False, **arrays)
     (np.savez_compressed if compressed else np.savez)(tmp, **arrays)
     tmp.replace(path)
     return path
+
+
+@contextlib.contextmanager
+def exclusive(lock_file: str | Path):
+    """Hold an exclusive lock on ``lock_file`` (created if needed) for the block:
+    processes that fill the same cache entry (parallel test workers building one
+    Verilator model) take turns instead of writing the same files at once."""
+    lock_file = Path(lock_file)
+    lock_file.parent.mkdir(parents=True, exist_ok=True)
+    with open(lock_file, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
