@@ -88,8 +88,11 @@ JUNIT := build/junit
 smoke: check-lock
 	$(PYTEST) -q -m "smoke and not slow" --junitxml=$(JUNIT)/smoke.xml
 
+# pytest-xdist workers for the default tier: 2 halves its wall time on 2 cores
+# (README, CI); WORKERS=0 runs it in one process
+WORKERS ?= 2
 test: check-lock
-	$(PYTEST) -q -m "not slow" --junitxml=$(JUNIT)/test.xml
+	$(PYTEST) -q -n $(WORKERS) -m "not slow" --junitxml=$(JUNIT)/test.xml
 
 test-slow: check-lock
 	$(PYTEST) -q -m slow --junitxml=$(JUNIT)/slow.xml
