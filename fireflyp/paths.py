@@ -41,3 +41,29 @@ def exclusive(lock_file: str | Path):
             yield
         finally:
             fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def open_npz(path: str | Path, what: str):
+    """``numpy.load`` of a ``.npz`` archive, with errors that name the file and say
+    what is wrong with it (missing, empty, not an archive, truncated or damaged)
+    instead of numpy's ``EOFError`` or its hint about ``allow_pickle``.
+
+    ``what`` names the kind of file for the messages ("coefficient file")."""
+    import zipfile
+
+    import numpy as np
+
+    path = Path(path)
+    if not path.exists():
+        raise ValueError(f"{path}: {what} not found")
+    if path.is_dir():
+        raise ValueError(f"{path}: is a folder, not a {what}")
+    size = path.stat().st_size
+    if size == 0:
+        raise ValueError(f"{path}: {what} is empty (0 bytes): an interrupted copy or download?")
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"{path}: not a .npz archive ({size} bytes): damaged, truncated, or not a {what}")
+    try:
+        return np.load(path, allow_pickle=False)
+    except (OSError, EOFError, ValueError, zipfile.BadZipFile) as err:
+        raise ValueError(f"{path}: damaged {what} ({type(err).__name__}: {err})") from None

@@ -95,3 +95,42 @@ def test_help_documents_the_exit_statuses(capsys):
     out = capsys.readouterr().out
     for status in ("2 bad input", "4 a simulator is missing", "5 a file or folder cannot be used", "130 interrupted"):
         assert status in out
+
+
+def _damaged(kind, folder):
+    """Files a user ends up with: empty, random bytes, a real archive cut in half."""
+    from fireflyp.workloads.mnist.shipped import SHIPPED
+
+    path = folder / f"{kind}.npz"
+    if kind == "empty":
+        path.write_bytes(b"")
+    elif kind == "random":
+        path.write_bytes(bytes(range(256)) * 4)
+    elif kind == "truncated":
+        whole = SHIPPED.read_bytes()
+        path.write_bytes(whole[:len(whole) // 2])
+    return path
+
+
+@pytest.mark.smoke
+@pytest.mark.parametrize("kind, message", [("empty", "is empty (0 bytes)"), ("random", "not a .npz archive"),
+                                           ("truncated", "not a .npz archive"), ("missing", "not found")])
+@pytest.mark.parametrize("argv, what", [(["mnist", "eval", "--limit", "1", "--coeffs"], "coefficient file"),
+                                        (["control", "eval", "--task", "ant_dir", "--policy"], "policy file")])
+def test_damaged_or_missing_files_name_the_file(kind, message, argv, what, tmp_path, capsys):
+    path = _damaged(kind, tmp_path)
+    assert main([*argv, str(path)]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert f"{path}: " in err and message in err and "Traceback" not in err
+    if kind != "missing":
+        assert what in err
+
+
+def test_a_damaged_checkpoint_names_the_file(tmp_path, capsys):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "checkpoint.npz").write_bytes(b"")
+    (run / "log.jsonl").write_text("")
+    argv = ["control", "train", "--task", "ant_dir", "--out", str(run), "--generations", "1", "--population", "2"]
+    assert main(argv) == EXIT_BAD_INPUT
+    assert f"{run / 'checkpoint.npz'}: PGPE checkpoint is empty" in capsys.readouterr().err

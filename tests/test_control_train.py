@@ -51,8 +51,11 @@ def test_policy_file_round_trip_and_bad_files(runs, tmp_path):
     np.testing.assert_array_equal(loaded.theta, whole.theta)
     assert loaded.net == whole.net and loaded.task == "halfcheetah_vel"
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
-    with pytest.raises(ValueError, match="bad.npz: not a fireflyp control policy"):
+    with pytest.raises(ValueError, match="bad.npz: not a .npz archive .9 bytes.: damaged, truncated, or not a policy"):
         load_policy(tmp_path / "bad.npz")
+    np.savez(tmp_path / "other.npz", theta=np.zeros(3))          # an archive, but not ours
+    with pytest.raises(ValueError, match="other.npz: not a fireflyp control policy .KeyError"):
+        load_policy(tmp_path / "other.npz")
     with pytest.raises(ValueError, match="policy file not found"):
         load_policy(tmp_path / "missing.npz")
 

@@ -77,8 +77,11 @@ def test_coefficient_files_are_validated(tmp_path):
     with pytest.raises(ValueError, match="not found"):
         load_coeffs(tmp_path / "missing.npz")
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
-    with pytest.raises(ValueError, match="not a fireflyp coefficient file"):
+    with pytest.raises(ValueError, match="junk.npz: not a .npz archive"):
         load_coeffs(tmp_path / "junk.npz")
+    np.savez(tmp_path / "other.npz", x=np.zeros(3))               # an archive, but not ours
+    with pytest.raises(ValueError, match="other.npz: not a fireflyp coefficient file .KeyError"):
+        load_coeffs(tmp_path / "other.npz")
     coeffs = [{n: np.zeros(MNIST_NET.layer_shape(l), np.float32) for n in COEFF_NAMES} for l in range(2)]
     path = save_coeffs(tmp_path / "c.npz", coeffs, {"net": MNIST_NET.to_dict(), "train": {"timesteps": 4}})
     assert load_coeffs(path)[0][1]["delta"].dtype == np.float16  # saved as float16

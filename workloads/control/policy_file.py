@@ -12,7 +12,7 @@ import numpy as np
 
 from fireflyp.config import NetworkConfig
 from fireflyp.golden import F16
-from fireflyp.paths import save_npz_atomically
+from fireflyp.paths import open_npz, save_npz_atomically
 
 from . import CONTROLLERS, FEATURE_SIZE, snn
 from .policy import RunningNorm
@@ -47,16 +47,14 @@ def save_policy(path, policy: Policy) -> Path:
 
 def load_policy(path) -> Policy:
     path = Path(path)
-    try:
-        with np.load(path) as data:
+    with open_npz(path, "policy file") as data:   # names the file when it is missing or damaged
+        try:
             meta = json.loads(str(data["meta"]))
             theta = np.asarray(data["theta"], np.float32)
             norm = RunningNorm.from_arrays(data)
-        task, controller, net_dict = meta["task"], meta["controller"], meta["net"]
-    except FileNotFoundError:
-        raise ValueError(f"{path}: policy file not found") from None
-    except (KeyError, OSError, ValueError, zipfile.BadZipFile, json.JSONDecodeError) as err:
-        raise ValueError(f"{path}: not a fireflyp control policy ({type(err).__name__}: {err})") from None
+            task, controller, net_dict = meta["task"], meta["controller"], meta["net"]
+        except (KeyError, OSError, ValueError, TypeError, zipfile.BadZipFile, json.JSONDecodeError) as err:
+            raise ValueError(f"{path}: not a fireflyp control policy ({type(err).__name__}: {err})") from None
     net = NetworkConfig.from_dict(net_dict, where=f"{path}: meta.net")
     if controller not in CONTROLLERS:
         raise ValueError(f"{path}: controller={controller!r}, expected one of {CONTROLLERS}")

@@ -23,7 +23,7 @@ import jax
 import numpy as np
 from tqdm import tqdm
 
-from fireflyp.paths import save_npz_atomically
+from fireflyp.paths import open_npz, save_npz_atomically
 
 from . import snn
 from .pgpe import Pgpe, PgpeConfig
@@ -50,17 +50,20 @@ class TrainConfig:
 
 
 def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int):
-    with np.load(path, allow_pickle=False) as data:
-        saved = json.loads(str(data["config"]))
-        asked = dataclasses.asdict(config)
-        diff = {k: (saved.get(k), v) for k, v in asked.items() if k != "generations" and saved.get(k) != v}
-        if diff:  # more generations than before is a resume that goes further
-            raise ValueError(f"{path}: checkpoint of a different run (saved vs asked: {diff}); "
-                             "use another --out or the same settings")
-        pgpe.load_state_dict(dict(mean=data["mean"], sigma=data["sigma"], velocity=data["velocity"],
-                                  generation=data["generation"], rng=json.loads(str(data["rng"]))))
-        norm = RunningNorm.from_arrays(data)
-        env_steps = int(data["env_steps"])
+    with open_npz(path, "PGPE checkpoint") as data:
+        try:
+            saved = json.loads(str(data["config"]))
+            asked = dataclasses.asdict(config)
+            diff = {k: (saved.get(k), v) for k, v in asked.items() if k != "generations" and saved.get(k) != v}
+            if diff:  # more generations than before is a resume that goes further
+                raise ValueError(f"{path}: checkpoint of a different run (saved vs asked: {diff}); "
+                                 "use another --out or the same settings")
+            pgpe.load_state_dict(dict(mean=data["mean"], sigma=data["sigma"], velocity=data["velocity"],
+                                      generation=data["generation"], rng=json.loads(str(data["rng"]))))
+            norm = RunningNorm.from_arrays(data)
+            env_steps = int(data["env_steps"])
+        except (KeyError, TypeError, json.JSONDecodeError) as err:
+            raise ValueError(f"{path}: not a fireflyp PGPE checkpoint (missing or bad {err})") from None
     if norm.total.shape != (norm_size,):
         raise ValueError(f"{path}: observation statistics of size {norm.total.shape}, expected ({norm_size},)")
     return norm, env_steps
@@ -139,5 +142,5 @@ def run_label(run) -> tuple[str, Path]:
     log, checkpoint = run / "log.jsonl", run / "checkpoint.npz"
     if not log.exists() or not checkpoint.exists():
         raise ValueError(f"{run}: not a `fireflyp control train` run folder (no log.jsonl/checkpoint.npz)")
-    with np.load(checkpoint) as data:
+    with open_npz(checkpoint, "PGPE checkpoint") as data:
         return json.loads(str(data["config"]))["controller"], log

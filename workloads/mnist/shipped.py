@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from fireflyp.golden import COEFF_NAMES
-from fireflyp.paths import save_npz_atomically
+from fireflyp.paths import open_npz, save_npz_atomically
 
 SHIPPED_DIR = Path(__file__).parent / "trained"
 SHIPPED = SHIPPED_DIR / "coeffs_T4.npz"
@@ -24,15 +24,13 @@ def save_coeffs(path: str | Path, coeffs: list[dict], meta: dict) -> Path:
 def load_coeffs(path: str | Path | None = None) -> tuple[list[dict], dict]:
     """``(coeffs, meta)`` from ``path`` (default: the shipped T = 4 rule)."""
     path = Path(path) if path is not None else SHIPPED
-    try:
-        with np.load(path) as data:
+    with open_npz(path, "coefficient file") as data:   # names the file when it is missing or damaged
+        try:
             meta = json.loads(str(data["meta"]))
             layers = len(meta["net"]["sizes"]) - 1
             coeffs = [{name: data[f"l{l}_{name}"] for name in COEFF_NAMES} for l in range(layers)]
-    except FileNotFoundError:
-        raise ValueError(f"{path}: coefficient file not found") from None
-    except (KeyError, OSError, ValueError, zipfile.BadZipFile, json.JSONDecodeError) as err:
-        raise ValueError(f"{path}: not a fireflyp coefficient file ({err})") from None
+        except (KeyError, OSError, ValueError, TypeError, zipfile.BadZipFile, json.JSONDecodeError) as err:
+            raise ValueError(f"{path}: not a fireflyp coefficient file ({type(err).__name__}: {err})") from None
     for l, c in enumerate(coeffs):
         for name, array in c.items():
             if array.dtype != np.float16:
