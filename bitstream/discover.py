@@ -27,9 +27,10 @@ import datetime
 import re
 from pathlib import Path
 
+from .reports import header_fields, tool_version
+
 KINDS = ("utilization", "hierarchical", "power", "timing")
 _COMMANDS = {"report_utilization": "utilization", "report_power": "power", "report_timing_summary": "timing"}
-_HEADER_LINES = 40
 # what a report without a Command line (older or edited files) is recognised by
 _TITLES = (("Utilization by Hierarchy", "hierarchical"), ("Design Timing Summary", "timing"),
            ("Total On-Chip Power", "power"), ("Site Type", "utilization"))
@@ -94,15 +95,6 @@ class VivadoRunError(ValueError):
     """The folder has no usable report, or reports of several designs."""
 
 
-def _header_fields(lines: list[str]) -> dict:
-    fields = {}
-    for line in lines[:_HEADER_LINES]:
-        m = re.match(r"^\|\s*([A-Za-z][A-Za-z ]*?)\s*:\s*(.*?)\s*$", line)
-        if m:
-            fields.setdefault(m.group(1).lower(), m.group(2))
-    return fields
-
-
 def _date(text: str | None) -> datetime.datetime | None:
     if not text:
         return None
@@ -121,8 +113,7 @@ def classify(path: Path) -> FoundReport | str:
         text = path.read_text(errors="replace")
     except OSError as err:
         return f"cannot read ({err.strerror})"
-    lines = text.splitlines()
-    fields = _header_fields(lines)
+    fields = header_fields(text.splitlines())
     command = fields.get("command", "").split()
     kind = None
     if command:
@@ -135,12 +126,8 @@ def classify(path: Path) -> FoundReport | str:
         kind = next((k for title, k in _TITLES if title in text), None)
         if kind is None:
             return "not a Vivado utilization, power or timing report"
-    version = None
-    if "tool version" in fields:
-        m = re.search(r"v\.?\s*(\d{4}\.\d+(?:\.\d+)?)", fields["tool version"])
-        version = m.group(1) if m else fields["tool version"]
     return FoundReport(path, kind, fields.get("design"), fields.get("design state"), _date(fields.get("date")),
-                       version)
+                       tool_version(fields))
 
 
 def discover(path: str | Path, top: str | None = None) -> VivadoRun:

@@ -77,6 +77,25 @@ class ReportHeader:
         return d if d.startswith("xc") else "xc" + d
 
 
+def header_fields(lines: list[str]) -> dict:
+    """The ``| Key : value`` lines at the top of a Vivado report, keys lower case
+    (``tool version``, ``date``, ``command``, ``design``, ``device``, ``design state``)."""
+    fields = {}
+    for line in lines[:40]:
+        m = re.match(r"^\|\s*([A-Za-z][A-Za-z ]*?)\s*:\s*(.*?)\s*$", line)
+        if m:
+            fields.setdefault(m.group(1).lower(), m.group(2))
+    return fields
+
+
+def tool_version(fields: dict) -> str | None:
+    """``2022.2`` from ``Vivado v.2022.2 (lin64) Build …`` (the text as written if it has no such number)."""
+    if "tool version" not in fields:
+        return None
+    m = re.search(r"v\.?\s*(\d{4}\.\d+(?:\.\d+)?)", fields["tool version"])
+    return m.group(1) if m else fields["tool version"]
+
+
 class _Lines:
     def __init__(self, text: str, path):
         self.lines = text.splitlines()   # CRLF and LF alike
@@ -86,16 +105,9 @@ class _Lines:
         raise ReportParseError(self.path, line, message)
 
     def header(self) -> ReportHeader:
-        fields = {}
-        for line in self.lines[:40]:
-            m = re.match(r"^\|\s*([A-Za-z][A-Za-z ]*?)\s*:\s*(.*?)\s*$", line)
-            if m:
-                fields.setdefault(m.group(1).lower(), m.group(2))
-        version = None
-        if "tool version" in fields:
-            m = re.search(r"v\.?\s*(\d{4}\.\d+(?:\.\d+)?)", fields["tool version"])
-            version = m.group(1) if m else fields["tool version"]
-        return ReportHeader(version, fields.get("device"), fields.get("design"), fields.get("design state"))
+        fields = header_fields(self.lines)
+        return ReportHeader(tool_version(fields), fields.get("device"), fields.get("design"),
+                            fields.get("design state"))
 
     def section(self, *titles: str, start: int = 0) -> int | None:
         """Index of the line holding one of ``titles`` as a section title
