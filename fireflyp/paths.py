@@ -28,6 +28,17 @@ def save_npz_atomically(path: str | Path, *, compressed: bool = False, **arrays)
     return path
 
 
+def sha256_of(path: str | Path) -> str:
+    """Hex SHA-256 of a file's bytes, read in 1 MiB blocks (data checksums, provenance digests)."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
 @contextlib.contextmanager
 def exclusive(lock_file: str | Path):
     """Hold an exclusive lock on ``lock_file`` (created if needed) for the block:

@@ -20,7 +20,6 @@ from __future__ import annotations
 import copy
 import datetime
 import functools
-import hashlib
 import json
 import os
 import platform
@@ -44,11 +43,9 @@ FIELDS = ("commit", "dirty", "inputs", "packages", "tools", "python", "cores", "
 
 def file_digest(path: str | Path) -> str:
     """``sha256:<hex>`` of a file's bytes (coefficients, a policy, an HDL source)."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            digest.update(chunk)
-    return "sha256:" + digest.hexdigest()
+    from .paths import sha256_of
+
+    return "sha256:" + sha256_of(path)
 
 
 def _git(*args: str) -> str | None:
