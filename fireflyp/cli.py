@@ -224,15 +224,11 @@ def _cmd_report(args) -> int:
     from pathlib import Path
 
     from .bitstream.compare import gather, markdown, write
-    from .bitstream.discover import VivadoRunError, discover, relative
-    from .bitstream.reports import ReportParseError
+    from .bitstream.discover import discover, relative
 
-    try:
-        run = discover(args.vivado, args.top) if args.vivado else None
-        figures = gather(Path(args.results), run)
-    except (ReportParseError, VivadoRunError) as err:
-        print(f"fireflyp report: {err}", file=sys.stderr)
-        return 2
+    # a bad report or folder is a ValueError: main() reports it (exit 2)
+    run = discover(args.vivado, args.top) if args.vivado else None
+    figures = gather(Path(args.results), run)
     if run is not None:
         print(f"Vivado reports under {run.root} (design {run.design or 'not named'}):")
         for kind, report in run.chosen.items():
@@ -302,12 +298,13 @@ def _cmd_mnist_ablations(args) -> int:
     from .workloads.mnist.ablations import chosen, run_ablations
 
     rows = run_ablations(args.out, epochs=args.epochs, eval_limit=args.eval_limit, seed=args.seed)
+    best = chosen(rows)
     for row in rows:
         f32 = row["float32_validation_accuracy"]
         f32 = "" if f32 is None else f", float32 {f32:.4f}"
         print(f"{row['run']:<18} FP16 {row['fp16_validation_accuracy']:.4f} on {row['fp16_images']} "
               f"validation images{f32}")
-    print(f"chosen on validation: {chosen(rows)['run']} ({chosen(rows)['coeffs']})")
+    print(f"chosen on validation: {best['run']} ({best['coeffs']})")
     return 0
 
 
@@ -569,45 +566,38 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _nearest_existing(path):
-    from pathlib import Path
+def _check_creatable(value: str, folder) -> str:
+    """``folder``, or the nearest of its parents that exists, must be a writable folder."""
+    import os
 
-    path = Path(path).absolute()
-    while not path.exists() and path != path.parent:
-        path = path.parent
-    return path
+    base = folder.absolute()
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    if not base.is_dir():
+        raise argparse.ArgumentTypeError(f"{value}: {base} is a file, not a folder")
+    if not os.access(base, os.W_OK):
+        raise argparse.ArgumentTypeError(f"{value}: {base} is not writable")
+    return value
 
 
 def _output_file(value: str) -> str:
     """An output file, checked before any work: not a folder, and its folder can be made and written."""
-    import os
     from pathlib import Path
 
     path = Path(value)
     if path.is_dir():
         raise argparse.ArgumentTypeError(f"{value}: is a folder; give a file name")
-    base = _nearest_existing(path.parent if str(path.parent) else ".")
-    if not base.is_dir():
-        raise argparse.ArgumentTypeError(f"{value}: {base} is a file, not a folder")
-    if not os.access(base, os.W_OK):
-        raise argparse.ArgumentTypeError(f"{value}: {base} is not writable")
-    return value
+    return _check_creatable(value, path.parent)
 
 
 def _output_folder(value: str) -> str:
     """An output folder, checked before any work: not an existing file, and creatable and writable."""
-    import os
     from pathlib import Path
 
     path = Path(value)
     if path.exists() and not path.is_dir():
         raise argparse.ArgumentTypeError(f"{value}: is a file; give a folder")
-    base = _nearest_existing(path)
-    if not base.is_dir():
-        raise argparse.ArgumentTypeError(f"{value}: {base} is a file, not a folder")
-    if not os.access(base, os.W_OK):
-        raise argparse.ArgumentTypeError(f"{value}: {base} is not writable")
-    return value
+    return _check_creatable(value, path)
 
 
 def _expected_failures():
