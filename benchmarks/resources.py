@@ -43,7 +43,8 @@ def main() -> None:
     for name, used, avail, fits in fit:
         print(f"{name:<12}{used:>10g}{PAPER[name]:>10g}{avail:>10g}  {'yes' if fits else 'NO'}")
     if args.json:
-        write_result(args.json, {"design": design.name, "sizes": args.sizes, "lanes": args.lanes, "source": util.source, "figures": figures, "paper": PAPER,
+        write_result(args.json, {"design": design.name, "sizes": args.sizes, "lanes": args.lanes,
+                                 "source": util.source, "figures": figures, "paper": PAPER,
                                  "fit_xc7a35t": {name: {"used": u, "available": a, "fits": ok}
                                                  for name, u, a, ok in fit},
                                  "cells": util.cells, "wall_s": wall})

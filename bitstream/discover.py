@@ -52,7 +52,8 @@ class FoundReport:
 
     def describe(self, root: Path) -> str:
         state = self.state or "state unknown"
-        return f"{relative(self.path, root)} ({self.kind}, {state}{', ' + self.date.strftime('%Y-%m-%d %H:%M') if self.date else ''})"
+        when = f", {self.date.strftime('%Y-%m-%d %H:%M')}" if self.date else ""
+        return f"{relative(self.path, root)} ({self.kind}, {state}{when})"
 
 
 def relative(path: Path, root: Path) -> str:
@@ -150,7 +151,8 @@ def discover(path: str | Path, top: str | None = None) -> VivadoRun:
     designs = sorted({r.design for r in found if r.design})
     if top is not None:
         if top not in designs:
-            raise VivadoRunError(f"{root}: no reports of design {top!r} (designs found: {', '.join(designs) or 'none'})")
+            found = ", ".join(designs) or "none"
+            raise VivadoRunError(f"{root}: no reports of design {top!r} (designs found: {found})")
         passed += [(r.path, f"design {r.design}, not {top}") for r in found if r.design not in (None, top)]
         found = [r for r in found if r.design in (None, top)]
     elif len(designs) > 1:

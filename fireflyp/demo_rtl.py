@@ -19,7 +19,8 @@ def control_cosim(hw: HardwareConfig, steps: int = 5, seed: int = 0) -> dict:
     coeffs = random_coeffs(ANT, rng)
     result = compare(ANT, coeffs, hw, "verilator", random_inputs(rng, steps, ANT.sizes[0], "values"),
                      state_every_step=False)
-    return {"net": "ant " + "-".join(map(str, ANT.sizes)), "steps": steps, "ok": result.ok, "divergence": str(result.divergence or ""),
+    return {"net": "ant " + "-".join(map(str, ANT.sizes)), "steps": steps, "ok": result.ok,
+            "divergence": str(result.divergence or ""),
             "rtl_cycles": result.rtl_cycles, "model_cycles": result.model_cycles,
             "cycles_per_step": (result.rtl_cycles - cycles.epilogue_cycles(ANT, hw)) / steps}
 

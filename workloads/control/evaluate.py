@@ -230,8 +230,8 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
                     mismatches.append(f"end: {name}[{l}] differ")
     per_step = np.diff([0, *counts])
     steady = per_step[1:] if steps > 1 else per_step
-    return dict(task=policy.task, policy=policy.meta.get("path"), target=targets[0].tolist(), steps=steps, backend=backend, lanes=hw.lanes,
-                clock_mhz=hw.clock_mhz, bit_identical=not mismatches, mismatches=mismatches[:20],
+    return dict(task=policy.task, policy=policy.meta.get("path"), target=targets[0].tolist(), steps=steps,
+                backend=backend, lanes=hw.lanes, clock_mhz=hw.clock_mhz, bit_identical=not mismatches, mismatches=mismatches[:20],
                 cycles_per_step=per_step.tolist(),
                 cycles_equal_model=bool(np.array_equal(per_step, lockstep.predicted)),
                 cycles_per_step_mean=float(steady.mean()), cycles_per_step_max=int(steady.max()),
