@@ -24,6 +24,7 @@ from typing import Any, Sequence
 import numpy as np
 
 NEURON_KINDS = ("lif", "linear")
+PLASTICITY_PAIRS = (1, 2, 4)   # divide the rule's four products and four sums
 
 
 def _fail(field: str, value: Any, why: str) -> None:
@@ -215,6 +216,10 @@ class HardwareConfig(_JsonMixin):
         recurrence length of the psum accumulation) and multiplier (>= 0).
     mem_latency : int
         Read latency of the block RAMs.
+    plasticity_pairs : {1, 2, 4}
+        FP16 multipliers and adders per plasticity lane. The rule has four products
+        and four sums per synapse; with fewer operators they take turns and a lane
+        takes ``4 / plasticity_pairs`` cycles per synapse (``fireflyp.rule_schedule``).
     """
 
     lanes: int = 16
@@ -223,10 +228,14 @@ class HardwareConfig(_JsonMixin):
     add_latency: int = 2
     mul_latency: int = 2
     mem_latency: int = 1
+    plasticity_pairs: int = 4
 
     def __post_init__(self):
-        for name in ("lanes", "add_latency", "mem_latency"):
+        for name in ("lanes", "add_latency", "mem_latency", "plasticity_pairs"):
             object.__setattr__(self, name, _positive_int(name, getattr(self, name)))
+        if self.plasticity_pairs not in PLASTICITY_PAIRS:
+            _fail("plasticity_pairs", self.plasticity_pairs,
+                  f"must be one of {list(PLASTICITY_PAIRS)} (operators that share the rule's 4 products and 4 sums)")
         mul = self.mul_latency
         if isinstance(mul, bool) or not isinstance(mul, (int, np.integer)) or mul < 0:
             _fail("mul_latency", mul, "must be an integer >= 0")

@@ -17,8 +17,9 @@ Engines, per weight layer with ``n_in`` inputs, ``n_out`` outputs and ``P`` lane
   Then the neuron unit walks the neurons one per cycle (neuron dynamics, trace
   update, the next layer's event list in ascending order) and drains.
 * **Plasticity engine**: every synapse updates every timestep (the δ term makes the
-  update dense), ``P`` synapses per cycle: ``ceil(n_out / P) * n_in`` cycles plus
-  the pipeline drain.
+  update dense), ``P`` synapses every ``4 / plasticity_pairs`` cycles (the lanes'
+  operators take turns on the rule's four products and four sums):
+  ``ceil(n_out / P) * n_in * interval`` cycles plus the pipeline drain.
 
 * **Input stage**: a ``linear`` neuron walk over the ``n0`` inputs (input trace,
   layer 0's event list) before layer 0's psum.
@@ -46,16 +47,18 @@ from typing import Sequence
 import numpy as np
 
 from .config import HardwareConfig, NetworkConfig
+from .rule_schedule import rule_schedule
 
 
 # --- per-unit latencies (pipeline fill and drain, in cycles) --------------------------
 
 
-def psum_latency(hw: HardwareConfig) -> int:
+def psum_latency(hw: HardwareConfig, spike_inputs: bool = False) -> int:
     """From the last psum slot issued to its sum written: event-list read and
-    weight read (one block-RAM read each), multiply, the last add. Pinned by the
-    RTL's psum unit (``hdl/psum.py``, ``tests/test_psum.py``)."""
-    return 2 * hw.mem_latency + hw.mul_latency + hw.add_latency
+    weight read (one block-RAM read each), multiply, the last add. A layer whose
+    inputs can only be spikes (fed by a LIF layer) has no multiplier: the weight is
+    the product. Pinned by the RTL's psum unit (``hdl/psum.py``, ``tests/test_psum.py``)."""
+    return 2 * hw.mem_latency + (0 if spike_inputs else hw.mul_latency) + hw.add_latency
 
 
 def neuron_cycles(n_out: int, hw: HardwareConfig, neuron: str = "lif") -> int:
@@ -76,11 +79,19 @@ def input_cycles(n0: int, hw: HardwareConfig) -> int:
 
 
 def update_latency(hw: HardwareConfig) -> int:
-    """Drain of the plasticity engine after its last word: the memory read, then
-    ``S·S`` and ``α·p`` (two multiplies), two adder-tree levels and ``W + Δ``
-    (three adds); the clip is combinational and the write is the last cycle.
-    Pinned by the RTL (``hdl/plasticity.py``, ``tests/test_accelerator.py``)."""
-    return hw.mem_latency + 2 * hw.mul_latency + 3 * hw.add_latency
+    """Drain of the plasticity engine after its last word's issue period: the
+    memory read, then the lane's schedule up to the write of ``W + Δ`` (with four
+    operator pairs: ``S·S`` and ``α·p``, two adder-tree levels and ``W + Δ``, i.e.
+    two multiplies and three adds); the clip is combinational and the write is the
+    last cycle. A word issues over ``interval`` cycles and its operands are read in
+    the first, so ``interval - 1`` of them overlap the drain. Pinned by the RTL
+    (``hdl/plasticity.py``, ``tests/test_accelerator.py``)."""
+    schedule = _rule_schedule(hw)
+    return hw.mem_latency + schedule.write - (schedule.interval - 1)
+
+
+def _rule_schedule(hw: HardwareConfig):
+    return rule_schedule(hw.plasticity_pairs, hw.add_latency, hw.mul_latency)
 
 
 # --- per-engine cycle counts -----------------------------------------------------------
@@ -94,20 +105,29 @@ def _psum_issue(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
     return math.ceil(tiles / k) * k * max(active, 1)
 
 
-def psum_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
+def psum_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, *, spike_inputs: bool = False) -> int:
     """Cycles of one layer's psum unit, ``start`` to ``done``, with ``active`` events."""
-    return _psum_issue(n_in, n_out, active, hw) + psum_latency(hw)
+    return _psum_issue(n_in, n_out, active, hw) + psum_latency(hw, spike_inputs)
 
 
-def forward_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, neuron: str = "lif") -> int:
+def forward_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, neuron: str = "lif", *,
+                   spike_inputs: bool = False) -> int:
     """Cycles of one layer's forward engine with ``active`` non-zero inputs: the
     psum unit, then the neuron unit, started in the cycle the psum unit is done."""
-    return psum_cycles(n_in, n_out, active, hw) + neuron_cycles(n_out, hw, neuron)
+    return psum_cycles(n_in, n_out, active, hw, spike_inputs=spike_inputs) + neuron_cycles(n_out, hw, neuron)
+
+
+def spike_inputs(net: NetworkConfig, layer: int) -> bool:
+    """Whether layer ``layer``'s inputs can only be spikes: it is fed by a LIF layer
+    (layer 0 takes the raw input vector). ``net`` is anything with ``neurons``
+    (the accelerator's geometry asks too, so the RTL and this model agree)."""
+    return layer > 0 and net.neurons[layer - 1] == "lif"
 
 
 def update_cycles(n_in: int, n_out: int, hw: HardwareConfig) -> int:
-    """Cycles of one layer's plasticity engine (dense: every synapse, every step)."""
-    return math.ceil(n_out / hw.lanes) * n_in + update_latency(hw)
+    """Cycles of one layer's plasticity engine (dense: every synapse, every step):
+    one weight word of ``P`` synapses every ``4 / plasticity_pairs`` cycles."""
+    return math.ceil(n_out / hw.lanes) * n_in * _rule_schedule(hw).interval + update_latency(hw)
 
 
 # --- the schedule ----------------------------------------------------------------------
@@ -157,7 +177,7 @@ def timestep_phases(net: NetworkConfig, hw: HardwareConfig, active=None, *, firs
     phases = []
     for l in range(L):
         n_out, n_in = net.layer_shape(l)
-        fwd = forward_cycles(n_in, n_out, active[l], hw, net.neurons[l])
+        fwd = forward_cycles(n_in, n_out, active[l], hw, net.neurons[l], spike_inputs=spike_inputs(net, l))
         if l == 0:
             fwd += input_cycles(net.sizes[0], hw)
             previous = None if (first or L == 1) else L - 1

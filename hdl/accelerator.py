@@ -29,6 +29,7 @@ import math
 
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
 
+from ..cycles import spike_inputs
 from .host_port import host_port
 from .lanes import connect
 from .memory import address_bits, sdp_ram
@@ -49,12 +50,14 @@ class AcceleratorGeometry:
     lanes: int = 16
     add_latency: int = 2
     mul_latency: int = 2
+    plasticity_pairs: int = 4
 
     @classmethod
     def from_configs(cls, net, hw) -> "AcceleratorGeometry":
         if hw.mem_latency != 1:
             raise ValueError(f"mem_latency={hw.mem_latency}: the RTL's block RAMs have a read latency of 1")
-        return cls(tuple(net.sizes), tuple(net.neurons), hw.lanes, hw.add_latency, hw.mul_latency)
+        return cls(tuple(net.sizes), tuple(net.neurons), hw.lanes, hw.add_latency, hw.mul_latency,
+                   hw.plasticity_pairs)
 
     def __post_init__(self):
         if not 1 <= self.layers <= MAX_LAYERS:
@@ -76,7 +79,7 @@ class AcceleratorGeometry:
     def name(self) -> str:
         kinds = "".join("l" if k == "lif" else "n" for k in self.neurons)
         return (f"fireflyp_{'_'.join(map(str, self.sizes))}_{kinds}_p{self.lanes}"
-                f"_a{self.add_latency}_m{self.mul_latency}")
+                f"_a{self.add_latency}_m{self.mul_latency}_r{self.plasticity_pairs}")
 
 
 HOST_PORTS = (Port("clk", 1, "in"), Port("cmd_valid", 1, "in"), Port("cmd_ready", 1, "out"),
@@ -211,8 +214,8 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     host_weights, host_v = [], []
     for l in range(L):
         n_in, n_out = sizes[l], sizes[l + 1]
-        pg, ng = PsumGeometry(n_in, n_out, P, K, M), NeuronGeometry(n_out, P, geo.neurons[l], K, M)
-        ug = PlasticityGeometry(n_in, n_out, P, K, M)
+        pg, ng = PsumGeometry(n_in, n_out, P, K, M, spike_inputs(geo, l)), NeuronGeometry(n_out, P, geo.neurons[l], K, M)
+        ug = PlasticityGeometry(n_in, n_out, P, K, M, geo.plasticity_pairs)
         src, out = prod[l], prod[l + 1]
         words, ab = geo.words(l), address_bits(geo.words(l))
         tiles, tbits = geo.tiles(n_out), address_bits(geo.tiles(n_out))

@@ -22,21 +22,30 @@ def lane_slice(bus, lane: int, out, width: int = 16):
 
 @block
 def lane_select(bus, select, out, lanes: int):
-    """``out`` is lane ``select`` of ``bus`` (combinational): a tree of 2-way
-    muxes on the bits of ``select``, whose low ``ceil(log2 P)`` bits are used."""
-    parts, level = [], []
+    """``out`` is lane ``select`` of ``bus`` (combinational), using the low
+    ``ceil(log2 P)`` bits of ``select``."""
+    parts, values = [], []
     for p in range(lanes):  # plain loops: MyHDL wants sub-blocks created in the block's own frame
         value = Signal(intbv(0)[16:])
         parts.append(lane_slice(bus, p, value))
-        level.append(value)
-    bit = 0
+        values.append(value)
+    parts.append(select_by(select, values, out))
+    return parts
+
+
+@block
+def select_by(select, values: list, out):
+    """``out = values[select]`` (combinational): a tree of 2-way muxes on the bits
+    of ``select``, low bit first; an index past the list picks the last value of
+    its subtree."""
+    parts, level, bit = [], list(values), 0
     while len(level) > 1:
         merged = []
         for k in range(0, len(level), 2):
             if k + 1 == len(level):
                 merged.append(level[k])
                 continue
-            chosen = Signal(intbv(0)[16:])
+            chosen = Signal(intbv(0)[len(out):])
             parts.append(_mux2(select(bit), level[k], level[k + 1], chosen))
             merged.append(chosen)
         level, bit = merged, bit + 1

@@ -1,8 +1,8 @@
-"""The plasticity engine of one layer: every synapse, every timestep, P per cycle.
+"""The plasticity engine of one layer: every synapse, every timestep, P lanes.
 
 The weight words of the forward engine (one ``16*P``-bit word per ``(tile, j)``,
-address ``tile*n_in + j``) are visited in address order, one per cycle. For word
-``(tile, j)`` lane ``p`` updates synapse ``i = tile*P + p``, ``j``:
+address ``tile*n_in + j``) are visited in address order, one every ``interval``
+cycles. For word ``(tile, j)`` lane ``p`` updates synapse ``i = tile*P + p``, ``j``:
 
     p  = S_pre[j] * S_post[i]
     Δ  = ((α * p) + (β * S_pre[j])) + ((γ * S_post[i]) + δ)
@@ -11,8 +11,13 @@ address ``tile*n_in + j``) are visited in address order, one per cycle. For word
 Memories read per word: the packed coefficient word (``64*P`` bits, lane ``p`` =
 ``{δ, γ, β, α}`` from the top), the post-synaptic trace word of the tile (``16*P``
 bits from the lane-packed trace memory), the pre-synaptic trace word holding ``j``
-(lane ``j mod P`` picked by a mux) and, later, the weight word. Timing per lane,
-from the cycle the memories answer (``D0``)::
+(lane ``j mod P`` picked by a mux) and, later, the weight word. A word's addresses
+stay on the memories for ``interval`` cycles.
+
+Each lane has ``plasticity_pairs`` FP16 multipliers and adders; the rule's four
+products and four sums run on them as :mod:`fireflyp.rule_schedule` says, so
+``interval = 4 / pairs``. With four pairs (one operator per operation) the lane's
+timing, from the cycle the memories answer (``D0``), is::
 
     D0        p = S_pre*S_post, βS = β*S_pre, γS = γ*S_post   (mul_latency M)
     D0+M      α*p,  γS + δ                                   (mul M, add K)
@@ -21,11 +26,11 @@ from the cycle the memories answer (``D0``)::
     D0+2M+2K  W + Δ; the weight word is read just in time    (add K)
     D0+2M+3K  clip, write back
 
-The weight is read ``2M + 2K`` cycles after the coefficients (its address comes
-down the tag pipeline) instead of being carried in registers. Each word is read
-once before it is written, so there is no hazard. From ``start`` to ``done`` (with
-the last write) takes ``tiles*n_in + 1 + 2M + 3K`` cycles
-(:func:`fireflyp.cycles.update_cycles`).
+The weight is read just in time for ``W + Δ`` (its address comes down the tag
+pipeline) instead of being carried in registers. Each word is read once before it
+is written, so there is no hazard. From ``start`` to ``done`` (with the last
+write) takes ``words*interval + 1 + write - (interval - 1)`` cycles, ``write`` the
+schedule's write cycle (:func:`fireflyp.cycles.update_cycles`).
 """
 
 from __future__ import annotations
@@ -35,8 +40,9 @@ import math
 
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
 
+from ..rule_schedule import RuleSchedule, rule_schedule
 from .fp16 import _delay_line, fp16_add, fp16_clip, fp16_mul, stage
-from .lanes import lane_select, lane_slice
+from .lanes import connect, lane_select, lane_slice, select_by
 from .memory import address_bits
 
 
@@ -47,10 +53,16 @@ class PlasticityGeometry:
     lanes: int
     add_latency: int = 2
     mul_latency: int = 2
+    pairs: int = 4
 
     def __post_init__(self):
         if min(self.n_in, self.n_out, self.lanes, self.add_latency) < 1 or self.mul_latency < 0:
             raise ValueError(f"{self}: sizes, lanes and add_latency must be >= 1, mul_latency >= 0")
+        rule_schedule(self.pairs, self.add_latency, self.mul_latency)   # validates pairs
+
+    @property
+    def schedule(self) -> RuleSchedule:
+        return rule_schedule(self.pairs, self.add_latency, self.mul_latency)
 
     @property
     def tiles(self) -> int:
@@ -67,12 +79,12 @@ class PlasticityGeometry:
     @property
     def weight_delay(self) -> int:
         """Cycles between the coefficient read and the weight read."""
-        return 2 * self.mul_latency + 2 * self.add_latency
+        return self.schedule.weight_read
 
     @property
     def latency(self) -> int:
-        """From the last word issued to its write: memory, then the lane pipeline."""
-        return 1 + 2 * self.mul_latency + 3 * self.add_latency
+        """From a word's first issue cycle to its write: memory, then the lane."""
+        return 1 + self.schedule.write
 
 
 @block
@@ -83,17 +95,27 @@ def plasticity_unit(clk, start, done, clip_en, w_max, c_addr, c_data, pre_addr, 
     pre-trace and post-trace memories; the weight memory's read port
     (``w_raddr`` out, ``w_rdata`` in) and write port (``w_we``, ``w_waddr``,
     ``w_wdata`` out); ``clk`` (in)."""
-    P, K, M, N_IN, N = geo.lanes, geo.add_latency, geo.mul_latency, geo.n_in, geo.words
+    P, N_IN, N = geo.lanes, geo.n_in, geo.words
+    II = geo.schedule.interval
     ab, jb, tb, lb = address_bits(N), address_bits(N_IN), address_bits(geo.tiles), address_bits(P)
     pb = address_bits(geo.pre_words)
 
-    # the sequencer: word address, and (tile, j) with j split as (j div P, j mod P)
+    # the sequencer: word address, (tile, j) with j split as (j div P, j mod P), and
+    # the issue cycle within a word (free-running, so the lanes' phase runs on
+    # through the drain)
     busy = Signal(bool(0))
     addr, j = Signal(intbv(0)[ab:]), Signal(intbv(0)[jb:])
     tile, jt, jl = Signal(intbv(0)[tb:]), Signal(intbv(0)[pb:]), Signal(intbv(0)[lb:])
+    sub, phase = Signal(intbv(0)[address_bits(II):]), Signal(intbv(0)[address_bits(II):])
 
     @always(clk.posedge)
     def sequencer():
+        if start and not busy:
+            sub.next = 0
+        elif sub == II - 1:
+            sub.next = 0
+        else:
+            sub.next = sub + 1
         if not busy:
             if start:
                 busy.next = 1
@@ -102,31 +124,34 @@ def plasticity_unit(clk, start, done, clip_en, w_max, c_addr, c_data, pre_addr, 
                 tile.next = 0
                 jt.next = 0
                 jl.next = 0
-        elif addr == N - 1:       # the last word: stop (advancing would run tile past its last value)
-            busy.next = 0
-        else:
-            addr.next = addr + 1
-            if j == N_IN - 1:
-                j.next = 0
-                jt.next = 0
-                jl.next = 0
-                tile.next = tile + 1
+        elif sub == II - 1:
+            if addr == N - 1:     # the last word: stop (advancing would run tile past its last value)
+                busy.next = 0
             else:
-                j.next = j + 1
-                if jl == P - 1:
+                addr.next = addr + 1
+                if j == N_IN - 1:
+                    j.next = 0
+                    jt.next = 0
                     jl.next = 0
-                    jt.next = jt + 1
+                    tile.next = tile + 1
                 else:
-                    jl.next = jl + 1
+                    j.next = j + 1
+                    if jl == P - 1:
+                        jl.next = 0
+                        jt.next = jt + 1
+                    else:
+                        jl.next = jl + 1
 
     tag0 = Signal(intbv(0)[2 + ab + lb:])       # issued, last, address, lane of j
     tag1 = Signal(intbv(0)[len(tag0):])
 
     @always_comb
     def issue():
+        first = bool(0)
         last = bool(0)
-        last = busy and addr == N - 1
-        tag0.next = concat(busy, last, addr, jl)
+        first = busy and sub == 0
+        last = busy and sub == 0 and addr == N - 1
+        tag0.next = concat(first, last, addr, jl)
         c_addr.next = addr
         post_addr.next = tile
         pre_addr.next = jt
@@ -140,7 +165,8 @@ def plasticity_unit(clk, start, done, clip_en, w_max, c_addr, c_data, pre_addr, 
     def narrow():
         wide_tag.next = tag1[len(tag1):lb]
 
-    parts = [sequencer, issue, narrow, stage(tag0, tag1, clk, True), lane_select(pre_data, tag1, s_pre, P),
+    parts = [sequencer, issue, narrow, stage(tag0, tag1, clk, True), stage(sub, phase, clk, True),
+             lane_select(pre_data, tag1, s_pre, P),
              _delay_line(tag1(lb + ab, lb), tag_w, clk, geo.weight_delay - 1),   # weight read issued here
              _delay_line(wide_tag, tag_out, clk, geo.latency - 1)]
 
@@ -154,7 +180,8 @@ def plasticity_unit(clk, start, done, clip_en, w_max, c_addr, c_data, pre_addr, 
         parts += [lane_slice(post_data, p, post), lane_slice(c_data, 4 * p, alpha), lane_slice(c_data, 4 * p + 1, beta),
                   lane_slice(c_data, 4 * p + 2, gamma), lane_slice(c_data, 4 * p + 3, delta),
                   lane_slice(w_rdata, p, w_old),
-                  plasticity_lane(clk, s_pre, post, alpha, beta, gamma, delta, w_old, clip_en, w_max, w_new, K, M)]
+                  plasticity_lane(clk, phase, s_pre, post, alpha, beta, gamma, delta, w_old, clip_en, w_max, w_new,
+                                  geo.schedule)]
         lanes.append(w_new)
     gathered = ConcatSignal(*reversed(lanes)) if P > 1 else lanes[0]
 
@@ -170,12 +197,58 @@ def plasticity_unit(clk, start, done, clip_en, w_max, c_addr, c_data, pre_addr, 
 
 
 @block
-def plasticity_lane(clk, s_pre, s_post, alpha, beta, gamma, delta, w_old, clip_en, w_max, w_new, K: int, M: int):
-    """One synapse per cycle; ``w_old`` must arrive ``2M + 2K`` cycles after the
-    other operands, ``w_new`` leaves ``K`` cycles after that."""
+def plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old, clip_en, w_max, w_new,
+                    schedule: RuleSchedule):
+    """One synapse per ``schedule.interval`` cycles on ``schedule.pairs``
+    multipliers and adders. ``phase`` counts ``0 .. interval-1`` and is 0 in the
+    cycle the operands of a word arrive (``t = 0``); ``w_old`` must arrive at
+    ``schedule.weight_read``, and ``w_new`` leaves at ``schedule.write``.
+
+    Every operand reaches its operator through a tap of a delay line on the value's
+    producer (an input or an operator's output), ``t - ready`` cycles long; an
+    operator with several operations picks its operands by ``phase``."""
     sig = lambda: Signal(intbv(0)[16:])  # noqa: E731
-    prod, beta_s, gamma_s, alpha_d, delta_d, alpha_p, beta_s_d = (sig() for _ in range(7))
-    post_term, post_term_d, pre_terms, delta_w, summed, clipped = (sig() for _ in range(6))
+    interval = schedule.interval
+    producers = dict(s_pre=s_pre, s_post=s_post, alpha=alpha, beta=beta, gamma=gamma, delta=delta, w=w_old)
+    outputs = {}
+    for slot in schedule.slots:
+        key = (slot.operation.kind, slot.unit)
+        outputs.setdefault(key, sig())
+        producers[slot.operation.result] = outputs[key]
+
+    taps = {}       # (producer signal's id, delay) -> the delayed signal
+
+    def tap(value: str, t: int):
+        source, delay = producers[value], t - schedule.ready(value)
+        key = (id(source), delay)
+        if key not in taps:
+            taps[key] = (source, delay, sig())
+        return taps[key][2]
+
+    parts = []
+    for (kind, unit), y in outputs.items():  # plain loops: MyHDL wants sub-blocks created in the block's own frame
+        on_unit = schedule.on_unit(kind, unit)
+        by_phase = {s.t % interval: s for s in on_unit}
+        operands = []
+        for side in range(2):
+            chosen = [tap(by_phase.get(ph, on_unit[0]).operation.operands[side], by_phase.get(ph, on_unit[0]).t)
+                      for ph in range(interval)]
+            operand = sig()
+            if len(on_unit) == 1:
+                parts.append(connect(chosen[0], operand))
+            else:
+                parts.append(select_by(phase, chosen, operand))
+            operands.append(operand)
+        unit = fp16_mul if kind == "mul" else fp16_add
+        parts.append(unit(operands[0], operands[1], y, clk, latency=schedule.latency(kind)))
+
+    by_source = {}
+    for source, delay, delayed in taps.values():
+        by_source.setdefault(id(source), (source, []))[1].append((delay, delayed))
+    for source, chain_taps in by_source.values():
+        parts.append(_delay_taps(source, chain_taps, clk))
+
+    summed, clipped = producers["w_new"], sig()
 
     @always_comb
     def choose():
@@ -184,15 +257,21 @@ def plasticity_lane(clk, s_pre, s_post, alpha, beta, gamma, delta, w_old, clip_e
         else:
             w_new.next = summed
 
-    return (fp16_mul(s_pre, s_post, prod, clk, latency=M),
-            fp16_mul(beta, s_pre, beta_s, clk, latency=M),
-            fp16_mul(gamma, s_post, gamma_s, clk, latency=M),
-            _delay_line(alpha, alpha_d, clk, M), _delay_line(delta, delta_d, clk, M),
-            fp16_mul(alpha_d, prod, alpha_p, clk, latency=M),
-            _delay_line(beta_s, beta_s_d, clk, M),
-            fp16_add(gamma_s, delta_d, post_term, clk, latency=K),
-            _delay_line(post_term, post_term_d, clk, M),
-            fp16_add(alpha_p, beta_s_d, pre_terms, clk, latency=K),
-            fp16_add(pre_terms, post_term_d, delta_w, clk, latency=K),
-            fp16_add(w_old, delta_w, summed, clk, latency=K),
-            fp16_clip(summed, w_max, clipped), choose)
+    parts += [fp16_clip(summed, w_max, clipped), choose]
+    return parts
+
+
+@block
+def _delay_taps(d, taps: list, clk):
+    """One register chain on ``d``; each ``(delay, q)`` of ``taps`` is ``d``
+    delayed by ``delay`` cycles (0: a wire)."""
+    depth = max(delay for delay, _ in taps)
+    chain = [d]
+    for _ in range(depth):
+        chain.append(Signal(intbv(0)[len(d):]))
+    parts = []
+    for k in range(depth):  # plain loops: MyHDL wants sub-blocks created in the block's own frame
+        parts.append(stage(chain[k], chain[k + 1], clk, True))
+    for delay, q in taps:
+        parts.append(connect(chain[delay], q))
+    return parts

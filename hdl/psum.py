@@ -7,18 +7,20 @@ a lane can only add into a given neuron once per adder latency ``k``. The unit
 therefore interleaves ``k`` tiles: in a group of ``k`` tiles, cycle ``c`` serves
 tile ``c mod k`` with event ``c div k``, and each adder's output feeds straight back
 into its own input ``k`` cycles later. Events whose value is exactly 1.0 (spikes)
-bypass the multiplier (the weight itself is the product, delayed to match).
+bypass the multiplier (the weight itself is the product, delayed to match). A
+layer fed by a LIF layer sees nothing but spikes (``spike_inputs``): its lanes
+have no multiplier at all, and the multiplier's stage is gone from the pipeline.
 
 Pipeline (one issue per cycle)::
 
     A  sequencer (group, event, slot) -> event-list read address
     B  event (j, a) arrives          -> weight read address tile*n_in + j
-    C  weight word (P lanes) arrives -> P multipliers (or bypass)     mul_latency
+    C  weight word (P lanes) arrives -> P multipliers (or bypass)     mul_latency (0 for spike_inputs)
     D  product + running sum         -> P adders                      add_latency
     E  final sum of a tile           -> result write; ``done`` with the very last
 
 From ``start`` (sampled at a rising edge) to ``done`` takes
-``groups * k * max(events, 1) + 2 + mul_latency + add_latency`` cycles, which is
+``groups * k * max(events, 1) + 2 + product_latency + add_latency`` cycles, which is
 :func:`fireflyp.cycles.psum_cycles`. With no events each group still issues one
 slot, of +0 products, so every neuron's sum is +0.
 
@@ -35,7 +37,7 @@ import math
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
 
 from .fp16 import _delay_line, fp16_add, fp16_mul, stage
-from .lanes import lane_slice
+from .lanes import connect, lane_slice
 from .memory import address_bits, sdp_ram
 
 ONE = 0x3C00
@@ -50,6 +52,7 @@ class PsumGeometry:
     lanes: int
     add_latency: int = 2
     mul_latency: int = 2
+    spike_inputs: bool = False    # every event is 1.0: no multipliers
 
     def __post_init__(self):
         for name in ("n_in", "n_out", "lanes", "add_latency"):
@@ -58,12 +61,10 @@ class PsumGeometry:
         if self.mul_latency < 0:
             raise ValueError(f"mul_latency={self.mul_latency}: must be >= 0")
 
-    @classmethod
-    def for_layer(cls, net, hw, layer: int) -> "PsumGeometry":
-        if hw.mem_latency != 1:
-            raise ValueError(f"mem_latency={hw.mem_latency}: the RTL's block RAMs have a read latency of 1")
-        n_out, n_in = net.layer_shape(layer)
-        return cls(n_in, n_out, hw.lanes, hw.add_latency, hw.mul_latency)
+    @property
+    def product_latency(self) -> int:
+        """Cycles from the weight word to the adders' operands."""
+        return 0 if self.spike_inputs else self.mul_latency
 
     @property
     def tiles(self) -> int:
@@ -206,14 +207,17 @@ def psum_unit(clk, start, n_events, ev_addr, ev_data, w_addr, w_data, res_we, re
     def narrow_tag():
         tag_de.next = concat(tag_d[top], tag_d[top - 1], tag_d[top - 3], tag_d[tb + 1:1])
 
-    parts = [stage(tag_a, tag_b, clk, True), _delay_line(tag_c, tag_d, clk, geo.mul_latency),
+    parts = [stage(tag_a, tag_b, clk, True), _delay_line(tag_c, tag_d, clk, geo.product_latency),
              _delay_line(tag_de, tag_e, clk, K)]
     sums = []
     for p in range(P):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
         weight, product, weight_d, term, acc_in, acc = (Signal(intbv(0)[16:]) for _ in range(6))
         parts.append(lane_slice(w_data, p, weight))
-        parts.append(fp16_mul(weight, a_c, product, clk, latency=geo.mul_latency))
-        parts.append(_delay_line(weight, weight_d, clk, geo.mul_latency))
+        if geo.spike_inputs:     # the weight is the product
+            parts.append(connect(weight, product))
+        else:
+            parts.append(fp16_mul(weight, a_c, product, clk, latency=geo.mul_latency))
+        parts.append(_delay_line(weight, weight_d, clk, geo.product_latency))
         parts.append(_lane_accumulate(product, weight_d, dummy_d, spike_d, first_d, acc, term, acc_in))
         parts.append(fp16_add(term, acc_in, acc, clk, latency=K))
         sums.append(acc)

@@ -71,6 +71,35 @@ def test_seeded_sweep_verilator(case):
         _check(net, coeffs, rng, hw, "verilator", steps=5, state_every_step=state_every_step)
 
 
+# Plasticity lanes with fewer operators than the rule has operations (the rule's
+# four products and four sums take turns): every simulator, every sharing choice.
+@pytest.mark.smoke
+def test_fully_shared_plasticity_lanes_myhdl():
+    net, coeffs, rng = _net([3, 5, 2], seed=20, w_max=1.0)
+    _check(net, coeffs, rng, HardwareConfig(lanes=2, plasticity_pairs=1), "myhdl", steps=3)
+
+
+def test_two_pair_plasticity_lanes_three_layers_icarus():
+    net, coeffs, rng = _net([4, 7, 5, 3], seed=21, w_max=2.0)
+    _check(net, coeffs, rng, HardwareConfig(lanes=3, plasticity_pairs=2), "icarus", steps=3)
+
+
+@pytest.mark.parametrize("pairs, add, mul", [(1, 2, 2), (2, 3, 1), (1, 1, 0)])
+def test_shared_plasticity_lanes_verilator(pairs, add, mul):
+    net, coeffs, rng = _net([7, 4, 6, 2], seed=22, neurons=["lif", "linear", "lif"], w_max=0.5)
+    hw = HardwareConfig(lanes=3, add_latency=add, mul_latency=mul, plasticity_pairs=pairs)
+    for state_every_step in (True, False):
+        _check(net, coeffs, rng, hw, "verilator", steps=4, state_every_step=state_every_step)
+
+
+@pytest.mark.parametrize("pairs", [1, 2])
+def test_ant_control_config_shared_lanes_verilator(pairs):
+    net, coeffs, rng = _net(ant_net().sizes, seed=23)
+    hw = HardwareConfig(lanes=16, plasticity_pairs=pairs)
+    _check(net, coeffs, rng, hw, "verilator", steps=3, kind="spikes")
+    _check(net, coeffs, rng, hw, "verilator", steps=4, kind="values", state_every_step=False)
+
+
 def test_global_gate_off_verilator():
     net, coeffs, rng = _net([5, 9, 4], seed=3)
     result = _check(net, coeffs, rng, HardwareConfig(lanes=4), "verilator", steps=3, plasticity=False)
