@@ -31,7 +31,7 @@ from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intb
 
 from ..cycles import spike_inputs
 from .host_port import host_port
-from .lanes import connect
+from .lanes import connect, select_by
 from .memory import address_bits, sdp_ram
 from .neuron import NeuronGeometry, neuron_unit
 from .plasticity import PlasticityGeometry, plasticity_unit
@@ -74,6 +74,12 @@ class AcceleratorGeometry:
 
     def words(self, layer: int) -> int:
         return self.tiles(self.sizes[layer + 1]) * self.sizes[layer]
+
+    @property
+    def plasticity(self) -> PlasticityGeometry:
+        """The one plasticity engine, for every layer."""
+        shapes = tuple((self.sizes[l], self.sizes[l + 1]) for l in range(self.layers))
+        return PlasticityGeometry(shapes, self.lanes, self.add_latency, self.mul_latency, self.plasticity_pairs)
 
     @property
     def name(self) -> str:
@@ -210,12 +216,30 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     parts.append(_neuron(clk, input_start, input_done, lam, v_th, v_reset, in_rdata, zero16, pr,
                          NeuronGeometry(n0, P, "linear", K, M)))
 
+    # --- the plasticity engine, shared by the layers (the schedule runs one update at a time)
+    ug = geo.plasticity
+    uab = ug.word_bits
+    u_start, u_done, u_current = _flag(), _flag(), _sig(4)
+    u_layer_bits = [_flag() for _ in range(4)]
+    u_layer = ConcatSignal(*reversed(u_layer_bits))
+    u_raddr, u_we, u_waddr, u_wdata, u_wrdata = _sig(uab), _flag(), _sig(uab), _sig(WIDE), _sig(WIDE)
+    c_we, c_waddr, c_raddr, c_rdata = _flag(), _sig(uab), _sig(uab), _sig(64 * P)
+    pre_ra, post_ra = _sig(ug.bits(ug.pre_words)), _sig(ug.bits(ug.tiles))
+    pre_rdata, post_rdata = _sig(WIDE), _sig(WIDE)
+    upd_busy = [_flag() for _ in range(L)]
+    parts += [_first_start(upd_start, u_start, u_layer_bits),
+              _coeff_write(clk, h_we, h_wkind, h_layer, h_waddr, c_we, c_waddr, ug),
+              sdp_ram(clk, c_we, c_waddr, h_wdata, c_raddr, c_rdata, ug.coeff_words),
+              plasticity_unit(clk, u_start, u_layer, u_done, u_current, clip_en, w_max, c_raddr, c_rdata, pre_ra,
+                              pre_rdata, post_ra, post_rdata, u_raddr, u_wrdata, u_we, u_waddr, u_wdata, ug),
+              select_by(u_current, [packed[g][1] for g in range(L)], pre_rdata),
+              select_by(u_current, [packed[g + 1][1] for g in range(L)], post_rdata)]
+
     # --- the layers -----------------------------------------------------------------------
     host_weights, host_v = [], []
     for l in range(L):
         n_in, n_out = sizes[l], sizes[l + 1]
         pg, ng = PsumGeometry(n_in, n_out, P, K, M, spike_inputs(geo, l)), NeuronGeometry(n_out, P, geo.neurons[l], K, M)
-        ug = PlasticityGeometry(n_in, n_out, P, K, M, geo.plasticity_pairs)
         src, out = prod[l], prod[l + 1]
         words, ab = geo.words(l), address_bits(geo.words(l))
         tiles, tbits = geo.tiles(n_out), address_bits(geo.tiles(n_out))
@@ -226,11 +250,12 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
 
         # weights: one reader at a time (host, plasticity engine or psum unit)
         psum_waddr, w_ra, w_raw, w_eff = _sig(pg.row_bits), _sig(ab), _sig(WIDE), _sig(WIDE)
-        u_raddr, u_we, u_waddr, u_wdata = _sig(ab), _flag(), _sig(ab), _sig(WIDE)
-        upd_busy = _flag()
-        parts += [_busy(clk, upd_start[l], plast_done[l], upd_busy),
-                  _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_waddr, w_ra),
-                  sdp_ram(clk, u_we, u_waddr, u_wdata, w_ra, w_raw, words), _mask(fresh(l), w_raw, w_eff)]
+        w_we, w_wa = _flag(), _sig(ab)
+        parts += [_layer_done(u_done, u_current, l, plast_done[l]),
+                  _busy(clk, upd_start[l], plast_done[l], upd_busy[l]),
+                  _weight_read(h_reading, h_raddr, upd_busy[l], u_raddr, psum_waddr, w_ra),
+                  _layer_write(u_we, u_waddr, u_current, l, w_we, w_wa),
+                  sdp_ram(clk, w_we, w_wa, u_wdata, w_ra, w_raw, words), _mask(fresh(l), w_raw, w_eff)]
         host_weights.append(w_eff)
 
         # the forward engine
@@ -249,19 +274,15 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         host_v.append(v_rdata)
         parts.append(_neuron(clk, psum_done, neuron_done[l], lam, v_th, v_reset, r_rdata, v_rdata, out, ng))
 
-        # the plasticity engine; U_{L-1} (L >= 2) runs in the next timestep: old bank
-        c_we, c_waddr, c_raddr, c_rdata = _flag(), _sig(ab), _sig(ab), _sig(64 * P)
-        pre_ra, post_ra = _sig(packed[l][2]), _sig(packed[l + 1][2])
-        parts += [_host_write(h_we, h_wkind, h_layer, int(WriteKind.COEFF), l, h_waddr, c_we, c_waddr),
-                  sdp_ram(clk, c_we, c_waddr, h_wdata, c_raddr, c_rdata, words),
-                  plasticity_unit(clk, upd_start[l], plast_done[l], clip_en, w_max, c_raddr, c_rdata, pre_ra,
-                                  packed[l][1], post_ra, packed[l + 1][1], u_raddr, w_eff, u_we, u_waddr, u_wdata,
-                                  ug)]
+        # the plasticity engine reads this layer's traces while it updates it;
+        # U_{L-1} (L >= 2) runs in the next timestep: old bank
         old_bank = L >= 2 and l == L - 1
-        packed_readers[l].append((pre_ra, upd_busy, old_bank))
-        packed_readers[l + 1].append((post_ra, upd_busy, old_bank))
+        packed_readers[l].append((pre_ra, upd_busy[l], old_bank))
+        packed_readers[l + 1].append((post_ra, upd_busy[l], old_bank))
 
-    # packed trace read ports: the plasticity engine that reads the group now
+    parts.append(select_by(u_current, host_weights, u_wrdata))
+
+    # packed trace read ports: the layer the plasticity engine updates now
     for g in range(L + 1):
         parts.append(_packed_read(par, npar, packed_readers[g], packed[g][0]))
 
@@ -369,7 +390,7 @@ def _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_raddr, q):
         if h_reading:
             q.next = h_raddr[ab:]
         elif upd_busy:
-            q.next = u_raddr
+            q.next = u_raddr[ab:]   # the shared engine's address is as wide as its largest layer's
         else:
             q.next = psum_raddr[ab:]
 
@@ -386,6 +407,76 @@ def _host_write(h_we, h_wkind, h_layer, kind: int, layer: int, h_waddr, we, wadd
         waddr.next = h_waddr[ab:]
 
     return decode
+
+
+@block
+def _first_start(starts: list, start, layer_bits: list):
+    """``start`` when any layer's update start line is high, ``layer_bits`` the bits
+    of its index (the scheduler raises at most one line at a time)."""
+    lines = ConcatSignal(*reversed(starts)) if len(starts) > 1 else starts[0]
+    parts = [_any_of(lines, (1 << len(starts)) - 1, start)]
+    for k, bit in enumerate(layer_bits):  # bit k is set for the layers whose index has bit k
+        mask = sum(1 << l for l in range(len(starts)) if l >> k & 1)
+        if mask:        # else the bit stays an undriven 0
+            parts.append(_any_of(lines, mask, bit))
+    return parts
+
+
+@block
+def _any_of(lines, mask: int, q):
+    """``q = (lines & mask) != 0``."""
+
+    @always_comb
+    def test():
+        q.next = (lines & mask) != 0
+
+    return test
+
+
+@block
+def _layer_done(done, current, layer: int, q):
+    @always_comb
+    def decode():
+        q.next = done and current == layer
+
+    return decode
+
+
+@block
+def _layer_write(we, waddr, current, layer: int, q_we, q_waddr):
+    """The shared engine's weight write port, as layer ``layer``'s memory sees it."""
+    ab = len(q_waddr)
+
+    @always_comb
+    def decode():
+        q_we.next = we and current == layer
+        q_waddr.next = waddr[ab:]
+
+    return decode
+
+
+@block
+def _coeff_write(clk, h_we, h_wkind, h_layer, h_waddr, we, waddr, geo: PlasticityGeometry):
+    """Host writes of layer ``h_layer``'s coefficient word ``h_waddr`` into the one
+    coefficient memory, at the layer's base. The base is registered from
+    ``h_layer``, which the host port sets at a command's header, cycles before the
+    first word is written."""
+    BASE = tuple(geo.coeff_base(l) if l < geo.layers else 0 for l in range(1 << 4))
+    base = Signal(intbv(0)[len(waddr):])
+    cb = len(waddr)
+
+    @always(clk.posedge)
+    def layer_base():
+        base.next = BASE[h_layer]
+
+    @always_comb
+    def decode():
+        total = intbv(0)[cb + 1:]
+        total[:] = base + h_waddr[cb:]
+        we.next = h_we and h_wkind == int(WriteKind.COEFF) and h_layer < geo.layers
+        waddr.next = total[cb:]
+
+    return layer_base, decode
 
 
 @block

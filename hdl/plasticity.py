@@ -48,33 +48,56 @@ from .memory import address_bits
 
 @dataclasses.dataclass(frozen=True)
 class PlasticityGeometry:
-    n_in: int
-    n_out: int
+    """The engine's constants: ``shapes`` holds ``(n_in, n_out)`` of every layer it
+    updates (one engine serves them all, one layer at a time)."""
+
+    shapes: tuple
     lanes: int
     add_latency: int = 2
     mul_latency: int = 2
     pairs: int = 4
 
     def __post_init__(self):
-        if min(self.n_in, self.n_out, self.lanes, self.add_latency) < 1 or self.mul_latency < 0:
+        sizes = [n for shape in self.shapes for n in shape]
+        if not self.shapes or min(sizes + [self.lanes, self.add_latency]) < 1 or self.mul_latency < 0:
             raise ValueError(f"{self}: sizes, lanes and add_latency must be >= 1, mul_latency >= 0")
         rule_schedule(self.pairs, self.add_latency, self.mul_latency)   # validates pairs
+
+    @property
+    def layers(self) -> int:
+        return len(self.shapes)
 
     @property
     def schedule(self) -> RuleSchedule:
         return rule_schedule(self.pairs, self.add_latency, self.mul_latency)
 
-    @property
-    def tiles(self) -> int:
-        return math.ceil(self.n_out / self.lanes)
+    def tiles(self, layer: int) -> int:
+        return math.ceil(self.shapes[layer][1] / self.lanes)
+
+    def words(self, layer: int) -> int:
+        return self.tiles(layer) * self.shapes[layer][0]
+
+    def pre_words(self, layer: int) -> int:
+        return math.ceil(self.shapes[layer][0] / self.lanes)
+
+    def coeff_base(self, layer: int) -> int:
+        """First word of ``layer``'s coefficients in the one coefficient memory."""
+        return sum(self.words(l) for l in range(layer))
 
     @property
-    def words(self) -> int:
-        return self.tiles * self.n_in
+    def coeff_words(self) -> int:
+        return self.coeff_base(self.layers)
 
     @property
-    def pre_words(self) -> int:
-        return math.ceil(self.n_in / self.lanes)
+    def word_bits(self) -> int:
+        """Bits of the engine's word addresses: wide enough for the coefficient
+        memory, which holds every layer's words (a layer's weight memory takes the
+        low bits)."""
+        return address_bits(self.coeff_words)
+
+    def bits(self, count) -> int:
+        """Address bits for the largest of ``count(layer)`` over the layers."""
+        return address_bits(max(count(l) for l in range(self.layers)))
 
     @property
     def weight_delay(self) -> int:
@@ -88,30 +111,41 @@ class PlasticityGeometry:
 
 
 @block
-def plasticity_unit(clk, start, done, clip_en, w_max, c_addr, c_data, pre_addr, pre_data, post_addr, post_data,
-                    w_raddr, w_rdata, w_we, w_waddr, w_wdata, geo: PlasticityGeometry):
-    """Ports: ``start`` (in), ``done`` (out pulse with the last write); ``clip_en``,
-    ``w_max`` (in); read ports (``*_addr`` out, ``*_data`` in) of the coefficient,
-    pre-trace and post-trace memories; the weight memory's read port
+def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c_addr, c_data, pre_addr, pre_data,
+                    post_addr, post_data, w_raddr, w_rdata, w_we, w_waddr, w_wdata, geo: PlasticityGeometry):
+    """Ports: ``start`` (in) with ``layer`` (in: which layer to update), ``done`` (out
+    pulse with the last write), ``current`` (out: the layer of the run in progress,
+    held until the next start: the top routes the memories by it); ``clip_en``,
+    ``w_max`` (in); read ports (``*_addr`` out, ``*_data`` in) of the coefficient
+    memory (every layer's, layer after layer from :meth:`PlasticityGeometry.coeff_base`),
+    and of the current layer's pre-trace and post-trace memories; its weight memory's read port
     (``w_raddr`` out, ``w_rdata`` in) and write port (``w_we``, ``w_waddr``,
     ``w_wdata`` out); ``clk`` (in)."""
-    P, N_IN, N = geo.lanes, geo.n_in, geo.words
+    P = geo.lanes
     II = geo.schedule.interval
-    ab, jb, tb, lb = address_bits(N), address_bits(N_IN), address_bits(geo.tiles), address_bits(P)
-    pb = address_bits(geo.pre_words)
+    ab, jb = geo.word_bits, geo.bits(lambda l: geo.shapes[l][0])
+    tb, lb, pb = geo.bits(geo.tiles), address_bits(P), geo.bits(geo.pre_words)
+    LAST_WORD = tuple(geo.words(l) - 1 for l in range(geo.layers))
+    LAST_J = tuple(geo.shapes[l][0] - 1 for l in range(geo.layers))
+    BASE = tuple(geo.coeff_base(l) for l in range(geo.layers))
 
     # the sequencer: word address, (tile, j) with j split as (j div P, j mod P), and
     # the issue cycle within a word (free-running, so the lanes' phase runs on
-    # through the drain)
+    # through the drain); the last word and j of the layer, latched at start
     busy = Signal(bool(0))
     addr, j = Signal(intbv(0)[ab:]), Signal(intbv(0)[jb:])
     tile, jt, jl = Signal(intbv(0)[tb:]), Signal(intbv(0)[pb:]), Signal(intbv(0)[lb:])
     sub, phase = Signal(intbv(0)[address_bits(II):]), Signal(intbv(0)[address_bits(II):])
+    last_word, last_j, base = Signal(intbv(0)[ab:]), Signal(intbv(0)[jb:]), Signal(intbv(0)[ab:])
 
     @always(clk.posedge)
     def sequencer():
         if start and not busy:
             sub.next = 0
+            current.next = layer
+            last_word.next = LAST_WORD[layer]
+            last_j.next = LAST_J[layer]
+            base.next = BASE[layer]
         elif sub == II - 1:
             sub.next = 0
         else:
@@ -125,11 +159,11 @@ def plasticity_unit(clk, start, done, clip_en, w_max, c_addr, c_data, pre_addr, 
                 jt.next = 0
                 jl.next = 0
         elif sub == II - 1:
-            if addr == N - 1:     # the last word: stop (advancing would run tile past its last value)
+            if addr == last_word:     # the last word: stop (advancing would run tile past its last value)
                 busy.next = 0
             else:
                 addr.next = addr + 1
-                if j == N_IN - 1:
+                if j == last_j:
                     j.next = 0
                     jt.next = 0
                     jl.next = 0
@@ -150,9 +184,9 @@ def plasticity_unit(clk, start, done, clip_en, w_max, c_addr, c_data, pre_addr, 
         first = bool(0)
         last = bool(0)
         first = busy and sub == 0
-        last = busy and sub == 0 and addr == N - 1
+        last = busy and sub == 0 and addr == last_word
         tag0.next = concat(first, last, addr, jl)
-        c_addr.next = addr
+        c_addr.next = base + addr
         post_addr.next = tile
         pre_addr.next = jt
 
