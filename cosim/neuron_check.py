@@ -23,7 +23,8 @@ def neuron_design(geo: NeuronGeometry) -> Design:
              Port("lam", 16, "in"), Port("v_th", 16, "in"), Port("v_reset", 16, "in"), Port("start", 1, "in"),
              Port("read_sel", 2, "in"), Port("read_addr", nb, "in"), Port("read_data", nb + 16, "out"),
              Port("done", 1, "out"), Port("n_events", geo.count_bits, "out"))
-    name = f"neuron_{geo.kind}_o{geo.n_out}_p{geo.lanes}_a{geo.add_latency}_m{geo.mul_latency}"
+    name = (f"neuron_{geo.kind}_o{geo.n_out}_p{geo.lanes}_a{geo.add_latency}_m{geo.mul_latency}"
+            f"{'_half' if geo.trace_halving else ''}")
     return Design(name, lambda **sig: neuron_test_top(**sig, geo=geo), ports)
 
 
@@ -46,6 +47,8 @@ def _bits(x) -> int:
 
 def run_neuron(geo: NeuronGeometry, current, v_old, s_old, lam=0.5, v_th=0.5, v_reset=0.0,
                backend: str = "myhdl") -> NeuronRun:
+    if geo.trace_halving and lam != 0.5:
+        raise ValueError(f"lam={lam}: a unit built with trace_halving decays by 0.5 only")
     n, P = geo.n_out, geo.lanes
     cur = np.zeros(geo.tiles * P, F16)
     cur[:n] = current

@@ -24,8 +24,7 @@ def psum_design(geo: PsumGeometry) -> Design:
              Port("n_events", geo.count_bits, "in"), Port("start", 1, "in"),
              Port("res_raddr", address_bits(geo.tiles), "in"), Port("res_rdata", width, "out"),
              Port("done", 1, "out"))
-    name = (f"psum_i{geo.n_in}_o{geo.n_out}_p{geo.lanes}_a{geo.add_latency}_m{geo.mul_latency}"
-            f"{'_spikes' if geo.spike_inputs else ''}")
+    name = f"psum_i{geo.n_in}_o{geo.n_out}_p{geo.lanes}_a{geo.add_latency}_m{geo.mul_latency}"
     return Design(name, lambda **sig: psum_test_top(**sig, geo=geo), ports)
 
 
@@ -45,8 +44,6 @@ def run_psum(geo: PsumGeometry, weights: np.ndarray, a: np.ndarray, backend: str
     w_bits = np.zeros((geo.tiles * geo.lanes, geo.n_in), np.uint64)
     w_bits[:geo.n_out] = weights.view(np.uint16)
     events = np.flatnonzero(a != 0)
-    if geo.spike_inputs and not np.all(a[events] == 1):
-        raise ValueError("a: a unit built for spike inputs takes only 0 and 1.0")
     rows = []  # (we, sel, addr, data, start, raddr)
     for t in range(geo.tiles):
         for j in range(geo.n_in):
@@ -58,7 +55,7 @@ def run_psum(geo: PsumGeometry, weights: np.ndarray, a: np.ndarray, backend: str
         rows.append((1, 1, e, (int(j) << 16) | int(a.view(np.uint16)[j]), 0, 0))
     start_at = len(rows)
     rows.append((0, 0, 0, 0, 1, 0))
-    budget = geo.groups * geo.add_latency * max(len(events), 1) + geo.product_latency + geo.add_latency + 8
+    budget = geo.groups * geo.add_latency * max(len(events), 1) + geo.mul_latency + geo.add_latency + 8
     rows.extend([(0, 0, 0, 0, 0, 0)] * budget)
     read_at = len(rows)
     rows.extend((0, 0, 0, 0, 0, t) for t in range(geo.tiles))

@@ -220,6 +220,9 @@ class HardwareConfig(_JsonMixin):
         FP16 multipliers and adders per plasticity lane. The rule has four products
         and four sums per synapse; with fewer operators they take turns and a lane
         takes ``4 / plasticity_pairs`` cycles per synapse (``fireflyp.rule_schedule``).
+    trace_halving : bool
+        Build the trace decay ``λ·S`` as an exact halving instead of a multiplier:
+        the accelerator then runs only networks with ``lam = 0.5`` (same cycles).
     """
 
     lanes: int = 16
@@ -229,6 +232,7 @@ class HardwareConfig(_JsonMixin):
     mul_latency: int = 2
     mem_latency: int = 1
     plasticity_pairs: int = 4
+    trace_halving: bool = False
 
     def __post_init__(self):
         for name in ("lanes", "add_latency", "mem_latency", "plasticity_pairs"):
@@ -240,6 +244,9 @@ class HardwareConfig(_JsonMixin):
         if isinstance(mul, bool) or not isinstance(mul, (int, np.integer)) or mul < 0:
             _fail("mul_latency", mul, "must be an integer >= 0")
         object.__setattr__(self, "mul_latency", int(mul))
+        if not isinstance(self.trace_halving, (bool, np.bool_)):
+            _fail("trace_halving", self.trace_halving, "must be true or false")
+        object.__setattr__(self, "trace_halving", bool(self.trace_halving))
         clock = self.clock_mhz
         if isinstance(clock, bool) or not isinstance(clock, (int, float)) or not math.isfinite(clock) or clock <= 0:
             _fail("clock_mhz", clock, "must be a positive finite number")

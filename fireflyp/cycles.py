@@ -53,12 +53,11 @@ from .rule_schedule import rule_schedule
 # --- per-unit latencies (pipeline fill and drain, in cycles) --------------------------
 
 
-def psum_latency(hw: HardwareConfig, spike_inputs: bool = False) -> int:
+def psum_latency(hw: HardwareConfig) -> int:
     """From the last psum slot issued to its sum written: event-list read and
-    weight read (one block-RAM read each), multiply, the last add. A layer whose
-    inputs can only be spikes (fed by a LIF layer) has no multiplier: the weight is
-    the product. Pinned by the RTL's psum unit (``hdl/psum.py``, ``tests/test_psum.py``)."""
-    return 2 * hw.mem_latency + (0 if spike_inputs else hw.mul_latency) + hw.add_latency
+    weight read (one block-RAM read each), multiply, the last add. Pinned by the
+    RTL's psum unit (``hdl/psum.py``, ``tests/test_psum.py``)."""
+    return 2 * hw.mem_latency + hw.mul_latency + hw.add_latency
 
 
 def neuron_cycles(n_out: int, hw: HardwareConfig, neuron: str = "lif") -> int:
@@ -105,23 +104,15 @@ def _psum_issue(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
     return math.ceil(tiles / k) * k * max(active, 1)
 
 
-def psum_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, *, spike_inputs: bool = False) -> int:
+def psum_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
     """Cycles of one layer's psum unit, ``start`` to ``done``, with ``active`` events."""
-    return _psum_issue(n_in, n_out, active, hw) + psum_latency(hw, spike_inputs)
+    return _psum_issue(n_in, n_out, active, hw) + psum_latency(hw)
 
 
-def forward_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, neuron: str = "lif", *,
-                   spike_inputs: bool = False) -> int:
+def forward_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, neuron: str = "lif") -> int:
     """Cycles of one layer's forward engine with ``active`` non-zero inputs: the
     psum unit, then the neuron unit, started in the cycle the psum unit is done."""
-    return psum_cycles(n_in, n_out, active, hw, spike_inputs=spike_inputs) + neuron_cycles(n_out, hw, neuron)
-
-
-def spike_inputs(net: NetworkConfig, layer: int) -> bool:
-    """Whether layer ``layer``'s inputs can only be spikes: it is fed by a LIF layer
-    (layer 0 takes the raw input vector). ``net`` is anything with ``neurons``
-    (the accelerator's geometry asks too, so the RTL and this model agree)."""
-    return layer > 0 and net.neurons[layer - 1] == "lif"
+    return psum_cycles(n_in, n_out, active, hw) + neuron_cycles(n_out, hw, neuron)
 
 
 def update_cycles(n_in: int, n_out: int, hw: HardwareConfig) -> int:
@@ -177,7 +168,7 @@ def timestep_phases(net: NetworkConfig, hw: HardwareConfig, active=None, *, firs
     phases = []
     for l in range(L):
         n_out, n_in = net.layer_shape(l)
-        fwd = forward_cycles(n_in, n_out, active[l], hw, net.neurons[l], spike_inputs=spike_inputs(net, l))
+        fwd = forward_cycles(n_in, n_out, active[l], hw, net.neurons[l])
         if l == 0:
             fwd += input_cycles(net.sizes[0], hw)
             previous = None if (first or L == 1) else L - 1

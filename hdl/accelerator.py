@@ -29,7 +29,6 @@ import math
 
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
 
-from ..cycles import spike_inputs
 from .host_port import host_port
 from .lanes import connect, select_by
 from .memory import address_bits, sdp_ram
@@ -51,13 +50,16 @@ class AcceleratorGeometry:
     add_latency: int = 2
     mul_latency: int = 2
     plasticity_pairs: int = 4
+    trace_halving: bool = False
 
     @classmethod
     def from_configs(cls, net, hw) -> "AcceleratorGeometry":
         if hw.mem_latency != 1:
             raise ValueError(f"mem_latency={hw.mem_latency}: the RTL's block RAMs have a read latency of 1")
+        if hw.trace_halving and net.lam != 0.5:
+            raise ValueError(f"lam={net.lam}: hardware built with trace_halving runs only networks with lam = 0.5")
         return cls(tuple(net.sizes), tuple(net.neurons), hw.lanes, hw.add_latency, hw.mul_latency,
-                   hw.plasticity_pairs)
+                   hw.plasticity_pairs, hw.trace_halving)
 
     def __post_init__(self):
         if not 1 <= self.layers <= MAX_LAYERS:
@@ -76,16 +78,24 @@ class AcceleratorGeometry:
         return self.tiles(self.sizes[layer + 1]) * self.sizes[layer]
 
     @property
+    def shapes(self) -> tuple:
+        return tuple((self.sizes[l], self.sizes[l + 1]) for l in range(self.layers))
+
+    @property
+    def psum(self) -> PsumGeometry:
+        """The one psum unit, for every layer."""
+        return PsumGeometry(self.shapes, self.lanes, self.add_latency, self.mul_latency)
+
+    @property
     def plasticity(self) -> PlasticityGeometry:
         """The one plasticity engine, for every layer."""
-        shapes = tuple((self.sizes[l], self.sizes[l + 1]) for l in range(self.layers))
-        return PlasticityGeometry(shapes, self.lanes, self.add_latency, self.mul_latency, self.plasticity_pairs)
+        return PlasticityGeometry(self.shapes, self.lanes, self.add_latency, self.mul_latency, self.plasticity_pairs)
 
     @property
     def name(self) -> str:
         kinds = "".join("l" if k == "lif" else "n" for k in self.neurons)
         return (f"fireflyp_{'_'.join(map(str, self.sizes))}_{kinds}_p{self.lanes}"
-                f"_a{self.add_latency}_m{self.mul_latency}_r{self.plasticity_pairs}")
+                f"_a{self.add_latency}_m{self.mul_latency}_r{self.plasticity_pairs}{'_h' if self.trace_halving else ''}")
 
 
 HOST_PORTS = (Port("clk", 1, "in"), Port("cmd_valid", 1, "in"), Port("cmd_ready", 1, "out"),
@@ -214,7 +224,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     parts += [_host_write(h_we, h_wkind, h_layer, int(WriteKind.INPUT), 0, h_waddr, in_we, in_waddr),
               sdp_ram(clk, in_we, in_waddr, h_wdata(WIDE, 0), pr.p_addr, in_rdata, t0)]
     parts.append(_neuron(clk, input_start, input_done, lam, v_th, v_reset, in_rdata, zero16, pr,
-                         NeuronGeometry(n0, P, "linear", K, M)))
+                         NeuronGeometry(n0, P, "linear", K, M, geo.trace_halving)))
 
     # --- the plasticity engine, shared by the layers (the schedule runs one update at a time)
     ug = geo.plasticity
@@ -235,21 +245,37 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
               select_by(u_current, [packed[g][1] for g in range(L)], pre_rdata),
               select_by(u_current, [packed[g + 1][1] for g in range(L)], post_rdata)]
 
+    # --- the psum unit, shared by the layers (forward passes run one at a time) -------------
+    pg = geo.psum
+    p_start, p_done, p_current = _flag(), _flag(), _sig(4)
+    p_layer_bits = [_flag() for _ in range(4)]
+    p_layer = ConcatSignal(*reversed(p_layer_bits))
+    p_ev_addr, p_ev_data, p_events = _sig(pg.event_bits), _sig(pg.event_bits + 16), _sig(pg.count_bits)
+    psum_waddr, p_wdata = _sig(pg.row_bits), _sig(WIDE)
+    res_we, res_addr, res_data = _flag(), _sig(pg.tile_bits), _sig(WIDE)
+    parts += [_first_start([input_done] + psum_start[1:], p_start, p_layer_bits),
+              psum_unit(clk, p_start, p_layer, p_current, p_events, p_ev_addr, p_ev_data, psum_waddr, p_wdata,
+                        res_we, res_addr, res_data, p_done, pg)]
+    ev_lists, event_counts = [], []     # per layer, widened to the unit's ports
+
     # --- the layers -----------------------------------------------------------------------
     host_weights, host_v = [], []
     for l in range(L):
         n_in, n_out = sizes[l], sizes[l + 1]
-        pg, ng = PsumGeometry(n_in, n_out, P, K, M, spike_inputs(geo, l)), NeuronGeometry(n_out, P, geo.neurons[l], K, M)
+        ng = NeuronGeometry(n_out, P, geo.neurons[l], K, M, geo.trace_halving)
         src, out = prod[l], prod[l + 1]
         words, ab = geo.words(l), address_bits(geo.words(l))
         tiles, tbits = geo.tiles(n_out), address_bits(geo.tiles(n_out))
 
         # the event list of this layer's inputs, written by their producer
-        ev_raddr, ev_rdata = _sig(pg.event_bits), _sig(pg.event_bits + 16)
-        parts.append(sdp_ram(clk, src.ev_we, src.ev_waddr, src.ev_wdata, ev_raddr, ev_rdata, n_in))
+        ev_raddr, ev_rdata = _sig(len(src.ev_waddr)), _sig(len(src.ev_wdata))
+        parts += [_low_bits(p_ev_addr, ev_raddr),
+                  sdp_ram(clk, src.ev_we, src.ev_waddr, src.ev_wdata, ev_raddr, ev_rdata, n_in)]
+        ev_lists.append(_widened(ev_rdata, len(p_ev_data)))
+        event_counts.append(_widened(src.n_events, len(p_events)))
 
         # weights: one reader at a time (host, plasticity engine or psum unit)
-        psum_waddr, w_ra, w_raw, w_eff = _sig(pg.row_bits), _sig(ab), _sig(WIDE), _sig(WIDE)
+        w_ra, w_raw, w_eff = _sig(ab), _sig(WIDE), _sig(WIDE)
         w_we, w_wa = _flag(), _sig(ab)
         parts += [_layer_done(u_done, u_current, l, plast_done[l]),
                   _busy(clk, upd_start[l], plast_done[l], upd_busy[l]),
@@ -258,13 +284,11 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
                   sdp_ram(clk, w_we, w_wa, u_wdata, w_ra, w_raw, words), _mask(fresh(l), w_raw, w_eff)]
         host_weights.append(w_eff)
 
-        # the forward engine
-        res_we, res_addr, res_data, psum_done = _flag(), _sig(tbits), _sig(WIDE), _flag()
-        r_rdata = _sig(WIDE)
-        start = input_done if l == 0 else psum_start[l]
-        parts += [psum_unit(clk, start, src.n_events, ev_raddr, ev_rdata, psum_waddr, w_eff, res_we, res_addr,
-                            res_data, psum_done, pg),
-                  sdp_ram(clk, res_we, res_addr, res_data, out.p_addr, r_rdata, tiles)]
+        # the forward engine: the shared psum unit's results, then this layer's neuron unit
+        r_we, r_wa, r_rdata, psum_done = _flag(), _sig(tbits), _sig(WIDE), _flag()
+        parts += [_layer_done(p_done, p_current, l, psum_done),
+                  _layer_write(res_we, res_addr, p_current, l, r_we, r_wa),
+                  sdp_ram(clk, r_we, r_wa, res_data, out.p_addr, r_rdata, tiles)]
         v_rdata = _sig(16)
         if ng.kind == "lif":
             v_ra, v_raw = _sig(ng.neuron_bits), _sig(16)
@@ -280,7 +304,8 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         packed_readers[l].append((pre_ra, upd_busy[l], old_bank))
         packed_readers[l + 1].append((post_ra, upd_busy[l], old_bank))
 
-    parts.append(select_by(u_current, host_weights, u_wrdata))
+    parts += [select_by(u_current, host_weights, u_wrdata), select_by(p_current, host_weights, p_wdata),
+              select_by(p_current, ev_lists, p_ev_data), select_by(p_current, event_counts, p_events)]
 
     # packed trace read ports: the layer the plasticity engine updates now
     for g in range(L + 1):
@@ -431,6 +456,23 @@ def _any_of(lines, mask: int, q):
         q.next = (lines & mask) != 0
 
     return test
+
+
+@block
+def _low_bits(d, q):
+    """``q`` = the low bits of ``d`` (a shared unit's address, as a smaller memory sees it)."""
+    bits = len(q)
+
+    @always_comb
+    def take():
+        q.next = d[bits:]
+
+    return take
+
+
+def _widened(sig, width: int):
+    """``sig`` zero-extended to ``width`` bits (a shared unit's port)."""
+    return sig if len(sig) == width else ConcatSignal(intbv(0)[width - len(sig):], sig)
 
 
 @block

@@ -7,7 +7,8 @@ tile), this unit walks the neurons one per cycle, in ascending order:
   ``V >= v_th`` (never on NaN), spiking neurons reset to ``v_reset``; the output
   ``a`` is 1.0 or 0.0. ``linear``: ``a = I``.
 * trace: ``S <- λ*S + a`` (a multiply issued as soon as the old trace is read,
-  then an add once ``a`` is known), read from the previous timestep's trace memory
+  then an add once ``a`` is known; built with ``trace_halving``, for λ = 0.5
+  only, the multiply is an exact halving with the multiplier's latency), read from the previous timestep's trace memory
   and written to this timestep's (the two swap every timestep, so the plasticity
   engine of the next layer can still read the old one).
 * every non-zero ``a`` is appended to the next layer's event list ``{i, a}``; the
@@ -43,6 +44,7 @@ class NeuronGeometry:
     kind: str = "lif"
     add_latency: int = 2
     mul_latency: int = 2
+    trace_halving: bool = False    # λ = 0.5 only: λ*S is an exact halving, no multiplier
 
     def __post_init__(self):
         if self.kind not in ("lif", "linear"):
@@ -162,7 +164,12 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p_addr, p_data, v_raddr, v
     # trace: λ*S issued at cycle 1, added to a at cycle D, written K cycles later
     decayed, decayed_d, a_d, s_new = (Signal(intbv(0)[16:]) for _ in range(4))
     tag_n, tag_d, tag_s = (Signal(intbv(0)[2 + nb:]) for _ in range(3))   # issued, last, i (lane dropped)
-    parts += [fp16_mul(lam, s_rdata, decayed, clk, latency=M),
+    if geo.trace_halving:   # S * 0.5, with the multiplier's latency (the same schedule)
+        s_half = Signal(intbv(0)[16:])     # (a name of its own: MyHDL names signals by their variable)
+        parts += [fp16_half(s_rdata, s_half), _delay_line(s_half, decayed, clk, M)]
+    else:
+        parts.append(fp16_mul(lam, s_rdata, decayed, clk, latency=M))
+    parts += [
               _delay_line(decayed, decayed_d, clk, D - 1 - M),
               _delay_line(a_out, a_d, clk, D - A), _delay_line(tag_n, tag_d, clk, D - A),
               fp16_add(decayed_d, a_d, s_new, clk, latency=K), _delay_line(tag_d, tag_s, clk, K)]

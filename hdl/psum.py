@@ -7,20 +7,18 @@ a lane can only add into a given neuron once per adder latency ``k``. The unit
 therefore interleaves ``k`` tiles: in a group of ``k`` tiles, cycle ``c`` serves
 tile ``c mod k`` with event ``c div k``, and each adder's output feeds straight back
 into its own input ``k`` cycles later. Events whose value is exactly 1.0 (spikes)
-bypass the multiplier (the weight itself is the product, delayed to match). A
-layer fed by a LIF layer sees nothing but spikes (``spike_inputs``): its lanes
-have no multiplier at all, and the multiplier's stage is gone from the pipeline.
+bypass the multiplier (the weight itself is the product, delayed to match).
 
 Pipeline (one issue per cycle)::
 
     A  sequencer (group, event, slot) -> event-list read address
     B  event (j, a) arrives          -> weight read address tile*n_in + j
-    C  weight word (P lanes) arrives -> P multipliers (or bypass)     mul_latency (0 for spike_inputs)
+    C  weight word (P lanes) arrives -> P multipliers (or bypass)     mul_latency
     D  product + running sum         -> P adders                      add_latency
     E  final sum of a tile           -> result write; ``done`` with the very last
 
 From ``start`` (sampled at a rising edge) to ``done`` takes
-``groups * k * max(events, 1) + 2 + product_latency + add_latency`` cycles, which is
+``groups * k * max(events, 1) + 2 + mul_latency + add_latency`` cycles, which is
 :func:`fireflyp.cycles.psum_cycles`. With no events each group still issues one
 slot, of +0 products, so every neuron's sum is +0.
 
@@ -37,7 +35,7 @@ import math
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
 
 from .fp16 import _delay_line, fp16_add, fp16_mul, stage
-from .lanes import connect, lane_slice
+from .lanes import lane_slice
 from .memory import address_bits, sdp_ram
 
 ONE = 0x3C00
@@ -45,52 +43,95 @@ ONE = 0x3C00
 
 @dataclasses.dataclass(frozen=True)
 class PsumGeometry:
-    """Elaboration constants of one layer's psum unit."""
+    """Elaboration constants of the psum unit: ``shapes`` holds ``(n_in, n_out)``
+    of every layer it computes (one unit serves them all, one layer at a time;
+    the widths fit the largest)."""
 
-    n_in: int
-    n_out: int
+    shapes: tuple
     lanes: int
     add_latency: int = 2
     mul_latency: int = 2
-    spike_inputs: bool = False    # every event is 1.0: no multipliers
+
+    @classmethod
+    def layer(cls, n_in: int, n_out: int, lanes: int, add_latency: int = 2, mul_latency: int = 2) -> "PsumGeometry":
+        """A unit for one layer (the unit tests' geometry)."""
+        return cls(((n_in, n_out),), lanes, add_latency, mul_latency)
 
     def __post_init__(self):
-        for name in ("n_in", "n_out", "lanes", "add_latency"):
+        if not self.shapes:
+            raise ValueError("shapes: a psum unit needs at least one layer")
+        for n_in, n_out in self.shapes:
+            for name, value in (("n_in", n_in), ("n_out", n_out)):
+                if value < 1:
+                    raise ValueError(f"{name}={value}: must be >= 1")
+        for name in ("lanes", "add_latency"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name}={getattr(self, name)}: must be >= 1")
         if self.mul_latency < 0:
             raise ValueError(f"mul_latency={self.mul_latency}: must be >= 0")
 
     @property
-    def product_latency(self) -> int:
-        """Cycles from the weight word to the adders' operands."""
-        return 0 if self.spike_inputs else self.mul_latency
+    def layers(self) -> int:
+        return len(self.shapes)
 
-    @property
-    def tiles(self) -> int:
-        return math.ceil(self.n_out / self.lanes)
+    def n_in_of(self, layer: int) -> int:
+        return self.shapes[layer][0]
 
-    @property
-    def groups(self) -> int:
-        return math.ceil(self.tiles / self.add_latency)
+    def tiles_of(self, layer: int) -> int:
+        return math.ceil(self.shapes[layer][1] / self.lanes)
+
+    def groups_of(self, layer: int) -> int:
+        return math.ceil(self.tiles_of(layer) / self.add_latency)
+
+    def _largest(self, value) -> int:
+        return max(value(l) for l in range(self.layers))
 
     @property
     def event_bits(self) -> int:
-        return address_bits(self.n_in)
+        return address_bits(self._largest(self.n_in_of))
 
     @property
     def count_bits(self) -> int:
-        return self.n_in.bit_length()
+        return self._largest(self.n_in_of).bit_length()
+
+    @property
+    def group_bits(self) -> int:
+        return address_bits(self._largest(self.groups_of))
 
     @property
     def tile_bits(self) -> int:
         """Wide enough for ``base + k`` after the last group."""
-        return (self.groups * self.add_latency).bit_length()
+        return self._largest(lambda l: self.groups_of(l) * self.add_latency).bit_length()
 
     @property
     def row_bits(self) -> int:
         """Width of a weight-word address as the unit computes it (tile*n_in + j)."""
-        return max((self.groups * self.add_latency * self.n_in).bit_length(), self.event_bits + 1)
+        rows = self._largest(lambda l: self.groups_of(l) * self.add_latency * self.n_in_of(l))
+        return max(rows.bit_length(), self.event_bits + 1)
+
+    # the one layer of a unit-test geometry
+    def _only(self):
+        if self.layers != 1:
+            raise ValueError(f"{self}: a property of a one-layer unit")
+        return self.shapes[0]
+
+    @property
+    def n_in(self) -> int:
+        return self._only()[0]
+
+    @property
+    def n_out(self) -> int:
+        return self._only()[1]
+
+    @property
+    def tiles(self) -> int:
+        self._only()
+        return self.tiles_of(0)
+
+    @property
+    def groups(self) -> int:
+        self._only()
+        return self.groups_of(0)
 
     @property
     def weight_depth(self) -> int:
@@ -98,24 +139,33 @@ class PsumGeometry:
 
 
 @block
-def psum_unit(clk, start, n_events, ev_addr, ev_data, w_addr, w_data, res_we, res_addr, res_data, done,
-              geo: PsumGeometry):
-    """Ports: ``start`` (in, pulse), ``n_events`` (in: events in the list),
-    ``ev_addr`` (out) / ``ev_data`` (in: ``{j, a}``), ``w_addr`` (out) / ``w_data``
-    (in: one ``16*P``-bit word), ``res_we``, ``res_addr``, ``res_data`` (out: one
-    tile's sums), ``done`` (out, pulse with the last result), ``clk`` (in)."""
-    K, G, T, N_IN, P = geo.add_latency, geo.groups, geo.tiles, geo.n_in, geo.lanes
+def psum_unit(clk, start, layer, current, n_events, ev_addr, ev_data, w_addr, w_data, res_we, res_addr, res_data,
+              done, geo: PsumGeometry):
+    """Ports: ``start`` (in, pulse) with ``layer`` (in: which layer), ``current``
+    (out: the layer of the run in progress, held until the next start),
+    ``n_events`` (in: events in the list), ``ev_addr`` (out) / ``ev_data`` (in:
+    ``{j, a}``), ``w_addr`` (out) / ``w_data`` (in: one ``16*P``-bit word),
+    ``res_we``, ``res_addr``, ``res_data`` (out: one tile's sums), ``done`` (out,
+    pulse with the last result), ``clk`` (in)."""
+    K, P = geo.add_latency, geo.lanes
     tb, eb, cb = geo.tile_bits, geo.event_bits, geo.count_bits
-    rb = geo.row_bits
+    rb, gb = geo.row_bits, geo.group_bits
+    # per layer, latched at start: last tile, last group, n_in, and the row step of a group
+    LAST_TILE = tuple(geo.tiles_of(l) - 1 for l in range(geo.layers))
+    LAST_GROUP = tuple(geo.groups_of(l) - 1 for l in range(geo.layers))
+    N_IN = tuple(geo.n_in_of(l) for l in range(geo.layers))
+    GROUP_ROWS = tuple(K * geo.n_in_of(l) for l in range(geo.layers))
 
     # A: the sequencer. tile = group*k + slot and row = tile*n_in are kept as
     # counters, so no multiplier is needed to address the weights.
     busy = Signal(bool(0))
-    g = Signal(intbv(0)[address_bits(G):])
+    g = Signal(intbv(0)[gb:])
     e = Signal(intbv(0)[cb:])               # event index, as wide as the event count
     s = Signal(intbv(0)[address_bits(K):])
     base, tile = Signal(intbv(0)[tb:]), Signal(intbv(0)[tb:])
     group_row, row = Signal(intbv(0)[rb:]), Signal(intbv(0)[rb:])
+    last_tile, last_group = Signal(intbv(0)[tb:]), Signal(intbv(0)[gb:])
+    n_in, group_rows = Signal(intbv(0)[rb:]), Signal(intbv(0)[rb:])
     last_e = Signal(intbv(0)[cb:])
     valid_a, first_a, last_a, final_a, dummy_a = (Signal(bool(0)) for _ in range(5))
 
@@ -129,10 +179,10 @@ def psum_unit(clk, start, n_events, ev_addr, ev_data, w_addr, w_data, res_we, re
     @always_comb
     def stage_a():
         ev_addr.next = e[eb:]
-        valid_a.next = busy and tile <= T - 1
+        valid_a.next = busy and tile <= last_tile
         first_a.next = e == 0
         last_a.next = e == last_e
-        final_a.next = busy and s == K - 1 and e == last_e and g == G - 1
+        final_a.next = busy and s == K - 1 and e == last_e and g == last_group
         dummy_a.next = n_events == 0
 
     @always(clk.posedge)
@@ -147,10 +197,15 @@ def psum_unit(clk, start, n_events, ev_addr, ev_data, w_addr, w_data, res_we, re
                 tile.next = 0
                 group_row.next = 0
                 row.next = 0
+                current.next = layer
+                last_tile.next = LAST_TILE[layer]
+                last_group.next = LAST_GROUP[layer]
+                n_in.next = N_IN[layer]
+                group_rows.next = GROUP_ROWS[layer]
         elif s != K - 1:
             s.next = s + 1
             tile.next = tile + 1
-            row.next = row + N_IN
+            row.next = row + n_in
         else:
             s.next = 0
             if e != last_e:
@@ -159,12 +214,12 @@ def psum_unit(clk, start, n_events, ev_addr, ev_data, w_addr, w_data, res_we, re
                 row.next = group_row
             else:
                 e.next = 0
-                if g != G - 1:
+                if g != last_group:
                     g.next = g + 1
                     base.next = base + K
                     tile.next = base + K
-                    group_row.next = group_row + K * N_IN
-                    row.next = group_row + K * N_IN
+                    group_row.next = group_row + group_rows
+                    row.next = group_row + group_rows
                 else:
                     busy.next = 0
 
@@ -207,17 +262,14 @@ def psum_unit(clk, start, n_events, ev_addr, ev_data, w_addr, w_data, res_we, re
     def narrow_tag():
         tag_de.next = concat(tag_d[top], tag_d[top - 1], tag_d[top - 3], tag_d[tb + 1:1])
 
-    parts = [stage(tag_a, tag_b, clk, True), _delay_line(tag_c, tag_d, clk, geo.product_latency),
+    parts = [stage(tag_a, tag_b, clk, True), _delay_line(tag_c, tag_d, clk, geo.mul_latency),
              _delay_line(tag_de, tag_e, clk, K)]
     sums = []
     for p in range(P):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
         weight, product, weight_d, term, acc_in, acc = (Signal(intbv(0)[16:]) for _ in range(6))
         parts.append(lane_slice(w_data, p, weight))
-        if geo.spike_inputs:     # the weight is the product
-            parts.append(connect(weight, product))
-        else:
-            parts.append(fp16_mul(weight, a_c, product, clk, latency=geo.mul_latency))
-        parts.append(_delay_line(weight, weight_d, clk, geo.product_latency))
+        parts.append(fp16_mul(weight, a_c, product, clk, latency=geo.mul_latency))
+        parts.append(_delay_line(weight, weight_d, clk, geo.mul_latency))
         parts.append(_lane_accumulate(product, weight_d, dummy_d, spike_d, first_d, acc, term, acc_in))
         parts.append(fp16_add(term, acc_in, acc, clk, latency=K))
         sums.append(acc)
@@ -263,6 +315,7 @@ def psum_test_top(clk, host_we, host_sel, host_addr, host_data, n_events, start,
     through ``res_raddr``/``res_rdata`` one cycle later."""
     width = 16 * geo.lanes
     w_we, e_we = Signal(bool(0)), Signal(bool(0))
+    layer, current = Signal(intbv(0)[4:]), Signal(intbv(0)[4:])   # one layer: always 0
     w_waddr = Signal(intbv(0)[address_bits(geo.weight_depth):])
     w_raddr = Signal(intbv(0)[geo.row_bits:])
     w_wdata, w_rdata = Signal(intbv(0)[width:]), Signal(intbv(0)[width:])
@@ -291,5 +344,5 @@ def psum_test_top(clk, host_we, host_sel, host_addr, host_data, n_events, start,
             sdp_ram(clk, w_we, w_waddr, w_wdata, w_ra, w_rdata, geo.weight_depth),
             sdp_ram(clk, e_we, ev_waddr, ev_wdata, ev_raddr, ev_rdata, geo.n_in),
             sdp_ram(clk, r_we, r_waddr, r_wdata, res_raddr, res_rdata, geo.tiles),
-            psum_unit(clk, start, n_events, ev_raddr, ev_rdata, w_raddr, w_rdata, r_we, r_waddr, r_wdata, done,
-                      geo))
+            psum_unit(clk, start, layer, current, n_events, ev_raddr, ev_rdata, w_raddr, w_rdata, r_we,
+                      r_waddr, r_wdata, done, geo))

@@ -41,8 +41,7 @@ def test_update_is_dense():
 
 def test_two_layer_schedule_overlaps_update_with_next_forward():
     net = NetworkConfig(sizes=[6, 10, 3], neurons=["lif", "linear"])
-    # worst case, every input active; layer 2 is fed by LIF spikes: no multiplier stage (6 - 2)
-    f1, f2 = IN6 + (2 * 2 * 6 + 6) + (10 + 5), (2 * 10 + 4) + (3 + 5)
+    f1, f2 = IN6 + (2 * 2 * 6 + 6) + (10 + 5), (2 * 10 + 6) + (3 + 5)     # worst case: every input active
     u1, u2 = 3 * 6 + 11, 1 * 10 + 11
     first = cycles.timestep_phases(net, HW, first=True)
     assert [(p.forward_layer, p.update_layer) for p in first] == [(0, None), (1, 0)]
@@ -68,9 +67,9 @@ def test_gates_remove_updates():
     u2 = 10 + 11
     assert cycles.timestep_phases(net, HW, first=True)[1].update == 0
     # global gate off: the forward passes alone
-    assert cycles.timestep_cycles(net, HW, plasticity=False) == f1 + ((2 * 10 + 4) + (3 + 5))
+    assert cycles.timestep_cycles(net, HW, plasticity=False) == f1 + ((2 * 10 + 6) + (3 + 5))
     assert cycles.epilogue_cycles(net, HW, plasticity=False) == 0
-    assert cycles.timestep_cycles(net, HW, [6, 10]) == max(f1, u2) + ((2 * 10 + 4) + (3 + 5))
+    assert cycles.timestep_cycles(net, HW, [6, 10]) == max(f1, u2) + ((2 * 10 + 6) + (3 + 5))
 
 
 def test_activity_only_shrinks_the_forward_pass():

@@ -44,6 +44,17 @@ def test_small_units_on_every_backend(geo, backend):
 
 
 @pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+@pytest.mark.parametrize("geo", [NeuronGeometry(5, 2, "lif", trace_halving=True),
+                                 NeuronGeometry(9, 4, "linear", 1, 3, trace_halving=True)], ids=str)
+def test_trace_halving_units_match_the_multiplier(geo, backend):
+    # λ = 0.5 built in: the halving has the multiplier's latency, so the cycles are the same
+    rng = np.random.default_rng(geo.n_out + 100)
+    for _ in range(2):
+        check(geo, rng, backend)
+    with pytest.raises(ValueError, match="lam=0.75"):
+        run_neuron(geo, *(np.zeros(geo.n_out, F16) for _ in range(3)), lam=0.75, backend=backend)
+
+
 @pytest.mark.parametrize("geo", [NeuronGeometry(37, 4, "lif", 3, 2), NeuronGeometry(10, 4, "linear", 2, 3),
                                  pytest.param(NeuronGeometry(16, 1, "lif", 1, 4), marks=pytest.mark.slow)], ids=str)
 def test_seeded_sweep_on_verilator(geo, backend):

@@ -18,8 +18,6 @@ def inputs(rng, n_in, kind):
         return np.zeros(n_in, F16)
     if kind == "dense":
         return (rng.standard_normal(n_in) * 2).astype(F16)
-    if kind == "spikes":
-        return (rng.random(n_in) < 0.5).astype(F16)
     choice = rng.integers(0, 4, n_in)   # zero, -0, spike, value
     values = rng.standard_normal(n_in).astype(F16)
     return np.select([choice == 0, choice == 1, choice == 2], [0.0, -0.0, 1.0], values).astype(F16)
@@ -32,36 +30,22 @@ def check(geo, rng, backend, kind="mixed", weights=None):
     same = (run.sums.view(np.uint16) == run.expected.view(np.uint16)) | (np.isnan(run.sums) & np.isnan(run.expected))
     assert same.all(), f"{geo}: neuron {np.flatnonzero(~same)[0]}: RTL {run.sums[~same][0]} golden {run.expected[~same][0]}"
     hw = HardwareConfig(lanes=geo.lanes, add_latency=geo.add_latency, mul_latency=geo.mul_latency)
-    assert run.cycles == cycles.psum_cycles(geo.n_in, geo.n_out, run.events, hw, spike_inputs=geo.spike_inputs), geo
+    assert run.cycles == cycles.psum_cycles(geo.n_in, geo.n_out, run.events, hw), geo
     return run
 
 
-@pytest.mark.parametrize("geo", [PsumGeometry(5, 3, 2, 2, 2), PsumGeometry(4, 7, 2, 1, 0)], ids=str)
+@pytest.mark.parametrize("geo", [PsumGeometry.layer(5, 3, 2, 2, 2), PsumGeometry.layer(4, 7, 2, 1, 0)], ids=str)
 def test_small_units_on_every_backend(geo, backend):
     rng = np.random.default_rng(geo.n_in * 7 + geo.n_out)
     check(geo, rng, backend)
 
 
-@pytest.mark.parametrize("geo", [PsumGeometry(5, 3, 2, 2, 2, spike_inputs=True),
-                                 PsumGeometry(7, 9, 4, 3, 1, spike_inputs=True)], ids=str)
-def test_spike_input_units_have_no_multiplier_stage(geo, backend):
-    # a layer fed by LIF neurons: no multipliers, and the pipeline is M cycles shorter
-    rng = np.random.default_rng(geo.n_in)
-    for kind in ("spikes", "zeros", "spikes"):
-        check(geo, rng, backend, kind)
-
-
-def test_spike_input_unit_refuses_values():
-    with pytest.raises(ValueError, match="only 0 and 1.0"):
-        run_psum(PsumGeometry(3, 2, 2, spike_inputs=True), np.ones((2, 3), F16), np.array([1, 0.5, 0], F16))
-
-
 @pytest.mark.parametrize("backend", ["verilator"], indirect=True)
 @pytest.mark.parametrize("geo", [
-    PsumGeometry(28, 16, 4, 3, 2),
-    pytest.param(PsumGeometry(9, 11, 4, 2, 2), marks=pytest.mark.slow),
-    pytest.param(PsumGeometry(8, 1, 1, 2, 3), marks=pytest.mark.slow),
-    pytest.param(PsumGeometry(3, 9, 3, 3, 1), marks=pytest.mark.slow),
+    PsumGeometry.layer(28, 16, 4, 3, 2),
+    pytest.param(PsumGeometry.layer(9, 11, 4, 2, 2), marks=pytest.mark.slow),
+    pytest.param(PsumGeometry.layer(8, 1, 1, 2, 3), marks=pytest.mark.slow),
+    pytest.param(PsumGeometry.layer(3, 9, 3, 3, 1), marks=pytest.mark.slow),
 ], ids=str)
 def test_seeded_sweep_on_verilator(geo, backend):
     rng = np.random.default_rng(len(str(geo)))
@@ -71,7 +55,7 @@ def test_seeded_sweep_on_verilator(geo, backend):
 
 @pytest.mark.parametrize("backend", ["verilator"], indirect=True)
 def test_zero_inputs_are_skipped_even_against_infinite_weights(backend):
-    geo = PsumGeometry(6, 5, 2, 2, 2)
+    geo = PsumGeometry.layer(6, 5, 2, 2, 2)
     rng = np.random.default_rng(5)
     w = (rng.standard_normal((5, 6))).astype(F16)
     w[:, ::2] = np.inf                      # inf * 0 would be NaN
@@ -81,7 +65,7 @@ def test_zero_inputs_are_skipped_even_against_infinite_weights(backend):
     assert np.isfinite(run.sums).all() and np.array_equal(run.sums.view(np.uint16), run.expected.view(np.uint16))
 
 
-@pytest.mark.parametrize("geo", [PsumGeometry(6, 7, 2, 2, 2), PsumGeometry(8, 3, 4, 2, 2)],
+@pytest.mark.parametrize("geo", [PsumGeometry.layer(6, 7, 2, 2, 2), PsumGeometry.layer(8, 3, 4, 2, 2)],
                          ids=["general", "single-group"])
 def test_converted_psum_unit_passes_lint(tmp_path, geo):
     # The single group (its group-advance branch never runs) used to overflow a
