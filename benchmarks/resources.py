@@ -1,53 +1,122 @@
-"""Yosys ``synth_xilinx -family xc7`` estimate of the whole accelerator.
+"""Resources of the accelerator (Yosys ``synth_xilinx -family xc7``) against its
+cycles: the Pareto table of lanes P and plasticity operator pairs, and the board
+default beside the paper's Table I and the xc7a35t's capacity.
 
-    python benchmarks/resources.py [--sizes 29 128 8] [--lanes 16] [--json OUT]
+    python benchmarks/resources.py [--lanes 4 8 16] [--pairs 1 2 4] [--flat]
+                                   [--json docs/results/resources.json]
 
-Converts the top for the network, synthesises it with Yosys and prints LUT / FF /
-DSP / BRAM next to the paper's Table I and the capacity of the target part
-(xc7a35t: 20 800 LUT, 41 600 FF, 90 DSP48E1, 50 BRAM tiles). Synthesis of the
-ant config at P = 16 takes tens of minutes on 2 cores.
+Every configuration is the ant controller (29-128-8, λ = 0.5, trace decay built as
+a halving). Resources come from :func:`fireflyp.bitstream.yosys.estimate_composed`
+(everything but the FP16 operators synthesised in one run, each operator kind once,
+times its count in the netlist; it agrees with a flat synthesis of a small top,
+``tests/test_yosys.py``); ``--flat`` also synthesises the board default flat, as a
+check on the method at full size. Cycles are the cycle model's, which the RTL
+equals on every configuration the tests run: the ant control step in the steady
+state (the last layer's update overlapping the next step, every input active:
+the worst case a controller sees) and isolated, and an MNIST image (784-1024-10,
+T = 4, every input active). The board default's own episode on the RTL is
+``fireflyp control eval --rtl``.
 """
 
 from __future__ import annotations
 
 import argparse
-import tempfile
 import time
 
-from fireflyp.bitstream.yosys import estimate, fit_check
-from fireflyp.config import HardwareConfig, NetworkConfig, ant_net
+from fireflyp import cycles
+from fireflyp.bitstream.yosys import capacity, estimate, estimate_composed, fit_check, yosys_version
+from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
 from fireflyp.hdl.units import convert
 from fireflyp.provenance import write_result
 
+# Table I of the paper (16 PEs per engine, 200 MHz): the whole design
 PAPER = {"LUT": 10_900, "FF": 16_600, "DSP48E1": 47, "BRAM tiles": 20.5}
+PAPER_CONTROL_US = 8.0
+MNIST = NetworkConfig(sizes=[784, 1024, 10], neurons=["lif", "linear"])
+
+
+def figures(util) -> dict:
+    return {"LUT": util.lut, "FF": util.ff, "DSP48E1": util.dsp, "BRAM tiles": util.bram_tile,
+            "RAMB18": util.ramb18, "RAMB36": util.ramb36, "CARRY4": util.carry4}
+
+
+def timing(hw: HardwareConfig) -> dict:
+    net = ant_net()
+    steady, isolated = cycles.timestep_cycles(net, hw), cycles.control_step_cycles(net, hw)
+    image = cycles.run_cycles(MNIST, hw, 4)
+    return {"ant_step_cycles": steady, "ant_step_us": cycles.microseconds(steady, hw),
+            "ant_isolated_step_cycles": isolated, "ant_isolated_step_us": cycles.microseconds(isolated, hw),
+            "mnist_image_cycles": image, "mnist_fps": cycles.frames_per_second(image, hw)}
+
+
+def measure(hw: HardwareConfig) -> dict:
+    design = accelerator_design(AcceleratorGeometry.from_configs(ant_net(), hw))
+    composed = estimate_composed(design)
+    total = composed.total
+    return {"design": design.name, "lanes": hw.lanes, "plasticity_pairs": hw.plasticity_pairs,
+            "operators": {f"{kind}_l{latency}": n for (kind, latency), n in composed.counts.items()},
+            "resources": figures(total), "rest": figures(composed.rest),
+            "operator_units": {f"{k}_l{lat}": figures(u) for (k, lat), u in composed.units.items()},
+            "longest_path_cells": composed.longest_path,
+            "fits_xc7a35t": all(ok for *_, ok in fit_check(total, "xc7a35t")),
+            "estimate_s": composed.seconds, **timing(hw)}
+
+
+def table(rows: list[dict], board: HardwareConfig) -> str:
+    lines = ["| P | pairs | mul | add | LUT | FF | DSP | BRAM tiles | path (cells) | fits 35T | ant step µs (isolated) | MNIST fps |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|---:|---:|"]
+    for r in rows:
+        ops = r["operators"]
+        mark = " **(board)**" if (r["lanes"], r["plasticity_pairs"]) == (board.lanes, board.plasticity_pairs) else ""
+        res = r["resources"]
+        lines.append(f"| {r['lanes']}{mark} | {r['plasticity_pairs']} | {sum(v for k, v in ops.items() if k.startswith('mul'))} "
+                     f"| {sum(v for k, v in ops.items() if k.startswith('add'))} | {res['LUT']:,} | {res['FF']:,} "
+                     f"| {res['DSP48E1']} | {res['BRAM tiles']:g} | {r['longest_path_cells']} "
+                     f"| {'yes' if r['fits_xc7a35t'] else 'no'} | {r['ant_step_us']:.2f} ({r['ant_isolated_step_us']:.2f}) "
+                     f"| {r['mnist_fps']:.0f} |")
+    return "\n".join(lines)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--sizes", type=int, nargs="+", default=ant_net().sizes)
-    parser.add_argument("--lanes", type=int, default=16)
+    parser.add_argument("--lanes", type=int, nargs="+", default=[4, 8, 16])
+    parser.add_argument("--pairs", type=int, nargs="+", default=[1, 2, 4])
+    parser.add_argument("--flat", action="store_true", help="also synthesise the board default flat")
     parser.add_argument("--json", help="write the figures here")
     args = parser.parse_args()
-    neurons = ["lif"] * (len(args.sizes) - 2) + ["linear"]
-    net = NetworkConfig(sizes=args.sizes, neurons=neurons)
-    design = accelerator_design(AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=args.lanes)))
-    start = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        util = estimate(convert(design, tmp), design.name, timeout=4 * 3600)
-    wall = time.perf_counter() - start
-    figures = dict(util.rows())
-    fit = fit_check(util, "xc7a35t")
-    print(f"{design.name}: Yosys synth_xilinx -family xc7 ({wall:.0f} s)")
-    print(f"{'resource':<12}{'ours':>10}{'paper':>10}{'xc7a35t':>10}  fits")
-    for name, used, avail, fits in fit:
-        print(f"{name:<12}{used:>10g}{PAPER[name]:>10g}{avail:>10g}  {'yes' if fits else 'NO'}")
+    board = board_hardware()
+    version = yosys_version()
+    print(f"{version} synth_xilinx -family xc7, ant 29-128-8, trace decay as a halving")
+    rows = []
+    for lanes in args.lanes:
+        for pairs in args.pairs:
+            hw = HardwareConfig(lanes=lanes, plasticity_pairs=pairs, trace_halving=True)
+            rows.append(measure(hw))
+            r = rows[-1]
+            print(f"P={lanes:<3} pairs={pairs}: {r['resources']['LUT']:>7,} LUT {r['resources']['FF']:>6,} FF "
+                  f"{r['resources']['DSP48E1']:>3} DSP, ant step {r['ant_step_us']:.2f} µs ({r['estimate_s']:.0f} s)",
+                  flush=True)
+    print(table(rows, board))
+    result = {"yosys": version, "net": ant_net().sizes, "board_default": board.to_dict(), "paper": PAPER,
+              "paper_control_us": PAPER_CONTROL_US, "capacity_xc7a35t": figures(capacity("xc7a35t")),
+              "configs": rows, "table_md": table(rows, board)}
+    if args.flat:
+        design = accelerator_design(AcceleratorGeometry.from_configs(ant_net(), board))
+        start = time.perf_counter()
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            util = estimate(convert(design, tmp), design.name, timeout=3600)
+        flat = {"design": design.name, "resources": figures(util), "synthesis_s": time.perf_counter() - start}
+        result["board_flat"] = flat
+        print(f"board default, flat: {util.lut:,} LUT {util.ff:,} FF {util.dsp} DSP {util.bram_tile:g} BRAM tiles "
+              f"({flat['synthesis_s']:.0f} s)")
+        print(f"{'resource':<12}{'ours':>10}{'paper':>10}{'xc7a35t':>10}  fits")
+        for name, used, avail, fits in fit_check(util, "xc7a35t"):
+            print(f"{name:<12}{used:>10g}{PAPER[name]:>10g}{avail:>10g}  {'yes' if fits else 'NO'}")
     if args.json:
-        write_result(args.json, {"design": design.name, "sizes": args.sizes, "lanes": args.lanes,
-                                 "source": util.source, "figures": figures, "paper": PAPER,
-                                 "fit_xc7a35t": {name: {"used": u, "available": a, "fits": ok}
-                                                 for name, u, a, ok in fit},
-                                 "cells": util.cells, "wall_s": wall})
+        write_result(args.json, result)
 
 
 if __name__ == "__main__":

@@ -65,14 +65,14 @@ def _cmd_demo(args) -> int:
 
 def _unit_design(args):
     """The FP16 unit named on the command line, or the whole accelerator for
-    ``--net``/``--hw`` (defaults: the ant control net, P = 16)."""
+    ``--net``/``--hw`` (defaults: the ant control net on the board configuration)."""
     if args.unit in ("accelerator", "board"):
-        from .config import HardwareConfig, NetworkConfig, ant_net
+        from .config import HardwareConfig, NetworkConfig, ant_net, board_hardware
         from .hdl.accelerator import AcceleratorGeometry, accelerator_design
         from .hdl.board import BoardConfig, Mmcm, board_design
 
         net = NetworkConfig.from_json(args.net) if args.net else ant_net()
-        hw = HardwareConfig.from_json(args.hw) if args.hw else HardwareConfig()
+        hw = HardwareConfig.from_json(args.hw) if args.hw else board_hardware()
         geo = AcceleratorGeometry.from_configs(net, hw)
         if args.unit == "accelerator":
             return accelerator_design(geo)
@@ -195,11 +195,11 @@ def _cmd_bitstream(args) -> int:
     from pathlib import Path
 
     from .bitstream.vivado import REPORTS, run_vivado, vivado_available, write_build
-    from .config import HardwareConfig, NetworkConfig
+    from .config import HardwareConfig, NetworkConfig, board_hardware
     from .hdl.board import BoardConfig
 
     net = NetworkConfig.from_json(args.net)
-    hw = HardwareConfig.from_json(args.hw) if args.hw else HardwareConfig()
+    hw = HardwareConfig.from_json(args.hw) if args.hw else board_hardware()
     built = write_build(net, hw, args.out, BoardConfig(core_mhz=hw.clock_mhz, baud=args.baud))
     m = built["mmcm"]
     print(f"wrote {built['verilog']}, board.xdc, build.tcl into {args.out} (top {built['top']}; MMCM "
@@ -534,7 +534,7 @@ def build_parser() -> argparse.ArgumentParser:
     bit = sub.add_parser("bitstream", help="Verilog, XDC and Vivado Tcl for the Cmod A7-35T; runs Vivado if present "
                                            f"(exit {EXIT_NO_VIVADO} when it is not)")
     bit.add_argument("--net", required=True, help="NetworkConfig JSON")
-    bit.add_argument("--hw", default=None, help="HardwareConfig JSON (default: P = 16, 200 MHz)")
+    bit.add_argument("--hw", default=None, help="HardwareConfig JSON (default: the board configuration, fireflyp.config.board_hardware: P = 8, 2 operator pairs per plasticity lane, lam = 0.5 built in, 200 MHz)")
     bit.add_argument("--out", required=True, help="build folder", type=_output_folder)
     bit.add_argument("--baud", type=_positive, default=1_000_000, help="UART baud rate (default 1 000 000)")
     bit.set_defaults(func=_cmd_bitstream)
@@ -557,7 +557,7 @@ def build_parser() -> argparse.ArgumentParser:
         cmd.add_argument("unit", choices=[*UNITS, "accelerator", "board"],
                          help="an FP16 unit, the whole accelerator, or the Cmod A7 board top around it")
         cmd.add_argument("--net", help="accelerator: NetworkConfig JSON (default: the ant controller, 29-128-8)")
-        cmd.add_argument("--hw", help="accelerator: HardwareConfig JSON (default: P = 16, 200 MHz)")
+        cmd.add_argument("--hw", help="accelerator: HardwareConfig JSON (default: the board configuration, fireflyp.config.board_hardware: P = 8, 2 operator pairs per plasticity lane, lam = 0.5 built in, 200 MHz)")
         cmd.add_argument("--latency", type=int, default=None, help="pipeline registers (default: the unit's)")
         if verb == "convert":
             cmd.add_argument("--out", required=True, help="output folder", type=_output_folder)

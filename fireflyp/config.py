@@ -253,3 +253,12 @@ class HardwareConfig(_JsonMixin):
         object.__setattr__(self, "clock_mhz", float(clock))
         if not isinstance(self.part, str) or not _PART.match(self.part.lower()):
             _fail("part", self.part, "must be a Xilinx part name like 'xc7a35tcpg236-1'")
+
+
+def board_hardware() -> HardwareConfig:
+    """The board default: the configuration built for the Cmod A7-35T (xc7a35t).
+    Chosen from the Pareto table of docs/resources.md: the fastest one whose Yosys
+    synthesis fits the part (P = 16 with one operator pair per lane needs 24.8 k
+    LUT of its 20.8 k); its worst-case ant control step, 7.9 µs at 200 MHz, is
+    within the paper's 8 µs."""
+    return HardwareConfig(lanes=8, plasticity_pairs=2, trace_halving=True)

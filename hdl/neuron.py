@@ -30,7 +30,8 @@ import math
 
 from myhdl import Signal, always, always_comb, block, concat, intbv
 
-from .fp16 import _delay_line, fp16_add, fp16_ge, fp16_half, fp16_mul, stage
+from .fp16 import _delay_line, fp16_ge, fp16_half, stage
+from .operators import fp_add, fp_mul
 from .lanes import lane_select
 from .memory import address_bits, sdp_ram
 
@@ -135,7 +136,7 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p_addr, p_data, v_raddr, v
     tag_a = Signal(intbv(0)[len(tag1):])
     if geo.kind == "lif":
         total, halved, fired = Signal(intbv(0)[16:]), Signal(intbv(0)[16:]), Signal(bool(0))
-        parts += [fp16_add(v_rdata, current, total, clk, latency=K), fp16_half(total, halved),
+        parts += [fp_add(v_rdata, current, total, clk, latency=K), fp16_half(total, halved),
                   fp16_ge(halved, v_th, fired), _delay_line(tag1, tag_a, clk, K)]
 
         @always_comb
@@ -168,11 +169,11 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p_addr, p_data, v_raddr, v
         s_half = Signal(intbv(0)[16:])     # (a name of its own: MyHDL names signals by their variable)
         parts += [fp16_half(s_rdata, s_half), _delay_line(s_half, decayed, clk, M)]
     else:
-        parts.append(fp16_mul(lam, s_rdata, decayed, clk, latency=M))
+        parts.append(fp_mul(lam, s_rdata, decayed, clk, latency=M))
     parts += [
               _delay_line(decayed, decayed_d, clk, D - 1 - M),
               _delay_line(a_out, a_d, clk, D - A), _delay_line(tag_n, tag_d, clk, D - A),
-              fp16_add(decayed_d, a_d, s_new, clk, latency=K), _delay_line(tag_d, tag_s, clk, K)]
+              fp_add(decayed_d, a_d, s_new, clk, latency=K), _delay_line(tag_d, tag_s, clk, K)]
 
     count = Signal(intbv(0)[geo.count_bits:])
 

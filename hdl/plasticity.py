@@ -41,7 +41,8 @@ import math
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
 
 from ..rule_schedule import RuleSchedule, rule_schedule
-from .fp16 import _delay_line, fp16_add, fp16_clip, fp16_mul, stage
+from .fp16 import _delay_line, fp16_clip, stage
+from .operators import fp_add, fp_mul
 from .lanes import connect, lane_select, lane_slice, select_by
 from .memory import address_bits
 
@@ -273,7 +274,7 @@ def plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old,
             else:
                 parts.append(select_by(phase, chosen, operand))
             operands.append(operand)
-        unit = fp16_mul if kind == "mul" else fp16_add
+        unit = fp_mul if kind == "mul" else fp_add
         parts.append(unit(operands[0], operands[1], y, clk, latency=schedule.latency(kind)))
 
     by_source = {}

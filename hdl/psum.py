@@ -34,7 +34,8 @@ import math
 
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
 
-from .fp16 import _delay_line, fp16_add, fp16_mul, stage
+from .fp16 import _delay_line, stage
+from .operators import fp_add, fp_mul
 from .lanes import lane_slice
 from .memory import address_bits, sdp_ram
 
@@ -268,10 +269,10 @@ def psum_unit(clk, start, layer, current, n_events, ev_addr, ev_data, w_addr, w_
     for p in range(P):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
         weight, product, weight_d, term, acc_in, acc = (Signal(intbv(0)[16:]) for _ in range(6))
         parts.append(lane_slice(w_data, p, weight))
-        parts.append(fp16_mul(weight, a_c, product, clk, latency=geo.mul_latency))
+        parts.append(fp_mul(weight, a_c, product, clk, latency=geo.mul_latency))
         parts.append(_delay_line(weight, weight_d, clk, geo.mul_latency))
         parts.append(_lane_accumulate(product, weight_d, dummy_d, spike_d, first_d, acc, term, acc_in))
-        parts.append(fp16_add(term, acc_in, acc, clk, latency=K))
+        parts.append(fp_add(term, acc_in, acc, clk, latency=K))
         sums.append(acc)
     gathered = ConcatSignal(*reversed(sums)) if P > 1 else sums[0]
 

@@ -3,10 +3,10 @@ dataclass, and the fit check against the part's capacity."""
 
 import pytest
 
-from fireflyp.bitstream.yosys import Utilization, capacity, estimate_design, fit_check
+from fireflyp.bitstream.yosys import Utilization, capacity, estimate_composed, estimate_design, fit_check
 from fireflyp.config import HardwareConfig, NetworkConfig
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
-from fireflyp.hdl.units import unit_design
+from fireflyp.hdl.units import convert, unit_design
 
 
 def test_fit_check_against_xc7a35t():
@@ -26,16 +26,40 @@ def test_fp16_multiplier_maps_its_mantissa_product_to_one_dsp():
     assert util.dsp == 1 and util.lut > 100
 
 
+def _operator_boxes(net, hw, tmp_path):
+    from fireflyp.hdl.operators import black_boxes
+
+    with black_boxes():
+        verilog = convert(accelerator_design(AcceleratorGeometry.from_configs(net, hw)), tmp_path).read_text()
+    return verilog.count("fp16_add_box #"), verilog.count("fp16_mul_box #")
+
+
+@pytest.mark.parametrize("pairs, halving", [(4, False), (2, False), (1, True)])
+def test_one_engine_pair_holds_every_operator(tmp_path, pairs, halving):
+    # ant-like 2 layers at P = 4: ONE psum unit (4 mul + 4 add) and ONE plasticity
+    # engine (4 lanes x pairs), whatever the depth; neuron units: input stage, LIF
+    # (V + I and trace) and linear (trace): 4 adds, and 3 trace multipliers unless
+    # the decay is built as a halving
+    net = NetworkConfig(sizes=[7, 9, 3], neurons=["lif", "linear"])
+    adds, muls = _operator_boxes(net, HardwareConfig(lanes=4, plasticity_pairs=pairs, trace_halving=halving), tmp_path)
+    assert adds == 4 + 4 * pairs + 4
+    assert muls == 4 + 4 * pairs + (0 if halving else 3)
+
+
+def test_trace_halving_needs_lambda_one_half():
+    net = NetworkConfig(sizes=[3, 2], neurons=["lif"], lam=0.75)
+    with pytest.raises(ValueError, match="lam=0.75"):
+        AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=2, trace_halving=True))
+
+
 @pytest.mark.slow
-def test_small_accelerator_costs_what_its_fp16_operators_cost():
-    # ~10 min of Yosys. Measured once: 30 618 LUT, 6 772 FF, 43 DSP48E1 (its small
-    # memories map to LUT RAM, not block RAM).
+def test_composed_estimate_agrees_with_a_flat_synthesis():
+    # the method `make bench-resources` uses for large tops, against a flat run of a
+    # small one (~4 min of Yosys): within 5 % on LUT and FF, exact on DSP
     net = NetworkConfig(sizes=[6, 10, 3], neurons=["lif", "linear"])
-    util = estimate_design(accelerator_design(AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=4))))
-    # per layer 4 psum lanes + 4 plasticity lanes x 4 multipliers, plus one trace
-    # multiplier per neuron unit (input stage and two layers): one DSP48E1 each
-    muls = 2 * (4 + 16) + 3
-    adds = 2 * (4 + 16) + 4            # and the adds: LIF V + I, three trace adds
-    assert util.dsp == muls
-    derived = muls * 361 + adds * 314  # the per-unit LUT counts of docs/fp16.md
-    assert abs(util.lut - derived) < 0.15 * derived
+    design = accelerator_design(AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=4)))
+    flat = estimate_design(design)
+    composed = estimate_composed(design).total
+    assert composed.dsp == flat.dsp == 4 + 16 + 3
+    assert abs(composed.lut - flat.lut) <= 0.05 * flat.lut, (composed, flat)
+    assert abs(composed.ff - flat.ff) <= 0.05 * flat.ff, (composed, flat)

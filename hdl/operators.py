@@ -1,0 +1,78 @@
+"""The FP16 operators the engines are built from, chosen at elaboration time.
+
+The psum, neuron and plasticity units instantiate :func:`fp_add` and :func:`fp_mul`,
+which are the units of :mod:`fireflyp.hdl.fp16`. Inside :func:`black_boxes` they
+become placeholders that convert to instances of an external module
+(``fp16_add_box`` / ``fp16_mul_box``, with the latency as a parameter): Yosys then
+synthesises everything else alone, in a fraction of the time, counts the
+operators as cells, and a resource estimate adds their cost, synthesised once per
+kind (``fireflyp.bitstream.yosys.estimate_composed``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+from myhdl import always_comb, block
+
+from .fp16 import fp16_add, fp16_mul
+
+BOX_MODULES = {"add": "fp16_add_box", "mul": "fp16_mul_box"}
+
+
+@block
+def _box_add(a, b, y, clk, latency: int):
+    y.driven = "wire"
+
+    @always_comb
+    def stand_in():         # converted as the instance below, never simulated
+        y.next = a ^ b
+
+    return stand_in
+
+
+@block
+def _box_mul(a, b, y, clk, latency: int):
+    y.driven = "wire"
+
+    @always_comb
+    def stand_in():
+        y.next = a ^ b
+
+    return stand_in
+
+
+for _box, _module in ((_box_add, BOX_MODULES["add"]), (_box_mul, BOX_MODULES["mul"])):
+    _box.verilog_code = (f"{_module} #(.LATENCY($latency)) box_$y (.clk($clk), .a($a), .b($b), .y($y));")
+
+_chosen = {"add": fp16_add, "mul": fp16_mul}
+
+
+@block
+def fp_add(a, b, y, clk, latency: int = 2):
+    """``y = a + b`` (binary16), ``latency`` cycles later: :func:`~fireflyp.hdl.fp16.fp16_add`."""
+    return _chosen["add"](a, b, y, clk, latency=latency)
+
+
+@block
+def fp_mul(a, b, y, clk, latency: int = 2):
+    """``y = a * b`` (binary16), ``latency`` cycles later: :func:`~fireflyp.hdl.fp16.fp16_mul`."""
+    return _chosen["mul"](a, b, y, clk, latency=latency)
+
+
+@contextlib.contextmanager
+def black_boxes():
+    """Elaborate (and convert) with the operators as external module instances."""
+    saved = dict(_chosen)
+    _chosen.update(add=_box_add, mul=_box_mul)
+    try:
+        yield BOX_MODULES
+    finally:
+        _chosen.update(saved)
+
+
+def box_declarations() -> str:
+    """Verilog black-box declarations of the placeholder modules, for Yosys."""
+    return "".join(f"(* blackbox *)\nmodule {name} #(parameter LATENCY = 2) "
+                   f"(input clk, input [15:0] a, input [15:0] b, output [15:0] y);\nendmodule\n"
+                   for name in BOX_MODULES.values())
