@@ -205,14 +205,14 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
     one target (default: the task's first training target).
     """
     from fireflyp import cycles
-    from fireflyp.config import HardwareConfig
+    from fireflyp.config import board_hardware
     from fireflyp.cosim.accelerator import Accelerator
 
     if not isinstance(policy, Policy):
         policy = load_policy(policy)
     if policy.controller != "plastic":
         raise ValueError("rtl_episode: the accelerator runs the plastic controller (W starts at zero)")
-    hw = hw or HardwareConfig()
+    hw = hw or board_hardware()       # the controller as deployed on the board
     task = task_of(policy, steps)
     targets = task.training_targets()[:1] if target is None else _check_targets(task, [target])
     if len(targets) != 1:
@@ -231,7 +231,8 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
     per_step = np.diff([0, *counts])
     steady = per_step[1:] if steps > 1 else per_step
     return dict(task=policy.task, policy=policy.meta.get("path"), target=targets[0].tolist(), steps=steps,
-                backend=backend, lanes=hw.lanes, clock_mhz=hw.clock_mhz, bit_identical=not mismatches, mismatches=mismatches[:20],
+                backend=backend, lanes=hw.lanes, clock_mhz=hw.clock_mhz, hardware=hw.to_dict(),
+                bit_identical=not mismatches, mismatches=mismatches[:20],
                 cycles_per_step=per_step.tolist(),
                 cycles_equal_model=bool(np.array_equal(per_step, lockstep.predicted)),
                 cycles_per_step_mean=float(steady.mean()), cycles_per_step_max=int(steady.max()),
