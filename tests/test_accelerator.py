@@ -5,7 +5,7 @@ against fireflyp.cycles), on the three backends, through the host stream port.""
 import numpy as np
 import pytest
 
-from fireflyp.config import HardwareConfig, NetworkConfig, ant_net
+from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware
 from fireflyp.cosim.accelerator import Accelerator
 from fireflyp.cosim.accelerator_check import compare, first_difference, random_inputs
 from fireflyp import cycles
@@ -113,10 +113,18 @@ def test_ant_control_config_verilator():
     _check(net, coeffs, rng, hw, "verilator", steps=6, kind="values", state_every_step=False)
 
 
+def test_ant_on_the_board_default_verilator():
+    # P = 8, 2 operator pairs per plasticity lane, the trace decay built as a halving
+    net, coeffs, rng = _net(ant_net().sizes, seed=24)
+    _check(net, coeffs, rng, board_hardware(), "verilator", steps=3, kind="spikes")
+    _check(net, coeffs, rng, board_hardware(), "verilator", steps=4, kind="values", state_every_step=False)
+
+
 @pytest.mark.slow
-def test_mnist_config_verilator():
+@pytest.mark.parametrize("hw", [HardwareConfig(lanes=16), board_hardware()], ids=["p16", "board"])
+def test_mnist_config_verilator(hw):
     net, coeffs, rng = _net([784, 1024, 10], seed=5)
-    _check(net, coeffs, rng, HardwareConfig(lanes=16), "verilator", steps=3, kind="values", state_every_step=False)
+    _check(net, coeffs, rng, hw, "verilator", steps=3, kind="values", state_every_step=False)
 
 
 def test_divergence_names_step_layer_index_and_values():

@@ -1,0 +1,63 @@
+"""Simulated cycles per second of the whole accelerator on Verilator.
+
+    taskset -c 0 python benchmarks/sim_speed.py [--steps 40] [--json OUT]
+
+For the ant (29-128-8) and MNIST (784-1024-10) nets, on the board default and on
+P = 16 with four operator pairs (the fast configuration), in one process so the
+configurations share the machine's state: the model is built or loaded first
+(not timed), then ``--steps`` timesteps of random signed inputs with random
+coefficients run through the host port, state read only at the end. The rate is
+the device's cycle counter over the wall time of those steps, host transfers
+included (they are part of what a co-simulation costs). Run it pinned to one core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware
+from fireflyp.cosim.accelerator import Accelerator
+from fireflyp.cosim.accelerator_check import random_inputs
+from fireflyp.golden import random_coeffs
+from fireflyp.provenance import write_result
+
+NETS = {"ant": ant_net(), "mnist": NetworkConfig(sizes=[784, 1024, 10], neurons=["lif", "linear"])}
+CONFIGS = {"board": board_hardware(), "p16_pairs4": HardwareConfig(lanes=16, trace_halving=True)}
+
+
+def rate(net: NetworkConfig, hw: HardwareConfig, steps: int) -> dict:
+    rng = np.random.default_rng(0)
+    coeffs = random_coeffs(net, rng)
+    xs = random_inputs(rng, steps, net.sizes[0], "values")
+    with Accelerator(net, coeffs, hw, "verilator") as acc:
+        acc.reset()
+        acc.step(xs[0][None])             # warm: first transfer of every memory path
+        before, start = acc.cycles, time.perf_counter()
+        for x in xs[1:]:
+            acc.step(x[None])
+        wall, simulated = time.perf_counter() - start, acc.cycles - before
+    return {"steps": steps - 1, "cycles": simulated, "wall_s": wall, "cycles_per_s": simulated / wall}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--steps", type=int, default=40)
+    parser.add_argument("--mnist-steps", type=int, default=3)
+    parser.add_argument("--json")
+    args = parser.parse_args()
+    results = {}
+    for net_name, net in NETS.items():
+        steps = args.steps if net_name == "ant" else args.mnist_steps + 1
+        for hw_name, hw in CONFIGS.items():
+            r = results.setdefault(net_name, {})[hw_name] = {**rate(net, hw, steps), "hardware": hw.to_dict()}
+            print(f"{net_name:<6}{hw_name:<12}{r['cycles_per_s']:>12,.0f} cycles/s  ({r['cycles']:,} cycles in "
+                  f"{r['wall_s']:.2f} s)", flush=True)
+    if args.json:
+        write_result(args.json, results)
+
+
+if __name__ == "__main__":
+    main()
