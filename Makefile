@@ -108,14 +108,15 @@ bench: setup
 
 bench-sim: setup
 	$(PY) benchmarks/simulators.py
+	taskset -c 0 $(PY) benchmarks/sim_speed.py --json docs/results/sim_speed.json
 
 # cycles per timestep / µs per control step / MNIST frames/s, RTL vs model vs paper
 bench-latency: setup
 	$(PY) benchmarks/latency.py --json docs/results/latency.json
 
-# Yosys synth_xilinx of the whole accelerator (ant config, P = 16): tens of minutes
+# Yosys synth_xilinx: the Pareto grid by parts and the board default flat (~12 min)
 bench-resources: setup
-	$(PY) benchmarks/resources.py --json docs/results/resources_ant_p16.json
+	$(PY) benchmarks/resources.py --flat --json docs/results/resources.json
 
 # Brax control: the reduced 2-core budget the shipped policies were trained with
 # (one seed each; ~70 min on 2 cores), then copied into workloads/control/trained/

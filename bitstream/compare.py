@@ -12,8 +12,8 @@ Sources, in the order they are looked for:
   with every input active and counted the same cycles;
 * resources, power and timing: the Vivado reports found at ``--vivado`` (a report,
   a run folder or a project folder: :mod:`fireflyp.bitstream.discover` picks each
-  kind by what the files contain), else ``docs/results/resources_ant_p16.json``
-  (Yosys) for resources, else missing; power only from Vivado (no open-source
+  kind by what the files contain), else the board default's flat Yosys synthesis
+  in ``docs/results/resources.json`` (``make bench-resources``) for resources, else missing; power only from Vivado (no open-source
   estimate exists).
 
 Every time figure is a cycle count converted at the configured clock (200 MHz):
@@ -99,10 +99,11 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
         for name, res in (("LUT", util.lut), ("FF", util.ff), ("BRAM tiles", util.bram_tile), ("DSP", util.dsp)):
             add(name, None if res is None else res.used, source("utilization", "report_utilization"))
     else:
-        yosys = _load(results / "resources_ant_p16.json")
-        src = (f"Yosys synth_xilinx estimate, {'-'.join(map(str, yosys['sizes']))}, P={yosys['lanes']}"
-               if yosys else "")
-        f = (yosys or {}).get("figures", {})
+        yosys = _load(results / "resources.json")
+        flat = (yosys or {}).get("board_flat")
+        src = (f"{yosys['yosys']} synth_xilinx, board default {flat['design']} (flat), "
+               f"docs/results/resources.json" if flat else "")
+        f = (flat or {}).get("resources", {})
         for name, key in (("LUT", "LUT"), ("FF", "FF"), ("BRAM tiles", "BRAM tiles"), ("DSP", "DSP48E1")):
             add(name, f.get(key), src)
     hier = parsed.get("hierarchical")
