@@ -1,6 +1,6 @@
 """Simulated cycles per second of the whole accelerator on Verilator.
 
-    taskset -c 0 python benchmarks/sim_speed.py [--steps 40] [--json OUT]
+    taskset -c 0 python benchmarks/sim_speed.py [--steps 400] [--json OUT]
 
 For the ant (29-128-8) and MNIST (784-1024-10) nets, on the board default and on
 P = 16 with four operator pairs (the fast configuration), in one process so the
@@ -44,7 +44,7 @@ def rate(net: NetworkConfig, hw: HardwareConfig, steps: int) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--steps", type=int, default=40)
+    parser.add_argument("--steps", type=int, default=400)
     parser.add_argument("--mnist-steps", type=int, default=3)
     parser.add_argument("--json")
     args = parser.parse_args()
