@@ -163,9 +163,11 @@ def _cmd_cosim(args) -> int:
     from .config import HardwareConfig, NetworkConfig, ant_net
     from .cosim.accelerator_check import compare, random_inputs
     from .golden import random_coeffs
+    from .hdl.accelerator import AcceleratorGeometry
 
     net = NetworkConfig.from_json(args.net) if args.net else ant_net()
     hw = HardwareConfig.from_json(args.hw) if args.hw else HardwareConfig()
+    AcceleratorGeometry.from_configs(net, hw)   # sizes the hardware cannot hold: refused before any allocation
     rng = np.random.default_rng(args.seed)
     coeffs = random_coeffs(net, rng)
     xs = random_inputs(rng, args.steps, net.sizes[0], args.inputs)
@@ -396,6 +398,14 @@ def _positive(text: str) -> int:
     return value
 
 
+def _population(text: str) -> int:
+    """PGPE samples antithetic pairs: an even population, refused before the set-up."""
+    value = _positive(text)
+    if value < 2 or value % 2:
+        raise argparse.ArgumentTypeError(f"{text}: must be an even number >= 2 (antithetic pairs)")
+    return value
+
+
 def _control_parsers(sub) -> None:
     from .workloads.control import BACKENDS, CONTROLLERS, TASKS
 
@@ -409,7 +419,7 @@ def _control_parsers(sub) -> None:
     tr.add_argument("--out", type=_output_folder,
                     required=True, help="run folder: checkpoint.npz, log.jsonl, policy.npz")
     tr.add_argument("--generations", type=_positive, default=100)
-    tr.add_argument("--population", type=_positive, default=32)
+    tr.add_argument("--population", type=_population, default=32)
     tr.add_argument("--episode-length", type=_positive, default=200)
     tr.add_argument("--backend", choices=BACKENDS, default=None, help="Brax backend (default: the task's)")
     tr.add_argument("--seed", type=int, default=0)

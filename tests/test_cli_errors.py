@@ -18,6 +18,8 @@ ARGUMENT_CASES = [  # argv, what stderr must say (argparse: exit 2 before anythi
     (["control", "train", "--task", "ant_dir", "--out", "{file}"], "argument --out: {file}: is a file"),
     (["report", "--out", "{file}"], "argument --out: {file}: is a file; give a folder"),
     (["cosim", "--steps", "0"], "argument --steps"),
+    (["control", "train", "--task", "ant_dir", "--out", "{tmp}/run", "--population", "7"],
+     "argument --population: 7: must be an even number >= 2"),
 ]
 
 
@@ -31,6 +33,12 @@ def test_bad_arguments_stop_before_any_work(argv, message, tmp_path, capsys):
         main([fill(a) for a in argv])
     assert exit_.value.code == EXIT_BAD_INPUT
     assert fill(message) in capsys.readouterr().err
+
+
+def test_cosim_refuses_a_net_too_large_for_the_hardware_before_allocating(capsys):
+    # 100000 x 100000 random coefficients would be 74 GiB
+    assert main(["cosim", "--net", '{"sizes": [100000, 100000]}', "--backend", "myhdl"]) == EXIT_BAD_INPUT
+    assert "a memory would exceed the protocol's" in capsys.readouterr().err
 
 
 @pytest.mark.smoke
