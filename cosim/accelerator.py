@@ -113,7 +113,10 @@ class Accelerator:
         return int(self._link.transact([header(Op.DRAIN)], 1)[0])
 
     def close(self) -> None:
-        self._link.close()
+        """End the simulation (or release the serial port); closing twice is harmless,
+        and any use after it says so instead of reaching a dead simulator."""
+        link, self._link = self._link, _ClosedLink()
+        link.close()
 
     def __enter__(self):
         return self
@@ -187,3 +190,13 @@ class Accelerator:
                 "traces": [self.read(ReadKind.TRACE, g, n)[None] for g, n in enumerate(net.sizes)],
             }
         return self._state
+
+
+class _ClosedLink:
+    """What a closed :class:`Accelerator` talks to."""
+
+    def transact(self, *_):
+        raise RuntimeError("Accelerator: already closed; open a new one (reset() starts a new episode on an open one)")
+
+    def close(self) -> None:
+        pass

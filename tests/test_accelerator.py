@@ -176,6 +176,9 @@ def test_driver_rejects_bad_input():
             acc.step(np.zeros((1, 4), F16))
     with pytest.raises(ValueError, match="backend"):
         Accelerator(net, coeffs, HardwareConfig(lanes=2), "modelsim")
+    acc.close()                                  # twice is harmless
+    with pytest.raises(RuntimeError, match="already closed"):
+        acc.step(np.zeros((1, 3), F16))
 
 
 @pytest.mark.parametrize("sizes, neurons, lanes", [([6, 10, 3], ["lif", "linear"], 4), ([5, 3], ["lif"], 1),
