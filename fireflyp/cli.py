@@ -45,14 +45,10 @@ def _cmd_info(args) -> int:
 def _cmd_demo(args) -> int:
     from .config import HardwareConfig
     from .demo import print_report, run_demo
-    from .workloads.mnist import MnistDataError
 
-    try:
-        result = run_demo(n_images=args.images, timesteps=args.timesteps, seed=args.seed,
-                          hw=HardwareConfig(lanes=args.lanes, clock_mhz=args.clock_mhz), trained=not args.random)
-    except (MnistDataError, ValueError) as err:
-        print(f"fireflyp demo: {err}", file=sys.stderr)
-        return 2
+    # missing MNIST data (exit 6) and bad values (exit 2) end at main()'s boundary
+    result = run_demo(n_images=args.images, timesteps=args.timesteps, seed=args.seed,
+                      hw=HardwareConfig(lanes=args.lanes, clock_mhz=args.clock_mhz), trained=not args.random)
     print_report(result)
     if args.rtl != "none":
         from rich.console import Console
@@ -267,13 +263,9 @@ def _cmd_mnist_train(args) -> int:
 
 
 def _cmd_mnist_fetch(args) -> int:
-    from .workloads.mnist.data import MnistDataError, fetch_pickle
+    from .workloads.mnist.data import fetch_pickle
 
-    try:
-        print(f"MNIST pickle verified: {fetch_pickle()}")
-    except MnistDataError as err:
-        print(f"fireflyp mnist fetch: {err}", file=sys.stderr)
-        return 1
+    print(f"MNIST pickle verified: {fetch_pickle()}")   # a failed download or checksum: exit 6 at main()
     return 0
 
 
@@ -398,6 +390,15 @@ def _positive(text: str) -> int:
     return value
 
 
+def _test_images(text: str) -> int:
+    from .workloads.mnist.data import SIZES
+
+    value = _positive(text)
+    if value > SIZES[False]:
+        raise argparse.ArgumentTypeError(f"{text}: the MNIST test set has {SIZES[False]} images")
+    return value
+
+
 def _population(text: str) -> int:
     """PGPE samples antithetic pairs: an even population, refused before the set-up."""
     value = _positive(text)
@@ -475,7 +476,7 @@ def build_parser() -> argparse.ArgumentParser:
     info.set_defaults(func=_cmd_info)
 
     demo = sub.add_parser("demo", help="run a plastic 784-1024-10 network on MNIST digits and report")
-    demo.add_argument("--images", type=_positive, default=4, help="MNIST test digits (default 4)")
+    demo.add_argument("--images", type=_test_images, default=4, help="MNIST test digits (default 4)")
     demo.add_argument("--timesteps", type=_positive, default=4, help="timesteps per digit (default 4)")
     demo.add_argument("--random", action="store_true", help="random coefficients instead of the trained rule")
     demo.add_argument("--seed", type=int, default=0, help="seed of the random coefficients")
