@@ -24,10 +24,9 @@ import argparse
 import time
 
 from fireflyp import cycles
-from fireflyp.bitstream.yosys import capacity, estimate, estimate_composed, fit_check, yosys_version
+from fireflyp.bitstream.yosys import capacity, estimate_composed, estimate_design, fit_check, yosys_version
 from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
-from fireflyp.hdl.units import convert
 from fireflyp.provenance import write_result
 
 # Table I of the paper (16 PEs per engine, 200 MHz): the whole design
@@ -104,10 +103,7 @@ def main() -> None:
     if args.flat:
         design = accelerator_design(AcceleratorGeometry.from_configs(ant_net(), board))
         start = time.perf_counter()
-        import tempfile
-
-        with tempfile.TemporaryDirectory() as tmp:
-            util = estimate(convert(design, tmp), design.name, timeout=3600)
+        util = estimate_design(design, timeout=3600)
         flat = {"design": design.name, "resources": figures(util), "synthesis_s": time.perf_counter() - start}
         result["board_flat"] = flat
         print(f"board default, flat: {util.lut:,} LUT {util.ff:,} FF {util.dsp} DSP {util.bram_tile:g} BRAM tiles "

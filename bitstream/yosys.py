@@ -10,6 +10,7 @@ RAMB18E1.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import shutil
 import subprocess
@@ -92,7 +93,13 @@ def yosys_command() -> list[str]:
 
 
 def yosys_version(command: list[str] | None = None) -> str:
-    out = subprocess.run([*(command or yosys_command()), "-V"], capture_output=True, text=True)
+    return _version(tuple(command or yosys_command()))
+
+
+@functools.lru_cache(maxsize=None)
+def _version(command: tuple) -> str:
+    """Asked once per executable (the WebAssembly build takes a moment to start)."""
+    out = subprocess.run([*command, "-V"], capture_output=True, text=True)
     return out.stdout.strip().split(" (")[0] or "yosys (unknown version)"
 
 
@@ -144,12 +151,19 @@ def estimate(verilog: str | Path, top: str, *, timeout: float = 1800) -> Utiliza
     return utilization_from_cells(cells, source=f"{yosys_version()} synth_xilinx")
 
 
-def estimate_design(design) -> Utilization:
+def estimate_design(design, *, timeout: float = 1800) -> Utilization:
     """Convert a :class:`fireflyp.hdl.units.Design` and estimate it."""
+    cells = _synthesize_design(design, timeout=timeout)["cells"]
+    return utilization_from_cells(cells, source=f"{yosys_version()} synth_xilinx")
+
+
+def _synthesize_design(design, **options) -> dict:
+    """:func:`synthesize` of a design's converted Verilog (``options`` as there)."""
     from fireflyp.hdl.units import convert
 
     with tempfile.TemporaryDirectory(prefix="fireflyp-convert-") as tmp:
-        return estimate(convert(design, tmp), design.name)
+        path = convert(design, tmp)
+        return synthesize({path.name: path.read_text()}, design.name, **options)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -198,10 +212,7 @@ def estimate_composed(design, *, timeout: float = 1800) -> ComposedEstimate:
     version = yosys_version()
     units, paths = {}, [rest["longest_path"]]
     for kind, latency in counts:
-        unit = unit_design(kind, latency)
-        with tempfile.TemporaryDirectory(prefix="fireflyp-convert-") as tmp:
-            path = convert(unit, tmp)
-            run = synthesize({path.name: path.read_text()}, unit.name, timeout=timeout, longest_path=True)
+        run = _synthesize_design(unit_design(kind, latency), timeout=timeout, longest_path=True)
         units[(kind, latency)] = utilization_from_cells(run["cells"], source=f"{version} synth_xilinx")
         paths.append(run["longest_path"])
     return ComposedEstimate(utilization_from_cells(cells, source=f"{version} synth_xilinx"), units, counts,

@@ -198,7 +198,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     # --- neuron groups: producers' ports and the trace memories ------------------------
     sizes = geo.sizes
     prod = [_NeuronPorts(n, geo.tiles(n), P) for n in sizes]      # group g's producer
-    packed = []            # group g: (read address, read data, address bits) of its packed trace memory
+    packed = []            # group g: (read address, read data) of its packed trace memory
     packed_readers = [[] for _ in sizes]   # group g: the (address, busy, old bank) of each engine reading it
     host_trace = []
     for g, n in enumerate(sizes):
@@ -213,7 +213,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         q_wa, q_ra, q_rdata = _sig(tb + 1), _sig(tb + 1), _sig(WIDE)
         parts += [_packer(clk, pr.s_we, pr.s_waddr, pr.s_wdata, q_we, q_waddr, q_wdata, n, P),
                   _concat2(par, q_waddr, q_wa), sdp_ram(clk, q_we, q_wa, q_wdata, q_ra, q_rdata, 2 << tb)]
-        packed.append((q_ra, q_rdata, tb))
+        packed.append((q_ra, q_rdata))
 
     # the input stage: a linear neuron unit over the inputs
     n0, t0 = sizes[0], geo.tiles(sizes[0])

@@ -20,31 +20,24 @@ from .fp16 import fp16_add, fp16_mul
 BOX_MODULES = {"add": "fp16_add_box", "mul": "fp16_mul_box"}
 
 
-@block
-def _box_add(a, b, y, clk, latency: int):
-    y.driven = "wire"
+def _black_box(module: str):
+    """A placeholder operator that converts to an instance of ``module``."""
 
-    @always_comb
-    def stand_in():         # converted as the instance below, never simulated
-        y.next = a ^ b
+    @block
+    def box(a, b, y, clk, latency: int):
+        y.driven = "wire"
 
-    return stand_in
+        @always_comb
+        def stand_in():         # converted as the instance below, never simulated
+            y.next = a ^ b
 
+        return stand_in
 
-@block
-def _box_mul(a, b, y, clk, latency: int):
-    y.driven = "wire"
-
-    @always_comb
-    def stand_in():
-        y.next = a ^ b
-
-    return stand_in
+    box.verilog_code = f"{module} #(.LATENCY($latency)) box_$y (.clk($clk), .a($a), .b($b), .y($y));"
+    return box
 
 
-for _box, _module in ((_box_add, BOX_MODULES["add"]), (_box_mul, BOX_MODULES["mul"])):
-    _box.verilog_code = (f"{_module} #(.LATENCY($latency)) box_$y (.clk($clk), .a($a), .b($b), .y($y));")
-
+_BOXES = {kind: _black_box(module) for kind, module in BOX_MODULES.items()}
 _chosen = {"add": fp16_add, "mul": fp16_mul}
 
 
@@ -64,7 +57,7 @@ def fp_mul(a, b, y, clk, latency: int = 2):
 def black_boxes():
     """Elaborate (and convert) with the operators as external module instances."""
     saved = dict(_chosen)
-    _chosen.update(add=_box_add, mul=_box_mul)
+    _chosen.update(_BOXES)
     try:
         yield BOX_MODULES
     finally:

@@ -264,10 +264,11 @@ def plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old,
     for (kind, unit), y in outputs.items():  # plain loops: MyHDL wants sub-blocks created in the block's own frame
         on_unit = schedule.on_unit(kind, unit)
         by_phase = {s.t % interval: s for s in on_unit}
+        # a slot no operation uses repeats one that does (its operands are don't-cares)
+        per_phase = [by_phase.get(ph, on_unit[0]) for ph in range(interval)]
         operands = []
         for side in range(2):
-            chosen = [tap(by_phase.get(ph, on_unit[0]).operation.operands[side], by_phase.get(ph, on_unit[0]).t)
-                      for ph in range(interval)]
+            chosen = [tap(slot.operation.operands[side], slot.t) for slot in per_phase]
             operand = sig()
             if len(on_unit) == 1:
                 parts.append(connect(chosen[0], operand))
