@@ -19,7 +19,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps lock check-lock smoke test test-slow demo bench bench-sim bench-latency bench-resources control-train control-suite verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps lock check-lock smoke test test-slow demo bench bench-sim bench-latency bench-resources control-train control-campaign control-suite verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 	@$(VENV)/bin/fireflyp mnist fetch >/dev/null
@@ -130,6 +130,26 @@ control-train: setup
 	for run in $(CONTROL_RUNS)/*_plastic $(CONTROL_RUNS)/*_weights; do \
 	  name=$$(basename $$run); cp $$run/policy.npz workloads/control/trained/$$name.npz; \
 	  cp $$run/log.jsonl workloads/control/trained/$$name.log.jsonl; \
+	done
+
+# The training campaign (docs/control.md): CAMPAIGN_STEPS environment steps per variant,
+# the plastic rule (pre/post factors) and the weight-trained SNN side by side, each run
+# pinned to one core with single-threaded XLA (2.9x the steps/s of one run on both cores).
+# Resumable: run it again after an interruption, or with a larger CAMPAIGN_STEPS to go on.
+CAMPAIGN_STEPS ?= 30000000
+CAMPAIGN_TASKS ?= ant_dir halfcheetah_vel
+CAMPAIGN_SEED ?= 0
+CAMPAIGN_RUNS := $(CONTROL_RUNS)/campaign
+ONE_CORE := XLA_FLAGS="--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1" taskset -c
+CAMPAIGN_TRAIN = $(VENV)/bin/fireflyp control train --population 32 --episode-length 200 --generations 100000 \
+	  --max-env-steps $(CAMPAIGN_STEPS) --seed $(CAMPAIGN_SEED)
+control-campaign: setup
+	@set -e; for task in $(CAMPAIGN_TASKS); do \
+	  $(ONE_CORE) 0 $(CAMPAIGN_TRAIN) --task $$task --controller plastic --coefficients factored \
+	    --out $(CAMPAIGN_RUNS)/$${task}_plastic_s$(CAMPAIGN_SEED) & plastic=$$!; \
+	  $(ONE_CORE) 1 $(CAMPAIGN_TRAIN) --task $$task --controller weights \
+	    --out $(CAMPAIGN_RUNS)/$${task}_weights_s$(CAMPAIGN_SEED) & weights=$$!; \
+	  wait $$plastic; wait $$weights; \
 	done
 
 # sweeps (float32, FP16), perturbations, learning curves, one ant episode on the RTL

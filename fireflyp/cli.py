@@ -307,7 +307,8 @@ def _cmd_control_train(args) -> int:
 
     config = TrainConfig(task=args.task, controller=args.controller, generations=args.generations,
                          population=args.population, episode_length=args.episode_length,
-                         backend=args.backend, seed=args.seed)
+                         backend=args.backend, seed=args.seed, coefficients=args.coefficients,
+                         max_speed=args.max_speed, max_env_steps=args.max_env_steps)
     policy = train(args.out, config)
     print(f"{policy.meta['generations_done']} generations, {policy.meta['env_steps']:,} environment steps; "
           f"policy in {args.out}/policy.npz")
@@ -390,6 +391,21 @@ def _positive(text: str) -> int:
     return value
 
 
+def _step_count(text: str) -> int:
+    """A count that may be written as 3e7."""
+    value = float(text)
+    if not (1 <= value < float("inf") and value == int(value)):
+        raise argparse.ArgumentTypeError(f"{text}: must be a whole number >= 1 (3e7 is fine)")
+    return int(value)
+
+
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text}: must be a finite number > 0")
+    return value
+
+
 def _test_images(text: str) -> int:
     from .workloads.mnist.data import SIZES
 
@@ -408,7 +424,7 @@ def _population(text: str) -> int:
 
 
 def _control_parsers(sub) -> None:
-    from .workloads.control import BACKENDS, CONTROLLERS, TASKS
+    from .workloads.control import BACKENDS, COEFFICIENT_FORMS, CONTROLLERS, TASKS
 
     control = sub.add_parser("control", help="Brax control with PGPE-trained plasticity: train, eval, plot")
     control_sub = control.add_subparsers(dest="control_command", metavar="COMMAND")
@@ -424,6 +440,12 @@ def _control_parsers(sub) -> None:
     tr.add_argument("--episode-length", type=_positive, default=200)
     tr.add_argument("--backend", choices=BACKENDS, default=None, help="Brax backend (default: the task's)")
     tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--coefficients", choices=COEFFICIENT_FORMS, default="synapse",
+                    help="plastic rule searched per synapse, or as pre/post neuron factors (deployed per synapse)")
+    tr.add_argument("--max-speed", type=_positive_float, default=0.15,
+                    help="ClipUp's velocity bound per sqrt(dimension), in units of the initial sigma")
+    tr.add_argument("--max-env-steps", type=_step_count, default=None,
+                    help="stop once this many environment steps are spent (runs of equal budget)")
     tr.set_defaults(func=_cmd_control_train)
     ev = control_sub.add_parser("eval", help="returns on targets (default: the 72-target sweep), float32 or FP16")
     ev.add_argument("--task", choices=TASKS, required=True)

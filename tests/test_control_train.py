@@ -1,12 +1,14 @@
 """Training checkpoints and resumes exactly; trained policies evaluate in float32, in
 FP16 on the golden model, and on the RTL (bit-identical, cycle-exact)."""
 
+import dataclasses
 import json
 
 import jax
 import numpy as np
 import pytest
 
+from fireflyp.workloads.control import snn
 from fireflyp.workloads.control.evaluate import evaluate, fp16_episodes, rtl_episode, task_of
 from fireflyp.workloads.control.policy import RunningNorm, control_net, param_scale
 from fireflyp.workloads.control.policy_file import Policy, load_policy, save_policy
@@ -43,6 +45,37 @@ def test_checkpoint_of_other_settings_is_refused(runs):
     root, _, _ = runs
     with pytest.raises(ValueError, match="population"):
         train(root / "whole", TrainConfig(generations=4, **{**TINY, "population": 6}), progress=False)
+
+
+def test_an_environment_step_budget_stops_the_run_and_a_larger_one_goes_on(tmp_path):
+    """Equal budgets for runs whose episodes end early: --max-env-steps; 160 steps a generation here."""
+    config = TrainConfig(generations=50, max_env_steps=300, coefficients="factored", **TINY)
+    policy = train(tmp_path / "run", config, progress=False)
+    assert policy.meta["generations_done"] == 2 and policy.meta["env_steps"] == 320
+    assert "--max-env-steps 300" in policy.meta["command"] and "--coefficients factored" in policy.meta["command"]
+    further = train(tmp_path / "run", dataclasses.replace(config, max_env_steps=480), progress=False)
+    assert further.meta["generations_done"] == 3
+    # the deployed rule is one coefficient per synapse, built from the pre/post factors
+    alpha = snn.unflatten(further.net, "plastic", further.theta)[0]["alpha"]
+    additive = alpha[:1] + alpha[:, :1] - alpha[0, 0]             # a_i + b_j: rows and columns shift alike
+    np.testing.assert_allclose(alpha, additive, atol=1e-7)
+    assert np.abs(alpha).max() > 1e-4
+
+
+def test_a_checkpoint_from_before_the_newer_settings_resumes(runs, tmp_path):
+    """Checkpoints written before ``coefficients``/``max_env_steps`` existed: read as the defaults."""
+    root, whole, _ = runs
+    old = tmp_path / "old"
+    old.mkdir()
+    with np.load(root / "whole" / "checkpoint.npz") as data:
+        arrays = dict(data)
+    config = json.loads(str(arrays["config"]))
+    for newer in ("coefficients", "max_env_steps"):
+        config.pop(newer)
+    arrays["config"] = np.array(json.dumps(config))
+    np.savez(old / "checkpoint.npz", **arrays)
+    resumed = train(old, TrainConfig(generations=3, **TINY), progress=False)   # nothing left to do
+    np.testing.assert_array_equal(resumed.theta, whole.theta)
 
 
 def test_policy_file_round_trip_and_bad_files(runs, tmp_path):
@@ -148,12 +181,17 @@ def test_suite_writes_results_figures_and_a_table(runs, tmp_path):
     for row in rows.values():
         assert np.isfinite([row["float32"]["novel_mean"], row["fp16"]["novel_mean"],
                             row["leg_failure"]["reward_per_step_after"]]).all()
-    assert set(summary["files"]["halfcheetah_vel"]) == {"sweep", "leg_failure", "neural_injury", "learning"}
+    figures = ("sweep", "following", "leg_failure", "neural_injury", "learning")
+    assert set(summary["files"]["halfcheetah_vel"]) == set(figures)
     sweep = json.loads((out / "sweep_halfcheetah_vel_plastic_fp16.json").read_text())
     assert np.shape(sweep["returns"]) == (1, 72)
-    assert "| halfcheetah_vel | plastic |" in markdown(summary)
-    assert sorted(replot(out)) == sorted(f"{k}_halfcheetah_vel.png" for k in
-                                         ("sweep", "leg_failure", "neural_injury", "learning"))
+    # what each episode achieved, and the summary over the 64 novel targets
+    assert np.shape(sweep["achieved"]["velocity"]) == (1, 72)
+    assert set(sweep["following"]) == {"training", "novel"}
+    assert np.isfinite(sweep["following"]["novel"]["mean_abs_velocity_error"])
+    table = markdown(summary)
+    assert "| halfcheetah_vel | plastic |" in table and "m/s" in table
+    assert sorted(replot(out)) == sorted(f"{k}_halfcheetah_vel.png" for k in figures)
 
 
 @pytest.mark.slow

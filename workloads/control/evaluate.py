@@ -22,6 +22,7 @@ from tqdm import tqdm
 
 from fireflyp.golden import COEFF_NAMES, F16, Golden, bits_equal
 
+from . import following
 from .policy import normalize
 from .policy_file import Policy, load_policy
 from .rollout import NO_PERTURBATION, Perturbation, episode_keys, injury_masks, make_rollout
@@ -66,12 +67,20 @@ def evaluate(policy: Policy | str | Path, *, targets=None, episodes: int = 1, nu
     for e in tqdm(range(episodes), desc=f"{policy.task} {policy.controller} {numerics}", disable=not progress):
         episodes_out.append(run(jax.random.fold_in(jax.random.PRNGKey(seed), e)))
     returns = np.stack([o["returns"] for o in episodes_out])
+    reached = following.achieved(policy.task, *(np.stack([o[name] for o in episodes_out])
+                                                 for name in ("outcome", "outcome_start", "alive")))
     result = dict(task=policy.task, controller=policy.controller, numerics=numerics, episodes=episodes,
                   episode_length=task.episode_length, seed=seed, perturbation=perturbation.__dict__,
                   targets=np.asarray(targets).tolist(), returns=returns.tolist(),
-                  mean_return=float(returns.mean()), policy=policy.meta.get("path"))
+                  mean_return=float(returns.mean()), policy=policy.meta.get("path"),
+                  achieved={name: value.tolist() for name, value in reached.items()})
     if sweep:
         result.update(train_mean=float(returns[:, :N_TRAIN].mean()), novel_mean=float(returns[:, N_TRAIN:].mean()))
+        parts = {"training": slice(None, N_TRAIN), "novel": slice(N_TRAIN, None)}
+    else:
+        parts = {"all": slice(None)}
+    result["following"] = {part: following.summarize(policy.task, {k: v[:, cut] for k, v in reached.items()},
+                                                     np.asarray(targets)[cut]) for part, cut in parts.items()}
     if record or numerics == "fp16":
         for name in ("reward", "progress"):
             if name in episodes_out[0]:
@@ -136,6 +145,7 @@ class HostLoop:
         self.inputs = jax.jit(jax.vmap(inputs))
         self.step = jax.jit(jax.vmap(task.step))
         self.progress = jax.jit(jax.vmap(task.progress))
+        self.outcome = jax.jit(jax.vmap(task.outcome))
 
     @staticmethod
     def actions(y16: np.ndarray, t: int, perturbation: Perturbation) -> np.ndarray:
@@ -153,7 +163,8 @@ def host_episodes(loop: HostLoop, controller, targets, key, perturbation: Pertur
     keys = episode_keys(key, len(targets))
     state = loop.reset(keys[:, 0], jnp.asarray(targets, jnp.float32))
     alive = np.ones(len(targets))
-    rewards, progress = [], []
+    start = np.asarray(loop.outcome(state))
+    rewards, progressed, outcome, alives = [], [], [], []   # not `progress`: that is the bar's label
     for t in tqdm(range(loop.task.episode_length), desc=progress, disable=progress is None):
         if t == perturbation.injury_step:
             masks = jax.vmap(lambda k: injury_masks(controller.net, k, perturbation.injury_fraction))(keys[:, 1])
@@ -162,10 +173,13 @@ def host_episodes(loop: HostLoop, controller, targets, key, perturbation: Pertur
         y = controller.step(np.asarray(loop.inputs(state)))
         state = loop.step(state, jnp.asarray(loop.actions(y, t, perturbation)))
         rewards.append(np.asarray(state.reward) * alive)
-        progress.append(np.asarray(loop.progress(state)))
+        progressed.append(np.asarray(loop.progress(state)))
+        outcome.append(np.asarray(loop.outcome(state)))
+        alives.append(alive)
         alive = alive * (1.0 - np.asarray(state.done))
     reward = np.stack(rewards, axis=1)
-    return dict(returns=reward.sum(axis=1), reward=reward, progress=np.stack(progress, axis=1))
+    return dict(returns=reward.sum(axis=1), reward=reward, progress=np.stack(progressed, axis=1),
+                outcome=np.stack(outcome, axis=1), outcome_start=start, alive=np.stack(alives, axis=1))
 
 
 def fp16_episodes(task, policy: Policy, targets, key, perturbation: Perturbation = NO_PERTURBATION) -> dict:

@@ -82,6 +82,45 @@ def sweep(results: dict, out) -> Path:
     return _save(fig, out)
 
 
+def following(results: dict, out) -> Path:
+    """``results``: controller → an ``evaluate`` result with ``achieved``: what each episode
+    achieved against what it was commanded (ant: direction of travel; cheetah: mean
+    velocity; arm: goals reached per first goal). The diagonal is perfect following."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(4.6, 4))
+    first = next(iter(results.values()))
+    task = first["task"]
+    for controller, result in results.items():
+        targets = np.asarray(result["targets"])[:, 0]
+        got = {k: np.asarray(v).mean(axis=0) for k, v in result["achieved"].items()}
+        train = np.arange(len(targets)) < 8
+        if task == "ant_dir":
+            angle = np.degrees(np.arctan2(np.asarray(result["achieved"]["dy"]).mean(0),
+                                          np.asarray(result["achieved"]["dx"]).mean(0)))
+            x, y = np.degrees(targets), angle
+        elif task == "halfcheetah_vel":
+            x, y = targets, got["velocity"]
+        else:
+            x, y = np.arange(len(targets)), got["goals_reached"]
+        style = dict(color=COLORS[controller])
+        ax.scatter(x[~train], y[~train], s=12, label=LABELS[controller], **style)
+        ax.scatter(x[train], y[train], marker="*", s=60, **style)
+    if task == "ant_dir":
+        ax.plot([-180, 180], [-180, 180], "k:", lw=0.8)
+        ax.set_xlabel("commanded direction (°)")
+        ax.set_ylabel("direction travelled (°)")
+    elif task == "halfcheetah_vel":
+        ax.plot([1, 10], [1, 10], "k:", lw=0.8)
+        ax.set_xlabel("commanded velocity v* (m/s)")
+        ax.set_ylabel("mean velocity achieved (m/s)")
+    else:
+        ax.set_xlabel("episode (first goal; first 8: training)")
+        ax.set_ylabel("goals reached")
+    ax.set_title(f"{task}: achieved vs commanded (★ training, dotted: perfect)", fontsize=9)
+    ax.legend(fontsize=7)
+    return _save(fig, out)
+
+
 def recovery(results: dict, out, *, clean: dict | None = None, window: int = 10) -> Path:
     """``results``: controller → a recorded perturbation ``evaluate`` result (per-step
     rewards); ``clean``: the same episodes unperturbed, drawn faint for reference."""

@@ -8,7 +8,7 @@ import numpy as np
 
 from fireflyp.config import NetworkConfig
 
-from . import snn
+from . import COEFFICIENT_FORMS, snn
 
 HIDDEN = 128
 W_MAX = 2.0
@@ -26,13 +26,52 @@ def control_net(input_size: int, action_size: int, controller: str) -> NetworkCo
                          v_reset=0.0, w_max=W_MAX if plastic else None, plastic=[plastic, plastic])
 
 
+def _block_scale(name: str, layer: int, controller: str) -> float:
+    return PLASTIC_SCALE[name] if controller == "plastic" else WEIGHT_SCALE[layer]
+
+
 def param_scale(net: NetworkConfig, controller: str) -> np.ndarray:
     """Per-parameter scale of the search space, in :func:`snn.param_shapes` order."""
-    blocks = []
-    for name, layer, (rows, cols) in snn.param_shapes(net, controller):
-        scale = PLASTIC_SCALE[name] if controller == "plastic" else WEIGHT_SCALE[layer]
-        blocks.append(np.full(rows * cols, scale))
-    return np.concatenate(blocks)
+    return np.concatenate([np.full(rows * cols, _block_scale(name, layer, controller))
+                           for name, layer, (rows, cols) in snn.param_shapes(net, controller)])
+
+
+class SearchSpace:
+    """What PGPE searches (``z``) and how it becomes the controller's θ.
+
+    * ``synapse``: one coordinate per parameter, θ = scale ⊙ z — every synapse's
+      α, β, γ, δ (or weight) searched on its own;
+    * ``factored`` (plastic only): each term of a synapse is the sum of a factor of
+      its post-synaptic neuron and one of its pre-synaptic neuron,
+      ``c_ij = scale · (a_i + b_j) / √2``. The search has ``n_out + n_in`` coordinates
+      per term and layer instead of ``n_out · n_in`` (the ant: 1 172 instead of
+      18 944); what is deployed is still one α, β, γ, δ per synapse. The 1/√2 keeps
+      a synapse's spread under σ equal to the ``synapse`` form's.
+    """
+
+    def __init__(self, net: NetworkConfig, controller: str, coefficients: str = "synapse"):
+        if coefficients not in COEFFICIENT_FORMS:
+            raise ValueError(f"coefficients={coefficients!r}: expected one of {COEFFICIENT_FORMS}")
+        if coefficients == "factored" and controller != "plastic":
+            raise ValueError("coefficients='factored' factors the plastic rule's coefficients; "
+                             f"the {controller!r} controller has none")
+        self.net, self.controller, self.coefficients = net, controller, coefficients
+        self.blocks = snn.param_shapes(net, controller)
+        per_block = [rows * cols if coefficients == "synapse" else rows + cols for _, _, (rows, cols) in self.blocks]
+        self.dim = int(sum(per_block))
+        self._offsets = np.cumsum([0, *per_block])
+
+    def theta(self, z: np.ndarray) -> np.ndarray:
+        """``(C, dim)`` → ``(C, snn.n_params)`` float32, in :func:`snn.param_shapes` order."""
+        z = np.asarray(z, np.float64)
+        if self.coefficients == "synapse":
+            return (z * param_scale(self.net, self.controller)).astype(np.float32)
+        blocks = []
+        for (name, layer, (rows, cols)), start in zip(self.blocks, self._offsets):
+            post, pre = z[:, start:start + rows], z[:, start + rows:start + rows + cols]
+            full = (post[:, :, None] + pre[:, None, :]) * (_block_scale(name, layer, self.controller) / np.sqrt(2))
+            blocks.append(full.reshape(len(z), rows * cols))
+        return np.concatenate(blocks, axis=1).astype(np.float32)
 
 
 @dataclasses.dataclass

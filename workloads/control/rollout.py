@@ -68,8 +68,10 @@ def make_rollout(task, net, controller: str, *, record: bool = False):
 
     Returns ``returns (C, K)``, ``length (C, K)`` (steps before termination), the
     observation moments ``obs_count, obs_sum, obs_sq`` over every live step, the
-    hidden layer's mean spike rate ``hidden_rate (C, K)``, and with ``record``
-    per-step ``reward``, ``progress`` and ``alive`` ``(C, K, T)``.
+    hidden layer's mean spike rate ``hidden_rate (C, K)``, what each episode achieved
+    (``outcome (C, K, T, m)`` after every step, ``outcome_start (C, K, m)`` at reset,
+    ``alive (C, K, T)``: :mod:`.following` reads them), and with ``record`` per-step
+    ``reward`` and ``progress`` ``(C, K, T)``.
     """
     length = task.episode_length
 
@@ -91,18 +93,20 @@ def make_rollout(task, net, controller: str, *, record: bool = False):
             env_state = task.step(env_state, action)
             hidden = jnp.mean(snn_state.traces[1] - net.lam * carry[1].traces[1])  # this step's spikes
             out = dict(reward=env_state.reward * alive, obs=obs, alive=alive, hidden=hidden * alive,
-                       progress=task.progress(env_state))
+                       progress=task.progress(env_state), outcome=task.outcome(env_state))
             alive = alive * (1.0 - env_state.done)
             return (env_state, snn_state, alive), out
 
+        start = task.outcome(env_state)
         _, out = jax.lax.scan(body, (env_state, snn_state, jnp.ones(())), jnp.arange(length))
         alive = out["alive"]
         result = dict(returns=out["reward"].sum(), length=alive.sum(),
                       obs_count=alive.sum(), obs_sum=(out["obs"] * alive[:, None]).sum(0),
                       obs_sq=(out["obs"] ** 2 * alive[:, None]).sum(0),
-                      hidden_rate=out["hidden"].sum() / jnp.maximum(alive.sum(), 1.0))
+                      hidden_rate=out["hidden"].sum() / jnp.maximum(alive.sum(), 1.0),
+                      outcome=out["outcome"], outcome_start=start, alive=alive)
         if record:
-            result.update(reward=out["reward"], progress=out["progress"], alive=alive)
+            result.update(reward=out["reward"], progress=out["progress"])
         return result
 
     per_target = jax.vmap(episode, in_axes=(None, 0, None, None, 0, None))

@@ -14,7 +14,7 @@ import numpy as np
 
 from fireflyp.workloads.control import CONTROLLERS, TASKS
 
-from . import plots
+from . import following, plots
 from .evaluate import evaluate, rtl_episode, write_json
 from .policy_file import load_policy, shipped_policy
 from .rollout import Perturbation
@@ -52,7 +52,7 @@ def run_suite(out, *, tasks=TASKS, trained_dir=None, episodes: int = 2, rtl_step
                 name = f"sweep_{task}_{controller}_{numerics}.json"
                 write_json(result, out / name)
                 row[numerics] = {"train_mean": result["train_mean"], "novel_mean": result["novel_mean"],
-                                 "episodes": n, "file": name}
+                                 "following": result["following"], "episodes": n, "file": name}
             length = policy.meta["training"]["episode_length"]
             clean = evaluate(policy, targets=training_targets, episodes=episodes, record=True, progress=False)
             write_json(clean, out / f"unperturbed_{task}_{controller}.json")
@@ -93,7 +93,9 @@ def _log_of(policy_path: Path) -> Path:
 def _figures(out: Path, task: str, rows: dict, logs: dict) -> dict:
     """Every figure of a task from the JSON files the suite wrote (``replot`` redraws them)."""
     read = lambda name: json.loads((out / name).read_text())  # noqa: E731
-    figures = {"sweep": plots.sweep({c: read(r["float32"]["file"]) for c, r in rows.items()}, out / f"sweep_{task}.png")}
+    sweeps = {c: read(r["float32"]["file"]) for c, r in rows.items()}
+    figures = {"sweep": plots.sweep(sweeps, out / f"sweep_{task}.png"),
+               "following": plots.following(sweeps, out / f"following_{task}.png")}
     for kind in perturbations(1):
         figures[kind] = plots.recovery({c: read(r[kind]["file"]) for c, r in rows.items()}, out / f"{kind}_{task}.png",
                                        clean={c: read(r["unperturbed_file"]) for c, r in rows.items()})
@@ -128,12 +130,16 @@ def _halves(clean: dict, hit: dict, split: int) -> dict:
 
 def markdown(summary: dict) -> str:
     lines = ["| task | controller | train targets (f32) | novel targets (f32) | novel (FP16) | "
-             "leg failure: reward/step after (clean) | injury: after (clean) |", "|---|---|---|---|---|---|---|"]
+             "novel: target following (f32) | novel: following (FP16) | "
+             "leg failure: reward/step after (clean) | injury: after (clean) |", "|---|---|---|---|---|---|---|---|---|"]
     for task, rows in summary["tasks"].items():
         for controller, r in rows.items():
             leg, inj = r["leg_failure"], r["neural_injury"]
+            follow = {n: following.headline(task, r[n]["following"]["novel"]) if "following" in r[n] else "—"
+                      for n in ("float32", "fp16")}
             lines.append(f"| {task} | {controller} | {r['float32']['train_mean']:.1f} | "
                          f"{r['float32']['novel_mean']:.1f} | {r['fp16']['novel_mean']:.1f} | "
+                         f"{follow['float32']} | {follow['fp16']} | "
                          f"{leg['reward_per_step_after']:.3f} ({leg['clean_reward_per_step_after']:.3f}) | "
                          f"{inj['reward_per_step_after']:.3f} ({inj['clean_reward_per_step_after']:.3f}) |")
     rtl = summary.get("rtl_episode")

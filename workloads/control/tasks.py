@@ -78,6 +78,10 @@ class Task:
     def features(self, state):
         raise NotImplementedError
 
+    def outcome(self, state):
+        """What the agent has achieved so far, the numbers :mod:`.following` reads."""
+        raise NotImplementedError
+
     def training_targets(self) -> np.ndarray:
         raise NotImplementedError
 
@@ -118,6 +122,10 @@ class AntDir(Task):
         theta = state.info["target"][0]
         return jnp.stack([jnp.cos(theta), jnp.sin(theta)])
 
+    def outcome(self, state):
+        """Torso (x, y) in m: the displacement since reset says where the ant went."""
+        return state.pipeline_state.x.pos[0, :2]
+
     def training_targets(self):
         return (-math.pi + 2 * math.pi * np.arange(N_TRAIN) / N_TRAIN)[:, None]
 
@@ -146,6 +154,10 @@ class HalfCheetahVel(Task):
     def features(self, state):
         mid, half = (self.V_HIGH + self.V_LOW) / 2, (self.V_HIGH - self.V_LOW) / 2
         return (state.info["target"][:1] - mid) / half
+
+    def outcome(self, state):
+        """Forward velocity (m/s) of this step."""
+        return state.metrics["x_velocity"][None]
 
     def _grid(self, n):
         return (self.V_LOW + (self.V_HIGH - self.V_LOW) * (np.arange(n) + 0.5) / n)[:, None]
@@ -197,6 +209,10 @@ class Ur5eReach(Task):
 
     def features(self, state):
         return state.info["target"]
+
+    def outcome(self, state):
+        """Goals reached so far, distance (m) to the current goal."""
+        return jnp.stack([state.metrics["reached"], state.info["distance"]])
 
     def training_targets(self):
         return np.asarray(sample_goals(jax.random.PRNGKey(1234), (N_TRAIN,)))

@@ -27,7 +27,7 @@ from fireflyp.paths import open_npz, save_npz_atomically
 
 from . import snn
 from .pgpe import Pgpe, PgpeConfig
-from .policy import RunningNorm, control_net, param_scale
+from .policy import RunningNorm, SearchSpace, control_net
 from .policy_file import Policy, save_policy
 from .rollout import make_rollout
 from .tasks import make_task
@@ -44,18 +44,24 @@ class TrainConfig:
     seed: int = 0
     sigma_init: float = 1.0
     max_speed: float = 0.15
+    coefficients: str = "synapse"   # policy.SearchSpace: per synapse, or pre/post factors
+    max_env_steps: int | None = None   # stop once this many environment steps are spent (equal budgets)
 
     def pgpe(self) -> PgpeConfig:
         return PgpeConfig(population=self.population, sigma_init=self.sigma_init, max_speed=self.max_speed)
 
 
+DEFAULTS = dataclasses.asdict(TrainConfig())
+BUDGET = ("generations", "max_env_steps")   # may change between a run and its resume
+
+
 def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int):
     with open_npz(path, "PGPE checkpoint") as data:
         try:
-            saved = json.loads(str(data["config"]))
+            saved = {**DEFAULTS, **json.loads(str(data["config"]))}   # fields added since default as before
             asked = dataclasses.asdict(config)
-            diff = {k: (saved.get(k), v) for k, v in asked.items() if k != "generations" and saved.get(k) != v}
-            if diff:  # more generations than before is a resume that goes further
+            diff = {k: (saved[k], v) for k, v in asked.items() if k not in BUDGET and saved[k] != v}
+            if diff:  # a larger budget than before is a resume that goes further
                 raise ValueError(f"{path}: checkpoint of a different run (saved vs asked: {diff}); "
                                  "use another --out or the same settings")
             pgpe.load_state_dict(dict(mean=data["mean"], sigma=data["sigma"], velocity=data["velocity"],
@@ -90,8 +96,8 @@ def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Pol
     out.mkdir(parents=True, exist_ok=True)
     task = make_task(config.task, config.backend, config.episode_length)
     net = control_net(task.input_size, task.action_size, config.controller)
-    scale = param_scale(net, config.controller)
-    pgpe = Pgpe(snn.n_params(net, config.controller), config.pgpe(), seed=config.seed)
+    space = SearchSpace(net, config.controller, config.coefficients)
+    pgpe = Pgpe(space.dim, config.pgpe(), seed=config.seed)
     norm, env_steps = RunningNorm.empty(task.obs_size), 0
     checkpoint, log = out / "checkpoint.npz", out / "log.jsonl"
     if checkpoint.exists():
@@ -104,8 +110,10 @@ def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Pol
     bar = tqdm(range(pgpe.generation, config.generations), initial=pgpe.generation, total=config.generations,
                desc=f"{config.task} {config.controller}", disable=not progress, file=sys.stderr)
     for generation in bar:
+        if config.max_env_steps is not None and env_steps >= config.max_env_steps:
+            break
         z = pgpe.ask()
-        thetas = np.concatenate([z, pgpe.mean[None]]) * scale       # the last row: the current mean
+        thetas = space.theta(np.concatenate([z, pgpe.mean[None]]))   # the last row: the current mean
         result = rollout(thetas, targets, norm.mean, norm.std, jax.random.fold_in(base_key, generation))
         returns = result["returns"]
         fitness = returns[:-1].sum(axis=1)
@@ -122,9 +130,10 @@ def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Pol
             f.write(json.dumps(entry) + "\n")
         _save_checkpoint(checkpoint, config, pgpe, norm, env_steps)
         bar.set_postfix(mean_return=f"{entry['mean_policy_return']:.1f}", best=f"{fitness.max() / len(targets):.1f}")
+    bar.close()
     meta = dict(training=dataclasses.asdict(config), generations_done=pgpe.generation, env_steps=env_steps,
                 command=" ".join(_command(config, out)))
-    policy = Policy(config.task, config.controller, net, (pgpe.mean * scale).astype(np.float32), norm, meta)
+    policy = Policy(config.task, config.controller, net, space.theta(pgpe.mean[None])[0], norm, meta)
     save_policy(out / "policy.npz", policy)
     return policy
 
@@ -132,7 +141,9 @@ def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Pol
 def _command(config: TrainConfig, out: Path) -> list[str]:
     return ["fireflyp", "control", "train", "--task", config.task, "--controller", config.controller,
             "--generations", str(config.generations), "--population", str(config.population),
-            "--episode-length", str(config.episode_length), "--seed", str(config.seed), "--out", str(out),
+            "--episode-length", str(config.episode_length), "--seed", str(config.seed),
+            "--coefficients", config.coefficients, "--max-speed", f"{config.max_speed:g}", "--out", str(out),
+            *(["--max-env-steps", str(config.max_env_steps)] if config.max_env_steps else []),
             *(["--backend", config.backend] if config.backend else [])]
 
 

@@ -1,0 +1,71 @@
+"""Target-following metrics from hand-made outcomes, and the factored search space."""
+
+import numpy as np
+import pytest
+
+from fireflyp.workloads.control import following
+from fireflyp.workloads.control.policy import SearchSpace, control_net, param_scale
+
+
+def test_ant_displacement_is_taken_at_the_last_live_step():
+    # two episodes of 4 steps; the second terminates after its 2nd step (then drifts)
+    outcome = np.array([[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0]],
+                        [[0.0, 1.0], [0.0, 2.0], [9.0, 9.0], [9.0, 9.0]]])
+    start = np.array([[0.0, 0.0], [0.0, 0.5]])
+    alive = np.array([[1, 1, 1, 1], [1, 1, 0, 0]])
+    got = following.achieved("ant_dir", outcome, start, alive)
+    np.testing.assert_allclose(got["dx"], [3.0, 0.0])
+    np.testing.assert_allclose(got["dy"], [0.0, 1.5])
+    np.testing.assert_allclose(got["angle"], [0.0, np.pi / 2])
+    np.testing.assert_allclose(got["distance"], [3.0, 1.5])
+
+
+def test_angular_error_wraps_around():
+    assert following.angular_error_deg(np.radians(179), np.radians(-179)) == pytest.approx(2.0)
+    assert following.angular_error_deg(0.0, np.pi) == pytest.approx(180.0)
+    summary = following.summarize("ant_dir", {"angle": np.radians([[10.0, 100.0]]), "distance": np.ones((1, 2))},
+                                  np.radians([[0.0], [0.0]]))
+    assert summary["mean_angular_error_deg"] == pytest.approx(55.0)
+    assert summary["fraction_within_45deg"] == 0.5
+
+
+def test_cheetah_velocity_following():
+    v_star = np.array([[2.0], [4.0], [6.0]])
+    v = np.array([[1.0, 1.0, 3.0, 3.0], [2.0, 2.0, 6.0, 6.0], [3.0, 3.0, 9.0, 9.0]])[None]   # (E, K, T)
+    got = following.achieved("halfcheetah_vel", v[..., None], np.zeros((1, 3, 1)), np.ones((1, 3, 4)))
+    np.testing.assert_allclose(got["velocity"], [[2.0, 4.0, 6.0]])
+    np.testing.assert_allclose(got["velocity_second_half"], [[3.0, 6.0, 9.0]])
+    summary = following.summarize("halfcheetah_vel", got, v_star)
+    assert summary["velocity_correlation"] == pytest.approx(1.0)
+    assert summary["mean_abs_velocity_error"] == pytest.approx(0.0)
+    assert summary["mean_abs_velocity_error_second_half"] == pytest.approx(2.0)
+    # one speed whatever the target: no correlation to speak of (NaN, not a fake number)
+    flat = {"velocity": np.full((1, 3), 2.0), "velocity_second_half": np.full((1, 3), 2.0)}
+    assert np.isnan(following.summarize("halfcheetah_vel", flat, v_star)["velocity_correlation"])
+
+
+def test_arm_goals_and_final_distance():
+    outcome = np.array([[[0, 0.4], [1, 0.3], [2, 0.2]]], float)
+    got = following.achieved("ur5e_reach", outcome, np.zeros((1, 2)), np.ones((1, 3)))
+    assert got["goals_reached"].tolist() == [2.0] and got["final_distance"].tolist() == [0.2]
+    assert "2.00 goals" in following.headline("ur5e_reach", following.summarize("ur5e_reach", got, np.zeros((1, 3))))
+
+
+def test_factored_space_builds_every_synapse_from_its_two_neurons():
+    net = control_net(5, 3, "plastic")      # 5 → 128 → 3
+    space = SearchSpace(net, "plastic", "factored")
+    assert space.dim == 4 * (128 + 5) + 4 * (3 + 128)
+    z = np.random.default_rng(0).standard_normal((2, space.dim))
+    theta = space.theta(z)
+    assert theta.shape == (2, param_scale(net, "plastic").size) and theta.dtype == np.float32
+    # alpha of layer 0 is the first block: post factors (128), then pre factors (5)
+    post, pre = z[1, :128], z[1, 128:133]
+    expected = 0.05 * (post[:, None] + pre[None, :]) / np.sqrt(2)
+    np.testing.assert_allclose(theta[1, :128 * 5].reshape(128, 5), expected, rtol=1e-6)
+    synapse = SearchSpace(net, "plastic")
+    w = np.ones((1, synapse.dim))
+    np.testing.assert_allclose(synapse.theta(w)[0], param_scale(net, "plastic"), rtol=1e-6)
+    with pytest.raises(ValueError, match="'weights' controller has none"):
+        SearchSpace(control_net(5, 3, "weights"), "weights", "factored")
+    with pytest.raises(ValueError, match="coefficients='rank1'"):
+        SearchSpace(net, "plastic", "rank1")

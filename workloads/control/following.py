@@ -1,0 +1,81 @@
+"""Target following: what an episode achieved against what it was commanded.
+
+A return mixes following the target with staying alive, moving efficiently and
+luck; these numbers say whether the controller did what it was asked:
+
+* ``ant_dir``: the torso's displacement (dx, dy) from reset to the last live step,
+  its angle, and the absolute angular error to the commanded direction θ
+  (wrapped to [0°, 180°]); summarized as the mean error and the fraction of
+  episodes within 45°;
+* ``halfcheetah_vel``: mean forward velocity over the episode and over its second
+  half (after the rule has had time to build weights); summarized as the
+  correlation of the achieved mean velocity with v* and the mean |v − v*|;
+* ``ur5e_reach``: goals reached per episode and the final distance to the goal
+  being pursued.
+
+Inputs are the per-step outcomes a rollout records (``Task.outcome`` after every
+step, ``outcome_start`` at reset) and the ``alive`` flags; numpy only, so the
+plots and the suite read results without JAX.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+WITHIN_DEG = 45.0
+
+
+def achieved(task: str, outcome, start, alive) -> dict[str, np.ndarray]:
+    """Per episode: ``outcome (..., T, m)``, ``start (..., m)``, ``alive (..., T)`` → arrays ``(...)``."""
+    outcome, start, alive = np.asarray(outcome, np.float64), np.asarray(start, np.float64), np.asarray(alive)
+    steps = alive.sum(axis=-1).astype(int)                   # alive is 1 up to termination, then 0
+    last = np.take_along_axis(outcome, np.maximum(steps - 1, 0)[..., None, None], axis=-2)[..., 0, :]
+    if task == "ant_dir":
+        d = last - start
+        return {"dx": d[..., 0], "dy": d[..., 1], "angle": np.arctan2(d[..., 1], d[..., 0]),
+                "distance": np.hypot(d[..., 0], d[..., 1])}
+    if task == "halfcheetah_vel":
+        v = outcome[..., 0]
+        half = v.shape[-1] // 2
+        return {"velocity": v.mean(axis=-1), "velocity_second_half": v[..., half:].mean(axis=-1)}
+    if task == "ur5e_reach":
+        return {"goals_reached": last[..., 0], "final_distance": last[..., 1]}
+    raise ValueError(f"task={task!r}: no target-following metrics")
+
+
+def angular_error_deg(angle, theta) -> np.ndarray:
+    """|angle − θ| wrapped onto [0°, 180°]."""
+    wrapped = np.angle(np.exp(1j * (np.asarray(angle) - np.asarray(theta))))
+    return np.degrees(np.abs(wrapped))
+
+
+def summarize(task: str, per_episode: dict, targets) -> dict:
+    """Summary over episodes ``(E, K)`` of ``K`` targets ``(K, t)``."""
+    targets = np.asarray(targets, np.float64)
+    if task == "ant_dir":
+        error = angular_error_deg(np.asarray(per_episode["angle"]), targets[None, :, 0])
+        return {"mean_angular_error_deg": float(error.mean()),
+                "fraction_within_45deg": float((error <= WITHIN_DEG).mean()),
+                "mean_distance": float(np.mean(per_episode["distance"]))}
+    if task == "halfcheetah_vel":
+        v = np.asarray(per_episode["velocity"]).mean(axis=0)          # per target, over episodes
+        v_star = targets[:, 0]
+        corr = float(np.corrcoef(v, v_star)[0, 1]) if len(v) > 1 and v.std() > 0 else float("nan")
+        return {"velocity_correlation": corr, "mean_abs_velocity_error": float(np.abs(v - v_star).mean()),
+                "mean_abs_velocity_error_second_half":
+                    float(np.abs(np.asarray(per_episode["velocity_second_half"]).mean(axis=0) - v_star).mean()),
+                "velocity_range": [float(v.min()), float(v.max())]}
+    if task == "ur5e_reach":
+        return {"goals_per_episode": float(np.mean(per_episode["goals_reached"])),
+                "mean_final_distance": float(np.mean(per_episode["final_distance"]))}
+    raise ValueError(f"task={task!r}: no target-following metrics")
+
+
+def headline(task: str, summary: dict) -> str:
+    """One table cell: the aim's figure of the task."""
+    if task == "ant_dir":
+        return (f"{summary['mean_angular_error_deg']:.0f}° error, "
+                f"{100 * summary['fraction_within_45deg']:.0f} % within 45°")
+    if task == "halfcheetah_vel":
+        return f"r = {summary['velocity_correlation']:.2f}, |v − v*| = {summary['mean_abs_velocity_error']:.1f} m/s"
+    return f"{summary['goals_per_episode']:.2f} goals, {summary['mean_final_distance']:.2f} m left"
