@@ -109,6 +109,23 @@ class _Lines:
         return ReportHeader(tool_version(fields), fields.get("device"), fields.get("design"),
                             fields.get("design state"))
 
+    def check_complete(self, kind: str) -> None:
+        """A report cut short is an error, not a partial result: every section its own
+        table of contents lists must be there (reports without a contents list pass)."""
+        toc = next((i for i, line in enumerate(self.lines) if line.strip().lower() == "table of contents"), None)
+        if toc is None:
+            return
+        listed = []
+        for line in self.lines[toc + 2:]:         # after the title and its underline
+            entry = re.match(r"^\s*\d+(?:\.\d+)*\.?\s+(.+?)\s*$", line)
+            if not entry:
+                break
+            listed.append(entry.group(1))
+        for title in listed:
+            if self.section(title, start=toc + 2 + len(listed)) is None:
+                self.fail(None, f"{kind} report cut short: section {title!r}, listed in its table of contents, "
+                                "is missing")
+
     def section(self, *titles: str, start: int = 0) -> int | None:
         """Index of the line holding one of ``titles`` as a section title
         (optionally numbered: ``3. Memory``, ``1.1 On-Chip Components``)."""
@@ -130,15 +147,17 @@ class _Lines:
             i += 1
         if i >= len(self.lines):
             self.fail(start + 1, f"no table found for {what}")
-        header, rows, widths = None, [], None
+        header, rows, widths, closed, borders = None, [], None, False, 0
         while i < len(self.lines):
             line = self.lines[i].rstrip()
             stripped = line.lstrip()
             if stripped.startswith("+"):
+                closed, borders = True, borders + 1
                 i += 1
                 continue
             if not stripped.startswith("|"):
                 break
+            closed = False
             cells = stripped.strip().strip("|").split("|")
             if header is None:
                 header = [c.strip() for c in cells]
@@ -153,6 +172,9 @@ class _Lines:
             i += 1
         if header is None:
             self.fail(start + 1, f"{what}: table has no header row")
+        # the file or the table stops after a row, or right under the header: cut short
+        if not closed or borders < (2 if header_is_data else 3):
+            self.fail(i, f"{what}: table cut short (no closing +---+ border after line {i})")
         return header, rows
 
 
@@ -181,6 +203,7 @@ def _open_section(source, title: str, kind: str) -> tuple[_Lines, int]:
     at = lines.section(title)
     if at is None:
         lines.fail(None, f"no {title!r} section: not a {kind} report")
+    lines.check_complete(kind)
     return lines, at
 
 
@@ -240,6 +263,7 @@ def parse_utilization(source) -> UtilizationReport:
         seen = True
     if not seen:
         lines.fail(None, "no 'Slice Logic'/'CLB Logic' section: not a utilization report")
+    lines.check_complete("utilization")
 
     def find(names, required=False):
         for n in names:

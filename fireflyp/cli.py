@@ -308,7 +308,8 @@ def _cmd_control_train(args) -> int:
     config = TrainConfig(task=args.task, controller=args.controller, generations=args.generations,
                          population=args.population, episode_length=args.episode_length,
                          backend=args.backend, seed=args.seed, coefficients=args.coefficients,
-                         max_speed=args.max_speed, max_env_steps=args.max_env_steps)
+                         max_speed=args.max_speed, max_env_steps=args.max_env_steps,
+                         sigma_init=args.sigma_init, term_scale=args.term_scale)
     policy = train(args.out, config)
     print(f"{policy.meta['generations_done']} generations, {policy.meta['env_steps']:,} environment steps; "
           f"policy in {args.out}/policy.npz")
@@ -406,6 +407,13 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _term_scale(text: str) -> tuple:
+    parts = text.split(",")
+    if len(parts) != 4:
+        raise argparse.ArgumentTypeError(f"{text}: four comma-separated multipliers (alpha,beta,gamma,delta)")
+    return tuple(_positive_float(part) for part in parts)
+
+
 def _test_images(text: str) -> int:
     from .workloads.mnist.data import SIZES
 
@@ -442,6 +450,10 @@ def _control_parsers(sub) -> None:
     tr.add_argument("--seed", type=int, default=0)
     tr.add_argument("--coefficients", choices=COEFFICIENT_FORMS, default="synapse",
                     help="plastic rule searched per synapse, or as pre/post neuron factors (deployed per synapse)")
+    tr.add_argument("--sigma-init", type=_positive_float, default=1.0,
+                    help="initial search spread, in units of each term's scale (also scales ClipUp's step)")
+    tr.add_argument("--term-scale", type=_term_scale, default=(1.0, 1.0, 1.0, 1.0), metavar="A,B,G,D",
+                    help="multipliers of the rule terms' search scales alpha, beta, gamma, delta (default 1,1,1,1)")
     tr.add_argument("--max-speed", type=_positive_float, default=0.15,
                     help="ClipUp's velocity bound per sqrt(dimension), in units of the initial sigma")
     tr.add_argument("--max-env-steps", type=_step_count, default=None,

@@ -69,3 +69,25 @@ def test_factored_space_builds_every_synapse_from_its_two_neurons():
         SearchSpace(control_net(5, 3, "weights"), "weights", "factored")
     with pytest.raises(ValueError, match="coefficients='rank1'"):
         SearchSpace(net, "plastic", "rank1")
+
+
+def test_term_scale_multiplies_each_term_of_the_rule():
+    net = control_net(5, 3, "plastic")
+    ones = np.ones((1, SearchSpace(net, "plastic").dim))
+    base = SearchSpace(net, "plastic").theta(ones)[0]
+    scaled = SearchSpace(net, "plastic", term_scale=(0.1, 1.0, 1.0, 10.0)).theta(ones)[0]
+    blocks = np.cumsum([0] + [r * c for r, c in [(128, 5)] * 4 + [(3, 128)] * 4])
+    ratios = [float(scaled[a] / base[a]) for a in blocks[:-1]]
+    np.testing.assert_allclose(ratios, [0.1, 1, 1, 10] * 2, rtol=1e-6)
+    with pytest.raises(ValueError, match="four positive multipliers"):
+        SearchSpace(net, "plastic", term_scale=(1.0, 1.0, 0.0, 1.0))
+
+
+def test_cli_refuses_a_bad_term_scale_and_budget(capsys):
+    from fireflyp.cli import main
+
+    for bad, says in ((["--term-scale", "1,2"], "four comma-separated"), (["--max-env-steps", "2.5"], "whole number"),
+                      (["--sigma-init", "0"], "finite number > 0")):
+        with pytest.raises(SystemExit) as exit_:
+            main(["control", "train", "--task", "ant_dir", "--out", "/tmp/never", *bad])
+        assert exit_.value.code == 2 and says in capsys.readouterr().err

@@ -96,3 +96,13 @@ def test_target_lists_from_the_command_line_are_grouped_per_task():
         _check_targets(arm, [0.1, 0.2, 0.3, 0.4])
     with pytest.raises(ValueError, match="NaN"):
         _check_targets(make_task("ant_dir", episode_length=5), [float("nan")])
+
+
+def test_importing_the_tasks_prints_nothing_on_stdout():
+    """mujoco.mjx announces its missing optional GPU backend with print(); stdout is for results."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", "import fireflyp.workloads.control.tasks"], capture_output=True,
+                         text=True, timeout=120, check=True)
+    assert out.stdout == ""

@@ -209,3 +209,17 @@ def test_shipped_ant_rule_on_the_rtl_reproduces_the_recorded_episode():
     assert result["cycles_equal_model"]
     assert result["cycles_per_step"] == recorded["cycles_per_step"]
     assert result["rtl_return"] == pytest.approx(recorded["rtl_return"], rel=1e-6)
+
+
+def test_a_policy_with_nan_is_refused_and_a_diverged_episode_fails(tmp_path):
+    policy = _random_policy("halfcheetah_vel", 4)
+    bad = dataclasses.replace(policy, theta=policy.theta.copy())
+    bad.theta[3] = np.nan
+    save_policy(tmp_path / "nan.npz", bad)
+    with pytest.raises(ValueError, match=r"nan.npz: theta holds 1 NaN or infinite value"):
+        load_policy(tmp_path / "nan.npz")
+    fixed = _random_policy("halfcheetah_vel", 4, controller="weights")
+    readout = fixed.theta.copy()
+    readout[-1] = np.nan      # a NaN readout weight: NaN actions, a NaN simulation (held in memory, never saved)
+    with pytest.raises(ValueError, match="episode returns are NaN or infinite .float32.: the episode diverged"):
+        evaluate(dataclasses.replace(fixed, theta=readout), targets=[[2.0]], progress=False)

@@ -132,3 +132,21 @@ def test_report_puts_sources_beside_the_paper(tmp_path):
     assert "| MNIST frames/s | missing | 32 | missing |" in table and "| LUT | 10,893 | 10,900 |" in table
     md, js = write(list(figures.values()), tmp_path / "out")
     assert md.read_text().startswith("# fireflyp against the paper") and json.loads(js.read_text())
+
+
+@pytest.mark.parametrize("cut_at", ["| Slice Registers", "2. Memory\n---", "| DSPs", "3. DSP\n---", "|   RAMB18"])
+def test_a_report_cut_short_is_an_error_not_a_partial_result(tmp_path, cut_at):
+    """Cut inside a table (no closing border) or before a section its contents list: no figures."""
+    text = utilization_text(synthesis=True)
+    path = tmp_path / "cut.rpt"
+    path.write_text(text[:text.index(cut_at, text.index("1. Slice Logic\n---"))])
+    with pytest.raises(ReportParseError, match=r"cut\.rpt(:\d+)?: .*(cut short)"):
+        parse_utilization(path)
+
+
+def test_a_power_report_cut_short_is_refused(tmp_path):
+    text = power_text()
+    path = tmp_path / "power_cut.rpt"
+    path.write_text(text.rstrip("\n").rsplit("\n", 1)[0] + "\n")    # the last table's closing border gone
+    with pytest.raises(ReportParseError, match="power_cut.rpt.*cut short"):
+        parse_power(path)

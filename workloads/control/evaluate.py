@@ -67,6 +67,9 @@ def evaluate(policy: Policy | str | Path, *, targets=None, episodes: int = 1, nu
     for e in tqdm(range(episodes), desc=f"{policy.task} {policy.controller} {numerics}", disable=not progress):
         episodes_out.append(run(jax.random.fold_in(jax.random.PRNGKey(seed), e)))
     returns = np.stack([o["returns"] for o in episodes_out])
+    if not np.isfinite(returns).all():   # a diverged simulation is a failed evaluation, not a figure
+        raise ValueError(f"{policy.meta.get('path', 'policy')}: {int((~np.isfinite(returns)).sum())} of "
+                         f"{returns.size} episode returns are NaN or infinite ({numerics}): the episode diverged")
     reached = following.achieved(policy.task, *(np.stack([o[name] for o in episodes_out])
                                                  for name in ("outcome", "outcome_start", "alive")))
     result = dict(task=policy.task, controller=policy.controller, numerics=numerics, episodes=episodes,

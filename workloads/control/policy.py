@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 
 from fireflyp.config import NetworkConfig
+from fireflyp.golden import COEFF_NAMES
 
 from . import COEFFICIENT_FORMS, snn
 
@@ -26,13 +27,16 @@ def control_net(input_size: int, action_size: int, controller: str) -> NetworkCo
                          v_reset=0.0, w_max=W_MAX if plastic else None, plastic=[plastic, plastic])
 
 
-def _block_scale(name: str, layer: int, controller: str) -> float:
-    return PLASTIC_SCALE[name] if controller == "plastic" else WEIGHT_SCALE[layer]
+def _block_scale(name: str, layer: int, controller: str, term_scale=None) -> float:
+    if controller != "plastic":
+        return WEIGHT_SCALE[layer]
+    return PLASTIC_SCALE[name] * (1.0 if term_scale is None else term_scale[COEFF_NAMES.index(name)])
 
 
-def param_scale(net: NetworkConfig, controller: str) -> np.ndarray:
-    """Per-parameter scale of the search space, in :func:`snn.param_shapes` order."""
-    return np.concatenate([np.full(rows * cols, _block_scale(name, layer, controller))
+def param_scale(net: NetworkConfig, controller: str, term_scale=None) -> np.ndarray:
+    """Per-parameter scale of the search space, in :func:`snn.param_shapes` order;
+    ``term_scale``: multipliers of α, β, γ, δ's built-in scales (plastic only)."""
+    return np.concatenate([np.full(rows * cols, _block_scale(name, layer, controller, term_scale))
                            for name, layer, (rows, cols) in snn.param_shapes(net, controller)])
 
 
@@ -49,13 +53,16 @@ class SearchSpace:
       a synapse's spread under σ equal to the ``synapse`` form's.
     """
 
-    def __init__(self, net: NetworkConfig, controller: str, coefficients: str = "synapse"):
+    def __init__(self, net: NetworkConfig, controller: str, coefficients: str = "synapse", term_scale=None):
+        if term_scale is not None and (len(term_scale) != len(COEFF_NAMES) or min(term_scale) <= 0):
+            raise ValueError(f"term_scale={term_scale}: four positive multipliers, of {', '.join(COEFF_NAMES)}")
         if coefficients not in COEFFICIENT_FORMS:
             raise ValueError(f"coefficients={coefficients!r}: expected one of {COEFFICIENT_FORMS}")
         if coefficients == "factored" and controller != "plastic":
             raise ValueError("coefficients='factored' factors the plastic rule's coefficients; "
                              f"the {controller!r} controller has none")
         self.net, self.controller, self.coefficients = net, controller, coefficients
+        self.term_scale = term_scale if controller == "plastic" else None
         self.blocks = snn.param_shapes(net, controller)
         per_block = [rows * cols if coefficients == "synapse" else rows + cols for _, _, (rows, cols) in self.blocks]
         self.dim = int(sum(per_block))
@@ -65,11 +72,11 @@ class SearchSpace:
         """``(C, dim)`` → ``(C, snn.n_params)`` float32, in :func:`snn.param_shapes` order."""
         z = np.asarray(z, np.float64)
         if self.coefficients == "synapse":
-            return (z * param_scale(self.net, self.controller)).astype(np.float32)
+            return (z * param_scale(self.net, self.controller, self.term_scale)).astype(np.float32)
         blocks = []
         for (name, layer, (rows, cols)), start in zip(self.blocks, self._offsets):
             post, pre = z[:, start:start + rows], z[:, start + rows:start + rows + cols]
-            full = (post[:, :, None] + pre[:, None, :]) * (_block_scale(name, layer, self.controller) / np.sqrt(2))
+            full = (post[:, :, None] + pre[:, None, :]) * (_block_scale(name, layer, self.controller, self.term_scale) / np.sqrt(2))
             blocks.append(full.reshape(len(z), rows * cols))
         return np.concatenate(blocks, axis=1).astype(np.float32)
 

@@ -62,6 +62,8 @@ def load_policy(path) -> Policy:
     if theta.shape != (expected,):
         raise ValueError(f"{path}: theta has shape {theta.shape}, the {controller} controller of "
                          f"{net.sizes} needs ({expected},)")
+    if not np.isfinite(theta).all():
+        raise ValueError(f"{path}: theta holds {int((~np.isfinite(theta)).sum())} NaN or infinite value(s)")
     if task not in FEATURE_SIZE:
         raise ValueError(f"{path}: task={task!r}, expected one of {sorted(FEATURE_SIZE)}")
     if norm.total.shape != (net.sizes[0] - FEATURE_SIZE[task],):

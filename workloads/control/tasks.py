@@ -35,6 +35,24 @@ warnings.filterwarnings("ignore", message="Brax System, piplines and environment
 # compiled rollouts are reused across runs (compiling a Brax episode takes 20-60 s on 2 cores)
 if "JAX_COMPILATION_CACHE_DIR" not in os.environ:
     jax.config.update("jax_compilation_cache_dir", str(cache_dir("jax")))
+
+
+def _import_brax_quietly():
+    """Import Brax without mujoco.mjx's "Failed to import warp" lines on stdout (an optional
+    GPU backend we do not use; stdout is for results). Anything else it prints goes to stderr."""
+    import contextlib
+    import io
+    import sys
+
+    captured = io.StringIO()
+    with contextlib.redirect_stdout(captured):
+        import brax.envs  # noqa: F401
+    for line in captured.getvalue().splitlines():
+        if not line.startswith(("Failed to import warp", "Failed to import mujoco_warp")):
+            print(line, file=sys.stderr)
+
+
+_import_brax_quietly()
 from brax import envs  # noqa: E402  (after the warning filter)
 from brax.envs.base import PipelineEnv, State  # noqa: E402
 from brax.io import mjcf  # noqa: E402

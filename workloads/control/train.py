@@ -46,12 +46,13 @@ class TrainConfig:
     max_speed: float = 0.15
     coefficients: str = "synapse"   # policy.SearchSpace: per synapse, or pre/post factors
     max_env_steps: int | None = None   # stop once this many environment steps are spent (equal budgets)
+    term_scale: tuple = (1.0, 1.0, 1.0, 1.0)   # multipliers of policy.PLASTIC_SCALE (α, β, γ, δ)
 
     def pgpe(self) -> PgpeConfig:
         return PgpeConfig(population=self.population, sigma_init=self.sigma_init, max_speed=self.max_speed)
 
 
-DEFAULTS = dataclasses.asdict(TrainConfig())
+DEFAULTS = json.loads(json.dumps(dataclasses.asdict(TrainConfig())))   # as a checkpoint holds them
 BUDGET = ("generations", "max_env_steps")   # may change between a run and its resume
 
 
@@ -59,7 +60,7 @@ def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int
     with open_npz(path, "PGPE checkpoint") as data:
         try:
             saved = {**DEFAULTS, **json.loads(str(data["config"]))}   # fields added since default as before
-            asked = dataclasses.asdict(config)
+            asked = json.loads(json.dumps(dataclasses.asdict(config)))   # tuples compare as the saved lists
             diff = {k: (saved[k], v) for k, v in asked.items() if k not in BUDGET and saved[k] != v}
             if diff:  # a larger budget than before is a resume that goes further
                 raise ValueError(f"{path}: checkpoint of a different run (saved vs asked: {diff}); "
@@ -96,7 +97,7 @@ def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Pol
     out.mkdir(parents=True, exist_ok=True)
     task = make_task(config.task, config.backend, config.episode_length)
     net = control_net(task.input_size, task.action_size, config.controller)
-    space = SearchSpace(net, config.controller, config.coefficients)
+    space = SearchSpace(net, config.controller, config.coefficients, config.term_scale)
     pgpe = Pgpe(space.dim, config.pgpe(), seed=config.seed)
     norm, env_steps = RunningNorm.empty(task.obs_size), 0
     checkpoint, log = out / "checkpoint.npz", out / "log.jsonl"
@@ -107,10 +108,13 @@ def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Pol
     targets = task.training_targets()
     base_key = jax.random.PRNGKey(config.seed)
     started = time.time()
-    bar = tqdm(range(pgpe.generation, config.generations), initial=pgpe.generation, total=config.generations,
-               desc=f"{config.task} {config.controller}", disable=not progress, file=sys.stderr)
-    for generation in bar:
-        if config.max_env_steps is not None and env_steps >= config.max_env_steps:
+    # the bar counts what bounds the run: environment steps under a step budget, else generations
+    by_steps = config.max_env_steps is not None
+    bar = tqdm(total=config.max_env_steps if by_steps else config.generations,
+               initial=env_steps if by_steps else pgpe.generation, unit="step" if by_steps else "gen",
+               unit_scale=by_steps, desc=f"{config.task} {config.controller}", disable=not progress, file=sys.stderr)
+    for generation in range(pgpe.generation, config.generations):
+        if by_steps and env_steps >= config.max_env_steps:
             break
         z = pgpe.ask()
         thetas = space.theta(np.concatenate([z, pgpe.mean[None]]))   # the last row: the current mean
@@ -129,6 +133,7 @@ def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Pol
         with log.open("a") as f:
             f.write(json.dumps(entry) + "\n")
         _save_checkpoint(checkpoint, config, pgpe, norm, env_steps)
+        bar.update(int(result["length"].sum()) if by_steps else 1)
         bar.set_postfix(mean_return=f"{entry['mean_policy_return']:.1f}", best=f"{fitness.max() / len(targets):.1f}")
     bar.close()
     meta = dict(training=dataclasses.asdict(config), generations_done=pgpe.generation, env_steps=env_steps,
@@ -142,7 +147,9 @@ def _command(config: TrainConfig, out: Path) -> list[str]:
     return ["fireflyp", "control", "train", "--task", config.task, "--controller", config.controller,
             "--generations", str(config.generations), "--population", str(config.population),
             "--episode-length", str(config.episode_length), "--seed", str(config.seed),
-            "--coefficients", config.coefficients, "--max-speed", f"{config.max_speed:g}", "--out", str(out),
+            "--coefficients", config.coefficients, "--max-speed", f"{config.max_speed:g}",
+            "--sigma-init", f"{config.sigma_init:g}", "--term-scale", ",".join(f"{v:g}" for v in config.term_scale),
+            "--out", str(out),
             *(["--max-env-steps", str(config.max_env_steps)] if config.max_env_steps else []),
             *(["--backend", config.backend] if config.backend else [])]
 
