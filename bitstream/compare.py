@@ -26,9 +26,9 @@ included. :data:`TIME_CONDITIONS` says so beside each such figure.
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
+from fireflyp.paths import read_json
 from fireflyp.provenance import write_result
 
 from .discover import VivadoRun, discover, parse_chosen, relative
@@ -58,7 +58,7 @@ def _show(value: float) -> str:
 
 
 def _load(path: Path):
-    return json.loads(path.read_text()) if path.is_file() else None
+    return read_json(path, "result file") if path.is_file() else None
 
 
 def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | None = None) -> list[Figure]:

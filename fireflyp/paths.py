@@ -1,4 +1,5 @@
-"""Where fireflyp keeps generated files (converted data, compiled simulators)."""
+"""Where fireflyp keeps generated files (converted data, compiled simulators), and the one
+reading layer for the files it writes (.npz, JSON, JSON lines): errors name the file and the problem."""
 
 from __future__ import annotations
 
@@ -54,6 +55,49 @@ def exclusive(lock_file: str | Path):
             fcntl.flock(handle, fcntl.LOCK_UN)
 
 
+def _existing_file(path: Path, what: str) -> Path:
+    if not path.exists():
+        raise ValueError(f"{path}: {what} not found")
+    if path.is_dir():
+        raise ValueError(f"{path}: is a folder, not a {what}")
+    return path
+
+
+def read_json(path: str | Path, what: str):
+    """A JSON file (results, summaries, reports' statistics), with errors that name the
+    file, the line and column, and what is wrong."""
+    import json
+
+    path = _existing_file(Path(path), what)
+    try:
+        return json.loads(path.read_text())
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a text file, so not a {what}") from None
+    except json.JSONDecodeError as err:
+        empty = " (the file is empty)" if not path.stat().st_size else ""
+        raise ValueError(f"{path}:{err.lineno}:{err.colno}: not valid JSON{empty}: {err.msg} "
+                         f"(a damaged or truncated {what}?)") from None
+
+
+def read_json_lines(path: str | Path, what: str) -> list[dict]:
+    """A JSON-lines log (one object a line; blank lines skipped); a bad line is named by number."""
+    import json
+
+    path = _existing_file(Path(path), what)
+    rows = []
+    for number, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError as err:
+            raise ValueError(f"{path}:{number}: not a JSON line ({err.msg}) in this {what}") from None
+        if not isinstance(row, dict):
+            raise ValueError(f"{path}:{number}: expected a JSON object in this {what}, got {type(row).__name__}")
+        rows.append(row)
+    return rows
+
+
 def open_npz(path: str | Path, what: str):
     """``numpy.load`` of a ``.npz`` archive, with errors that name the file and say
     what is wrong with it (missing, empty, not an archive, truncated or damaged)
@@ -64,11 +108,7 @@ def open_npz(path: str | Path, what: str):
 
     import numpy as np
 
-    path = Path(path)
-    if not path.exists():
-        raise ValueError(f"{path}: {what} not found")
-    if path.is_dir():
-        raise ValueError(f"{path}: is a folder, not a {what}")
+    path = _existing_file(Path(path), what)
     size = path.stat().st_size
     if size == 0:
         raise ValueError(f"{path}: {what} is empty (0 bytes): an interrupted copy or download?")

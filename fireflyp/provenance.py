@@ -145,7 +145,9 @@ def backfill(path: str | Path, commit: str, note: str) -> Path:
     or older); versions, tools, date and command were not recorded and stay None.
     ``note`` says what changed since, so a reader knows how far to trust it."""
     path = Path(path)
-    body = json.loads(path.read_text())
+    from .paths import read_json
+
+    body = read_json(path, "result file")
     if isinstance(body, Mapping) and "provenance" in body:
         raise ValueError(f"{path}: already has a provenance record")
     record = {"commit": commit, "dirty": None, "inputs": {}, "packages": dict.fromkeys(PACKAGES),

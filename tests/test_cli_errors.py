@@ -157,3 +157,27 @@ def test_a_damaged_checkpoint_names_the_file(tmp_path, capsys):
     argv = ["control", "train", "--task", "ant_dir", "--out", str(run), "--generations", "1", "--population", "2"]
     assert main(argv) == EXIT_BAD_INPUT
     assert f"{run / 'checkpoint.npz'}: PGPE checkpoint is empty" in capsys.readouterr().err
+
+
+@pytest.mark.smoke
+@pytest.mark.parametrize("content, message", [("", "summary.json:1:1: not valid JSON (the file is empty)"),
+                                              ('{"tasks": {', "summary.json:1:12: not valid JSON"),
+                                              (b"\xff\xfe\x00", "summary.json: not a text file")])
+def test_a_damaged_suite_summary_names_file_line_and_column(content, message, tmp_path, capsys):
+    path = tmp_path / "summary.json"
+    path.write_bytes(content if isinstance(content, bytes) else content.encode())
+    assert main(["control", "plot", "--results", str(tmp_path)]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+@pytest.mark.smoke
+def test_a_damaged_training_log_names_its_line(tmp_path, capsys):
+    import numpy as np
+
+    run = tmp_path / "run"
+    run.mkdir()
+    np.savez(run / "checkpoint.npz", config=np.array('{"controller": "plastic"}'))
+    (run / "log.jsonl").write_text('{"generation": 0, "env_steps": 10}\n\n{"generation": 1, "env_st\n')
+    assert main(["control", "plot", "--runs", str(run), "--out", str(tmp_path / "c.png")]) == EXIT_BAD_INPUT
+    assert f"{run / 'log.jsonl'}:3: not a JSON line" in capsys.readouterr().err

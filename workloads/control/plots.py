@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fireflyp.paths import read_json_lines
+
 COLORS = {"plastic": "tab:red", "weights": "tab:blue"}
 LABELS = {"plastic": "plastic rule (W from 0)", "weights": "weight-trained SNN"}
 
@@ -23,15 +25,7 @@ def _plt():
 
 
 def read_log(path) -> list[dict]:
-    path = Path(path)
-    rows = []
-    for number, line in enumerate(path.read_text().splitlines(), 1):
-        if line.strip():
-            try:
-                rows.append(json.loads(line))
-            except json.JSONDecodeError as err:
-                raise ValueError(f"{path}:{number}: not a JSON line ({err.msg})") from None
-    return rows
+    return read_json_lines(path, "training log")
 
 
 def learning_curves(logs: dict, out, title: str) -> Path:

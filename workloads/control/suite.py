@@ -7,11 +7,11 @@ learning curves, one ant episode on the Verilator RTL; JSON beside every figure.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
+from fireflyp.paths import read_json
 from fireflyp.workloads.control import CONTROLLERS, TASKS
 
 from . import following, plots
@@ -35,7 +35,7 @@ def run_suite(out, *, tasks=TASKS, trained_dir=None, episodes: int = 2, rtl_step
     summary = {"tasks": {}, "files": {}, "logs": {}}
     previous = out / "summary.json"
     if previous.exists():  # a suite of some tasks updates theirs and keeps the others'
-        summary.update({k: v for k, v in json.loads(previous.read_text()).items() if k != "provenance"})
+        summary.update({k: v for k, v in read_json(previous, "suite summary").items() if k != "provenance"})
     for task in tasks:
         paths = {c: (Path(trained_dir) / f"{task}_{c}.npz" if trained_dir else shipped_policy(task, c))
                  for c in CONTROLLERS}
@@ -92,7 +92,7 @@ def _log_of(policy_path: Path) -> Path:
 
 def _figures(out: Path, task: str, rows: dict, logs: dict) -> dict:
     """Every figure of a task from the JSON files the suite wrote (``replot`` redraws them)."""
-    read = lambda name: json.loads((out / name).read_text())  # noqa: E731
+    read = lambda name: read_json(out / name, "control result")  # noqa: E731
     sweeps = {c: read(r["float32"]["file"]) for c, r in rows.items()}
     figures = {"sweep": plots.sweep(sweeps, out / f"sweep_{task}.png"),
                "following": plots.following(sweeps, out / f"following_{task}.png")}
@@ -107,10 +107,9 @@ def _figures(out: Path, task: str, rows: dict, logs: dict) -> dict:
 def replot(out) -> list[str]:
     """Redraw the figures of a suite folder from its summary.json and result files."""
     out = Path(out)
-    try:
-        summary = json.loads((out / "summary.json").read_text())
-    except FileNotFoundError:
-        raise ValueError(f"{out}: no summary.json (run `fireflyp control suite --out {out}` first)") from None
+    if not (out / "summary.json").exists():
+        raise ValueError(f"{out}: no summary.json (run `fireflyp control suite --out {out}` first)")
+    summary = read_json(out / "summary.json", "suite summary")
     names = []
     for task, rows in summary["tasks"].items():
         logs = {k: v for k, v in summary.get("logs", {}).get(task, {}).items() if Path(v[1]).exists()}

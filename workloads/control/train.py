@@ -23,7 +23,7 @@ import jax
 import numpy as np
 from tqdm import tqdm
 
-from fireflyp.paths import open_npz, save_npz_atomically
+from fireflyp.paths import open_npz, read_json_lines, save_npz_atomically
 
 from . import snn
 from .pgpe import Pgpe, PgpeConfig
@@ -87,9 +87,8 @@ def _trim_log(log: Path, generations: int) -> None:
     """Drop log lines of generations after the checkpoint (a run killed between the two writes)."""
     if not log.exists():
         return
-    lines = [line for line in log.read_text().splitlines() if line.strip()]
-    kept = [line for line in lines if json.loads(line)["generation"] < generations]
-    log.write_text("".join(line + "\n" for line in kept))
+    kept = [row for row in read_json_lines(log, "training log") if row.get("generation", generations) < generations]
+    log.write_text("".join(json.dumps(row) + "\n" for row in kept))
 
 
 def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Policy:
