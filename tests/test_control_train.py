@@ -138,6 +138,10 @@ def test_ant_episode_on_the_rtl_is_bit_identical_and_cycle_exact(tmp_path):
     # and the same controller drove the same environment in the golden-only FP16 path
     fp16 = fp16_episodes(task_of(policy, 6), policy, np.array([[0.3]]), jax.random.PRNGKey(0))
     assert fp16["returns"][0] == pytest.approx(result["rtl_return"], rel=1e-5)
+    assert result["trajectories_equal"] and np.shape(result["trajectory_rtl"]) == (6, 2)
+    from fireflyp.workloads.control.plots import rtl_trajectory
+
+    assert rtl_trajectory(result, tmp_path / "path.png").stat().st_size > 1000
 
 
 def test_cli_eval_and_plot(runs, tmp_path, capsys):

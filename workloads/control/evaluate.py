@@ -245,6 +245,9 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
             for l, (a, b) in enumerate(zip(getattr(acc, name), getattr(lockstep.golden, name))):
                 if not bits_equal(a, b):
                     mismatches.append(f"end: {name}[{l}] differ")
+    # the same episode with the FP16 golden model alone as the controller: the trajectory the
+    # RTL-driven one must reproduce (same controller bits -> same actions -> same physics)
+    alone = fp16_episodes(task, policy, targets, jax.random.PRNGKey(seed))
     per_step = np.diff([0, *counts])
     steady = per_step[1:] if steps > 1 else per_step
     return dict(task=policy.task, policy=policy.meta.get("path"), target=targets[0].tolist(), steps=steps,
@@ -254,7 +257,9 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
                 cycles_equal_model=bool(np.array_equal(per_step, lockstep.predicted)),
                 cycles_per_step_mean=float(steady.mean()), cycles_per_step_max=int(steady.max()),
                 us_per_step_mean=cycles.microseconds(float(steady.mean()), hw),
-                rtl_return=float(episode["returns"][0]),
+                rtl_return=float(episode["returns"][0]), golden_return=float(alone["returns"][0]),
+                trajectory_rtl=episode["outcome"][0].tolist(), trajectory_golden=alone["outcome"][0].tolist(),
+                trajectories_equal=bool(np.array_equal(episode["outcome"], alone["outcome"])),
                 wall_s=time.perf_counter() - started)
 
 

@@ -72,7 +72,9 @@ def run_suite(out, *, tasks=TASKS, trained_dir=None, episodes: int = 2, rtl_step
         rtl = rtl_episode(shipped_policy("ant_dir", "plastic") if not trained_dir
                           else Path(trained_dir) / "ant_dir_plastic.npz", [0.0], steps=rtl_steps, progress=progress)
         write_json(rtl, out / "rtl_episode_ant_dir.json")
-        summary["rtl_episode"] = {k: v for k, v in rtl.items() if k != "cycles_per_step"}
+        plots.rtl_trajectory(rtl, out / "rtl_trajectory_ant_dir.png")
+        summary["rtl_episode"] = {k: v for k, v in rtl.items() if k not in ("cycles_per_step", "trajectory_rtl",
+                                                                            "trajectory_golden")}
     policies_used = {f"{task}_{c}": row["policy"] for task, rows in summary["tasks"].items() for c, row in rows.items()}
     write_json(summary, out / "summary.json", inputs=policies_used)
     return summary
@@ -147,7 +149,8 @@ def markdown(summary: dict) -> str:
         lines.append(f"RTL ant episode ({rtl['steps']} steps, P = {rtl['lanes']}): bit-identical to the golden "
                      f"model: {rtl['bit_identical']}; cycles == model: {rtl['cycles_equal_model']}; "
                      f"{rtl['cycles_per_step_mean']:.0f} cycles = {rtl['us_per_step_mean']:.2f} µs per control step "
-                     f"at {rtl['clock_mhz']:g} MHz (max {rtl['cycles_per_step_max']})")
+                     f"at {rtl['clock_mhz']:g} MHz (max {rtl['cycles_per_step_max']}); torso path identical to "
+                     f"the golden model alone: {rtl.get('trajectories_equal')}")
     return "\n".join(lines) + "\n"
 
 
