@@ -19,7 +19,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps lock check-lock smoke test test-slow demo bench bench-sim bench-latency bench-resources control-train control-campaign control-suite verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps lock check-lock smoke test test-slow demo bench bench-sim bench-latency bench-resources control-train control-campaign control-suite docs-figures verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 	@$(VENV)/bin/fireflyp mnist fetch >/dev/null
@@ -151,6 +151,10 @@ control-campaign: setup
 	    --out $(CAMPAIGN_RUNS)/$${task}_weights_s$(CAMPAIGN_SEED) & weights=$$!; \
 	  wait $$plastic; wait $$weights; \
 	done
+
+# the tutorials' figures, drawn by the tutorials' own code blocks
+docs-figures: setup
+	$(PY) docs/tutorials/build_figures.py
 
 # sweeps (float32, FP16), perturbations, learning curves, one ant episode on the RTL
 control-suite: setup

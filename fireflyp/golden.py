@@ -2,8 +2,8 @@ r"""The bit-exact FP16 golden model: the executable specification of FireFly-P.
 
 Every ``+`` and ``*`` below acts on ``numpy.float16`` arrays, so each is exactly one
 IEEE binary16 operation rounded to nearest even with subnormals kept (numpy computes
-in float32 and rounds once; float32 has more than ``2*11 + 2`` significand bits, so
-that double rounding is exact for ``+`` and ``*``). No fused multiply-add anywhere.
+in float32 and rounds once; float32 has 24 significand bits, at least the ``2*11 + 2``
+that make double rounding exact for ``+`` and ``*``). No fused multiply-add anywhere.
 
 One timestep, for input :math:`a_0 = x(t)` (docs/design.md §3):
 
@@ -20,8 +20,9 @@ One timestep, for input :math:`a_0 = x(t)` (docs/design.md §3):
      :math:`\Delta = ((\alpha p) + (\beta S_{l-1,j})) + ((\gamma S_{l,i}) + \delta)`,
      :math:`W_{ij} \leftarrow \mathrm{clip}(W_{ij} + \Delta, \pm w_{max})`
 
-The step functions are pure (state in, state out); :class:`Golden` holds the state
-of ``B`` independent episodes and applies them in order.
+The step functions take the state and return the new one (``plasticity_update``
+writes the weights it is given in place, and returns them); :class:`Golden` holds
+the state of ``B`` independent episodes and applies them in order.
 
 Indexing: ``weights``, ``v`` and ``coeffs`` are 0-based lists over the ``L`` weight
 layers (``weights[0]`` is the design's ``W[1]``); ``traces`` has ``L + 1`` entries and
