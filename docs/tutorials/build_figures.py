@@ -3,26 +3,23 @@ test suite runs) inside ``docs/tutorials/figures/``, so every picture is what th
 draws. ``make docs-figures``; or ``python docs/tutorials/build_figures.py 00-snn-primer``."""
 
 import os
-import re
 import sys
 from pathlib import Path
 
+from fireflyp import tutorials
+
 HERE = Path(__file__).parent
 DRAWN_BY = ("00-snn-primer",)          # the tutorials whose blocks draw linked figures
-BLOCK = re.compile(r"^```python\n(.*?)^```", re.MULTILINE | re.DOTALL)
 
 
 def build(name: str) -> list[Path]:
-    tutorial = HERE / f"{name}.md"
     figures = HERE / "figures"
     figures.mkdir(exist_ok=True)
     before = {p: p.stat().st_mtime for p in figures.glob("*")}
-    namespace = {}
     cwd = os.getcwd()
     os.chdir(figures)
     try:
-        for number, code in enumerate(BLOCK.findall(tutorial.read_text()), 1):
-            exec(compile(code, f"{tutorial.name}, block {number}", "exec"), namespace)
+        tutorials.run(HERE / f"{name}.md")
     finally:
         os.chdir(cwd)
     return sorted(p for p in figures.glob("*") if before.get(p) != p.stat().st_mtime)
