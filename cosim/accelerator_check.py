@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from fireflyp import cycles as cycle_model
-from fireflyp.golden import F16, Golden
+from fireflyp.golden import F16, Golden, bit_differences
 
 from .accelerator import Accelerator
 
@@ -59,11 +59,10 @@ def _show(value) -> str:
 
 def first_difference(rtl: np.ndarray, golden: np.ndarray):
     """Index of the first element whose bits differ (NaN equals NaN), or None."""
-    rtl, golden = np.asarray(rtl, F16), np.asarray(golden, F16)
-    same = (rtl.view(np.uint16) == golden.view(np.uint16)) | (np.isnan(rtl) & np.isnan(golden))
-    if same.all():
+    differ = bit_differences(rtl, golden)
+    if not differ.any():
         return None
-    return tuple(int(i) for i in np.argwhere(~same)[0])
+    return tuple(int(i) for i in np.argwhere(differ)[0])
 
 
 def _state_divergence(step, acc, golden) -> Divergence | None:

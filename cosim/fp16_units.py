@@ -13,11 +13,11 @@ import functools
 
 import numpy as np
 
+from fireflyp.golden import F16, bit_differences
 from fireflyp.hdl.units import DEFAULT_LATENCY, UNITS, unit_design
 
 from .backends import VerilatorBackend, VerilatorModel, get_backend
 
-F16 = np.float16
 CHUNK = 1 << 22
 
 
@@ -79,6 +79,4 @@ def mismatches(expected_bits: np.ndarray, actual_bits: np.ndarray, op: str = "ad
     """Indices where the results differ, counting any NaN equal to any NaN."""
     if op == "ge":
         return np.flatnonzero(expected_bits != actual_bits)
-    e, y = expected_bits.view(F16), actual_bits.view(F16)
-    both_nan = np.isnan(e) & np.isnan(y)
-    return np.flatnonzero((expected_bits != actual_bits) & ~both_nan)
+    return np.flatnonzero(bit_differences(expected_bits, actual_bits))

@@ -91,7 +91,7 @@ def plasticity_update(w, pre, post, coeffs: Mapping[str, np.ndarray], w_max: np.
     """
     pre = pre[:, None, :]
     post = post[:, :, None]
-    left = post * pre                    # p = S_j · S_i, in the rule's operand order
+    left = post * pre                    # p = S_i · S_j (an IEEE product commutes: the contract's S_j · S_i)
     np.multiply(coeffs["alpha"], left, out=left)
     left += coeffs["beta"] * pre         # (α·p) + (β·S_j)
     right = coeffs["gamma"] * post
@@ -103,14 +103,20 @@ def plasticity_update(w, pre, post, coeffs: Mapping[str, np.ndarray], w_max: np.
     return w
 
 
+def bit_differences(a, b) -> np.ndarray:
+    """Where two float16 arrays (or their uint16 bit patterns) differ as binary16 bit
+    patterns, any NaN counting equal to any NaN (docs/design.md §3: the RTL may emit one
+    canonical NaN). The one comparison every RTL-against-golden check uses."""
+    a, b = np.asarray(a), np.asarray(b)
+    a = a.view(F16) if a.dtype == np.uint16 else a.astype(F16, copy=False)
+    b = b.view(F16) if b.dtype == np.uint16 else b.astype(F16, copy=False)
+    return (a.view(np.uint16) != b.view(np.uint16)) & ~(np.isnan(a) & np.isnan(b))
+
+
 def bits_equal(a, b) -> bool:
-    """Equal as binary16 bit patterns, with any NaN equal to any NaN (docs/design.md §3:
-    the RTL may emit one canonical NaN)."""
-    a, b = np.asarray(a, F16), np.asarray(b, F16)
-    if a.shape != b.shape:
-        return False
-    both_nan = np.isnan(a) & np.isnan(b)
-    return bool(np.array_equal(np.where(both_nan, 0, a.view(np.uint16)), np.where(both_nan, 0, b.view(np.uint16))))
+    """Equal shapes and no :func:`bit_differences`."""
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and not bit_differences(a, b).any()
 
 
 # --- the stateful wrapper ------------------------------------------------------------

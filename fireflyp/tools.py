@@ -14,7 +14,6 @@ SIMULATORS = {  # name -> (executable, version flag)
     "verilator": ("verilator", "--version"),
     "yosys": ("yosys", "-V"),
 }
-APT_PACKAGES = "iverilog verilator yosys"
 
 
 def tool_version(name: str) -> str | None:

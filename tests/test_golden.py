@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from fireflyp.config import NetworkConfig
-from fireflyp.golden import COEFF_NAMES, Golden, random_coeffs
+from fireflyp.golden import COEFF_NAMES, Golden, bits_equal, random_coeffs
 
 pytestmark = pytest.mark.smoke   # part of `make smoke`
 
@@ -187,3 +187,13 @@ def test_bad_coefficients_name_layer_and_term():
         Golden(net, good[:1])
     with pytest.raises(ValueError, match="batch=0"):
         Golden(net, good).reset(batch=0)
+
+
+def test_one_bitwise_comparison_for_float16_and_bit_patterns():
+    from fireflyp.golden import bit_differences
+
+    a = np.float16([1.0, -0.0, np.nan, 2.0])
+    b = np.float16([1.0, 0.0, -np.nan, 3.0])
+    assert bit_differences(a, b).tolist() == [False, True, False, True]   # -0 is not +0; NaN is NaN
+    assert bit_differences(a.view(np.uint16), b.view(np.uint16)).tolist() == [False, True, False, True]
+    assert not bits_equal(a, b) and bits_equal(a, a.copy()) and not bits_equal(a, a[:2])
