@@ -22,8 +22,13 @@ def pytest_generate_tests(metafunc):
 
 @pytest.fixture
 def backend(request):
-    """The name of a backend whose simulator is installed."""
+    """The name of a backend whose simulator is installed. A test that pins its backend
+    (``parametrize("backend", [...], indirect=True)``, for cases too slow to run on all
+    three) is skipped when ``--sim`` names other backends."""
     name = request.param
+    chosen = request.config.getoption("sim")
+    if chosen and name not in chosen:
+        pytest.skip(f"{name}: not among --sim {' '.join(chosen)}")
     try:
         get_backend(name).check()
     except SimulatorNotFound as err:

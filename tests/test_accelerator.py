@@ -29,29 +29,33 @@ def _check(net, coeffs, rng, hw, backend, steps=4, kind="mixed", **kw):
 
 
 @pytest.mark.smoke
-def test_tiny_two_layers_myhdl():
+@pytest.mark.parametrize("backend", ["myhdl"], indirect=True)
+def test_tiny_two_layers(backend):
     net, coeffs, rng = _net([3, 5, 2], w_max=1.0)
-    _check(net, coeffs, rng, HardwareConfig(lanes=2), "myhdl")
+    _check(net, coeffs, rng, HardwareConfig(lanes=2), backend)
 
 
-def test_power_of_two_tile_count_myhdl():
+@pytest.mark.parametrize("backend", ["myhdl"], indirect=True)
+def test_power_of_two_tile_count(backend):
     # 5 outputs on 3 lanes = 2 tiles: MyHDL's bounds checks catch a counter that
     # steps past its last value (Verilog would wrap silently)
     net, coeffs, rng = _net([4, 7, 5, 3], seed=2)
-    _check(net, coeffs, rng, HardwareConfig(lanes=3), "myhdl", steps=2)
+    _check(net, coeffs, rng, HardwareConfig(lanes=3), backend, steps=2)
 
 
 @pytest.mark.smoke
-def test_single_layer_and_overlap_icarus():
+@pytest.mark.parametrize("backend", ["icarus"], indirect=True)
+def test_single_layer_and_overlap(backend):
     # L = 1: forward and update share the weight memory and run one after the other
     net, coeffs, rng = _net([4, 3], seed=1, neurons=["lif"], lam=0.75, v_th=0.25)
-    _check(net, coeffs, rng, HardwareConfig(lanes=2), "icarus", steps=3)
+    _check(net, coeffs, rng, HardwareConfig(lanes=2), backend, steps=3)
 
 
-def test_three_layers_overlapped_icarus():
+@pytest.mark.parametrize("backend", ["icarus"], indirect=True)
+def test_three_layers_overlapped(backend):
     # state read only at the end: the last layer's update overlaps the next step
     net, coeffs, rng = _net([4, 7, 5, 3], seed=2, w_max=2.0)
-    _check(net, coeffs, rng, HardwareConfig(lanes=3), "icarus", steps=4, state_every_step=False)
+    _check(net, coeffs, rng, HardwareConfig(lanes=3), backend, steps=4, state_every_step=False)
 
 
 SWEEP = [  # sizes, lanes, add/mul latency, options
@@ -63,68 +67,77 @@ SWEEP = [  # sizes, lanes, add/mul latency, options
 
 
 @pytest.mark.parametrize("case", [pytest.param(0, marks=pytest.mark.smoke), *range(1, len(SWEEP))])
-def test_seeded_sweep_verilator(case):
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_seeded_sweep(case, backend):
     sizes, lanes, add, mul, options = SWEEP[case]
     net, coeffs, rng = _net(sizes, seed=10 + case, **options)
     hw = HardwareConfig(lanes=lanes, add_latency=add, mul_latency=mul)
     for state_every_step in (True, False):
-        _check(net, coeffs, rng, hw, "verilator", steps=5, state_every_step=state_every_step)
+        _check(net, coeffs, rng, hw, backend, steps=5, state_every_step=state_every_step)
 
 
 # Plasticity lanes with fewer operators than the rule has operations (the rule's
 # four products and four sums take turns): every simulator, every sharing choice.
 @pytest.mark.smoke
-def test_fully_shared_plasticity_lanes_myhdl():
+@pytest.mark.parametrize("backend", ["myhdl"], indirect=True)
+def test_fully_shared_plasticity_lanes(backend):
     net, coeffs, rng = _net([3, 5, 2], seed=20, w_max=1.0)
-    _check(net, coeffs, rng, HardwareConfig(lanes=2, plasticity_pairs=1), "myhdl", steps=3)
+    _check(net, coeffs, rng, HardwareConfig(lanes=2, plasticity_pairs=1), backend, steps=3)
 
 
-def test_two_pair_plasticity_lanes_three_layers_icarus():
+@pytest.mark.parametrize("backend", ["icarus"], indirect=True)
+def test_two_pair_plasticity_lanes_three_layers(backend):
     net, coeffs, rng = _net([4, 7, 5, 3], seed=21, w_max=2.0)
-    _check(net, coeffs, rng, HardwareConfig(lanes=3, plasticity_pairs=2), "icarus", steps=3)
+    _check(net, coeffs, rng, HardwareConfig(lanes=3, plasticity_pairs=2), backend, steps=3)
 
 
 @pytest.mark.parametrize("pairs, add, mul", [(1, 2, 2), (2, 3, 1), (1, 1, 0)])
-def test_shared_plasticity_lanes_verilator(pairs, add, mul):
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_shared_plasticity_lanes(pairs, add, mul, backend):
     net, coeffs, rng = _net([7, 4, 6, 2], seed=22, neurons=["lif", "linear", "lif"], w_max=0.5)
     hw = HardwareConfig(lanes=3, add_latency=add, mul_latency=mul, plasticity_pairs=pairs)
     for state_every_step in (True, False):
-        _check(net, coeffs, rng, hw, "verilator", steps=4, state_every_step=state_every_step)
+        _check(net, coeffs, rng, hw, backend, steps=4, state_every_step=state_every_step)
 
 
 @pytest.mark.parametrize("pairs", [1, 2])
-def test_ant_control_config_shared_lanes_verilator(pairs):
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_ant_control_config_shared_lanes(pairs, backend):
     net, coeffs, rng = _net(ant_net().sizes, seed=23)
     hw = HardwareConfig(lanes=16, plasticity_pairs=pairs)
-    _check(net, coeffs, rng, hw, "verilator", steps=3, kind="spikes")
-    _check(net, coeffs, rng, hw, "verilator", steps=4, kind="values", state_every_step=False)
+    _check(net, coeffs, rng, hw, backend, steps=3, kind="spikes")
+    _check(net, coeffs, rng, hw, backend, steps=4, kind="values", state_every_step=False)
 
 
-def test_global_gate_off_verilator():
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_global_gate_off(backend):
     net, coeffs, rng = _net([5, 9, 4], seed=3)
-    result = _check(net, coeffs, rng, HardwareConfig(lanes=4), "verilator", steps=3, plasticity=False)
+    result = _check(net, coeffs, rng, HardwareConfig(lanes=4), backend, steps=3, plasticity=False)
     assert result.model_cycles > 0
 
 
-def test_ant_control_config_verilator():
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_ant_control_config(backend):
     net, coeffs, rng = _net(ant_net().sizes, seed=4)
     hw = HardwareConfig(lanes=16)
-    _check(net, coeffs, rng, hw, "verilator", steps=4, kind="spikes")
-    _check(net, coeffs, rng, hw, "verilator", steps=6, kind="values", state_every_step=False)
+    _check(net, coeffs, rng, hw, backend, steps=4, kind="spikes")
+    _check(net, coeffs, rng, hw, backend, steps=6, kind="values", state_every_step=False)
 
 
-def test_ant_on_the_board_default_verilator():
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_ant_on_the_board_default(backend):
     # P = 8, 2 operator pairs per plasticity lane, the trace decay built as a halving
     net, coeffs, rng = _net(ant_net().sizes, seed=24)
-    _check(net, coeffs, rng, board_hardware(), "verilator", steps=3, kind="spikes")
-    _check(net, coeffs, rng, board_hardware(), "verilator", steps=4, kind="values", state_every_step=False)
+    _check(net, coeffs, rng, board_hardware(), backend, steps=3, kind="spikes")
+    _check(net, coeffs, rng, board_hardware(), backend, steps=4, kind="values", state_every_step=False)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("hw", [HardwareConfig(lanes=16), board_hardware()], ids=["p16", "board"])
-def test_mnist_config_verilator(hw):
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_mnist_config(hw, backend):
     net, coeffs, rng = _net([784, 1024, 10], seed=5)
-    _check(net, coeffs, rng, hw, "verilator", steps=3, kind="values", state_every_step=False)
+    _check(net, coeffs, rng, hw, backend, steps=3, kind="values", state_every_step=False)
 
 
 def test_divergence_names_step_layer_index_and_values():
