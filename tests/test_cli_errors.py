@@ -102,10 +102,10 @@ def test_ctrl_c_is_one_line_and_debug_shows_the_traceback(monkeypatch, capsys):
     def broken(args):
         raise ValueError("bad thing")
 
-    monkeypatch.setattr(cli, "_cmd_info", interrupted)
+    monkeypatch.setattr(cli.hardware, "_cmd_info", interrupted)
     assert main(["info"]) == EXIT_INTERRUPTED
     assert capsys.readouterr().err == "fireflyp info: interrupted\n"
-    monkeypatch.setattr(cli, "_cmd_info", broken)
+    monkeypatch.setattr(cli.hardware, "_cmd_info", broken)
     assert main(["info"]) == EXIT_BAD_INPUT
     with pytest.raises(ValueError, match="bad thing"):
         main(["--debug", "info"])

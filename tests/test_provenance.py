@@ -31,7 +31,7 @@ def test_mnist_eval_json_names_commit_versions_and_the_coefficients(tmp_path):
     record = result["provenance"]
     assert_provenance(record, str(out))
     assert record["inputs"] == {"coeffs": provenance.file_digest(SHIPPED)}
-    assert record["command"].startswith("cli.py mnist eval") or "mnist eval --limit 2" in record["command"]
+    assert "mnist eval --limit 2" in record["command"]
     assert len(record["commit"]) == 40 and isinstance(record["dirty"], bool)
     assert result["split"] == "validation" and result["count"] == 2
 

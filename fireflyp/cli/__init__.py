@@ -1,0 +1,54 @@
+"""The ``fireflyp`` command line: one module per group of verbs (:mod:`.hardware`,
+:mod:`.mnist`, :mod:`.control`), the argument types in :mod:`.arguments`, and one error
+boundary here, in :func:`main`, with the exit statuses of :mod:`.errors`."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .. import __version__
+from . import control, hardware, mnist
+from .errors import (EXIT_BAD_INPUT, EXIT_FILESYSTEM, EXIT_INTERRUPTED, EXIT_NO_DATA, EXIT_NO_SIMULATOR,  # noqa: F401
+                     EXIT_NO_VIVADO, EXIT_STATUS, describe, expected_failures)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="fireflyp",
+        description="FireFly-P: spiking networks with learned on-chip plasticity, from the FP16 golden model to RTL.",
+        epilog="exit status: " + "; ".join(f"{code} {what}" for code, what in EXIT_STATUS.items())
+               + ". --debug (or FIREFLYP_DEBUG=1) shows the traceback of an error, for bug reports.",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"fireflyp {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    hardware.add_parsers(sub)
+    mnist.add_parsers(sub)
+    control.add_parsers(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    import os
+
+    from ..provenance import git_state
+
+    args = build_parser().parse_args(argv)
+    git_state()          # the commit this run starts from, for the provenance of what it writes
+    debug = args.debug or os.environ.get("FIREFLYP_DEBUG") == "1"
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        print(f"fireflyp {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as err:  # expected failures: say what and where, not where in the code
+        for kinds, status in expected_failures():
+            if isinstance(err, kinds) and not debug:
+                print(f"fireflyp {args.command}: {describe(err)}", file=sys.stderr)
+                return status
+        raise

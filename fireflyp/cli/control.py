@@ -1,0 +1,154 @@
+"""The Brax control verbs: train, eval, plot, suite."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .arguments import output_file, output_folder, population, positive, positive_float, step_count, term_scale
+from .arguments import write_json_if_asked
+
+
+def _cmd_control_train(args) -> int:
+    from ..workloads.control.train import TrainConfig, train
+
+    config = TrainConfig(task=args.task, controller=args.controller, generations=args.generations,
+                         population=args.population, episode_length=args.episode_length,
+                         backend=args.backend, seed=args.seed, coefficients=args.coefficients,
+                         max_speed=args.max_speed, max_env_steps=args.max_env_steps,
+                         sigma_init=args.sigma_init, term_scale=args.term_scale)
+    policy = train(args.out, config)
+    print(f"{policy.meta['generations_done']} generations, {policy.meta['env_steps']:,} environment steps; "
+          f"policy in {args.out}/policy.npz")
+    return 0
+
+
+def _policy_path(args):
+    from ..workloads.control.policy_file import shipped_policy
+
+    return args.policy or shipped_policy(args.task, args.controller)
+
+
+def _perturbation(args, episode_length: int):
+    from ..workloads.control.rollout import Perturbation
+
+    if args.perturb == "none":
+        return Perturbation()
+    step = args.perturb_step if args.perturb_step is not None else episode_length // 2
+    if args.perturb == "leg":
+        return Perturbation(fail_step=step, fail_actuator=args.actuator)
+    return Perturbation(injury_step=step, injury_fraction=args.injury_fraction)
+
+
+def _cmd_control_eval(args) -> int:
+    from ..workloads.control.evaluate import evaluate, rtl_episode, write_json
+    from ..workloads.control.policy_file import load_policy
+
+    policy = load_policy(_policy_path(args))
+    if policy.task != args.task or policy.controller != args.controller:
+        raise ValueError(f"{policy.meta['path']}: holds {policy.task}/{policy.controller}, "
+                         f"not {args.task}/{args.controller}")
+    if args.rtl:
+        result = rtl_episode(policy, args.targets, steps=args.episode_length or 100, seed=args.seed)
+        print(f"RTL episode ({result['steps']} steps): bit-identical {result['bit_identical']}, cycles == model "
+              f"{result['cycles_equal_model']}, {result['cycles_per_step_mean']:.0f} cycles = "
+              f"{result['us_per_step_mean']:.2f} µs per control step at {result['clock_mhz']:g} MHz")
+    else:
+        length = args.episode_length or policy.meta["training"]["episode_length"]
+        result = evaluate(policy, targets=args.targets, episodes=args.episodes, numerics=args.numerics,
+                          perturbation=_perturbation(args, length), seed=args.seed, episode_length=args.episode_length,
+                          record=args.perturb != "none")
+        split = (f"; 8 training targets {result['train_mean']:.2f}, 64 novel {result['novel_mean']:.2f}"
+                 if "novel_mean" in result else "")
+        print(f"{args.task} {args.controller} ({args.numerics}): mean return {result['mean_return']:.2f} over "
+              f"{len(result['targets'])} targets x {args.episodes} episodes{split}")
+    return write_json_if_asked(args, result, write_json)
+
+
+def _cmd_control_plot(args) -> int:
+    from ..workloads.control import plots, suite
+    from ..workloads.control.train import run_label
+
+    if args.runs:
+        logs = {}
+        for run in args.runs:
+            controller, log = run_label(run)
+            logs[f"{Path(run).name} ({controller})"] = (controller, log)
+        print(f"wrote {plots.learning_curves(logs, args.out, 'training')}")
+    else:
+        for name in suite.replot(args.results):
+            print(f"wrote {args.results}/{name}")
+    return 0
+
+
+def _cmd_control_suite(args) -> int:
+    from ..workloads.control.suite import markdown, run_suite
+
+    summary = run_suite(args.out, tasks=args.tasks, trained_dir=args.trained, episodes=args.episodes,
+                        rtl_steps=args.rtl_steps)
+    text = markdown(summary)
+    Path(args.out, "summary.md").write_text(text)
+    print(text)
+    return 0
+
+
+def add_parsers(sub) -> None:
+    from ..workloads.control import BACKENDS, COEFFICIENT_FORMS, CONTROLLERS, TASKS
+
+    control = sub.add_parser("control", help="Brax control with PGPE-trained plasticity: train, eval, plot")
+    control_sub = control.add_subparsers(dest="control_command", metavar="COMMAND")
+    control_sub.required = True
+    tr = control_sub.add_parser("train", help="PGPE on the 8 training targets (checkpoints every generation, "
+                                              "resumes)")
+    tr.add_argument("--task", choices=TASKS, required=True)
+    tr.add_argument("--controller", choices=CONTROLLERS, default="plastic")
+    tr.add_argument("--out", type=output_folder,
+                    required=True, help="run folder: checkpoint.npz, log.jsonl, policy.npz")
+    tr.add_argument("--generations", type=positive, default=100)
+    tr.add_argument("--population", type=population, default=32)
+    tr.add_argument("--episode-length", type=positive, default=200)
+    tr.add_argument("--backend", choices=BACKENDS, default=None, help="Brax backend (default: the task's)")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--coefficients", choices=COEFFICIENT_FORMS, default="synapse",
+                    help="plastic rule searched per synapse, or as pre/post neuron factors (deployed per synapse)")
+    tr.add_argument("--sigma-init", type=positive_float, default=1.0,
+                    help="initial search spread, in units of each term's scale (also scales ClipUp's step)")
+    tr.add_argument("--term-scale", type=term_scale, default=(1.0, 1.0, 1.0, 1.0), metavar="A,B,G,D",
+                    help="multipliers of the rule terms' search scales alpha, beta, gamma, delta (default 1,1,1,1)")
+    tr.add_argument("--max-speed", type=positive_float, default=0.15,
+                    help="ClipUp's velocity bound per sqrt(dimension), in units of the initial sigma")
+    tr.add_argument("--max-env-steps", type=step_count, default=None,
+                    help="stop once this many environment steps are spent (runs of equal budget)")
+    tr.set_defaults(func=_cmd_control_train)
+    ev = control_sub.add_parser("eval", help="returns on targets (default: the 72-target sweep), float32 or FP16")
+    ev.add_argument("--task", choices=TASKS, required=True)
+    ev.add_argument("--controller", choices=CONTROLLERS, default="plastic")
+    ev.add_argument("--policy", help="policy.npz (default: the shipped one of --task/--controller)")
+    ev.add_argument("--targets", type=float, nargs="+", default=None,
+                    help="explicit targets: angles (rad), velocities (m/s) or x y z goals")
+    ev.add_argument("--episodes", type=positive, default=1, help="episodes per target")
+    ev.add_argument("--numerics", choices=["float32", "fp16"], default="float32",
+                    help="JAX float32 controller, or the bit-exact FP16 golden model")
+    ev.add_argument("--episode-length", type=positive, default=None, help="default: the training length")
+    ev.add_argument("--perturb", choices=["none", "leg", "injury"], default="none")
+    ev.add_argument("--perturb-step", type=int, default=None, help="default: mid-episode")
+    ev.add_argument("--actuator", type=int, default=0, help="leg failure: the actuator held at 0")
+    ev.add_argument("--injury-fraction", type=float, default=0.5, help="injury: fraction of synapses cut")
+    ev.add_argument("--rtl", action="store_true",
+                    help="one episode on the Verilator RTL beside the golden model (--targets: one target, "
+                         "default the first training one; plastic only)")
+    ev.add_argument("--seed", type=int, default=0)
+    ev.add_argument("--json", type=output_file, help="write the result here")
+    ev.set_defaults(func=_cmd_control_eval)
+    pl = control_sub.add_parser("plot", help="learning curves of run folders, or redraw a suite's figures")
+    pl.add_argument("--runs", nargs="+", help="`control train` run folders (learning curves into --out)")
+    pl.add_argument("--out", default="learning.png", type=output_file)
+    pl.add_argument("--results", default="docs/results/control", help="a `control suite` folder to redraw")
+    pl.set_defaults(func=_cmd_control_plot)
+    su = control_sub.add_parser("suite", help="every task and controller: sweeps (float32, FP16), perturbations, "
+                                              "learning curves, one ant RTL episode")
+    su.add_argument("--out", default="docs/results/control", type=output_folder)
+    su.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS))
+    su.add_argument("--trained", default=None, help="folder of {task}_{controller}.npz (default: the shipped ones)")
+    su.add_argument("--episodes", type=positive, default=2, help="float32 episodes per target")
+    su.add_argument("--rtl-steps", type=int, default=100, help="0: no RTL episode")
+    su.set_defaults(func=_cmd_control_suite)

@@ -1,0 +1,32 @@
+"""Exit statuses and the failures a user can cause and fix: the error boundary's table."""
+
+from __future__ import annotations
+
+EXIT_BAD_INPUT = 2         # a bad argument, config or file content (argparse uses 2 too)
+EXIT_NO_VIVADO = 3         # `bitstream` wrote the build folder but there is no Vivado to run it
+EXIT_NO_SIMULATOR = 4      # Icarus, Verilator or Yosys is not installed
+EXIT_FILESYSTEM = 5        # a path that cannot be read or written
+EXIT_NO_DATA = 6           # the MNIST data is missing or corrupt
+EXIT_INTERRUPTED = 130     # Ctrl-C
+EXIT_STATUS = {0: "success", 1: "a check failed (divergence, failed build)", EXIT_BAD_INPUT: "bad input",
+               EXIT_NO_VIVADO: "no Vivado", EXIT_NO_SIMULATOR: "a simulator is missing",
+               EXIT_FILESYSTEM: "a file or folder cannot be used", EXIT_NO_DATA: "MNIST data missing",
+               EXIT_INTERRUPTED: "interrupted"}
+
+
+def expected_failures():
+    """(exception classes, exit status) of the failures a user can cause and fix,
+    most specific first. Imports stay light: the simulator and data errors live in
+    modules without heavy dependencies."""
+    from ..cosim.backends import SimulatorNotFound
+    from ..workloads.mnist.data import MnistDataError
+
+    return ((SimulatorNotFound, EXIT_NO_SIMULATOR), (MnistDataError, EXIT_NO_DATA), (ValueError, EXIT_BAD_INPUT),
+            (OSError, EXIT_FILESYSTEM))
+
+
+def describe(err: BaseException) -> str:
+    """One line for an error; an OSError names its file (``[Errno 21] Is a directory: 'x'`` reads badly)."""
+    if isinstance(err, OSError) and err.filename is not None:
+        return f"{err.filename}: {err.strerror or err}"
+    return str(err)

@@ -1,0 +1,297 @@
+"""Verbs of the accelerator itself: info, demo, convert, estimate, cosim, bitstream, report."""
+
+from __future__ import annotations
+
+import platform
+import sys
+from importlib import metadata
+from pathlib import Path
+
+from .. import __version__
+from .arguments import output_file, output_folder, positive, test_images
+from .errors import EXIT_NO_VIVADO
+
+
+def _cmd_info(args) -> int:
+    from ..lock import DEFAULT_LOCK, LockError, differences, installed, read_lock
+    from ..paths import cache_dir
+    from ..provenance import PACKAGES
+    from ..tools import SIMULATORS, myhdl_vpi_path, tool_version
+    from ..workloads.mnist.data import fetched_pickle
+
+    print(f"fireflyp {__version__} (Python {platform.python_version()}, {sys.prefix})")
+    for dist in PACKAGES:
+        try:
+            version = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            version = "not installed"
+        print(f"  {dist:<12} {version}")
+    try:
+        drift = differences(read_lock(), installed())
+        print(f"  lock         {'matches' if not drift else f'{len(drift)} package(s) differ'} ({DEFAULT_LOCK.name})")
+    except LockError as err:
+        print(f"  lock         {err}")
+    print("simulators and tools:")
+    for name in SIMULATORS:
+        print(f"  {name:<12} {tool_version(name) or 'not found'}")
+    vpi = myhdl_vpi_path()
+    print(f"  {'myhdl.vpi':<12} {vpi or 'not found (make builds it into .venv/lib/)'}")
+    print("paths:")
+    print(f"  cache        {cache_dir()}")
+    pickle_state = "fetched" if fetched_pickle().is_file() else "not fetched: fireflyp mnist fetch"
+    print(f"  mnist        {cache_dir('mnist')} (pickle {pickle_state})")
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    from ..config import HardwareConfig
+    from ..demo import print_report, run_demo
+
+    # missing MNIST data (exit 6) and bad values (exit 2) end at main()'s boundary
+    result = run_demo(n_images=args.images, timesteps=args.timesteps, seed=args.seed,
+                      hw=HardwareConfig(lanes=args.lanes, clock_mhz=args.clock_mhz), trained=not args.random)
+    print_report(result)
+    if args.rtl != "none":
+        from rich.console import Console
+
+        from ..demo_rtl import print_cosim
+
+        print_cosim(args.rtl, HardwareConfig(lanes=args.lanes, clock_mhz=args.clock_mhz), Console(soft_wrap=True))
+    return 0
+
+
+def _unit_design(args):
+    """The FP16 unit named on the command line, or the whole accelerator for
+    ``--net``/``--hw`` (defaults: the ant control net on the board configuration)."""
+    if args.unit in ("accelerator", "board"):
+        from ..config import HardwareConfig, NetworkConfig, ant_net, board_hardware
+        from ..hdl.accelerator import AcceleratorGeometry, accelerator_design
+        from ..hdl.board import BoardConfig, Mmcm, board_design
+
+        net = NetworkConfig.from_json(args.net) if args.net else ant_net()
+        hw = HardwareConfig.from_json(args.hw) if args.hw else board_hardware()
+        geo = AcceleratorGeometry.from_configs(net, hw)
+        if args.unit == "accelerator":
+            return accelerator_design(geo)
+        board = BoardConfig(core_mhz=hw.clock_mhz)   # as `fireflyp bitstream` builds it
+        return board_design(geo, board.clks_per_bit, Mmcm.for_frequency(board.clock_in_mhz, board.core_mhz))
+    from ..hdl.units import unit_design
+
+    return unit_design(args.unit, args.latency)
+
+
+def _cmd_convert(args) -> int:
+    from ..hdl.units import convert, harness_only_ports, lint, unexpected_warnings
+
+    design = _unit_design(args)
+    path = convert(design, args.out)
+    print(f"wrote {path}")
+    if args.no_lint:
+        return 0
+    library = None
+    if args.unit == "board":
+        from ..hdl.board import PRIMITIVES_FOR_LINT as library
+    try:
+        warnings = lint(path, library)
+    except FileNotFoundError as err:
+        print(f"lint skipped: {err}", file=sys.stderr)
+        return 0
+    for w in warnings:
+        print(w)
+    if args.unit in ("accelerator", "board"):
+        from ..hdl.accelerator import lint_waived
+
+        real = [w for w in warnings if not lint_waived(w)]
+    else:
+        real = unexpected_warnings(warnings, args.unit, _latency(args))
+    if real:
+        print(f"verilator --lint-only -Wall: {len(real)} warning(s)", file=sys.stderr)
+        return 1
+    if args.unit in ("accelerator", "board"):
+        note = " (waived: unused unit outputs and address bits, the FSM case; see lint_waived)" if warnings else ""
+    else:
+        expected = sorted(harness_only_ports(args.unit, _latency(args)))
+        note = f" (expected: unused harness port(s) {expected})" if warnings else ""
+    print(f"verilator --lint-only -Wall: clean{note}")
+    return 0
+
+
+def _latency(args) -> int:
+    from ..hdl.units import DEFAULT_LATENCY
+
+    return DEFAULT_LATENCY[args.unit] if args.latency is None else args.latency
+
+
+def _cmd_estimate(args) -> int:
+    from ..bitstream.yosys import estimate_design
+
+    design = _unit_design(args)
+    try:
+        util = estimate_design(design)
+    except (FileNotFoundError, RuntimeError) as err:
+        print(f"fireflyp estimate: {err}", file=sys.stderr)
+        return 2
+    print(f"{design.name}: {util.source}, family xc7")
+    for name, value in util.rows():
+        print(f"  {name:<11}{value:>8g}")
+    if args.unit in ("accelerator", "board"):
+        from ..bitstream.yosys import fit_check
+
+        for name, used, avail, fits in fit_check(util, "xc7a35t"):
+            print(f"  xc7a35t {name}: {used:g} of {avail:g} -> {'fits' if fits else 'DOES NOT FIT'}")
+    return 0
+
+
+def _cmd_cosim(args) -> int:
+    import numpy as np
+
+    from ..config import HardwareConfig, NetworkConfig, ant_net
+    from ..cosim.accelerator_check import compare, random_inputs
+    from ..golden import random_coeffs
+    from ..hdl.accelerator import AcceleratorGeometry
+
+    net = NetworkConfig.from_json(args.net) if args.net else ant_net()
+    hw = HardwareConfig.from_json(args.hw) if args.hw else HardwareConfig()
+    AcceleratorGeometry.from_configs(net, hw)   # sizes the hardware cannot hold: refused before any allocation
+    rng = np.random.default_rng(args.seed)
+    coeffs = random_coeffs(net, rng)
+    xs = random_inputs(rng, args.steps, net.sizes[0], args.inputs)
+    result = compare(net, coeffs, hw, args.backend, xs, state_every_step=args.state_every_step,
+                     vcd=args.vcd)
+    if args.json or args.junit:
+        from ..cosim.ci_report import cosim_record, write_junit
+        from ..provenance import write_result
+
+        record = cosim_record(result, net=net, hw=hw, backend=args.backend, inputs=args.inputs, seed=args.seed)
+        if args.json:
+            print(f"wrote {write_result(args.json, record)}")
+        if args.junit:
+            print(f"wrote {write_junit(args.junit, record)}")
+    sizes = "-".join(map(str, net.sizes))
+    if result.ok:
+        print(f"{sizes} on {args.backend}, {args.steps} timesteps: outputs, W, V, traces bit-identical to the golden "
+              f"model; device cycles {result.rtl_cycles:,} = model {result.model_cycles:,} ({result.wall_s:.1f} s)")
+    else:
+        print(f"{sizes} on {args.backend}: first divergence at {result.divergence}", file=sys.stderr)
+    if args.vcd:
+        print(f"waveform: {args.vcd}.vcd")
+    return 0 if result.ok else 1
+
+
+def _cmd_bitstream(args) -> int:
+    from ..bitstream.vivado import REPORTS, run_vivado, vivado_available, write_build
+    from ..config import HardwareConfig, NetworkConfig, board_hardware
+    from ..hdl.board import BoardConfig
+
+    net = NetworkConfig.from_json(args.net)
+    hw = HardwareConfig.from_json(args.hw) if args.hw else board_hardware()
+    built = write_build(net, hw, args.out, BoardConfig(core_mhz=hw.clock_mhz, baud=args.baud))
+    m = built["mmcm"]
+    print(f"wrote {built['verilog']}, board.xdc, build.tcl into {args.out} (top {built['top']}; MMCM "
+          f"{m.f_in_mhz:g} MHz x {m.mult:g} / {m.divclk} / {m.out_div:g} = {m.f_out_mhz:g} MHz; UART {args.baud} baud)")
+    if not vivado_available():
+        print(f"vivado is not on PATH: the folder is ready; run `cd {args.out} && vivado -mode batch -source "
+              f"build.tcl`, then `fireflyp report --vivado {args.out}`", file=sys.stderr)
+        return EXIT_NO_VIVADO
+    done = run_vivado(args.out)
+    if done.returncode != 0:
+        print(f"vivado failed (exit {done.returncode}): see {Path(args.out) / 'vivado.log'}", file=sys.stderr)
+        return 1
+    missing = [r for r in REPORTS if not (Path(args.out) / r).is_file()]
+    if missing:
+        print(f"vivado finished but did not write {missing}", file=sys.stderr)
+        return 1
+    return _report("docs/results", vivado=args.out)
+
+
+def _cmd_report(args) -> int:
+    return _report(args.results, vivado=args.vivado, top=args.top, out=args.out)
+
+
+def _report(results, *, vivado=None, top=None, out=None) -> int:
+    """Our figures beside the paper's (``fireflyp report``, and after a Vivado run)."""
+    from ..bitstream.compare import gather, markdown, write
+    from ..bitstream.discover import discover, relative
+
+    # a bad report or folder is a ValueError: main() reports it (exit 2)
+    run = discover(vivado, top) if vivado else None
+    figures = gather(Path(results), run)
+    if run is not None:
+        print(f"Vivado reports under {run.root} (design {run.design or 'not named'}):")
+        for kind, report in run.chosen.items():
+            print(f"  {kind:<13} {report.describe(run.root)}")
+        for path, why in run.passed_over:
+            print(f"  passed over   {relative(path, run.root)}: {why}")
+        missing = [k for k in ("utilization", "power", "timing") if k not in run.chosen]
+        if missing:
+            print(f"  no {', '.join(missing)} report found")
+        print()
+    print(markdown(figures), end="")
+    if out:
+        md, js = write(figures, Path(out))
+        print(f"wrote {md} and {js}")
+    return 0
+
+
+def add_parsers(sub) -> None:
+    info = sub.add_parser("info", help="versions, simulators found, cache paths")
+    info.set_defaults(func=_cmd_info)
+
+    demo = sub.add_parser("demo", help="run a plastic 784-1024-10 network on MNIST digits and report")
+    demo.add_argument("--images", type=test_images, default=4, help="MNIST test digits (default 4)")
+    demo.add_argument("--timesteps", type=positive, default=4, help="timesteps per digit (default 4)")
+    demo.add_argument("--random", action="store_true", help="random coefficients instead of the trained rule")
+    demo.add_argument("--seed", type=int, default=0, help="seed of the random coefficients")
+    demo.add_argument("--lanes", type=positive, default=16, help="processing elements P (default 16)")
+    demo.add_argument("--clock-mhz", type=float, default=200.0, help="core clock (default 200)")
+    demo.add_argument("--rtl", choices=["all", "control", "none"], default="all",
+                      help="co-simulate the RTL on Verilator: ant and MNIST configs (all), ant only, or none")
+    demo.set_defaults(func=_cmd_demo)
+
+    co = sub.add_parser("cosim", help="run the accelerator RTL beside the golden model on random inputs")
+    co.add_argument("--net", help="NetworkConfig JSON (default: the ant controller, 29-128-8)")
+    co.add_argument("--hw", help="HardwareConfig JSON (default: P = 16)")
+    co.add_argument("--backend", choices=["myhdl", "icarus", "verilator"], default="verilator")
+    co.add_argument("--steps", type=positive, default=5)
+    co.add_argument("--inputs", choices=["mixed", "spikes", "values"], default="mixed")
+    co.add_argument("--seed", type=int, default=0)
+    co.add_argument("--state-every-step", action="store_true",
+                    help="read W, V, traces after every step (drains the pending update each time)")
+    co.add_argument("--vcd", help="myhdl backend: write the waveform to VCD.vcd for GTKWave")
+    co.add_argument("--json", type=output_file,
+                    help="write the outcome (pass/fail per timestep, first divergence, cycles) here")
+    co.add_argument("--junit", type=output_file,
+                    help="write a JUnit XML report here (a test case per timestep) for CI")
+    co.set_defaults(func=_cmd_cosim)
+    bit = sub.add_parser("bitstream", help="Verilog, XDC and Vivado Tcl for the Cmod A7-35T; runs Vivado if present "
+                                           f"(exit {EXIT_NO_VIVADO} when it is not)")
+    bit.add_argument("--net", required=True, help="NetworkConfig JSON")
+    bit.add_argument("--hw", default=None, help="HardwareConfig JSON (default: the board configuration, fireflyp.config.board_hardware: P = 8, 2 operator pairs per plasticity lane, lam = 0.5 built in, 200 MHz)")
+    bit.add_argument("--out", required=True, help="build folder", type=output_folder)
+    bit.add_argument("--baud", type=positive, default=1_000_000, help="UART baud rate (default 1 000 000)")
+    bit.set_defaults(func=_cmd_bitstream)
+    rep = sub.add_parser("report", help="our measured figures beside the paper's, each with its source")
+    rep.add_argument("--results", default="docs/results", help="folder of result JSON files")
+    rep.add_argument("--vivado", default=None,
+                     help="a Vivado report, run folder (impl_1, synth_1) or project folder: reports are found by "
+                          "their contents, routed over placed over synthesized, newest first")
+    rep.add_argument("--top", default=None, help="the design to report when the folder holds several")
+    rep.add_argument("--out", default=None, help="write report.md and report.json here", type=output_folder)
+    rep.set_defaults(func=_cmd_report)
+
+    from ..hdl.units import UNITS
+
+    for verb, helptext, func in (("convert", "convert an FP16 unit or the accelerator to Verilog and lint it",
+                                  _cmd_convert),
+                                 ("estimate", "Yosys synth_xilinx resource estimate of an FP16 unit or the "
+                                  "accelerator", _cmd_estimate)):
+        cmd = sub.add_parser(verb, help=helptext)
+        cmd.add_argument("unit", choices=[*UNITS, "accelerator", "board"],
+                         help="an FP16 unit, the whole accelerator, or the Cmod A7 board top around it")
+        cmd.add_argument("--net", help="accelerator: NetworkConfig JSON (default: the ant controller, 29-128-8)")
+        cmd.add_argument("--hw", help="accelerator: HardwareConfig JSON (default: the board configuration, fireflyp.config.board_hardware: P = 8, 2 operator pairs per plasticity lane, lam = 0.5 built in, 200 MHz)")
+        cmd.add_argument("--latency", type=int, default=None, help="pipeline registers (default: the unit's)")
+        if verb == "convert":
+            cmd.add_argument("--out", required=True, help="output folder", type=output_folder)
+            cmd.add_argument("--no-lint", action="store_true", help="skip verilator --lint-only -Wall")
+        cmd.set_defaults(func=func)
