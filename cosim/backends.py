@@ -253,6 +253,7 @@ class VerilatorBackend(Backend):
     name = "verilator"
     VERILATOR_FLAGS = ("-O3", "--x-assign", "fast", "--x-initial", "fast", "--noassert", "-Wno-fatal")
     CXX_FLAGS = ("-std=c++17", "-fPIC", "-pthread")
+    SHIM_WARNINGS = ("-Wall", "-Wextra", "-Werror")
     # -O1 compiles large models ~4x faster than -O2; the __Slow (construction) code at -O0
     OPT_FAST, OPT_SLOW = "-O1", "-O0"
 
@@ -287,7 +288,8 @@ class VerilatorBackend(Backend):
         shim = self._shim(design)
         version = subprocess.run(["verilator", "--version"], capture_output=True, text=True).stdout.strip()
         key = hashlib.sha256("\0".join([verilog_text or design.source_key, shim, version, *self.VERILATOR_FLAGS,
-                                        *self.CXX_FLAGS, self.OPT_FAST, self.OPT_SLOW]).encode()).hexdigest()[:16]
+                                        *self.CXX_FLAGS, *self.SHIM_WARNINGS, self.OPT_FAST, self.OPT_SLOW]).encode()
+                          ).hexdigest()[:16]
         return cache_dir("verilator", f"{design.name}-{key}"), verilog_text, shim
 
     def build(self, design: Design) -> VerilatorModel:
@@ -320,7 +322,10 @@ class VerilatorBackend(Backend):
         def compile_one(source: Path) -> str:
             opt = self.OPT_SLOW if source.stem.endswith("__Slow") else self.OPT_FAST
             target = obj / f"{source.stem}.o"
-            self._run(["g++", opt, *self.CXX_FLAGS, *includes, "-c", str(source), "-o", str(target)], folder)
+            flags = [*includes]
+            if source.name == "shim.cpp":   # our C++ (from the templates): every warning an error, not Verilator's
+                flags = ["-isystem" if flag == "-I" else flag for flag in includes] + list(self.SHIM_WARNINGS)
+            self._run(["g++", opt, *self.CXX_FLAGS, *flags, "-c", str(source), "-o", str(target)], folder)
             return str(target)
 
         with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:

@@ -80,3 +80,49 @@ def test_serial_driver_against_the_board_model_bit_level_uart():
     assert result.ok, str(result.divergence)
     assert result.rtl_cycles == result.model_cycles
     assert board.framing_errors == 0 and board.cycles_run > 8 * 10 * 4   # the bytes really went bit by bit
+
+
+def _tcl_commands(text: str) -> list[list[str]]:
+    """Split Tcl into commands of words, honouring {braces} and [brackets]; unbalanced is an error."""
+    commands = []
+    for number, line in enumerate(text.splitlines(), 1):
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        words, word, depth = [], "", []
+        for char in line:
+            if char in "{[":
+                depth.append(char)
+            elif char in "}]":
+                assert depth and depth.pop() == {"}": "{", "]": "["}[char], f"line {number}: unbalanced {char!r}"
+            if char == " " and not depth:
+                if word:
+                    words.append(word)
+                word = ""
+            else:
+                word += char
+        assert not depth, f"line {number}: unclosed {depth}"
+        commands.append(words + ([word] if word else []))
+    return commands
+
+
+def test_generated_xdc_and_tcl_parse_and_name_only_what_exists(tmp_path):
+    """The templates' output is well-formed Tcl; the XDC constrains only the board top's ports;
+    the Tcl reads the files the folder has and writes the reports `fireflyp report` reads."""
+    import re
+
+    from fireflyp.bitstream.vivado import REPORTS, write_build
+    from fireflyp.hdl.board import BOARD_PORTS
+
+    built = write_build(NET, HW, tmp_path)
+    ports = {p.name for p in BOARD_PORTS}
+    xdc = _tcl_commands((tmp_path / "board.xdc").read_text())
+    assert {c[0] for c in xdc} <= {"set_property", "create_clock", "set_false_path"}
+    named = {m for c in xdc for w in c for m in re.findall(r"get_ports \{?(\w+)", w)}   # led[0] -> led
+    assert named == ports
+    tcl = _tcl_commands((tmp_path / "build.tcl").read_text())
+    assert [c[1] for c in tcl if c[0] in ("read_verilog", "read_xdc")] == [built["verilog"].name, "board.xdc"]
+    assert all((tmp_path / c[1]).is_file() for c in tcl if c[0] in ("read_verilog", "read_xdc"))
+    written = {c[c.index("-file") + 1] for c in tcl if "-file" in c}
+    assert set(REPORTS) <= written
+    assert ["synth_design", "-top", built["top"]] == tcl[2][:3]
