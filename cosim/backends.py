@@ -32,7 +32,6 @@ from fireflyp.hdl.units import Design, convert
 from fireflyp.paths import cache_dir, exclusive
 from fireflyp.tools import myhdl_vpi_path
 
-BACKENDS = ("myhdl", "icarus", "verilator")
 
 
 class SimulatorNotFound(RuntimeError):
@@ -71,6 +70,15 @@ class Backend(abc.ABC):
         """Apply ``inputs[port][i]`` in cycle ``i``; return each output sampled in
         cycle ``i`` before the rising edge (so a ``latency``-register pipeline
         answers input ``i`` at output index ``i + latency``)."""
+
+    @abc.abstractmethod
+    def link(self, design: Design, vcd: str | None = None):
+        """A live :class:`~fireflyp.cosim.host_link.HostLink` to ``design``'s host stream
+        port: the simulation stays up between transactions (``vcd``: myhdl only)."""
+
+    def _no_waveform(self, vcd) -> None:
+        if vcd:
+            raise ValueError(f"vcd: waveform dumps are written by the myhdl backend, not {self.name!r}")
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.name!r}>"
@@ -121,6 +129,11 @@ class MyHDLBackend(_MyHDLDriven):
     def check(self) -> None:
         pass
 
+    def link(self, design, vcd=None):
+        from .host_link import MyHDLLink
+
+        return MyHDLLink(design, icarus=False, vcd=vcd)
+
     def stream(self, design, inputs):
         n = _check_inputs(design, inputs)
         signals = design.signals()
@@ -145,6 +158,12 @@ class IcarusBackend(_MyHDLDriven):
         if myhdl_vpi_path() is None:
             raise SimulatorNotFound("myhdl.vpi not found; `make setup` builds it into .venv/lib/ "
                                     "(or set FIREFLYP_MYHDL_VPI)")
+
+    def link(self, design, vcd=None):
+        from .host_link import MyHDLLink
+
+        self._no_waveform(vcd)
+        return MyHDLLink(design, icarus=True)
 
     def stream(self, design, inputs):
         from myhdl import Cosimulation
@@ -262,6 +281,12 @@ class VerilatorBackend(Backend):
             if shutil.which(exe) is None:
                 raise SimulatorNotFound(f"{exe} not found; install it with: apt-get install verilator g++")
 
+    def link(self, design, vcd=None):
+        from .host_link import VerilatorLink
+
+        self._no_waveform(vcd)
+        return VerilatorLink(design)
+
     def _shim(self, design: Design) -> str:
         ports = [*design.inputs, *design.outputs]
         params = "".join(
@@ -348,7 +373,9 @@ class VerilatorBackend(Backend):
             model.close()
 
 
-_BACKEND_TYPES = {"myhdl": MyHDLBackend, "icarus": IcarusBackend, "verilator": VerilatorBackend}
+# the registry: the only list of simulator names (the CLI's choices and the tests' --sim read it)
+_BACKEND_TYPES = {cls.name: cls for cls in (MyHDLBackend, IcarusBackend, VerilatorBackend)}
+BACKENDS = tuple(_BACKEND_TYPES)
 
 
 def get_backend(name: str) -> Backend:

@@ -6,6 +6,8 @@ offers the command words one per cycle while ``cmd_ready`` takes them, keeps
 ``rsp_ready`` high, and returns once every command is taken and the expected
 number of response words has come back.
 
+Each backend's :meth:`~fireflyp.cosim.backends.Backend.link` makes its link:
+
 * ``verilator``: the cycle loop runs in the generated C shim (``ff_transact``).
 * ``myhdl`` / ``icarus``: one persistent :class:`myhdl.Simulation` (the Icarus
   one through ``Cosimulation``), resumed in chunks. MyHDL keeps its simulator
@@ -26,7 +28,7 @@ import numpy as np
 from fireflyp.hdl.units import Design, convert
 from fireflyp.tools import myhdl_vpi_path
 
-from .backends import BACKENDS, get_backend
+from .backends import get_backend
 
 _open_myhdl_link = None
 
@@ -160,14 +162,8 @@ def _check(n_words, n_responses, received, cycles, max_cycles, taken):
 
 
 def open_link(design: Design, backend: str, vcd: str | None = None) -> HostLink:
-    """A live link to ``design`` on ``backend`` (``myhdl``, ``icarus`` or ``verilator``)."""
-    if backend not in BACKENDS:
-        raise ValueError(f"backend {backend!r}: unknown; choose from {list(BACKENDS)}")
-    if vcd and backend != "myhdl":
-        raise ValueError(f"vcd: waveform dumps are written by the myhdl backend, not {backend!r}")
-    if backend == "verilator":
-        return VerilatorLink(design)
-    return MyHDLLink(design, icarus=backend == "icarus", vcd=vcd)
+    """A live link to ``design`` on ``backend`` (a name of the registry, ``BACKENDS``)."""
+    return get_backend(backend).link(design, vcd)
 
 
 class SerialLink(HostLink):

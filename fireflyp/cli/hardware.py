@@ -234,6 +234,8 @@ def _report(results, *, vivado=None, top=None, out=None) -> int:
 
 
 def add_parsers(sub) -> None:
+    from ..cosim.backends import BACKENDS   # the registry of simulators: the only list of their names
+
     info = sub.add_parser("info", help="versions, simulators found, cache paths")
     info.set_defaults(func=_cmd_info)
 
@@ -251,7 +253,7 @@ def add_parsers(sub) -> None:
     co = sub.add_parser("cosim", help="run the accelerator RTL beside the golden model on random inputs")
     co.add_argument("--net", help="NetworkConfig JSON (default: the ant controller, 29-128-8)")
     co.add_argument("--hw", help="HardwareConfig JSON (default: P = 16)")
-    co.add_argument("--backend", choices=["myhdl", "icarus", "verilator"], default="verilator")
+    co.add_argument("--backend", choices=BACKENDS, default="verilator")
     co.add_argument("--steps", type=positive, default=5)
     co.add_argument("--inputs", choices=["mixed", "spikes", "values"], default="mixed")
     co.add_argument("--seed", type=int, default=0)

@@ -57,6 +57,8 @@ def _cmd_mnist_ablations(args) -> int:
 
 
 def add_parsers(sub) -> None:
+    from ..workloads.mnist.evaluate import BACKENDS
+
     mnist = sub.add_parser("mnist", help="MNIST 784-1024-10 with learned plasticity: train, eval")
     mnist_sub = mnist.add_subparsers(dest="mnist_command", metavar="COMMAND")
     mnist_sub.required = True
@@ -76,7 +78,7 @@ def add_parsers(sub) -> None:
     fetch.set_defaults(func=_cmd_mnist_fetch)
     ev = mnist_sub.add_parser("eval", help="on-chip (FP16) accuracy on the test (or validation) set")
     ev.add_argument("--coeffs", default=None, help="coeffs.npz (default: the shipped T=4 rule)")
-    ev.add_argument("--backend", choices=["golden", "verilator", "icarus"], default="golden")
+    ev.add_argument("--backend", choices=BACKENDS, default="golden")
     ev.add_argument("--engine", choices=["torch", "numpy"], default="torch",
                     help="golden model engine (bit-identical; torch is faster)")
     ev.add_argument("--split", choices=["test", "validation"], default="test",

@@ -16,12 +16,14 @@ import numpy as np
 
 from fireflyp import cycles
 from fireflyp.config import HardwareConfig, NetworkConfig
+from fireflyp.cosim.backends import BACKENDS as SIMULATORS
 from fireflyp.golden import Golden
 
 from .data import pixels_fp16, split_arrays
 from .shipped import SHIPPED, load_coeffs
 
-BACKENDS = ("golden", "verilator", "icarus")
+# the golden model, or an RTL simulator of the registry (MyHDL's own: hours per image at this size)
+BACKENDS = ("golden", *(name for name in SIMULATORS if name != "myhdl"))
 
 
 def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", start: int = 0,
