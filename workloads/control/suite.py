@@ -119,14 +119,21 @@ def replot(out) -> list[str]:
     return names
 
 
-def _halves(clean: dict, hit: dict, split: int) -> dict:
-    """Mean reward per step before and after the perturbation, and the clean run's after."""
-    def per_step(result, part):
-        reward = np.asarray(result["reward"]).mean(axis=(0, 1))
-        return float(reward[:split].mean() if part == "before" else reward[split:].mean())
+RECOVERY_WINDOW = 50   # the last steps of the episode: has the controller recovered by then?
 
-    return {"reward_per_step_before": per_step(hit, "before"), "reward_per_step_after": per_step(hit, "after"),
-            "clean_reward_per_step_after": per_step(clean, "after")}
+
+def _halves(clean: dict, hit: dict, split: int) -> dict:
+    """Mean reward per step before and after the perturbation, the clean run's after, and
+    the recovery: the perturbed run's reward per step over the episode's last
+    RECOVERY_WINDOW steps as a fraction of the clean run's over the same steps."""
+    def per_step(result, steps):
+        return float(np.asarray(result["reward"]).mean(axis=(0, 1))[steps].mean())
+
+    after, last = slice(split, None), slice(-RECOVERY_WINDOW, None)
+    clean_last = per_step(clean, last)
+    return {"reward_per_step_before": per_step(hit, slice(None, split)), "reward_per_step_after": per_step(hit, after),
+            "clean_reward_per_step_after": per_step(clean, after),
+            "recovered_fraction_last_steps": per_step(hit, last) / clean_last if clean_last > 0 else None}
 
 
 def markdown(summary: dict) -> str:
