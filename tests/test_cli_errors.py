@@ -181,3 +181,14 @@ def test_a_damaged_training_log_names_its_line(tmp_path, capsys):
     (run / "log.jsonl").write_text('{"generation": 0, "env_steps": 10}\n\n{"generation": 1, "env_st\n')
     assert main(["control", "plot", "--runs", str(run), "--out", str(tmp_path / "c.png")]) == EXIT_BAD_INPUT
     assert f"{run / 'log.jsonl'}:3: not a JSON line" in capsys.readouterr().err
+
+
+@pytest.mark.smoke
+@pytest.mark.parametrize("folder, message", [("missing", "results folder not found"),
+                                             ("empty", "holds none of the result files")])
+def test_report_with_nothing_readable_fails(folder, message, tmp_path, capsys):
+    results = tmp_path / folder
+    if folder == "empty":
+        results.mkdir()
+    assert main(["report", "--results", str(results)]) == EXIT_BAD_INPUT
+    assert message in capsys.readouterr().err

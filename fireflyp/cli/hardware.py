@@ -214,8 +214,13 @@ def _report(results, *, vivado=None, top=None, out=None) -> int:
     from ..bitstream.discover import discover, relative
 
     # a bad report or folder is a ValueError: main() reports it (exit 2)
+    if not Path(results).is_dir():
+        raise ValueError(f"{results}: results folder not found (--results names the folder of result JSON files)")
     run = discover(vivado, top) if vivado else None
     figures = gather(Path(results), run)
+    if all(figure.ours is None for figure in figures):
+        raise ValueError(f"{results}: holds none of the result files the report reads, and no Vivado reports were "
+                         "given: nothing measured to report (see docs/results/ for the files)")
     if run is not None:
         print(f"Vivado reports under {run.root} (design {run.design or 'not named'}):")
         for kind, report in run.chosen.items():
