@@ -7,9 +7,9 @@ Sources, in the order they are looked for:
   test images) and ``docs/results/mnist_rtl_first200.json`` (the RTL);
 * frames/s and cycles: the RTL result, else ``docs/results/latency.json``;
 * µs per control step: the shipped ant rule's real episode on the Verilator RTL
-  (``docs/results/control/rtl_episode_ant_dir.json``, P = 16, and
-  ``docs/results/rtl_episode_ant_board.json``, the board default whose resources
-  the table shows); the worst case from
+  (``docs/results/control/rtl_episode_ant_dir.json``, on the hardware it records; and
+  ``docs/results/rtl_episode_ant_board.json``, the board default whose resources the
+  table shows, only when the first ran on other hardware); the worst case from
   ``docs/results/latency.json``, labelled "= RTL" only where the RTL ran a step
   with every input active and counted the same cycles;
 * resources, power and timing: the Vivado reports found at ``--vivado`` (a report,
@@ -86,15 +86,17 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
         f"RTL cycle counter, shipped ant rule, {episode['steps']}-step episode, P={episode['lanes']}, "
         f"{episode['clock_mhz']:g} MHz, mean ({TIME_CONDITIONS})" if episode else "")
     board = _load(results / "rtl_episode_ant_board.json")   # the configuration the resources below are of
-    add("control step, board default (µs)", None if board is None else board["us_per_step_mean"],
-        f"RTL cycle counter, shipped ant rule, {board['steps']}-step episode, board default "
-        f"(P={board['lanes']}, {board['hardware']['plasticity_pairs']} operator pairs), {board['clock_mhz']:g} MHz, "
-        f"mean ({TIME_CONDITIONS})" if board else "")
+    # when the suite's episode already ran on the board default, that one row says it (the newer rule's)
+    if episode is None or board is None or board.get("hardware") != episode.get("hardware"):
+        add("control step, board default (µs)", None if board is None else board["us_per_step_mean"],
+            f"RTL cycle counter, shipped ant rule, {board['steps']}-step episode, board default "
+            f"(P={board['lanes']}, {board['hardware']['plasticity_pairs']} operator pairs), {board['clock_mhz']:g} "
+            f"MHz, mean ({TIME_CONDITIONS})" if board else "")
     ant = {r["config"]: r for r in (latency or {}).get("rows", [])}.get("ant")
     if ant is not None:
         measured = "= RTL, measured on a fully active step" if ant.get("worst_equals_rtl") else "model only"
         add("control step, worst case (µs)", ant["worst_us"],
-            f"cycle model ({measured}), ant {'-'.join(map(str, ant['sizes']))}, every input active "
+            f"cycle model ({measured}), ant {'-'.join(map(str, ant['sizes']))}, P={latency['lanes']}, every input active "
             f"({TIME_CONDITIONS})")
 
     run = vivado if isinstance(vivado, VivadoRun) or vivado is None else discover(vivado, top)
