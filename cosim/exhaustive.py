@@ -30,9 +30,10 @@ import numpy as np
 
 from fireflyp.paths import cache_dir
 
-# what decides the result: the units' RTL, the harness around them, the
-# Verilator build and shim, the reference and this checker
-DESIGN_SOURCES = ("hdl/fp16.py", "hdl/units.py", "cosim/backends.py", "cosim/fp16_units.py", "cosim/exhaustive.py")
+# what decides the result: the units' RTL, the harness around them, the Verilator
+# build and its shim, the reference, the bitwise comparison and this checker
+DESIGN_SOURCES = ("hdl/fp16.py", "hdl/units.py", "cosim/backends.py", "cosim/templates/verilator_shim.cpp.in",
+                  "cosim/fp16_units.py", "fireflyp/golden.py", "cosim/exhaustive.py")
 
 BLOCK = 1 << 16          # one value of a, every b
 BATCH = 256              # blocks per task: 2^24 pairs
@@ -53,8 +54,13 @@ def _check_batch(args):
 
 
 def _source_file(relative: str) -> Path:
-    """``hdl/fp16.py`` beside ``cosim/`` in a checkout, or in the installed ``fireflyp/``: same layout."""
-    return Path(__file__).resolve().parent.parent / relative
+    """``hdl/fp16.py`` beside ``cosim/`` in a checkout, or in the installed ``fireflyp/``: same layout
+    (where the package itself, ``fireflyp/golden.py``, is the folder above ``cosim/``)."""
+    root = Path(__file__).resolve().parent.parent
+    path = root / relative
+    if not path.exists() and relative.startswith("fireflyp/"):
+        path = root / relative.removeprefix("fireflyp/")
+    return path
 
 
 def design_key() -> dict:
