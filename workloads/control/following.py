@@ -77,5 +77,6 @@ def headline(task: str, summary: dict) -> str:
         return (f"{summary['mean_angular_error_deg']:.0f}° error, "
                 f"{100 * summary['fraction_within_45deg']:.0f} % within 45°")
     if task == "halfcheetah_vel":
-        return f"r = {summary['velocity_correlation']:.2f}, |v − v*| = {summary['mean_abs_velocity_error']:.1f} m/s"
+        # no "|" here: the headline sits in a Markdown table cell
+        return f"r = {summary['velocity_correlation']:.2f}, mean speed error {summary['mean_abs_velocity_error']:.1f} m/s"
     return f"{summary['goals_per_episode']:.2f} goals, {summary['mean_final_distance']:.2f} m left"
