@@ -137,7 +137,8 @@ def fp16_add(a, b, y, clk, latency: int = 2):
         sig_lo = intbv(0)[14:]
         shift = intbv(0)[5:]
         aligned = intbv(0)[14:]
-        back = intbv(0)[14:]
+        low = intbv(0)[16:]      # the trailing-zero search
+        tz = intbv(0)[5:]
         mag_a[:] = a[15:0]
         mag_b[:] = b[15:0]
         a_nan = a[15:10] == EXP_MAX and a[10:0] != 0
@@ -174,15 +175,23 @@ def fp16_add(a, b, y, clk, latency: int = 2):
             e_lo[:] = lo[15:10]
             sig_lo[:] = concat(intbv(1)[1:], lo[10:0], intbv(0)[3:])
         shift[:] = e_hi - e_lo
-        if shift >= 14:
-            aligned[:] = 0
-            if sig_lo != 0:
-                aligned[:] = 1             # everything lands in the sticky bit
-        else:
-            aligned[:] = sig_lo >> shift
-            back[:] = aligned << shift
-            if back != sig_lo:
-                aligned[0] = 1             # sticky: a bit was shifted out
+        aligned[:] = sig_lo >> shift       # 0 once shift >= 14
+        # sticky: a set bit is shifted out exactly when the shift passes sig_lo's
+        # trailing zeros (cheaper than shifting back and comparing)
+        low[:] = concat(intbv(0)[2:], sig_lo)
+        if low[8:0] == 0:
+            low[:] = low >> 8
+            tz[3] = 1
+        if low[4:0] == 0:
+            low[:] = low >> 4
+            tz[2] = 1
+        if low[2:0] == 0:
+            low[:] = low >> 2
+            tz[1] = 1
+        if not low[0]:
+            tz[0] = 1
+        if sig_lo != 0 and shift > tz:
+            aligned[0] = 1
         e1.next = e_hi
         hi1.next = sig_hi
         lo1.next = aligned
@@ -322,9 +331,10 @@ def fp16_mul(a, b, y, clk, latency: int = 2):
     @always_comb
     def normalise():
         norm = intbv(0)[22:]
-        back = intbv(0)[22:]
         x = intbv(0)[22:]
-        lz = intbv(0)[5:]
+        low = intbv(0)[32:]      # the trailing-zero search
+        lz = intbv(0)[6:]
+        tz = intbv(0)[6:]
         limit = intbv(0)[6:]
         shift = intbv(0)[6:]
         exp = intbv(0)[6:]
@@ -347,24 +357,39 @@ def fp16_mul(a, b, y, clk, latency: int = 2):
         # With the leading one moved to bit 21 the biased exponent is
         # esum - 14 - lz; below 1 the value is subnormal and is aligned to
         # exponent 1 instead (a shorter left shift, or a right shift).
+        # One left shifter serves both left cases (the amount is chosen first).
         limit[:] = lz + 15
+        exp[:] = 1
         if esum1q >= limit:
-            norm[:] = prod1q << lz
+            shift[:] = lz
             exp[:] = esum1q - limit
             exp[:] = exp + 1
         elif esum1q >= 15:
             shift[:] = esum1q - 15
+        if esum1q >= 15:
             norm[:] = prod1q << shift
-            exp[:] = 1
         else:
+            # below 2^-14: align right by 15 - esum (at most 13, as esum >= 2);
+            # sticky from the product's trailing zeros, as in the adder
             shift[:] = 15 - esum1q
-            if shift > 22:
-                shift[:] = 22
             norm[:] = prod1q >> shift
-            back[:] = norm << shift
-            if back != prod1q:
-                norm[0] = 1                # sticky
-            exp[:] = 1
+            low[:] = concat(intbv(0)[10:], prod1q)
+            if low[16:0] == 0:
+                low[:] = low >> 16
+                tz[4] = 1
+            if low[8:0] == 0:
+                low[:] = low >> 8
+                tz[3] = 1
+            if low[4:0] == 0:
+                low[:] = low >> 4
+                tz[2] = 1
+            if low[2:0] == 0:
+                low[:] = low >> 2
+                tz[1] = 1
+            if not low[0]:
+                tz[0] = 1
+            if prod1q != 0 and shift > tz:
+                norm[0] = 1
         e2.next = exp
         c2.next = c1q
         s2.next = s1q
