@@ -24,7 +24,8 @@ import argparse
 import time
 
 from fireflyp import cycles
-from fireflyp.bitstream.yosys import capacity, estimate_composed, estimate_design, fit_check, yosys_version
+from fireflyp.bitstream.yosys import (capacity, estimate_composed, estimate_design, estimate_memories, fit_check,
+                                      yosys_version)
 from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
 from fireflyp.provenance import write_result
@@ -36,8 +37,35 @@ MNIST = NetworkConfig(sizes=[784, 1024, 10], neurons=["lif", "linear"])
 
 
 def figures(util) -> dict:
-    return {"LUT": util.lut, "FF": util.ff, "DSP48E1": util.dsp, "BRAM tiles": util.bram_tile,
-            "RAMB18": util.ramb18, "RAMB36": util.ramb36, "CARRY4": util.carry4}
+    return {"LUT": util.lut, "LUT as memory": util.lutram, "FF": util.ff, "DSP48E1": util.dsp,
+            "BRAM tiles": util.bram_tile, "RAMB18": util.ramb18, "RAMB36": util.ramb36, "CARRY4": util.carry4}
+
+
+def components(hw: HardwareConfig, composed, memories) -> dict:
+    """The board default by component, as far as a flat netlist allows: each engine's
+    FP16 operators (their counts follow from the geometry: the psum unit has P of
+    each, the plasticity engine P x pairs, the neuron units the rest), every memory
+    (each shape synthesised alone), and what is left: control, address logic and
+    the multiplexers of the shared engines."""
+    unit = {kind: u for (kind, _), u in composed.units.items()}     # one latency per kind
+    count = {kind: sum(n for (k, _), n in composed.counts.items() if k == kind) for kind in ("add", "mul")}
+    engines = {"forward (psum unit)": hw.lanes, "update (plasticity engine)": hw.lanes * hw.plasticity_pairs}
+    engines["neuron units"] = {k: count[k] - sum(engines.values()) for k in ("add", "mul")}
+    rows = {}
+    for name, n in engines.items():
+        n = n if isinstance(n, dict) else {"add": n, "mul": n}
+        rows[f"{name}: FP16 operators"] = {
+            "add": n["add"], "mul": n["mul"],
+            **{f: n["add"] * figures(unit["add"])[f] + n["mul"] * figures(unit["mul"])[f] for f in ("LUT", "FF", "DSP48E1")}}
+    mem = {f: sum(figures(u)[f] for _, u in memories) for f in ("LUT", "LUT as memory", "FF", "BRAM tiles")}
+    rows["memories"] = mem
+    rest = figures(composed.rest)
+    rows["control and multiplexers"] = {"LUT": rest["LUT"] - mem["LUT"], "FF": rest["FF"] - mem["FF"]}
+    return rows
+
+
+def memory_table(memories) -> list[dict]:
+    return [{"memory": m.name, "depth": m.depth, "width": m.width, "bits": m.bits, **figures(u)} for m, u in memories]
 
 
 def timing(hw: HardwareConfig) -> dict:
@@ -59,7 +87,7 @@ def measure(hw: HardwareConfig) -> dict:
             "operator_units": {f"{k}_l{lat}": figures(u) for (k, lat), u in composed.units.items()},
             "longest_path_cells": composed.longest_path,
             "fits_xc7a35t": all(ok for *_, ok in fit_check(total, "xc7a35t")),
-            "estimate_s": composed.seconds, **timing(hw)}
+            "estimate_s": composed.seconds, "_composed": composed, **timing(hw)}
 
 
 def table(rows: list[dict], board: HardwareConfig) -> str:
@@ -100,8 +128,24 @@ def main() -> None:
     result = {"yosys": version, "net": ant_net().sizes, "board_default": board.to_dict(), "paper": PAPER,
               "paper_control_us": PAPER_CONTROL_US, "capacity_xc7a35t": figures(capacity("xc7a35t")),
               "configs": rows, "table_md": table(rows, board)}
+    design = accelerator_design(AcceleratorGeometry.from_configs(ant_net(), board))
+    memories = estimate_memories(design)
+    result["board_memories"] = memory_table(memories)
+    print("board default, memories (each shape synthesised alone):")
+    print(f"  {'memory':<16}{'words':>7}{'bits':>6}{'RAMB18':>8}{'RAMB36':>8}{'LUT':>6}{'FF':>6}")
+    for row in result["board_memories"]:
+        print(f"  {row['memory']:<16}{row['depth']:>7}{row['width']:>6}{row['RAMB18']:>8}{row['RAMB36']:>8}"
+              f"{row['LUT']:>6}{row['FF']:>6}")
+    board_row = next((r for r in rows if (r["lanes"], r["plasticity_pairs"]) == (board.lanes, board.plasticity_pairs)),
+                     None)
+    if board_row:
+        result["board_components"] = components(board, board_row.pop("_composed"), memories)
+        print("board default by component:")
+        for name, row in result["board_components"].items():
+            print(f"  {name:<42}" + "  ".join(f"{k} {v:g}" for k, v in row.items()))
+    for r in rows:
+        r.pop("_composed", None)
     if args.flat:
-        design = accelerator_design(AcceleratorGeometry.from_configs(ant_net(), board))
         start = time.perf_counter()
         util = estimate_design(design, timeout=3600)
         flat = {"design": design.name, "resources": figures(util), "synthesis_s": time.perf_counter() - start}

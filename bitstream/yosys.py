@@ -19,6 +19,10 @@ from pathlib import Path
 
 FF_CELLS = ("FDRE", "FDSE", "FDCE", "FDPE", "LDCE", "LDPE")
 LUT_CELLS = ("LUT1", "LUT2", "LUT3", "LUT4", "LUT5", "LUT6", "INV")
+# LUTs used as memory (distributed RAM, shift registers), LUTs per cell (7-series
+# CLB guide UG474): Vivado counts them among the slice LUTs, so the LUT figure does too
+LUTRAM_CELLS = {"RAM32X1S": 1, "RAM64X1S": 1, "RAM128X1S": 2, "RAM256X1S": 4, "RAM32X1D": 2, "RAM64X1D": 2,
+                "RAM128X1D": 4, "RAM32M": 4, "RAM64M": 4, "SRL16E": 1, "SRLC32E": 1}
 REGISTERED_CELLS = ("DSP48E1", "RAMB18E1", "RAMB36E1")   # a path ends at them (their outputs are registered)
 
 
@@ -33,6 +37,7 @@ class Utilization:
     ramb18: int
     ramb36: int
     source: str = "yosys synth_xilinx"
+    lutram: int = 0          # of ``lut``: LUTs used as memory
     cells: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -40,8 +45,9 @@ class Utilization:
         return self.ramb36 + self.ramb18 / 2
 
     def rows(self) -> list[tuple[str, float]]:
-        return [("LUT", self.lut), ("FF", self.ff), ("CARRY4", self.carry4), ("DSP48E1", self.dsp),
-                ("RAMB18", self.ramb18), ("RAMB36", self.ramb36), ("BRAM tiles", self.bram_tile)]
+        return [("LUT", self.lut), ("LUT as memory", self.lutram), ("FF", self.ff), ("CARRY4", self.carry4),
+                ("DSP48E1", self.dsp), ("RAMB18", self.ramb18), ("RAMB36", self.ramb36),
+                ("BRAM tiles", self.bram_tile)]
 
 
 # capacity of the target parts (7-series data sheet DS180): LUT, FF, CARRY4 (= slices), DSP48E1, RAMB18, RAMB36
@@ -69,9 +75,10 @@ def fit_check(util: Utilization, part: str) -> list[tuple[str, float, float, boo
 
 def utilization_from_cells(cells: dict[str, int], source: str = "yosys synth_xilinx") -> Utilization:
     count = lambda names: sum(cells.get(n, 0) for n in names)  # noqa: E731
-    return Utilization(lut=count(LUT_CELLS), ff=count(FF_CELLS), carry4=cells.get("CARRY4", 0),
+    lutram = sum(cells.get(name, 0) * luts for name, luts in LUTRAM_CELLS.items())
+    return Utilization(lut=count(LUT_CELLS) + lutram, ff=count(FF_CELLS), carry4=cells.get("CARRY4", 0),
                        dsp=cells.get("DSP48E1", 0), ramb18=cells.get("RAMB18E1", 0),
-                       ramb36=cells.get("RAMB36E1", 0), source=source, cells=dict(cells))
+                       ramb36=cells.get("RAMB36E1", 0), source=source, lutram=lutram, cells=dict(cells))
 
 
 def yosys_command() -> list[str]:
@@ -180,7 +187,7 @@ class ComposedEstimate:
 
     @property
     def total(self) -> Utilization:
-        fields = ("lut", "ff", "carry4", "dsp", "ramb18", "ramb36")
+        fields = ("lut", "ff", "carry4", "dsp", "ramb18", "ramb36", "lutram")
         sums = {f: getattr(self.rest, f) + sum(n * getattr(self.units[key], f) for key, n in self.counts.items())
                 for f in fields}
         return Utilization(**sums, source=f"{self.rest.source}, composed")
@@ -217,3 +224,20 @@ def estimate_composed(design, *, timeout: float = 1800) -> ComposedEstimate:
         paths.append(run["longest_path"])
     return ComposedEstimate(utilization_from_cells(cells, source=f"{version} synth_xilinx"), units, counts,
                             max(paths), time.perf_counter() - start)
+
+
+def estimate_memories(design, *, timeout: float = 1800) -> list[tuple]:
+    """Every memory of ``design`` with its block-RAM cost: ``[(MemoryShape, Utilization)]``
+    in the order the design builds them. Each distinct shape (depth × width) is
+    synthesised alone, once; how Yosys packs a shape into RAMB18/RAMB36 depends only
+    on it, so the sum matches the memories of a flat synthesis of the whole top."""
+    from fireflyp.hdl.memory import memory_design, recorded_memories
+
+    with recorded_memories() as shapes:
+        design.factory(**design.signals())
+    units = {}
+    for memory in shapes:
+        key = (memory.depth, memory.width)
+        if key not in units:
+            units[key] = estimate_design(memory_design(*key), timeout=timeout)
+    return [(memory, units[(memory.depth, memory.width)]) for memory in shapes]

@@ -206,13 +206,14 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         nb, tb = address_bits(n), address_bits(geo.tiles(n))
         s_wa, s_ra, s_raw = _sig(nb + 1), _sig(nb + 1), _sig(16)
         parts += [_concat2(par, pr.s_waddr, s_wa), _bank_read(npar, h_reading, h_raddr, pr.s_raddr, s_ra),
-                  sdp_ram(clk, pr.s_we, s_wa, pr.s_wdata, s_ra, s_raw, 2 << nb),
+                  sdp_ram(clk, pr.s_we, s_wa, pr.s_wdata, s_ra, s_raw, 2 << nb, contents=f"traces {g}"),
                   _mask(first, s_raw, pr.s_rdata)]
         host_trace.append(pr.s_rdata)
         q_we, q_waddr, q_wdata = _flag(), _sig(tb), _sig(WIDE)
         q_wa, q_ra, q_rdata = _sig(tb + 1), _sig(tb + 1), _sig(WIDE)
         parts += [_packer(clk, pr.s_we, pr.s_waddr, pr.s_wdata, q_we, q_waddr, q_wdata, n, P),
-                  _concat2(par, q_waddr, q_wa), sdp_ram(clk, q_we, q_wa, q_wdata, q_ra, q_rdata, 2 << tb)]
+                  _concat2(par, q_waddr, q_wa),
+                  sdp_ram(clk, q_we, q_wa, q_wdata, q_ra, q_rdata, 2 << tb, contents=f"packed traces {g}")]
         packed.append((q_ra, q_rdata))
 
     # the input stage: a linear neuron unit over the inputs
@@ -222,7 +223,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     zero16 = _sig(16)   # the input stage has no V: an undriven +0
     pr = prod[0]
     parts += [_host_write(h_we, h_wkind, h_layer, int(WriteKind.INPUT), 0, h_waddr, in_we, in_waddr),
-              sdp_ram(clk, in_we, in_waddr, h_wdata(WIDE, 0), pr.p_addr, in_rdata, t0)]
+              sdp_ram(clk, in_we, in_waddr, h_wdata(WIDE, 0), pr.p_addr, in_rdata, t0, contents="input")]
     parts.append(_neuron(clk, input_start, input_done, lam, v_th, v_reset, in_rdata, zero16, pr,
                          NeuronGeometry(n0, P, "linear", K, M, geo.trace_halving)))
 
@@ -239,7 +240,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     upd_busy = [_flag() for _ in range(L)]
     parts += [_first_start(upd_start, u_start, u_layer_bits),
               _coeff_write(clk, h_we, h_wkind, h_layer, h_waddr, c_we, c_waddr, ug),
-              sdp_ram(clk, c_we, c_waddr, h_wdata, c_raddr, c_rdata, ug.coeff_words),
+              sdp_ram(clk, c_we, c_waddr, h_wdata, c_raddr, c_rdata, ug.coeff_words, contents="coefficients"),
               plasticity_unit(clk, u_start, u_layer, u_done, u_current, clip_en, w_max, c_raddr, c_rdata, pre_ra,
                               pre_rdata, post_ra, post_rdata, u_raddr, u_wrdata, u_we, u_waddr, u_wdata, ug),
               select_by(u_current, [packed[g][1] for g in range(L)], pre_rdata),
@@ -270,7 +271,8 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         # the event list of this layer's inputs, written by their producer
         ev_raddr, ev_rdata = _sig(len(src.ev_waddr)), _sig(len(src.ev_wdata))
         parts += [_low_bits(p_ev_addr, ev_raddr),
-                  sdp_ram(clk, src.ev_we, src.ev_waddr, src.ev_wdata, ev_raddr, ev_rdata, n_in)]
+                  sdp_ram(clk, src.ev_we, src.ev_waddr, src.ev_wdata, ev_raddr, ev_rdata, n_in,
+                          contents=f"events {l}")]
         ev_lists.append(_widened(ev_rdata, len(p_ev_data)))
         event_counts.append(_widened(src.n_events, len(p_events)))
 
@@ -281,19 +283,21 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
                   _busy(clk, upd_start[l], plast_done[l], upd_busy[l]),
                   _weight_read(h_reading, h_raddr, upd_busy[l], u_raddr, psum_waddr, w_ra),
                   _layer_write(u_we, u_waddr, u_current, l, w_we, w_wa),
-                  sdp_ram(clk, w_we, w_wa, u_wdata, w_ra, w_raw, words), _mask(fresh(l), w_raw, w_eff)]
+                  sdp_ram(clk, w_we, w_wa, u_wdata, w_ra, w_raw, words, contents=f"weights {l}"),
+                  _mask(fresh(l), w_raw, w_eff)]
         host_weights.append(w_eff)
 
         # the forward engine: the shared psum unit's results, then this layer's neuron unit
         r_we, r_wa, r_rdata, psum_done = _flag(), _sig(tbits), _sig(WIDE), _flag()
         parts += [_layer_done(p_done, p_current, l, psum_done),
                   _layer_write(res_we, res_addr, p_current, l, r_we, r_wa),
-                  sdp_ram(clk, r_we, r_wa, res_data, out.p_addr, r_rdata, tiles)]
+                  sdp_ram(clk, r_we, r_wa, res_data, out.p_addr, r_rdata, tiles, contents=f"psums {l}")]
         v_rdata = _sig(16)
         if ng.kind == "lif":
             v_ra, v_raw = _sig(ng.neuron_bits), _sig(16)
             parts += [_host_or(h_reading, h_raddr, out.v_raddr, v_ra),
-                      sdp_ram(clk, out.v_we, out.v_waddr, out.v_wdata, v_ra, v_raw, n_out), _mask(first, v_raw, v_rdata)]
+                      sdp_ram(clk, out.v_we, out.v_waddr, out.v_wdata, v_ra, v_raw, n_out, contents=f"V {l}"),
+                      _mask(first, v_raw, v_rdata)]
         # a linear layer has no V memory: v_rdata stays an undriven +0 (a constant wire)
         host_v.append(v_rdata)
         parts.append(_neuron(clk, psum_done, neuron_done[l], lam, v_th, v_reset, r_rdata, v_rdata, out, ng))
@@ -314,7 +318,8 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     # the last layer's outputs, for the host
     out = prod[L]
     act_rdata = _sig(16)
-    parts.append(sdp_ram(clk, out.act_we, out.act_waddr, out.act_wdata, h_raddr(out.nb, 0), act_rdata, sizes[L]))
+    parts.append(sdp_ram(clk, out.act_we, out.act_waddr, out.act_wdata, h_raddr(out.nb, 0), act_rdata, sizes[L],
+                         contents="outputs"))
 
     # --- host reads ---------------------------------------------------------------------------
     candidates = [(int(ReadKind.WEIGHT), l, host_weights[l]) for l in range(L)]

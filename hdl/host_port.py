@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from myhdl import Signal, always, always_comb, block, concat, enum, intbv
 
-from .protocol import COUNT_BITS, Op, ReadKind, WriteKind
+from .protocol import (COUNT_BITS, KIND_FIELD, LAYER_FIELD, OP_FIELD, VALUE_BITS, Op, ReadKind, WriteKind,
+                       words_per_item)
 
 STATE = enum("IDLE", "ADDR", "WDATA", "CFG", "RISSUE", "RWAIT", "RSEND", "RUNWAIT", "DRAINWAIT", "SEND1")
 
@@ -26,7 +27,12 @@ def host_port(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_dat
     ``cfg_*``: a register write; ``reset_req``, ``run_req`` (with ``run_steps``),
     ``drain_req``: pulses to the scheduler, which answers ``sched_done``."""
     slots = 2 * lanes
-    COEFF_WORDS, LANE_WORDS = 2 * lanes, (lanes + 1) // 2
+    COEFF_WORDS, LANE_WORDS = words_per_item("coeff", lanes), words_per_item("input", lanes)
+    # header fields (protocol.py), as constants the converter inlines
+    OP_HI, OP_LO = OP_FIELD
+    KIND_HI, KIND_LO = KIND_FIELD
+    LAYER_HI, LAYER_LO = LAYER_FIELD
+    WKIND_HI = KIND_LO + len(h_wkind)          # the write kinds need fewer bits than the field
     state, after = Signal(STATE.IDLE), Signal(STATE.IDLE)
     op = Signal(intbv(0)[4:])
     count, addr = Signal(intbv(0)[COUNT_BITS:]), Signal(intbv(0)[COUNT_BITS:])
@@ -54,33 +60,33 @@ def host_port(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_dat
         h_we.next = 0
         if state == STATE.IDLE:
             if cmd_valid:
-                op.next = cmd_data[32:28]
-                h_wkind.next = cmd_data[25:24]
-                h_rkind.next = cmd_data[28:24]
-                h_layer.next = cmd_data[24:20]
+                op.next = cmd_data[OP_HI:OP_LO]
+                h_wkind.next = cmd_data[WKIND_HI:KIND_LO]
+                h_rkind.next = cmd_data[KIND_HI:KIND_LO]
+                h_layer.next = cmd_data[LAYER_HI:LAYER_LO]
                 count.next = cmd_data[COUNT_BITS:]
                 run_steps.next = cmd_data[COUNT_BITS:]
-                cfg_reg.next = cmd_data[28:24]
-                cfg_val.next = cmd_data[16:0]
+                cfg_reg.next = cmd_data[KIND_HI:KIND_LO]
+                cfg_val.next = cmd_data[VALUE_BITS:]
                 word.next = 0
-                if cmd_data[32:28] == int(Op.RESET):
+                if cmd_data[OP_HI:OP_LO] == int(Op.RESET):
                     reset_req.next = 1
-                elif cmd_data[32:28] == int(Op.CONFIG):
+                elif cmd_data[OP_HI:OP_LO] == int(Op.CONFIG):
                     if pending:
                         drain_req.next = 1
                         after.next = STATE.CFG
                         state.next = STATE.DRAINWAIT
                     else:
                         state.next = STATE.CFG
-                elif cmd_data[32:28] == int(Op.WRITE) or cmd_data[32:28] == int(Op.READ):
+                elif cmd_data[OP_HI:OP_LO] == int(Op.WRITE) or cmd_data[OP_HI:OP_LO] == int(Op.READ):
                     state.next = STATE.ADDR
-                elif cmd_data[32:28] == int(Op.RUN):
+                elif cmd_data[OP_HI:OP_LO] == int(Op.RUN):
                     if cmd_data[COUNT_BITS:] == 0:
                         state.next = STATE.SEND1
                     else:
                         run_req.next = 1
                         state.next = STATE.RUNWAIT
-                elif cmd_data[32:28] == int(Op.DRAIN):
+                elif cmd_data[OP_HI:OP_LO] == int(Op.DRAIN):
                     if pending:
                         drain_req.next = 1
                         state.next = STATE.RUNWAIT

@@ -13,6 +13,11 @@ import math
 
 COUNT_BITS = 20
 MAX_COUNT = (1 << COUNT_BITS) - 1
+# the header's fields as (high bit + 1, low bit), the order of an intbv slice [hi:lo]
+OP_FIELD = (32, 28)
+KIND_FIELD = (28, 24)
+LAYER_FIELD = (24, 20)
+VALUE_BITS = 16          # CONFIG's value, in count[15:0]
 MAX_LAYERS = 14          # flags register: bit 0 clip, bit 1 gate, bits 2.. per-layer enables
 
 
@@ -60,7 +65,7 @@ def header(op: Op, kind: int = 0, layer: int = 0, count: int = 0) -> int:
         raise ValueError(f"count={count}: the header holds at most {MAX_COUNT} words")
     if not 0 <= layer < 16 or not 0 <= kind < 16:
         raise ValueError(f"kind={kind}, layer={layer}: each must fit 4 bits")
-    return (int(op) << 28) | (int(kind) << 24) | (layer << 20) | count
+    return (int(op) << OP_FIELD[1]) | (int(kind) << KIND_FIELD[1]) | (layer << LAYER_FIELD[1]) | count
 
 
 def words_per_item(kind: str, lanes: int) -> int:

@@ -3,9 +3,11 @@ dataclass, and the fit check against the part's capacity."""
 
 import pytest
 
-from fireflyp.bitstream.yosys import Utilization, capacity, estimate_composed, estimate_design, fit_check
+from fireflyp.bitstream.yosys import (Utilization, capacity, estimate_composed, estimate_design, fit_check,
+                                      utilization_from_cells)
 from fireflyp.config import HardwareConfig, NetworkConfig
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
+from fireflyp.hdl.memory import memory_design, recorded_memories
 from fireflyp.hdl.units import convert, unit_design
 
 
@@ -24,6 +26,31 @@ def test_fit_check_against_xc7a35t():
 def test_fp16_multiplier_maps_its_mantissa_product_to_one_dsp():
     util = estimate_design(unit_design("mul", 2))
     assert util.dsp == 1 and util.lut > 100
+
+
+def test_luts_used_as_memory_count_as_luts():
+    util = utilization_from_cells({"LUT6": 2, "RAM32M": 3, "RAM64X1D": 1, "FDRE": 5})
+    assert (util.lut, util.lutram, util.ff) == (2 + 3 * 4 + 2, 3 * 4 + 2, 5)
+
+
+def test_a_small_memory_becomes_distributed_ram_and_a_large_one_block_ram():
+    small, large = estimate_design(memory_design(16, 128)), estimate_design(memory_design(512, 72))
+    assert small.lutram > 0 and small.bram_tile == 0
+    assert large.bram_tile == 1 and large.lutram == 0
+
+
+def test_every_memory_of_the_top_is_recorded_with_its_shape():
+    net = NetworkConfig(sizes=[7, 9, 3], neurons=["lif", "linear"])
+    geo = AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=4))
+    design = accelerator_design(geo)
+    with recorded_memories() as memories:
+        design.factory(**design.signals())
+    shapes = {m.name: (m.depth, m.width) for m in memories}
+    assert len(shapes) == len(memories), "two memories share a name"
+    assert shapes["coefficients"] == (geo.plasticity.coeff_words, 64 * 4)
+    assert [shapes[f"weights {l}"] for l in range(2)] == [(geo.words(l), 16 * 4) for l in range(2)]
+    assert shapes["V 0"] == (9, 16) and "V 1" not in shapes      # a linear layer keeps no V
+    assert {"input", "outputs", "traces 0", "packed traces 2", "events 1", "psums 1"} <= set(shapes)
 
 
 def _operator_boxes(net, hw, tmp_path):

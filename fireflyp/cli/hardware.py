@@ -133,7 +133,7 @@ def _cmd_estimate(args) -> int:
         return 2
     print(f"{design.name}: {util.source}, family xc7")
     for name, value in util.rows():
-        print(f"  {name:<11}{value:>8g}")
+        print(f"  {name:<14}{value:>8g}")
     if args.unit in ("accelerator", "board"):
         from ..bitstream.yosys import fit_check
 
