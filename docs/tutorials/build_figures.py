@@ -9,7 +9,7 @@ from pathlib import Path
 from fireflyp import tutorials
 
 HERE = Path(__file__).parent
-DRAWN_BY = ("00-snn-primer",)          # the tutorials whose blocks draw linked figures
+DRAWN_BY = ("00-snn-primer", "02-accelerator")   # the tutorials whose blocks draw linked figures
 
 
 def build(name: str) -> list[Path]:
