@@ -265,7 +265,65 @@ def draw_block_diagram(geo, memories, path):
     arrow((32, 58), (86, 20), "")
     ax.text(60, 68.5, f"{geo.name}: P = {P}, {pairs} operator pair(s) per plasticity lane", ha="center", fontsize=10)
     fig.tight_layout()
-    with plt.rc_context({"svg.fonttype": "none"}):     # text stays text in the SVG
-        fig.savefig(path)
+    # text stays text in the SVG; no date and fixed ids, so a redraw of the same design is the same file
+    with plt.rc_context({"svg.fonttype": "none", "svg.hashsalt": "fireflyp"}):
+        fig.savefig(path, metadata={"Date": None})
+    plt.close(fig)
+    return Path(path)
+
+
+# --- the board's clock and UART paths ----------------------------------------------------
+
+def draw_board_paths(built: dict, hw, path):
+    """The Cmod A7 board top's clock path (oscillator pin, MMCM with its
+    multiplier and dividers, BUFGCE held until lock) and its UART path (pins,
+    clocks per bit, the byte-to-word bridge into the host stream port), with the
+    numbers of the build folder ``built`` (:func:`fireflyp.bitstream.vivado.write_build`).
+    Returns the figure's path."""
+    plt = _pyplot()
+    from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
+
+    mmcm = built["mmcm"]
+    vco = mmcm.f_in_mhz * mmcm.mult / mmcm.divclk
+    core = vco / mmcm.out_div
+    baud = core * 1e6 / built["clks_per_bit"]
+    fig, ax = plt.subplots(figsize=(11, 4.2))
+    ax.set_xlim(0, 110)
+    ax.set_ylim(0, 42)
+    ax.axis("off")
+
+    def box(x, y, w, h, title, lines=(), colour="#dbe7f3"):
+        ax.add_patch(FancyBboxPatch((x, y), w, h, boxstyle="round,pad=0.4", fc=colour, ec="#1f4e79", lw=1))
+        ax.text(x + w / 2, y + h - 1.5, title, ha="center", va="top", fontsize=8.5, weight="bold")
+        for i, line in enumerate(lines):
+            ax.text(x + w / 2, y + h - 4.6 - 2.6 * i, line, ha="center", va="top", fontsize=7)
+
+    def arrow(a, b, label=""):
+        ax.add_patch(FancyArrowPatch(a, b, arrowstyle="-|>", mutation_scale=10, color="#444444", lw=1))
+        if label:
+            ax.text((a[0] + b[0]) / 2, (a[1] + b[1]) / 2 + 0.8, label, ha="center", fontsize=7, color="#444444")
+
+    box(1, 27, 16, 11, "oscillator", [f"{mmcm.f_in_mhz:g} MHz", "pin L17 (sysclk)"], "#e8e8e8")
+    box(23, 27, 22, 11, "MMCME2", [f"x {mmcm.mult:g} / {mmcm.divclk} -> VCO {vco:g} MHz",
+                                   f"/ {mmcm.out_div:g} -> {core:g} MHz", "LOCKED"])
+    box(51, 27, 16, 11, "BUFGCE", ["core clock,", "enabled once locked"])
+    box(74, 18, 34, 20, "accelerator", [f"P = {hw.lanes}, {hw.plasticity_pairs} operator pair(s)",
+                                         f"core clock {core:g} MHz (a target:", "no timing closure yet)",
+                                         "host stream port"], "#fbe3cf")
+    box(1, 12, 16, 9, "UART in", ["pin J17 (uart_txd_in)"], "#e8e8e8")
+    box(1, 1, 16, 9, "UART out", ["pin J18 (uart_rxd_out)"], "#e8e8e8")
+    box(23, 3, 22, 16, "UART bridge", [f"{built['clks_per_bit']} clocks per bit", f"= {baud:,.0f} baud",
+                                        "4 bytes <-> 1 word,", "little-endian"])
+    box(84, 1, 24, 11, "LEDs", ["A17: heartbeat", "C16: overrun or unlocked"], "#e8e8e8")
+    arrow((17, 32.5), (23, 32.5), "12 MHz")
+    arrow((45, 32.5), (51, 32.5))
+    arrow((67, 32.5), (74, 32.5), "clk")
+    arrow((17, 16), (23, 16), "bits")
+    arrow((23, 5.5), (17, 5.5), "bits")
+    arrow((45, 15), (74, 23), "cmd words")
+    arrow((74, 20), (45, 9), "rsp words")
+    ax.text(55, 41, f"{built['top']}", ha="center", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
     plt.close(fig)
     return Path(path)

@@ -1,28 +1,39 @@
 """Redraw the figures the tutorials show by running their code blocks (the same blocks the
-test suite runs) inside ``docs/tutorials/figures/``, so every picture is what the code
-draws. ``make docs-figures``; or ``python docs/tutorials/build_figures.py 00-snn-primer``."""
+test suite runs) in a scratch folder, then copying into ``docs/tutorials/figures/`` every
+file a tutorial links there, so every picture is what the code draws and nothing else the
+blocks write (builds, dumps) lands in the repository. ``make docs-figures``; or
+``python docs/tutorials/build_figures.py 02-accelerator``."""
 
 import os
+import re
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 from fireflyp import tutorials
 
 HERE = Path(__file__).parent
-DRAWN_BY = ("00-snn-primer", "02-accelerator")   # the tutorials whose blocks draw linked figures
+DRAWN_BY = ("00-snn-primer", "02-accelerator", "05-vivado")   # the tutorials whose blocks draw linked figures
+LINKED = re.compile(r"\]\(figures/([^)#\s]+)\)")
 
 
 def build(name: str) -> list[Path]:
+    tutorial = HERE / f"{name}.md"
+    linked = LINKED.findall(tutorial.read_text())
     figures = HERE / "figures"
     figures.mkdir(exist_ok=True)
-    before = {p: p.stat().st_mtime for p in figures.glob("*")}
     cwd = os.getcwd()
-    os.chdir(figures)
-    try:
-        tutorials.run(HERE / f"{name}.md")
-    finally:
-        os.chdir(cwd)
-    return sorted(p for p in figures.glob("*") if before.get(p) != p.stat().st_mtime)
+    with tempfile.TemporaryDirectory(prefix="fireflyp-figures-") as scratch:
+        os.chdir(scratch)
+        try:
+            tutorials.run(tutorial)
+        finally:
+            os.chdir(cwd)
+        missing = [f for f in linked if not (Path(scratch) / f).is_file()]
+        if missing:
+            raise SystemExit(f"{tutorial}: links figures/{', figures/'.join(missing)}, which its code did not write")
+        return [Path(shutil.copy(Path(scratch) / f, figures / f)) for f in linked]
 
 
 if __name__ == "__main__":
