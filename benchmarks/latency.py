@@ -2,9 +2,11 @@
 frames/s, beside the paper and the lower bound ``synapses / P``; and the
 Verilator model's simulation speed.
 
-    python benchmarks/latency.py [--steps 20] [--json docs/results/latency.json]
+    python benchmarks/latency.py [--hardware board|fast] [--steps 20] [--json docs/results/latency.json]
 
-For each config at P = 16 and 200 MHz:
+For each config, on the board default (``fireflyp.config.board_hardware()``: P = 8,
+2 operator pairs, trace decay as a halving) or the fast configuration for a larger
+Artix-7 (``HardwareConfig()``'s P = 16, 4 pairs), at 200 MHz:
 
 * ``worst``: the cycle model with every input active (an upper bound), and the
   RTL's count for a step where every input of every layer really was active
@@ -28,7 +30,7 @@ import time
 import numpy as np
 
 from fireflyp import cycles
-from fireflyp.config import HardwareConfig, NetworkConfig, ant_net
+from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware
 from fireflyp.cosim.accelerator import Accelerator
 from fireflyp.cosim.accelerator_check import random_inputs
 from fireflyp.golden import Golden, random_coeffs
@@ -114,11 +116,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--no-mnist", action="store_true")
+    parser.add_argument("--hardware", choices=("board", "fast"), default="board",
+                        help="board: board_hardware(), what the Cmod A7-35T holds; fast: HardwareConfig(), P = 16")
     parser.add_argument("--json")
     args = parser.parse_args()
-    hw = HardwareConfig(lanes=16, clock_mhz=200)
+    hw = board_hardware() if args.hardware == "board" else HardwareConfig(clock_mhz=200)
     rows = [control_config(name, sizes, hw, args.steps) for name, sizes in CONTROL.items()]
-    print(f"P = {hw.lanes}, {hw.clock_mhz:g} MHz; RTL = Verilator model's cycle counter, steady state")
+    print(f"P = {hw.lanes}, {hw.plasticity_pairs} pairs, {hw.clock_mhz:g} MHz; RTL = Verilator model's cycle counter, "
+          "steady state")
     print(f"{'config':<12}{'worst cyc':>10}{'worst µs':>9}{'RTL cyc':>9}{'RTL µs':>8}{'bound':>7}"
           f"{'RTL/bound':>10}{'paper µs':>9}{'model==RTL':>11}{'sim cyc/s':>11}")
     for r in rows:
@@ -133,7 +138,7 @@ def main() -> None:
               f"(paper {PAPER_FPS:g}); {m['rtl_over_bound']:.2f}x the bound per timestep; "
               f"model == RTL: {m['rtl_equals_model']}")
     if args.json:
-        write_result(args.json, {"lanes": hw.lanes, "clock_mhz": hw.clock_mhz, "rows": rows})
+        write_result(args.json, {"lanes": hw.lanes, "clock_mhz": hw.clock_mhz, "hardware": hw.to_dict(), "rows": rows})
         print(f"wrote {args.json}")
 
 

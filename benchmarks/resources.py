@@ -142,7 +142,7 @@ def main() -> None:
         result["board_components"] = components(board, board_row.pop("_composed"), memories)
         print("board default by component:")
         for name, row in result["board_components"].items():
-            print(f"  {name:<42}" + "  ".join(f"{k} {v:g}" for k, v in row.items()))
+            print(f"  {name:<46}" + "  ".join(f"{k} {v:g}" for k, v in row.items()))
     for r in rows:
         r.pop("_composed", None)
     if args.flat:

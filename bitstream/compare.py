@@ -77,8 +77,9 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
     if rtl is not None:
         add("MNIST accuracy on the RTL (%)", 100 * rtl["accuracy"],
             f"Verilator RTL, first {rtl['count']} test images (predictions == golden: {rtl['predictions_match_golden']})")
-        add("MNIST frames/s", rtl["rtl_fps"], f"RTL cycle counter, T={rtl['timesteps']}, {rtl['clock_mhz']:g} MHz "
-            f"({TIME_CONDITIONS})")
+        lanes = f"P={rtl['lanes']}, " if "lanes" in rtl else ""
+        add("MNIST frames/s", rtl["rtl_fps"], f"RTL cycle counter, first {rtl['count']} test images, T={rtl['timesteps']}, "
+            f"{lanes}{rtl['clock_mhz']:g} MHz ({TIME_CONDITIONS})")
     else:
         add("MNIST frames/s", None, "")
     episode = _load(results / "control" / "rtl_episode_ant_dir.json")
