@@ -1,4 +1,4 @@
-"""Drive the neuron unit (``hdl.neuron.neuron_test_top``) through any backend and
+"""Drive the neuron unit (``cosim.test_tops.neuron_test_top``) through any backend and
 compare it with the golden model's neuron and trace steps."""
 
 from __future__ import annotations
@@ -9,10 +9,11 @@ import numpy as np
 
 from fireflyp.golden import F16, lif_neuron, trace_update
 from fireflyp.hdl.memory import address_bits
-from fireflyp.hdl.neuron import NeuronGeometry, neuron_test_top
+from fireflyp.hdl.neuron import NeuronGeometry
 from fireflyp.hdl.units import Design, Port
 
 from .backends import get_backend
+from .test_tops import neuron_test_top
 
 
 def neuron_design(geo: NeuronGeometry) -> Design:

@@ -1,4 +1,4 @@
-"""Drive the psum unit (``hdl.psum.psum_test_top``) through any backend and compare
+"""Drive the psum unit (``cosim.test_tops.psum_test_top``) through any backend and compare
 it with the golden model's psum, bit for bit and cycle for cycle."""
 
 from __future__ import annotations
@@ -9,10 +9,11 @@ import numpy as np
 
 from fireflyp.golden import psum
 from fireflyp.hdl.memory import address_bits
-from fireflyp.hdl.psum import PsumGeometry, psum_test_top
+from fireflyp.hdl.psum import PsumGeometry
 from fireflyp.hdl.units import Design, Port
 
 from .backends import get_backend
+from .test_tops import psum_test_top
 
 
 def psum_design(geo: PsumGeometry) -> Design:

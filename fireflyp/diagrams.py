@@ -203,6 +203,31 @@ def write_gtkw(vcd, traces: dict[str, Trace], path) -> Path:
     return Path(path)
 
 
+class _Sketch:
+    """Rounded boxes with a title and lines of text, and arrows, on an axis in data
+    units: what the block diagrams are drawn with."""
+
+    def __init__(self, ax, *, title_pt: float, top: float, first: float, spacing: float):
+        from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
+
+        self.ax, self.title_pt, self.top, self.first, self.spacing = ax, title_pt, top, first, spacing
+        self._arrow, self._box = FancyArrowPatch, FancyBboxPatch
+
+    def box(self, x, y, w, h, title, lines=(), colour="#dbe7f3"):
+        ax = self.ax
+        ax.add_patch(self._box((x, y), w, h, boxstyle="round,pad=0.4", fc=colour, ec="#1f4e79", lw=1))
+        ax.text(x + w / 2, y + h - self.top, title, ha="center", va="top", fontsize=self.title_pt, weight="bold")
+        for i, line in enumerate(lines):
+            ax.text(x + w / 2, y + h - self.first - self.spacing * i, line, ha="center", va="top", fontsize=7)
+
+    def arrow(self, a, b, label="", both=False):
+        self.ax.add_patch(self._arrow(a, b, arrowstyle="<|-|>" if both else "-|>", mutation_scale=10,
+                                      color="#444444", lw=1))
+        if label:
+            self.ax.text((a[0] + b[0]) / 2, (a[1] + b[1]) / 2 + 0.8, label, ha="center", fontsize=7,
+                         color="#444444")
+
+
 # --- the block diagram -------------------------------------------------------------------
 
 def draw_block_diagram(geo, memories, path):
@@ -212,7 +237,6 @@ def draw_block_diagram(geo, memories, path):
     inventory :func:`fireflyp.hdl.memory.recorded_memories` took while the top was
     built). SVG when ``path`` ends in ``.svg``. Returns the path."""
     plt = _pyplot()
-    from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 
     P, pairs = geo.lanes, geo.plasticity_pairs
     fig, ax = plt.subplots(figsize=(12, 7))
@@ -220,18 +244,8 @@ def draw_block_diagram(geo, memories, path):
     ax.set_ylim(0, 70)
     ax.axis("off")
 
-    def box(x, y, w, h, title, lines=(), colour="#dbe7f3"):
-        ax.add_patch(FancyBboxPatch((x, y), w, h, boxstyle="round,pad=0.4", fc=colour, ec="#1f4e79", lw=1))
-        ax.text(x + w / 2, y + h - 2, title, ha="center", va="top", fontsize=9, weight="bold")
-        for i, line in enumerate(lines):
-            ax.text(x + w / 2, y + h - 5.5 - 2.8 * i, line, ha="center", va="top", fontsize=7)
-        return (x, y, w, h)
-
-    def arrow(a, b, label="", both=False):
-        ax.add_patch(FancyArrowPatch(a, b, arrowstyle="<|-|>" if both else "-|>", mutation_scale=10, color="#444444",
-                                     lw=1))
-        if label:
-            ax.text((a[0] + b[0]) / 2, (a[1] + b[1]) / 2 + 0.8, label, ha="center", fontsize=7, color="#444444")
+    sketch = _Sketch(ax, title_pt=9, top=2, first=5.5, spacing=2.8)
+    box, arrow = sketch.box, sketch.arrow
 
     box(2, 56, 30, 11, "host stream port", ["32-bit cmd / rsp, valid/ready", "docs/protocol.md"], "#e8e8e8")
     box(40, 56, 38, 11, "scheduler", ["phases of fireflyp.cycles, trace-bank parity,",
@@ -281,7 +295,6 @@ def draw_board_paths(built: dict, hw, path):
     numbers of the build folder ``built`` (:func:`fireflyp.bitstream.vivado.write_build`).
     Returns the figure's path."""
     plt = _pyplot()
-    from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 
     mmcm = built["mmcm"]
     vco = mmcm.f_in_mhz * mmcm.mult / mmcm.divclk
@@ -292,16 +305,8 @@ def draw_board_paths(built: dict, hw, path):
     ax.set_ylim(0, 42)
     ax.axis("off")
 
-    def box(x, y, w, h, title, lines=(), colour="#dbe7f3"):
-        ax.add_patch(FancyBboxPatch((x, y), w, h, boxstyle="round,pad=0.4", fc=colour, ec="#1f4e79", lw=1))
-        ax.text(x + w / 2, y + h - 1.5, title, ha="center", va="top", fontsize=8.5, weight="bold")
-        for i, line in enumerate(lines):
-            ax.text(x + w / 2, y + h - 4.6 - 2.6 * i, line, ha="center", va="top", fontsize=7)
-
-    def arrow(a, b, label=""):
-        ax.add_patch(FancyArrowPatch(a, b, arrowstyle="-|>", mutation_scale=10, color="#444444", lw=1))
-        if label:
-            ax.text((a[0] + b[0]) / 2, (a[1] + b[1]) / 2 + 0.8, label, ha="center", fontsize=7, color="#444444")
+    sketch = _Sketch(ax, title_pt=8.5, top=1.5, first=4.6, spacing=2.6)
+    box, arrow = sketch.box, sketch.arrow
 
     box(1, 27, 16, 11, "oscillator", [f"{mmcm.f_in_mhz:g} MHz", "pin L17 (sysclk)"], "#e8e8e8")
     box(23, 27, 22, 11, "MMCME2", [f"x {mmcm.mult:g} / {mmcm.divclk} -> VCO {vco:g} MHz",

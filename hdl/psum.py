@@ -37,7 +37,7 @@ from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intb
 from .fp16 import _delay_line, stage
 from .operators import fp_add, fp_mul
 from .lanes import lane_slice
-from .memory import address_bits, sdp_ram
+from .memory import address_bits
 
 ONE = 0x3C00
 
@@ -305,45 +305,3 @@ def _lane_accumulate(product, weight_d, dummy_d, spike_d, first_d, acc, term, ac
             acc_in.next = acc
 
     return select
-
-
-@block
-def psum_test_top(clk, host_we, host_sel, host_addr, host_data, n_events, start, res_raddr, res_rdata, done,
-                  geo: PsumGeometry):
-    """The psum unit with its three memories, loadable from flat ports, for testing
-    on every backend: ``host_sel`` 0 writes weight word ``host_addr``, 1 writes
-    event ``host_addr`` (``{j, a}`` in ``host_data``); results are read back
-    through ``res_raddr``/``res_rdata`` one cycle later."""
-    width = 16 * geo.lanes
-    w_we, e_we = Signal(bool(0)), Signal(bool(0))
-    layer, current = Signal(intbv(0)[4:]), Signal(intbv(0)[4:])   # one layer: always 0
-    w_waddr = Signal(intbv(0)[address_bits(geo.weight_depth):])
-    w_raddr = Signal(intbv(0)[geo.row_bits:])
-    w_wdata, w_rdata = Signal(intbv(0)[width:]), Signal(intbv(0)[width:])
-    ev_waddr, ev_raddr = Signal(intbv(0)[geo.event_bits:]), Signal(intbv(0)[geo.event_bits:])
-    ev_wdata, ev_rdata = Signal(intbv(0)[geo.event_bits + 16:]), Signal(intbv(0)[geo.event_bits + 16:])
-    r_we = Signal(bool(0))
-    r_waddr = Signal(intbv(0)[address_bits(geo.tiles):])
-    r_wdata = Signal(intbv(0)[width:])
-
-    w_ra = Signal(intbv(0)[address_bits(geo.weight_depth):])
-
-    @always_comb
-    def weight_address():
-        w_ra.next = w_raddr[len(w_ra):]
-
-    @always_comb
-    def host_writes():
-        w_we.next = host_we and not host_sel
-        e_we.next = host_we and host_sel
-        w_waddr.next = host_addr[len(w_waddr):]
-        ev_waddr.next = host_addr[len(ev_waddr):]
-        w_wdata.next = host_data[width:]
-        ev_wdata.next = host_data[len(ev_wdata):]
-
-    return (host_writes, weight_address,
-            sdp_ram(clk, w_we, w_waddr, w_wdata, w_ra, w_rdata, geo.weight_depth),
-            sdp_ram(clk, e_we, ev_waddr, ev_wdata, ev_raddr, ev_rdata, geo.n_in),
-            sdp_ram(clk, r_we, r_waddr, r_wdata, res_raddr, res_rdata, geo.tiles),
-            psum_unit(clk, start, layer, current, n_events, ev_raddr, ev_rdata, w_raddr, w_rdata, r_we,
-                      r_waddr, r_wdata, done, geo))

@@ -203,3 +203,11 @@ def test_top_lints_clean(tmp_path, sizes, neurons, lanes):
     serious = [w for w in warnings if not lint_waived(w)]
     assert sum("CASEINCOMPLETE" in w for w in warnings) <= 1   # the host port's FSM only
     assert serious == [], "\n".join(serious[:20])
+
+
+def test_a_neuron_kind_without_a_design_letter_is_refused_by_name():
+    # every kind has its own letter in the design's name, so two kinds never share
+    # a name (and with it a cached Verilator build)
+    assert AcceleratorGeometry((3, 5, 2), ("lif", "linear"), 2).name.startswith("fireflyp_3_5_2_ln_")
+    with pytest.raises(ValueError, match=r"builds \['lif', 'linear'\], not \['izh'\]"):
+        AcceleratorGeometry((3, 5, 2), ("lif", "izh"), 2)

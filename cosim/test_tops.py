@@ -1,0 +1,141 @@
+"""Test tops: the psum unit and the neuron unit with their memories, loadable from
+flat ports, so the lock-step checks (:mod:`.psum_check`, :mod:`.neuron_check`) drive
+each unit alone on every backend. They are test fixtures, not part of the
+accelerator, so they live here rather than beside the units in ``hdl/``."""
+
+from __future__ import annotations
+
+from myhdl import Signal, always, always_comb, block, concat, intbv
+
+from fireflyp.hdl.memory import address_bits, sdp_ram
+from fireflyp.hdl.neuron import NeuronGeometry, neuron_unit
+from fireflyp.hdl.psum import PsumGeometry, psum_unit
+
+
+@block
+def psum_test_top(clk, host_we, host_sel, host_addr, host_data, n_events, start, res_raddr, res_rdata, done,
+                  geo: PsumGeometry):
+    """The psum unit with its three memories, loadable from flat ports, for testing
+    on every backend: ``host_sel`` 0 writes weight word ``host_addr``, 1 writes
+    event ``host_addr`` (``{j, a}`` in ``host_data``); results are read back
+    through ``res_raddr``/``res_rdata`` one cycle later."""
+    width = 16 * geo.lanes
+    w_we, e_we = Signal(bool(0)), Signal(bool(0))
+    layer, current = Signal(intbv(0)[4:]), Signal(intbv(0)[4:])   # one layer: always 0
+    w_waddr = Signal(intbv(0)[address_bits(geo.weight_depth):])
+    w_raddr = Signal(intbv(0)[geo.row_bits:])
+    w_wdata, w_rdata = Signal(intbv(0)[width:]), Signal(intbv(0)[width:])
+    ev_waddr, ev_raddr = Signal(intbv(0)[geo.event_bits:]), Signal(intbv(0)[geo.event_bits:])
+    ev_wdata, ev_rdata = Signal(intbv(0)[geo.event_bits + 16:]), Signal(intbv(0)[geo.event_bits + 16:])
+    r_we = Signal(bool(0))
+    r_waddr = Signal(intbv(0)[address_bits(geo.tiles):])
+    r_wdata = Signal(intbv(0)[width:])
+
+    w_ra = Signal(intbv(0)[address_bits(geo.weight_depth):])
+
+    @always_comb
+    def weight_address():
+        w_ra.next = w_raddr[len(w_ra):]
+
+    @always_comb
+    def host_writes():
+        w_we.next = host_we and not host_sel
+        e_we.next = host_we and host_sel
+        w_waddr.next = host_addr[len(w_waddr):]
+        ev_waddr.next = host_addr[len(ev_waddr):]
+        w_wdata.next = host_data[width:]
+        ev_wdata.next = host_data[len(ev_wdata):]
+
+    return (host_writes, weight_address,
+            sdp_ram(clk, w_we, w_waddr, w_wdata, w_ra, w_rdata, geo.weight_depth),
+            sdp_ram(clk, e_we, ev_waddr, ev_wdata, ev_raddr, ev_rdata, geo.n_in),
+            sdp_ram(clk, r_we, r_waddr, r_wdata, res_raddr, res_rdata, geo.tiles),
+            psum_unit(clk, start, layer, current, n_events, ev_raddr, ev_rdata, w_raddr, w_rdata, r_we,
+                      r_waddr, r_wdata, done, geo))
+
+
+@block
+def neuron_test_top(clk, host_we, host_sel, host_addr, host_data, lam, v_th, v_reset, start, read_sel, read_addr,
+                    read_data, done, n_events, geo: NeuronGeometry):
+    """The unit with its memories, loadable from flat ports for testing: ``host_sel``
+    0 writes psum word ``host_addr``, 1 writes V, 2 writes the old trace; ``read_sel``
+    0 reads V, 1 the new trace, 2 an event ``{i, a}``, 3 an activation (one cycle later)."""
+    N, W = geo.n_out, 16 * geo.lanes
+    nb, tbits = geo.neuron_bits, address_bits(geo.tiles)
+    sig = lambda bits: Signal(intbv(0)[bits:]) if bits > 1 else Signal(bool(0))  # noqa: E731
+    p_we, so_we = sig(1), sig(1)
+    p_waddr, p_raddr, p_rdata = sig(tbits), sig(tbits), sig(W)
+    v_raddr, v_rdata, v_we, v_waddr, v_wdata = sig(nb), sig(16), sig(1), sig(nb), sig(16)
+    v_mem_we, v_mem_waddr, v_mem_wdata, v_mem_raddr = sig(1), sig(nb), sig(16), sig(nb)
+    so_raddr, so_rdata = sig(nb), sig(16)
+    s_we, s_waddr, s_wdata, sn_raddr, sn_rdata = sig(1), sig(nb), sig(16), sig(nb), sig(16)
+    ev_we, ev_waddr, ev_wdata, ev_raddr, ev_rdata = sig(1), sig(nb), sig(nb + 16), sig(nb), sig(nb + 16)
+    act_we, act_waddr, act_wdata, act_raddr, act_rdata = sig(1), sig(nb), sig(16), sig(nb), sig(16)
+    v_out = sig(16)
+    sel_q = sig(2)
+
+    @always_comb
+    def host():
+        p_we.next = host_we and host_sel == 0
+        so_we.next = host_we and host_sel == 2
+        p_waddr.next = host_addr[tbits:]
+        # the V memory is shared by the host (load) and the unit (update)
+        if host_we and host_sel == 1:
+            v_mem_we.next = 1
+            v_mem_waddr.next = host_addr[nb:]
+            v_mem_wdata.next = host_data[16:]
+        else:
+            v_mem_we.next = v_we
+            v_mem_waddr.next = v_waddr
+            v_mem_wdata.next = v_wdata
+        v_mem_raddr.next = v_raddr
+        sn_raddr.next = read_addr[nb:]
+        ev_raddr.next = read_addr[nb:]
+        act_raddr.next = read_addr[nb:]
+
+    @always(clk.posedge)
+    def remember_sel():
+        sel_q.next = read_sel
+
+    @always_comb
+    def read_mux():
+        if sel_q == 0:
+            read_data.next = concat(intbv(0)[nb:], v_out)
+        elif sel_q == 1:
+            read_data.next = concat(intbv(0)[nb:], sn_rdata)
+        elif sel_q == 2:
+            read_data.next = ev_rdata
+        else:
+            read_data.next = concat(intbv(0)[nb:], act_rdata)
+
+    # a second read port on V for the host: a copy written alongside
+    v_copy_raddr = sig(nb)
+
+    @always_comb
+    def v_host_read():
+        v_copy_raddr.next = read_addr[nb:]
+
+    so_waddr, so_wdata = sig(nb), sig(16)
+
+    @always_comb
+    def old_trace_load():
+        so_waddr.next = host_addr[nb:]
+        so_wdata.next = host_data[16:]
+
+    p_wdata = sig(W)
+
+    @always_comb
+    def psum_load():
+        p_wdata.next = host_data[W:]
+
+    return (host, remember_sel, read_mux, v_host_read, old_trace_load, psum_load,
+            sdp_ram(clk, p_we, p_waddr, p_wdata, p_raddr, p_rdata, geo.tiles),
+            sdp_ram(clk, v_mem_we, v_mem_waddr, v_mem_wdata, v_mem_raddr, v_rdata, N),
+            sdp_ram(clk, v_mem_we, v_mem_waddr, v_mem_wdata, v_copy_raddr, v_out, N),
+            sdp_ram(clk, so_we, so_waddr, so_wdata, so_raddr, so_rdata, N),
+            sdp_ram(clk, s_we, s_waddr, s_wdata, sn_raddr, sn_rdata, N),
+            sdp_ram(clk, ev_we, ev_waddr, ev_wdata, ev_raddr, ev_rdata, N),
+            sdp_ram(clk, act_we, act_waddr, act_wdata, act_raddr, act_rdata, N),
+            neuron_unit(clk, start, done, lam, v_th, v_reset, p_raddr, p_rdata, v_raddr, v_rdata, v_we, v_waddr,
+                        v_wdata, so_raddr, so_rdata, s_we, s_waddr, s_wdata, ev_we, ev_waddr, ev_wdata, act_we,
+                        act_waddr, act_wdata, n_events, geo))
