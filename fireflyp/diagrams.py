@@ -213,6 +213,15 @@ class _Sketch:
         self.ax, self.title_pt, self.top, self.first, self.spacing = ax, title_pt, top, first, spacing
         self._arrow, self._box = FancyArrowPatch, FancyBboxPatch
 
+    @classmethod
+    def figure(cls, plt, size, width: float, height: float, **style):
+        """A new figure whose blank axis spans ``width`` x ``height`` data units."""
+        fig, ax = plt.subplots(figsize=size)
+        ax.set_xlim(0, width)
+        ax.set_ylim(0, height)
+        ax.axis("off")
+        return fig, ax, cls(ax, **style)
+
     def box(self, x, y, w, h, title, lines=(), colour="#dbe7f3"):
         ax = self.ax
         ax.add_patch(self._box((x, y), w, h, boxstyle="round,pad=0.4", fc=colour, ec="#1f4e79", lw=1))
@@ -239,12 +248,7 @@ def draw_block_diagram(geo, memories, path):
     plt = _pyplot()
 
     P, pairs = geo.lanes, geo.plasticity_pairs
-    fig, ax = plt.subplots(figsize=(12, 7))
-    ax.set_xlim(0, 120)
-    ax.set_ylim(0, 70)
-    ax.axis("off")
-
-    sketch = _Sketch(ax, title_pt=9, top=2, first=5.5, spacing=2.8)
+    fig, ax, sketch = _Sketch.figure(plt, (12, 7), 120, 70, title_pt=9, top=2, first=5.5, spacing=2.8)
     box, arrow = sketch.box, sketch.arrow
 
     box(2, 56, 30, 11, "host stream port", ["32-bit cmd / rsp, valid/ready", "docs/protocol.md"], "#e8e8e8")
@@ -300,12 +304,7 @@ def draw_board_paths(built: dict, hw, path):
     vco = mmcm.f_in_mhz * mmcm.mult / mmcm.divclk
     core = vco / mmcm.out_div
     baud = core * 1e6 / built["clks_per_bit"]
-    fig, ax = plt.subplots(figsize=(11, 4.2))
-    ax.set_xlim(0, 110)
-    ax.set_ylim(0, 42)
-    ax.axis("off")
-
-    sketch = _Sketch(ax, title_pt=8.5, top=1.5, first=4.6, spacing=2.6)
+    fig, ax, sketch = _Sketch.figure(plt, (11, 4.2), 110, 42, title_pt=8.5, top=1.5, first=4.6, spacing=2.6)
     box, arrow = sketch.box, sketch.arrow
 
     box(1, 27, 16, 11, "oscillator", [f"{mmcm.f_in_mhz:g} MHz", "pin L17 (sysclk)"], "#e8e8e8")
