@@ -255,6 +255,13 @@ class HardwareConfig(_JsonMixin):
             _fail("part", self.part, "must be a Xilinx part name like 'xc7a35tcpg236-1'")
 
 
+def tiles(n: int, lanes: int) -> int:
+    """Words of ``lanes`` values that hold ``n`` of them (the last one padded): how
+    the accelerator stores a layer's neurons, ``ceil(n / lanes)``. The one place this
+    is computed, for the cycle model and every HDL geometry."""
+    return -(-n // lanes)
+
+
 def board_hardware() -> HardwareConfig:
     """The board default: the configuration built for the Cmod A7-35T (xc7a35t).
     Chosen from the Pareto table of docs/resources.md: the fastest one whose Yosys

@@ -41,11 +41,11 @@ alone; a run of timesteps the host reads state after ends with it.
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Sequence
 
 import numpy as np
 
+from . import config
 from .config import HardwareConfig, NetworkConfig
 from .rule_schedule import rule_schedule
 
@@ -99,9 +99,9 @@ def _rule_schedule(hw: HardwareConfig):
 def _psum_issue(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
     if not 0 <= active <= n_in:
         raise ValueError(f"active={active}: must be between 0 and n_in={n_in}")
-    tiles = math.ceil(n_out / hw.lanes)
+    tiles = config.tiles(n_out, hw.lanes)
     k = hw.add_latency
-    return math.ceil(tiles / k) * k * max(active, 1)
+    return config.tiles(tiles, k) * k * max(active, 1)     # tiles in groups of k
 
 
 def psum_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
@@ -118,7 +118,7 @@ def forward_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, neuro
 def update_cycles(n_in: int, n_out: int, hw: HardwareConfig) -> int:
     """Cycles of one layer's plasticity engine (dense: every synapse, every step):
     one weight word of ``P`` synapses every ``4 / plasticity_pairs`` cycles."""
-    return math.ceil(n_out / hw.lanes) * n_in * _rule_schedule(hw).interval + update_latency(hw)
+    return config.tiles(n_out, hw.lanes) * n_in * _rule_schedule(hw).interval + update_latency(hw)
 
 
 # --- the schedule ----------------------------------------------------------------------
@@ -221,7 +221,7 @@ def control_step_cycles(net: NetworkConfig, hw: HardwareConfig, active=None, *, 
 
 def lower_bound_cycles(net: NetworkConfig, hw: HardwareConfig) -> int:
     """``synapses / P``: every synapse must be updated once per timestep."""
-    return math.ceil(net.synapses / hw.lanes)
+    return config.tiles(net.synapses, hw.lanes)
 
 
 def microseconds(cycles: int, hw: HardwareConfig) -> float:

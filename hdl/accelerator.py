@@ -25,9 +25,10 @@ The input vector passes through an input stage, a ``linear`` neuron unit over th
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
+
+from fireflyp import config
 
 from .host_port import host_port
 from .lanes import connect, select_by
@@ -80,7 +81,7 @@ class AcceleratorGeometry:
         return len(self.sizes) - 1
 
     def tiles(self, n: int) -> int:
-        return math.ceil(n / self.lanes)
+        return config.tiles(n, self.lanes)
 
     def words(self, layer: int) -> int:
         return self.tiles(self.sizes[layer + 1]) * self.sizes[layer]
@@ -243,7 +244,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     u_layer = ConcatSignal(*reversed(u_layer_bits))
     u_raddr, u_we, u_waddr, u_wdata, u_wrdata = _sig(uab), _flag(), _sig(uab), _sig(WIDE), _sig(WIDE)
     c_we, c_waddr, c_raddr, c_rdata = _flag(), _sig(uab), _sig(uab), _sig(64 * P)
-    pre_ra, post_ra = _sig(ug.bits(ug.pre_words)), _sig(ug.bits(ug.tiles))
+    pre_ra, post_ra = _sig(ug.bits(ug.pre_words)), _sig(ug.bits(ug.tiles_of))
     pre_rdata, post_rdata = _sig(WIDE), _sig(WIDE)
     upd_busy = [_flag() for _ in range(L)]
     parts += [_first_start(upd_start, u_start, u_layer_bits),

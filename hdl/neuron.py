@@ -26,9 +26,10 @@ cycles after that. ``done`` comes with the last trace write:
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from myhdl import Signal, always, always_comb, block, concat, intbv
+
+from fireflyp import config
 
 from .fp16 import _delay_line, fp16_ge, fp16_half, stage
 from .operators import fp_add, fp_mul
@@ -55,7 +56,7 @@ class NeuronGeometry:
 
     @property
     def tiles(self) -> int:
-        return math.ceil(self.n_out / self.lanes)
+        return config.tiles(self.n_out, self.lanes)
 
     @property
     def neuron_bits(self) -> int:

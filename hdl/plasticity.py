@@ -36,50 +36,40 @@ schedule's write cycle (:func:`fireflyp.cycles.update_cycles`).
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
+
+from fireflyp import config
 
 from ..rule_schedule import RuleSchedule, rule_schedule
 from .fp16 import _delay_line, fp16_clip, stage
 from .operators import fp_add, fp_mul
+from .geometry import EngineGeometry
 from .lanes import connect, lane_select, lane_slice, select_by
 from .memory import address_bits
 
 
 @dataclasses.dataclass(frozen=True)
-class PlasticityGeometry:
-    """The engine's constants: ``shapes`` holds ``(n_in, n_out)`` of every layer it
-    updates (one engine serves them all, one layer at a time)."""
+class PlasticityGeometry(EngineGeometry):
+    """The engine's constants, for every layer it updates; ``pairs``: FP16
+    multipliers and adders per lane."""
 
-    shapes: tuple
-    lanes: int
-    add_latency: int = 2
-    mul_latency: int = 2
     pairs: int = 4
 
     def __post_init__(self):
-        sizes = [n for shape in self.shapes for n in shape]
-        if not self.shapes or min(sizes + [self.lanes, self.add_latency]) < 1 or self.mul_latency < 0:
-            raise ValueError(f"{self}: sizes, lanes and add_latency must be >= 1, mul_latency >= 0")
+        super().__post_init__()
         rule_schedule(self.pairs, self.add_latency, self.mul_latency)   # validates pairs
-
-    @property
-    def layers(self) -> int:
-        return len(self.shapes)
 
     @property
     def schedule(self) -> RuleSchedule:
         return rule_schedule(self.pairs, self.add_latency, self.mul_latency)
 
-    def tiles(self, layer: int) -> int:
-        return math.ceil(self.shapes[layer][1] / self.lanes)
-
     def words(self, layer: int) -> int:
-        return self.tiles(layer) * self.shapes[layer][0]
+        return self.tiles_of(layer) * self.n_in_of(layer)
 
     def pre_words(self, layer: int) -> int:
-        return math.ceil(self.shapes[layer][0] / self.lanes)
+        """Words of the packed input traces of ``layer`` (P per word)."""
+        return config.tiles(self.n_in_of(layer), self.lanes)
 
     def coeff_base(self, layer: int) -> int:
         """First word of ``layer``'s coefficients in the one coefficient memory."""
@@ -95,10 +85,6 @@ class PlasticityGeometry:
         memory, which holds every layer's words (a layer's weight memory takes the
         low bits)."""
         return address_bits(self.coeff_words)
-
-    def bits(self, count) -> int:
-        """Address bits for the largest of ``count(layer)`` over the layers."""
-        return address_bits(max(count(l) for l in range(self.layers)))
 
     @property
     def weight_delay(self) -> int:
@@ -125,7 +111,7 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c_addr, c_
     P = geo.lanes
     II = geo.schedule.interval
     ab, jb = geo.word_bits, geo.bits(lambda l: geo.shapes[l][0])
-    tb, lb, pb = geo.bits(geo.tiles), address_bits(P), geo.bits(geo.pre_words)
+    tb, lb, pb = geo.bits(geo.tiles_of), address_bits(P), geo.bits(geo.pre_words)
     LAST_WORD = tuple(geo.words(l) - 1 for l in range(geo.layers))
     LAST_J = tuple(geo.shapes[l][0] - 1 for l in range(geo.layers))
     BASE = tuple(geo.coeff_base(l) for l in range(geo.layers))

@@ -30,84 +30,53 @@ and the result RAM (``tiles`` words of ``16*P`` bits).
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
+
+from fireflyp import config
 
 from .fp16 import _delay_line, stage
 from .operators import fp_add, fp_mul
 from .lanes import lane_slice
+from .geometry import EngineGeometry
 from .memory import address_bits
 
 ONE = 0x3C00
 
 
 @dataclasses.dataclass(frozen=True)
-class PsumGeometry:
-    """Elaboration constants of the psum unit: ``shapes`` holds ``(n_in, n_out)``
-    of every layer it computes (one unit serves them all, one layer at a time;
-    the widths fit the largest)."""
-
-    shapes: tuple
-    lanes: int
-    add_latency: int = 2
-    mul_latency: int = 2
+class PsumGeometry(EngineGeometry):
+    """Elaboration constants of the psum unit, for every layer it computes."""
 
     @classmethod
     def layer(cls, n_in: int, n_out: int, lanes: int, add_latency: int = 2, mul_latency: int = 2) -> "PsumGeometry":
         """A unit for one layer (the unit tests' geometry)."""
         return cls(((n_in, n_out),), lanes, add_latency, mul_latency)
 
-    def __post_init__(self):
-        if not self.shapes:
-            raise ValueError("shapes: a psum unit needs at least one layer")
-        for n_in, n_out in self.shapes:
-            for name, value in (("n_in", n_in), ("n_out", n_out)):
-                if value < 1:
-                    raise ValueError(f"{name}={value}: must be >= 1")
-        for name in ("lanes", "add_latency"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"{name}={getattr(self, name)}: must be >= 1")
-        if self.mul_latency < 0:
-            raise ValueError(f"mul_latency={self.mul_latency}: must be >= 0")
-
-    @property
-    def layers(self) -> int:
-        return len(self.shapes)
-
-    def n_in_of(self, layer: int) -> int:
-        return self.shapes[layer][0]
-
-    def tiles_of(self, layer: int) -> int:
-        return math.ceil(self.shapes[layer][1] / self.lanes)
-
     def groups_of(self, layer: int) -> int:
-        return math.ceil(self.tiles_of(layer) / self.add_latency)
-
-    def _largest(self, value) -> int:
-        return max(value(l) for l in range(self.layers))
+        return config.tiles(self.tiles_of(layer), self.add_latency)
 
     @property
     def event_bits(self) -> int:
-        return address_bits(self._largest(self.n_in_of))
+        return address_bits(self.largest(self.n_in_of))
 
     @property
     def count_bits(self) -> int:
-        return self._largest(self.n_in_of).bit_length()
+        return self.largest(self.n_in_of).bit_length()
 
     @property
     def group_bits(self) -> int:
-        return address_bits(self._largest(self.groups_of))
+        return address_bits(self.largest(self.groups_of))
 
     @property
     def tile_bits(self) -> int:
         """Wide enough for ``base + k`` after the last group."""
-        return self._largest(lambda l: self.groups_of(l) * self.add_latency).bit_length()
+        return self.largest(lambda l: self.groups_of(l) * self.add_latency).bit_length()
 
     @property
     def row_bits(self) -> int:
         """Width of a weight-word address as the unit computes it (tile*n_in + j)."""
-        rows = self._largest(lambda l: self.groups_of(l) * self.add_latency * self.n_in_of(l))
+        rows = self.largest(lambda l: self.groups_of(l) * self.add_latency * self.n_in_of(l))
         return max(rows.bit_length(), self.event_bits + 1)
 
     # the one layer of a unit-test geometry
