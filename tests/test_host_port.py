@@ -1,0 +1,138 @@
+"""The host stream port alone (MyHDL), against the protocol: a scripted host on the
+command and response streams, a memory that answers reads one cycle later, and a
+scheduler stub that answers a run or a drain after a fixed delay. A fault in the
+port shows here, next to its cause, instead of as a divergence of the whole top."""
+
+from myhdl import Signal, StopSimulation, always, block, delay, instance, intbv
+
+from fireflyp.hdl.host_port import host_port
+from fireflyp.hdl.protocol import COUNT_BITS, Op, ReadKind, Reg, WriteKind, header, words_per_item
+
+LANES = 2
+CYCLES = 0x1234ABCD          # what the scheduler stub's cycle counter reads
+SCHEDULER_DELAY = 5          # cycles from a run or drain request to done
+
+
+def _sig(bits):
+    return Signal(intbv(0)[bits:]) if bits > 1 else Signal(bool(0))
+
+
+def _memory_word(addr):
+    """What the memory stub holds at ``addr`` (16 * LANES bits)."""
+    return (0xA000 + addr) | ((0xB000 + addr) << 16)
+
+
+@block
+def _bench(commands, pending_level, log):
+    """Send ``commands`` (32-bit words, with None for 'wait until the port is idle'),
+    record every memory write, config write, scheduler request and response in ``log``."""
+    clk = _sig(1)
+    cmd_valid, cmd_ready, cmd_data = _sig(1), _sig(1), _sig(32)
+    rsp_valid, rsp_ready, rsp_data = _sig(1), _sig(1), _sig(32)
+    h_we, h_wkind, h_layer, h_waddr, h_wdata = _sig(1), _sig(1), _sig(4), _sig(COUNT_BITS), _sig(64 * LANES)
+    h_reading, h_rkind, h_raddr, h_rdata = _sig(1), _sig(4), _sig(COUNT_BITS), _sig(max(16 * LANES, 32))
+    cfg_we, cfg_reg, cfg_val = _sig(1), _sig(4), _sig(16)
+    reset_req, run_req, drain_req, run_steps = _sig(1), _sig(1), _sig(1), _sig(COUNT_BITS)
+    sched_done, pending, cycles = _sig(1), Signal(bool(pending_level)), Signal(intbv(CYCLES)[32:])
+    dut = host_port(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, h_we, h_wkind, h_layer,
+                    h_waddr, h_wdata, h_reading, h_rkind, h_raddr, h_rdata, cfg_we, cfg_reg, cfg_val, reset_req,
+                    run_req, drain_req, run_steps, sched_done, pending, cycles, LANES)
+    countdown = [0]
+
+    @always(clk.posedge)
+    def peripherals():
+        h_rdata.next = _memory_word(int(h_raddr))        # a block RAM: one cycle of read latency
+        sched_done.next = 0
+        if countdown[0]:
+            countdown[0] -= 1
+            if countdown[0] == 0:
+                sched_done.next = 1
+                pending.next = 0                          # a drain (or a run's end) leaves nothing pending
+        if run_req or drain_req:
+            log.append(("run", int(run_steps)) if run_req else ("drain",))
+            countdown[0] = SCHEDULER_DELAY
+        if reset_req:
+            log.append(("reset",))
+        if h_we:
+            log.append(("write", int(h_wkind), int(h_layer), int(h_waddr), int(h_wdata)))
+        if cfg_we:
+            log.append(("config", int(cfg_reg), int(cfg_val)))
+        if rsp_valid and rsp_ready:
+            log.append(("response", int(rsp_data)))
+
+    @instance
+    def host():
+        rsp_ready.next = 1
+        for word in commands:
+            if word is None:                              # let the port finish what it is doing
+                for _ in range(3 * SCHEDULER_DELAY + 20):
+                    yield clk.negedge
+                continue
+            cmd_valid.next, cmd_data.next = 1, word
+            yield clk.posedge
+            while not cmd_ready:
+                yield clk.posedge
+            yield clk.negedge
+            cmd_valid.next = 0
+        for _ in range(40):
+            yield clk.negedge
+        raise StopSimulation
+
+    @instance
+    def clock():
+        while True:
+            yield delay(5)
+            clk.next = not clk
+
+    return dut, peripherals, host, clock
+
+
+def _run(commands, pending=False):
+    log = []
+    bench = _bench(commands, pending, log)
+    bench.run_sim(quiet=True)
+    bench.quit_sim()
+    return log
+
+
+def test_config_writes_a_register_and_answers_nothing():
+    log = _run([header(Op.CONFIG, Reg.V_TH, 0, 0x3800)])
+    assert log == [("config", int(Reg.V_TH), 0x3800)]
+
+
+def test_a_coefficient_write_assembles_its_words_low_slot_first():
+    per_word = words_per_item("coeff", LANES)           # 2 * LANES stream words per memory word
+    payload = [0x11110000 + i for i in range(2 * per_word)]
+    log = _run([header(Op.WRITE, WriteKind.COEFF, 3, 2), 7, *payload])
+    wide = [sum(w << (32 * k) for k, w in enumerate(payload[m * per_word:(m + 1) * per_word])) for m in range(2)]
+    assert log == [("write", int(WriteKind.COEFF), 3, 7, wide[0]), ("write", int(WriteKind.COEFF), 3, 8, wide[1])]
+
+
+def test_a_coefficient_write_drains_a_pending_update_first():
+    log = _run([header(Op.WRITE, WriteKind.COEFF, 0, 1), 0, *range(words_per_item("coeff", LANES))], pending=True)
+    assert [entry[0] for entry in log] == ["drain", "write"]
+
+
+def test_a_weight_read_answers_every_word_in_order():
+    log = _run([header(Op.READ, ReadKind.WEIGHT, 1, 3), 4])
+    assert log == [("response", _memory_word(4)), ("response", _memory_word(5)), ("response", _memory_word(6))]
+
+
+def test_run_requests_its_steps_and_answers_the_cycle_counter():
+    log = _run([header(Op.RUN, 0, 0, 3), None, header(Op.RUN, 0, 0, 0)])
+    assert log == [("run", 3), ("response", CYCLES), ("response", CYCLES)]   # RUN 0: the counter at once
+
+
+def test_drain_and_reset():
+    assert _run([header(Op.DRAIN)], pending=True) == [("drain",), ("response", CYCLES)]
+    assert _run([header(Op.DRAIN)], pending=False) == [("response", CYCLES)]   # nothing to finish
+    assert _run([header(Op.RESET)]) == [("reset",)]
+
+
+def test_reading_weights_or_writing_config_drains_first_other_reads_do_not():
+    weights = _run([header(Op.READ, ReadKind.WEIGHT, 0, 1), 0], pending=True)
+    assert weights == [("drain",), ("response", _memory_word(0))]
+    config = _run([header(Op.CONFIG, Reg.LAM, 0, 0x3800)], pending=True)
+    assert config == [("drain",), ("config", int(Reg.LAM), 0x3800)]
+    traces = _run([header(Op.READ, ReadKind.TRACE, 1, 1), 2], pending=True)   # an update never changes traces
+    assert traces == [("response", _memory_word(2))]
