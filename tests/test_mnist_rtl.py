@@ -22,3 +22,46 @@ def test_first_200_test_images_on_the_rtl_equal_the_golden_model():
     recorded = json.loads(RECORDED.read_text())
     assert result["predictions"] == recorded["predictions"]
     assert result["rtl_cycles_per_image"] == recorded["rtl_cycles_per_image"]
+
+
+def _stub_images(calls):
+    def run(job):
+        calls.append((job["first"], job["stop"]))
+        return [{"image": i, "label": 0, "prediction": i % 10, "golden_prediction": i % 10, "cycles": 100 + i,
+                 "model_cycles": 100 + i, "mismatch": None} for i in range(job["first"], job["stop"])]
+    return run
+
+
+def _job(**changes):
+    return {"coeffs": None, "backend": "verilator", "split": "test", "first": 0, "stop": 7, "timesteps": 4,
+            "plasticity": True, "encoding": "direct", "seed": 0, "hw": {"lanes": 8}, **changes}
+
+
+def test_a_sharded_run_keeps_its_shards_and_resumes_from_them(tmp_path, monkeypatch):
+    from fireflyp.workloads.mnist import evaluate
+
+    calls = []
+    monkeypatch.setattr(evaluate, "SHARD_IMAGES", 3)
+    monkeypatch.setattr(evaluate, "_rtl_images", _stub_images(calls))
+    records = evaluate._sharded(_job(), tmp_path, workers=1, progress=False)
+    assert [r["image"] for r in records] == list(range(7)) and calls == [(0, 3), (3, 6), (6, 7)]
+    (tmp_path / "images_00003-00006.json").unlink()            # as if stopped before that shard was written
+    calls.clear()
+    again = evaluate._sharded(_job(), tmp_path, workers=1, progress=False)
+    assert again == records and calls == [(3, 6)]
+    with pytest.raises(ValueError, match=r"images_00000-00003\.json: a shard of a run with other settings"):
+        evaluate._sharded(_job(timesteps=2), tmp_path, workers=1, progress=False)
+
+
+@pytest.mark.slow
+def test_two_workers_give_what_one_process_gives(tmp_path, monkeypatch):
+    from fireflyp.config import board_hardware
+    from fireflyp.workloads.mnist import evaluate
+
+    monkeypatch.setattr(evaluate, "SHARD_IMAGES", 2)              # 4 images: two shards, one per worker
+    one = evaluate.evaluate(backend="verilator", limit=4, hw=board_hardware(), progress=False)
+    two = evaluate.evaluate(backend="verilator", limit=4, hw=board_hardware(), progress=False, workers=2,
+                            shards=tmp_path)
+    for key in ("predictions", "rtl_cycles_per_image", "state_mismatches", "model_cycles_match"):
+        assert one[key] == two[key], key
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["images_00000-00002.json", "images_00002-00004.json"]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 from .arguments import output_file, output_folder, positive, write_json_if_asked
 
 
@@ -26,9 +28,16 @@ def _cmd_mnist_fetch(args) -> int:
 def _cmd_mnist_eval(args) -> int:
     from ..workloads.mnist.evaluate import evaluate, write_json
 
+    from ..config import HardwareConfig, board_hardware
+
+    if args.backend == "golden" and (args.workers > 1 or args.shards):
+        print("fireflyp mnist eval: --workers and --shards are for an RTL backend (verilator, icarus); the golden "
+              "model batches its images instead", file=sys.stderr)
+        return 2
+    hw = board_hardware() if args.hardware == "board" else HardwareConfig()
     result = evaluate(args.coeffs, backend=args.backend, split=args.split, start=args.start, limit=args.limit,
                       timesteps=args.timesteps, batch=args.batch, plasticity=args.gate == "on",
-                      engine=args.engine, encoding=args.encoding)
+                      engine=args.engine, encoding=args.encoding, hw=hw, workers=args.workers, shards=args.shards)
     if result["backend"] == "golden":
         timing = (f"cycle model: {result['predicted_cycles_per_image']:,.0f} cycles/image, "
                   f"{result['predicted_fps']:,.0f} frames/s")
@@ -89,6 +98,12 @@ def add_parsers(sub) -> None:
     ev.add_argument("--batch", type=positive, default=32)
     ev.add_argument("--gate", choices=["on", "off"], default="on", help="global plasticity gate")
     ev.add_argument("--encoding", choices=["direct", "bernoulli"], default="direct")
+    ev.add_argument("--hardware", choices=["board", "fast"], default="board",
+                    help="the accelerator configuration: board = the Cmod A7-35T default (P = 8, 2 operator pairs); "
+                         "fast = HardwareConfig() (P = 16, 4 pairs)")
+    ev.add_argument("--workers", type=positive, default=1, help="RTL backends: worker processes, one per core")
+    ev.add_argument("--shards", type=output_folder, default=None,
+                    help="RTL backends: keep each finished shard of images here; a rerun resumes from them")
     ev.add_argument("--json", type=output_file, help="write the result here")
     ev.set_defaults(func=_cmd_mnist_eval)
     ab = mnist_sub.add_parser("ablations", help="full rule vs delta-only, shared, gate off, T varied")

@@ -30,14 +30,18 @@ def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", 
              limit: int | None = None,
              timesteps: int | None = None, batch: int = 32, plasticity: bool = True, engine: str = "torch",
              encoding: str = "direct", seed: int = 0, hw: HardwareConfig | None = None,
-             progress: bool = True) -> dict:
+             progress: bool = True, workers: int = 1, shards: str | Path | None = None) -> dict:
     """Accuracy on images ``start .. start+limit`` of ``split`` (``test``, or
     ``validation`` to compare choices), with per-image predictions and the cycle
-    model's frames/s for the activity actually seen."""
+    model's frames/s for the activity actually seen. On an RTL backend, ``workers``
+    processes share the images (one per core), and ``shards`` keeps every finished
+    shard of :data:`SHARD_IMAGES` images there, so a stopped run resumes."""
     from tqdm import tqdm
 
     if backend not in BACKENDS:
         raise ValueError(f"backend {backend!r}: unknown; choose from {list(BACKENDS)}")
+    if workers < 1:
+        raise ValueError(f"workers={workers}: must be >= 1")
     if encoding not in ("direct", "bernoulli"):
         raise ValueError(f"encoding {encoding!r}: choose 'direct' or 'bernoulli'")
     coeffs, meta = load_coeffs(coeffs_path)
@@ -49,9 +53,10 @@ def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", 
     if not 0 <= start < stop:
         raise ValueError(f"start={start}, limit={limit}: no {split} images in that range (there are {len(images)})")
     if backend != "golden":
-        return _evaluate_rtl(net, coeffs, hw, backend, images, labels, start, stop, timesteps, plasticity,
-                             encoding, rng=np.random.default_rng(seed), progress=progress,
-                             coeffs_name=str(coeffs_path or "shipped"), split=split)
+        job = {"coeffs": None if coeffs_path is None else str(coeffs_path), "backend": backend, "split": split,
+               "first": start, "stop": stop, "timesteps": timesteps, "plasticity": plasticity,
+               "encoding": encoding, "seed": seed, "hw": hw.to_dict()}
+        return _evaluate_rtl(job, hw, shards=shards, workers=workers, progress=progress)
     if engine == "torch":
         from fireflyp.golden_torch import TorchGolden as Model
     elif engine == "numpy":
@@ -93,54 +98,115 @@ def _image_cycles(net, hw, activity, plasticity) -> int:
             - cycles.epilogue_cycles(net, hw, plasticity=plasticity))
 
 
-def _evaluate_rtl(net, coeffs, hw, backend, images, labels, start, stop, timesteps, plasticity, encoding, *, rng,
-                  progress, coeffs_name, split) -> dict:
-    """The RTL beside the numpy golden model, one image at a time: predictions,
-    the device's cycle counter per image, and whether the outputs of every
-    timestep and the final state (W, V, traces) are bit-identical."""
-    from tqdm import tqdm
+SHARD_IMAGES = 20        # images per shard file of a sharded RTL run
 
+
+def _rtl_images(job: dict) -> list[dict]:
+    """Images ``job["first"] .. job["stop"]`` on the RTL beside the numpy golden model,
+    one record per image: the prediction of each, the device's cycle counter, the cycle
+    model's count, and where the two first differ (outputs of a timestep, or the final
+    W, V and traces), if they do. Runs in a worker process of a sharded run."""
     from fireflyp.cosim.accelerator import Accelerator
     from fireflyp.cosim.accelerator_check import _state_divergence, first_difference
 
-    golden = Golden(net, coeffs, plasticity=plasticity)
-    predictions, golden_predictions, image_cycles, model_cycles, mismatches = [], [], [], [], []
-    began = time.time()
-    with Accelerator(net, coeffs, hw, backend, plasticity=plasticity) as acc:
-        for i in tqdm(range(start, stop), desc=f"RTL ({backend}), T={timesteps}", disable=not progress):
+    coeffs, meta = load_coeffs(job["coeffs"])
+    net = NetworkConfig.from_dict(meta["net"])
+    hw = HardwareConfig.from_dict(job["hw"])
+    images, labels = split_arrays(job["split"])
+    golden = Golden(net, coeffs, plasticity=job["plasticity"])
+    records = []
+    with Accelerator(net, coeffs, hw, job["backend"], plasticity=job["plasticity"]) as acc:
+        for i in range(job["first"], job["stop"]):
             x = pixels_fp16(images[i:i + 1])
+            rng = np.random.default_rng([job["seed"], i])      # one stream per image: any sharding, same spikes
             acc.reset()
             golden.reset()
             total, total_golden, activity, diverged = np.zeros(net.sizes[-1]), np.zeros(net.sizes[-1]), [], None
-            for t in range(timesteps):
-                step_x = x if encoding == "direct" else (rng.random(x.shape) < x).astype(np.float16)
+            for t in range(job["timesteps"]):
+                step_x = x if job["encoding"] == "direct" else (rng.random(x.shape) < x).astype(np.float16)
                 y, y_golden = acc.step(step_x), golden.step(step_x)
                 total += y[0]
                 total_golden += y_golden[0]
                 activity.append([int(a[0]) for a in golden.active_inputs])
                 if diverged is None and first_difference(y, y_golden) is not None:
                     diverged = f"outputs at timestep {t}"
-            image_cycles.append(acc.cycles)       # read before the state: no drain counted
-            model_cycles.append(_image_cycles(net, hw, activity, plasticity))
+            device_cycles = acc.cycles       # read before the state: no drain counted
             if diverged is None:
-                state = _state_divergence(timesteps - 1, acc, golden)
+                state = _state_divergence(job["timesteps"] - 1, acc, golden)
                 diverged = None if state is None else str(state)
-            if diverged is not None:
-                mismatches.append({"image": i, "where": diverged})
-            predictions.append(int(total.argmax()))
-            golden_predictions.append(int(total_golden.argmax()))
-    predictions = np.array(predictions)
-    hits = int((predictions == labels[start:stop]).sum())
-    mean_cycles = float(np.mean(image_cycles))
-    return {"backend": backend, "engine": "rtl", "coeffs": coeffs_name, "split": split, "start": start,
-            "count": stop - start,
-            "correct": hits, "accuracy": hits / (stop - start), "timesteps": timesteps, "plasticity": plasticity,
-            "encoding": encoding, "wall_seconds": time.time() - began,
+            records.append({"image": i, "label": int(labels[i]), "prediction": int(total.argmax()),
+                            "golden_prediction": int(total_golden.argmax()), "cycles": device_cycles,
+                            "model_cycles": _image_cycles(net, hw, activity, job["plasticity"]),
+                            "mismatch": diverged})
+    return records
+
+
+def _sharded(job: dict, shards: Path | None, workers: int, progress: bool) -> list[dict]:
+    """Every image of ``job``'s range, in shards of :data:`SHARD_IMAGES` run by
+    ``workers`` processes; with ``shards`` (a folder) each finished shard is kept
+    there and a rerun with the same settings takes it instead of running it again."""
+    import multiprocessing as mp
+
+    from tqdm import tqdm
+
+    from fireflyp.paths import read_json
+
+    settings = {k: v for k, v in job.items() if k not in ("first", "stop")}
+    pieces = [dict(job, first=a, stop=min(a + SHARD_IMAGES, job["stop"]))
+              for a in range(job["first"], job["stop"], SHARD_IMAGES)]
+    done, todo = {}, []
+    if shards is not None:
+        shards.mkdir(parents=True, exist_ok=True)
+    for piece in pieces:
+        path = None if shards is None else shards / f"images_{piece['first']:05d}-{piece['stop']:05d}.json"
+        if path is not None and path.is_file():
+            kept = read_json(path, "RTL shard")
+            if kept.get("settings") != settings:
+                raise ValueError(f"{path}: a shard of a run with other settings ({kept.get('settings')}); "
+                                 f"use another --shards folder or remove it")
+            done[piece["first"]] = kept["records"]
+        else:
+            todo.append((piece, path))
+    bar = tqdm(total=job["stop"] - job["first"], initial=sum(len(r) for r in done.values()),
+               desc=f"RTL ({job['backend']}), T={job['timesteps']}, {workers} worker(s)", unit="image",
+               disable=not progress)
+
+    def keep(piece, path, records):
+        done[piece["first"]] = records
+        if path is not None:
+            import json
+            path.write_text(json.dumps({"settings": settings, "records": records}))
+        bar.update(len(records))
+
+    if workers == 1:
+        for piece, path in todo:
+            keep(piece, path, _rtl_images(piece))
+    elif todo:
+        with mp.get_context("spawn").Pool(workers) as pool:
+            for (piece, path), records in zip(todo, pool.imap(_rtl_images, [piece for piece, _ in todo])):
+                keep(piece, path, records)
+    bar.close()
+    return [record for first in sorted(done) for record in done[first]]
+
+
+def _evaluate_rtl(job: dict, hw: HardwareConfig, *, shards, workers, progress) -> dict:
+    """The RTL beside the golden model, image by image (see :func:`_rtl_images`)."""
+    began = time.time()
+    records = _sharded(job, None if shards is None else Path(shards), workers, progress)
+    predictions = [r["prediction"] for r in records]
+    hits = sum(r["prediction"] == r["label"] for r in records)
+    mean_cycles = float(np.mean([r["cycles"] for r in records]))
+    return {"backend": job["backend"], "engine": "rtl", "coeffs": str(job["coeffs"] or "shipped"),
+            "split": job["split"], "start": job["first"], "count": len(records), "correct": hits,
+            "accuracy": hits / len(records), "timesteps": job["timesteps"], "plasticity": job["plasticity"],
+            "encoding": job["encoding"], "wall_seconds": time.time() - began, "workers": workers,
             "rtl_cycles_per_image": mean_cycles, "rtl_fps": cycles.frames_per_second(mean_cycles, hw),
-            "model_cycles_match": image_cycles == model_cycles, "clock_mhz": hw.clock_mhz, "lanes": hw.lanes,
-            "cycles_source": f"the RTL's cycle counter ({backend} simulation)",
-            "predictions_match_golden": predictions.tolist() == golden_predictions,
-            "state_mismatches": mismatches, "predictions": predictions.tolist()}
+            "model_cycles_match": all(r["cycles"] == r["model_cycles"] for r in records),
+            "clock_mhz": hw.clock_mhz, "lanes": hw.lanes, "hardware": hw.to_dict(),
+            "cycles_source": f"the RTL's cycle counter ({job['backend']} simulation)",
+            "predictions_match_golden": all(r["prediction"] == r["golden_prediction"] for r in records),
+            "state_mismatches": [{"image": r["image"], "where": r["mismatch"]} for r in records if r["mismatch"]],
+            "predictions": predictions}
 
 
 def write_json(result: dict, path: str | Path) -> Path:
