@@ -86,6 +86,20 @@ def _cmd_convert(args) -> int:
     design = _unit_design(args)
     path = convert(design, args.out)
     print(f"wrote {path}")
+    if args.testbench:
+        if args.unit != "accelerator":
+            print("fireflyp convert: --testbench is written for the accelerator (the units have "
+                  "`make verify-fp16-exhaustive`)", file=sys.stderr)
+            return 2
+        from ..config import HardwareConfig, NetworkConfig, ant_net, board_hardware
+        from ..cosim.testbench import accelerator_testbench
+
+        net = NetworkConfig.from_json(args.net) if args.net else ant_net()
+        hw = HardwareConfig.from_json(args.hw) if args.hw else board_hardware()
+        bench = accelerator_testbench(net, hw, args.testbench, steps=args.testbench_steps)
+        print(f"wrote {bench['testbench']} with {bench['commands'].name} ({bench['n_commands']} words) and "
+              f"{bench['responses'].name} ({bench['n_responses']} words), a run checked against the golden model; "
+              f"from that folder: iverilog -g2005 -o sim {bench['testbench'].name} {path.resolve()} && vvp sim")
     if args.no_lint:
         return 0
     library = None
@@ -301,4 +315,8 @@ def add_parsers(sub) -> None:
         if verb == "convert":
             cmd.add_argument("--out", required=True, help="output folder", type=output_folder)
             cmd.add_argument("--no-lint", action="store_true", help="skip verilator --lint-only -Wall")
+            cmd.add_argument("--testbench", type=output_folder, default=None,
+                             help="accelerator: also write a self-checking Verilog testbench here, with the "
+                                  "vectors of a run checked against the golden model (Icarus, Verilator, xsim)")
+            cmd.add_argument("--testbench-steps", type=positive, default=3, help="timesteps of that run")
         cmd.set_defaults(func=func)
