@@ -3,10 +3,11 @@ command and response streams, a memory that answers reads one cycle later, and a
 scheduler stub that answers a run or a drain after a fixed delay. A fault in the
 port shows here, next to its cause, instead of as a divergence of the whole top."""
 
-from myhdl import Signal, StopSimulation, always, block, delay, instance, intbv
+from myhdl import Signal, StopSimulation, always, block, instance, intbv
 
 from fireflyp.hdl.host_port import host_port
 from fireflyp.hdl.protocol import COUNT_BITS, Op, ReadKind, Reg, WriteKind, header, words_per_item
+from myhdl_benches import free_clock, simulate
 
 LANES = 2
 CYCLES = 0x1234ABCD          # what the scheduler stub's cycle counter reads
@@ -78,20 +79,13 @@ def _bench(commands, pending_level, log):
             yield clk.negedge
         raise StopSimulation
 
-    @instance
-    def clock():
-        while True:
-            yield delay(5)
-            clk.next = not clk
-
-    return dut, peripherals, host, clock
+    return dut, peripherals, host, free_clock(clk)
 
 
 def _run(commands, pending=False):
     log = []
     bench = _bench(commands, pending, log)
-    bench.run_sim(quiet=True)
-    bench.quit_sim()
+    simulate(bench)
     return log
 
 

@@ -7,10 +7,11 @@ engine (whose coefficients start at the layer's base in the one memory)."""
 
 import numpy as np
 import pytest
-from myhdl import Signal, StopSimulation, always, block, delay, instance, intbv
+from myhdl import Signal, StopSimulation, always, block, instance, intbv
 
 from fireflyp.golden import F16, bits_equal, plasticity_update
 from fireflyp.hdl.plasticity import PlasticityGeometry, plasticity_unit
+from myhdl_benches import free_clock, simulate
 
 COEFFS = ("alpha", "beta", "gamma", "delta")
 
@@ -115,13 +116,7 @@ def _bench(geo, layers, update, w_max, result):
                 raise StopSimulation
         raise AssertionError("the engine never reported done")
 
-    @instance
-    def clock():
-        while True:
-            yield delay(5)
-            clk.next = not clk
-
-    return dut, memories, host, clock
+    return dut, memories, host, free_clock(clk)
 
 
 def _update_on_the_engine(shapes, P, pairs, update, w_max, seed=0):
@@ -130,8 +125,7 @@ def _update_on_the_engine(shapes, P, pairs, update, w_max, seed=0):
     geo = PlasticityGeometry(tuple(shapes), P, 2, 2, pairs)
     words = []
     bench = _bench(geo, layers, update, w_max, words)
-    bench.run_sim(quiet=True)
-    bench.quit_sim()
+    simulate(bench)
     target = layers[update]
     expected = plasticity_update(target.w.copy()[None], target.pre[None], target.post[None],
                                  target.coeffs, None if w_max is None else np.float16(w_max))[0]

@@ -4,12 +4,13 @@ scheduler's phases, its pending update, its drain and its cycle counter are chec
 without the datapath. A fault here is the scheduler's, not an engine's."""
 
 import pytest
-from myhdl import ConcatSignal, Signal, StopSimulation, always, block, delay, instance, intbv
+from myhdl import ConcatSignal, Signal, StopSimulation, always, block, instance, intbv
 
 from fireflyp import cycles
 from fireflyp.config import HardwareConfig, NetworkConfig
 from fireflyp.hdl.protocol import COUNT_BITS
 from fireflyp.hdl.scheduler import scheduler
+from myhdl_benches import free_clock, simulate
 
 
 def _engine_lengths(net, hw):
@@ -91,20 +92,13 @@ def _bench(net, hw, script, log):
             log.append((command, int(counter), bool(pending)))
         raise StopSimulation
 
-    @instance
-    def clock():
-        while True:
-            yield delay(5)
-            clk.next = not clk
-
-    return dut, engines, host, clock
+    return dut, engines, host, free_clock(clk)
 
 
 def _run(net, hw, script):
     log = []
     bench = _bench(net, hw, script, log)
-    bench.run_sim(quiet=True)
-    bench.quit_sim()
+    simulate(bench)
     return log
 
 
