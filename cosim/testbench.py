@@ -6,8 +6,8 @@ with the same ports too) and reports the first response that differs.
 
 The vectors come from one run of the top on a simulator of ours through the host
 driver, every command recorded with the responses it drew; the run is kept only
-if every output, the final weights and the cycle counter equal the golden and the
-cycle model, so the recorded responses are the golden model's."""
+if every output, the cycle counter and the final W, V and traces equal the golden
+and the cycle model, so the recorded responses are the golden model's."""
 
 from __future__ import annotations
 
@@ -15,9 +15,6 @@ import string
 from pathlib import Path
 
 import numpy as np
-
-from fireflyp import cycles
-from fireflyp.golden import Golden, bits_equal
 
 from .accelerator import Accelerator
 from .host_link import HostLink, open_link
@@ -41,28 +38,21 @@ class RecordingLink(HostLink):
         self.inner.close()
 
 
-def record_run(net, coeffs, hw, inputs, backend: str = "verilator") -> tuple[list, list]:
-    """(commands, responses) of ``inputs`` (one per timestep) run on the top, then
-    its weights read back; refused unless every figure equals the golden model's."""
+def record_run(net, coeffs, hw, inputs, backend: str = "verilator") -> tuple:
+    """(design, commands, responses) of ``inputs`` (one per timestep) run on the top
+    through :func:`~fireflyp.cosim.accelerator_check.compare` (outputs and the cycle
+    counter after every step, then W, V and traces); refused unless nothing diverged."""
     from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
+
+    from .accelerator_check import compare
 
     design = accelerator_design(AcceleratorGeometry.from_configs(net, hw))
     link = RecordingLink(open_link(design, backend))
-    golden = Golden(net, coeffs)
-    activity = []
     with Accelerator(net, coeffs, hw, link=link) as acc:
-        for t, x in enumerate(inputs):
-            y, y_golden = acc.step(x[None]), golden.step(x[None])
-            activity.append([int(a[0]) for a in golden.active_inputs])
-            if not bits_equal(y, y_golden):
-                raise AssertionError(f"timestep {t}: the RTL's outputs differ from the golden model's")
-        for l in range(net.n_layers):
-            if not bits_equal(acc.weights[l], golden.weights[l]):
-                raise AssertionError(f"layer {l}: the RTL's final weights differ from the golden model's")
-        model = cycles.run_cycles(net, hw, activity)        # reading the weights drained the last update
-        if acc.cycles != model:
-            raise AssertionError(f"cycles: RTL {acc.cycles}, model {model}")
-    return link.commands, link.responses
+        result = compare(net, coeffs, hw, backend, inputs, state_every_step=False, accelerator=acc)
+    if not result.ok:
+        raise AssertionError(f"the recorded run diverged from the golden model: {result.divergence}")
+    return design, link.commands, link.responses
 
 
 def write_testbench(design, commands, responses, out: str | Path, *, clock_mhz: float = 200.0) -> dict:
@@ -84,13 +74,12 @@ def write_testbench(design, commands, responses, out: str | Path, *, clock_mhz: 
 def accelerator_testbench(net, hw, out, *, steps: int = 3, seed: int = 0, backend: str = "verilator") -> dict:
     """The travelling testbench of the accelerator for ``net`` on ``hw``: random
     coefficients and ``steps`` timesteps of random signed inputs (seeded)."""
-    from fireflyp.cosim.accelerator_check import random_inputs
     from fireflyp.golden import random_coeffs
-    from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
+
+    from .accelerator_check import random_inputs
 
     rng = np.random.default_rng(seed)
     coeffs = random_coeffs(net, rng)
     inputs = random_inputs(rng, steps, net.sizes[0], "values")
-    commands, responses = record_run(net, coeffs, hw, inputs, backend)
-    design = accelerator_design(AcceleratorGeometry.from_configs(net, hw))
+    design, commands, responses = record_run(net, coeffs, hw, inputs, backend)
     return write_testbench(design, commands, responses, out, clock_mhz=hw.clock_mhz)
