@@ -48,15 +48,15 @@ def components(hw: HardwareConfig, composed, memories) -> dict:
     (each shape synthesised alone), and what is left: control, address logic and
     the multiplexers of the shared engines."""
     unit = {kind: u for (kind, _), u in composed.units.items()}     # one latency per kind
-    count = {kind: sum(n for (k, _), n in composed.counts.items() if k == kind) for kind in ("add", "mul")}
-    engines = {"forward (psum unit)": hw.lanes, "update (plasticity engine)": hw.lanes * hw.plasticity_pairs}
-    engines["neuron units"] = {k: count[k] - sum(engines.values()) for k in ("add", "mul")}
+    kinds = ("add", "mul")
+    total = {kind: sum(n for (k, _), n in composed.counts.items() if k == kind) for kind in kinds}
+    forward = dict.fromkeys(kinds, hw.lanes)
+    update = dict.fromkeys(kinds, hw.lanes * hw.plasticity_pairs)
+    neurons = {k: total[k] - forward[k] - update[k] for k in kinds}
     rows = {}
-    for name, n in engines.items():
-        n = n if isinstance(n, dict) else {"add": n, "mul": n}
+    for name, n in (("forward (psum unit)", forward), ("update (plasticity engine)", update), ("neuron units", neurons)):
         rows[f"{name}: FP16 operators"] = {
-            "add": n["add"], "mul": n["mul"],
-            **{f: n["add"] * figures(unit["add"])[f] + n["mul"] * figures(unit["mul"])[f] for f in ("LUT", "FF", "DSP48E1")}}
+            **n, **{f: sum(n[k] * figures(unit[k])[f] for k in kinds) for f in ("LUT", "FF", "DSP48E1")}}
     mem = {f: sum(figures(u)[f] for _, u in memories) for f in ("LUT", "LUT as memory", "FF", "BRAM tiles")}
     rows["memories"] = mem
     rest = figures(composed.rest)
