@@ -9,6 +9,7 @@ drops it, so it is not counted (``fireflyp.cycles.run_cycles`` minus the drain).
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 
@@ -174,7 +175,6 @@ def _sharded(job: dict, shards: Path | None, workers: int, progress: bool) -> li
     def keep(piece, path, records):
         done[piece["first"]] = records
         if path is not None:
-            import json
             path.write_text(json.dumps({"settings": settings, "records": records}))
         bar.update(len(records))
 
