@@ -231,10 +231,9 @@ def estimate_memories(design, *, timeout: float = 1800) -> list[tuple]:
     in the order the design builds them. Each distinct shape (depth × width) is
     synthesised alone, once; how Yosys packs a shape into RAMB18/RAMB36 depends only
     on it, so the sum matches the memories of a flat synthesis of the whole top."""
-    from fireflyp.hdl.memory import memory_design, recorded_memories
+    from fireflyp.hdl.memory import memories_of, memory_design
 
-    with recorded_memories() as shapes:
-        design.factory(**design.signals())
+    shapes = memories_of(design)
     units = {}
     for memory in shapes:
         key = (memory.depth, memory.width)

@@ -243,7 +243,7 @@ def draw_block_diagram(geo, memories, path):
     """The accelerator as boxes and arrows: the host port, the scheduler, the input
     stage, the shared psum unit and plasticity engine (their operator counts from the
     geometry), one neuron unit per group, and every memory with its shape (the
-    inventory :func:`fireflyp.hdl.memory.recorded_memories` took while the top was
+    inventory :func:`fireflyp.hdl.memory.memories_of` took while the top was
     built). SVG when ``path`` ends in ``.svg``. Returns the path."""
     plt = _pyplot()
 

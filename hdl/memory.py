@@ -41,6 +41,15 @@ def address_bits(depth: int) -> int:
     return max(1, (depth - 1).bit_length())
 
 
+def memories_of(design) -> list:
+    """Every memory of ``design`` (a :class:`~fireflyp.hdl.units.Design`), as
+    :class:`MemoryShape`, in the order the design builds them: it is elaborated
+    once inside :func:`recorded_memories`."""
+    with recorded_memories() as shapes:
+        design.factory(**design.signals())
+    return shapes
+
+
 @block
 def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ram"):
     """Simple dual-port RAM: one write port, one read port with one cycle of latency

@@ -7,7 +7,7 @@ from fireflyp.bitstream.yosys import (Utilization, capacity, estimate_composed, 
                                       utilization_from_cells)
 from fireflyp.config import HardwareConfig, NetworkConfig
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
-from fireflyp.hdl.memory import memory_design, recorded_memories
+from fireflyp.hdl.memory import memories_of, memory_design
 from fireflyp.hdl.units import convert, unit_design
 
 
@@ -42,9 +42,7 @@ def test_a_small_memory_becomes_distributed_ram_and_a_large_one_block_ram():
 def test_every_memory_of_the_top_is_recorded_with_its_shape():
     net = NetworkConfig(sizes=[7, 9, 3], neurons=["lif", "linear"])
     geo = AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=4))
-    design = accelerator_design(geo)
-    with recorded_memories() as memories:
-        design.factory(**design.signals())
+    memories = memories_of(accelerator_design(geo))
     shapes = {m.name: (m.depth, m.width) for m in memories}
     assert len(shapes) == len(memories), "two memories share a name"
     assert shapes["coefficients"] == (geo.plasticity.coeff_words, 64 * 4)
