@@ -11,15 +11,7 @@ import dataclasses
 from pathlib import Path
 
 from . import cycles
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from .plotting import pyplot
 
 
 # --- the phase timeline ------------------------------------------------------------------
@@ -28,7 +20,7 @@ def draw_phase_timeline(net, hw, path, *, steps: int = 2, active=None):
     """Two lanes (forward engine, plasticity engine) over ``steps`` steady-state
     timesteps, every bar's length the cycle model's; a phase ends when its longer
     engine is done (dashed lines). Returns the figure's path."""
-    plt = _pyplot()
+    plt = pyplot()
     phases = cycles.timestep_phases(net, hw, active, first=False)
     fig, ax = plt.subplots(figsize=(10, 2.6))
     t = 0
@@ -146,7 +138,7 @@ def draw_waveform(traces: dict[str, Trace], clock: str, path, *, first: int, las
     """Signals sampled at the rising edges ``first``..``last`` of ``clock`` (cycle
     numbers on the x axis): one-bit signals as lines, buses as boxes with their value
     (``formats[name]`` turns a value into its label). Returns the figure's path."""
-    plt = _pyplot()
+    plt = pyplot()
     edges = rising_edges(traces[clock])[first:last + 2]
     shown = [n for n in traces if n != clock]
     labels, formats = labels or {}, formats or {}
@@ -245,7 +237,7 @@ def draw_block_diagram(geo, memories, path):
     geometry), one neuron unit per group, and every memory with its shape (the
     inventory :func:`fireflyp.hdl.memory.memories_of` took while the top was
     built). SVG when ``path`` ends in ``.svg``. Returns the path."""
-    plt = _pyplot()
+    plt = pyplot()
 
     P, pairs = geo.lanes, geo.plasticity_pairs
     fig, ax, sketch = _Sketch.figure(plt, (12, 7), 120, 70, title_pt=9, top=2, first=5.5, spacing=2.8)
@@ -298,7 +290,7 @@ def draw_board_paths(built: dict, hw, path):
     clocks per bit, the byte-to-word bridge into the host stream port), with the
     numbers of the build folder ``built`` (:func:`fireflyp.bitstream.vivado.write_build`).
     Returns the figure's path."""
-    plt = _pyplot()
+    plt = pyplot()
 
     mmcm = built["mmcm"]
     vco = mmcm.f_in_mhz * mmcm.mult / mmcm.divclk

@@ -10,18 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from fireflyp.paths import read_json_lines
+from fireflyp.plotting import pyplot
 
 COLORS = {"plastic": "tab:red", "weights": "tab:blue"}
 LABELS = {"plastic": "plastic rule (W from 0)", "weights": "weight-trained SNN"}
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def read_log(path) -> list[dict]:
@@ -31,7 +23,7 @@ def read_log(path) -> list[dict]:
 def learning_curves(logs: dict, out, title: str) -> Path:
     """``logs``: label → ``(controller, log.jsonl path)``. Mean-policy return per training
     target against environment steps (the paper's Fig. 3), best candidate faint."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 3.4))
     for number, (label, (controller, path)) in enumerate(logs.items()):
         rows = read_log(path)
@@ -49,7 +41,7 @@ def learning_curves(logs: dict, out, title: str) -> Path:
 
 def sweep(results: dict, out) -> Path:
     """``results``: controller → an ``evaluate`` result of the 72-target sweep."""
-    plt = _plt()
+    plt = pyplot()
     first = next(iter(results.values()))
     task = first["task"]
     polar = task == "ant_dir"
@@ -80,7 +72,7 @@ def following(results: dict, out) -> Path:
     """``results``: controller → an ``evaluate`` result with ``achieved``: what each episode
     achieved against what it was commanded (ant: direction of travel; cheetah: mean
     velocity; arm: goals reached per first goal). The diagonal is perfect following."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(4.6, 4))
     first = next(iter(results.values()))
     task = first["task"]
@@ -118,7 +110,7 @@ def following(results: dict, out) -> Path:
 def rtl_trajectory(result: dict, out) -> Path:
     """The torso's path (x, y) of an ``rtl_episode``: the RTL in the loop, and the FP16 golden
     model alone on the same episode drawn over it."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(4.4, 4))
     rtl, golden = np.asarray(result["trajectory_rtl"]), np.asarray(result["trajectory_golden"])
     ax.plot(golden[:, 0], golden[:, 1], color="0.6", lw=4, label="FP16 golden model alone")
@@ -139,7 +131,7 @@ def rtl_trajectory(result: dict, out) -> Path:
 def recovery(results: dict, out, *, clean: dict | None = None, window: int = 10) -> Path:
     """``results``: controller → a recorded perturbation ``evaluate`` result (per-step
     rewards); ``clean``: the same episodes unperturbed, drawn faint for reference."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 3.2))
     kind = None
 
@@ -168,7 +160,7 @@ def _save(fig, out) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
     fig.savefig(out, dpi=120)
-    _plt().close(fig)
+    pyplot().close(fig)
     return out
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from fireflyp.plotting import pyplot
 from fireflyp.provenance import write_result
 
 from .evaluate import evaluate
@@ -65,11 +66,7 @@ def chosen(rows: list[dict]) -> dict:
 
 
 def plot(rows: list[dict], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     names = [r["run"] for r in rows]
     fig, ax = plt.subplots(figsize=(8, 3.6))
     ax.bar(range(len(rows)), [100 * r["fp16_validation_accuracy"] for r in rows], color="tab:blue",
