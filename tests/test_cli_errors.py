@@ -199,3 +199,9 @@ def test_report_with_nothing_readable_fails(folder, message, tmp_path, capsys):
         results.mkdir()
     assert main(["report", "--results", str(results)]) == EXIT_BAD_INPUT
     assert message in capsys.readouterr().err
+
+
+def test_a_testbench_for_an_fp16_unit_is_refused_before_converting(tmp_path, capsys):
+    assert main(["convert", "add", "--out", str(tmp_path / "rtl"), "--testbench", str(tmp_path / "tb")]) == EXIT_BAD_INPUT
+    assert "--testbench is written for the accelerator" in capsys.readouterr().err
+    assert not (tmp_path / "rtl").exists()

@@ -60,16 +60,24 @@ def _cmd_demo(args) -> int:
     return 0
 
 
+def _accelerator_configs(args):
+    """``--net``/``--hw`` of convert and estimate (defaults: the ant control net on the
+    board configuration)."""
+    from ..config import HardwareConfig, NetworkConfig, ant_net, board_hardware
+
+    net = NetworkConfig.from_json(args.net) if args.net else ant_net()
+    hw = HardwareConfig.from_json(args.hw) if args.hw else board_hardware()
+    return net, hw
+
+
 def _unit_design(args):
     """The FP16 unit named on the command line, or the whole accelerator for
-    ``--net``/``--hw`` (defaults: the ant control net on the board configuration)."""
+    ``--net``/``--hw`` (:func:`_accelerator_configs`)."""
     if args.unit in ("accelerator", "board"):
-        from ..config import HardwareConfig, NetworkConfig, ant_net, board_hardware
         from ..hdl.accelerator import AcceleratorGeometry, accelerator_design
         from ..hdl.board import BoardConfig, Mmcm, board_design
 
-        net = NetworkConfig.from_json(args.net) if args.net else ant_net()
-        hw = HardwareConfig.from_json(args.hw) if args.hw else board_hardware()
+        net, hw = _accelerator_configs(args)
         geo = AcceleratorGeometry.from_configs(net, hw)
         if args.unit == "accelerator":
             return accelerator_design(geo)
@@ -83,19 +91,17 @@ def _unit_design(args):
 def _cmd_convert(args) -> int:
     from ..hdl.units import convert, harness_only_ports, lint, unexpected_warnings
 
+    if args.testbench and args.unit != "accelerator":
+        print("fireflyp convert: --testbench is written for the accelerator (the units have "
+              "`make verify-fp16-exhaustive`)", file=sys.stderr)
+        return 2
     design = _unit_design(args)
     path = convert(design, args.out)
     print(f"wrote {path}")
     if args.testbench:
-        if args.unit != "accelerator":
-            print("fireflyp convert: --testbench is written for the accelerator (the units have "
-                  "`make verify-fp16-exhaustive`)", file=sys.stderr)
-            return 2
-        from ..config import HardwareConfig, NetworkConfig, ant_net, board_hardware
         from ..cosim.testbench import accelerator_testbench
 
-        net = NetworkConfig.from_json(args.net) if args.net else ant_net()
-        hw = HardwareConfig.from_json(args.hw) if args.hw else board_hardware()
+        net, hw = _accelerator_configs(args)
         bench = accelerator_testbench(net, hw, args.testbench, steps=args.testbench_steps)
         print(f"wrote {bench['testbench']} with {bench['commands'].name} ({bench['n_commands']} words) and "
               f"{bench['responses'].name} ({bench['n_responses']} words), a run checked against the golden model; "
