@@ -1,8 +1,9 @@
 """Resources of the accelerator (Yosys ``synth_xilinx -family xc7``) against its
-cycles: the Pareto table of lanes P and plasticity operator pairs, and the board
-default beside the paper's Table I and the xc7a35t's capacity.
+cycles: the Pareto table of lanes P, plasticity operator pairs and coefficient
+beats (the coefficient memory's rows per weight word), and the board default beside
+the paper's Table I and the xc7a35t's capacity.
 
-    python benchmarks/resources.py [--lanes 4 8 16] [--pairs 1 2 4] [--flat]
+    python benchmarks/resources.py [--lanes 4 8 16] [--pairs 1 2 4] [--beats 1 2 4] [--flat]
                                    [--json docs/results/resources.json]
 
 Every configuration is the ant controller (29-128-8, λ = 0.5, trace decay built as
@@ -21,6 +22,7 @@ T = 4, every input active). The board default's own episode on the RTL is
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 from fireflyp import cycles
@@ -68,6 +70,16 @@ def memory_table(memories) -> list[dict]:
     return [{"memory": m.name, "depth": m.depth, "width": m.width, "bits": m.bits, **figures(u)} for m, u in memories]
 
 
+def print_memories(title: str, rows: list[dict]) -> None:
+    print(f"{title}, memories (each shape synthesised alone):")
+    print(f"  {'memory':<16}{'words':>7}{'bits':>6}{'RAMB18':>8}{'RAMB36':>8}{'LUT':>6}{'FF':>6}")
+    for row in rows:
+        print(f"  {row['memory']:<16}{row['depth']:>7}{row['width']:>6}{row['RAMB18']:>8}{row['RAMB36']:>8}"
+              f"{row['LUT']:>6}{row['FF']:>6}")
+    print(f"  {'total':<29}{sum(r['RAMB18'] for r in rows):>8}{sum(r['RAMB36'] for r in rows):>8}"
+          f"{sum(r['LUT'] for r in rows):>6}{sum(r['FF'] for r in rows):>6}")
+
+
 def timing(hw: HardwareConfig) -> dict:
     net = ant_net()
     steady, isolated = cycles.timestep_cycles(net, hw), cycles.control_step_cycles(net, hw)
@@ -82,7 +94,7 @@ def measure(hw: HardwareConfig) -> dict:
     composed = estimate_composed(design)
     total = composed.total
     return {"design": design.name, "lanes": hw.lanes, "plasticity_pairs": hw.plasticity_pairs,
-            "operators": {f"{kind}_l{latency}": n for (kind, latency), n in composed.counts.items()},
+            "coeff_beats": hw.coeff_beats, "operators": {f"{kind}_l{latency}": n for (kind, latency), n in composed.counts.items()},
             "resources": figures(total), "rest": figures(composed.rest),
             "operator_units": {f"{k}_l{lat}": figures(u) for (k, lat), u in composed.units.items()},
             "longest_path_cells": composed.longest_path,
@@ -91,13 +103,15 @@ def measure(hw: HardwareConfig) -> dict:
 
 
 def table(rows: list[dict], board: HardwareConfig) -> str:
-    lines = ["| P | pairs | mul | add | LUT | FF | DSP | BRAM tiles | path (cells) | fits 35T | ant step µs (isolated) | MNIST fps |",
-             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|---:|---:|"]
+    lines = ["| P | pairs | beats | mul | add | LUT | FF | DSP | BRAM tiles | path (cells) | fits 35T "
+             "| ant step µs (isolated) | MNIST fps |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|---:|---:|"]
     for r in rows:
         ops = r["operators"]
-        mark = " **(board)**" if (r["lanes"], r["plasticity_pairs"]) == (board.lanes, board.plasticity_pairs) else ""
+        mark = " **(board)**" if _is_board(r, board) else ""
         res = r["resources"]
-        lines.append(f"| {r['lanes']}{mark} | {r['plasticity_pairs']} | {sum(v for k, v in ops.items() if k.startswith('mul'))} "
+        lines.append(f"| {r['lanes']}{mark} | {r['plasticity_pairs']} | {r.get('coeff_beats', 1)} "
+                     f"| {sum(v for k, v in ops.items() if k.startswith('mul'))} "
                      f"| {sum(v for k, v in ops.items() if k.startswith('add'))} | {res['LUT']:,} | {res['FF']:,} "
                      f"| {res['DSP48E1']} | {res['BRAM tiles']:g} | {r['longest_path_cells']} "
                      f"| {'yes' if r['fits_xc7a35t'] else 'no'} | {r['ant_step_us']:.2f} ({r['ant_isolated_step_us']:.2f}) "
@@ -105,10 +119,17 @@ def table(rows: list[dict], board: HardwareConfig) -> str:
     return "\n".join(lines)
 
 
+def _is_board(row: dict, board: HardwareConfig) -> bool:
+    return (row["lanes"], row["plasticity_pairs"], row.get("coeff_beats", 1)) == (
+        board.lanes, board.plasticity_pairs, board.coeff_beats)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--lanes", type=int, nargs="+", default=[4, 8, 16])
     parser.add_argument("--pairs", type=int, nargs="+", default=[1, 2, 4])
+    parser.add_argument("--beats", type=int, nargs="+", default=[1, 2, 4],
+                        help="coefficient rows per weight word (those a pairs choice allows)")
     parser.add_argument("--flat", action="store_true", help="also synthesise the board default flat")
     parser.add_argument("--json", help="write the figures here")
     args = parser.parse_args()
@@ -118,12 +139,14 @@ def main() -> None:
     rows = []
     for lanes in args.lanes:
         for pairs in args.pairs:
-            hw = HardwareConfig(lanes=lanes, plasticity_pairs=pairs, trace_halving=True)
-            rows.append(measure(hw))
-            r = rows[-1]
-            print(f"P={lanes:<3} pairs={pairs}: {r['resources']['LUT']:>7,} LUT {r['resources']['FF']:>6,} FF "
-                  f"{r['resources']['DSP48E1']:>3} DSP, ant step {r['ant_step_us']:.2f} µs ({r['estimate_s']:.0f} s)",
-                  flush=True)
+            for beats in (b for b in args.beats if b <= 4 // pairs):
+                hw = HardwareConfig(lanes=lanes, plasticity_pairs=pairs, trace_halving=True, coeff_beats=beats)
+                rows.append(measure(hw))
+                r = rows[-1]
+                print(f"P={lanes:<3} pairs={pairs} beats={beats}: {r['resources']['LUT']:>7,} LUT "
+                      f"{r['resources']['FF']:>6,} FF {r['resources']['DSP48E1']:>3} DSP "
+                      f"{r['resources']['BRAM tiles']:>5g} BRAM tiles, ant step {r['ant_step_us']:.2f} µs "
+                      f"({r['estimate_s']:.0f} s)", flush=True)
     print(table(rows, board))
     result = {"yosys": version, "net": ant_net().sizes, "board_default": board.to_dict(), "paper": PAPER,
               "paper_control_us": PAPER_CONTROL_US, "capacity_xc7a35t": figures(capacity("xc7a35t")),
@@ -131,13 +154,16 @@ def main() -> None:
     design = accelerator_design(AcceleratorGeometry.from_configs(ant_net(), board))
     memories = estimate_memories(design)
     result["board_memories"] = memory_table(memories)
-    print("board default, memories (each shape synthesised alone):")
-    print(f"  {'memory':<16}{'words':>7}{'bits':>6}{'RAMB18':>8}{'RAMB36':>8}{'LUT':>6}{'FF':>6}")
-    for row in result["board_memories"]:
-        print(f"  {row['memory']:<16}{row['depth']:>7}{row['width']:>6}{row['RAMB18']:>8}{row['RAMB36']:>8}"
-              f"{row['LUT']:>6}{row['FF']:>6}")
-    board_row = next((r for r in rows if (r["lanes"], r["plasticity_pairs"]) == (board.lanes, board.plasticity_pairs)),
-                     None)
+    print_memories("board default", result["board_memories"])
+    # the board default with its coefficients in other beats: what each memory costs then
+    result["board_memories_by_beats"] = {}
+    for beats in (b for b in args.beats if b != board.coeff_beats and b <= 4 // board.plasticity_pairs):
+        other = dataclasses.replace(board, coeff_beats=beats)
+        table_rows = memory_table(estimate_memories(accelerator_design(AcceleratorGeometry.from_configs(ant_net(),
+                                                                                                        other))))
+        result["board_memories_by_beats"][str(beats)] = table_rows
+        print_memories(f"board default with coeff_beats={beats}", table_rows)
+    board_row = next((r for r in rows if _is_board(r, board)), None)
     if board_row:
         result["board_components"] = components(board, board_row.pop("_composed"), memories)
         print("board default by component:")

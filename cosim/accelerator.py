@@ -23,10 +23,9 @@ from fireflyp.golden import F16, _check_array, check_coeffs
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
 from fireflyp.hdl.protocol import (FLAG_CLIP, FLAG_GATE, Op, ReadKind, Reg, WriteKind, flag_plastic, header,
                                    words_per_item)
+from fireflyp.rule_schedule import coefficient_beats
 
 from .host_link import open_link
-
-COEFF_ORDER = ("alpha", "beta", "gamma", "delta")
 
 
 def _bits16(x) -> np.ndarray:
@@ -160,17 +159,19 @@ class Accelerator:
         words = [header(Op.CONFIG, reg, count=int(np.float16(v).view(np.uint16))) for reg, v in regs.items()]
         self._send(words + [self._flags_word()])
         for l in range(net.n_layers):
-            self._write(WriteKind.COEFF, l, self.geometry.words(l), self._coefficient_words(l))
+            self._write(WriteKind.COEFF, l, self.geometry.words(l) * self.hw.coeff_beats, self._coefficient_words(l))
 
     def _coefficient_words(self, layer: int) -> np.ndarray:
-        P = self.hw.lanes
+        P, beats = self.hw.lanes, self.hw.coeff_beats
         n_out, n_in = self.net.layer_shape(layer)
         tiles = self.geometry.tiles(n_out)
-        packed = np.zeros((tiles * P, n_in, 4), np.uint16)
-        for k, name in enumerate(COEFF_ORDER):
-            packed[:n_out, :, k] = _bits16(self.coeffs[layer][name])
-        # word (tile, j): lane p = synapse (tile*P + p, j), four halves each
-        words = packed.reshape(tiles, P, n_in, 4).transpose(0, 2, 1, 3).reshape(tiles * n_in, 4 * P)
+        rows = coefficient_beats(beats)            # the names in each row of a word, lane by lane
+        packed = np.zeros((tiles * P, n_in, beats, len(rows[0])), np.uint16)
+        for r, names in enumerate(rows):
+            for k, name in enumerate(names):
+                packed[:n_out, :, r, k] = _bits16(self.coeffs[layer][name])
+        # row r of word (tile, j): lane p = synapse (tile*P + p, j), 4 / beats halves each
+        words = packed.reshape(tiles, P, n_in, beats, -1).transpose(0, 2, 3, 1, 4).reshape(tiles * n_in * beats, -1)
         return _as_words(words)
 
     def _read_weights(self, layer: int) -> np.ndarray:

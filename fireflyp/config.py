@@ -42,6 +42,7 @@ class NeuronKind:
 NEURON_KINDS = {kind.name: kind for kind in (NeuronKind("lif", "l", thresholded=True),
                                              NeuronKind("linear", "n", thresholded=False))}
 PLASTICITY_PAIRS = (1, 2, 4)   # divide the rule's four products and four sums
+COEFF_BEATS = (1, 2, 4)        # divide a synapse's four coefficients
 
 
 def _fail(field: str, value: Any, why: str) -> None:
@@ -240,6 +241,12 @@ class HardwareConfig(_JsonMixin):
     trace_halving : bool
         Build the trace decay ``λ·S`` as an exact halving instead of a multiplier:
         the accelerator then runs only networks with ``lam = 0.5`` (same cycles).
+    coeff_beats : {1, 2, 4}
+        Words the coefficient memory holds one weight word's α, β, γ, δ in
+        (``64·P / coeff_beats`` bits each, read on consecutive cycles of a word's
+        interval, so at most ``4 / plasticity_pairs``): narrower, deeper words pack
+        block RAM better for a few LUTs of read logic, at the same throughput (and,
+        at the default latencies, the same cycles: ``fireflyp.rule_schedule``).
     """
 
     lanes: int = 16
@@ -250,13 +257,19 @@ class HardwareConfig(_JsonMixin):
     mem_latency: int = 1
     plasticity_pairs: int = 4
     trace_halving: bool = False
+    coeff_beats: int = 1
 
     def __post_init__(self):
-        for name in ("lanes", "add_latency", "mem_latency", "plasticity_pairs"):
+        for name in ("lanes", "add_latency", "mem_latency", "plasticity_pairs", "coeff_beats"):
             object.__setattr__(self, name, _positive_int(name, getattr(self, name)))
         if self.plasticity_pairs not in PLASTICITY_PAIRS:
             _fail("plasticity_pairs", self.plasticity_pairs,
                   f"must be one of {list(PLASTICITY_PAIRS)} (operators that share the rule's 4 products and 4 sums)")
+        interval = 4 // self.plasticity_pairs
+        if self.coeff_beats not in COEFF_BEATS or self.coeff_beats > interval:
+            _fail("coeff_beats", self.coeff_beats,
+                  f"must be one of {[b for b in COEFF_BEATS if b <= interval]} with plasticity_pairs="
+                  f"{self.plasticity_pairs} (one beat per cycle of a synapse's {interval}-cycle interval)")
         mul = self.mul_latency
         if isinstance(mul, bool) or not isinstance(mul, (int, np.integer)) or mul < 0:
             _fail("mul_latency", mul, "must be an integer >= 0")

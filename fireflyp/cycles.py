@@ -90,7 +90,7 @@ def update_latency(hw: HardwareConfig) -> int:
 
 
 def _rule_schedule(hw: HardwareConfig):
-    return rule_schedule(hw.plasticity_pairs, hw.add_latency, hw.mul_latency)
+    return rule_schedule(hw.plasticity_pairs, hw.add_latency, hw.mul_latency, hw.coeff_beats)
 
 
 # --- per-engine cycle counts -----------------------------------------------------------

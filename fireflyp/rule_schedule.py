@@ -16,6 +16,17 @@ share an operator slot ``t mod interval``. Every value is then in a known cycle,
 so an operand reaches its operation through a delay line, and the hardware is
 operators, delay lines and one multiplexer per operator input.
 
+A lane needs a synapse's four coefficients only as its operations use them, so
+the coefficient memory may hold them in ``beats`` narrower words read on
+consecutive cycles (``64*P/beats`` bits each; ``HardwareConfig.coeff_beats``): the
+coefficients the rule uses first come in the first beat (:func:`coefficient_beats`)
+and each arrives in the cycle of its beat. The interval stays ``4 / pairs``; at the
+operator latencies of the shipped configurations (2 and 2) every coefficient's beat
+comes before its first use and the schedule is the one of a single wide word, while
+with a combinational multiplier and four beats an operation waits for its
+coefficient and the write comes a cycle later (the cycle model reads the same
+schedule, so it follows).
+
 This module is plain Python because two readers need the same numbers: the RTL
 lane (``fireflyp.hdl.plasticity``) is built from it, and the cycle model
 (``fireflyp.cycles.update_cycles``) takes its latency from it.
@@ -26,12 +37,15 @@ from __future__ import annotations
 import dataclasses
 import functools
 
-from .config import PLASTICITY_PAIRS
+from .config import COEFF_BEATS, PLASTICITY_PAIRS
 
 PRODUCTS_AND_SUMS = 4
 
-# Values every operation can read in the cycle the lane's memories answer (t = 0).
-INPUTS = ("s_pre", "s_post", "alpha", "beta", "gamma", "delta")
+# Values every operation can read in the cycle the lane's memories answer (t = 0);
+# with coefficients in several beats, a coefficient in the cycle of its beat.
+TRACES = ("s_pre", "s_post")
+COEFFICIENTS = ("alpha", "beta", "gamma", "delta")   # the order of a one-beat word, lane 0 lowest
+INPUTS = TRACES + COEFFICIENTS
 # The old weight is read from memory just in time for the last sum.
 WEIGHT = "w"
 
@@ -71,6 +85,7 @@ class RuleSchedule:
     add_latency: int
     mul_latency: int
     slots: tuple            # one Slot per operation of RULE, in RULE's order
+    beats: int = 1          # words the coefficient memory holds a synapse's four coefficients in
 
     @property
     def interval(self) -> int:
@@ -82,7 +97,9 @@ class RuleSchedule:
 
     def ready(self, value: str) -> int:
         """Cycle in which ``value`` is on its producer's output."""
-        if value in INPUTS:
+        if value in COEFFICIENTS:
+            return next(b for b, names in enumerate(coefficient_beats(self.beats)) if value in names)
+        if value in TRACES:
             return 0
         if value == WEIGHT:
             return self.weight_read
@@ -106,18 +123,37 @@ class RuleSchedule:
         return [s for s in self.slots if s.operation.kind == kind and s.unit == unit]
 
 
+# The coefficients in the order the rule's operations first read them (RULE's order)
+FIRST_USE = tuple(dict.fromkeys(v for op in RULE for v in op.operands if v in COEFFICIENTS))
+
+
+def coefficient_beats(beats: int) -> tuple:
+    """The coefficient names in each beat of a synapse's coefficients: one beat is
+    the word ``{δ, γ, β, α}`` (α lowest); with more, the first-used come first, in
+    :data:`FIRST_USE` order, ``4 / beats`` per beat."""
+    if beats == 1:
+        return (COEFFICIENTS,)
+    per = len(COEFFICIENTS) // beats
+    return tuple(FIRST_USE[b * per:(b + 1) * per] for b in range(beats))
+
+
 @functools.lru_cache(maxsize=None)
-def rule_schedule(pairs: int, add_latency: int, mul_latency: int) -> RuleSchedule:
+def rule_schedule(pairs: int, add_latency: int, mul_latency: int, beats: int = 1) -> RuleSchedule:
     """The schedule: each operation in RULE's order takes the earliest cycle its
     operands are ready in that has a free slot on one of its ``pairs`` operators
     (the lowest-numbered free one). With ``pairs = 4`` every operation has an
-    operator of its own and this is the fully parallel lane."""
+    operator of its own and this is the fully parallel lane. ``beats``: the
+    coefficients come in that many cycles, one beat per cycle of a word's interval."""
     if pairs not in PLASTICITY_PAIRS:
         raise ValueError(f"plasticity_pairs={pairs}: choose one of {list(PLASTICITY_PAIRS)}")
     interval = PRODUCTS_AND_SUMS // pairs
+    if beats not in COEFF_BEATS or beats > interval:
+        raise ValueError(f"coeff_beats={beats}: with plasticity_pairs={pairs} a word's coefficients can be read "
+                         f"in {[b for b in COEFF_BEATS if b <= interval]} beats (one per cycle of its "
+                         f"{interval}-cycle interval)")
     taken: set = set()            # (kind, unit, t mod interval)
     slots = []
-    partial = RuleSchedule(pairs, add_latency, mul_latency, ())
+    partial = RuleSchedule(pairs, add_latency, mul_latency, (), beats)
     for op in RULE:
         earliest = max(partial.ready(v) for v in op.operands if v != WEIGHT)
         t = earliest
@@ -128,5 +164,5 @@ def rule_schedule(pairs: int, add_latency: int, mul_latency: int) -> RuleSchedul
             t += 1
         taken.add((op.kind, free[0], t % interval))
         slots.append(Slot(op, free[0], t))
-        partial = RuleSchedule(pairs, add_latency, mul_latency, tuple(slots))
+        partial = RuleSchedule(pairs, add_latency, mul_latency, tuple(slots), beats)
     return partial

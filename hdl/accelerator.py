@@ -7,7 +7,8 @@ Per weight layer ``l`` (``n_in -> n_out``, ``tiles = ceil(n_out / P)``):
   at ``tile*n_in + j``, lane ``p`` = synapse ``(tile*P + p, j)``), read by the psum
   unit, read and written by the plasticity engine, never both at once (the
   schedule keeps ``F_l`` and ``U_l`` in different phases);
-* coefficient memory ``C_l``: the same words, ``64*P`` bits (``{δ,γ,β,α}`` per lane);
+* coefficient memory ``C_l``: the same words, ``64*P`` bits (``{δ,γ,β,α}`` per lane),
+  or ``coeff_beats`` rows of ``64*P/coeff_beats`` bits per word;
 * psum results ``R_l``, the event list of its inputs ``E_l``, membrane ``V_l``;
 * the forward engine (``psum_unit`` then ``neuron_unit``) and the plasticity
   engine (``plasticity_unit``).
@@ -52,6 +53,7 @@ class AcceleratorGeometry:
     mul_latency: int = 2
     plasticity_pairs: int = 4
     trace_halving: bool = False
+    coeff_beats: int = 1
 
     @classmethod
     def from_configs(cls, net, hw) -> "AcceleratorGeometry":
@@ -60,7 +62,7 @@ class AcceleratorGeometry:
         if hw.trace_halving and net.lam != 0.5:
             raise ValueError(f"lam={net.lam}: hardware built with trace_halving runs only networks with lam = 0.5")
         return cls(tuple(net.sizes), tuple(net.neurons), hw.lanes, hw.add_latency, hw.mul_latency,
-                   hw.plasticity_pairs, hw.trace_halving)
+                   hw.plasticity_pairs, hw.trace_halving, hw.coeff_beats)
 
     def __post_init__(self):
         unknown = sorted(set(self.neurons) - set(config.NEURON_KINDS))
@@ -69,7 +71,8 @@ class AcceleratorGeometry:
                              f"{sorted(config.NEURON_KINDS)}, not {unknown}")
         if not 1 <= self.layers <= MAX_LAYERS:
             raise ValueError(f"sizes={list(self.sizes)}: the accelerator supports 1 to {MAX_LAYERS} layers")
-        if max(self.sizes) > 1 << COUNT_BITS or max(self.words(l) for l in range(self.layers)) > 1 << COUNT_BITS:
+        rows = max(self.words(l) for l in range(self.layers)) * self.coeff_beats   # the largest write: coefficients
+        if max(self.sizes) > 1 << COUNT_BITS or rows > 1 << COUNT_BITS:
             raise ValueError(f"sizes={list(self.sizes)}: a memory would exceed the protocol's 2^{COUNT_BITS} words")
 
     @property
@@ -94,13 +97,15 @@ class AcceleratorGeometry:
     @property
     def plasticity(self) -> PlasticityGeometry:
         """The one plasticity engine, for every layer."""
-        return PlasticityGeometry(self.shapes, self.lanes, self.add_latency, self.mul_latency, self.plasticity_pairs)
+        return PlasticityGeometry(self.shapes, self.lanes, self.add_latency, self.mul_latency, self.plasticity_pairs,
+                                  self.coeff_beats)
 
     @property
     def name(self) -> str:
         kinds = "".join(config.NEURON_KINDS[k].letter for k in self.neurons)
         return (f"fireflyp_{'_'.join(map(str, self.sizes))}_{kinds}_p{self.lanes}"
-                f"_a{self.add_latency}_m{self.mul_latency}_r{self.plasticity_pairs}{'_h' if self.trace_halving else ''}")
+                f"_a{self.add_latency}_m{self.mul_latency}_r{self.plasticity_pairs}{'_h' if self.trace_halving else ''}"
+                f"{f'_c{self.coeff_beats}' if self.coeff_beats > 1 else ''}")
 
 
 HOST_PORTS = (Port("clk", 1, "in"), Port("cmd_valid", 1, "in"), Port("cmd_ready", 1, "out"),
@@ -160,7 +165,8 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     cycles = _sig(32)
     parts.append(host_port(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, h_we, h_wkind,
                            h_layer, h_waddr, h_wdata, h_reading, h_rkind, h_raddr, h_rdata, cfg_we, cfg_reg,
-                           cfg_val, reset_req, run_req, drain_req, run_steps, sched_done, pending, cycles, P))
+                           cfg_val, reset_req, run_req, drain_req, run_steps, sched_done, pending, cycles, P,
+                           geo.coeff_beats))
 
     lam, v_th, v_reset, w_max, flags = (_sig(16) for _ in range(5))
 
@@ -239,13 +245,14 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     u_layer_bits = [_flag() for _ in range(4)]
     u_layer = ConcatSignal(*reversed(u_layer_bits))
     u_raddr, u_we, u_waddr, u_wdata, u_wrdata = _sig(uab), _flag(), _sig(uab), _sig(WIDE), _sig(WIDE)
-    c_we, c_waddr, c_raddr, c_rdata = _flag(), _sig(uab), _sig(uab), _sig(64 * P)
+    c_we, c_waddr, c_raddr, c_rdata = _flag(), _sig(ug.coeff_addr_bits), _sig(ug.coeff_addr_bits), _sig(ug.coeff_bits)
+    c_wdata = h_wdata if ug.beats == 1 else h_wdata(ug.coeff_bits, 0)   # a row is the payload's low slots
     pre_ra, post_ra = _sig(ug.bits(ug.pre_words)), _sig(ug.bits(ug.tiles_of))
     pre_rdata, post_rdata = _sig(WIDE), _sig(WIDE)
     upd_busy = [_flag() for _ in range(L)]
     parts += [_first_start(upd_start, u_start, u_layer_bits),
               _coeff_write(clk, h_we, h_wkind, h_layer, h_waddr, c_we, c_waddr, ug),
-              sdp_ram(clk, c_we, c_waddr, h_wdata, c_raddr, c_rdata, ug.coeff_words, contents="coefficients"),
+              sdp_ram(clk, c_we, c_waddr, c_wdata, c_raddr, c_rdata, ug.coeff_rows, contents="coefficients"),
               plasticity_unit(clk, u_start, u_layer, u_done, u_current, clip_en, w_max, c_raddr, c_rdata, pre_ra,
                               pre_rdata, post_ra, post_rdata, u_raddr, u_wrdata, u_we, u_waddr, u_wdata, ug),
               select_by(u_current, [packed[g][1] for g in range(L)], pre_rdata),
@@ -509,11 +516,11 @@ def _layer_write(we, waddr, current, layer: int, q_we, q_waddr):
 
 @block
 def _coeff_write(clk, h_we, h_wkind, h_layer, h_waddr, we, waddr, geo: PlasticityGeometry):
-    """Host writes of layer ``h_layer``'s coefficient word ``h_waddr`` into the one
-    coefficient memory, at the layer's base. The base is registered from
+    """Host writes of layer ``h_layer``'s coefficient row ``h_waddr`` into the one
+    coefficient memory, at the layer's base (``beats`` rows per weight word). The base is registered from
     ``h_layer``, which the host port sets at a command's header, cycles before the
     first word is written."""
-    BASE = tuple(geo.coeff_base(l) if l < geo.layers else 0 for l in range(1 << 4))
+    BASE = tuple(geo.coeff_base(l) * geo.beats if l < geo.layers else 0 for l in range(1 << 4))
     base = Signal(intbv(0)[len(waddr):])
     cb = len(waddr)
 

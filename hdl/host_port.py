@@ -20,14 +20,15 @@ STATE = enum("IDLE", "ADDR", "WDATA", "CFG", "RISSUE", "RWAIT", "RSEND", "RUNWAI
 def host_port(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data,
               h_we, h_wkind, h_layer, h_waddr, h_wdata, h_reading, h_rkind, h_raddr, h_rdata,
               cfg_we, cfg_reg, cfg_val, reset_req, run_req, drain_req, run_steps, sched_done, pending, cycles,
-              lanes: int):
+              lanes: int, coeff_beats: int = 1):
     """``h_*``: the host's side of the memories (``h_wdata`` holds ``2*lanes`` words,
     written one cycle after its last payload word; ``h_reading`` switches the read
     ports to ``h_raddr``, whose data ``h_rdata`` comes one cycle later);
     ``cfg_*``: a register write; ``reset_req``, ``run_req`` (with ``run_steps``),
-    ``drain_req``: pulses to the scheduler, which answers ``sched_done``."""
+    ``drain_req``: pulses to the scheduler, which answers ``sched_done``;
+    ``coeff_beats``: a coefficient item is ``2*lanes / coeff_beats`` stream words."""
     slots = 2 * lanes
-    COEFF_WORDS, LANE_WORDS = words_per_item("coeff", lanes), words_per_item("input", lanes)
+    COEFF_WORDS, LANE_WORDS = words_per_item("coeff", lanes, coeff_beats), words_per_item("input", lanes)
     # header fields (protocol.py), as constants the converter inlines
     OP_HI, OP_LO = OP_FIELD
     KIND_HI, KIND_LO = KIND_FIELD

@@ -9,7 +9,9 @@ cycles. For word ``(tile, j)`` lane ``p`` updates synapse ``i = tile*P + p``, ``
     W  <- clip(W + Δ)        (clip only where enabled)
 
 Memories read per word: the packed coefficient word (``64*P`` bits, lane ``p`` =
-``{δ, γ, β, α}`` from the top), the post-synaptic trace word of the tile (``16*P``
+``{δ, γ, β, α}`` from the top; or, with ``beats`` > 1, that many rows of
+``64*P/beats`` bits read on the word's first cycles, the first-used coefficients
+first: :func:`fireflyp.rule_schedule.coefficient_beats`), the post-synaptic trace word of the tile (``16*P``
 bits from the lane-packed trace memory), the pre-synaptic trace word holding ``j``
 (lane ``j mod P`` picked by a mux) and, later, the weight word. A word's addresses
 stay on the memories for ``interval`` cycles.
@@ -41,7 +43,7 @@ from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intb
 
 from fireflyp import config
 
-from ..rule_schedule import RuleSchedule, rule_schedule
+from ..rule_schedule import COEFFICIENTS, RuleSchedule, coefficient_beats, rule_schedule
 from .fp16 import _delay_line, fp16_clip, stage
 from .operators import fp_add, fp_mul
 from .geometry import EngineGeometry
@@ -55,14 +57,15 @@ class PlasticityGeometry(EngineGeometry):
     multipliers and adders per lane."""
 
     pairs: int = 4
+    beats: int = 1
 
     def __post_init__(self):
         super().__post_init__()
-        rule_schedule(self.pairs, self.add_latency, self.mul_latency)   # validates pairs
+        rule_schedule(self.pairs, self.add_latency, self.mul_latency, self.beats)   # validates pairs, beats
 
     @property
     def schedule(self) -> RuleSchedule:
-        return rule_schedule(self.pairs, self.add_latency, self.mul_latency)
+        return rule_schedule(self.pairs, self.add_latency, self.mul_latency, self.beats)
 
     def words(self, layer: int) -> int:
         return self.tiles_of(layer) * self.n_in_of(layer)
@@ -78,6 +81,20 @@ class PlasticityGeometry(EngineGeometry):
     @property
     def coeff_words(self) -> int:
         return self.coeff_base(self.layers)
+
+    @property
+    def coeff_rows(self) -> int:
+        """Depth of the coefficient memory: ``beats`` rows per weight word."""
+        return self.coeff_words * self.beats
+
+    @property
+    def coeff_bits(self) -> int:
+        """Width of a coefficient row: ``4 / beats`` fp16 values per lane."""
+        return 64 * self.lanes // self.beats
+
+    @property
+    def coeff_addr_bits(self) -> int:
+        return address_bits(self.coeff_rows)
 
     @property
     def word_bits(self) -> int:
@@ -115,6 +132,7 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c_addr, c_
     LAST_WORD = tuple(geo.words(l) - 1 for l in range(geo.layers))
     LAST_J = tuple(geo.shapes[l][0] - 1 for l in range(geo.layers))
     BASE = tuple(geo.coeff_base(l) for l in range(geo.layers))
+    BEAT_BITS = address_bits(geo.beats)     # with beats > 1: the row = the low bits of the issue cycle
 
     # the sequencer: word address, (tile, j) with j split as (j div P, j mod P), and
     # the issue cycle within a word (free-running, so the lanes' phase runs on
@@ -164,6 +182,7 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c_addr, c_
                         jl.next = jl + 1
 
     tag0 = Signal(intbv(0)[2 + ab + lb:])       # issued, last, address, lane of j
+    c_word = c_addr if geo.beats == 1 else Signal(intbv(0)[ab:])   # the word; its rows follow the issue cycle
     tag1 = Signal(intbv(0)[len(tag0):])
 
     @always_comb
@@ -173,9 +192,13 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c_addr, c_
         first = busy and sub == 0
         last = busy and sub == 0 and addr == last_word
         tag0.next = concat(first, last, addr, jl)
-        c_addr.next = base + addr
+        c_word.next = base + addr
         post_addr.next = tile
         pre_addr.next = jt
+
+    @always_comb
+    def coeff_row():
+        c_addr.next = concat(c_word, sub[BEAT_BITS:])
 
     # D0: the memories answer; pick S_pre[j] from its lane
     s_pre = Signal(intbv(0)[16:])
@@ -195,14 +218,21 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c_addr, c_
     def weight_read():
         w_raddr.next = tag_w
 
+    # a coefficient's place in its row: the rows of a word are its beats, and a
+    # coefficient arrives in the cycle of its beat (rule_schedule.RuleSchedule.ready)
+    PER_ROW = 4 // geo.beats
+    PLACE = {name: i for row in coefficient_beats(geo.beats) for i, name in enumerate(row)}
     lanes = []
     for p in range(P):  # plain loops: MyHDL wants sub-blocks created in the block's own frame
-        post, alpha, beta, gamma, delta, w_old, w_new = (Signal(intbv(0)[16:]) for _ in range(7))
-        parts += [lane_slice(post_data, p, post), lane_slice(c_data, 4 * p, alpha), lane_slice(c_data, 4 * p + 1, beta),
-                  lane_slice(c_data, 4 * p + 2, gamma), lane_slice(c_data, 4 * p + 3, delta),
-                  lane_slice(w_rdata, p, w_old),
-                  plasticity_lane(clk, phase, s_pre, post, alpha, beta, gamma, delta, w_old, clip_en, w_max, w_new,
-                                  geo.schedule)]
+        post, w_old, w_new = (Signal(intbv(0)[16:]) for _ in range(3))
+        row = {i: Signal(intbv(0)[16:]) for i in range(PER_ROW)}   # a dict: MyHDL would take a list for a RAM
+        alpha, beta, gamma, delta = (row[PLACE[name]] for name in COEFFICIENTS)
+        parts.append(lane_slice(post_data, p, post))
+        for i in range(PER_ROW):
+            parts.append(lane_slice(c_data, PER_ROW * p + i, row[i]))
+        parts.append(lane_slice(w_rdata, p, w_old))
+        parts.append(plasticity_lane(clk, phase, s_pre, post, alpha, beta, gamma, delta, w_old, clip_en, w_max, w_new,
+                                     geo.schedule))
         lanes.append(w_new)
     gathered = ConcatSignal(*reversed(lanes)) if P > 1 else lanes[0]
 
@@ -213,7 +243,7 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c_addr, c_
         w_wdata.next = gathered
         done.next = tag_out[ab]
 
-    parts += [weight_read, write_back]
+    parts += [weight_read, write_back] + ([] if geo.beats == 1 else [coeff_row])
     return parts
 
 

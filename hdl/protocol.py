@@ -68,7 +68,8 @@ def header(op: Op, kind: int = 0, layer: int = 0, count: int = 0) -> int:
     return (int(op) << OP_FIELD[1]) | (int(kind) << KIND_FIELD[1]) | (layer << LAYER_FIELD[1]) | count
 
 
-def words_per_item(kind: str, lanes: int) -> int:
-    """32-bit stream words per memory word of each kind."""
-    return {"coeff": 2 * lanes, "input": math.ceil(lanes / 2), "weight": math.ceil(lanes / 2),
+def words_per_item(kind: str, lanes: int, coeff_beats: int = 1) -> int:
+    """32-bit stream words per memory word of each kind (a coefficient word holds
+    ``4 / coeff_beats`` fp16 values per lane: ``HardwareConfig.coeff_beats``)."""
+    return {"coeff": math.ceil(2 * lanes / coeff_beats), "input": math.ceil(lanes / 2), "weight": math.ceil(lanes / 2),
             "scalar": 1}[kind]

@@ -109,6 +109,40 @@ def test_ant_control_config_shared_lanes(pairs, backend):
     _check(net, coeffs, rng, hw, backend, steps=4, kind="values", state_every_step=False)
 
 
+# Coefficients in several narrower rows (HardwareConfig.coeff_beats), read on a
+# word's first cycles: the same results and the same cycles, on every simulator.
+@pytest.mark.parametrize("pairs, beats", [(2, 2), (1, 4)])
+@pytest.mark.parametrize("backend", ["myhdl"], indirect=True)
+def test_coefficients_in_beats(pairs, beats, backend):
+    net, coeffs, rng = _net([3, 5, 2], seed=25, w_max=1.0)
+    _check(net, coeffs, rng, HardwareConfig(lanes=2, plasticity_pairs=pairs, coeff_beats=beats), backend, steps=3)
+
+
+@pytest.mark.parametrize("backend", ["icarus"], indirect=True)
+def test_coefficients_in_two_beats_three_layers(backend):
+    net, coeffs, rng = _net([4, 7, 5, 3], seed=26, w_max=2.0)
+    _check(net, coeffs, rng, HardwareConfig(lanes=3, plasticity_pairs=1, coeff_beats=2), backend, steps=3)
+
+
+@pytest.mark.parametrize("pairs, beats, add, mul", [(2, 2, 2, 2), (1, 2, 3, 1), (1, 4, 1, 0)])
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_coefficients_in_beats_across_latencies(pairs, beats, add, mul, backend):
+    net, coeffs, rng = _net([7, 4, 6, 2], seed=27, neurons=["lif", "linear", "lif"], w_max=0.5)
+    hw = HardwareConfig(lanes=3, add_latency=add, mul_latency=mul, plasticity_pairs=pairs, coeff_beats=beats)
+    for state_every_step in (True, False):
+        _check(net, coeffs, rng, hw, backend, steps=4, state_every_step=state_every_step)
+
+
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_ant_on_the_board_default_with_coefficients_in_two_beats(backend):
+    import dataclasses
+
+    net, coeffs, rng = _net(ant_net().sizes, seed=28)
+    hw = dataclasses.replace(board_hardware(), coeff_beats=2)
+    _check(net, coeffs, rng, hw, backend, steps=3, kind="spikes")
+    _check(net, coeffs, rng, hw, backend, steps=4, kind="values", state_every_step=False)
+
+
 @pytest.mark.parametrize("backend", ["verilator"], indirect=True)
 def test_global_gate_off(backend):
     net, coeffs, rng = _net([5, 9, 4], seed=3)

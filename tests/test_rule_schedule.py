@@ -2,13 +2,14 @@
 sharing choice and latency, the fully parallel lane when nothing is shared, and the
 cycle model's update counts that the RTL is held to (tests/test_accelerator.py)."""
 
+import dataclasses
 import itertools
 
 import pytest
 
 from fireflyp import cycles
 from fireflyp.config import HardwareConfig
-from fireflyp.rule_schedule import INPUTS, RULE, WEIGHT, rule_schedule
+from fireflyp.rule_schedule import COEFFICIENTS, INPUTS, RULE, WEIGHT, coefficient_beats, rule_schedule
 
 LATENCIES = list(itertools.product([1, 2, 3, 5], [0, 1, 2, 4]))   # (add, mul)
 
@@ -63,3 +64,44 @@ def test_pairs_that_do_not_divide_the_rule_are_refused(pairs):
         HardwareConfig(plasticity_pairs=pairs)
     with pytest.raises(ValueError, match="plasticity_pairs"):
         rule_schedule(pairs, 2, 2)
+
+
+VALID_BEATS = [(pairs, beats) for pairs in (1, 2, 4) for beats in (1, 2, 4) if beats <= 4 // pairs]
+
+
+@pytest.mark.parametrize("pairs, beats", VALID_BEATS)
+@pytest.mark.parametrize("add, mul", LATENCIES)
+def test_coefficients_in_beats_are_read_no_earlier_than_they_arrive(pairs, beats, add, mul):
+    s = rule_schedule(pairs, add, mul, beats)
+    rows = coefficient_beats(beats)
+    assert sorted(name for row in rows for name in row) == sorted(COEFFICIENTS) and len(rows) == beats
+    for slot in s.slots:
+        for operand in slot.operation.operands:
+            if operand in COEFFICIENTS:
+                assert s.ready(operand) <= slot.t, (slot, operand)
+    assert s.interval == rule_schedule(pairs, add, mul).interval       # throughput never changes
+    assert s.write >= rule_schedule(pairs, add, mul).write
+
+
+@pytest.mark.parametrize("pairs, beats", VALID_BEATS)
+def test_at_the_default_latencies_beats_cost_no_cycle(pairs, beats):
+    assert rule_schedule(pairs, 2, 2, beats) == dataclasses.replace(rule_schedule(pairs, 2, 2), beats=beats)
+    hw = HardwareConfig(lanes=8, plasticity_pairs=pairs, coeff_beats=beats)
+    assert cycles.update_cycles(29, 128, hw) == cycles.update_cycles(29, 128, dataclasses.replace(hw, coeff_beats=1))
+
+
+def test_a_combinational_multiplier_waits_for_the_last_beat():
+    # one pair, mul 0, add 1: γS + δ could issue at t = 2, but δ comes in the fourth beat (t = 3)
+    assert rule_schedule(1, 1, 0).slot_of("post_term").t == 2
+    four = rule_schedule(1, 1, 0, 4)
+    assert four.slot_of("post_term").t == 3 and four.write == rule_schedule(1, 1, 0).write + 1
+    assert coefficient_beats(4) == (("beta",), ("gamma",), ("alpha",), ("delta",))
+    assert coefficient_beats(2) == (("beta", "gamma"), ("alpha", "delta"))
+
+
+@pytest.mark.parametrize("pairs, beats", [(4, 2), (2, 4), (1, 3), (1, 8)])
+def test_more_beats_than_cycles_per_word_are_refused(pairs, beats):
+    with pytest.raises(ValueError, match="coeff_beats"):
+        HardwareConfig(plasticity_pairs=pairs, coeff_beats=beats)
+    with pytest.raises(ValueError, match="coeff_beats"):
+        rule_schedule(pairs, 2, 2, beats)

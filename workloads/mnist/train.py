@@ -42,6 +42,8 @@ class TrainConfig:
     fp16_finetune: int = 1
     limit: int | None = None              # first N training images only (tests, quick runs)
     validation_limit: int | None = None   # first N validation images for the per-epoch float32 accuracy
+    shift: int = 0                        # augmentation: random translations by up to ±shift pixels
+    warm_start: str | None = None         # a coeffs.npz whose α, β, γ, δ are the starting point
 
     def __post_init__(self):
         for name in ("epochs", "timesteps", "batch"):
@@ -54,11 +56,49 @@ class TrainConfig:
             value = getattr(self, name)
             if value is not None and value < 1:
                 raise ValueError(f"{name}={value}: must be >= 1")
+        if isinstance(self.shift, bool) or not isinstance(self.shift, int) or not 0 <= self.shift < 14:
+            raise ValueError(f"shift={self.shift!r}: must be an integer number of pixels, 0 to 13")
+        if self.warm_start is not None and self.variant == "shared":
+            raise ValueError("warm_start: the shared variant has one coefficient per term and layer; "
+                             "a per-synapse rule cannot start it")
 
 
 def images_as_float(images: np.ndarray) -> torch.Tensor:
     """uint8 pixels ``k`` -> ``k/256`` (exact in float16), ``(N, 784)``."""
     return torch.from_numpy(pixels_float32(images))
+
+
+def shifted(x: torch.Tensor, shift: int) -> torch.Tensor:
+    """Each image of ``x`` ``(B, 784)`` translated by its own random ``(dy, dx)``,
+    both in ``-shift .. shift``, with zeros shifted in (torch's global RNG, so a
+    seeded, checkpointed run draws the same shifts when it resumes)."""
+    if shift == 0:
+        return x
+    side = 28
+    images = nn.functional.pad(x.view(-1, side, side), (shift,) * 4)
+    offsets = torch.randint(0, 2 * shift + 1, (len(x), 2))
+    rows = (offsets[:, :1] + torch.arange(side))[:, :, None]          # (B, 28, 1)
+    cols = (offsets[:, 1:] + torch.arange(side))[:, None, :]          # (B, 1, 28)
+    return images[torch.arange(len(x))[:, None, None], rows, cols].reshape(len(x), -1)
+
+
+def warm_started(model: PlasticMnist, path: str | Path) -> dict:
+    """Set ``model``'s four terms from the coefficient file ``path`` (float16 values,
+    exactly representable in float32); returns what the metadata records of it."""
+    import hashlib
+
+    from .shipped import load_coeffs
+
+    coeffs, meta = load_coeffs(path)
+    if meta.get("net") != model.net.to_dict():
+        raise ValueError(f"{path}: coefficients of another network ({meta.get('net', {}).get('sizes')}), "
+                         f"not {model.net.sizes}")
+    with torch.no_grad():
+        for l, layer in enumerate(coeffs):
+            for name, values in layer.items():
+                model.coeff(l, name).copy_(torch.from_numpy(values.astype(np.float32)))
+    return {"path": str(path), "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest(),
+            "train": meta.get("train")}
 
 
 def accuracy(model: PlasticMnist, x: torch.Tensor, y: torch.Tensor, timesteps: int, batch: int = 1000) -> float:
@@ -86,6 +126,7 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
 
     net = MNIST_NET
     model = PlasticMnist(net, config.variant, config.seed)
+    start_point = None if config.warm_start is None else warm_started(model, config.warm_start)
     params = [p for p in model.parameters() if p.requires_grad]
     optimizer = torch.optim.Adam(params, lr=config.lr)
     steps_per_epoch = math.ceil(len(x_train) / config.batch)
@@ -94,7 +135,8 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
     start_epoch, wall = 0, 0.0
     if ckpt_path.is_file():
         state = torch.load(ckpt_path, weights_only=False)
-        if state["config"] != dataclasses.asdict(config):
+        # a checkpoint from before a field existed ran with that field's default
+        if {**dataclasses.asdict(TrainConfig()), **state["config"]} != dataclasses.asdict(config):
             raise ValueError(f"{ckpt_path}: checkpoint was made with {state['config']}, not {dataclasses.asdict(config)};"
                              f" use another --out folder or delete the checkpoint")
         model.load_state_dict(state["model"])
@@ -114,7 +156,8 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
                    + (" (fp16 coefficients)" if fp16 else ""), disable=not progress, leave=False)
         for i in bar:
             idx = order[i:i + config.batch]
-            loss = loss_fn(model(x_train[idx], config.timesteps, fp16_coeffs=fp16), y_train[idx])
+            batch = shifted(x_train[idx], config.shift)
+            loss = loss_fn(model(batch, config.timesteps, fp16_coeffs=fp16), y_train[idx])
             optimizer.zero_grad()
             loss.backward()
             nn.utils.clip_grad_norm_(params, config.clip)
@@ -136,6 +179,7 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
         ckpt_path.with_suffix(".tmp").replace(ckpt_path)  # atomic: a kill never leaves half a checkpoint
 
     meta = {"net": net.to_dict(), "train": dataclasses.asdict(config), "wall_seconds": wall,
+            "warm_start": start_point,
             "validation_accuracy_float32": accuracy(model, x_val, y_val, config.timesteps),
             "data": "trained on MNIST training images 0-49999; validation = training images 50000-59999",
             "input": "pixels k/256 held for every timestep; class = argmax of summed layer-2 outputs"}

@@ -1,0 +1,166 @@
+"""Does the full rule earn its keep? δ-only against the full rule at equal budget.
+
+    fireflyp mnist plasticity-study --out runs/mnist_study --seeds 0 1 2 [--workers 2]
+
+For every seed a δ-only network is trained first (``base_epochs``: α = β = γ = 0,
+the weights ramp as ``(t-1)·δ``, a static network in disguise). Two arms then
+continue from that same rule for ``tune_epochs`` each, with the same data order,
+learning-rate schedule and float16 fine-tuning:
+
+- ``delta_only``: δ alone stays trainable (more of the same);
+- ``full``: α, β, γ become trainable too, starting from 0, so the arm starts from
+  exactly the δ-only network and every change is the plasticity terms' doing.
+
+Both arms see ``base_epochs + tune_epochs`` epochs in all: the comparison is at
+equal training budget, paired per seed. Each arm's rule is scored by the FP16
+golden model on the validation split (and in float32 on all 10 000 validation
+images); the test set is not touched. Every training resumes from its checkpoint.
+Writes ``study.json`` and ``study.png`` into ``--out``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from fireflyp.plotting import pyplot
+from fireflyp.provenance import write_result
+
+from .data import VALIDATION_SIZE
+from .train import TrainConfig
+
+ARMS = ("delta_only", "full")
+
+
+@dataclasses.dataclass(frozen=True)
+class StudyConfig:
+    seeds: tuple[int, ...] = (0, 1, 2)
+    base_epochs: int = 12
+    tune_epochs: int = 6
+    tune_lr: float = 3e-4        # fixed before any run (a third of the base's), not tuned
+    shift: int = 2
+    eval_limit: int | None = 2000
+    workers: int = 1
+    limit: int | None = None              # first N training images only (tests, quick runs)
+    validation_limit: int | None = None   # first N validation images for the float32 accuracy
+
+    def base(self, seed: int) -> tuple[str, TrainConfig]:
+        return (f"delta_only_shift{self.shift}_s{seed}",
+                TrainConfig(epochs=self.base_epochs, variant="delta_only", seed=seed, shift=self.shift,
+                            limit=self.limit, validation_limit=self.validation_limit))
+
+    def arm(self, out: Path, seed: int, arm: str) -> tuple[str, TrainConfig]:
+        name, base = self.base(seed)
+        return (f"{name}_then_{arm}",
+                dataclasses.replace(base, epochs=self.tune_epochs, variant=arm, lr=self.tune_lr,
+                                    warm_start=str(out / name / "coeffs.npz")))
+
+
+def _train_one(job: tuple[str, TrainConfig]) -> dict:
+    """One training in a worker process, on one core (the others train beside it)."""
+    import torch
+
+    from .train import train
+
+    torch.set_num_threads(1)
+    folder, config = job
+    return train(folder, config, progress=False)
+
+
+def _fp16_one(job: tuple[str, int | None]) -> float:
+    import torch
+
+    from .evaluate import evaluate
+
+    torch.set_num_threads(1)
+    coeffs, limit = job
+    return evaluate(coeffs, split="validation", limit=limit, progress=False).accuracy
+
+
+def _run_all(function, jobs: list, workers: int) -> list:
+    if workers == 1 or len(jobs) < 2:
+        return [function(job) for job in jobs]
+    import multiprocessing as mp
+
+    with mp.get_context("spawn").Pool(min(workers, len(jobs))) as pool:
+        return pool.map(function, jobs, chunksize=1)
+
+
+def run_study(out: str | Path, study: StudyConfig = StudyConfig()) -> dict:
+    out = Path(out)
+    bases = [study.base(seed) for seed in study.seeds]
+    base_meta = _run_all(_train_one, [(str(out / name), config) for name, config in bases], study.workers)
+    arms = [(seed, arm, *study.arm(out, seed, arm)) for seed in study.seeds for arm in ARMS]
+    arm_meta = _run_all(_train_one, [(str(out / name), config) for _, _, name, config in arms], study.workers)
+    fp16 = _run_all(_fp16_one, [(str(out / name / "coeffs.npz"), study.eval_limit) for _, _, name, _ in arms],
+                    study.workers)
+    rows = []
+    for (seed, arm, name, _), meta, accuracy in zip(arms, arm_meta, fp16):
+        base = base_meta[study.seeds.index(seed)]
+        rows.append({"seed": seed, "arm": arm, "run": name, "coeffs": str(out / name / "coeffs.npz"),
+                     "epochs": study.base_epochs + study.tune_epochs,
+                     "base_float32_validation_accuracy": base["validation_accuracy_float32"],
+                     "float32_validation_accuracy": meta["validation_accuracy_float32"],
+                     "fp16_validation_accuracy": accuracy,
+                     "train_seconds": base["wall_seconds"] + meta["wall_seconds"]})
+    result = {"study": dataclasses.asdict(study), "fp16_images": study.eval_limit or VALIDATION_SIZE,
+              "rows": rows, "gain": gains(rows)}
+    write_result(out / "study.json", result)
+    plot(result, out / "study.png")
+    return result
+
+
+def gains(rows: list[dict]) -> dict:
+    """Full minus δ-only, paired by seed: mean, sample standard deviation and the
+    per-seed values, in accuracy points (0.01 = one percentage point)."""
+    by_seed = {}
+    for r in rows:
+        by_seed.setdefault(r["seed"], {})[r["arm"]] = r
+    summary = {}
+    for key in ("float32_validation_accuracy", "fp16_validation_accuracy"):
+        diffs = [pair["full"][key] - pair["delta_only"][key] for pair in by_seed.values() if len(pair) == 2]
+        summary[key] = {"per_seed": diffs, "mean": float(np.mean(diffs)),
+                        "std": float(np.std(diffs, ddof=1)) if len(diffs) > 1 else None}
+    return summary
+
+
+def best_full(result: dict) -> dict:
+    """The rule that ships: the full-rule arm with the best FP16 validation accuracy
+    (the product is a plastic rule; the δ-only arms are the ablation)."""
+    return max((r for r in result["rows"] if r["arm"] == "full"), key=lambda r: r["fp16_validation_accuracy"])
+
+
+def plot(result: dict, path: Path) -> None:
+    plt = pyplot()
+    rows = result["rows"]
+    seeds = sorted({r["seed"] for r in rows})
+    fig, axes = plt.subplots(1, 2, figsize=(8, 3.4), sharey=False)
+    for ax, key, title in ((axes[0], "float32_validation_accuracy", "float32, 10 000 validation images"),
+                           (axes[1], "fp16_validation_accuracy",
+                            f"FP16 golden, {result['fp16_images']} validation images")):
+        for seed in seeds:
+            pair = {r["arm"]: 100 * r[key] for r in rows if r["seed"] == seed}
+            ax.plot([0, 1], [pair.get(a, np.nan) for a in ARMS], "o-", color="tab:gray", alpha=0.7)
+            ax.annotate(f"seed {seed}", (1.03, pair.get("full", np.nan)), fontsize=7, va="center")
+        ax.set_xticks([0, 1], ["δ only", "full rule\n(from δ only)"])
+        ax.set_xlim(-0.3, 1.4)
+        ax.set_title(title, fontsize=9)
+        ax.set_ylabel("validation accuracy (%)")
+    study = result["study"]
+    fig.suptitle(f"MNIST: {study['base_epochs']} epochs δ only, then {study['tune_epochs']} more "
+                 f"per arm (shift ±{study['shift']} px)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def markdown_table(result: dict) -> str:
+    lines = ["| seed | arm | float32, 10 k validation | FP16 golden, validation | train wall (s) |",
+             "|---:|---|---:|---:|---:|"]
+    for r in result["rows"]:
+        lines.append(f"| {r['seed']} | {r['arm']} | {100 * r['float32_validation_accuracy']:.2f} % | "
+                     f"{100 * r['fp16_validation_accuracy']:.2f} % ({result['fp16_images']}) | "
+                     f"{r['train_seconds']:.0f} |")
+    return "\n".join(lines)
