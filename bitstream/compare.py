@@ -4,7 +4,7 @@ the paper's, each with its source, missing ones shown as missing.
 Sources, in the order they are looked for:
 
 * accuracy: ``docs/results/mnist_fp16_full_test.json`` (FP16 golden model, 10 k
-  test images) and ``docs/results/mnist_rtl_first200.json`` (the RTL);
+  test images) and ``docs/results/mnist_rtl_board.json`` (the board default's RTL);
 * frames/s and cycles: the RTL result, else ``docs/results/latency.json``;
 * µs per control step: the shipped ant rule's real episode on the Verilator RTL
   (``docs/results/control/rtl_episode_ant_dir.json``, on the hardware it records; and
@@ -70,7 +70,7 @@ def _load_episode(path: Path):
 
 
 # the MNIST result files the report reads (the figures and Table II, bitstream/table2.py)
-MNIST_GOLDEN, MNIST_RTL = "mnist_fp16_full_test.json", "mnist_rtl_first200.json"
+MNIST_GOLDEN, MNIST_RTL = "mnist_fp16_full_test.json", "mnist_rtl_board.json"
 
 
 def load_mnist(path: Path):

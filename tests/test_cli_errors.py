@@ -158,6 +158,16 @@ def test_damaged_or_missing_files_name_the_file(kind, message, argv, what, tmp_p
         assert what in err
 
 
+@pytest.mark.parametrize("kind, message", [("random", "not a .npz archive"), ("missing", "not found")])
+def test_a_damaged_or_missing_warm_start_names_the_file(kind, message, tmp_path, capsys):
+    path = _damaged(kind, tmp_path)
+    argv = ["mnist", "train", "--out", str(tmp_path / "run"), "--limit", "8", "--epochs", "1", "--warm-start", str(path)]
+    assert main(argv) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert f"{path}: " in err and message in err and "Traceback" not in err
+    assert not (tmp_path / "run" / "checkpoint.pt").exists()             # refused before any training
+
+
 def test_a_damaged_checkpoint_names_the_file(tmp_path, capsys):
     run = tmp_path / "run"
     run.mkdir()

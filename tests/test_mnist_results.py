@@ -46,7 +46,7 @@ def test_exact_is_every_check_of_an_rtl_run():
     assert broken.exact is False and "state mismatches: 1" in broken.summary()
 
 
-@pytest.mark.parametrize("name", ["mnist_fp16_full_test.json", "mnist_rtl_first200.json"])
+@pytest.mark.parametrize("name", ["mnist_fp16_full_test.json", "mnist_rtl_board.json"])
 def test_the_committed_results_read_as_records(name):
     data = json.loads((RESULTS / name).read_text())
     record = MnistEvaluation.from_dict(data, name)

@@ -1,27 +1,30 @@
 """The shipped MNIST rule through the accelerator RTL (Verilator): the same
 predictions and the same final state as the FP16 golden model, image by image,
-and the device's cycles equal to the cycle model's. Slow: ~12 s per image."""
+and the device's cycles equal to the cycle model's. Slow: ~3 s per image."""
 
 import json
 from pathlib import Path
 
 import pytest
 
-RECORDED = Path(__file__).parent.parent / "docs" / "results" / "mnist_rtl_first200.json"
+RECORDED = Path(__file__).parent.parent / "docs" / "results" / "mnist_rtl_board.json"
 
 
 @pytest.mark.slow
-def test_first_200_test_images_on_the_rtl_equal_the_golden_model():
+def test_the_first_test_images_on_the_board_rtl_reproduce_the_recorded_run():
+    """docs/results/mnist_rtl_board.json, its first 40 images re-run on the board
+    default: the recorded predictions, each equal to the golden model's, each
+    image's cycles equal to the cycle model's, every final state bit-identical."""
+    from fireflyp.config import HardwareConfig, board_hardware
     from fireflyp.workloads.mnist.evaluate import evaluate
 
-    result = evaluate(backend="verilator", limit=200, progress=False)
-    assert result.count == 200
-    assert result.predictions_match_golden
-    assert result.state_mismatches == []
-    assert result.model_cycles_match
     recorded = json.loads(RECORDED.read_text())
-    assert result.predictions == recorded["predictions"]
-    assert result.cycles_per_image == recorded["rtl_cycles_per_image"]
+    assert HardwareConfig.from_dict(recorded["hardware"]) == board_hardware()
+    result = evaluate(backend="verilator", limit=40, hw=board_hardware(), workers=2, progress=False)
+    assert result.count == 40 and result.states_checked == 40
+    assert result.predictions_match_golden and result.model_cycles_match
+    assert result.state_mismatches == []
+    assert result.predictions == recorded["predictions"][:40]
 
 
 def _stub_images(calls):

@@ -44,6 +44,7 @@ class TrainConfig:
     validation_limit: int | None = None   # first N validation images for the per-epoch float32 accuracy
     shift: int = 0                        # augmentation: random translations by up to ±shift pixels
     warm_start: str | None = None         # a coeffs.npz whose α, β, γ, δ are the starting point
+    plastic_lr_scale: float = 1.0         # α, β, γ learn at lr × this (δ at lr): a gentler start from δ only
 
     def __post_init__(self):
         for name in ("epochs", "timesteps", "batch"):
@@ -58,6 +59,8 @@ class TrainConfig:
                 raise ValueError(f"{name}={value}: must be >= 1")
         if isinstance(self.shift, bool) or not isinstance(self.shift, int) or not 0 <= self.shift < 14:
             raise ValueError(f"shift={self.shift!r}: must be an integer number of pixels, 0 to 13")
+        if not (isinstance(self.plastic_lr_scale, (int, float)) and 0 < self.plastic_lr_scale <= 1):
+            raise ValueError(f"plastic_lr_scale={self.plastic_lr_scale!r}: must be in (0, 1]")
         if self.warm_start is not None and self.variant == "shared":
             raise ValueError("warm_start: the shared variant has one coefficient per term and layer; "
                              "a per-synapse rule cannot start it")
@@ -128,7 +131,13 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
     model = PlasticMnist(net, config.variant, config.seed)
     start_point = None if config.warm_start is None else warm_started(model, config.warm_start)
     params = [p for p in model.parameters() if p.requires_grad]
-    optimizer = torch.optim.Adam(params, lr=config.lr)
+    if config.plastic_lr_scale == 1.0:
+        optimizer = torch.optim.Adam(params, lr=config.lr)
+    else:                          # δ at lr, the plasticity terms slower (one group each)
+        deltas = {id(model.coeff(l, "delta")) for l in range(2)}
+        groups = [{"params": [p for p in params if id(p) in deltas], "lr": config.lr},
+                  {"params": [p for p in params if id(p) not in deltas], "lr": config.lr * config.plastic_lr_scale}]
+        optimizer = torch.optim.Adam([g for g in groups if g["params"]])
     steps_per_epoch = math.ceil(len(x_train) / config.batch)
     schedule = torch.optim.lr_scheduler.LambdaLR(
         optimizer, lambda s: 0.5 * (1 + math.cos(math.pi * min(s / (config.epochs * steps_per_epoch), 1.0))))
@@ -145,6 +154,10 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
         torch.set_rng_state(state["rng"])
         start_epoch, wall = state["epoch"], state["wall_seconds"]
         print(f"resuming {out} after epoch {start_epoch}")
+        if start_epoch == config.epochs and (out / "coeffs.npz").is_file():
+            from .shipped import load_coeffs
+
+            return load_coeffs(out / "coeffs.npz")[1]    # finished: the rule as it was written, unchanged
 
     loss_fn = nn.CrossEntropyLoss()
     for epoch in range(start_epoch, config.epochs):
