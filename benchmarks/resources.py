@@ -3,7 +3,7 @@ cycles: the Pareto table of lanes P, plasticity operator pairs and coefficient
 beats (the coefficient memory's rows per weight word), and the board default beside
 the paper's Table I and the xc7a35t's capacity.
 
-    python benchmarks/resources.py [--lanes 4 8 16] [--pairs 1 2 4] [--beats 1 2 4] [--flat]
+    python benchmarks/resources.py [--lanes 4 8 16] [--pairs 1 2 4] [--beats 1] [--flat]
                                    [--json docs/results/resources.json]
 
 Every configuration is the ant controller (29-128-8, λ = 0.5, trace decay built as
@@ -128,8 +128,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--lanes", type=int, nargs="+", default=[4, 8, 16])
     parser.add_argument("--pairs", type=int, nargs="+", default=[1, 2, 4])
-    parser.add_argument("--beats", type=int, nargs="+", default=[1, 2, 4],
-                        help="coefficient rows per weight word (those a pairs choice allows)")
+    parser.add_argument("--beats", type=int, nargs="+", default=[1],
+                        help="coefficient rows per weight word, those a pairs choice allows (default 1: the "
+                             "Pareto table; 2 4 add the rows of docs/results/resources_beats.json)")
     parser.add_argument("--flat", action="store_true", help="also synthesise the board default flat")
     parser.add_argument("--json", help="write the figures here")
     args = parser.parse_args()

@@ -125,6 +125,6 @@ def print_report(result: DemoResult, console=None) -> None:
     correct = int((result.predictions == result.labels).sum())
     if result.trained:
         console.print(f"{correct}/{B} digits classified correctly by the learned rule alone "
-                      f"(on the full test set `fireflyp mnist eval` measured 98.14 %: docs/mnist.md).")
+                      f"(the whole test set: `fireflyp mnist eval`, docs/mnist.md).")
     else:
         console.print("[dim]Random coefficients: the predictions mean nothing; drop --random for the trained rule.[/dim]")
