@@ -26,7 +26,7 @@ def host_port(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_dat
     ports to ``h_raddr``, whose data ``h_rdata`` comes one cycle later);
     ``cfg_*``: a register write; ``reset_req``, ``run_req`` (with ``run_steps``),
     ``drain_req``: pulses to the scheduler, which answers ``sched_done``;
-    ``coeff_beats``: a coefficient item is ``2*lanes / coeff_beats`` stream words."""
+    ``coeff_beats``: a coefficient item is ``ceil(2*lanes / coeff_beats)`` stream words."""
     slots = 2 * lanes
     COEFF_WORDS, LANE_WORDS = words_per_item("coeff", lanes, coeff_beats), words_per_item("input", lanes)
     # header fields (protocol.py), as constants the converter inlines

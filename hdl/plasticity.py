@@ -220,8 +220,9 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c_addr, c_
 
     # a coefficient's place in its row: the rows of a word are its beats, and a
     # coefficient arrives in the cycle of its beat (rule_schedule.RuleSchedule.ready)
-    PER_ROW = 4 // geo.beats
-    PLACE = {name: i for row in coefficient_beats(geo.beats) for i, name in enumerate(row)}
+    ROWS = coefficient_beats(geo.beats)
+    PER_ROW = len(ROWS[0])
+    PLACE = {name: i for row in ROWS for i, name in enumerate(row)}
     lanes = []
     for p in range(P):  # plain loops: MyHDL wants sub-blocks created in the block's own frame
         post, w_old, w_new = (Signal(intbv(0)[16:]) for _ in range(3))

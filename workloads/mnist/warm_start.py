@@ -55,6 +55,11 @@ class StudyConfig:
     limit: int | None = None              # first N training images only (tests, quick runs)
     validation_limit: int | None = None   # first N validation images for the float32 accuracy
 
+    def __post_init__(self):       # refused before any training, not after the bases
+        if set(self.arms) - set(ARMS) or "delta_only" not in self.arms:
+            raise ValueError(f"arms={list(self.arms)}: choose from {list(ARMS)}, delta_only among them "
+                             f"(the reference)")
+
     def base(self, seed: int) -> tuple[str, TrainConfig]:
         return (f"delta_only_shift{self.shift}_s{seed}",
                 TrainConfig(epochs=self.base_epochs, variant="delta_only", seed=seed, shift=self.shift,
@@ -94,8 +99,9 @@ def _fp16_one(job: tuple[str, int | None]) -> float:
     coeffs, limit = job
     kept = Path(coeffs).with_name(f"fp16_validation_{limit or 'all'}.json")
     key = {"coeffs": file_digest(coeffs), "limit": limit}
-    if kept.is_file() and read_json(kept, "FP16 score").get("key") == key:
-        return read_json(kept, "FP16 score")["accuracy"]
+    score = read_json(kept, "FP16 score") if kept.is_file() else {}
+    if score.get("key") == key:
+        return score["accuracy"]
     torch.set_num_threads(1)
     accuracy = evaluate(coeffs, split="validation", limit=limit, progress=False).accuracy
     kept.write_text(json.dumps({"key": key, "accuracy": accuracy}))
@@ -115,9 +121,6 @@ def run_study(out: str | Path, study: StudyConfig = StudyConfig()) -> dict:
     out = Path(out)
     bases = [study.base(seed) for seed in study.seeds]
     base_meta = _run_all(_train_one, [(str(out / name), config) for name, config in bases], study.workers)
-    unknown = sorted(set(study.arms) - set(ARMS))
-    if unknown or "delta_only" not in study.arms:
-        raise ValueError(f"arms={list(study.arms)}: choose from {list(ARMS)}, delta_only among them (the reference)")
     arms = [(seed, arm, *study.arm(out, seed, arm)) for seed in study.seeds for arm in study.arms]
     arm_meta = _run_all(_train_one, [(str(out / name), config) for _, _, name, config in arms], study.workers)
     fp16 = _run_all(_fp16_one, [(str(out / name / "coeffs.npz"), study.eval_limit) for _, _, name, _ in arms],
