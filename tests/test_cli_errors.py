@@ -21,6 +21,7 @@ ARGUMENT_CASES = [  # argv, what stderr must say (argparse: exit 2 before anythi
     (["demo", "--images", "10001"], "argument --images: 10001: the MNIST test set has 10000 images"),
     (["control", "train", "--task", "ant_dir", "--out", "{tmp}/run", "--population", "7"],
      "argument --population: 7: must be an even number >= 2"),
+    (["control", "suite", "--rtl-steps", "-1"], "argument --rtl-steps: -1: must be >= 0"),
     (["mnist", "eval", "--backend", "verilator", "--workers", "0"], "argument --workers: 0: must be >= 1"),
     (["mnist", "eval", "--backend", "verilator", "--state-every", "0"], "argument --state-every: 0: must be >= 1"),
     (["mnist", "eval", "--backend", "verilator", "--shards", "{file}"], "argument --shards: {file}: is a file"),

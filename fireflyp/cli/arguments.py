@@ -14,6 +14,13 @@ def positive(text: str) -> int:
     return value
 
 
+def non_negative(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text}: must be >= 0")
+    return value
+
+
 def step_count(text: str) -> int:
     """A count that may be written as 3e7."""
     value = float(text)

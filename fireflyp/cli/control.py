@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .arguments import output_file, output_folder, population, positive, positive_float, step_count, term_scale
+from .arguments import non_negative, output_file, output_folder, population, positive, positive_float, step_count
+from .arguments import term_scale
 from .arguments import write_json_if_asked
 
 
@@ -144,9 +145,12 @@ def add_parsers(sub) -> None:
     pl.set_defaults(func=_cmd_control_plot)
     su = control_sub.add_parser("suite", help="every task and controller: sweeps (float32, FP16), perturbations, "
                                               "learning curves, one ant RTL episode")
-    su.add_argument("--out", default="docs/results/control", type=output_folder)
-    su.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS))
+    su.add_argument("--out", default="docs/results/control", type=output_folder,
+                    help="results folder: JSON beside every figure, summary.json and summary.md (a suite of "
+                         "some tasks updates their rows and keeps the others')")
+    su.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS), help="default: all three")
     su.add_argument("--trained", default=None, help="folder of {task}_{controller}.npz (default: the shipped ones)")
     su.add_argument("--episodes", type=positive, default=2, help="float32 episodes per target")
-    su.add_argument("--rtl-steps", type=int, default=100, help="0: no RTL episode")
+    su.add_argument("--rtl-steps", type=non_negative, default=100,
+                    help="control steps of the ant's episode on the Verilator RTL (0: none)")
     su.set_defaults(func=_cmd_control_suite)
