@@ -102,7 +102,8 @@ def following(results: dict, out) -> Path:
     else:
         ax.set_xlabel("episode (first goal; first 8: training)")
         ax.set_ylabel("goals reached")
-    ax.set_title(f"{task}: achieved vs commanded (★ training, dotted: perfect)", fontsize=9)
+    perfect = "" if task == "ur5e_reach" else ", dotted: perfect"   # the arm has no diagonal to draw
+    ax.set_title(f"{task}: achieved vs commanded (★ training{perfect})", fontsize=9)
     ax.legend(fontsize=7)
     return _save(fig, out)
 
