@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .arguments import non_negative, output_file, output_folder, population, positive, positive_float, step_count
-from .arguments import term_scale
-from .arguments import write_json_if_asked
+from .arguments import (non_negative, output_file, output_folder, population, positive, positive_float, step_count,
+                        term_scale, write_json_if_asked)
 
 
 def _cmd_control_train(args) -> int:

@@ -92,18 +92,20 @@ def following(results: dict, out) -> Path:
         ax.scatter(x[~train], y[~train], s=12, label=LABELS[controller], **style)
         ax.scatter(x[train], y[train], marker="*", s=60, **style)
     if task == "ant_dir":
-        ax.plot([-180, 180], [-180, 180], "k:", lw=0.8)
+        diagonal = [-180, 180]
         ax.set_xlabel("commanded direction (°)")
         ax.set_ylabel("direction travelled (°)")
     elif task == "halfcheetah_vel":
-        ax.plot([1, 10], [1, 10], "k:", lw=0.8)
+        diagonal = [1, 10]
         ax.set_xlabel("commanded velocity v* (m/s)")
         ax.set_ylabel("mean velocity achieved (m/s)")
-    else:
+    else:   # the arm's goals have no "achieved = commanded" line
+        diagonal = None
         ax.set_xlabel("episode (first goal; first 8: training)")
         ax.set_ylabel("goals reached")
-    perfect = "" if task == "ur5e_reach" else ", dotted: perfect"   # the arm has no diagonal to draw
-    ax.set_title(f"{task}: achieved vs commanded (★ training{perfect})", fontsize=9)
+    if diagonal:
+        ax.plot(diagonal, diagonal, "k:", lw=0.8)
+    ax.set_title(f"{task}: achieved vs commanded (★ training{', dotted: perfect' if diagonal else ''})", fontsize=9)
     ax.legend(fontsize=7)
     return _save(fig, out)
 
