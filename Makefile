@@ -19,7 +19,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps lock check-lock smoke test test-slow demo bench bench-sim bench-latency bench-resources control-train control-campaign control-suite docs-figures verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps lock check-lock smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-timing control-train control-campaign control-suite docs-figures verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 	@$(VENV)/bin/fireflyp mnist fetch >/dev/null
@@ -117,6 +117,10 @@ bench-latency: setup
 # Yosys synth_xilinx: the Pareto grid by parts and the board default flat (~12 min)
 bench-resources: setup
 	$(PY) benchmarks/resources.py --flat --json docs/results/resources.json
+
+# static timing estimate (docs/timing.md): the FP16 units at each latency and the board default flat (~6 min)
+bench-timing: setup
+	$(PY) benchmarks/timing.py --flat --json docs/results/timing.json
 
 # Brax control: the reduced 2-core budget the shipped policies were trained with
 # (one seed each; ~70 min on 2 cores), then copied into workloads/control/trained/

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fireflyp.paths import open_npz, read_json_lines
+from fireflyp.readers import open_npz, read_json_lines
 from fireflyp.workloads.control.train import DEFAULTS
 
 WINDOW = 10

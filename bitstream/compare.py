@@ -29,7 +29,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from fireflyp.paths import read_json
+from fireflyp.readers import read_json
 from fireflyp.provenance import write_result
 
 from .discover import VivadoRun, discover, parse_chosen, relative
@@ -112,6 +112,7 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
             f"RTL cycle counter, shipped ant rule, {board.steps}-step episode, board default "
             f"(P={board.lanes}, {board.hardware['plasticity_pairs']} operator pairs), {board.clock_mhz:g} "
             f"MHz, mean ({TIME_CONDITIONS})" if board else "")
+    _at_estimated_clock(add, results, board, rtl)
     ant = {r["config"]: r for r in (latency or {}).get("rows", [])}.get("ant")
     if ant is not None:
         measured = "= RTL, measured on a fully active step" if ant.get("worst_equals_rtl") else "model only"
@@ -155,6 +156,29 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
         met = {True: "met", False: "NOT met", None: "not stated"}[timing.constraints_met]
         figures.append(Figure("timing constraints", met, src, None))
     return figures
+
+
+def _at_estimated_clock(add, results: Path, board, rtl) -> None:
+    """The board default's estimated Fmax (``make bench-timing``) and its µs and frames/s
+    at that clock: the figures the assumed 200 MHz overstates until timing closes."""
+    timing = _load(results / "timing.json")
+    row = next((r for r in (timing or {}).get("rows", []) if r.get("hardware")), None)
+    if row is None:
+        return
+    quoted = next(e for e in row["estimates"] if e["per_hop_ns"] == 0.30)
+    spread = ", ".join(f"{e['fmax_mhz']:g} at {e['per_hop_ns']:.2f}" for e in row["estimates"])
+    fmax = quoted["fmax_mhz"]
+    source = (f"static timing estimate of the flat Yosys netlist, Artix-7 -1 cell delays, 0.30 ns per hop "
+              f"(MHz: {spread}), docs/results/timing.json; an estimate until Vivado closes timing")
+    add("estimated Fmax, board default (MHz)", fmax, source)
+    if board is not None and board.hardware == row["hardware"]:
+        add("control step, board default, at the estimated Fmax (µs)", board.cycles_per_step_mean / fmax,
+            f"RTL cycle counter ({board.cycles_per_step_mean:.0f} cycles per step, shipped ant rule) at {fmax:g} MHz, "
+            "the estimated clock")
+    if rtl is not None and rtl.hardware == row["hardware"]:
+        add("MNIST frames/s at the estimated Fmax", fmax * 1e6 / rtl.cycles_per_image,
+            f"RTL cycle counter ({rtl.cycles_per_image:.0f} cycles per image, {rtl.images}) at {fmax:g} MHz, "
+            "the estimated clock")
 
 
 def markdown(figures: list[Figure]) -> str:

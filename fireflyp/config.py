@@ -78,12 +78,24 @@ def _fp16_constant(field: str, value: Any, *, allow_none: bool = False) -> float
     return value
 
 
-def _positive_int(field: str, value: Any) -> int:
+def _positive_int(field: str, value: Any, maximum: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         _fail(field, value, "must be an integer")
     if value < 1:
         _fail(field, value, "must be >= 1")
+    if maximum is not None and value > maximum:
+        _fail(field, value, f"must be <= {maximum}")
     return int(value)
+
+
+# Bounds of what a config can mean, checked before anything is allocated: a layer of the
+# accelerator addresses at most 2^20 words (hdl.protocol.COUNT_BITS), and the golden model's
+# state for MAX_SYNAPSES synapses (W and four coefficients, float16) is ~2.7 GB.
+MAX_WIDTH = 1 << 16
+MAX_SYNAPSES = 1 << 28
+MAX_LANES = 1024
+MAX_OPERATOR_LATENCY = 32        # cycles of one FP16 adder or multiplier: 6 stages do 200 MHz
+MAX_MEM_LATENCY = 4
 
 
 def _check_keys(cls: type, d: Any, where: str) -> None:
@@ -93,6 +105,11 @@ def _check_keys(cls: type, d: Any, where: str) -> None:
     unknown = sorted(set(d) - names)
     if unknown:
         raise ValueError(f"{where}: unknown field(s) {unknown}; known fields are {sorted(names)}")
+
+
+def is_json_text(source) -> bool:
+    """Whether a ``--net``/``--hw`` value is JSON text rather than a file's path."""
+    return str(source).lstrip()[:1] in ("{", "[")
 
 
 class _JsonMixin:
@@ -121,20 +138,18 @@ class _JsonMixin:
     @classmethod
     def from_json(cls, source: str | Path):
         """Load from a JSON file path or a JSON string; errors name the file."""
-        path = Path(source) if not str(source).lstrip().startswith("{") else None
+        from .readers import MAX_CONFIG_BYTES, loads, read_text
+
+        path = None if is_json_text(source) else Path(source)
         where = str(path) if path else f"{cls.__name__} JSON"
-        if path is not None:
-            try:
-                text = path.read_text()
-            except OSError as err:
-                raise ValueError(f"{where}: cannot read ({err.strerror})") from None
+        what = f"{cls.__name__} file" if path is not None else f"{cls.__name__} JSON"
+        if path is not None:   # a regular file of bounded size: a FIFO or /dev/zero is refused, not read
+            text = read_text(path, what, max_bytes=MAX_CONFIG_BYTES)
+        elif len(source) > MAX_CONFIG_BYTES:
+            raise ValueError(f"{where}: {len(source)} characters, more than a config can be ({MAX_CONFIG_BYTES})")
         else:
             text = str(source)
-        try:
-            d = json.loads(text)
-        except json.JSONDecodeError as err:
-            raise ValueError(f"{where}: invalid JSON at line {err.lineno}, column {err.colno}: {err.msg}") from None
-        return cls.from_dict(d, where=where)
+        return cls.from_dict(loads(text, where, what), where=where)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -179,7 +194,10 @@ class NetworkConfig(_JsonMixin):
             _fail("sizes", sizes, "must be a list of layer widths")
         if len(sizes) < 2:
             _fail("sizes", sizes, "needs an input width and at least one layer (L >= 1)")
-        set_("sizes", tuple(_positive_int(f"sizes[{i}]", n) for i, n in enumerate(sizes)))
+        set_("sizes", tuple(_positive_int(f"sizes[{i}]", n, MAX_WIDTH) for i, n in enumerate(sizes)))
+        if self.synapses > MAX_SYNAPSES:
+            _fail("sizes", list(self.sizes), f"has {self.synapses} synapses, more than {MAX_SYNAPSES} "
+                  "(the golden model's state would not fit in memory)")
         n_layers = len(self.sizes) - 1
 
         neurons = self.neurons
@@ -228,7 +246,7 @@ def ant_net() -> NetworkConfig:
     return NetworkConfig(sizes=[29, 128, 8], neurons=["lif", "linear"])
 
 
-_PART = re.compile(r"^xc[0-9a-z]+-[0-9a-z]+$")
+_PART = re.compile(r"xc[0-9a-z]+-[0-9a-z]+")   # fullmatch: "$" would let a trailing newline through
 
 
 @dataclasses.dataclass(frozen=True)
@@ -274,12 +292,14 @@ class HardwareConfig(_JsonMixin):
     coeff_beats: int = 1
 
     def __post_init__(self):
-        for name in ("lanes", "add_latency", "mem_latency", "plasticity_pairs", "coeff_beats"):
-            object.__setattr__(self, name, _positive_int(name, getattr(self, name)))
+        bounds = {"lanes": MAX_LANES, "add_latency": MAX_OPERATOR_LATENCY, "mem_latency": MAX_MEM_LATENCY,
+                  "plasticity_pairs": None, "coeff_beats": None}
+        for name, maximum in bounds.items():
+            object.__setattr__(self, name, _positive_int(name, getattr(self, name), maximum))
         check_operator_sharing(self.plasticity_pairs, self.coeff_beats)
         mul = self.mul_latency
-        if isinstance(mul, bool) or not isinstance(mul, (int, np.integer)) or mul < 0:
-            _fail("mul_latency", mul, "must be an integer >= 0")
+        if isinstance(mul, bool) or not isinstance(mul, (int, np.integer)) or not 0 <= mul <= MAX_OPERATOR_LATENCY:
+            _fail("mul_latency", mul, f"must be an integer from 0 to {MAX_OPERATOR_LATENCY}")
         object.__setattr__(self, "mul_latency", int(mul))
         if not isinstance(self.trace_halving, (bool, np.bool_)):
             _fail("trace_halving", self.trace_halving, "must be true or false")
@@ -288,7 +308,7 @@ class HardwareConfig(_JsonMixin):
         if isinstance(clock, bool) or not isinstance(clock, (int, float)) or not math.isfinite(clock) or clock <= 0:
             _fail("clock_mhz", clock, "must be a positive finite number")
         object.__setattr__(self, "clock_mhz", float(clock))
-        if not isinstance(self.part, str) or not _PART.match(self.part.lower()):
+        if not isinstance(self.part, str) or not _PART.fullmatch(self.part.lower()):
             _fail("part", self.part, "must be a Xilinx part name like 'xc7a35tcpg236-1'")
 
 

@@ -1,5 +1,6 @@
-"""Where fireflyp keeps generated files (converted data, compiled simulators), and the one
-reading layer for the files it writes (.npz, JSON, JSON lines): errors name the file and the problem."""
+"""Where fireflyp keeps generated files (converted data, compiled simulators), and how it
+writes them: atomic replacement, locks on shared cache entries and on run folders, and the
+check that no output of a run is one of its inputs. Reading lives in :mod:`fireflyp.readers`."""
 
 from __future__ import annotations
 
@@ -17,14 +18,27 @@ def cache_dir(*parts: str) -> Path:
     return path
 
 
+PART_MARK = ".part-"      # in the name of every temporary file of replaced_atomically
+
+
+def remove_stale_parts(folder: str | Path) -> list[Path]:
+    """Delete the temporaries a killed writer left in ``folder`` (SIGKILL runs no ``finally``);
+    call it only while holding the folder's :func:`run_lock`. Returns what it removed."""
+    stale = [p for p in Path(folder).glob(f"*{PART_MARK}*") if p.is_file()]
+    for p in stale:
+        p.unlink(missing_ok=True)
+    return stale
+
+
 @contextlib.contextmanager
 def replaced_atomically(path: str | Path):
-    """Yield a temporary path beside ``path`` (``name.part.ext``) to write; when the block
-    ends normally, move it onto ``path`` with one ``os.replace``. Readers, and a resumed
-    run, see the old file or the new one, never a torn one; a block that raises (a failed
-    checksum, a full disk) leaves ``path`` as it was and no temporary file behind."""
+    """Yield a temporary path beside ``path`` (``name.part-PID.ext``) to write; when the
+    block ends normally, move it onto ``path`` with one ``os.replace``. Readers, and a
+    resumed run, see the old file or the new one, never a torn one; a block that raises (a
+    failed checksum, a full disk) leaves ``path`` as it was and no temporary file behind.
+    The process id in the name keeps two writers of one path off each other's temporary."""
     path = Path(path)
-    tmp = path.with_name(f"{path.stem}.part{path.suffix}")
+    tmp = path.with_name(f"{path.stem}{PART_MARK}{os.getpid()}{path.suffix}")
     try:
         yield tmp
         os.replace(tmp, path)
@@ -74,66 +88,94 @@ def exclusive(lock_file: str | Path):
             fcntl.flock(handle, fcntl.LOCK_UN)
 
 
-def _existing_file(path: Path, what: str) -> Path:
-    if not path.exists():
-        raise ValueError(f"{path}: {what} not found")
-    if path.is_dir():
-        raise ValueError(f"{path}: is a folder, not a {what}")
-    return path
+LOCK_NAME = ".fireflyp-run.lock"
 
 
-def read_json(path: str | Path, what: str):
-    """A JSON file (results, summaries, reports' statistics), with errors that name the
-    file, the line and column, and what is wrong."""
+def _holder(lock_file: Path) -> dict:
     import json
 
-    path = _existing_file(Path(path), what)
     try:
-        return json.loads(path.read_text())
-    except UnicodeDecodeError:
-        raise ValueError(f"{path}: not a text file, so not a {what}") from None
-    except json.JSONDecodeError as err:
-        empty = " (the file is empty)" if not path.stat().st_size else ""
-        raise ValueError(f"{path}:{err.lineno}:{err.colno}: not valid JSON{empty}: {err.msg} "
-                         f"(a damaged or truncated {what}?)") from None
+        holder = json.loads(lock_file.read_text() or "{}")
+    except (OSError, ValueError):
+        return {}
+    return holder if isinstance(holder, dict) else {}
 
 
-def read_json_lines(path: str | Path, what: str) -> list[dict]:
-    """A JSON-lines log (one object a line; blank lines skipped); a bad line is named by number."""
+def _alive(pid) -> bool:
+    try:
+        os.kill(int(pid), 0)
+    except (OSError, ValueError, TypeError):
+        return False
+    return True
+
+
+@contextlib.contextmanager
+def run_lock(folder: str | Path, command: str = ""):
+    """Hold ``folder`` for one run: a lock file ``.fireflyp-run.lock`` with the holder's PID,
+    host, start time and command, under an exclusive ``flock``. A second run on the same
+    folder is refused at once, naming the holder; a lock file left by a run that died
+    (its ``flock`` went with it) is taken over with a note on stderr. The lock file is
+    removed when the block ends."""
     import json
+    import socket
+    import sys
+    import time
 
-    path = _existing_file(Path(path), what)
-    rows = []
-    for number, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
-        if not line.strip():
-            continue
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    lock_file = folder / LOCK_NAME
+    handle = open(lock_file, "a+")
+    try:
         try:
-            row = json.loads(line)
-        except json.JSONDecodeError as err:
-            raise ValueError(f"{path}:{number}: not a JSON line ({err.msg}) in this {what}") from None
-        if not isinstance(row, dict):
-            raise ValueError(f"{path}:{number}: expected a JSON object in this {what}, got {type(row).__name__}")
-        rows.append(row)
-    return rows
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = _holder(lock_file)
+            raise ValueError(f"{folder}: in use by another run (PID {holder.get('pid', '?')} on "
+                             f"{holder.get('host', '?')}, since {holder.get('started', '?')}: "
+                             f"{holder.get('command') or 'fireflyp'}); wait for it to end or use another folder"
+                             ) from None
+        stale = _holder(lock_file)
+        if stale and stale.get("pid") != os.getpid():
+            gone = "no longer running" if not _alive(stale.get("pid")) else "its lock released"
+            print(f"note: {lock_file}: a stale lock of PID {stale.get('pid')} ({gone}) taken over", file=sys.stderr)
+        handle.seek(0)
+        handle.truncate()
+        handle.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
+                                 "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "command": command}))
+        handle.flush()
+        try:
+            yield folder
+        finally:
+            lock_file.unlink(missing_ok=True)   # still under the flock: no other run holds it
+    finally:
+        handle.close()
 
 
-def open_npz(path: str | Path, what: str):
-    """``numpy.load`` of a ``.npz`` archive, with errors that name the file and say
-    what is wrong with it (missing, empty, not an archive, truncated or damaged)
-    instead of numpy's ``EOFError`` or its hint about ``allow_pickle``.
-
-    ``what`` names the kind of file for the messages ("coefficient file")."""
-    import zipfile
-
-    import numpy as np
-
-    path = _existing_file(Path(path), what)
-    size = path.stat().st_size
-    if size == 0:
-        raise ValueError(f"{path}: {what} is empty (0 bytes): an interrupted copy or download?")
-    if not zipfile.is_zipfile(path):
-        raise ValueError(f"{path}: not a .npz archive ({size} bytes): damaged, truncated, or not a {what}")
+def _identity(path: Path) -> tuple:
+    """What makes two paths the same file: (device, inode) when it exists, else the resolved path."""
     try:
-        return np.load(path, allow_pickle=False)
-    except (OSError, EOFError, ValueError, zipfile.BadZipFile) as err:
-        raise ValueError(f"{path}: damaged {what} ({type(err).__name__}: {err})") from None
+        info = path.stat()
+        return ("inode", info.st_dev, info.st_ino)
+    except OSError:
+        return ("path", str(path.resolve()))
+
+
+def refuse_overlaps(inputs: dict[str, Path], outputs: dict[str, Path], output_folders: dict[str, Path]) -> None:
+    """Refuse, before any work, a run that would write over what it reads or write twice
+    to one place: an output file that is an input or another output, an output folder
+    that is an output file, or an input inside an output folder (the run would replace
+    it). Keys are the option names for the message (``--json``)."""
+    seen: dict[tuple, str] = {}
+    for kind, group in (("input", inputs), ("output", outputs), ("output folder", output_folders)):
+        for option, path in group.items():
+            key = _identity(Path(path))
+            if key in seen:
+                raise ValueError(f"{path}: given as {seen[key]} and as {option}; a run never writes over "
+                                 "its inputs or one output over another: give another path")
+            seen[key] = option
+    for option, folder in output_folders.items():
+        folder = Path(folder).resolve()
+        for name, path in inputs.items():
+            if folder in Path(path).resolve().parents:
+                raise ValueError(f"{path}: the input {name} lies inside the output folder {option} {folder}, "
+                                 "which the run writes into; copy it elsewhere first")

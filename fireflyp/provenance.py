@@ -164,7 +164,7 @@ def backfill(path: str | Path, commit: str, note: str) -> Path:
     or older); versions, tools, date and command were not recorded and stay None.
     ``note`` says what changed since, so a reader knows how far to trust it."""
     path = Path(path)
-    from .paths import read_json
+    from .readers import read_json
 
     body = read_json(path, "result file")
     if isinstance(body, Mapping) and "provenance" in body:

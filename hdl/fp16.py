@@ -111,15 +111,78 @@ def _delay_line(clk, d, q, cycles: int):
     return regs
 
 
+ADD_SLOTS = ("output", "normalised", "aligned", "summed", "ordered", "counted")   # the order latency fills them
+
+
+def _add_slots(latency: int) -> tuple[dict, int]:
+    """The adder's register slots for ``latency``: which of :data:`ADD_SLOTS` hold a
+    register (the first ``latency`` of them, in that order) and how many extra output
+    registers follow. Latencies 1 to 3 place exactly the registers of the three-stage
+    adder this one refines, so their netlists time as before; 4 to 6 split the sum, the
+    ordering and the leading-zero count off instead of adding output registers
+    (docs/timing.md)."""
+    _slots(latency)      # the same validation
+    used = {name: i < latency for i, name in enumerate(ADD_SLOTS)}
+    return used, max(latency - len(ADD_SLOTS), 0)
+
+
+@block
+def _slot_group(clk, pairs, registered: bool):
+    """One pipeline slot over several signals: ``[(d, q), ...]``."""
+    regs = []
+    for d, q in pairs:
+        regs.append(stage(clk, d, q, registered))
+    return regs
+
+
 @block
 def fp16_add(clk, a, b, y, latency: int = 2):
     """``y = a + b`` in binary16, ``latency`` cycles later.
 
+    Six combinational sub-blocks, each followed by a register slot that
+    :func:`_add_slots` fills or leaves a wire: order (classify, compare magnitudes,
+    swap) -> align (unpack, shift the smaller significand right with its sticky bit)
+    -> sum (add or subtract as one carry chain) -> count (the leading zeros and the
+    shift they allow, bounded by the exponent) -> normalise (the shift) -> round to
+    nearest even and pack.
+
     Ports: ``clk`` (in), ``a``, ``b`` (in, 16 bits), ``y`` (out, 16 bits).
     """
-    reg1 = _slots(latency)[0]
+    used, extra = _add_slots(latency)
 
-    # stage 1 -> slot 1: classify, order by magnitude, align the smaller operand
+    # order -> slot "ordered": special cases, the operand of larger magnitude first
+    c0, s0, z0, sub0 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(bool(0)), Signal(bool(0))
+    hi0, lo0 = Signal(intbv(0)[15:]), Signal(intbv(0)[15:])
+    c0q, s0q, z0q, sub0q, hi0q, lo0q = map(_like, (c0, s0, z0, sub0, hi0, lo0))
+
+    @always_comb
+    def order():
+        mag_a = intbv(0)[15:]
+        mag_b = intbv(0)[15:]
+        mag_a[:] = a[15:0]
+        mag_b[:] = b[15:0]
+        a_nan = a[15:10] == EXP_MAX and a[10:0] != 0
+        b_nan = b[15:10] == EXP_MAX and b[10:0] != 0
+        a_inf = mag_a == INF
+        b_inf = mag_b == INF
+        if a_nan or b_nan or (a_inf and b_inf and a[15] != b[15]):
+            c0.next = IS_NAN
+        elif a_inf or b_inf:
+            c0.next = IS_INF
+        else:
+            c0.next = NORMAL
+        if mag_b > mag_a:       # ('big' and 'small' are Verilog keywords: hi and lo)
+            hi0.next = mag_b
+            lo0.next = mag_a
+            s0.next = b[15]
+        else:
+            hi0.next = mag_a
+            lo0.next = mag_b
+            s0.next = a[15]
+        z0.next = a[15] and b[15]          # the sign of an exact zero sum
+        sub0.next = a[15] != b[15]
+
+    # align -> slot "aligned": significands with 3 guard bits, the smaller one shifted
     c1, s1, z1, sub1, e1 = (Signal(intbv(0)[2:]), Signal(bool(0)), Signal(bool(0)), Signal(bool(0)),
                             Signal(intbv(0)[5:]))
     hi1, lo1 = Signal(intbv(0)[14:]), Signal(intbv(0)[14:])
@@ -127,10 +190,6 @@ def fp16_add(clk, a, b, y, latency: int = 2):
 
     @always_comb
     def align():
-        mag_a = intbv(0)[15:]
-        mag_b = intbv(0)[15:]
-        hi = intbv(0)[15:]       # the operand of larger magnitude ('big' and 'small'
-        lo = intbv(0)[15:]       # are Verilog keywords)
         e_hi = intbv(0)[5:]
         e_lo = intbv(0)[5:]
         sig_hi = intbv(0)[14:]
@@ -139,41 +198,19 @@ def fp16_add(clk, a, b, y, latency: int = 2):
         aligned = intbv(0)[14:]
         low = intbv(0)[16:]      # the trailing-zero search
         tz = intbv(0)[5:]
-        mag_a[:] = a[15:0]
-        mag_b[:] = b[15:0]
-        a_nan = a[15:10] == EXP_MAX and a[10:0] != 0
-        b_nan = b[15:10] == EXP_MAX and b[10:0] != 0
-        a_inf = mag_a == INF
-        b_inf = mag_b == INF
-        if a_nan or b_nan or (a_inf and b_inf and a[15] != b[15]):
-            c1.next = IS_NAN
-        elif a_inf or b_inf:
-            c1.next = IS_INF
-        else:
-            c1.next = NORMAL
-        if mag_b > mag_a:
-            hi[:] = mag_b
-            lo[:] = mag_a
-            s1.next = b[15]
-        else:
-            hi[:] = mag_a
-            lo[:] = mag_b
-            s1.next = a[15]
-        z1.next = a[15] and b[15]          # the sign of an exact zero sum
-        sub1.next = a[15] != b[15]
         # subnormals: no hidden bit, effective exponent 1
-        if hi[15:10] == 0:
+        if hi0q[15:10] == 0:
             e_hi[:] = 1
-            sig_hi[:] = concat(intbv(0)[1:], hi[10:0], intbv(0)[3:])
+            sig_hi[:] = concat(intbv(0)[1:], hi0q[10:0], intbv(0)[3:])
         else:
-            e_hi[:] = hi[15:10]
-            sig_hi[:] = concat(intbv(1)[1:], hi[10:0], intbv(0)[3:])
-        if lo[15:10] == 0:
+            e_hi[:] = hi0q[15:10]
+            sig_hi[:] = concat(intbv(1)[1:], hi0q[10:0], intbv(0)[3:])
+        if lo0q[15:10] == 0:
             e_lo[:] = 1
-            sig_lo[:] = concat(intbv(0)[1:], lo[10:0], intbv(0)[3:])
+            sig_lo[:] = concat(intbv(0)[1:], lo0q[10:0], intbv(0)[3:])
         else:
-            e_lo[:] = lo[15:10]
-            sig_lo[:] = concat(intbv(1)[1:], lo[10:0], intbv(0)[3:])
+            e_lo[:] = lo0q[15:10]
+            sig_lo[:] = concat(intbv(1)[1:], lo0q[10:0], intbv(0)[3:])
         shift[:] = e_hi - e_lo
         aligned[:] = sig_lo >> shift       # 0 once shift >= 14
         # sticky: a set bit is shifted out exactly when the shift passes sig_lo's
@@ -192,40 +229,66 @@ def fp16_add(clk, a, b, y, latency: int = 2):
             tz[0] = 1
         if sig_lo != 0 and shift > tz:
             aligned[0] = 1
+        c1.next = c0q
+        s1.next = s0q
+        z1.next = z0q
+        sub1.next = sub0q
         e1.next = e_hi
         hi1.next = sig_hi
         lo1.next = aligned
 
-    # stage 2 -> slot 2: add or subtract, normalise (left shift bounded by the exponent)
-    c2, s2, e2, sig2, g2, st2 = _normalised_signals()
+    # sum -> slot "summed": hi + lo or hi - lo as one carry chain, hi + (lo ^ sub) + sub
+    c3, s3, z3, e3, total3 = (Signal(intbv(0)[2:]), Signal(bool(0)), Signal(bool(0)), Signal(intbv(0)[5:]),
+                              Signal(intbv(0)[15:]))
+    c3q, s3q, z3q, e3q, total3q = map(_like, (c3, s3, z3, e3, total3))
 
     @always_comb
-    def normalise():
-        total = intbv(0)[15:]
-        norm = intbv(0)[14:]
+    def add_or_subtract():
+        flip = intbv(0)[14:]        # lo, inverted for a subtraction
+        wide_hi = intbv(0)[15:]
+        wide_lo = intbv(0)[15:]
+        carry_in = intbv(0)[15:]
+        chain = intbv(0)[15:]
+        if sub1q:
+            flip[:] = lo1q ^ 0x3FFF
+        else:
+            flip[:] = lo1q
+        wide_hi[:] = concat(intbv(0)[1:], hi1q)
+        wide_lo[:] = concat(intbv(0)[1:], flip)
+        carry_in[:] = concat(intbv(0)[14:], sub1q)
+        chain[:] = wide_hi + wide_lo + carry_in
+        if sub1q:
+            chain[14] = 0                  # hi >= lo: the subtraction's carry out is always 1, not a bit
+        total3.next = chain
+        c3.next = c1q
+        s3.next = s1q
+        z3.next = z1q
+        e3.next = e1q
+
+    # count -> slot "counted": how far to shift, and the exponent after it
+    c4, s4, total4 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[15:])
+    shift4, e4 = Signal(intbv(0)[5:]), Signal(intbv(0)[6:])
+    c4q, s4q, total4q, shift4q, e4q = map(_like, (c4, s4, total4, shift4, e4))
+
+    @always_comb
+    def count():
         x = intbv(0)[14:]
         e = intbv(0)[6:]
         lz = intbv(0)[5:]
         shift = intbv(0)[5:]
         ex = intbv(0)[5:]
-        e[:] = concat(intbv(0)[1:], e1q)
-        if sub1q:
-            total[:] = hi1q - lo1q
-        else:
-            total[:] = hi1q + lo1q
-        c2.next = c1q
-        s2.next = s1q
-        e2.next = e
-        if c1q == NORMAL and total == 0:
-            c2.next = IS_ZERO
-            s2.next = z1q
-        if total[14]:
-            norm[:] = total[15:1]
-            norm[0] = total[1] or total[0]
-            e2.next = e + 1
+        e[:] = concat(intbv(0)[1:], e3q)
+        c4.next = c3q
+        s4.next = s3q
+        total4.next = total3q
+        if c3q == NORMAL and total3q == 0:
+            c4.next = IS_ZERO
+            s4.next = z3q
+        if total3q[14]:
+            e4.next = e + 1          # a carry out: one right shift, in the normalise stage
         else:
             # leading zeros of total[13:0], by halving search
-            x[:] = total[14:0]
+            x[:] = total3q[14:0]
             if x[14:6] == 0:
                 x[:] = concat(x[6:0], intbv(0)[8:])
                 lz[3] = 1
@@ -238,21 +301,42 @@ def fp16_add(clk, a, b, y, latency: int = 2):
             if not x[13]:
                 lz[0] = 1
             # the left shift stops at exponent 1: below that the result is subnormal
-            if lz < e1q:
+            if lz < e3q:
                 shift[:] = lz
-            elif e1q != 0:                 # (e1q is 0 only in an unfilled pipeline)
-                shift[:] = e1q - 1
-            norm[:] = total[14:0] << shift
-            ex[:] = e1q - shift
-            e2.next = concat(intbv(0)[1:], ex)
+            elif e3q != 0:                 # (e3q is 0 only in an unfilled pipeline)
+                shift[:] = e3q - 1
+            ex[:] = e3q - shift
+            e4.next = concat(intbv(0)[1:], ex)
+        shift4.next = shift
+
+    # normalise -> slot "normalised" (in _round_and_output)
+    c2, s2, e2, sig2, g2, st2 = _normalised_signals()
+
+    @always_comb
+    def normalise():
+        norm = intbv(0)[14:]
+        c2.next = c4q
+        s2.next = s4q
+        e2.next = e4q
+        if total4q[14]:
+            norm[:] = total4q[15:1]
+            norm[0] = total4q[1] or total4q[0]
+        else:
+            norm[:] = total4q[14:0] << shift4q
         sig2.next = norm[14:3]
         g2.next = norm[2]
         st2.next = norm[1] or norm[0]
 
-    slots = []
-    for d, q in zip((c1, s1, z1, sub1, e1, hi1, lo1), (c1q, s1q, z1q, sub1q, e1q, hi1q, lo1q)):
-        slots.append(stage(clk, d, q, reg1))
-    return align, normalise, slots, _round_and_output(clk, c2, s2, e2, sig2, g2, st2, y, latency)
+    ordered = _slot_group(clk, list(zip((c0, s0, z0, sub0, hi0, lo0), (c0q, s0q, z0q, sub0q, hi0q, lo0q))),
+                          used["ordered"])
+    aligned = _slot_group(clk, list(zip((c1, s1, z1, sub1, e1, hi1, lo1), (c1q, s1q, z1q, sub1q, e1q, hi1q, lo1q))),
+                          used["aligned"])
+    summed = _slot_group(clk, list(zip((c3, s3, z3, e3, total3), (c3q, s3q, z3q, e3q, total3q))), used["summed"])
+    counted = _slot_group(clk, list(zip((c4, s4, total4, shift4, e4), (c4q, s4q, total4q, shift4q, e4q))),
+                          used["counted"])
+    rest = _round_and_output(clk, c2, s2, e2, sig2, g2, st2, y, int(used["normalised"]) + 2 * int(used["output"]),
+                             extra)
+    return order, align, add_or_subtract, count, normalise, ordered, aligned, summed, counted, rest
 
 
 def _normalised_signals():
@@ -263,9 +347,10 @@ def _normalised_signals():
 
 
 @block
-def _round_and_output(clk, code, sign, exp, sig11, guard, sticky, y, latency: int):
-    """Slot 2, round-and-pack, then slot 3 and any extra output registers."""
-    _, reg2, reg3, extra = _slots(latency)
+def _round_and_output(clk, code, sign, exp, sig11, guard, sticky, y, registers: int, extra: int):
+    """The slot after normalisation (``registers`` bit 0), round-and-pack, the output slot
+    (bit 1) and ``extra`` more output registers."""
+    reg2, reg3 = bool(registers & 1), bool(registers & 2)
     held = [_like(s) for s in (code, sign, exp, sig11, guard, sticky)]
     slots = []
     for d, q in zip((code, sign, exp, sig11, guard, sticky), held):
@@ -400,7 +485,9 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
     slots = []
     for d, q in zip((c1, s1, prod1, esum1), (c1q, s1q, prod1q, esum1q)):
         slots.append(stage(clk, d, q, reg1))
-    return unpack, multiply, normalise, slots, _round_and_output(clk, c2, s2, e2, sig2, g2, st2, y, latency)
+    _, reg2, reg3, extra = _slots(latency)
+    return unpack, multiply, normalise, slots, _round_and_output(clk, c2, s2, e2, sig2, g2, st2, y,
+                                                                 int(reg2) + 2 * int(reg3), extra)
 
 
 @block

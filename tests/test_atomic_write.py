@@ -7,7 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from fireflyp.paths import open_npz, replaced_atomically, save_npz_atomically, write_atomically
+from fireflyp.paths import replaced_atomically, save_npz_atomically, write_atomically
+from fireflyp.readers import open_npz
 
 
 def test_write_replaces_the_file_and_leaves_no_temporary(tmp_path):

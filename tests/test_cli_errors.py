@@ -63,7 +63,7 @@ def test_missing_mnist_data_is_exit_status_6(argv, target, monkeypatch, capsys):
 def test_cosim_refuses_a_net_too_large_for_the_hardware_before_allocating(capsys):
     # 100000 x 100000 random coefficients would be 74 GiB
     assert main(["cosim", "--net", '{"sizes": [100000, 100000]}', "--backend", "myhdl"]) == EXIT_BAD_INPUT
-    assert "a memory would exceed the protocol's" in capsys.readouterr().err
+    assert "sizes[0]=100000: must be <= 65536" in capsys.readouterr().err
 
 
 @pytest.mark.smoke

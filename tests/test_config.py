@@ -70,11 +70,11 @@ def test_from_dict_rejects_unknown_and_missing_fields():
 def test_from_json_errors_name_the_file_and_line(tmp_path):
     bad = tmp_path / "hw.json"
     bad.write_text('{\n  "lanes": 16,\n  "clock_mhz": ,\n}\n')
-    with pytest.raises(ValueError, match=rf"{bad}: invalid JSON at line 3"):
+    with pytest.raises(ValueError, match=rf"{bad}:3:\d+: not valid JSON"):
         HardwareConfig.from_json(bad)
     wrong = tmp_path / "net.json"
     wrong.write_text(json.dumps({"sizes": [3, 0]}))
     with pytest.raises(ValueError, match=rf"{wrong}: sizes\[1\]=0"):
         NetworkConfig.from_json(wrong)
-    with pytest.raises(ValueError, match="cannot read"):
+    with pytest.raises(ValueError, match="missing.json: NetworkConfig file not found"):
         NetworkConfig.from_json(tmp_path / "missing.json")

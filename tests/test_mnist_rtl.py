@@ -74,10 +74,13 @@ def test_a_resumed_run_sums_the_time_of_every_session_that_ran_its_shards(tmp_pa
     first = tmp_path / "images_00000-00003.json"
     kept = json.loads(first.read_text())
     assert kept["run"]["commit"] == git_state()["commit"] and kept["run"]["seconds"] >= 0
-    kept["run"]["seconds"] = 1000.0                   # as if a long session had run it
+    kept["run"]["seconds"] = 1000.0                   # as if a long session had run it (its digest with it)
+    kept["digest"] = evaluate.shard_digest(kept["settings"], kept["records"], kept["run"])
     first.write_text(json.dumps(kept))
     older = tmp_path / "images_00003-00006.json"
-    older.write_text(json.dumps({key: value for key, value in json.loads(older.read_text()).items() if key != "run"}))
+    untimed = {key: value for key, value in json.loads(older.read_text()).items() if key != "run"}
+    untimed["digest"] = evaluate.shard_digest(untimed["settings"], untimed["records"], None)
+    older.write_text(json.dumps(untimed))
     _, runs = evaluate._sharded(_job(), tmp_path, workers=1, progress=False)
     assert runs["shards"] == 3 and runs["timed"] == 2
     assert 1000.0 <= runs["worker_seconds"] < 1100 and sum(runs["commits"].values()) == 2

@@ -56,7 +56,7 @@ def test_a_warm_started_full_rule_starts_as_the_delta_only_network(tmp_path):
             rounded.coeff(l, "delta").copy_(rounded.coeff(l, "delta").half().float())
         assert torch.equal(full(x, 4), rounded(x, 4))
     other = tmp_path / "other_net.npz"
-    save_coeffs(other, coeffs, {"net": {"sizes": [2, 2]}})
+    save_coeffs(other, [{n: np.zeros((2, 2), np.float16) for n in COEFF_NAMES}], {"net": {"sizes": [2, 2]}})
     with pytest.raises(ValueError, match="other_net.npz: coefficients of another network"):
         warm_started(PlasticMnist(MNIST_NET, "full"), other)
 

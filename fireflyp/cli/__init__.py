@@ -9,6 +9,7 @@ import sys
 
 from .. import __version__
 from . import control, hardware, mnist
+from .arguments import refuse_overlapping_paths
 from .errors import (EXIT_BAD_INPUT, EXIT_FILESYSTEM, EXIT_INTERRUPTED, EXIT_NO_DATA, EXIT_NO_SIMULATOR,  # noqa: F401
                      EXIT_NO_VIVADO, EXIT_STATUS, describe, expected_failures)
 
@@ -36,10 +37,12 @@ def main(argv: list[str] | None = None) -> int:
 
     from ..provenance import git_state
 
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
     git_state()          # the commit this run starts from, for the provenance of what it writes
     debug = args.debug or os.environ.get("FIREFLYP_DEBUG") == "1"
     try:
+        refuse_overlapping_paths(parser, args)
         return args.func(args)
     except KeyboardInterrupt:
         if debug:
@@ -47,6 +50,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"fireflyp {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception as err:  # expected failures: say what and where, not where in the code
+        if debug:
+            raise
         for kinds, status in expected_failures():
             if isinstance(err, kinds) and not debug:
                 print(f"fireflyp {args.command}: {describe(err)}", file=sys.stderr)

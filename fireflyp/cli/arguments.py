@@ -21,6 +21,23 @@ def non_negative(text: str) -> int:
     return value
 
 
+def operator_latency(text: str) -> int:
+    """Pipeline registers of one FP16 unit, within what the configs accept."""
+    from ..config import MAX_OPERATOR_LATENCY
+
+    value = int(text)
+    if not 0 <= value <= MAX_OPERATOR_LATENCY:
+        raise argparse.ArgumentTypeError(f"{text}: must be from 0 to {MAX_OPERATOR_LATENCY}")
+    return value
+
+
+def finite_float(text: str) -> float:
+    value = float(text)
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"{text}: must be a finite number")
+    return value
+
+
 def step_count(text: str) -> int:
     """A count that may be written as 3e7."""
     value = float(text)
@@ -88,6 +105,53 @@ def output_folder(value: str) -> str:
     if path.exists() and not path.is_dir():
         raise argparse.ArgumentTypeError(f"{value}: is a file; give a folder")
     return check_creatable(value, path)
+
+
+def input_file(value: str) -> str:
+    """A file the command reads. Its content is checked where it is read (naming it);
+    the type marks it for :func:`refuse_overlapping_paths`."""
+    return value
+
+
+def config_source(value: str) -> str:
+    """A config given as a JSON file or as JSON text (``'{"sizes": [4, 3]}'``)."""
+    return value
+
+
+def _leaf_parser(parser: argparse.ArgumentParser, args: argparse.Namespace) -> list[argparse.ArgumentParser]:
+    """The parsers a command line went through, the top one first (``fireflyp mnist eval``: three)."""
+    chain = [parser]
+    while True:
+        sub = next((a for a in chain[-1]._actions if isinstance(a, argparse._SubParsersAction)), None)
+        if sub is None or getattr(args, sub.dest, None) is None:
+            return chain
+        chain.append(sub.choices[getattr(args, sub.dest)])
+
+
+def refuse_overlapping_paths(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Before any work: no output of this command line is one of its input files or
+    another of its outputs, and no input file lies in an output folder
+    (:func:`fireflyp.paths.refuse_overlaps`). Raises ValueError naming the options."""
+    from ..config import is_json_text
+    from ..paths import refuse_overlaps
+
+    inputs, outputs, folders = {}, {}, {}
+    for level in _leaf_parser(parser, args):
+        for action in level._actions:
+            value = getattr(args, action.dest, None)
+            if value is None or not action.option_strings:
+                continue
+            option = action.option_strings[-1]
+            values = value if isinstance(value, list) else [value]
+            for i, item in enumerate(values):
+                name = option if len(values) == 1 else f"{option}[{i}]"
+                if action.type is input_file or (action.type is config_source and not is_json_text(item)):
+                    inputs[name] = Path(item)
+                elif action.type is output_file:
+                    outputs[name] = Path(item)
+                elif action.type is output_folder:
+                    folders[name] = Path(item)
+    refuse_overlaps(inputs, outputs, folders)
 
 
 def write_json_if_asked(args, result, write_json) -> int:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .arguments import (non_negative, output_file, output_folder, population, positive, positive_float, step_count,
-                        term_scale, write_json_if_asked)
+from .arguments import (finite_float, input_file, non_negative, output_file, output_folder, population, positive,
+                        positive_float, step_count, term_scale, write_json_if_asked)
 
 
 def _cmd_control_train(args) -> int:
@@ -120,8 +120,8 @@ def add_parsers(sub) -> None:
     ev = control_sub.add_parser("eval", help="returns on targets (default: the 72-target sweep), float32 or FP16")
     ev.add_argument("--task", choices=TASKS, required=True)
     ev.add_argument("--controller", choices=CONTROLLERS, default="plastic")
-    ev.add_argument("--policy", help="policy.npz (default: the shipped one of --task/--controller)")
-    ev.add_argument("--targets", type=float, nargs="+", default=None,
+    ev.add_argument("--policy", type=input_file, help="policy.npz (default: the shipped one of --task/--controller)")
+    ev.add_argument("--targets", type=finite_float, nargs="+", default=None,
                     help="explicit targets: angles (rad), velocities (m/s) or x y z goals")
     ev.add_argument("--episodes", type=positive, default=1, help="episodes per target")
     ev.add_argument("--numerics", choices=["float32", "fp16"], default="float32",
@@ -130,7 +130,7 @@ def add_parsers(sub) -> None:
     ev.add_argument("--perturb", choices=["none", "leg", "injury"], default="none")
     ev.add_argument("--perturb-step", type=int, default=None, help="default: mid-episode")
     ev.add_argument("--actuator", type=int, default=0, help="leg failure: the actuator held at 0")
-    ev.add_argument("--injury-fraction", type=float, default=0.5, help="injury: fraction of synapses cut")
+    ev.add_argument("--injury-fraction", type=finite_float, default=0.5, help="injury: fraction of synapses cut")
     ev.add_argument("--rtl", action="store_true",
                     help="one episode on the Verilator RTL beside the golden model (--targets: one target, "
                          "default the first training one; plastic only)")

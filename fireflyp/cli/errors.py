@@ -22,11 +22,15 @@ def expected_failures():
     from ..workloads.mnist.data import MnistDataError
 
     return ((SimulatorNotFound, EXIT_NO_SIMULATOR), (MnistDataError, EXIT_NO_DATA), (ValueError, EXIT_BAD_INPUT),
-            (OSError, EXIT_FILESYSTEM))
+            (OSError, EXIT_FILESYSTEM), (MemoryError, EXIT_BAD_INPUT), (RecursionError, EXIT_BAD_INPUT))
 
 
 def describe(err: BaseException) -> str:
     """One line for an error; an OSError names its file (``[Errno 21] Is a directory: 'x'`` reads badly)."""
+    if isinstance(err, MemoryError):   # the bounds on sizes should stop this first: say what happened
+        return "ran out of memory: an input asks for more than this machine has (sizes, lanes, latencies, timesteps?)"
+    if isinstance(err, RecursionError):
+        return "an input is nested too deeply to be read"
     if isinstance(err, OSError) and err.filename is not None:
         return f"{err.filename}: {err.strerror or err}"
     return str(err)

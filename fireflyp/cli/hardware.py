@@ -8,7 +8,7 @@ from importlib import metadata
 from pathlib import Path
 
 from .. import __version__
-from .arguments import output_file, output_folder, positive, test_images
+from .arguments import config_source, operator_latency, output_file, output_folder, positive, positive_float, test_images
 from .errors import EXIT_NO_VIVADO
 
 
@@ -166,7 +166,25 @@ def _cmd_estimate(args) -> int:
 
         for name, used, avail, fits in fit_check(util, "xc7a35t"):
             print(f"  xc7a35t {name}: {used:g} of {avail:g} -> {'fits' if fits else 'DOES NOT FIT'}")
+    if args.timing:
+        _print_timing(args, design)
     return 0
+
+
+def _print_timing(args, design) -> None:
+    """The register-to-register estimate of :mod:`fireflyp.bitstream.timing` at each hop cost."""
+    from ..bitstream.timing import estimate_design_timing, estimate_unit_timing
+
+    if args.unit in ("accelerator", "board"):
+        estimates = estimate_design_timing(design)
+    else:
+        estimates = estimate_unit_timing(args.unit, _latency(args))
+    print("  timing estimate (Artix-7 -1 cell delays of Yosys's cells_sim.v + a routing cost per net hop; "
+          "an estimate until Vivado closes timing):")
+    for estimate in estimates:
+        print(f"    {estimate.summary()}")
+    worst = estimates[len(estimates) // 2].worst
+    print(f"    longest path ({worst.hops} hops): {' -> '.join(worst.cells)}")
 
 
 def _cmd_cosim(args) -> int:
@@ -281,14 +299,14 @@ def add_parsers(sub) -> None:
     demo.add_argument("--random", action="store_true", help="random coefficients instead of the trained rule")
     demo.add_argument("--seed", type=int, default=0, help="seed of the random coefficients")
     demo.add_argument("--lanes", type=positive, default=16, help="processing elements P (default 16)")
-    demo.add_argument("--clock-mhz", type=float, default=200.0, help="core clock (default 200)")
+    demo.add_argument("--clock-mhz", type=positive_float, default=200.0, help="core clock (default 200)")
     demo.add_argument("--rtl", choices=["all", "control", "none"], default="all",
                       help="co-simulate the RTL on Verilator: ant and MNIST configs (all), ant only, or none")
     demo.set_defaults(func=_cmd_demo)
 
     co = sub.add_parser("cosim", help="run the accelerator RTL beside the golden model on random inputs")
-    co.add_argument("--net", help="NetworkConfig JSON (default: the ant controller, 29-128-8)")
-    co.add_argument("--hw", help="HardwareConfig JSON (default: P = 16)")
+    co.add_argument("--net", type=config_source, help="NetworkConfig JSON (default: the ant controller, 29-128-8)")
+    co.add_argument("--hw", type=config_source, help="HardwareConfig JSON (default: P = 16)")
     co.add_argument("--backend", choices=BACKENDS, default="verilator")
     co.add_argument("--steps", type=positive, default=5)
     co.add_argument("--inputs", choices=["mixed", "spikes", "values"], default="mixed")
@@ -303,8 +321,8 @@ def add_parsers(sub) -> None:
     co.set_defaults(func=_cmd_cosim)
     bit = sub.add_parser("bitstream", help="Verilog, XDC and Vivado Tcl for the Cmod A7-35T; runs Vivado if present "
                                            f"(exit {EXIT_NO_VIVADO} when it is not)")
-    bit.add_argument("--net", required=True, help="NetworkConfig JSON")
-    bit.add_argument("--hw", default=None, help="HardwareConfig JSON (default: the board configuration, fireflyp.config.board_hardware: P = 8, 2 operator pairs per plasticity lane, lam = 0.5 built in, 200 MHz)")
+    bit.add_argument("--net", required=True, type=config_source, help="NetworkConfig JSON")
+    bit.add_argument("--hw", default=None, type=config_source, help="HardwareConfig JSON (default: the board configuration, fireflyp.config.board_hardware: P = 8, 2 operator pairs per plasticity lane, lam = 0.5 built in, 200 MHz)")
     bit.add_argument("--out", required=True, help="build folder", type=output_folder)
     bit.add_argument("--baud", type=positive, default=1_000_000, help="UART baud rate (default 1 000 000)")
     bit.set_defaults(func=_cmd_bitstream)
@@ -326,9 +344,12 @@ def add_parsers(sub) -> None:
         cmd = sub.add_parser(verb, help=helptext)
         cmd.add_argument("unit", choices=[*UNITS, "accelerator", "board"],
                          help="an FP16 unit, the whole accelerator, or the Cmod A7 board top around it")
-        cmd.add_argument("--net", help="accelerator: NetworkConfig JSON (default: the ant controller, 29-128-8)")
-        cmd.add_argument("--hw", help="accelerator: HardwareConfig JSON (default: the board configuration, fireflyp.config.board_hardware: P = 8, 2 operator pairs per plasticity lane, lam = 0.5 built in, 200 MHz)")
-        cmd.add_argument("--latency", type=int, default=None, help="pipeline registers (default: the unit's)")
+        cmd.add_argument("--net", type=config_source, help="accelerator: NetworkConfig JSON (default: the ant controller, 29-128-8)")
+        cmd.add_argument("--hw", type=config_source, help="accelerator: HardwareConfig JSON (default: the board configuration, fireflyp.config.board_hardware: P = 8, 2 operator pairs per plasticity lane, lam = 0.5 built in, 200 MHz)")
+        cmd.add_argument("--latency", type=operator_latency, default=None, help="pipeline registers (default: the unit's)")
+        if verb == "estimate":
+            cmd.add_argument("--timing", action="store_true",
+                             help="also estimate the worst register-to-register path and Fmax (flat synthesis)")
         if verb == "convert":
             cmd.add_argument("--out", required=True, help="output folder", type=output_folder)
             cmd.add_argument("--no-lint", action="store_true", help="skip verilator --lint-only -Wall")

@@ -133,8 +133,14 @@ class Pgpe:
             value = np.asarray(state[name])
             if value.shape != (self.dim,):
                 raise ValueError(f"checkpoint: {name} has shape {value.shape}, expected ({self.dim},)")
+            if value.dtype.kind != "f" or not np.isfinite(value).all():
+                raise ValueError(f"checkpoint: {name} must hold finite real numbers")
             arrays[name] = jnp.asarray(value, jnp.float32)
+        if not (arrays["sigma"] > 0).all():
+            raise ValueError("checkpoint: sigma must be > 0 everywhere")
         generation = int(state["generation"])
+        if generation < 0:
+            raise ValueError(f"checkpoint: generation={generation}, must be >= 0")
         if "key" in state:
             key = jax.random.wrap_key_data(jnp.asarray(state["key"], jnp.uint32))
             velocity = jnp.asarray(state["clipup_velocity"], jnp.float32)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fireflyp.paths import read_json_lines
+from fireflyp.readers import read_json_lines
 from fireflyp.plotting import pyplot
 
 COLORS = {"plastic": "tab:red", "weights": "tab:blue"}

@@ -114,8 +114,26 @@ class RunningNorm:
 
     @classmethod
     def from_arrays(cls, data, prefix="norm_") -> "RunningNorm":
-        return cls(float(data[f"{prefix}count"]), np.asarray(data[f"{prefix}total"], np.float64),
-                   np.asarray(data[f"{prefix}total_sq"], np.float64))
+        """From a checkpoint's or policy's arrays; ValueError naming the array when its
+        values cannot be observation statistics (NaN, complex, a negative count, a
+        variance below zero), which would silently skew every normalised observation."""
+        arrays = {}
+        for name in ("count", "total", "total_sq"):
+            array = np.asarray(data[f"{prefix}{name}"])
+            if array.dtype.kind not in "iuf":
+                raise ValueError(f"{prefix}{name}: dtype {array.dtype}, expected real numbers")
+            if not np.isfinite(array).all():
+                raise ValueError(f"{prefix}{name}: holds NaN or infinite values")
+            arrays[name] = array.astype(np.float64)
+        count, total, total_sq = arrays["count"], arrays["total"], arrays["total_sq"]
+        if count.shape != () or count < 0:
+            raise ValueError(f"{prefix}count={count.tolist()}: must be one number >= 0")
+        if total.ndim != 1 or total_sq.shape != total.shape:
+            raise ValueError(f"{prefix}total {total.shape} and {prefix}total_sq {total_sq.shape}: "
+                             "expected two vectors of one length")
+        if (total_sq < 0).any() or (count > 0 and (total_sq * count < total ** 2 * (1 - 1e-9) - 1e-9).any()):
+            raise ValueError(f"{prefix}total_sq: below what {prefix}total allows (a negative variance)")
+        return cls(float(count), total, total_sq)
 
 
 def normalize(obs, mean, std, xp=np):

@@ -12,7 +12,8 @@ import numpy as np
 
 from fireflyp.config import NetworkConfig
 from fireflyp.golden import F16
-from fireflyp.paths import open_npz, save_npz_atomically
+from fireflyp.paths import save_npz_atomically
+from fireflyp.readers import loads, open_npz
 
 from . import CONTROLLERS, FEATURE_SIZE, snn
 from .policy import RunningNorm
@@ -49,14 +50,17 @@ def load_policy(path) -> Policy:
     path = Path(path)
     with open_npz(path, "policy file") as data:   # names the file when it is missing or damaged
         try:
-            meta = json.loads(str(data["meta"]))
-            theta = np.asarray(data["theta"], np.float32)
+            meta = loads(str(data["meta"]), f"{path}: meta", "policy's metadata")
+            theta = np.asarray(data["theta"])
+            if theta.dtype.kind not in "iuf":
+                raise ValueError(f"theta: dtype {theta.dtype}, expected real numbers")
+            theta = theta.astype(np.float32)
             norm = RunningNorm.from_arrays(data)
             task, controller, net_dict = meta["task"], meta["controller"], meta["net"]
-        except (KeyError, OSError, ValueError, TypeError, zipfile.BadZipFile, json.JSONDecodeError) as err:
+        except (KeyError, OSError, ValueError, TypeError, zipfile.BadZipFile) as err:
             raise ValueError(f"{path}: not a fireflyp control policy ({type(err).__name__}: {err})") from None
     net = NetworkConfig.from_dict(net_dict, where=f"{path}: meta.net")
-    if controller not in CONTROLLERS:
+    if not isinstance(controller, str) or controller not in CONTROLLERS:
         raise ValueError(f"{path}: controller={controller!r}, expected one of {CONTROLLERS}")
     expected = snn.n_params(net, controller)
     if theta.shape != (expected,):
@@ -64,7 +68,7 @@ def load_policy(path) -> Policy:
                          f"{net.sizes} needs ({expected},)")
     if not np.isfinite(theta).all():
         raise ValueError(f"{path}: theta holds {int((~np.isfinite(theta)).sum())} NaN or infinite value(s)")
-    if task not in FEATURE_SIZE:
+    if not isinstance(task, str) or task not in FEATURE_SIZE:
         raise ValueError(f"{path}: task={task!r}, expected one of {sorted(FEATURE_SIZE)}")
     if norm.total.shape != (net.sizes[0] - FEATURE_SIZE[task],):
         raise ValueError(f"{path}: observation statistics of size {norm.total.shape} do not fit the net")

@@ -9,6 +9,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
+from fireflyp.readers import typed_fields
+
 # the per-step lists, left out of the suite's summary (they are in the episode's own file)
 PER_STEP = ("cycles_per_step", "trajectory_rtl", "trajectory_golden")
 
@@ -56,7 +58,9 @@ class RtlEpisode:
     def from_dict(cls, data: dict, source: str = "RTL episode") -> "RtlEpisode":
         """The record of a JSON file's contents; a missing field is named with ``source``."""
         fields = dataclasses.fields(cls)
+        if not isinstance(data, dict):
+            raise ValueError(f"{source}: not an RTL episode (a JSON {type(data).__name__})")
         missing = [f.name for f in fields if f.default is dataclasses.MISSING and f.name not in data]
         if missing:
             raise ValueError(f"{source}: not an RTL episode: missing {', '.join(missing)}")
-        return cls(**{f.name: data[f.name] for f in fields if f.name in data})
+        return cls(**typed_fields(cls, data, source, "RTL episode"))

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fireflyp.paths import read_json
+from fireflyp.readers import read_json
 from fireflyp.workloads.control import CONTROLLERS, TASKS
 
 from . import following, plots

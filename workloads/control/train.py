@@ -23,7 +23,8 @@ import jax
 import numpy as np
 from tqdm import tqdm
 
-from fireflyp.paths import open_npz, read_json_lines, save_npz_atomically
+from fireflyp.paths import remove_stale_parts, run_lock, save_npz_atomically, write_atomically
+from fireflyp.readers import open_npz, read_json_lines
 
 from . import snn
 from .pgpe import Pgpe, PgpeConfig
@@ -48,6 +49,17 @@ class TrainConfig:
     max_env_steps: int | None = None   # stop once this many environment steps are spent (equal budgets)
     term_scale: tuple = (1.0, 1.0, 1.0, 1.0)   # multipliers of policy.PLASTIC_SCALE (α, β, γ, δ)
 
+    def __post_init__(self):
+        import math
+
+        for name in ("sigma_init", "max_speed"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
+                raise ValueError(f"{name}={value!r}: must be a finite number > 0")
+        scales = self.term_scale
+        if len(scales) != 4 or not all(isinstance(v, (int, float)) and 0 < v < math.inf for v in scales):
+            raise ValueError(f"term_scale={scales!r}: four finite numbers > 0 (alpha, beta, gamma, delta)")
+
     def pgpe(self) -> PgpeConfig:
         return PgpeConfig(population=self.population, sigma_init=self.sigma_init, max_speed=self.max_speed)
 
@@ -66,7 +78,10 @@ def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int
                 raise ValueError(f"{path}: checkpoint of a different run (saved vs asked: {diff}); "
                                  "use another --out or the same settings")
             pgpe.load_state_dict(data)   # takes its own fields; it knows the numpy PGPE's checkpoints
-            norm = RunningNorm.from_arrays(data)
+            try:
+                norm = RunningNorm.from_arrays(data)
+            except ValueError as err:
+                raise ValueError(f"{path}: {err}") from None
             env_steps = int(data["env_steps"])
         except (KeyError, TypeError, json.JSONDecodeError) as err:
             raise ValueError(f"{path}: not a fireflyp PGPE checkpoint (missing or bad {err})") from None
@@ -81,16 +96,25 @@ def _save_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm: RunningN
 
 
 def _trim_log(log: Path, generations: int) -> None:
-    """Drop log lines of generations after the checkpoint (a run killed between the two writes)."""
+    """Drop log lines of generations after the checkpoint (a run killed between the two
+    writes) and a torn last line (killed mid-append: a warning, not an error)."""
     if not log.exists():
         return
-    kept = [row for row in read_json_lines(log, "training log") if row.get("generation", generations) < generations]
-    log.write_text("".join(json.dumps(row) + "\n" for row in kept))
+    rows = read_json_lines(log, "training log", torn_tail="drop")
+    kept = [row for row in rows if isinstance(row.get("generation"), int) and row["generation"] < generations]
+    write_atomically(log, "".join(json.dumps(row) + "\n" for row in kept))
 
 
 def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Policy:
+    """Train (or resume) into ``out``, holding the folder for the run
+    (:func:`fireflyp.paths.run_lock`: a second run on it is refused by name)."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    with run_lock(out, " ".join(_command(config, out))):
+        remove_stale_parts(out)          # a SIGKILLed checkpoint's temporary
+        return _train(out, config, progress)
+
+
+def _train(out: Path, config: TrainConfig, progress: bool) -> Policy:
     task = make_task(config.task, config.backend, config.episode_length)
     net = control_net(task.input_size, task.action_size, config.controller)
     space = SearchSpace(net, config.controller, config.coefficients, config.term_scale)
@@ -118,6 +142,9 @@ def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Pol
         returns = result["returns"]
         fitness = returns[:-1].sum(axis=1)
         mean_returns = returns[-1]
+        if not np.isfinite(fitness).all():
+            raise ValueError(f"generation {generation}: {int((~np.isfinite(fitness)).sum())} candidate(s) with a "
+                             "non-finite fitness (the simulation diverged); the last checkpoint is kept")
         pgpe.tell(fitness)
         norm.update(result["obs_count"], result["obs_sum"], result["obs_sq"])
         env_steps += int(result["length"].sum())

@@ -189,7 +189,8 @@ def _sharded(job: dict, shards: Path | None, workers: int, progress: bool) -> tu
 
     from tqdm import tqdm
 
-    from fireflyp.paths import read_json, write_atomically
+    from fireflyp.paths import write_atomically
+    from fireflyp.readers import read_json
     from fireflyp.provenance import cpu, git_state
 
     settings = {k: v for k, v in job.items() if k not in ("first", "stop")}
@@ -202,15 +203,8 @@ def _sharded(job: dict, shards: Path | None, workers: int, progress: bool) -> tu
         path = None if shards is None else shards / f"images_{piece['first']:05d}-{piece['stop']:05d}.json"
         if path is not None and path.is_file():
             kept = read_json(path, "RTL shard")
-            if kept.get("settings") != settings:
-                theirs = kept.get("settings") or {}
-                differ = sorted(k for k in {*settings, *theirs} if settings.get(k) != theirs.get(k))
-                hint = (" (the RTL changed: if only signal names did, python -m fireflyp.verilog_equivalence "
-                        "on the two conversions says so)" if differ == ["verilog"] else "")
-                raise ValueError(f"{path}: a shard of a run with other settings (they differ in: {', '.join(differ)})"
-                                 f"{hint}; use another --shards folder or remove it")
-            done[piece["first"]] = kept["records"]
-            runs[piece["first"]] = kept.get("run")   # None: kept before shards recorded it
+            done[piece["first"]] = _kept_records(path, kept, settings, piece)
+            runs[piece["first"]] = kept.get("run") if isinstance(kept.get("run"), dict) else None
         else:
             todo.append((piece, path))
     bar = tqdm(total=job["stop"] - job["first"], initial=sum(len(r) for r in done.values()),
@@ -225,7 +219,8 @@ def _sharded(job: dict, shards: Path | None, workers: int, progress: bool) -> tu
         runs[piece["first"]] = {"seconds": round(seconds, 1), "workers": workers, **code, "cpu": cpu()["model"],
                                 "date": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")}
         if path is not None:   # written whole or not at all: a run killed mid-write leaves no torn shard
-            write_atomically(path, json.dumps({"settings": settings, "records": records, "run": runs[piece["first"]]}))
+            write_atomically(path, json.dumps({"settings": settings, "records": records, "run": runs[piece["first"]],
+                                               "digest": shard_digest(settings, records, runs[piece["first"]])}))
         bar.update(len(records))
 
     if workers == 1:
@@ -237,6 +232,48 @@ def _sharded(job: dict, shards: Path | None, workers: int, progress: bool) -> tu
                 keep(piece, path, shard)
     bar.close()
     return [record for first in sorted(done) for record in done[first]], _shard_runs(list(runs.values()))
+
+
+RECORD_FIELDS = {"image": int, "label": int, "prediction": int, "golden_prediction": int, "cycles": int,
+                 "model_cycles": int, "mismatch": (str, type(None)), "state_checked": bool}
+
+
+def shard_digest(settings: dict, records: list, run) -> str:
+    """sha256 of a shard's settings, records and run in canonical JSON: what a resume re-checks."""
+    import hashlib
+
+    return hashlib.sha256(json.dumps({"settings": settings, "records": records, "run": run}, sort_keys=True,
+                                     separators=(",", ":")).encode()).hexdigest()
+
+
+def _kept_records(path: Path, kept, settings: dict, piece: dict) -> list[dict]:
+    """A kept shard's records, once its digest, its settings and every record check out:
+    a shard edited or damaged on disk is refused by name instead of trusted."""
+    if not isinstance(kept, dict):
+        raise ValueError(f"{path}: not an RTL shard (a JSON {type(kept).__name__})")
+    if kept.get("settings") != settings:
+        theirs = kept.get("settings") if isinstance(kept.get("settings"), dict) else {}
+        differ = sorted(k for k in {*settings, *theirs} if settings.get(k) != theirs.get(k))
+        hint = (" (the RTL changed: if only signal names did, python -m fireflyp.verilog_equivalence "
+                "on the two conversions says so)" if differ == ["verilog"] else "")
+        raise ValueError(f"{path}: a shard of a run with other settings (they differ in: {', '.join(differ)})"
+                         f"{hint}; use another --shards folder or remove it")
+    records = kept.get("records")
+    if "digest" not in kept:
+        raise ValueError(f"{path}: a shard without a digest (written before shards carried one), so it cannot be "
+                         "checked; remove it and it is run again")
+    if not isinstance(records, list) or kept["digest"] != shard_digest(settings, records, kept.get("run")):
+        raise ValueError(f"{path}: the shard's records do not match its digest (edited or damaged on disk); "
+                         "remove it and it is run again")
+    images = list(range(piece["first"], piece["stop"]))
+    for n, record in enumerate(records):
+        for field, kind in RECORD_FIELDS.items():
+            if not isinstance(record, dict) or not isinstance(record.get(field), kind) or (
+                    kind is int and isinstance(record.get(field), bool)):
+                raise ValueError(f"{path}: records[{n}].{field} is missing or of the wrong type")
+    if [record["image"] for record in records] != images:
+        raise ValueError(f"{path}: records for images {[r['image'] for r in records]}, the shard is of {images}")
+    return records
 
 
 def _shard_runs(runs: list[dict | None]) -> dict:
@@ -254,7 +291,14 @@ def _shard_runs(runs: list[dict | None]) -> dict:
 def _evaluate_rtl(job: dict, hw: HardwareConfig, *, shards, workers, progress) -> MnistEvaluation:
     """The RTL beside the golden model, image by image (see :func:`_rtl_images`)."""
     began = time.time()
-    records, shard_runs = _sharded(job, None if shards is None else Path(shards), workers, progress)
+    if shards is None:
+        records, shard_runs = _sharded(job, None, workers, progress)
+    else:
+        from fireflyp.paths import remove_stale_parts, run_lock
+
+        with run_lock(shards, f"mnist eval --shards {shards}"):   # two runs never write one shard folder
+            remove_stale_parts(shards)
+            records, shard_runs = _sharded(job, Path(shards), workers, progress)
     hits = sum(r["prediction"] == r["label"] for r in records)
     mean_cycles = float(np.mean([r["cycles"] for r in records]))
     return MnistEvaluation(

@@ -13,6 +13,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
+from fireflyp.readers import typed_fields
+
 
 @dataclass(frozen=True)
 class MnistEvaluation:
@@ -97,6 +99,8 @@ class MnistEvaluation:
     @classmethod
     def from_dict(cls, data: dict, source: str = "MNIST result") -> "MnistEvaluation":
         """The record of a JSON file's contents; a missing field is named with ``source``."""
+        if not isinstance(data, dict):
+            raise ValueError(f"{source}: not an MNIST evaluation (a JSON {type(data).__name__})")
         data = dict(data)
         prefix = "rtl" if data.get("engine") == "rtl" else "predicted"
         for name in ("cycles_per_image", "fps"):
@@ -108,4 +112,5 @@ class MnistEvaluation:
         missing = [name for name in required if name not in data]
         if missing:
             raise ValueError(f"{source}: not an MNIST evaluation: missing {', '.join(missing)}")
-        return cls(**{key: value for key, value in data.items() if key in names})
+        return cls(**typed_fields(cls, {key: value for key, value in data.items() if key in names}, source,
+                                  "MNIST evaluation"))

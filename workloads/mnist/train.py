@@ -59,6 +59,10 @@ class TrainConfig:
                 raise ValueError(f"{name}={value}: must be >= 1")
         if isinstance(self.shift, bool) or not isinstance(self.shift, int) or not 0 <= self.shift < 14:
             raise ValueError(f"shift={self.shift!r}: must be an integer number of pixels, 0 to 13")
+        for name in ("lr", "clip"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
+                raise ValueError(f"{name}={value!r}: must be a finite number > 0")
         if not (isinstance(self.plastic_lr_scale, (int, float)) and 0 < self.plastic_lr_scale <= 1):
             raise ValueError(f"plastic_lr_scale={self.plastic_lr_scale!r}: must be in (0, 1]")
         if self.warm_start is not None and self.variant == "shared":
@@ -111,13 +115,71 @@ def accuracy(model: PlasticMnist, x: torch.Tensor, y: torch.Tensor, timesteps: i
     return hits / len(x)
 
 
+CHECKPOINT, LOG = "checkpoint.pt", "log.jsonl"
+
+
+def _load_checkpoint(path: Path, config: TrainConfig) -> dict:
+    """The checkpoint of this run, read with ``weights_only=True``: tensors, numbers,
+    strings and containers only, so a planted file cannot run code."""
+    import pickle
+
+    try:
+        state = torch.load(path, weights_only=True)
+    except (pickle.UnpicklingError, RuntimeError, EOFError, OSError, AttributeError, ValueError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise ValueError(f"{path}: not a fireflyp MNIST checkpoint, or damaged; refused without running "
+                         f"anything in it ({first})") from None
+    if not isinstance(state, dict) or not {"config", "epoch", "model"} <= set(state):
+        raise ValueError(f"{path}: not a fireflyp MNIST checkpoint (no config/epoch/model)")
+    # a checkpoint from before a field existed ran with that field's default
+    if {**dataclasses.asdict(TrainConfig()), **state["config"]} != dataclasses.asdict(config):
+        raise ValueError(f"{path}: checkpoint was made with {state['config']}, not {dataclasses.asdict(config)};"
+                         f" use another --out folder or delete the checkpoint")
+    return state
+
+
+def _trim_log(log: Path, epochs_done: int) -> None:
+    """Keep the log lines the checkpoint covers (a run killed between the log's append and
+    the checkpoint's save wrote one more); a torn last line is dropped with a warning."""
+    from fireflyp.paths import write_atomically
+    from fireflyp.readers import read_json_lines
+
+    if not log.exists():
+        return
+    rows = read_json_lines(log, "training log", torn_tail="drop")
+    kept = [row for row in rows if isinstance(row.get("epoch"), int) and row["epoch"] <= epochs_done]
+    write_atomically(log, "".join(json.dumps(row) + "\n" for row in kept))
+
+
+def _check_finite(model: PlasticMnist, loss: torch.Tensor, epoch: int, step: int) -> None:
+    """Stop with a named error the moment training diverges, instead of writing NaN coefficients."""
+    if not torch.isfinite(loss):
+        raise ValueError(f"training diverged: the loss is {float(loss.detach())} at epoch {epoch + 1}, batch {step + 1}; "
+                         "lower --lr (the last checkpoint is kept)")
+    for name, param in model.named_parameters():
+        if not torch.isfinite(param).all():
+            raise ValueError(f"training diverged: coefficient {name} holds non-finite values at epoch "
+                             f"{epoch + 1}, batch {step + 1}; lower --lr (the last checkpoint is kept)")
+
+
 def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bool = True) -> dict:
-    """Train (or resume) into ``out_dir``; return the final metadata."""
-    from tqdm import tqdm
+    """Train (or resume) into ``out_dir``; return the final metadata. The folder is
+    held for the run (:func:`fireflyp.paths.run_lock`): a second run on it is refused."""
+    from fireflyp.paths import remove_stale_parts, run_lock
 
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    ckpt_path, log_path = out / "checkpoint.pt", out / "log.jsonl"
+    with run_lock(out, f"mnist train {config}"):
+        remove_stale_parts(out)          # a SIGKILLed save's temporary
+        return _train(out, config, progress)
+
+
+def _train(out: Path, config: TrainConfig, progress: bool) -> dict:
+    from tqdm import tqdm
+
+    from fireflyp.paths import replaced_atomically
+
+    ckpt_path, log_path = out / CHECKPOINT, out / LOG
+    state = _load_checkpoint(ckpt_path, config) if ckpt_path.is_file() else None   # refused before any work
     torch.manual_seed(config.seed)
     images, labels = split_arrays("train")
     if config.limit:
@@ -142,12 +204,7 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
     schedule = torch.optim.lr_scheduler.LambdaLR(
         optimizer, lambda s: 0.5 * (1 + math.cos(math.pi * min(s / (config.epochs * steps_per_epoch), 1.0))))
     start_epoch, wall = 0, 0.0
-    if ckpt_path.is_file():
-        state = torch.load(ckpt_path, weights_only=False)
-        # a checkpoint from before a field existed ran with that field's default
-        if {**dataclasses.asdict(TrainConfig()), **state["config"]} != dataclasses.asdict(config):
-            raise ValueError(f"{ckpt_path}: checkpoint was made with {state['config']}, not {dataclasses.asdict(config)};"
-                             f" use another --out folder or delete the checkpoint")
+    if state is not None:
         model.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         schedule.load_state_dict(state["schedule"])
@@ -158,6 +215,7 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
             from .shipped import load_coeffs
 
             return load_coeffs(out / "coeffs.npz")[1]    # finished: the rule as it was written, unchanged
+    _trim_log(log_path, start_epoch)
 
     loss_fn = nn.CrossEntropyLoss()
     for epoch in range(start_epoch, config.epochs):
@@ -167,7 +225,7 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
         total, seen = 0.0, 0
         bar = tqdm(range(0, len(x_train), config.batch), desc=f"epoch {epoch + 1}/{config.epochs}"
                    + (" (fp16 coefficients)" if fp16 else ""), disable=not progress, leave=False)
-        for i in bar:
+        for step, i in enumerate(bar):
             idx = order[i:i + config.batch]
             batch = shifted(x_train[idx], config.shift)
             loss = loss_fn(model(batch, config.timesteps, fp16_coeffs=fp16), y_train[idx])
@@ -175,6 +233,7 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
             loss.backward()
             nn.utils.clip_grad_norm_(params, config.clip)
             optimizer.step()
+            _check_finite(model, loss, epoch, step)
             schedule.step()
             total += float(loss.detach()) * len(idx)
             seen += len(idx)
@@ -186,10 +245,10 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
         with open(log_path, "a") as f:
             f.write(json.dumps(record) + "\n")
         print(json.dumps(record))
-        torch.save({"model": model.state_dict(), "optimizer": optimizer.state_dict(),
-                    "schedule": schedule.state_dict(), "rng": torch.get_rng_state(), "epoch": epoch + 1,
-                    "wall_seconds": wall, "config": dataclasses.asdict(config)}, ckpt_path.with_suffix(".tmp"))
-        ckpt_path.with_suffix(".tmp").replace(ckpt_path)  # atomic: a kill never leaves half a checkpoint
+        with replaced_atomically(ckpt_path) as part:   # a kill never leaves half a checkpoint
+            torch.save({"model": model.state_dict(), "optimizer": optimizer.state_dict(),
+                        "schedule": schedule.state_dict(), "rng": torch.get_rng_state(), "epoch": epoch + 1,
+                        "wall_seconds": wall, "config": dataclasses.asdict(config)}, part)
 
     meta = {"net": net.to_dict(), "train": dataclasses.asdict(config), "wall_seconds": wall,
             "warm_start": start_point,

@@ -91,7 +91,7 @@ def _fp16_one(job: tuple[str, int | None]) -> float:
 
     import torch
 
-    from fireflyp.paths import read_json
+    from fireflyp.readers import read_json
     from fireflyp.provenance import file_digest
 
     from .evaluate import evaluate
