@@ -127,17 +127,24 @@ def synthesize(sources: dict[str, str], top: str, *, timeout: float = 1800, long
         if longest_path:   # cut the netlist at registers (and DSP/RAM cells, registered inside) first
             script += "".join(f"; delete t:{cell}" for cell in (*FF_CELLS, *REGISTERED_CELLS, *cut))
             script += "; tee -q -o ltp.txt ltp"
-        try:
-            out = subprocess.run([*command, "-q", "-p", script], cwd=tmp, capture_output=True, text=True,
-                                 timeout=timeout)
-        except subprocess.TimeoutExpired:
-            raise RuntimeError(f"yosys: {top} did not finish in {timeout:.0f} s") from None
-        stat = Path(tmp, "stat.json")
-        if out.returncode != 0 or not stat.is_file():
-            raise RuntimeError(f"yosys failed on {top}:\n{out.stderr[-3000:]}{out.stdout[-3000:]}")
+        stat = run_tool([*command, "-q", "-p", script], tmp, top, timeout, produces="stat.json")
         result = {"cells": json.loads(stat.read_text())["design"]["num_cells_by_type"]}
         if longest_path:
             result["longest_path"] = _longest_path(Path(tmp, "ltp.txt").read_text())
+    return result
+
+
+def run_tool(command: list[str], folder, top: str, timeout: float, produces: str) -> Path:
+    """Run an open-source tool (Yosys, nextpnr) in ``folder``; the file it ``produces``
+    there, or a RuntimeError naming the tool, the design and the end of its output."""
+    name = Path(command[0]).name
+    try:
+        out = subprocess.run(command, cwd=folder, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise RuntimeError(f"{name}: {top} did not finish in {timeout:.0f} s") from None
+    result = Path(folder, produces)
+    if out.returncode != 0 or not result.is_file():
+        raise RuntimeError(f"{name} failed on {top}:\n{out.stderr[-3000:]}{out.stdout[-3000:]}")
     return result
 
 

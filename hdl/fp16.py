@@ -4,19 +4,17 @@ All units compute exactly what ``numpy.float16`` computes: round to nearest even
 subnormals in and out (no flush to zero), and one canonical NaN (``0x7E00``) for
 every NaN result. Ports are 16-bit bit patterns.
 
-Pipelined units (:func:`fp16_add`, :func:`fp16_mul`) are three combinational stages
-with a register slot after each::
-
-    unpack/align (add) or unpack/multiply (mul)  -> slot 1
-    add + normalise (add) or normalise (mul)     -> slot 2
-    round to nearest even + pack                 -> slot 3 (the output register)
-
-``latency`` chooses how many slots hold a register: 0 is fully combinational, 1 puts
-one register at the output, 2 adds the register after normalisation, 3 registers
-all three; every cycle beyond 3 is one more output register (for retiming).
-Results appear ``latency`` rising edges after the operands; a new pair may enter
-every cycle. The multiplier's 11x11 significand product sits alone in stage 1 with
-a register behind it, the shape Vivado and Yosys map to one DSP48E1.
+Pipelined units (:func:`fp16_add`, :func:`fp16_mul`) are chains of combinational
+sub-blocks with a register slot after each; ``latency`` says how many slots hold a
+register, filled in a fixed order (:data:`ADD_SLOTS`, :data:`MUL_SLOTS`): 0 is fully
+combinational, 1 registers the output, 2 adds the register after normalisation, 3 the
+one after alignment (add) or after the significand product (mul); higher latencies cut
+the remaining long sub-blocks (the adder's sum, ordering and leading-zero count; the
+multiplier's operands, in front of its DSP48E1, and its leading-zero count), and
+latencies beyond the slots add output registers. Every latency computes the same
+function. Results appear ``latency`` rising edges after the operands; a new pair may
+enter every cycle. Where the registers go and what each buys in the timing estimate:
+docs/timing.md.
 
 Helpers for the engines are combinational: :func:`fp16_ge` (``a >= b``, false when
 either is NaN), :func:`fp16_half` (``a * 0.5``, exact except where the result is
@@ -36,11 +34,9 @@ EXP_MAX = 31
 NORMAL, IS_NAN, IS_INF, IS_ZERO = 0, 1, 2, 3
 
 
-def _slots(latency: int) -> tuple[bool, bool, bool, int]:
-    """Which of the three register slots are used, and the extra output registers."""
+def _check_latency(latency: int) -> None:
     if isinstance(latency, bool) or not isinstance(latency, int) or latency < 0:
         raise ValueError(f"latency={latency!r}: must be an integer >= 0")
-    return latency >= 3, latency >= 2, latency >= 1, max(latency - 3, 0)
 
 
 @block
@@ -121,7 +117,7 @@ def _add_slots(latency: int) -> tuple[dict, int]:
     adder this one refines, so their netlists time as before; 4 to 6 split the sum, the
     ordering and the leading-zero count off instead of adding output registers
     (docs/timing.md)."""
-    _slots(latency)      # the same validation
+    _check_latency(latency)
     used = {name: i < latency for i, name in enumerate(ADD_SLOTS)}
     return used, max(latency - len(ADD_SLOTS), 0)
 
@@ -359,19 +355,39 @@ def _round_and_output(clk, code, sign, exp, sig11, guard, sticky, y, registers: 
     return slots, round_pack(*held, packed), _delay_line(clk, packed, y, int(reg3) + extra)
 
 
+MUL_SLOTS = ("output", "normalised", "product", "unpacked", "counted", "zeros")   # the order latency fills them
+
+
+def _mul_slots(latency: int) -> tuple[dict, int]:
+    """The multiplier's register slots for ``latency``, as :func:`_add_slots`: latencies
+    1 to 3 place the registers of the earlier three-stage multiplier (3: the product
+    register, the DSP48E1's MREG); 4 adds the operand registers in front of the
+    product (AREG/BREG) and 5 splits the normaliser's leading-zero count from its shift."""
+    _check_latency(latency)
+    used = {name: i < latency for i, name in enumerate(MUL_SLOTS)}
+    return used, max(latency - len(MUL_SLOTS), 0)
+
+
 @block
 def fp16_mul(clk, a, b, y, latency: int = 2):
     """``y = a * b`` in binary16, ``latency`` cycles later.
 
+    Sub-blocks, each followed by a register slot :func:`_mul_slots` fills or leaves a
+    wire: unpack (classify, significands with their hidden bits, exponent sum) -> the
+    11x11 significand product alone (what Yosys maps to one DSP48E1, its operand and
+    product registers absorbed as AREG/BREG and MREG) -> leading (the product's leading
+    and trailing zeros) -> plan (the shift and exponent they give, or the right shift
+    below 2^-14 with its sticky bit) -> normalise (the shift) -> round to nearest even
+    and pack.
+
     Ports: ``clk`` (in), ``a``, ``b`` (in, 16 bits), ``y`` (out, 16 bits).
     """
-    reg1 = _slots(latency)[0]
+    used, extra = _mul_slots(latency)
 
-    # stage 1 -> slot 1: classify, the 11x11 significand product, exponent sum
-    c1, s1 = Signal(intbv(0)[2:]), Signal(bool(0))
-    prod1, esum1 = Signal(intbv(0)[22:]), Signal(intbv(0)[6:])
-    c1q, s1q, prod1q, esum1q = map(_like, (c1, s1, prod1, esum1))
+    # unpack -> slot "unpacked"
+    c0, s0, esum0 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[6:])
     sig_a, sig_b = Signal(intbv(0)[11:]), Signal(intbv(0)[11:])
+    c0q, s0q, esum0q, sig_aq, sig_bq = map(_like, (c0, s0, esum0, sig_a, sig_b))
 
     @always_comb
     def unpack():
@@ -384,14 +400,14 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
         a_zero = a[15:0] == 0
         b_zero = b[15:0] == 0
         if a_nan or b_nan or (a_inf and b_zero) or (b_inf and a_zero):
-            c1.next = IS_NAN
+            c0.next = IS_NAN
         elif a_inf or b_inf:
-            c1.next = IS_INF
+            c0.next = IS_INF
         elif a_zero or b_zero:
-            c1.next = IS_ZERO
+            c0.next = IS_ZERO
         else:
-            c1.next = NORMAL
-        s1.next = a[15] != b[15]
+            c0.next = NORMAL
+        s0.next = a[15] != b[15]
         if a[15:10] == 0:
             ea[:] = 1
             sig_a.next = concat(intbv(0)[1:], a[10:0])
@@ -404,25 +420,31 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
         else:
             eb[:] = b[15:10]
             sig_b.next = concat(intbv(1)[1:], b[10:0])
-        esum1.next = ea + eb
+        esum0.next = ea + eb
+
+    # the product -> slot "product"
+    c1, s1 = Signal(intbv(0)[2:]), Signal(bool(0))
+    prod1, esum1 = Signal(intbv(0)[22:]), Signal(intbv(0)[6:])
+    c1q, s1q, prod1q, esum1q = map(_like, (c1, s1, prod1, esum1))
 
     @always_comb
     def multiply():
-        prod1.next = sig_a * sig_b
+        prod1.next = sig_aq * sig_bq
+        c1.next = c0q
+        s1.next = s0q
+        esum1.next = esum0q
 
-    # stage 2 -> slot 2: normalise the product into [1, 2), or denormalise below 2^-14
-    c2, s2, e2, sig2, g2, st2 = _normalised_signals()
+    # leading -> slot "zeros": the product's leading zeros, and its trailing zeros for the sticky bit
+    c5, s5, prod5, esum5 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[22:]), Signal(intbv(0)[6:])
+    lz5, tz5 = Signal(intbv(0)[6:]), Signal(intbv(0)[6:])
+    c5q, s5q, prod5q, esum5q, lz5q, tz5q = map(_like, (c5, s5, prod5, esum5, lz5, tz5))
 
     @always_comb
-    def normalise():
-        norm = intbv(0)[22:]
+    def leading():
         x = intbv(0)[22:]
-        low = intbv(0)[32:]      # the trailing-zero search
+        low = intbv(0)[32:]
         lz = intbv(0)[6:]
         tz = intbv(0)[6:]
-        limit = intbv(0)[6:]
-        shift = intbv(0)[6:]
-        exp = intbv(0)[6:]
         # leading zeros of the product, by halving search
         x[:] = prod1q
         if x[22:6] == 0:
@@ -439,55 +461,93 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
             lz[1] = 1
         if not x[21]:
             lz[0] = 1
+        # trailing zeros, the same way: a right shift loses a set bit exactly when it passes them
+        low[:] = concat(intbv(0)[10:], prod1q)
+        if low[16:0] == 0:
+            low[:] = low >> 16
+            tz[4] = 1
+        if low[8:0] == 0:
+            low[:] = low >> 8
+            tz[3] = 1
+        if low[4:0] == 0:
+            low[:] = low >> 4
+            tz[2] = 1
+        if low[2:0] == 0:
+            low[:] = low >> 2
+            tz[1] = 1
+        if not low[0]:
+            tz[0] = 1
+        lz5.next = lz
+        tz5.next = tz
+        c5.next = c1q
+        s5.next = s1q
+        prod5.next = prod1q
+        esum5.next = esum1q
+
+    # plan -> slot "counted": the shift (left, or right below 2^-14), the exponent, sticky
+    c4, s4, prod4, e4 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[22:]), Signal(intbv(0)[6:])
+    shift4, right4, sticky4 = Signal(intbv(0)[6:]), Signal(bool(0)), Signal(bool(0))
+    c4q, s4q, prod4q, e4q, shift4q, right4q, sticky4q = map(_like, (c4, s4, prod4, e4, shift4, right4, sticky4))
+
+    @always_comb
+    def plan():
+        limit = intbv(0)[6:]
+        shift = intbv(0)[6:]
+        exp = intbv(0)[6:]
         # With the leading one moved to bit 21 the biased exponent is
         # esum - 14 - lz; below 1 the value is subnormal and is aligned to
         # exponent 1 instead (a shorter left shift, or a right shift).
         # One left shifter serves both left cases (the amount is chosen first).
-        limit[:] = lz + 15
+        limit[:] = lz5q + 15
         exp[:] = 1
-        if esum1q >= limit:
-            shift[:] = lz
-            exp[:] = esum1q - limit
+        if esum5q >= limit:
+            shift[:] = lz5q
+            exp[:] = esum5q - limit
             exp[:] = exp + 1
-        elif esum1q >= 15:
-            shift[:] = esum1q - 15
-        if esum1q >= 15:
-            norm[:] = prod1q << shift
-        else:
-            # below 2^-14: align right by 15 - esum (at most 13, as esum >= 2);
-            # sticky from the product's trailing zeros, as in the adder
-            shift[:] = 15 - esum1q
-            norm[:] = prod1q >> shift
-            low[:] = concat(intbv(0)[10:], prod1q)
-            if low[16:0] == 0:
-                low[:] = low >> 16
-                tz[4] = 1
-            if low[8:0] == 0:
-                low[:] = low >> 8
-                tz[3] = 1
-            if low[4:0] == 0:
-                low[:] = low >> 4
-                tz[2] = 1
-            if low[2:0] == 0:
-                low[:] = low >> 2
-                tz[1] = 1
-            if not low[0]:
-                tz[0] = 1
-            if prod1q != 0 and shift > tz:
+        elif esum5q >= 15:
+            shift[:] = esum5q - 15
+        right4.next = esum5q < 15
+        sticky4.next = 0
+        if esum5q < 15:
+            # below 2^-14: align right by 15 - esum (at most 13, as esum >= 2)
+            shift[:] = 15 - esum5q
+            if prod5q != 0 and shift > tz5q:
+                sticky4.next = 1
+        shift4.next = shift
+        e4.next = exp
+        c4.next = c5q
+        s4.next = s5q
+        prod4.next = prod5q
+
+    # normalise -> slot "normalised" (in _round_and_output)
+    c2, s2, e2, sig2, g2, st2 = _normalised_signals()
+
+    @always_comb
+    def normalise():
+        norm = intbv(0)[22:]
+        if right4q:
+            norm[:] = prod4q >> shift4q
+            if sticky4q:
                 norm[0] = 1
-        e2.next = exp
-        c2.next = c1q
-        s2.next = s1q
+        else:
+            norm[:] = prod4q << shift4q
+        e2.next = e4q
+        c2.next = c4q
+        s2.next = s4q
         sig2.next = norm[22:11]
         g2.next = norm[10]
         st2.next = norm[10:0] != 0
 
-    slots = []
-    for d, q in zip((c1, s1, prod1, esum1), (c1q, s1q, prod1q, esum1q)):
-        slots.append(stage(clk, d, q, reg1))
-    _, reg2, reg3, extra = _slots(latency)
-    return unpack, multiply, normalise, slots, _round_and_output(clk, c2, s2, e2, sig2, g2, st2, y,
-                                                                 int(reg2) + 2 * int(reg3), extra)
+    unpacked = _slot_group(clk, list(zip((c0, s0, esum0, sig_a, sig_b), (c0q, s0q, esum0q, sig_aq, sig_bq))),
+                           used["unpacked"])
+    product = _slot_group(clk, list(zip((c1, s1, prod1, esum1), (c1q, s1q, prod1q, esum1q))), used["product"])
+    zeros = _slot_group(clk, list(zip((c5, s5, prod5, esum5, lz5, tz5), (c5q, s5q, prod5q, esum5q, lz5q, tz5q))),
+                        used["zeros"])
+    counted = _slot_group(clk, list(zip((c4, s4, prod4, e4, shift4, right4, sticky4),
+                                        (c4q, s4q, prod4q, e4q, shift4q, right4q, sticky4q))), used["counted"])
+    rest = _round_and_output(clk, c2, s2, e2, sig2, g2, st2, y, int(used["normalised"]) + 2 * int(used["output"]),
+                             extra)
+    return unpack, multiply, leading, plan, normalise, unpacked, product, zeros, counted, rest
 
 
 @block

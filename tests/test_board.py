@@ -1,6 +1,7 @@
 """The Cmod A7 board top: clock settings, the Vivado build folder, lint, and the
 serial host driver against the Verilator model with the UART at bit level."""
 
+import re
 import shutil
 import subprocess
 import sys
@@ -51,9 +52,14 @@ def test_bitstream_folder_without_vivado(tmp_path):
                    "CONFIG_VOLTAGE 3.3", "CFGBVS VCCO"):
         assert needle in xdc
     tcl = (out / "build.tcl").read_text()
-    for step in ("synth_design", "opt_design", "place_design", "route_design", "report_utilization -hierarchical",
-                 "report_power", "report_timing_summary", "write_bitstream"):
+    for step in ("synth_design", "opt_design", "place_design", "phys_opt_design", "route_design",
+                 "report_utilization -hierarchical", "report_power", "report_timing_summary", "write_bitstream"):
         assert step in tcl
+    # a bitstream only after the routed design meets setup and hold
+    assert tcl.index("get_timing_paths -delay_type max") < tcl.index("exit 2") < tcl.index("write_bitstream")
+    verilog_text = next(out.glob("board_*.v")).read_text()
+    synchroniser = re.search(r"ASYNC_REG TRUE \[get_cells \{(.*)\}\]", xdc).group(1).split()
+    assert all(f"reg {name[:-len('_reg')]}" in verilog_text for name in synchroniser) and len(synchroniser) == 2
     verilog = next(out.glob("board_*.v")).read_text()
     assert "MMCME2_BASE" in verilog and ".CLKFBOUT_MULT_F(50.0)" in verilog and "BUFGCE" in verilog
 
@@ -118,6 +124,7 @@ def test_generated_xdc_and_tcl_parse_and_name_only_what_exists(tmp_path):
     ports = {p.name for p in BOARD_PORTS}
     xdc = _tcl_commands((tmp_path / "board.xdc").read_text())
     assert {c[0] for c in xdc} <= {"set_property", "create_clock", "set_false_path"}
+    xdc = [c for c in xdc if not any("get_cells" in w for w in c)]   # the synchroniser's cells, checked above
     named = {m for c in xdc for w in c for m in re.findall(r"get_ports \{?(\w+)", w)}   # led[0] -> led
     assert named == ports
     tcl = _tcl_commands((tmp_path / "build.tcl").read_text())

@@ -169,7 +169,7 @@ def test_results_arrive_after_exactly_latency_cycles():
         assert y[latency] == 0x4000 and y[latency + 1] == 0x4400   # 1+1, then 2+2
 
 
-@pytest.mark.parametrize("op, latencies", [("add", [0, 1, 2, 3, 4]), ("mul", [0, 1, 2, 3, 4]),
+@pytest.mark.parametrize("op, latencies", [("add", [0, 1, 2, 3, 4, 5, 6, 7]), ("mul", [0, 1, 2, 3, 4, 5, 6, 7]),
                                            ("ge", [0, 1]), ("half", [0, 1]), ("clip", [0, 1])])
 def test_converted_verilog_passes_verilator_lint(op, latencies, tmp_path):
     for latency in latencies:

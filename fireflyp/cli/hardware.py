@@ -240,7 +240,9 @@ def _cmd_bitstream(args) -> int:
         return EXIT_NO_VIVADO
     done = run_vivado(args.out)
     if done.returncode != 0:
-        print(f"vivado failed (exit {done.returncode}): see {Path(args.out) / 'vivado.log'}", file=sys.stderr)
+        log = Path(args.out) / "vivado.log"
+        failed = [line for line in log.read_text(errors="replace").splitlines() if "timing NOT met" in line]
+        print(failed[0] if failed else f"vivado failed (exit {done.returncode}): see {log}", file=sys.stderr)
         return 1
     missing = [r for r in REPORTS if not (Path(args.out) / r).is_file()]
     if missing:
