@@ -2,7 +2,7 @@
 for each FP16 unit at the latencies the knob offers, and (``--flat``) the board
 default's whole accelerator synthesised flat.
 
-    python benchmarks/timing.py [--add 2 3 4 5 6] [--mul 2 3] [--flat] [--no-ecp5] [--json docs/results/timing.json]
+    python benchmarks/timing.py [--add 2 3 4 5 6] [--mul 2 3 4 5 6] [--flat] [--no-ecp5] [--json docs/results/timing.json]
 
 Each unit is timed between registers on its inputs and output (as it sits in the
 engines), and placed and routed on an ECP5 by nextpnr as the cross-check; every figure is given at the three routing costs per net hop (0.20 / 0.30 /
@@ -48,7 +48,7 @@ def _unit_row(op: str, latency: int, route: bool) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--add", type=int, nargs="*", default=[2, 3, 4, 5, 6], help="adder latencies")
-    parser.add_argument("--mul", type=int, nargs="*", default=[2, 3], help="multiplier latencies")
+    parser.add_argument("--mul", type=int, nargs="*", default=[2, 3, 4, 5, 6], help="multiplier latencies")
     parser.add_argument("--flat", action="store_true", help="also the board default's accelerator, flat (~5 min)")
     parser.add_argument("--no-ecp5", action="store_true", help="skip the ECP5 place and route of each unit")
     parser.add_argument("--json", default=None)
