@@ -74,3 +74,15 @@ def test_cosim_reports_agreement_and_writes_a_vcd(tmp_path, monkeypatch, capsys)
     out = capsys.readouterr().out
     assert "bit-identical to the golden model" in out and "waveform: wave.vcd" in out
     assert (tmp_path / "wave.vcd").stat().st_size > 1000
+
+
+def test_building_the_command_line_imports_neither_torch_nor_jax():
+    """`fireflyp --help` and every verb's parser load without the heavy packages: a
+    hardware engineer's `convert` does not wait for torch (or need it installed)."""
+    import subprocess
+    import sys
+
+    probe = ("import sys, fireflyp.cli; fireflyp.cli.build_parser(); "
+             "print(sorted(m for m in ('torch', 'jax', 'brax') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

@@ -81,7 +81,7 @@ def _cmd_mnist_plasticity_study(args) -> int:
 
 def add_parsers(sub) -> None:
     from ..workloads.mnist.evaluate import BACKENDS
-    from ..workloads.mnist.warm_start import ARMS
+    from ..workloads.mnist.arms import ARMS
 
     mnist = sub.add_parser("mnist", help="MNIST 784-1024-10 with learned plasticity: train, eval")
     mnist_sub = mnist.add_subparsers(dest="mnist_command", metavar="COMMAND")

@@ -31,14 +31,10 @@ import numpy as np
 from fireflyp.plotting import pyplot
 from fireflyp.provenance import write_result
 
+from .arms import ARM_SETTINGS, ARMS  # noqa: F401 (ARMS: the study's public list)
 from .data import VALIDATION_SIZE
 from .train import TrainConfig
 
-# arm name -> what it changes in the base's TrainConfig (besides epochs, lr and the warm start)
-ARM_SETTINGS = {"delta_only": {"variant": "delta_only"},
-                "full": {"variant": "full"},
-                "full_gentle": {"variant": "full", "plastic_lr_scale": 0.1}}
-ARMS = tuple(ARM_SETTINGS)
 ARM_LABELS = {"delta_only": "δ only", "full": "full rule\n(from δ only)", "full_gentle": "full rule, α β γ\nat lr/10"}
 
 
