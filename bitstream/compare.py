@@ -21,7 +21,9 @@ Sources, in the order they are looked for:
 
 Every time figure is a cycle count converted at the configured clock (200 MHz):
 no timing closure exists for it (no Vivado run here), and host transfers are not
-included. :data:`TIME_CONDITIONS` says so beside each such figure.
+included. :data:`TIME_CONDITIONS` says so beside each such figure. Where
+``docs/results/timing.json`` (``make bench-timing``) holds the board default's
+estimated Fmax, the control step and MNIST frames/s are also given at that clock.
 """
 
 from __future__ import annotations
@@ -161,21 +163,26 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
 def _at_estimated_clock(add, results: Path, board, rtl) -> None:
     """The board default's estimated Fmax (``make bench-timing``) and its µs and frames/s
     at that clock: the figures the assumed 200 MHz overstates until timing closes."""
+    from fireflyp.config import HardwareConfig
+
     timing = _load(results / "timing.json")
     row = next((r for r in (timing or {}).get("rows", []) if r.get("hardware")), None)
     if row is None:
         return
+    timed = HardwareConfig.from_dict(row["hardware"], where=f"{results / 'timing.json'}: hardware")
+    same = lambda hardware: hardware is not None and HardwareConfig.from_dict(hardware) == timed  # noqa: E731
+    # (a record written before a field existed ran with that field's default: compared as configs)
     quoted = next(e for e in row["estimates"] if e["per_hop_ns"] == 0.30)
     spread = ", ".join(f"{e['fmax_mhz']:g} at {e['per_hop_ns']:.2f}" for e in row["estimates"])
     fmax = quoted["fmax_mhz"]
     source = (f"static timing estimate of the flat Yosys netlist, Artix-7 -1 cell delays, 0.30 ns per hop "
               f"(MHz: {spread}), docs/results/timing.json; an estimate until Vivado closes timing")
     add("estimated Fmax, board default (MHz)", fmax, source)
-    if board is not None and board.hardware == row["hardware"]:
+    if board is not None and same(board.hardware):
         add("control step, board default, at the estimated Fmax (µs)", board.cycles_per_step_mean / fmax,
             f"RTL cycle counter ({board.cycles_per_step_mean:.0f} cycles per step, shipped ant rule) at {fmax:g} MHz, "
             "the estimated clock")
-    if rtl is not None and rtl.hardware == row["hardware"]:
+    if rtl is not None and same(rtl.hardware):
         add("MNIST frames/s at the estimated Fmax", fmax * 1e6 / rtl.cycles_per_image,
             f"RTL cycle counter ({rtl.cycles_per_image:.0f} cycles per image, {rtl.images}) at {fmax:g} MHz, "
             "the estimated clock")

@@ -172,3 +172,26 @@ def test_table_ii_sets_the_paper_row_beside_ours_and_says_what_is_missing(tmp_pa
     text = table2.markdown(rows)
     assert "| fireflyp, RTL |" in text and "prior hardware rows of the paper's Table II are not reproduced" in text
     assert [r.work for r in table2.rows(tmp_path / "nothing")] == ["FireFly-P"]     # no results: the paper's row
+
+
+def test_the_report_gives_the_board_default_at_its_estimated_clock(tmp_path):
+    """With docs/results/timing.json beside the RTL results, the report adds the estimated
+    Fmax and the control step and MNIST frames/s at it, from the same cycle counts."""
+    import json
+    import shutil
+    from pathlib import Path
+
+    from fireflyp.bitstream.compare import gather
+
+    shipped = Path(__file__).parents[1] / "docs" / "results"
+    for name in ("timing.json", "rtl_episode_ant_board.json", "mnist_rtl_board_full.json"):
+        shutil.copy(shipped / name, tmp_path / name)
+    figures = {f.name: f for f in gather(tmp_path)}
+    fmax = json.loads((shipped / "timing.json").read_text())["rows"][-1]["estimates"][1]["fmax_mhz"]
+    episode = json.loads((shipped / "rtl_episode_ant_board.json").read_text())
+    assert figures["estimated Fmax, board default (MHz)"].ours == fmax
+    assert figures["control step, board default, at the estimated Fmax (µs)"].ours == \
+        pytest.approx(episode["cycles_per_step_mean"] / fmax)
+    assert figures["MNIST frames/s at the estimated Fmax"].ours < figures["MNIST frames/s"].ours
+    (tmp_path / "timing.json").unlink()                       # no estimate: no such rows, nothing invented
+    assert not any("estimated" in name for name in (f.name for f in gather(tmp_path)))
