@@ -218,3 +218,18 @@ def test_a_testbench_for_an_fp16_unit_is_refused_before_converting(tmp_path, cap
     assert main(["convert", "add", "--out", str(tmp_path / "rtl"), "--testbench", str(tmp_path / "tb")]) == EXIT_BAD_INPUT
     assert "--testbench is written for the accelerator" in capsys.readouterr().err
     assert not (tmp_path / "rtl").exists()
+
+
+@pytest.mark.parametrize("argv, package, extra", [
+    (["mnist", "train", "--out", "{tmp}/run"], "torch", "mnist"),
+    (["control", "train", "--task", "ant_dir", "--out", "{tmp}/run"], "jax", "control"),
+])
+def test_a_verb_whose_extra_is_missing_says_which_to_install(argv, package, extra, tmp_path):
+    """As after a plain `pip install .`: the package of the extra cannot be imported."""
+    probe = (f"import sys; sys.modules[{package!r}] = None\n"      # what a missing package looks like to import
+             "from fireflyp.cli import main; sys.exit(main(sys.argv[1:]))")
+    done = subprocess.run([sys.executable, "-c", probe, *[a.format(tmp=tmp_path) for a in argv]],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 7, done.stderr
+    assert f"needs the [{extra}] extra" in done.stderr and f"pip install 'fireflyp[{extra}]'" in done.stderr
+    assert "Traceback" not in done.stderr

@@ -182,6 +182,7 @@ CASES = [
 ]
 
 
+@pytest.mark.filterwarnings("ignore:Detected pickle protocol:UserWarning")   # torch, on the planted pickle
 @pytest.mark.parametrize("setup, argv, message", [case[1:] for case in CASES], ids=[case[0] for case in CASES])
 def test_a_hostile_input_is_refused_in_one_line_and_changes_nothing(setup, argv, message, tmp_path, capsys,
                                                                      monkeypatch):

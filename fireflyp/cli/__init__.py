@@ -10,8 +10,9 @@ import sys
 from .. import __version__
 from . import control, hardware, mnist
 from .arguments import refuse_overlapping_paths
-from .errors import (EXIT_BAD_INPUT, EXIT_FILESYSTEM, EXIT_INTERRUPTED, EXIT_NO_DATA, EXIT_NO_SIMULATOR,  # noqa: F401
-                     EXIT_NO_VIVADO, EXIT_STATUS, describe, expected_failures)
+from .errors import (EXIT_BAD_INPUT, EXIT_FILESYSTEM, EXIT_INTERRUPTED, EXIT_MISSING_EXTRA,  # noqa: F401
+                     EXIT_NO_DATA, EXIT_NO_SIMULATOR, EXIT_NO_VIVADO, EXIT_STATUS, describe, expected_failures,
+                     missing_extra)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -52,6 +53,10 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as err:  # expected failures: say what and where, not where in the code
         if debug:
             raise
+        extra = missing_extra(err)
+        if extra is not None:
+            print(f"fireflyp {args.command}: {extra}", file=sys.stderr)
+            return EXIT_MISSING_EXTRA
         for kinds, status in expected_failures():
             if isinstance(err, kinds) and not debug:
                 print(f"fireflyp {args.command}: {describe(err)}", file=sys.stderr)
