@@ -19,7 +19,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps lock check-lock smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-timing control-train control-campaign control-suite docs-figures verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps lock check-lock lint smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-timing control-train control-campaign control-suite docs-figures verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 	@$(VENV)/bin/fireflyp mnist fetch >/dev/null
@@ -87,6 +87,10 @@ JUNIT := build/junit
 # accelerator co-simulation per backend, report parsers, every --help, the lock
 smoke: check-lock
 	$(PYTEST) -q -m "smoke and not slow" --junitxml=$(JUNIT)/smoke.xml
+
+# ruff.toml's rules over the whole tree (tests/test_lint.py runs the same in `make test`)
+lint: check-lock
+	$(PY) -m ruff check .
 
 # pytest-xdist workers for the default tier: 2 halves its wall time on 2 cores
 # (README, CI); WORKERS=0 runs it in one process

@@ -21,7 +21,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 
 from fireflyp.workloads.control.pgpe import Pgpe, PgpeConfig
 

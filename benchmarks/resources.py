@@ -56,7 +56,8 @@ def components(hw: HardwareConfig, composed, memories) -> dict:
     update = dict.fromkeys(kinds, hw.lanes * hw.plasticity_pairs)
     neurons = {k: total[k] - forward[k] - update[k] for k in kinds}
     rows = {}
-    for name, n in (("forward (psum unit)", forward), ("update (plasticity engine)", update), ("neuron units", neurons)):
+    engines = (("forward (psum unit)", forward), ("update (plasticity engine)", update), ("neuron units", neurons))
+    for name, n in engines:
         rows[f"{name}: FP16 operators"] = {
             **n, **{f: sum(n[k] * figures(unit[k])[f] for k in kinds) for f in ("LUT", "FF", "DSP48E1")}}
     mem = {f: sum(figures(u)[f] for _, u in memories) for f in ("LUT", "LUT as memory", "FF", "BRAM tiles")}
@@ -94,7 +95,8 @@ def measure(hw: HardwareConfig) -> dict:
     composed = estimate_composed(design)
     total = composed.total
     return {"design": design.name, "lanes": hw.lanes, "plasticity_pairs": hw.plasticity_pairs,
-            "coeff_beats": hw.coeff_beats, "operators": {f"{kind}_l{latency}": n for (kind, latency), n in composed.counts.items()},
+            "coeff_beats": hw.coeff_beats,
+            "operators": {f"{kind}_l{latency}": n for (kind, latency), n in composed.counts.items()},
             "resources": figures(total), "rest": figures(composed.rest),
             "operator_units": {f"{k}_l{lat}": figures(u) for (k, lat), u in composed.units.items()},
             "longest_path_cells": composed.longest_path,
@@ -114,7 +116,8 @@ def table(rows: list[dict], board: HardwareConfig) -> str:
                      f"| {sum(v for k, v in ops.items() if k.startswith('mul'))} "
                      f"| {sum(v for k, v in ops.items() if k.startswith('add'))} | {res['LUT']:,} | {res['FF']:,} "
                      f"| {res['DSP48E1']} | {res['BRAM tiles']:g} | {r['longest_path_cells']} "
-                     f"| {'yes' if r['fits_xc7a35t'] else 'no'} | {r['ant_step_us']:.2f} ({r['ant_isolated_step_us']:.2f}) "
+                     f"| {'yes' if r['fits_xc7a35t'] else 'no'} "
+                     f"| {r['ant_step_us']:.2f} ({r['ant_isolated_step_us']:.2f}) "
                      f"| {r['mnist_fps']:.0f} |")
     return "\n".join(lines)
 

@@ -2,10 +2,12 @@
 for each FP16 unit at the latencies the knob offers, and (``--flat``) the board
 default's whole accelerator synthesised flat.
 
-    python benchmarks/timing.py [--add 2 3 4 5 6] [--mul 2 3 4 5 6] [--flat] [--no-ecp5] [--json docs/results/timing.json]
+    python benchmarks/timing.py [--add 2 3 4 5 6] [--mul 2 3 4 5 6] [--flat] [--no-ecp5]
+                                [--json docs/results/timing.json]
 
 Each unit is timed between registers on its inputs and output (as it sits in the
-engines), and placed and routed on an ECP5 by nextpnr as the cross-check; every figure is given at the three routing costs per net hop (0.20 / 0.30 /
+engines), and placed and routed on an ECP5 by nextpnr as the cross-check; every figure
+is given at the three routing costs per net hop (0.20 / 0.30 /
 0.45 ns), with the worst path's cells and, for the flat top, the worst path of each
 family of registers and the endpoint histogram. Artix-7 −1 cell delays from the locked
 Yosys's cells_sim.v; an estimate until Vivado closes timing (docs/timing.md).

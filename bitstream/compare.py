@@ -16,7 +16,8 @@ Sources, in the order they are looked for:
 * resources, power and timing: the Vivado reports found at ``--vivado`` (a report,
   a run folder or a project folder: :mod:`fireflyp.bitstream.discover` picks each
   kind by what the files contain), else the board default's flat Yosys synthesis
-  in ``docs/results/resources.json`` (``make bench-resources``) for resources, else missing; power only from Vivado (no open-source
+  in ``docs/results/resources.json`` (``make bench-resources``) for resources, else missing;
+  power only from Vivado (no open-source
   estimate exists).
 
 Every time figure is a cycle count converted at the configured clock (200 MHz):
@@ -119,7 +120,8 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
     if ant is not None:
         measured = "= RTL, measured on a fully active step" if ant.get("worst_equals_rtl") else "model only"
         add("control step, worst case (µs)", ant["worst_us"],
-            f"cycle model ({measured}), ant {'-'.join(map(str, ant['sizes']))}, P={latency['lanes']}, every input active "
+            f"cycle model ({measured}), ant {'-'.join(map(str, ant['sizes']))}, P={latency['lanes']}, "
+            "every input active "
             f"({TIME_CONDITIONS})")
 
     run = vivado if isinstance(vivado, VivadoRun) or vivado is None else discover(vivado, top)

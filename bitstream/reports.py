@@ -468,7 +468,8 @@ def parse_timing(source) -> TimingReport:
                                 len(m.group(1)) // 2))
             j += 1
     return TimingReport(lines.header(), row.get("WNS(ns)"), row.get("TNS(ns)"), count("TNS Failing Endpoints"),
-                        row.get("WHS(ns)"), row.get("THS(ns)"), count("THS Failing Endpoints"), met, clocks, str(lines.path))
+                        row.get("WHS(ns)"), row.get("THS(ns)"), count("THS Failing Endpoints"), met, clocks,
+                        str(lines.path))
 
 
 # --- any ---------------------------------------------------------------------------------------------

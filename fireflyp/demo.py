@@ -127,4 +127,5 @@ def print_report(result: DemoResult, console=None) -> None:
         console.print(f"{correct}/{B} digits classified correctly by the learned rule alone "
                       f"(the whole test set: `fireflyp mnist eval`, docs/mnist.md).")
     else:
-        console.print("[dim]Random coefficients: the predictions mean nothing; drop --random for the trained rule.[/dim]")
+        console.print("[dim]Random coefficients: the predictions mean nothing; "
+                      "drop --random for the trained rule.[/dim]")

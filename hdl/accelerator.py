@@ -540,7 +540,7 @@ def _packed_read(par, npar, readers, q):
     """Read address of a packed trace memory: ``readers`` is one or two
     ``(addr, busy, old_bank)``; the first busy one wins."""
     tb = len(q) - 1
-    (a0, b0, old0), (a1, b1, old1) = readers[0], readers[-1]
+    (a0, b0, old0), (a1, _, old1) = readers[0], readers[-1]   # the second one's busy: implied
     bank0, bank1 = (npar if old0 else par), (npar if old1 else par)
 
     @always_comb

@@ -1,10 +1,10 @@
-import pytest
 """`fireflyp cosim --json/--junit`: what a CI job reads from a co-simulation."""
 
 import json
 import xml.etree.ElementTree as ET
 
 import numpy as np
+import pytest
 
 from fireflyp.cli import main
 from fireflyp.config import HardwareConfig, NetworkConfig
@@ -42,4 +42,5 @@ def test_a_divergence_fails_its_step_and_skips_the_rest(tmp_path):
     suite = root.find("testsuite")
     assert (suite.get("failures"), suite.get("skipped")) == ("1", "2")
     failure = suite.findall("testcase")[1].find("failure")
-    assert failure is not None and "weights[0][2, 1]: RTL 0.5 (0x3800) != golden 0.25 (0x3400)" in failure.get("message")
+    assert failure is not None
+    assert "weights[0][2, 1]: RTL 0.5 (0x3800) != golden 0.25 (0x3400)" in failure.get("message")

@@ -162,7 +162,8 @@ def test_damaged_or_missing_files_name_the_file(kind, message, argv, what, tmp_p
 @pytest.mark.parametrize("kind, message", [("random", "not a .npz archive"), ("missing", "not found")])
 def test_a_damaged_or_missing_warm_start_names_the_file(kind, message, tmp_path, capsys):
     path = _damaged(kind, tmp_path)
-    argv = ["mnist", "train", "--out", str(tmp_path / "run"), "--limit", "8", "--epochs", "1", "--warm-start", str(path)]
+    argv = ["mnist", "train", "--out", str(tmp_path / "run"), "--limit", "8", "--epochs", "1",
+            "--warm-start", str(path)]
     assert main(argv) == EXIT_BAD_INPUT
     err = capsys.readouterr().err
     assert f"{path}: " in err and message in err and "Traceback" not in err
@@ -215,7 +216,8 @@ def test_report_with_nothing_readable_fails(folder, message, tmp_path, capsys):
 
 
 def test_a_testbench_for_an_fp16_unit_is_refused_before_converting(tmp_path, capsys):
-    assert main(["convert", "add", "--out", str(tmp_path / "rtl"), "--testbench", str(tmp_path / "tb")]) == EXIT_BAD_INPUT
+    argv = ["convert", "add", "--out", str(tmp_path / "rtl"), "--testbench", str(tmp_path / "tb")]
+    assert main(argv) == EXIT_BAD_INPUT
     assert "--testbench is written for the accelerator" in capsys.readouterr().err
     assert not (tmp_path / "rtl").exists()
 

@@ -96,9 +96,12 @@ def hard_cases(rng, n):
     offset = rng.integers(-8, 9, n)
     near_b = ((near_a.astype(np.int64) ^ 0x8000) + offset).clip(0, 0xFFFF).astype(np.uint16)
     # large exponents: sums and products that overflow, or round up into infinity
-    big = lambda: bits(rng.integers(0, 2, n), rng.integers(15, 31, n), rng.integers(0, 1024, n))
+    def big():
+        return bits(rng.integers(0, 2, n), rng.integers(15, 31, n), rng.integers(0, 1024, n))
+
     # small exponents and subnormals: products that underflow and round near 2^-24
-    small = lambda: bits(rng.integers(0, 2, n), rng.integers(0, 16, n), rng.integers(0, 1024, n))
+    def small():
+        return bits(rng.integers(0, 2, n), rng.integers(0, 16, n), rng.integers(0, 1024, n))
     a = np.concatenate([uniform_a, near_a, big(), small(), small()])
     b = np.concatenate([uniform_b, near_b, big(), small(), big()])
     return a, b

@@ -143,7 +143,8 @@ CASES = [
      ["mnist", "train", "--out", "{arg}", "--warm-start", "{arg}/V.npz"],
      "lies inside the output folder --out"),
     ("json over policy", lambda tmp: _policy(tmp),
-     ["control", "eval", "--task", "ant_dir", "--policy", "{arg}", "--json", "{arg}"], "given as --policy and as --json"),
+     ["control", "eval", "--task", "ant_dir", "--policy", "{arg}", "--json", "{arg}"],
+     "given as --policy and as --json"),
     # silently wrong, now refused
     ("lr inf", lambda tmp: tmp / "D", ["mnist", "train", "--out", "{arg}", "--lr", "inf"],
      "argument --lr: inf: must be a finite number > 0"),
@@ -161,7 +162,8 @@ CASES = [
     # hangs and exhaustion
     ("net is a fifo", _fifo, ["cosim", "--net", "{arg}"], "not a regular file (a pipe, device or socket)"),
     ("net is /dev/zero", lambda tmp: "/dev/zero", ["cosim", "--net", "{arg}"], "/dev/zero: not a regular file"),
-    ("add latency 10^6", lambda tmp: None, ["cosim", "--hw", '{"add_latency": 1000000}'], "add_latency=1000000: must be <= 32"),
+    ("add latency 10^6", lambda tmp: None, ["cosim", "--hw", '{"add_latency": 1000000}'],
+     "add_latency=1000000: must be <= 32"),
     ("lanes 10^9", lambda tmp: None, ["cosim", "--hw", '{"lanes": 1000000000}'], "lanes=1000000000: must be <= 1024"),
     ("convert latency 10^8", lambda tmp: None, ["convert", "add", "--latency", "100000000", "--out", "x"],
      "argument --latency: 100000000: must be from 0 to 32"),
@@ -266,7 +268,8 @@ def test_a_torn_line_before_the_last_is_still_an_error(tmp_path):
 
 def _fake_shard(piece: dict):
     records = [{"image": i, "label": i % 10, "prediction": i % 10, "golden_prediction": i % 10, "cycles": 100,
-                "model_cycles": 100, "mismatch": None, "state_checked": True} for i in range(piece["first"], piece["stop"])]
+                "model_cycles": 100, "mismatch": None, "state_checked": True}
+               for i in range(piece["first"], piece["stop"])]
     return records, 0.01
 
 

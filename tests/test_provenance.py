@@ -68,7 +68,8 @@ def test_every_committed_result_carries_its_provenance(path):
 
 def test_the_cpu_record_names_the_model_and_the_widest_simd_extension(tmp_path):
     info = tmp_path / "cpuinfo"
-    core = "processor\t: {n}\nmodel name\t: Intel(R) Xeon(R) Platinum 8375C\nflags\t\t: fpu sse4_2 avx avx2 fma avx512f\n\n"
+    core = ("processor\t: {n}\nmodel name\t: Intel(R) Xeon(R) Platinum 8375C\n"
+            "flags\t\t: fpu sse4_2 avx avx2 fma avx512f\n\n")
     info.write_text(core.format(n=0) + core.format(n=1))
     assert provenance.cpu(info) == {"model": "Intel(R) Xeon(R) Platinum 8375C", "simd": "avx512f"}
     old = tmp_path / "cpuinfo_old"       # another file: cpu() keeps what it read (the host does not change)

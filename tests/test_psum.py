@@ -28,7 +28,8 @@ def check(geo, rng, backend, kind="mixed", weights=None):
     a = inputs(rng, geo.n_in, kind)
     run = run_psum(geo, w, a, backend)
     same = (run.sums.view(np.uint16) == run.expected.view(np.uint16)) | (np.isnan(run.sums) & np.isnan(run.expected))
-    assert same.all(), f"{geo}: neuron {np.flatnonzero(~same)[0]}: RTL {run.sums[~same][0]} golden {run.expected[~same][0]}"
+    assert same.all(), (f"{geo}: neuron {np.flatnonzero(~same)[0]}: RTL {run.sums[~same][0]} "
+                        f"golden {run.expected[~same][0]}")
     hw = HardwareConfig(lanes=geo.lanes, add_latency=geo.add_latency, mul_latency=geo.mul_latency)
     assert run.cycles == cycles.psum_cycles(geo.n_in, geo.n_out, run.events, hw), geo
     return run

@@ -26,10 +26,12 @@ def project_mode(root, top=TOP, synth_lut="11900", placed_lut="10893"):
     impl.mkdir(parents=True)
     synth.mkdir(parents=True)
     (impl / f"{top}_utilization_placed.rpt").write_text(utilization_text(
-        lut=placed_lut, state="Fully Placed", design=top, command=f"report_utilization -file {top}_utilization_placed.rpt"
+        lut=placed_lut, state="Fully Placed", design=top,
+        command=f"report_utilization -file {top}_utilization_placed.rpt"
         f" -pb {top}_utilization_placed.pb", date="Mon Dec 14 12:30:00 2026"))
     (impl / f"{top}_power_routed.rpt").write_text(power_text(
-        design=top, state="routed", command=f"report_power -file {top}_power_routed.rpt -pb {top}_power_summary_routed.pb"
+        design=top, state="routed",
+        command=f"report_power -file {top}_power_routed.rpt -pb {top}_power_summary_routed.pb"
         f" -rpx {top}_power_routed.rpx", date="Mon Dec 14 12:40:00 2026"))
     (impl / f"{top}_timing_summary_routed.rpt").write_text(timing_text(
         design=top, state="Routed", command=f"report_timing_summary -max_paths 10 -report_unconstrained -file "
@@ -52,7 +54,8 @@ def test_project_folder_picks_each_kind_by_content_and_state(tmp_path):
     assert passed[f"{TOP}_drc_routed.rpt"] == "a report_drc report"
     assert "earlier design state" in passed[f"{TOP}_utilization_synth.rpt"]
     figures = {f.name: f for f in gather(tmp_path / "no-results", run)}
-    assert figures["LUT"].ours == 10893 and "impl_1" in figures["LUT"].source and "Fully Placed" in figures["LUT"].source
+    assert figures["LUT"].ours == 10893
+    assert "impl_1" in figures["LUT"].source and "Fully Placed" in figures["LUT"].source
     assert figures["power (W)"].ours == 0.713 and f"{TOP}_power_routed.rpt" in figures["power (W)"].source
     assert figures["WNS (ns)"].ours == 0.123 and figures["TNS (ns)"].ours == -2.5
     assert figures["WHS (ns)"].ours == 0.045 and figures["THS (ns)"].ours == 0.0

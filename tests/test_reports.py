@@ -9,7 +9,7 @@ import re
 import pytest
 
 from fireflyp.bitstream.reports import (HierarchicalUtilization, PowerReport, ReportParseError, TimingReport,
-                                        UtilizationReport, parse, parse_hierarchical_utilization, parse_number,
+                                        UtilizationReport, parse, parse_number,
                                         parse_power, parse_timing, parse_utilization)
 from vivado_reports import hierarchical_text, power_text, timing_text, utilization_text
 
@@ -120,7 +120,8 @@ def test_report_puts_sources_beside_the_paper(tmp_path):
     results, vivado = tmp_path / "results", tmp_path / "vivado"
     results.mkdir()
     vivado.mkdir()
-    (results / "mnist_fp16_full_test.json").write_text(json.dumps(golden_evaluation(correct=9814, count=10000).to_dict()))
+    golden = golden_evaluation(correct=9814, count=10000)
+    (results / "mnist_fp16_full_test.json").write_text(json.dumps(golden.to_dict()))
     (vivado / "utilization.rpt").write_text(utilization_text())
     (vivado / "power.rpt").write_text(power_text())
     (vivado / "utilization_hierarchical.rpt").write_text(hierarchical_text())

@@ -94,8 +94,9 @@ def test_a_block_ram_output_register_shortens_the_path_from_it(do_reg, clock_to_
 
 def test_a_dsp_with_its_multiplier_register_ends_one_path_and_starts_another():
     dsp_ports = {"A": "input", "B": "input", "P": "output", "CLK": "input"}
-    comb = _cell("DSP48E1", {"A": [2], "B": [2], "P": [3], "CLK": [1]}, dsp_ports, AREG=0, BREG=0, CREG=0, MREG=0, PREG=0)
-    mreg = _cell("DSP48E1", {"A": [2], "B": [2], "P": [3], "CLK": [1]}, dsp_ports, AREG=0, BREG=0, CREG=0, MREG=1, PREG=0)
+    wires = {"A": [2], "B": [2], "P": [3], "CLK": [1]}
+    comb = _cell("DSP48E1", wires, dsp_ports, AREG=0, BREG=0, CREG=0, MREG=0, PREG=0)
+    mreg = _cell("DSP48E1", wires, dsp_ports, AREG=0, BREG=0, CREG=0, MREG=1, PREG=0)
     clk_q, into_dsp = 0.303, 0.30 + FANOUT_NS          # x drives A and B: two sinks
     got = estimate_timing(_netlist({"a": _ff(9, 2), "dsp": comb, "p": _ff(3, 9)}, {"x": 2, "y": 9}), 0.30)
     assert got.worst.delay_ns == pytest.approx(clk_q + into_dsp + 2.823 + 0.30)      # A -> P through the DSP

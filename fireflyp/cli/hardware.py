@@ -8,8 +8,12 @@ from importlib import metadata
 from pathlib import Path
 
 from .. import __version__
-from .arguments import config_source, operator_latency, output_file, output_folder, positive, positive_float, test_images
+from .arguments import (config_source, operator_latency, output_file, output_folder, positive, positive_float,
+                        test_images)
 from .errors import EXIT_NO_VIVADO
+
+BOARD_HW_HELP = ("HardwareConfig JSON (default: the board configuration, fireflyp.config.board_hardware: P = 8, "
+                 "2 operator pairs per plasticity lane, lam = 0.5 built in, 200 MHz)")
 
 
 def _cmd_info(args) -> int:
@@ -324,7 +328,7 @@ def add_parsers(sub) -> None:
     bit = sub.add_parser("bitstream", help="Verilog, XDC and Vivado Tcl for the Cmod A7-35T; runs Vivado if present "
                                            f"(exit {EXIT_NO_VIVADO} when it is not)")
     bit.add_argument("--net", required=True, type=config_source, help="NetworkConfig JSON")
-    bit.add_argument("--hw", default=None, type=config_source, help="HardwareConfig JSON (default: the board configuration, fireflyp.config.board_hardware: P = 8, 2 operator pairs per plasticity lane, lam = 0.5 built in, 200 MHz)")
+    bit.add_argument("--hw", default=None, type=config_source, help=BOARD_HW_HELP)
     bit.add_argument("--out", required=True, help="build folder", type=output_folder)
     bit.add_argument("--baud", type=positive, default=1_000_000, help="UART baud rate (default 1 000 000)")
     bit.set_defaults(func=_cmd_bitstream)
@@ -346,9 +350,11 @@ def add_parsers(sub) -> None:
         cmd = sub.add_parser(verb, help=helptext)
         cmd.add_argument("unit", choices=[*UNITS, "accelerator", "board"],
                          help="an FP16 unit, the whole accelerator, or the Cmod A7 board top around it")
-        cmd.add_argument("--net", type=config_source, help="accelerator: NetworkConfig JSON (default: the ant controller, 29-128-8)")
-        cmd.add_argument("--hw", type=config_source, help="accelerator: HardwareConfig JSON (default: the board configuration, fireflyp.config.board_hardware: P = 8, 2 operator pairs per plasticity lane, lam = 0.5 built in, 200 MHz)")
-        cmd.add_argument("--latency", type=operator_latency, default=None, help="pipeline registers (default: the unit's)")
+        cmd.add_argument("--net", type=config_source,
+                         help="accelerator: NetworkConfig JSON (default: the ant controller, 29-128-8)")
+        cmd.add_argument("--hw", type=config_source, help=f"accelerator: {BOARD_HW_HELP}")
+        cmd.add_argument("--latency", type=operator_latency, default=None,
+                         help="pipeline registers (default: the unit's)")
         if verb == "estimate":
             cmd.add_argument("--timing", action="store_true",
                              help="also estimate the worst register-to-register path and Fmax (flat synthesis)")

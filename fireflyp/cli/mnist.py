@@ -149,5 +149,6 @@ def add_parsers(sub) -> None:
     st.add_argument("--eval-limit", type=positive, default=2000, help="FP16 validation images per arm")
     st.add_argument("--workers", type=positive, default=1, help="trainings at once, one per core")
     st.add_argument("--ship", action="store_true",
-                    help="copy the best full-rule arm (float32, all validation images) over the shipped rule, with its log")
+                    help="copy the best full-rule arm (float32, all validation images) over the shipped rule, "
+                         "with its log")
     st.set_defaults(func=_cmd_mnist_plasticity_study)

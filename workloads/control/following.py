@@ -78,5 +78,6 @@ def headline(task: str, summary: dict) -> str:
                 f"{100 * summary['fraction_within_45deg']:.0f} % within 45°")
     if task == "halfcheetah_vel":
         # no "|" here: the headline sits in a Markdown table cell
-        return f"r = {summary['velocity_correlation']:.2f}, mean speed error {summary['mean_abs_velocity_error']:.1f} m/s"
+        return (f"r = {summary['velocity_correlation']:.2f}, "
+                f"mean speed error {summary['mean_abs_velocity_error']:.1f} m/s")
     return f"{summary['goals_per_episode']:.2f} goals, {summary['mean_final_distance']:.2f} m left"

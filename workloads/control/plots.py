@@ -4,7 +4,6 @@ per-goal returns for the arm), and the perturbation recovery curves."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np

@@ -76,7 +76,8 @@ class SearchSpace:
         blocks = []
         for (name, layer, (rows, cols)), start in zip(self.blocks, self._offsets):
             post, pre = z[:, start:start + rows], z[:, start + rows:start + rows + cols]
-            full = (post[:, :, None] + pre[:, None, :]) * (_block_scale(name, layer, self.controller, self.term_scale) / np.sqrt(2))
+            scale = _block_scale(name, layer, self.controller, self.term_scale) / np.sqrt(2)
+            full = (post[:, :, None] + pre[:, None, :]) * scale
             blocks.append(full.reshape(len(z), rows * cols))
         return np.concatenate(blocks, axis=1).astype(np.float32)
 

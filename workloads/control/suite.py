@@ -138,7 +138,8 @@ def _halves(clean: dict, hit: dict, split: int) -> dict:
 def markdown(summary: dict) -> str:
     lines = ["| task | controller | train targets (f32) | novel targets (f32) | novel (FP16) | "
              "novel: target following (f32) | novel: following (FP16) | "
-             "leg failure: reward/step after (clean) | injury: after (clean) |", "|---|---|---|---|---|---|---|---|---|"]
+             "leg failure: reward/step after (clean) | injury: after (clean) |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for task, rows in summary["tasks"].items():
         for controller, r in rows.items():
             leg, inj = r["leg_failure"], r["neural_injury"]

@@ -26,7 +26,6 @@ from tqdm import tqdm
 from fireflyp.paths import remove_stale_parts, run_lock, save_npz_atomically, write_atomically
 from fireflyp.readers import open_npz, read_json_lines
 
-from . import snn
 from .pgpe import Pgpe, PgpeConfig
 from .policy import RunningNorm, SearchSpace, control_net
 from .policy_file import Policy, save_policy

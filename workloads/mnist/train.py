@@ -154,7 +154,8 @@ def _trim_log(log: Path, epochs_done: int) -> None:
 def _check_finite(model: PlasticMnist, loss: torch.Tensor, epoch: int, step: int) -> None:
     """Stop with a named error the moment training diverges, instead of writing NaN coefficients."""
     if not torch.isfinite(loss):
-        raise ValueError(f"training diverged: the loss is {float(loss.detach())} at epoch {epoch + 1}, batch {step + 1}; "
+        raise ValueError(f"training diverged: the loss is {float(loss.detach())} at epoch {epoch + 1}, "
+                         f"batch {step + 1}; "
                          "lower --lr (the last checkpoint is kept)")
     for name, param in model.named_parameters():
         if not torch.isfinite(param).all():
