@@ -32,10 +32,10 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from fireflyp.readers import read_json
 from fireflyp.provenance import write_result
 
 from .discover import VivadoRun, discover, parse_chosen, relative
+from .result_files import MNIST_GOLDEN, MNIST_RTL, load_episode, load_mnist, load_result
 
 TIME_CONDITIONS = "cycles at an assumed clock, no timing closure, host transfers excluded"
 PAPER = {  # FireFly-P, docs/design.md §6
@@ -61,37 +61,13 @@ def _show(value: float) -> str:
     return f"{value:,.0f}" if abs(value) >= 100 else f"{value:.4g}"
 
 
-def _load(path: Path):
-    return read_json(path, "result file") if path.is_file() else None
-
-
-def _load_episode(path: Path):
-    """The RTL control episode a ``fireflyp control eval --rtl --json`` file holds, or None."""
-    from fireflyp.workloads.control.results import RtlEpisode
-
-    data = _load(path)
-    return None if data is None else RtlEpisode.from_dict(data, str(path))
-
-
-# the MNIST result files the report reads (the figures and Table II, bitstream/table2.py)
-MNIST_GOLDEN, MNIST_RTL = "mnist_fp16_full_test.json", "mnist_rtl_board_full.json"
-
-
-def load_mnist(path: Path):
-    """The MNIST evaluation a ``fireflyp mnist eval --json`` file holds, or None."""
-    from fireflyp.workloads.mnist.results import MnistEvaluation
-
-    data = _load(path)
-    return None if data is None else MnistEvaluation.from_dict(data, str(path))
-
-
 def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | None = None) -> list[Figure]:
     """Our figures beside the paper's. ``vivado``: a report file, a run or project
     folder (see :mod:`fireflyp.bitstream.discover`), or a run already discovered."""
     results = Path(results)
     figures = []
     golden, rtl = load_mnist(results / MNIST_GOLDEN), load_mnist(results / MNIST_RTL)
-    latency = _load(results / "latency.json")
+    latency = load_result(results / "latency.json")
     add = lambda name, value, source: figures.append(  # noqa: E731
         Figure(name, value, source if value is not None else "missing", PAPER.get(name)))
 
@@ -104,11 +80,11 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
             f"P={rtl.lanes}, {rtl.clock_mhz:g} MHz ({TIME_CONDITIONS})")
     else:
         add("MNIST frames/s", None, "")
-    episode = _load_episode(results / "control" / "rtl_episode_ant_dir.json")
+    episode = load_episode(results / "control" / "rtl_episode_ant_dir.json")
     add("control step (µs)", None if episode is None else episode.us_per_step_mean,
         f"RTL cycle counter, shipped ant rule, {episode.steps}-step episode, P={episode.lanes}, "
         f"{episode.clock_mhz:g} MHz, mean ({TIME_CONDITIONS})" if episode else "")
-    board = _load_episode(results / "rtl_episode_ant_board.json")   # the configuration the resources below are of
+    board = load_episode(results / "rtl_episode_ant_board.json")   # the configuration the resources below are of
     # when the suite's episode already ran on the board default, that one row says it (the newer rule's)
     if episode is None or board is None or board.hardware != episode.hardware:
         add("control step, board default (µs)", None if board is None else board.us_per_step_mean,
@@ -133,7 +109,7 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
         for name, res in (("LUT", util.lut), ("FF", util.ff), ("BRAM tiles", util.bram_tile), ("DSP", util.dsp)):
             add(name, None if res is None else res.used, source("utilization", "report_utilization"))
     else:
-        yosys = _load(results / "resources.json")
+        yosys = load_result(results / "resources.json")
         flat = (yosys or {}).get("board_flat")
         src = (f"{yosys['yosys']} synth_xilinx, board default {flat['design']} (flat), "
                f"docs/results/resources.json" if flat else "")
@@ -167,7 +143,7 @@ def _at_estimated_clock(add, results: Path, board, rtl) -> None:
     at that clock: the figures the assumed 200 MHz overstates until timing closes."""
     from fireflyp.config import HardwareConfig
 
-    timing = _load(results / "timing.json")
+    timing = load_result(results / "timing.json")
     row = next((r for r in (timing or {}).get("rows", []) if r.get("hardware")), None)
     if row is None:
         return

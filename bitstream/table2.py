@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from .compare import MNIST_GOLDEN, MNIST_RTL, load_mnist
+from .result_files import MNIST_GOLDEN, MNIST_RTL, load_mnist
 
 RULE = "four-term plasticity (α, β, γ, δ per synapse), coefficients optimised offline"
 

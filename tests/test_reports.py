@@ -161,7 +161,7 @@ def test_table_ii_sets_the_paper_row_beside_ours_and_says_what_is_missing(tmp_pa
     from test_mnist_results import golden_evaluation, rtl_evaluation
 
     from fireflyp.bitstream import table2
-    from fireflyp.bitstream.compare import MNIST_GOLDEN, MNIST_RTL
+    from fireflyp.bitstream.result_files import MNIST_GOLDEN, MNIST_RTL
 
     (tmp_path / MNIST_GOLDEN).write_text(json.dumps(golden_evaluation(correct=9801, count=10000)
                                                                     .to_dict()))
