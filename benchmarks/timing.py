@@ -2,8 +2,8 @@
 for each FP16 unit at the latencies the knob offers, and (``--flat``) the board
 default's whole accelerator synthesised flat.
 
-    python benchmarks/timing.py [--add 2 3 4 5 6] [--mul 2 3 4 5 6] [--flat] [--no-ecp5]
-                                [--json docs/results/timing.json]
+    python benchmarks/timing.py [--add 2 3 4 5 6] [--mul 2 3 4 5 6] [--flat [--hw JSON] [--ecp5-flat]]
+                                [--no-ecp5] [--json docs/results/timing.json]
 
 Each unit is timed between registers on its inputs and output (as it sits in the
 engines), and placed and routed on an ECP5 by nextpnr as the cross-check; every figure
@@ -21,7 +21,7 @@ import time
 from fireflyp.bitstream.timing import (HOP_COSTS_NS, ecp5_fmax, estimate_design_timing, estimate_unit_timing,
                                        unit_verilog)
 from fireflyp.bitstream.yosys import yosys_version
-from fireflyp.config import ant_net, board_hardware
+from fireflyp.config import HardwareConfig, ant_net, board_hardware
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
 from fireflyp.provenance import write_result
 
@@ -47,11 +47,23 @@ def _unit_row(op: str, latency: int, route: bool) -> dict:
     return _row(f"{op}, latency {latency}", estimates, time.perf_counter() - began, ecp5)
 
 
+def _ecp5_of_design(design) -> dict:
+    import tempfile
+
+    from fireflyp.hdl.design import convert
+
+    with tempfile.TemporaryDirectory(prefix="fireflyp-ecp5-") as tmp:
+        return ecp5_fmax(convert(design, tmp), design.name)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--add", type=int, nargs="*", default=[2, 3, 4, 5, 6], help="adder latencies")
     parser.add_argument("--mul", type=int, nargs="*", default=[2, 3, 4, 5, 6], help="multiplier latencies")
-    parser.add_argument("--flat", action="store_true", help="also the board default's accelerator, flat (~5 min)")
+    parser.add_argument("--flat", action="store_true", help="also the accelerator, flat (~5 min)")
+    parser.add_argument("--hw", default=None, help="the flat top's HardwareConfig JSON (default: the board default)")
+    parser.add_argument("--ecp5-flat", action="store_true",
+                        help="also place and route the flat top on the ECP5 (~7 min more)")
     parser.add_argument("--no-ecp5", action="store_true", help="skip the ECP5 place and route of each unit")
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
@@ -62,10 +74,12 @@ def main() -> None:
         for latency in latencies:
             rows.append(_unit_row(op, latency, not args.no_ecp5))
     if args.flat:
-        hw = board_hardware()
+        hw = HardwareConfig.from_json(args.hw) if args.hw else board_hardware()
+        name = "board default (flat)" if hw == board_hardware() else f"{hw.to_dict()} (flat)"
         began = time.perf_counter()
         design = accelerator_design(AcceleratorGeometry.from_configs(ant_net(), hw))
-        rows.append({**_row("board default (flat)", estimate_design_timing(design), time.perf_counter() - began),
+        ecp5 = _ecp5_of_design(design) if args.ecp5_flat else None
+        rows.append({**_row(name, estimate_design_timing(design), time.perf_counter() - began, ecp5),
                      "hardware": hw.to_dict()})
     if args.json:
         write_result(args.json, {"method": "fireflyp.bitstream.timing: register-to-register, Artix-7 -1 cell "
