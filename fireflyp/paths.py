@@ -21,9 +21,9 @@ def cache_dir(*parts: str) -> Path:
 PART_MARK = ".part-"      # in the name of every temporary file of replaced_atomically
 
 
-def remove_stale_parts(folder: str | Path) -> list[Path]:
+def _remove_stale_parts(folder: Path) -> list[Path]:
     """Delete the temporaries a killed writer left in ``folder`` (SIGKILL runs no ``finally``);
-    call it only while holding the folder's :func:`run_lock`. Returns what it removed."""
+    only :func:`run_lock` calls it, once it holds the folder. Returns what it removed."""
     stale = [p for p in Path(folder).glob(f"*{PART_MARK}*") if p.is_file()]
     for p in stale:
         p.unlink(missing_ok=True)
@@ -88,6 +88,22 @@ def exclusive(lock_file: str | Path):
             fcntl.flock(handle, fcntl.LOCK_UN)
 
 
+def trim_json_lines(path: str | Path, what: str, key: str, below: int) -> None:
+    """Keep the lines of a JSON-lines log whose integer ``key`` is below ``below`` (what a
+    checkpoint covers: a run killed between its log append and its checkpoint wrote one
+    more) and drop a torn last line with a warning; rewritten atomically."""
+    import json
+
+    from .readers import read_json_lines
+
+    path = Path(path)
+    if not path.exists():
+        return
+    rows = read_json_lines(path, what, torn_tail="drop")
+    kept = [row for row in rows if isinstance(row.get(key), int) and row[key] < below]
+    write_atomically(path, "".join(json.dumps(row) + "\n" for row in kept))
+
+
 LOCK_NAME = ".fireflyp-run.lock"
 
 
@@ -114,8 +130,9 @@ def run_lock(folder: str | Path, command: str = ""):
     """Hold ``folder`` for one run: a lock file ``.fireflyp-run.lock`` with the holder's PID,
     host, start time and command, under an exclusive ``flock``. A second run on the same
     folder is refused at once, naming the holder; a lock file left by a run that died
-    (its ``flock`` went with it) is taken over with a note on stderr. The lock file is
-    removed when the block ends."""
+    (its ``flock`` went with it) is taken over with a note on stderr, and the temporaries
+    that run's killed writes left (``*.part-PID.*``) are removed. The lock file is removed
+    when the block ends."""
     import json
     import socket
     import sys
@@ -143,6 +160,7 @@ def run_lock(folder: str | Path, command: str = ""):
         handle.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
                                  "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "command": command}))
         handle.flush()
+        _remove_stale_parts(folder)
         try:
             yield folder
         finally:

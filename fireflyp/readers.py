@@ -78,32 +78,21 @@ def _depth(value) -> int:
     return deepest
 
 
-def _nesting_bound(text: str) -> int:
-    """An upper bound of the bracket depth of ``text`` (strings may hold brackets: over-counts only)."""
-    depth = deepest = 0
-    for char in text:
-        if char in "[{":
-            depth += 1
-            deepest = max(deepest, depth)
-        elif char in "]}":
-            depth -= 1
-    return deepest
-
-
 def loads(text: str, where: str, what: str):
     """Parse JSON text strictly: errors name ``where`` (a file or "--net") with the line and column."""
+    too_deep = f"{where}: JSON nested more than {MAX_JSON_DEPTH} deep, so not a {what}"
     try:
         value = json.loads(text, object_pairs_hook=_unique_keys)
-    except RecursionError:
-        value = None                   # deeper than the parser goes: refused below by the bound
+    except RecursionError:             # deeper than the parser goes (hundreds of levels)
+        raise ValueError(too_deep) from None
     except _DuplicateKey as err:
         raise ValueError(f"{where}: key(s) {', '.join(map(repr, err.keys))} given twice in this {what}") from None
     except json.JSONDecodeError as err:
         empty = " (the file is empty)" if not text.strip() else ""
         raise ValueError(f"{where}:{err.lineno}:{err.colno}: not valid JSON{empty}: {err.msg} "
                          f"(a damaged or truncated {what}?)") from None
-    if _nesting_bound(text) > MAX_JSON_DEPTH and (value is None or _depth(value) > MAX_JSON_DEPTH):
-        raise ValueError(f"{where}: JSON nested more than {MAX_JSON_DEPTH} deep, so not a {what}")
+    if _depth(value) > MAX_JSON_DEPTH:
+        raise ValueError(too_deep)
     return value
 
 
@@ -181,7 +170,7 @@ def open_npz(path: str | Path, what: str):
         raise ValueError(f"{path}: damaged {what} ({type(err).__name__}: {err})") from None
 
 
-def _conforms(value, hint) -> bool:
+def conforms(value, hint) -> bool:
     """Whether parsed JSON ``value`` has the type ``hint`` (int, float, str, bool, list[..],
     dict[..], X | None): JSON's int is a float too; a bool is never a number."""
     import types
@@ -189,7 +178,7 @@ def _conforms(value, hint) -> bool:
 
     origin = typing.get_origin(hint)
     if origin in (typing.Union, types.UnionType):
-        return any(_conforms(value, option) for option in typing.get_args(hint))
+        return any(conforms(value, option) for option in typing.get_args(hint))
     if hint is type(None):
         return value is None
     if hint is typing.Any:
@@ -204,7 +193,7 @@ def _conforms(value, hint) -> bool:
         return isinstance(value, str)
     if origin is list or hint is list:
         (item,) = typing.get_args(hint) or (typing.Any,)
-        return isinstance(value, list) and all(_conforms(v, item) for v in value)
+        return isinstance(value, list) and all(conforms(v, item) for v in value)
     if origin is dict or hint is dict:
         return isinstance(value, dict)
     return True   # a hint this checker does not know: the record's own checks apply
@@ -222,7 +211,7 @@ def typed_fields(cls, data, source: str, what: str) -> dict:
     hints = typing.get_type_hints(cls)
     fields = {f.name for f in dataclasses.fields(cls)}
     for name in fields & set(data):
-        if not _conforms(data[name], hints[name]):
+        if not conforms(data[name], hints[name]):
             shown = repr(data[name])
             shown = shown if len(shown) < 60 else shown[:57] + "..."
             raise ValueError(f"{source}: {name}={shown} is not of type {hints[name]} in this {what}")

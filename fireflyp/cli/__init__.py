@@ -58,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"fireflyp {args.command}: {extra}", file=sys.stderr)
             return EXIT_MISSING_EXTRA
         for kinds, status in expected_failures():
-            if isinstance(err, kinds) and not debug:
+            if isinstance(err, kinds):
                 print(f"fireflyp {args.command}: {describe(err)}", file=sys.stderr)
                 return status
         raise

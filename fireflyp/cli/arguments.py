@@ -32,8 +32,10 @@ def operator_latency(text: str) -> int:
 
 
 def finite_float(text: str) -> float:
+    import math
+
     value = float(text)
-    if value != value or value in (float("inf"), float("-inf")):
+    if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"{text}: must be a finite number")
     return value
 
@@ -118,7 +120,7 @@ def config_source(value: str) -> str:
     return value
 
 
-def _leaf_parser(parser: argparse.ArgumentParser, args: argparse.Namespace) -> list[argparse.ArgumentParser]:
+def _parsers_used(parser: argparse.ArgumentParser, args: argparse.Namespace) -> list[argparse.ArgumentParser]:
     """The parsers a command line went through, the top one first (``fireflyp mnist eval``: three)."""
     chain = [parser]
     while True:
@@ -136,7 +138,7 @@ def refuse_overlapping_paths(parser: argparse.ArgumentParser, args: argparse.Nam
     from ..paths import refuse_overlaps
 
     inputs, outputs, folders = {}, {}, {}
-    for level in _leaf_parser(parser, args):
+    for level in _parsers_used(parser, args):
         for action in level._actions:
             value = getattr(args, action.dest, None)
             if value is None or not action.option_strings:

@@ -23,8 +23,8 @@ import jax
 import numpy as np
 from tqdm import tqdm
 
-from fireflyp.paths import remove_stale_parts, run_lock, save_npz_atomically, write_atomically
-from fireflyp.readers import open_npz, read_json_lines
+from fireflyp.paths import run_lock, save_npz_atomically, trim_json_lines
+from fireflyp.readers import open_npz
 
 from .pgpe import Pgpe, PgpeConfig
 from .policy import RunningNorm, SearchSpace, control_net
@@ -95,21 +95,15 @@ def _save_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm: RunningN
 
 
 def _trim_log(log: Path, generations: int) -> None:
-    """Drop log lines of generations after the checkpoint (a run killed between the two
-    writes) and a torn last line (killed mid-append: a warning, not an error)."""
-    if not log.exists():
-        return
-    rows = read_json_lines(log, "training log", torn_tail="drop")
-    kept = [row for row in rows if isinstance(row.get("generation"), int) and row["generation"] < generations]
-    write_atomically(log, "".join(json.dumps(row) + "\n" for row in kept))
+    """Keep the log lines of the generations the checkpoint covers (0 .. generations - 1)."""
+    trim_json_lines(log, "training log", "generation", generations)
 
 
 def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Policy:
     """Train (or resume) into ``out``, holding the folder for the run
     (:func:`fireflyp.paths.run_lock`: a second run on it is refused by name)."""
     out = Path(out)
-    with run_lock(out, " ".join(_command(config, out))):
-        remove_stale_parts(out)          # a SIGKILLed checkpoint's temporary
+    with run_lock(out, " ".join(_command(config, out))):   # also clears a SIGKILLed checkpoint's temporary
         return _train(out, config, progress)
 
 

@@ -235,7 +235,7 @@ def _sharded(job: dict, shards: Path | None, workers: int, progress: bool) -> tu
 
 
 RECORD_FIELDS = {"image": int, "label": int, "prediction": int, "golden_prediction": int, "cycles": int,
-                 "model_cycles": int, "mismatch": (str, type(None)), "state_checked": bool}
+                 "model_cycles": int, "mismatch": str | None, "state_checked": bool}
 
 
 def shard_digest(settings: dict, records: list, run) -> str:
@@ -265,11 +265,12 @@ def _kept_records(path: Path, kept, settings: dict, piece: dict) -> list[dict]:
     if not isinstance(records, list) or kept["digest"] != shard_digest(settings, records, kept.get("run")):
         raise ValueError(f"{path}: the shard's records do not match its digest (edited or damaged on disk); "
                          "remove it and it is run again")
+    from fireflyp.readers import conforms
+
     images = list(range(piece["first"], piece["stop"]))
     for n, record in enumerate(records):
         for field, kind in RECORD_FIELDS.items():
-            if not isinstance(record, dict) or not isinstance(record.get(field), kind) or (
-                    kind is int and isinstance(record.get(field), bool)):
+            if not isinstance(record, dict) or not conforms(record.get(field), kind):
                 raise ValueError(f"{path}: records[{n}].{field} is missing or of the wrong type")
     if [record["image"] for record in records] != images:
         raise ValueError(f"{path}: records for images {[r['image'] for r in records]}, the shard is of {images}")
@@ -294,10 +295,9 @@ def _evaluate_rtl(job: dict, hw: HardwareConfig, *, shards, workers, progress) -
     if shards is None:
         records, shard_runs = _sharded(job, None, workers, progress)
     else:
-        from fireflyp.paths import remove_stale_parts, run_lock
+        from fireflyp.paths import run_lock
 
         with run_lock(shards, f"mnist eval --shards {shards}"):   # two runs never write one shard folder
-            remove_stale_parts(shards)
             records, shard_runs = _sharded(job, Path(shards), workers, progress)
     hits = sum(r["prediction"] == r["label"] for r in records)
     mean_cycles = float(np.mean([r["cycles"] for r in records]))

@@ -139,16 +139,10 @@ def _load_checkpoint(path: Path, config: TrainConfig) -> dict:
 
 
 def _trim_log(log: Path, epochs_done: int) -> None:
-    """Keep the log lines the checkpoint covers (a run killed between the log's append and
-    the checkpoint's save wrote one more); a torn last line is dropped with a warning."""
-    from fireflyp.paths import write_atomically
-    from fireflyp.readers import read_json_lines
+    """Keep the log lines of the epochs the checkpoint covers (1 .. epochs_done)."""
+    from fireflyp.paths import trim_json_lines
 
-    if not log.exists():
-        return
-    rows = read_json_lines(log, "training log", torn_tail="drop")
-    kept = [row for row in rows if isinstance(row.get("epoch"), int) and row["epoch"] <= epochs_done]
-    write_atomically(log, "".join(json.dumps(row) + "\n" for row in kept))
+    trim_json_lines(log, "training log", "epoch", epochs_done + 1)
 
 
 def _check_finite(model: PlasticMnist, loss: torch.Tensor, epoch: int, step: int) -> None:
@@ -166,11 +160,10 @@ def _check_finite(model: PlasticMnist, loss: torch.Tensor, epoch: int, step: int
 def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bool = True) -> dict:
     """Train (or resume) into ``out_dir``; return the final metadata. The folder is
     held for the run (:func:`fireflyp.paths.run_lock`): a second run on it is refused."""
-    from fireflyp.paths import remove_stale_parts, run_lock
+    from fireflyp.paths import run_lock
 
     out = Path(out_dir)
-    with run_lock(out, f"mnist train {config}"):
-        remove_stale_parts(out)          # a SIGKILLed save's temporary
+    with run_lock(out, f"mnist train {config}"):   # also clears a SIGKILLed save's temporary
         return _train(out, config, progress)
 
 
