@@ -19,7 +19,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps lock check-lock lint smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-timing control-train control-campaign control-suite docs-figures verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps lock check-lock lint smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-timing control-train control-campaign control-paired control-suite docs-figures verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 	@$(VENV)/bin/fireflyp mnist fetch >/dev/null
@@ -159,6 +159,23 @@ control-campaign: setup
 	    --out $(CAMPAIGN_RUNS)/$${task}_weights_s$(CAMPAIGN_SEED) & weights=$$!; \
 	  wait $$plastic; wait $$weights; \
 	done
+
+# Decide before scaling (docs/control.md, "The paired experiment"): on the cheetah's reachable
+# targets, today's plastic rule (plain target code, one term scale for both layers, summed
+# returns, population 32, ClipUp 0.15) against the fixed one (the defaults: population code
+# + bias, readout terms x0.03, per-target ranks, population 256, ClipUp 0.02), PAIRED_STEPS
+# environment steps each, one run per core, niced. Resumable like the campaign.
+PAIRED_STEPS ?= 20000000
+PAIRED_RUNS := $(CONTROL_RUNS)/paired
+PAIRED_TRAIN = nice -n 10 $(VENV)/bin/fireflyp control train --task halfcheetah_vel --controller plastic \
+	  --coefficients factored --episode-length 200 --generations 100000 --max-env-steps $(PAIRED_STEPS) \
+	  --seed $(CAMPAIGN_SEED)
+control-paired: setup
+	@set -e; \
+	$(ONE_CORE) 0 $(PAIRED_TRAIN) --target-encoding plain --readout-scale 1 --fitness sum --population 32 \
+	  --max-speed 0.15 --out $(PAIRED_RUNS)/before_s$(CAMPAIGN_SEED) & before=$$!; \
+	$(ONE_CORE) 1 $(PAIRED_TRAIN) --out $(PAIRED_RUNS)/fixed_s$(CAMPAIGN_SEED) & fixed=$$!; \
+	wait $$before; wait $$fixed
 
 # the tutorials' figures, drawn by the tutorials' own code blocks
 docs-figures: setup

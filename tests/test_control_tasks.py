@@ -26,13 +26,40 @@ def test_ant_reward_is_velocity_along_the_target_plus_brax_terms(ant):
                 + m["reward_ctrl"] + m["reward_contact"])
     assert float(nxt.reward) == pytest.approx(float(expected), rel=1e-6)
     assert float(m["reward_ctrl"]) == pytest.approx(-0.005 * 8 * 0.25, rel=1e-5)
-    np.testing.assert_allclose(ant.features(nxt), [math.cos(theta), math.sin(theta)], rtol=1e-6)
-    assert ant.input_size == 27 + 2
+    plain = make_task("ant_dir", episode_length=5, encoding="plain")
+    np.testing.assert_allclose(plain.features(nxt), [math.cos(theta), math.sin(theta)], rtol=1e-6)
+    assert plain.input_size == 27 + 2 and ant.input_size == 27 + 8 + 1
+
+
+def _features(task, target):
+    return np.asarray(task.features(task.reset(jax.random.PRNGKey(0), [target])))
+
+
+def test_the_population_code_tells_a_direction_from_its_opposite():
+    """The plastic rule's growth is ~c² for an input c: cos/sin of θ and of θ + π grow the
+    same weights; the population code's non-negative units differ for every direction."""
+    ant = make_task("ant_dir", episode_length=5)
+    for theta in (0.0, 0.7, -2.0):
+        here, opposite = _features(ant, theta), _features(ant, theta + math.pi)
+        assert (here >= 0).all() and here[-1] == 1.0 and opposite[-1] == 1.0   # the bias input
+        assert np.corrcoef(here[:-1], opposite[:-1])[0, 1] < -0.5
+        plain = make_task("ant_dir", episode_length=5, encoding="plain")
+        np.testing.assert_allclose(_features(plain, theta) ** 2, _features(plain, theta + math.pi) ** 2, atol=1e-6)
+    # the unit that prefers θ = 0 (the fifth of −π + 2πk/8) answers most to θ = 0
+    assert int(np.argmax(_features(ant, 0.0)[:-1])) == 4
+
+
+def test_version_2_cheetah_targets_are_reachable_speeds_in_a_population_code():
+    cheetah, first = make_task("halfcheetah_vel", episode_length=5), make_task("halfcheetah_vel", episode_length=5, version=1)
+    assert (cheetah.v_low, cheetah.v_high) == (0.0, 3.0) and (first.v_low, first.v_high) == (1.0, 10.0)
+    slow, fast = _features(cheetah, 0.2), _features(cheetah, 2.8)
+    assert slow.shape == (9,) and int(np.argmax(slow[:-1])) == 0 and int(np.argmax(fast[:-1])) == 7
+    assert _features(first, 5.5).tolist() == [0.0] and first.input_size == cheetah.input_size - 8
 
 
 def test_sweeps_hold_8_training_and_64_novel_targets(ant):
     cheetah = make_task("halfcheetah_vel", episode_length=5)
-    for task, low, high in ((ant, -math.pi, math.pi), (cheetah, 1.0, 10.0)):
+    for task, low, high in ((ant, -math.pi, math.pi), (cheetah, 0.0, 3.0)):
         sweep = task.sweep_targets()
         assert sweep.shape == (72, 1)
         train, novel = sweep[:8, 0], sweep[8:, 0]

@@ -39,6 +39,13 @@ def test_resume_gives_the_uninterrupted_run(runs):
     assert "partial" not in lines[-1]
     assert whole.meta["env_steps"] == 3 * 5 * 8 * 4       # (population + mean) x 8 targets x 4 steps
     assert np.abs(whole.theta).max() > 0                    # PGPE moved the mean
+    # the drift diagnostics: the null walk is replayed on resume, the rank check ran at generation 0
+    uninterrupted = [json.loads(line) for line in (root / "whole" / "log.jsonl").read_text().splitlines()]
+    for name in ("mean_rms", "null_mean_rms"):
+        assert [line[name] for line in lines] == [line[name] for line in uninterrupted]
+    rho = lines[0]["rank_rho"]   # None where every candidate scored the same (W = 0 for these 4 steps)
+    assert (rho is None or -1 <= rho <= 1) and lines[0]["check_env_steps"] == 4 * 8 * 4 and "rank_rho" not in lines[1]
+    assert set(lines[0]["sigma_by_term"]) == {f"{n}{l}" for n in ("alpha", "beta", "gamma", "delta") for l in (1, 2)}
 
 
 def test_checkpoint_of_other_settings_is_refused(runs):
@@ -76,6 +83,39 @@ def test_a_checkpoint_from_before_the_newer_settings_resumes(runs, tmp_path):
     np.savez(old / "checkpoint.npz", **arrays)
     resumed = train(old, TrainConfig(generations=3, **TINY), progress=False)   # nothing left to do
     np.testing.assert_array_equal(resumed.theta, whole.theta)
+
+
+def test_a_checkpoint_from_before_task_versions_is_read_as_version_1(tmp_path):
+    """Checkpoints of the first campaigns (no task_version, readout_scale, fitness, ...) ran
+    version 1's targets with one term scale and summed returns: a resume under today's
+    defaults is refused by name, one that asks for those settings goes on."""
+    first = TrainConfig(generations=1, task_version=1, readout_scale=1.0, fitness="sum", rank_check_every=0, **TINY)
+    run = tmp_path / "first_campaign"
+    done = train(run, first, progress=False)
+    with np.load(run / "checkpoint.npz") as data:
+        arrays = dict(data)
+    config = json.loads(str(arrays["config"]))
+    for newer in ("task_version", "target_encoding", "readout_scale", "fitness", "envs_per_call", "rank_check_every"):
+        config.pop(newer)
+    arrays["config"] = np.array(json.dumps(config))
+    np.savez(run / "checkpoint.npz", **arrays)
+    with pytest.raises(ValueError, match="task_version.*readout_scale.*fitness"):
+        train(run, TrainConfig(generations=1, **TINY), progress=False)
+    np.testing.assert_array_equal(train(run, first, progress=False).theta, done.theta)   # nothing left to do
+    assert load_policy(run / "policy.npz").task_version == 1
+
+
+def test_fitness_shaping_and_rank_correlation():
+    from fireflyp.workloads.control.train import shaped_fitness, spearman
+
+    returns = np.array([[-100.0, 1.0], [-300.0, 3.0], [-200.0, 2.0], [-200.0, 0.0]])
+    np.testing.assert_array_equal(shaped_fitness(returns, "sum"), returns.sum(axis=1))
+    # per target: ranks 0..3 scaled to [-0.5, 0.5]; the two -200 share rank 1.5
+    np.testing.assert_allclose(shaped_fitness(returns, "per_target"),
+                               [0.5 + (1 / 3 - 0.5), -0.5 + 0.5, 0.0 + (2 / 3 - 0.5), 0.0 - 0.5])
+    assert spearman([1, 2, 3, 4], [10, 20, 30, 40]) == pytest.approx(1.0)
+    assert spearman([1, 2, 3, 4], [4, 3, 2, 1]) == pytest.approx(-1.0)
+    assert np.isnan(spearman([1, 1, 1], [1, 2, 3]))
 
 
 def test_a_checkpoint_of_the_numpy_pgpe_goes_on(runs, tmp_path):

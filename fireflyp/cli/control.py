@@ -15,7 +15,10 @@ def _cmd_control_train(args) -> int:
                          population=args.population, episode_length=args.episode_length,
                          backend=args.backend, seed=args.seed, coefficients=args.coefficients,
                          max_speed=args.max_speed, max_env_steps=args.max_env_steps,
-                         sigma_init=args.sigma_init, term_scale=args.term_scale)
+                         sigma_init=args.sigma_init, term_scale=args.term_scale, task_version=args.task_version,
+                         target_encoding=args.target_encoding,
+                         readout_scale=args.readout_scale, fitness=args.fitness, envs_per_call=args.envs_per_call,
+                         rank_check_every=args.rank_check_every)
     policy = train(args.out, config)
     print(f"{policy.meta['generations_done']} generations, {policy.meta['env_steps']:,} environment steps; "
           f"policy in {args.out}/policy.npz")
@@ -90,7 +93,9 @@ def _cmd_control_suite(args) -> int:
 
 
 def add_parsers(sub) -> None:
-    from ..workloads.control import BACKENDS, COEFFICIENT_FORMS, CONTROLLERS, TASKS
+    from ..workloads.control import (BACKENDS, COEFFICIENT_FORMS, CONTROLLERS, ENCODINGS, ENVS_PER_CALL,
+                                     LATEST_TASK_VERSION,
+                                     MAX_SPEED, POPULATION, READOUT_SCALE, TASK_VERSIONS, TASKS)
 
     control = sub.add_parser("control", help="Brax control with PGPE-trained plasticity: train, eval, plot")
     control_sub = control.add_subparsers(dest="control_command", metavar="COMMAND")
@@ -102,7 +107,7 @@ def add_parsers(sub) -> None:
     tr.add_argument("--out", type=output_folder,
                     required=True, help="run folder: checkpoint.npz, log.jsonl, policy.npz")
     tr.add_argument("--generations", type=positive, default=100)
-    tr.add_argument("--population", type=population, default=32)
+    tr.add_argument("--population", type=population, default=POPULATION)
     tr.add_argument("--episode-length", type=positive, default=200)
     tr.add_argument("--backend", choices=BACKENDS, default=None, help="Brax backend (default: the task's)")
     tr.add_argument("--seed", type=int, default=0)
@@ -112,8 +117,24 @@ def add_parsers(sub) -> None:
                     help="initial search spread, in units of each term's scale (also scales ClipUp's step)")
     tr.add_argument("--term-scale", type=term_scale, default=(1.0, 1.0, 1.0, 1.0), metavar="A,B,G,D",
                     help="multipliers of the rule terms' search scales alpha, beta, gamma, delta (default 1,1,1,1)")
-    tr.add_argument("--max-speed", type=positive_float, default=0.15,
-                    help="ClipUp's velocity bound per sqrt(dimension), in units of the initial sigma")
+    tr.add_argument("--max-speed", type=positive_float, default=MAX_SPEED,
+                    help="ClipUp's velocity bound per sqrt(dimension), in units of the initial sigma "
+                         "(the first campaigns' 0.15 walked like noise)")
+    tr.add_argument("--task-version", type=int, choices=TASK_VERSIONS, default=LATEST_TASK_VERSION,
+                    help="the targets: 1, the first campaigns' (cheetah v* in [1, 10) m/s, plain code); "
+                         "2, cheetah v* in [0, 3] m/s, population code")
+    tr.add_argument("--target-encoding", choices=ENCODINGS, default=None,
+                    help="how the controller sees its target (default: the task version's): plain numbers, or a "
+                         "non-negative population code plus a bias input")
+    tr.add_argument("--readout-scale", type=positive_float, default=READOUT_SCALE,
+                    help="the readout layer's rule terms searched at this fraction of the hidden layer's scales")
+    tr.add_argument("--fitness", choices=["per_target", "sum"], default="per_target",
+                    help="rank candidates per training target and sum the ranks, or sum the raw returns")
+    tr.add_argument("--envs-per-call", type=positive, default=ENVS_PER_CALL,
+                    help="episodes per compiled rollout call (speed only; <= 128 ran fastest here)")
+    tr.add_argument("--rank-check-every", type=non_negative, default=10,
+                    help="re-run the population on other environment keys every N generations and log the rank "
+                         "correlation (0: never)")
     tr.add_argument("--max-env-steps", type=step_count, default=None,
                     help="stop once this many environment steps are spent (runs of equal budget)")
     tr.set_defaults(func=_cmd_control_train)

@@ -19,4 +19,32 @@ TASKS = ("ant_dir", "halfcheetah_vel", "ur5e_reach")
 BACKENDS = ("spring", "generalized", "positional", "mjx")
 CONTROLLERS = ("plastic", "weights")
 COEFFICIENT_FORMS = ("synapse", "factored")   # how PGPE searches the rule: policy.SearchSpace
-FEATURE_SIZE = {"ant_dir": 2, "halfcheetah_vel": 1, "ur5e_reach": 3}   # target encodings appended to the input
+# Task versions (tasks.py says what each holds): 1, what the first campaigns trained on
+# (cheetah v* in [1, 10) m/s, the target as plain numbers); 2, the cheetah's reachable
+# [0, 3] m/s and the target as a population code. The encoding can be chosen apart from
+# the version (a paired experiment's baseline: the plain code on version 2's targets).
+TASK_VERSIONS = (1, 2)
+LATEST_TASK_VERSION = 2
+ENCODINGS = ("plain", "population")
+VERSION_ENCODING = {1: "plain", 2: "population"}
+TARGET_UNITS = 8   # population code: tuning curves per target (von Mises for a direction, Gaussian for a speed)
+FEATURE_SIZE = {"plain": {"ant_dir": 2, "halfcheetah_vel": 1, "ur5e_reach": 3},
+                "population": {"ant_dir": TARGET_UNITS + 1, "halfcheetah_vel": TARGET_UNITS + 1, "ur5e_reach": 3 + 1}}
+
+
+def feature_size(task: str, encoding: str) -> int:
+    """How many target features ``task`` appends to the observation under ``encoding``."""
+    if encoding not in ENCODINGS:
+        raise ValueError(f"encoding={encoding!r}: expected one of {ENCODINGS}")
+    if task not in FEATURE_SIZE[encoding]:
+        raise ValueError(f"task={task!r}: expected one of {TASKS}")
+    return FEATURE_SIZE[encoding][task]
+
+# The search's defaults, here so the command line shows them without importing JAX: at the
+# first campaigns' population 32 and ClipUp step 0.15 the PGPE mean walked as far as noise
+# alone walks it (docs/control.md, "What moves the plastic rule"); the readout's rule terms
+# at this fraction of the hidden layer's scales (policy.py says why).
+POPULATION = 256
+MAX_SPEED = 0.02
+READOUT_SCALE = 0.03
+ENVS_PER_CALL = 128

@@ -35,7 +35,8 @@ NUMERICS = ("float32", "fp16")
 def task_of(policy: Policy, episode_length: int | None = None, backend: str | None = None):
     training = policy.meta.get("training", {})
     return make_task(policy.task, backend or training.get("backend"),
-                     episode_length or training.get("episode_length", 200))
+                     episode_length or training.get("episode_length", 200), version=policy.task_version,
+                     encoding=policy.encoding)
 
 
 def evaluate(policy: Policy | str | Path, *, targets=None, episodes: int = 1, numerics: str = "float32",

@@ -9,7 +9,7 @@ import numpy as np
 from fireflyp.config import NetworkConfig
 from fireflyp.golden import COEFF_NAMES
 
-from . import COEFFICIENT_FORMS, snn
+from . import COEFFICIENT_FORMS, READOUT_SCALE, snn  # noqa: F401  (READOUT_SCALE re-exported)
 
 HIDDEN = 128
 W_MAX = 2.0
@@ -18,6 +18,11 @@ CLIP_OBS = 5.0
 # few hundred steps keeps W well inside ±W_MAX (W grows like δ·t: docs/design.md §7)
 PLASTIC_SCALE = dict(alpha=0.05, beta=0.01, gamma=0.01, delta=0.001)
 WEIGHT_SCALE = (0.3, 0.1)   # input → hidden, hidden → readout
+# The readout is linear, so its post-synaptic trace is the unclipped action (|y| up to
+# hundreds) where the hidden layer's is a spike trace ≤ 2: at the hidden layer's scales a
+# fresh candidate clipped ~75 % of its actions and drove half of W2 to ±W_MAX within 50
+# steps. Its rule terms are searched at READOUT_SCALE of the hidden layer's (the default of
+# `fireflyp control train --readout-scale`; 1 is the first campaigns' setting).
 
 
 def control_net(input_size: int, action_size: int, controller: str) -> NetworkConfig:
@@ -27,16 +32,20 @@ def control_net(input_size: int, action_size: int, controller: str) -> NetworkCo
                          v_reset=0.0, w_max=W_MAX if plastic else None, plastic=[plastic, plastic])
 
 
-def _block_scale(name: str, layer: int, controller: str, term_scale=None) -> float:
+def _block_scale(name: str, layer: int, n_layers: int, controller: str, term_scale=None,
+                 readout_scale: float = 1.0) -> float:
     if controller != "plastic":
         return WEIGHT_SCALE[layer]
-    return PLASTIC_SCALE[name] * (1.0 if term_scale is None else term_scale[COEFF_NAMES.index(name)])
+    scale = PLASTIC_SCALE[name] * (1.0 if term_scale is None else term_scale[COEFF_NAMES.index(name)])
+    return scale * (readout_scale if layer == n_layers - 1 else 1.0)
 
 
-def param_scale(net: NetworkConfig, controller: str, term_scale=None) -> np.ndarray:
+def param_scale(net: NetworkConfig, controller: str, term_scale=None, readout_scale: float = 1.0) -> np.ndarray:
     """Per-parameter scale of the search space, in :func:`snn.param_shapes` order;
-    ``term_scale``: multipliers of α, β, γ, δ's built-in scales (plastic only)."""
-    return np.concatenate([np.full(rows * cols, _block_scale(name, layer, controller, term_scale))
+    ``term_scale``: multipliers of α, β, γ, δ's built-in scales; ``readout_scale``: a
+    further multiplier of the last layer's (both plastic only)."""
+    return np.concatenate([np.full(rows * cols, _block_scale(name, layer, net.n_layers, controller, term_scale,
+                                                             readout_scale))
                            for name, layer, (rows, cols) in snn.param_shapes(net, controller)])
 
 
@@ -53,7 +62,8 @@ class SearchSpace:
       a synapse's spread under σ equal to the ``synapse`` form's.
     """
 
-    def __init__(self, net: NetworkConfig, controller: str, coefficients: str = "synapse", term_scale=None):
+    def __init__(self, net: NetworkConfig, controller: str, coefficients: str = "synapse", term_scale=None,
+                 readout_scale: float = 1.0):
         if term_scale is not None and (len(term_scale) != len(COEFF_NAMES) or min(term_scale) <= 0):
             raise ValueError(f"term_scale={term_scale}: four positive multipliers, of {', '.join(COEFF_NAMES)}")
         if coefficients not in COEFFICIENT_FORMS:
@@ -63,6 +73,9 @@ class SearchSpace:
                              f"the {controller!r} controller has none")
         self.net, self.controller, self.coefficients = net, controller, coefficients
         self.term_scale = term_scale if controller == "plastic" else None
+        if not 0 < readout_scale < np.inf:
+            raise ValueError(f"readout_scale={readout_scale}: must be a finite number > 0")
+        self.readout_scale = readout_scale if controller == "plastic" else 1.0
         self.blocks = snn.param_shapes(net, controller)
         per_block = [rows * cols if coefficients == "synapse" else rows + cols for _, _, (rows, cols) in self.blocks]
         self.dim = int(sum(per_block))
@@ -72,14 +85,20 @@ class SearchSpace:
         """``(C, dim)`` → ``(C, snn.n_params)`` float32, in :func:`snn.param_shapes` order."""
         z = np.asarray(z, np.float64)
         if self.coefficients == "synapse":
-            return (z * param_scale(self.net, self.controller, self.term_scale)).astype(np.float32)
+            return (z * param_scale(self.net, self.controller, self.term_scale, self.readout_scale)).astype(np.float32)
         blocks = []
         for (name, layer, (rows, cols)), start in zip(self.blocks, self._offsets):
             post, pre = z[:, start:start + rows], z[:, start + rows:start + rows + cols]
-            scale = _block_scale(name, layer, self.controller, self.term_scale) / np.sqrt(2)
+            scale = _block_scale(name, layer, self.net.n_layers, self.controller, self.term_scale,
+                                 self.readout_scale) / np.sqrt(2)
             full = (post[:, :, None] + pre[:, None, :]) * scale
             blocks.append(full.reshape(len(z), rows * cols))
         return np.concatenate(blocks, axis=1).astype(np.float32)
+
+    def block_slices(self) -> list[tuple[str, int, slice]]:
+        """``(name, layer, slice of z)`` per block: what the training log's σ per term reads."""
+        return [(name, layer, slice(int(start), int(stop)))
+                for (name, layer, _), start, stop in zip(self.blocks, self._offsets[:-1], self._offsets[1:])]
 
 
 @dataclasses.dataclass

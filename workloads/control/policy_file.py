@@ -15,7 +15,7 @@ from fireflyp.golden import F16
 from fireflyp.paths import save_npz_atomically
 from fireflyp.readers import loads, open_npz
 
-from . import CONTROLLERS, FEATURE_SIZE, snn
+from . import CONTROLLERS, ENCODINGS, TASK_VERSIONS, TASKS, VERSION_ENCODING, feature_size, snn
 from .policy import RunningNorm
 
 SHIPPED_DIR = Path(__file__).parent / "trained"
@@ -29,6 +29,16 @@ class Policy:
     theta: np.ndarray          # float32, snn.param_shapes order (θ = scale ⊙ z, already scaled)
     norm: RunningNorm
     meta: dict
+
+    @property
+    def task_version(self) -> int:
+        """The task version it was trained on (:mod:`.tasks`); policies from before versions were 1."""
+        return int(self.meta.get("training", {}).get("task_version", 1))
+
+    @property
+    def encoding(self) -> str:
+        """How it sees its target (:mod:`.tasks`); by default its task version's encoding."""
+        return self.meta.get("training", {}).get("target_encoding") or VERSION_ENCODING[self.task_version]
 
     def layers16(self) -> list[dict]:
         """Per layer float16 arrays: ``{alpha, beta, gamma, delta}`` or ``{weight}``."""
@@ -68,11 +78,22 @@ def load_policy(path) -> Policy:
                          f"{net.sizes} needs ({expected},)")
     if not np.isfinite(theta).all():
         raise ValueError(f"{path}: theta holds {int((~np.isfinite(theta)).sum())} NaN or infinite value(s)")
-    if not isinstance(task, str) or task not in FEATURE_SIZE:
-        raise ValueError(f"{path}: task={task!r}, expected one of {sorted(FEATURE_SIZE)}")
-    if norm.total.shape != (net.sizes[0] - FEATURE_SIZE[task],):
-        raise ValueError(f"{path}: observation statistics of size {norm.total.shape} do not fit the net")
-    return Policy(task, controller, net, theta, norm, {**meta, "path": str(path)})
+    if not isinstance(task, str) or task not in TASKS:
+        raise ValueError(f"{path}: task={task!r}, expected one of {TASKS}")
+    policy = Policy(task, controller, net, theta, norm, {**meta, "path": str(path)})
+    training = meta.get("training", {})
+    if not isinstance(training, dict):
+        raise ValueError(f"{path}: meta.training is a {type(training).__name__}, expected an object")
+    version, encoding = training.get("task_version", 1), training.get("target_encoding")
+    if isinstance(version, bool) or version not in TASK_VERSIONS:
+        raise ValueError(f"{path}: meta.training.task_version={version!r}, expected one of {TASK_VERSIONS}")
+    if encoding is not None and encoding not in ENCODINGS:
+        raise ValueError(f"{path}: meta.training.target_encoding={encoding!r}, expected one of {ENCODINGS}")
+    features = feature_size(task, policy.encoding)
+    if norm.total.shape != (net.sizes[0] - features,):
+        raise ValueError(f"{path}: observation statistics of size {norm.total.shape} do not fit the net "
+                         f"({net.sizes[0]} inputs, {features} of them the target's {policy.encoding} code)")
+    return policy
 
 
 def shipped_policy(task: str, controller: str) -> Path:

@@ -68,7 +68,8 @@ def make_rollout(task, net, controller: str, *, record: bool = False):
 
     Returns ``returns (C, K)``, ``length (C, K)`` (steps before termination), the
     observation moments ``obs_count, obs_sum, obs_sq`` over every live step, the
-    hidden layer's mean spike rate ``hidden_rate (C, K)``, what each episode achieved
+    hidden layer's mean spike rate ``hidden_rate (C, K)``, the fraction of action
+    components outside [-1, 1] before the clip ``clipped_rate (C, K)``, what each episode achieved
     (``outcome (C, K, T, m)`` after every step, ``outcome_start (C, K, m)`` at reset,
     ``alive (C, K, T)``: :mod:`.following` reads them), and with ``record`` per-step
     ``reward`` and ``progress`` ``(C, K, T)``.
@@ -92,7 +93,9 @@ def make_rollout(task, net, controller: str, *, record: bool = False):
             action = jnp.where((perturb[0] >= 0) & (t >= perturb[0]), action * fail_mask, action)
             env_state = task.step(env_state, action)
             hidden = jnp.mean(snn_state.traces[1] - net.lam * carry[1].traces[1])  # this step's spikes
+            clipped = jnp.mean(jnp.abs(y) > 1.0)   # the fraction of the action the range cut
             out = dict(reward=env_state.reward * alive, obs=obs, alive=alive, hidden=hidden * alive,
+                       clipped=clipped * alive,
                        progress=task.progress(env_state), outcome=task.outcome(env_state))
             alive = alive * (1.0 - env_state.done)
             return (env_state, snn_state, alive), out
@@ -104,6 +107,7 @@ def make_rollout(task, net, controller: str, *, record: bool = False):
                       obs_count=alive.sum(), obs_sum=(out["obs"] * alive[:, None]).sum(0),
                       obs_sq=(out["obs"] ** 2 * alive[:, None]).sum(0),
                       hidden_rate=out["hidden"].sum() / jnp.maximum(alive.sum(), 1.0),
+                      clipped_rate=out["clipped"].sum() / jnp.maximum(alive.sum(), 1.0),
                       outcome=out["outcome"], outcome_start=start, alive=alive)
         if record:
             result.update(reward=out["reward"], progress=out["progress"])

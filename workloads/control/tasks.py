@@ -8,13 +8,31 @@ target (not normalized: the encodings are already of unit scale).
   cost − contact cost (Brax's ant terms); the episode ends when the torso leaves
   the healthy height range. Targets: θ; training θ_k = −π + 2πk/8; the 64 novel
   angles sit half-way between the points of a 64-grid, so none is a training one.
-* ``halfcheetah_vel``: reward = −|v_x − v*| − 0.01‖a‖²; v* ∈ [1, 10) m/s;
-  8 training velocities at bin centres of [1, 10), 64 novel ones likewise on a
-  64-grid (never equal to a training one).
+* ``halfcheetah_vel``: reward = −|v_x − v*| − 0.01‖a‖²; 8 training velocities at the
+  bin centres of the task's range, 64 novel ones likewise on a 64-grid (never equal
+  to a training one).
 * ``ur5e_reach``: the UR5e arm of :mod:`.ur5e`; goals drawn at random in the
   reachable shell around the shoulder; reward = 10·(progress toward the goal) −
   0.01‖a‖², plus 1 on reaching it (within 5 cm), after which a new goal is drawn.
   Targets are the first goal of an episode; later goals come from the episode's key.
+
+Task versions (``version``; a policy records the one it was trained on) and target
+encodings (``encoding``; by default the version's own):
+
+* version **1**, what the first campaigns trained with: cheetah v* ∈ [1, 10) m/s, the
+  ``plain`` encoding;
+* version **2** (the default): cheetah v* ∈ [0, 3] m/s, the meta-RL
+  half-cheetah-velocity range, which the gaits can reach (at [1, 10) the controllers
+  ran 0.5–3.4 m/s, and "run faster" drowned every other signal); the ``population``
+  encoding.
+* ``plain``: the ant sees (cos θ, sin θ), the cheetah (v* − mid)/half of its range,
+  the arm its goal (x, y, z);
+* ``population``: a non-negative population code plus a constant bias input — the ant
+  8 von Mises tuning curves over θ, the cheetah 8 Gaussian ones over its range, the arm
+  its goal and the bias. Why: the plastic rule's weights grow from the product of pre-
+  and post-synaptic traces, and for a signed input c that growth is ~c², blind to the
+  sign of c (the plain ant saw the axis of θ, not its direction); units that are ≥ 0
+  and each active over a part of the range give every target its own active synapses.
 """
 
 from __future__ import annotations
@@ -29,7 +47,8 @@ import numpy as np
 
 from fireflyp.paths import cache_dir
 
-from . import BACKENDS, FEATURE_SIZE, TASKS, ur5e  # noqa: F401  (TASKS re-exported)
+from . import (BACKENDS, ENCODINGS, LATEST_TASK_VERSION, TARGET_UNITS, TASK_VERSIONS, TASKS,  # noqa: F401
+               VERSION_ENCODING, feature_size, ur5e)
 
 warnings.filterwarnings("ignore", message="Brax System, piplines and environments")
 # compiled rollouts are reused across runs (compiling a Brax episode takes 20-60 s on 2 cores)
@@ -66,12 +85,23 @@ class Task:
     name: str
     target_size: int
 
-    def __init__(self, backend: str, episode_length: int):
+    def __init__(self, backend: str, episode_length: int, version: int = LATEST_TASK_VERSION,
+                 encoding: str | None = None):
         if backend not in BACKENDS:
             raise ValueError(f"backend={backend!r}: expected one of {BACKENDS}")
         if episode_length < 1:
             raise ValueError(f"episode_length={episode_length}: must be >= 1")
-        self.backend, self.episode_length = backend, int(episode_length)
+        if version not in TASK_VERSIONS:
+            raise ValueError(f"version={version!r}: expected one of {TASK_VERSIONS}")
+        encoding = encoding or VERSION_ENCODING[version]
+        if encoding not in ENCODINGS:
+            raise ValueError(f"encoding={encoding!r}: expected one of {ENCODINGS}")
+        self.backend, self.episode_length, self.version = backend, int(episode_length), version
+        self.encoding = encoding
+
+    @property
+    def feature_size(self) -> int:
+        return feature_size(self.name, self.encoding)
 
     @property
     def obs_size(self) -> int:
@@ -113,13 +143,14 @@ class Task:
 
 class AntDir(Task):
     name, target_size = "ant_dir", 1
-    feature_size = FEATURE_SIZE[name]
+    KAPPA = 2.0   # version 2: von Mises concentration, a tuning curve ~1 rad wide at half height
 
     # the ant-direction task of the meta-RL literature (Finn et al. 2017, rllab's AntDir):
     # a control cost of 0.005‖a‖² and a survival bonus of 0.05, so that standing still
     # is not the best a policy can do (docs/design.md §7: with Brax's 0.5 and 1.0 it was)
-    def __init__(self, backend="spring", episode_length=200, healthy_reward=0.05, ctrl_cost_weight=0.005):
-        super().__init__(backend, episode_length)
+    def __init__(self, backend="spring", episode_length=200, version=LATEST_TASK_VERSION, encoding=None,
+                 healthy_reward=0.05, ctrl_cost_weight=0.005):
+        super().__init__(backend, episode_length, version, encoding)
         self.env = envs.get_environment("ant", backend=backend, healthy_reward=healthy_reward,
                                         ctrl_cost_weight=ctrl_cost_weight)
 
@@ -138,7 +169,11 @@ class AntDir(Task):
 
     def features(self, state):
         theta = state.info["target"][0]
-        return jnp.stack([jnp.cos(theta), jnp.sin(theta)])
+        if self.encoding == "plain":
+            return jnp.stack([jnp.cos(theta), jnp.sin(theta)])
+        preferred = -math.pi + 2 * math.pi * jnp.arange(TARGET_UNITS) / TARGET_UNITS
+        tuning = jnp.exp(self.KAPPA * (jnp.cos(theta - preferred) - 1.0))   # 1 at the preferred angle
+        return jnp.concatenate([tuning, jnp.ones(1)])
 
     def outcome(self, state):
         """Torso (x, y) in m: the displacement since reset says where the ant went."""
@@ -153,12 +188,12 @@ class AntDir(Task):
 
 class HalfCheetahVel(Task):
     name, target_size = "halfcheetah_vel", 1
-    feature_size = FEATURE_SIZE[name]
-    V_LOW, V_HIGH = 1.0, 10.0
+    V_RANGE = {1: (1.0, 10.0), 2: (0.0, 3.0)}   # m/s, per task version
 
-    def __init__(self, backend="spring", episode_length=200):
-        super().__init__(backend, episode_length)
+    def __init__(self, backend="spring", episode_length=200, version=LATEST_TASK_VERSION, encoding=None):
+        super().__init__(backend, episode_length, version, encoding)
         self.env = envs.get_environment("halfcheetah", backend=backend)
+        self.v_low, self.v_high = self.V_RANGE[version]
 
     def step(self, state, action):
         nxt = self.env.step(state, action)
@@ -170,15 +205,21 @@ class HalfCheetahVel(Task):
         return state.metrics["x_velocity"]
 
     def features(self, state):
-        mid, half = (self.V_HIGH + self.V_LOW) / 2, (self.V_HIGH - self.V_LOW) / 2
-        return (state.info["target"][:1] - mid) / half
+        v = state.info["target"][0]
+        if self.encoding == "plain":
+            mid, half = (self.v_high + self.v_low) / 2, (self.v_high - self.v_low) / 2
+            return ((v - mid) / half)[None]
+        spacing = (self.v_high - self.v_low) / TARGET_UNITS
+        preferred = self.v_low + spacing * (jnp.arange(TARGET_UNITS) + 0.5)
+        tuning = jnp.exp(-0.5 * ((v - preferred) / spacing) ** 2)   # neighbours cross at 0.61
+        return jnp.concatenate([tuning, jnp.ones(1)])
 
     def outcome(self, state):
         """Forward velocity (m/s) of this step."""
         return state.metrics["x_velocity"][None]
 
     def _grid(self, n):
-        return (self.V_LOW + (self.V_HIGH - self.V_LOW) * (np.arange(n) + 0.5) / n)[:, None]
+        return (self.v_low + (self.v_high - self.v_low) * (np.arange(n) + 0.5) / n)[:, None]
 
     def training_targets(self):
         return self._grid(N_TRAIN)
@@ -189,13 +230,12 @@ class HalfCheetahVel(Task):
 
 class Ur5eReach(Task):
     name, target_size = "ur5e_reach", 3
-    feature_size = FEATURE_SIZE[name]
     REACHED = 0.05          # m
     BONUS = 1.0
     PROGRESS_GAIN = 10.0
 
-    def __init__(self, backend="generalized", episode_length=200):
-        super().__init__(backend, episode_length)
+    def __init__(self, backend="generalized", episode_length=200, version=LATEST_TASK_VERSION, encoding=None):
+        super().__init__(backend, episode_length, version, encoding)
         self.env = Ur5eEnv(backend=backend)
 
     def reset(self, key, target):
@@ -226,7 +266,8 @@ class Ur5eReach(Task):
         return self.env.observe(state)
 
     def features(self, state):
-        return state.info["target"]
+        goal = state.info["target"]
+        return goal if self.encoding == "plain" else jnp.concatenate([goal, jnp.ones(1)])
 
     def outcome(self, state):
         """Goals reached so far, distance (m) to the current goal."""
@@ -291,9 +332,12 @@ def _rotate(quat, vec):
 DEFAULT_BACKEND = {"ant_dir": "spring", "halfcheetah_vel": "spring", "ur5e_reach": "generalized"}
 
 
-def make_task(name: str, backend: str | None = None, episode_length: int = 200) -> Task:
-    """``backend=None``: the task's default (spring; generalized for the arm, see :mod:`.ur5e`)."""
+def make_task(name: str, backend: str | None = None, episode_length: int = 200,
+              version: int = LATEST_TASK_VERSION, encoding: str | None = None) -> Task:
+    """``backend=None``: the task's default (spring; generalized for the arm, see :mod:`.ur5e`);
+    ``version``, ``encoding``: the targets and how the controller sees them (the module's docstring)."""
     classes = {"ant_dir": AntDir, "halfcheetah_vel": HalfCheetahVel, "ur5e_reach": Ur5eReach}
     if name not in classes:
         raise ValueError(f"task={name!r}: expected one of {TASKS}")
-    return classes[name](backend=backend or DEFAULT_BACKEND[name], episode_length=episode_length)
+    return classes[name](backend=backend or DEFAULT_BACKEND[name], episode_length=episode_length, version=version,
+                         encoding=encoding)

@@ -1,8 +1,22 @@
 """PGPE training of a controller (plastic rule or weights) on a task's 8 training targets.
 
-Fitness of a candidate = the sum of its returns over the training targets. Each
-generation also runs the current mean (the policy that gets deployed), so the
-log has its learning curve at no extra compile. The run folder holds:
+Fitness of a candidate (``fitness``): ``per_target`` (the default) ranks the candidates
+on each training target separately and sums the centred ranks, so no target's return
+scale dominates the search (a far cheetah velocity costs more per step than a near one);
+``sum`` adds the raw returns (the first campaigns). Each generation also runs the current
+mean (the policy that gets deployed), so the log has its learning curve.
+
+Whether the search moves on signal is logged, not assumed: beside the mean's RMS
+(``mean_rms``, in the search space's units) the log carries ``null_mean_rms``, the RMS
+of the same PGPE fed random fitness for as many generations (a walk driven by noise
+alone; replayed on resume, it depends only on the seed and the settings), and every
+``rank_check_every`` generations ``rank_rho``: the Spearman correlation between the
+population's fitness and its fitness on a second set of environment keys (near 0: the
+ranks PGPE follows are luck). Those extra episodes are counted apart
+(``check_env_steps``), not in the budget. Episodes run ``envs_per_call`` at a time
+(one compiled call of ≤ 128 environments measured fastest on this CPU: docs/control.md).
+
+The run folder holds:
 
 * ``checkpoint.npz``: PGPE state (mean, σ, ClipUp velocity, random key), observation
   statistics, generation — written atomically every generation; a killed run
@@ -26,6 +40,7 @@ from tqdm import tqdm
 from fireflyp.paths import run_lock, save_npz_atomically, trim_json_lines
 from fireflyp.readers import open_npz
 
+from . import ENCODINGS, ENVS_PER_CALL, LATEST_TASK_VERSION, MAX_SPEED, POPULATION, READOUT_SCALE, TASK_VERSIONS
 from .pgpe import Pgpe, PgpeConfig
 from .policy import RunningNorm, SearchSpace, control_net
 from .policy_file import Policy, save_policy
@@ -38,20 +53,36 @@ class TrainConfig:
     task: str = "ant_dir"
     controller: str = "plastic"
     generations: int = 100
-    population: int = 32
+    population: int = POPULATION    # this and max_speed: the package's __init__ says why
     episode_length: int = 200
     backend: str | None = None      # None: the task's default
     seed: int = 0
     sigma_init: float = 1.0
-    max_speed: float = 0.15
+    max_speed: float = MAX_SPEED
     coefficients: str = "synapse"   # policy.SearchSpace: per synapse, or pre/post factors
     max_env_steps: int | None = None   # stop once this many environment steps are spent (equal budgets)
     term_scale: tuple = (1.0, 1.0, 1.0, 1.0)   # multipliers of policy.PLASTIC_SCALE (α, β, γ, δ)
+    task_version: int = LATEST_TASK_VERSION     # tasks.py: the targets (the cheetah's range)
+    target_encoding: str | None = None          # tasks.ENCODINGS; None: the version's own
+    readout_scale: float = READOUT_SCALE        # policy.READOUT_SCALE: the readout's rule terms
+    fitness: str = "per_target"                 # FITNESS: how returns on the targets become one number
+    envs_per_call: int = ENVS_PER_CALL          # episodes per compiled call (speed only)
+    rank_check_every: int = 10                  # generations between rank checks; 0: none
 
     def __post_init__(self):
         import math
 
-        for name in ("sigma_init", "max_speed"):
+        if self.task_version not in TASK_VERSIONS or isinstance(self.task_version, bool):
+            raise ValueError(f"task_version={self.task_version!r}: expected one of {TASK_VERSIONS}")
+        if self.target_encoding is not None and self.target_encoding not in ENCODINGS:
+            raise ValueError(f"target_encoding={self.target_encoding!r}: expected one of {ENCODINGS} or None")
+        if self.fitness not in FITNESS:
+            raise ValueError(f"fitness={self.fitness!r}: expected one of {FITNESS}")
+        for name in ("envs_per_call", "rank_check_every"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < (name == "envs_per_call"):
+                raise ValueError(f"{name}={value!r}: must be an integer >= {int(name == 'envs_per_call')}")
+        for name in ("sigma_init", "max_speed", "readout_scale"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
                 raise ValueError(f"{name}={value!r}: must be a finite number > 0")
@@ -63,14 +94,19 @@ class TrainConfig:
         return PgpeConfig(population=self.population, sigma_init=self.sigma_init, max_speed=self.max_speed)
 
 
+FITNESS = ("per_target", "sum")
 DEFAULTS = json.loads(json.dumps(dataclasses.asdict(TrainConfig())))   # as a checkpoint holds them
-BUDGET = ("generations", "max_env_steps")   # may change between a run and its resume
+# a checkpoint written before these fields existed ran with these values, not today's defaults
+BEFORE_FIELDS = dict(task_version=1, target_encoding=None, readout_scale=1.0, fitness="sum", envs_per_call=128,
+                     rank_check_every=0)
+# may change between a run and its resume: the budget, and how the work is cut (not what it computes)
+BUDGET = ("generations", "max_env_steps", "envs_per_call", "rank_check_every")
 
 
 def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int):
     with open_npz(path, "PGPE checkpoint") as data:
         try:
-            saved = {**DEFAULTS, **json.loads(str(data["config"]))}   # fields added since default as before
+            saved = {**DEFAULTS, **BEFORE_FIELDS, **json.loads(str(data["config"]))}
             asked = json.loads(json.dumps(dataclasses.asdict(config)))   # tuples compare as the saved lists
             diff = {k: (saved[k], v) for k, v in asked.items() if k not in BUDGET and saved[k] != v}
             if diff:  # a larger budget than before is a resume that goes further
@@ -108,17 +144,19 @@ def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Pol
 
 
 def _train(out: Path, config: TrainConfig, progress: bool) -> Policy:
-    task = make_task(config.task, config.backend, config.episode_length)
+    task = make_task(config.task, config.backend, config.episode_length, config.task_version, config.target_encoding)
     net = control_net(task.input_size, task.action_size, config.controller)
-    space = SearchSpace(net, config.controller, config.coefficients, config.term_scale)
+    space = SearchSpace(net, config.controller, config.coefficients, config.term_scale, config.readout_scale)
     pgpe = Pgpe(space.dim, config.pgpe(), seed=config.seed)
     norm, env_steps = RunningNorm.empty(task.obs_size), 0
     checkpoint, log = out / "checkpoint.npz", out / "log.jsonl"
     if checkpoint.exists():
         norm, env_steps = _load_checkpoint(checkpoint, config, pgpe, task.obs_size)
     _trim_log(log, pgpe.generation)
+    null = NullWalk(space.dim, config, pgpe.generation)
     rollout = make_rollout(task, net, config.controller)
     targets = task.training_targets()
+    chunk = max(1, config.envs_per_call // len(targets))   # candidates per compiled call
     base_key = jax.random.PRNGKey(config.seed)
     started = time.time()
     # the bar counts what bounds the run: environment steps under a step budget, else generations
@@ -131,26 +169,40 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> Policy:
             break
         z = pgpe.ask()
         thetas = space.theta(np.concatenate([z, pgpe.mean[None]]))   # the last row: the current mean
-        result = rollout(thetas, targets, norm.mean, norm.std, jax.random.fold_in(base_key, generation))
+        key = jax.random.fold_in(base_key, generation)
+        result = _episodes(rollout, thetas, targets, norm, key, chunk)
         returns = result["returns"]
-        fitness = returns[:-1].sum(axis=1)
-        mean_returns = returns[-1]
-        if not np.isfinite(fitness).all():
-            raise ValueError(f"generation {generation}: {int((~np.isfinite(fitness)).sum())} candidate(s) with a "
-                             "non-finite fitness (the simulation diverged); the last checkpoint is kept")
+        if not np.isfinite(returns).all():
+            raise ValueError(f"generation {generation}: {int((~np.isfinite(returns).all(axis=1)).sum())} "
+                             "candidate(s) with a non-finite return (the simulation diverged); "
+                             "the last checkpoint is kept")
+        fitness = shaped_fitness(returns[:-1], config.fitness)
+        entry = dict(generation=generation)
+        if config.rank_check_every and generation % config.rank_check_every == 0:
+            again = _episodes(rollout, thetas[:-1], targets, norm, jax.random.fold_in(key, RANK_CHECK_KEY), chunk)
+            rho = spearman(fitness, shaped_fitness(again["returns"], config.fitness))
+            entry.update(rank_rho=rho if np.isfinite(rho) else None,   # None: a constant fitness, no ranks
+                         check_env_steps=int(again["length"].sum()))
         pgpe.tell(fitness)
+        null.step()
         norm.update(result["obs_count"], result["obs_sum"], result["obs_sq"])
         env_steps += int(result["length"].sum())
-        entry = dict(generation=generation, fitness_mean=float(fitness.mean()), fitness_max=float(fitness.max()),
+        mean_returns = returns[-1]
+        raw = returns[:-1].sum(axis=1)
+        entry.update(fitness_mean=float(raw.mean()), fitness_max=float(raw.max()),
                      mean_policy_return=float(mean_returns.mean()), mean_policy_returns=mean_returns.tolist(),
-                     sigma_mean=float(pgpe.sigma.mean()), hidden_rate=float(result["hidden_rate"].mean()),
+                     sigma_mean=float(pgpe.sigma.mean()), sigma_by_term=_sigma_by_term(space, pgpe.sigma),
+                     mean_rms=rms(pgpe.mean), null_mean_rms=rms(null.mean),
+                     mean_policy_clipped=float(result["clipped_rate"][-1].mean()),
+                     hidden_rate=float(result["hidden_rate"].mean()),
                      episode_length=float(result["length"].mean()), env_steps=env_steps,
                      seconds=round(time.time() - started, 1))
         with log.open("a") as f:
             f.write(json.dumps(entry) + "\n")
         _save_checkpoint(checkpoint, config, pgpe, norm, env_steps)
         bar.update(int(result["length"].sum()) if by_steps else 1)
-        bar.set_postfix(mean_return=f"{entry['mean_policy_return']:.1f}", best=f"{fitness.max() / len(targets):.1f}")
+        bar.set_postfix(mean_return=f"{entry['mean_policy_return']:.1f}",
+                        drift=f"{entry['mean_rms'] / max(entry['null_mean_rms'], 1e-12):.2f}x noise")
     bar.close()
     meta = dict(training=dataclasses.asdict(config), generations_done=pgpe.generation, env_steps=env_steps,
                 command=" ".join(_command(config, out)))
@@ -159,13 +211,90 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> Policy:
     return policy
 
 
+RANK_CHECK_KEY = 1 << 30   # folded into a generation's key: the rank check's second set of episodes
+
+
+def _episodes(rollout, thetas, targets, norm: RunningNorm, key, chunk: int) -> dict:
+    """The rollout over ``thetas`` ``chunk`` candidates per call (every call shares ``key``, so
+    a candidate's episodes do not depend on how the rows are cut): per-episode arrays
+    concatenated, the observation moments summed."""
+    parts = [rollout(thetas[i:i + chunk], targets, norm.mean, norm.std, key) for i in range(0, len(thetas), chunk)]
+    merged = {}
+    for name in parts[0]:
+        values = [part[name] for part in parts]
+        merged[name] = sum(values) if name.startswith("obs_") else np.concatenate(values)
+    return merged
+
+
+def shaped_fitness(returns: np.ndarray, how: str) -> np.ndarray:
+    """``(C, K)`` returns → ``(C,)`` fitness: the sum over targets, or (``per_target``) the
+    sum of each target's centred ranks in [-0.5, 0.5] (ties share their mean rank)."""
+    returns = np.asarray(returns, np.float64)
+    if how == "sum":
+        return returns.sum(axis=1)
+    ranks = np.stack([_ranks(column) for column in returns.T], axis=1)
+    return (ranks / max(len(returns) - 1, 1) - 0.5).sum(axis=1)
+
+
+def _ranks(values: np.ndarray) -> np.ndarray:
+    """0-based ranks, ties given their mean rank (scipy.stats.rankdata − 1, without scipy)."""
+    order = np.argsort(values, kind="stable")
+    _, first, counts = np.unique(values[order], return_index=True, return_counts=True)
+    ranks = np.empty(len(values))
+    ranks[order] = np.repeat(first + (counts - 1) / 2, counts)
+    return ranks
+
+
+def spearman(a, b) -> float:
+    """Spearman's rank correlation (NaN when either side is constant)."""
+    ra, rb = _ranks(np.asarray(a, np.float64)), _ranks(np.asarray(b, np.float64))
+    ra, rb = ra - ra.mean(), rb - rb.mean()
+    denominator = np.sqrt((ra ** 2).sum() * (rb ** 2).sum())
+    return float((ra * rb).sum() / denominator) if denominator > 0 else float("nan")
+
+
+def rms(values) -> float:
+    return float(np.sqrt(np.mean(np.square(values))))
+
+
+def _sigma_by_term(space: SearchSpace, sigma: np.ndarray) -> dict:
+    """Mean σ per rule term and layer (or per weight layer): ``{"alpha1": …, "weight2": …}``."""
+    return {f"{name}{layer + 1}": float(sigma[cut].mean()) for name, layer, cut in space.block_slices()}
+
+
+class NullWalk:
+    """The run's PGPE fed random fitness: how far noise alone moves the mean. Deterministic in
+    the seed and the settings, so a resumed run replays it to where its checkpoint is."""
+
+    SEED_OFFSET = 7919   # its own stream of samples, apart from the run's
+
+    def __init__(self, dim: int, config: TrainConfig, generations_done: int = 0):
+        self._pgpe = Pgpe(dim, config.pgpe(), seed=config.seed + self.SEED_OFFSET)
+        self._seed = config.seed
+        for _ in range(generations_done):
+            self.step()
+
+    def step(self) -> None:
+        self._pgpe.ask()
+        noise = np.random.default_rng([self._seed, self._pgpe.generation]).standard_normal(self._pgpe.config.population)
+        self._pgpe.tell(noise)
+
+    @property
+    def mean(self) -> np.ndarray:
+        return self._pgpe.mean
+
+
 def _command(config: TrainConfig, out: Path) -> list[str]:
     return ["fireflyp", "control", "train", "--task", config.task, "--controller", config.controller,
             "--generations", str(config.generations), "--population", str(config.population),
             "--episode-length", str(config.episode_length), "--seed", str(config.seed),
             "--coefficients", config.coefficients, "--max-speed", f"{config.max_speed:g}",
             "--sigma-init", f"{config.sigma_init:g}", "--term-scale", ",".join(f"{v:g}" for v in config.term_scale),
-            "--out", str(out),
+            "--task-version", str(config.task_version),
+            *(["--target-encoding", config.target_encoding] if config.target_encoding else []),
+            "--readout-scale", f"{config.readout_scale:g}",
+            "--fitness", config.fitness, "--envs-per-call", str(config.envs_per_call),
+            "--rank-check-every", str(config.rank_check_every), "--out", str(out),
             *(["--max-env-steps", str(config.max_env_steps)] if config.max_env_steps else []),
             *(["--backend", config.backend] if config.backend else [])]
 
