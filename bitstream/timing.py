@@ -158,6 +158,9 @@ class TimingEstimate:
     families: list           # the worst path of each (start family, end family), worst first
     missing_5ns: int         # endpoints over 5 ns (200 MHz) with the clock uncertainty
     unknown_cells: dict      # cell types without a timing model (treated as wires), with counts
+    # the worst path from each start family, worst first: what stands behind the worst
+    # family (a register that feeds many endpoint families fills ``families`` alone)
+    start_families: list = dataclasses.field(default_factory=list)
 
     @property
     def fmax_mhz(self) -> float:
@@ -174,7 +177,8 @@ class TimingEstimate:
         return {"per_hop_ns": self.per_hop_ns, "worst_ns": round(self.worst.delay_ns, 3),
                 "fmax_mhz": round(self.fmax_mhz, 1), "worst": path(self.worst), "endpoints": self.endpoints,
                 "missing_5ns": self.missing_5ns, "histogram_ns": {f"{k:.1f}": v for k, v in self.histogram.items()},
-                "families": [path(p) for p in self.families], "unknown_cells": self.unknown_cells}
+                "families": [path(p) for p in self.families],
+                "start_families": [path(p) for p in self.start_families], "unknown_cells": self.unknown_cells}
 
 
 class _Netlist:
@@ -367,6 +371,9 @@ class _Timer:
             bit = got[1]
 
 
+START_SCAN = 4000   # endpoints, worst first, searched for the start families behind the worst ones
+
+
 def estimate_timing(design: dict, per_hop_ns: float = QUOTED_HOP_NS, *, top: str | None = None,
                     families: int = 8) -> TimingEstimate:
     """The register-to-register timing of a ``write_json`` netlist at ``per_hop_ns``."""
@@ -399,17 +406,18 @@ def estimate_timing(design: dict, per_hop_ns: float = QUOTED_HOP_NS, *, top: str
         start, kinds = timer.trace(bit)
         return Path_(delay, start, end, tuple(kinds), got[3], got[4], got[5] + 1)
 
-    worst_of_family = {}
-    for entry in ends:
-        if len(worst_of_family) >= families * 4:
+    worst_of_family, worst_of_start = {}, {}
+    for scanned, entry in enumerate(ends):
+        if len(worst_of_start) >= families or (len(worst_of_family) >= families * 4 and scanned >= START_SCAN):
             break
         path = as_path(entry)
         worst_of_family.setdefault(path.family, path)
+        worst_of_start.setdefault(path.family[0], path)
     histogram = Counter(math.floor(e[0] * 2) / 2 for e in ends)
     budget = 5.0 - CLOCK_UNCERTAINTY_NS
     return TimingEstimate(per_hop_ns, as_path(ends[0]), len(ends), dict(sorted(histogram.items())),
                           list(worst_of_family.values())[:families], sum(e[0] > budget for e in ends),
-                          dict(timer.unknown))
+                          dict(timer.unknown), list(worst_of_start.values()))
 
 
 def _end_name(netlist: _Netlist, cname: str, cell: dict) -> str:

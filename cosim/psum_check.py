@@ -25,7 +25,8 @@ def psum_design(geo: PsumGeometry) -> Design:
              Port("n_events", geo.count_bits, "in"), Port("start", 1, "in"),
              Port("res_raddr", address_bits(geo.tiles), "in"), Port("res_rdata", width, "out"),
              Port("done", 1, "out"))
-    name = f"psum_i{geo.n_in}_o{geo.n_out}_p{geo.lanes}_a{geo.add_latency}_m{geo.mul_latency}"
+    name = (f"psum_i{geo.n_in}_o{geo.n_out}_p{geo.lanes}_a{geo.add_latency}_m{geo.mul_latency}"
+            + ("" if geo.mem_latency == 1 else f"_d{geo.mem_latency}"))
     return Design(name, lambda **sig: psum_test_top(**sig, geo=geo), ports)
 
 
@@ -56,7 +57,8 @@ def run_psum(geo: PsumGeometry, weights: np.ndarray, a: np.ndarray, backend: str
         rows.append((1, 1, e, (int(j) << 16) | int(a.view(np.uint16)[j]), 0, 0))
     start_at = len(rows)
     rows.append((0, 0, 0, 0, 1, 0))
-    budget = geo.groups * geo.add_latency * max(len(events), 1) + geo.mul_latency + geo.add_latency + 8
+    budget = (geo.groups * geo.add_latency * max(len(events), 1) + 2 * geo.mem_latency + geo.mul_latency
+              + geo.add_latency + 8)
     rows.extend([(0, 0, 0, 0, 0, 0)] * budget)
     read_at = len(rows)
     rows.extend((0, 0, 0, 0, 0, t) for t in range(geo.tiles))

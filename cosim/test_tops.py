@@ -54,8 +54,8 @@ def psum_test_top(clk, host_we, host_sel, host_addr, host_data, n_events, start,
         ev_wdata.next = host_data[len(ev_wdata):]
 
     return (host_writes, weight_address,
-            sdp_ram(clk, w_we, w_waddr, w_wdata, w_ra, w_rdata, geo.weight_depth),
-            sdp_ram(clk, e_we, ev_waddr, ev_wdata, ev_raddr, ev_rdata, geo.n_in),
+            sdp_ram(clk, w_we, w_waddr, w_wdata, w_ra, w_rdata, geo.weight_depth, latency=geo.mem_latency),
+            sdp_ram(clk, e_we, ev_waddr, ev_wdata, ev_raddr, ev_rdata, geo.n_in, latency=geo.mem_latency),
             sdp_ram(clk, r_we, r_waddr, r_wdata, res_raddr, res_rdata, geo.tiles),
             psum_unit(clk, start, layer, current, n_events, ReadPort.of(raddr=ev_raddr, rdata=ev_rdata),
                       ReadPort.of(raddr=w_raddr, rdata=w_rdata), WritePort.of(we=r_we, waddr=r_waddr, wdata=r_wdata),

@@ -32,10 +32,19 @@ class NeuronKind:
     letter: str          # its letter in a design's name (so two kinds never share a Verilator build)
     thresholded: bool    # compares V with v_th after the add (LIF), or passes its current on (linear)
 
-    def output_latency(self, add_latency: int) -> int:
+    def output_latency(self, add_latency: int, mul_latency: int) -> int:
         """Cycles from issuing a neuron to knowing its output ``a``: ``V + I``, then the
-        combinational halving and compare (thresholded), or 1."""
-        return 1 + add_latency if self.thresholded else 1
+        halving and compare (thresholded), or 1. The halving, compare and spike select
+        get a register of their own where the trace's ``λ·S`` (ready ``1 + mul_latency``
+        after issue) comes later anyway — ``add_latency < mul_latency`` — so it costs no
+        cycle and takes the LIF chain off the clock's critical path (docs/timing.md)."""
+        if not self.thresholded:
+            return 1
+        return 1 + add_latency + self.output_registered(add_latency, mul_latency)
+
+    def output_registered(self, add_latency: int, mul_latency: int) -> bool:
+        """Whether the thresholded output ``a`` has its own register (see :meth:`output_latency`)."""
+        return self.thresholded and add_latency < mul_latency
 
 
 # the registry: the only list of neuron kinds (config validation, the cycle model and the HDL read it)
@@ -265,7 +274,10 @@ class HardwareConfig(_JsonMixin):
         Pipeline depth in cycles of the FP16 adder (>= 1: its depth is also the
         recurrence length of the psum accumulation) and multiplier (>= 0).
     mem_latency : int
-        Read latency of the block RAMs.
+        Read latency of the block RAMs the engines read (weights, coefficients, event
+        lists, packed traces): 1, or 2 with the RAMs' output registers (DO_REG), one
+        cycle more per read and 2.5 ns less on the path behind it. The cycle model takes
+        any value up to 4; the RTL builds 1 and 2.
     plasticity_pairs : {1, 2, 4}
         FP16 multipliers and adders per plasticity lane. The rule has four products
         and four sums per synapse; with fewer operators they take turns and a lane
@@ -279,6 +291,10 @@ class HardwareConfig(_JsonMixin):
         interval, so at most ``4 / plasticity_pairs``): narrower, deeper words pack
         block RAM better for a few LUTs of read logic, at the same throughput (and,
         at the default latencies, the same cycles: ``fireflyp.rule_schedule``).
+    start_register : bool
+        A register on the scheduler's start lines: every phase takes one cycle more,
+        and the scheduler's decode of the phase and the engines' done lines no longer
+        shares a clock cycle with the engines' counters (docs/timing.md).
     """
 
     lanes: int = 16
@@ -290,6 +306,7 @@ class HardwareConfig(_JsonMixin):
     plasticity_pairs: int = 4
     trace_halving: bool = False
     coeff_beats: int = 1
+    start_register: bool = False
 
     def __post_init__(self):
         bounds = {"lanes": MAX_LANES, "add_latency": MAX_OPERATOR_LATENCY, "mem_latency": MAX_MEM_LATENCY,
@@ -301,9 +318,10 @@ class HardwareConfig(_JsonMixin):
         if isinstance(mul, bool) or not isinstance(mul, (int, np.integer)) or not 0 <= mul <= MAX_OPERATOR_LATENCY:
             _fail("mul_latency", mul, f"must be an integer from 0 to {MAX_OPERATOR_LATENCY}")
         object.__setattr__(self, "mul_latency", int(mul))
-        if not isinstance(self.trace_halving, (bool, np.bool_)):
-            _fail("trace_halving", self.trace_halving, "must be true or false")
-        object.__setattr__(self, "trace_halving", bool(self.trace_halving))
+        for name in ("trace_halving", "start_register"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                _fail(name, getattr(self, name), "must be true or false")
+            object.__setattr__(self, name, bool(getattr(self, name)))
         clock = self.clock_mhz
         if isinstance(clock, bool) or not isinstance(clock, (int, float)) or not math.isfinite(clock) or clock <= 0:
             _fail("clock_mhz", clock, "must be a positive finite number")

@@ -63,11 +63,11 @@ def psum_latency(hw: HardwareConfig) -> int:
 def neuron_cycles(n_out: int, hw: HardwareConfig, neuron: str = "lif") -> int:
     """Cycles of the neuron and trace unit, ``start`` to ``done``: one neuron per
     cycle, then the drain. The output ``a`` is known ``1 + add`` cycles after a
-    neuron is issued (``lif``: ``V + I``, then the combinational halving and
-    compare) or 1 (``linear``); the trace add starts when both ``a`` and ``λ·S``
-    (issued at cycle 1) are there and takes ``add`` more. Pinned by the RTL
-    (``hdl/neuron.py``, ``tests/test_neuron.py``)."""
-    a_ready = NEURON_KINDS[neuron].output_latency(hw.add_latency)
+    neuron is issued (``lif``: ``V + I``, then the halving and compare, with a
+    register of their own where ``mul > add``) or 1 (``linear``); the trace add starts
+    when both ``a`` and ``λ·S`` (issued at cycle 1) are there and takes ``add`` more.
+    Pinned by the RTL (``hdl/neuron.py``, ``tests/test_neuron.py``)."""
+    a_ready = NEURON_KINDS[neuron].output_latency(hw.add_latency, hw.mul_latency)
     return n_out + max(a_ready, 1 + hw.mul_latency) + hw.add_latency
 
 
@@ -132,10 +132,11 @@ class Phase:
     update_layer: int | None   # 0-based layer whose plasticity engine runs, or None
     forward: int               # cycles the forward engine needs (0 if idle)
     update: int                # cycles the plasticity engine needs (0 if idle)
+    start: int = 0             # the start lines' register (HardwareConfig.start_register): 0 or 1
 
     @property
     def cycles(self) -> int:
-        return max(self.forward, self.update)
+        return self.start + max(self.forward, self.update)
 
 
 def _active_list(net: NetworkConfig, active) -> list[int]:
@@ -175,10 +176,11 @@ def timestep_phases(net: NetworkConfig, hw: HardwareConfig, active=None, *, firs
         else:
             previous = l - 1
         up_layer, up = _update(net, hw, previous, plasticity)
-        phases.append(Phase(l, up_layer, fwd, up))
+        phases.append(Phase(l, up_layer, fwd, up, int(hw.start_register)))
     if L == 1:
         up_layer, up = _update(net, hw, 0, plasticity)
-        phases.append(Phase(None, up_layer, 0, up))
+        if up:   # with no update the scheduler skips this phase
+            phases.append(Phase(None, up_layer, 0, up, int(hw.start_register)))
     return phases
 
 
@@ -192,7 +194,8 @@ def epilogue_cycles(net: NetworkConfig, hw: HardwareConfig, *, plasticity: bool 
     """The last layer's update that closes a run (0 when ``L = 1``: already serial)."""
     if net.n_layers == 1:
         return 0
-    return _update(net, hw, net.n_layers - 1, plasticity)[1]
+    update = _update(net, hw, net.n_layers - 1, plasticity)[1]
+    return update + int(hw.start_register) if update else 0
 
 
 def run_cycles(net: NetworkConfig, hw: HardwareConfig, active_per_step: Sequence | int, *,

@@ -33,7 +33,7 @@ from fireflyp import config
 
 from .host_port import host_port
 from .lanes import connect, select_by
-from .memory import address_bits, sdp_ram
+from .memory import READ_LATENCIES, address_bits, sdp_ram
 from .neuron import NeuronGeometry, neuron_unit
 from .plasticity import PlasticityGeometry, plasticity_unit
 from .ports import ConfigWrite, HostMemory, RamPort, ReadPort, RunControl, Stream, WritePort
@@ -55,15 +55,18 @@ class AcceleratorGeometry:
     plasticity_pairs: int = 4
     trace_halving: bool = False
     coeff_beats: int = 1
+    mem_latency: int = 1    # the engines' memories (weights, coefficients, events, packed traces)
+    start_register: bool = False   # the scheduler's start lines from a register (one cycle more per phase)
 
     @classmethod
     def from_configs(cls, net, hw) -> "AcceleratorGeometry":
-        if hw.mem_latency != 1:
-            raise ValueError(f"mem_latency={hw.mem_latency}: the RTL's block RAMs have a read latency of 1")
+        if hw.mem_latency not in READ_LATENCIES:
+            raise ValueError(f"mem_latency={hw.mem_latency}: the RTL's block RAMs read in one of {READ_LATENCIES} "
+                             "cycles (2: with their output registers)")
         if hw.trace_halving and net.lam != 0.5:
             raise ValueError(f"lam={net.lam}: hardware built with trace_halving runs only networks with lam = 0.5")
         return cls(tuple(net.sizes), tuple(net.neurons), hw.lanes, hw.add_latency, hw.mul_latency,
-                   hw.plasticity_pairs, hw.trace_halving, hw.coeff_beats)
+                   hw.plasticity_pairs, hw.trace_halving, hw.coeff_beats, hw.mem_latency, hw.start_register)
 
     def __post_init__(self):
         unknown = sorted(set(self.neurons) - set(config.NEURON_KINDS))
@@ -93,12 +96,13 @@ class AcceleratorGeometry:
     @property
     def psum(self) -> PsumGeometry:
         """The one psum unit, for every layer."""
-        return PsumGeometry(self.shapes, self.lanes, self.add_latency, self.mul_latency)
+        return PsumGeometry(self.shapes, self.lanes, self.add_latency, self.mul_latency, self.mem_latency)
 
     @property
     def plasticity(self) -> PlasticityGeometry:
         """The one plasticity engine, for every layer."""
-        return PlasticityGeometry(self.shapes, self.lanes, self.add_latency, self.mul_latency, self.plasticity_pairs,
+        return PlasticityGeometry(self.shapes, self.lanes, self.add_latency, self.mul_latency, self.mem_latency,
+                                  self.plasticity_pairs,
                                   self.coeff_beats)
 
     @property
@@ -106,7 +110,8 @@ class AcceleratorGeometry:
         kinds = "".join(config.NEURON_KINDS[k].letter for k in self.neurons)
         return (f"fireflyp_{'_'.join(map(str, self.sizes))}_{kinds}_p{self.lanes}"
                 f"_a{self.add_latency}_m{self.mul_latency}_r{self.plasticity_pairs}{'_h' if self.trace_halving else ''}"
-                f"{f'_c{self.coeff_beats}' if self.coeff_beats > 1 else ''}")
+                f"{f'_c{self.coeff_beats}' if self.coeff_beats > 1 else ''}"
+                f"{f'_d{self.mem_latency}' if self.mem_latency > 1 else ''}{'_s' if self.start_register else ''}")
 
 
 HOST_PORTS = (Port("clk", 1, "in"), Port("cmd_valid", 1, "in"), Port("cmd_ready", 1, "out"),
@@ -160,7 +165,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     cfg, ctl = ConfigWrite(4, 16), RunControl(COUNT_BITS, 32)
     parts.append(host_port(clk, Stream.of(valid=cmd_valid, ready=cmd_ready, data=cmd_data),
                            Stream.of(valid=rsp_valid, ready=rsp_ready, data=rsp_data), h, cfg, ctl, P,
-                           geo.coeff_beats))
+                           geo.coeff_beats, geo.mem_latency))
 
     lam, v_th, v_reset, w_max, flags = (_sig(16) for _ in range(5))
 
@@ -198,7 +203,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     npar = _flag()
     parts.append(_invert(par, npar))
     parts.append(scheduler(clk, ctl, fwd_done, upd_done, upd_en, input_start, psum_start, upd_start, par, first, fresh,
-                           L))
+                           L, geo.start_register))
 
     # --- neuron groups: producers' ports and the trace memories ------------------------
     sizes = geo.sizes
@@ -218,7 +223,8 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         q_wa, q_ra, q_rdata = _sig(tb + 1), _sig(tb + 1), _sig(WIDE)
         parts += [_packer(clk, pr.s.we, pr.s.waddr, pr.s.wdata, q_we, q_waddr, q_wdata, n, P),
                   _concat2(par, q_waddr, q_wa),
-                  sdp_ram(clk, q_we, q_wa, q_wdata, q_ra, q_rdata, 2 << tb, contents=f"packed traces {g}")]
+                  sdp_ram(clk, q_we, q_wa, q_wdata, q_ra, q_rdata, 2 << tb, contents=f"packed traces {g}",
+                          latency=geo.mem_latency)]
         packed.append((q_ra, q_rdata))
 
     # the input stage: a linear neuron unit over the inputs
@@ -245,7 +251,8 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     upd_busy = [_flag() for _ in range(L)]
     parts += [_first_start(upd_start, u_start, u_layer_bits),
               _coeff_write(clk, h.we, h.wkind, h.layer, h.waddr, c_we, c_waddr, ug),
-              sdp_ram(clk, c_we, c_waddr, c_wdata, c.raddr, c.rdata, ug.coeff_rows, contents="coefficients"),
+              sdp_ram(clk, c_we, c_waddr, c_wdata, c.raddr, c.rdata, ug.coeff_rows, contents="coefficients",
+                      latency=geo.mem_latency),
               plasticity_unit(clk, u_start, u_layer, u_done, u_current, clip_en, w_max, c, pre, post, u_w, ug),
               select_by(u_current, [packed[g][1] for g in range(L)], pre.rdata),
               select_by(u_current, [packed[g + 1][1] for g in range(L)], post.rdata)]
@@ -274,7 +281,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         ev_raddr, ev_rdata = _sig(len(src.ev.waddr)), _sig(len(src.ev.wdata))
         parts += [_low_bits(p_ev.raddr, ev_raddr),
                   sdp_ram(clk, src.ev.we, src.ev.waddr, src.ev.wdata, ev_raddr, ev_rdata, n_in,
-                          contents=f"events {l}")]
+                          contents=f"events {l}", latency=geo.mem_latency)]
         ev_lists.append(_widened(ev_rdata, len(p_ev.rdata)))
         event_counts.append(_widened(src.n_events, len(p_events)))
 
@@ -285,7 +292,8 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
                   _busy(clk, upd_start[l], plast_done[l], upd_busy[l]),
                   _weight_read(h.reading, h.raddr, upd_busy[l], u_w.raddr, p_w.raddr, w_ra),
                   _layer_write(u_w.we, u_w.waddr, u_current, l, w_we, w_wa),
-                  sdp_ram(clk, w_we, w_wa, u_w.wdata, w_ra, w_raw, words, contents=f"weights {l}"),
+                  sdp_ram(clk, w_we, w_wa, u_w.wdata, w_ra, w_raw, words, contents=f"weights {l}",
+                          latency=geo.mem_latency),
                   _mask(fresh(l), w_raw, w_eff)]
         host_weights.append(w_eff)
 

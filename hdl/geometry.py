@@ -1,5 +1,5 @@
 """What the two shared engines (the psum unit and the plasticity engine) both are
-built from: every layer's shape, the lanes and the operator latencies, with the
+built from: every layer's shape, the lanes, the operator and memory latencies, with the
 per-layer counts they derive alike. The accelerator's geometry makes one view of
 it per engine (``AcceleratorGeometry.psum``, ``.plasticity``)."""
 
@@ -21,8 +21,14 @@ class EngineGeometry:
     lanes: int
     add_latency: int = 2
     mul_latency: int = 2
+    mem_latency: int = 1     # read latency of the memories the engine reads (memory.READ_LATENCIES)
 
     def __post_init__(self):
+        from .memory import READ_LATENCIES
+
+        if self.mem_latency not in READ_LATENCIES:
+            raise ValueError(f"mem_latency={self.mem_latency}: the RTL's block RAMs read in one of {READ_LATENCIES} "
+                             "cycles")
         if not self.shapes:
             raise ValueError(f"{type(self).__name__}: shapes: an engine needs at least one layer")
         for n_in, n_out in self.shapes:

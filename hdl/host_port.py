@@ -19,11 +19,12 @@ STATE = enum("IDLE", "ADDR", "WDATA", "CFG", "RISSUE", "RWAIT", "RSEND", "RUNWAI
 
 @block
 def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ctl: RunControl, lanes: int,
-              coeff_beats: int = 1):
+              coeff_beats: int = 1, read_latency: int = 1):
     """``cmd``, ``rsp``: the 32-bit command and response streams; ``h``: the host's
     side of the memories (``h.wdata`` holds ``2*lanes`` words, written one cycle
     after its last payload word; ``h.reading`` switches the read ports to
-    ``h.raddr``, whose data ``h.rdata`` comes one cycle later); ``cfg``: a register
+    ``h.raddr``, whose data ``h.rdata`` comes ``read_latency`` cycles later: the
+    slowest memory's, the others hold their word meanwhile); ``cfg``: a register
     write; ``ctl``: ``reset_req``, ``run_req`` (with ``run_steps``) and ``drain_req``
     pulses to the scheduler, which answers ``done``; ``coeff_beats``: a coefficient
     item is ``ceil(2*lanes / coeff_beats)`` stream words."""
@@ -41,6 +42,7 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
     rbuf = Signal(intbv(0)[32 * slots:])
     wide_in = [Signal(intbv(0)[32:]) for _ in range(slots)]
     RBUF_PAD = len(rbuf) - len(h.rdata)
+    waited = Signal(intbv(0, min=0, max=max(read_latency, 2)))   # cycles in RISSUE
 
     @always_comb
     def handshake():
@@ -138,7 +140,11 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
         elif state == STATE.CFG:
             state.next = STATE.IDLE
         elif state == STATE.RISSUE:
-            state.next = STATE.RWAIT
+            if waited == read_latency - 1:
+                waited.next = 0
+                state.next = STATE.RWAIT
+            else:
+                waited.next = waited + 1
         elif state == STATE.RWAIT:
             rbuf.next = concat(intbv(0)[RBUF_PAD:], h.rdata)
             word.next = 0

@@ -50,11 +50,15 @@ def memories_of(design) -> list:
     return shapes
 
 
+READ_LATENCIES = (1, 2)
+
+
 @block
-def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ram"):
-    """Simple dual-port RAM: one write port, one read port with one cycle of latency
-    (the Xilinx simple-dual-port template). Reads during a write to the same address
-    return the old word.
+def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ram", latency: int = 1):
+    """Simple dual-port RAM: one write port, one read port with ``latency`` cycles of
+    latency (the Xilinx simple-dual-port template; ``latency = 2`` adds the output
+    register a block RAM has inside, DO_REG, which takes the RAM's 2.5 ns clock-to-out
+    off the path behind it). Reads during a write to the same address return the old word.
 
     Ports: ``we``, ``waddr``, ``wdata``, ``raddr`` (in), ``rdata`` (out), ``clk`` (in).
 
@@ -63,9 +67,12 @@ def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ra
     outside the array. ``contents`` names what it holds (for :func:`recorded_memories`;
     not ``name``, which MyHDL's ``@block`` takes for itself).
     """
+    if latency not in READ_LATENCIES:
+        raise ValueError(f"latency={latency}: a block RAM reads in one of {READ_LATENCIES} cycles")
     if _recorded is not None:
         _recorded.append(MemoryShape(contents, depth, len(wdata)))
     mem = [Signal(intbv(0)[len(wdata):]) for _ in range(depth)]
+    word = rdata if latency == 1 else Signal(intbv(0)[len(rdata):])   # the array's own read register
 
     @always(clk.posedge)
     def write():
@@ -76,27 +83,35 @@ def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ra
         @always(clk.posedge)
         def guarded_read():
             if raddr < depth:
-                rdata.next = mem[raddr]
+                word.next = mem[raddr]
 
-        return write, guarded_read
+        reads = [guarded_read]
+    else:
+        @always(clk.posedge)
+        def read():
+            word.next = mem[raddr]
 
-    @always(clk.posedge)
-    def read():
-        rdata.next = mem[raddr]
+        reads = [read]
+    if latency == 2:
+        @always(clk.posedge)
+        def output_register():
+            rdata.next = word
 
-    return write, read
+        reads.append(output_register)
+    return write, reads
 
 
 @block
-def _ram_top(clk, we, waddr, wdata, raddr, rdata, depth):
-    return sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth)
+def _ram_top(clk, we, waddr, wdata, raddr, rdata, depth, latency):
+    return sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth, latency=latency)
 
 
-def memory_design(depth: int, width: int):
+def memory_design(depth: int, width: int, latency: int = 1):
     """One memory of this shape as a convertible design (to synthesise it alone)."""
     from .design import Design, Port
 
     bits = address_bits(depth)
     ports = (Port("clk", 1, "in"), Port("we", 1, "in"), Port("waddr", bits, "in"), Port("wdata", width, "in"),
              Port("raddr", bits, "in"), Port("rdata", width, "out"))
-    return Design(f"ram_{depth}x{width}", lambda **sig: _ram_top(**sig, depth=depth), ports)
+    name = f"ram_{depth}x{width}" + ("" if latency == 1 else f"_d{latency}")
+    return Design(name, lambda **sig: _ram_top(**sig, depth=depth, latency=latency), ports)

@@ -17,7 +17,9 @@ tile), this unit walks the neurons one per cycle, in ascending order:
   there).
 
 Timing: neuron ``i`` is issued ``i + 1`` cycles after ``start``; its ``a`` is known
-``A`` cycles later (``A = 1 + add_latency`` for ``lif``, 1 for ``linear``), the trace
+``A`` cycles later (``A = 1 + add_latency`` for ``lif``, one more where the halving and
+compare have a register of their own because ``mul_latency > add_latency`` leaves the
+cycle free: :meth:`fireflyp.config.NeuronKind.output_latency`; 1 for ``linear``), the trace
 add starts at ``D = max(A, 1 + mul_latency)`` and its result is written ``add_latency``
 cycles after that. ``done`` comes with the last trace write:
 ``n_out + D + add_latency`` cycles after ``start`` (:func:`fireflyp.cycles.neuron_cycles`).
@@ -70,7 +72,12 @@ class NeuronGeometry:
     @property
     def a_ready(self) -> int:
         """Cycles from issuing a neuron to knowing its output ``a``."""
-        return config.NEURON_KINDS[self.kind].output_latency(self.add_latency)
+        return config.NEURON_KINDS[self.kind].output_latency(self.add_latency, self.mul_latency)
+
+    @property
+    def output_registered(self) -> bool:
+        """A register behind the LIF's halve → compare → select (off the trace adder's path)."""
+        return config.NEURON_KINDS[self.kind].output_registered(self.add_latency, self.mul_latency)
 
     @property
     def trace_start(self) -> int:
@@ -135,29 +142,45 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
 
     # the neuron's output a, A cycles after issue
     a_out = Signal(intbv(0)[16:])
-    tag_a = Signal(intbv(0)[len(tag1):])
+    tag_a = Signal(intbv(0)[2 + nb:])       # issued, last, i (the lane is used up by the pick)
+    tag_i = Signal(intbv(0)[2 + nb:])
+
+    @always_comb
+    def narrow_tag():
+        tag_i.next = tag1[len(tag1):lb]
+
+    parts.append(narrow_tag)
     if geo.kind == "lif":
         total, halved, fired = Signal(intbv(0)[16:]), Signal(intbv(0)[16:]), Signal(bool(0))
+        a_now, v_now = Signal(intbv(0)[16:]), Signal(intbv(0)[16:])   # before the optional register
+        extra = int(geo.output_registered)
         parts += [fp_add(clk, v.rdata, current, total, latency=K), fp16_half(total, halved),
-                  fp16_ge(halved, v_th, fired), _delay_line(clk, tag1, tag_a, K)]
+                  fp16_ge(halved, v_th, fired), _delay_line(clk, tag_i, tag_a, K + extra),
+                  stage(clk, a_now, a_out, bool(extra))]
+        v_new = Signal(intbv(0)[16:])
+        parts.append(stage(clk, v_now, v_new, bool(extra)))
 
         @always_comb
         def dynamics():
-            v.we.next = tag_a[len(tag_a) - 1]
-            v.waddr.next = tag_a[nb + lb:lb]
             if fired:
-                a_out.next = ONE
-                v.wdata.next = v_reset
+                a_now.next = ONE
+                v_now.next = v_reset
             else:
-                a_out.next = 0
-                v.wdata.next = halved
+                a_now.next = 0
+                v_now.next = halved
 
-        parts.append(dynamics)
+        @always_comb
+        def write_v():
+            v.we.next = tag_a[len(tag_a) - 1]
+            v.waddr.next = tag_a[nb:]
+            v.wdata.next = v_new
+
+        parts += [dynamics, write_v]
     else:
         @always_comb
         def passthrough():
             a_out.next = current
-            tag_a.next = tag1
+            tag_a.next = tag_i
             v.we.next = 0
             v.waddr.next = 0
             v.wdata.next = 0
@@ -166,7 +189,7 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
 
     # trace: λ*S issued at cycle 1, added to a at cycle D, written K cycles later
     decayed, decayed_d, a_d, s_new = (Signal(intbv(0)[16:]) for _ in range(4))
-    tag_n, tag_d, tag_s = (Signal(intbv(0)[2 + nb:]) for _ in range(3))   # issued, last, i (lane dropped)
+    tag_d, tag_s = (Signal(intbv(0)[2 + nb:]) for _ in range(2))   # issued, last, i
     if geo.trace_halving:   # S * 0.5, with the multiplier's latency (the same schedule)
         s_half = Signal(intbv(0)[16:])     # (a name of its own: MyHDL names signals by their variable)
         parts += [fp16_half(s.rdata, s_half), _delay_line(clk, s_half, decayed, M)]
@@ -174,14 +197,10 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
         parts.append(fp_mul(clk, lam, s.rdata, decayed, latency=M))
     parts += [
               _delay_line(clk, decayed, decayed_d, D - 1 - M),
-              _delay_line(clk, a_out, a_d, D - A), _delay_line(clk, tag_n, tag_d, D - A),
+              _delay_line(clk, a_out, a_d, D - A), _delay_line(clk, tag_a, tag_d, D - A),
               fp_add(clk, decayed_d, a_d, s_new, latency=K), _delay_line(clk, tag_d, tag_s, K)]
 
     count = Signal(intbv(0)[geo.count_bits:])
-
-    @always_comb
-    def narrow_tag():
-        tag_n.next = tag_a[len(tag_a):lb]
 
     @always_comb
     def outputs():
@@ -204,5 +223,5 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
         elif tag_d[nb + 1] and a_d[15:0] != 0:
             count.next = count + 1
 
-    parts += [narrow_tag, outputs, events]
+    parts += [outputs, events]
     return parts

@@ -62,7 +62,10 @@ class PlasticityGeometry(EngineGeometry):
 
     def __post_init__(self):
         super().__post_init__()
-        rule_schedule(self.pairs, self.add_latency, self.mul_latency, self.beats)   # validates pairs, beats
+        schedule = rule_schedule(self.pairs, self.add_latency, self.mul_latency, self.beats)   # validates pairs, beats
+        if schedule.weight_read < self.mem_latency:
+            raise ValueError(f"mem_latency={self.mem_latency}: the weight word is needed {schedule.weight_read} "
+                             "cycle(s) after the coefficients arrive, too soon to read it")
 
     @property
     def schedule(self) -> RuleSchedule:
@@ -112,7 +115,7 @@ class PlasticityGeometry(EngineGeometry):
     @property
     def latency(self) -> int:
         """From a word's first issue cycle to its write: memory, then the lane."""
-        return 1 + self.schedule.write
+        return self.mem_latency + self.schedule.write
 
 
 @block
@@ -125,7 +128,7 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPor
     layer's, layer after layer from :meth:`PlasticityGeometry.coeff_base`) and of the
     current layer's pre-trace and post-trace memories ``pre``, ``post``; its weight
     memory ``w`` (read the old word, write the new)."""
-    P = geo.lanes
+    P, R = geo.lanes, geo.mem_latency
     II = geo.schedule.interval
     ab, jb = geo.word_bits, geo.bits(lambda l: geo.shapes[l][0])
     tb, lb, pb = geo.bits(geo.tiles_of), address_bits(P), geo.bits(geo.pre_words)
@@ -200,7 +203,7 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPor
     def coeff_row():
         c.raddr.next = concat(c_word, sub[BEAT_BITS:])
 
-    # D0: the memories answer; pick S_pre[j] from its lane
+    # D0, R cycles after issue: the memories answer; pick S_pre[j] from its lane
     s_pre = Signal(intbv(0)[16:])
     wide_tag = Signal(intbv(0)[2 + ab:])         # issued, last, address
     tag_w, tag_out = Signal(intbv(0)[ab:]), Signal(intbv(0)[2 + ab:])   # the weight address; all
@@ -209,10 +212,10 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPor
     def narrow():
         wide_tag.next = tag1[len(tag1):lb]
 
-    parts = [sequencer, issue, narrow, stage(clk, tag0, tag1, True), stage(clk, sub, phase, True),
+    parts = [sequencer, issue, narrow, _delay_line(clk, tag0, tag1, R), _delay_line(clk, sub, phase, R),
              lane_select(pre.rdata, tag1, s_pre, P),
-             _delay_line(clk, tag1(lb + ab, lb), tag_w, geo.weight_delay - 1),   # weight read issued here
-             _delay_line(clk, wide_tag, tag_out, geo.latency - 1)]
+             _delay_line(clk, tag1(lb + ab, lb), tag_w, geo.weight_delay - R),   # weight read issued here
+             _delay_line(clk, wide_tag, tag_out, geo.schedule.write)]
 
     @always_comb
     def weight_read():

@@ -9,16 +9,16 @@ tile ``c mod k`` with event ``c div k``, and each adder's output feeds straight 
 into its own input ``k`` cycles later. Events whose value is exactly 1.0 (spikes)
 bypass the multiplier (the weight itself is the product, delayed to match).
 
-Pipeline (one issue per cycle)::
+Pipeline (one issue per cycle; ``R`` = ``mem_latency``, the block RAMs' read latency)::
 
     A  sequencer (group, event, slot) -> event-list read address
-    B  event (j, a) arrives          -> weight read address tile*n_in + j
-    C  weight word (P lanes) arrives -> P multipliers (or bypass)     mul_latency
-    D  product + running sum         -> P adders                      add_latency
-    E  final sum of a tile           -> result write; ``done`` with the very last
+    B  event (j, a) arrives          -> weight read address tile*n_in + j   R after A
+    C  weight word (P lanes) arrives -> P multipliers (or bypass)           R after B
+    D  product + running sum         -> P adders                            mul_latency after C
+    E  final sum of a tile           -> result write; ``done`` with the last add_latency after D
 
 From ``start`` (sampled at a rising edge) to ``done`` takes
-``groups * k * max(events, 1) + 2 + mul_latency + add_latency`` cycles, which is
+``groups * k * max(events, 1) + 2 * R + mul_latency + add_latency`` cycles, which is
 :func:`fireflyp.cycles.psum_cycles`. With no events each group still issues one
 slot, of +0 products, so every neuron's sum is +0.
 
@@ -35,7 +35,7 @@ from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intb
 
 from fireflyp import config
 
-from .fp16 import _delay_line, stage
+from .fp16 import _delay_line
 from .operators import fp_add, fp_mul
 from .lanes import lane_slice
 from .geometry import EngineGeometry
@@ -50,9 +50,10 @@ class PsumGeometry(EngineGeometry):
     """Elaboration constants of the psum unit, for every layer it computes."""
 
     @classmethod
-    def layer(cls, n_in: int, n_out: int, lanes: int, add_latency: int = 2, mul_latency: int = 2) -> "PsumGeometry":
+    def layer(cls, n_in: int, n_out: int, lanes: int, add_latency: int = 2, mul_latency: int = 2,
+              mem_latency: int = 1) -> "PsumGeometry":
         """A unit for one layer (the unit tests' geometry)."""
-        return cls(((n_in, n_out),), lanes, add_latency, mul_latency)
+        return cls(((n_in, n_out),), lanes, add_latency, mul_latency, mem_latency)
 
     def groups_of(self, layer: int) -> int:
         return config.tiles(self.tiles_of(layer), self.add_latency)
@@ -118,7 +119,7 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
     (``rdata`` = ``{j, a}``); ``w``: the weights' read port (one ``16*P``-bit word);
     ``res``: the results' write port (one tile's sums); ``done`` (out, pulse with
     the last result)."""
-    K, P = geo.add_latency, geo.lanes
+    K, P, R = geo.add_latency, geo.lanes, geo.mem_latency
     tb, eb, cb = geo.tile_bits, geo.event_bits, geo.count_bits
     rb, gb = geo.row_bits, geo.group_bits
     # per layer, latched at start: last tile, last group, n_in, and the row step of a group
@@ -199,6 +200,7 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
     tag_b = Signal(intbv(0)[len(tag_a):])
     flags_c = Signal(intbv(0)[5 + tb:])       # final, valid, first, last, dummy, tile
     a_c, spike_c = Signal(intbv(0)[16:]), Signal(bool(0))
+    flags_b1, a_b1, spike_b1 = Signal(intbv(0)[5 + tb:]), Signal(intbv(0)[16:]), Signal(bool(0))   # B + 1
     VALID_B, DUMMY_B = rb + tb + 3, rb + tb
 
     # B: the event arrives; address the weight word
@@ -213,12 +215,12 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
         else:
             w.raddr.next = 0
 
-    # C: the weight word arrives; multiply (or bypass spikes)
+    # C: the weight word arrives, R cycles after B; multiply (or bypass spikes)
     @always(clk.posedge)
     def to_c():
-        flags_c.next = tag_b[len(tag_b):rb]
-        a_c.next = ev.rdata[16:0]
-        spike_c.next = ev.rdata[16:0] == ONE
+        flags_b1.next = tag_b[len(tag_b):rb]
+        a_b1.next = ev.rdata[16:0]
+        spike_b1.next = ev.rdata[16:0] == ONE
 
     # ... then beside the data: C -> D (multiplier latency) -> E (adder latency)
     tag_c = ConcatSignal(flags_c, spike_c)
@@ -233,8 +235,9 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
     def narrow_tag():
         tag_de.next = concat(tag_d[top], tag_d[top - 1], tag_d[top - 3], tag_d[tb + 1:1])
 
-    parts = [stage(clk, tag_a, tag_b, True), _delay_line(clk, tag_c, tag_d, geo.mul_latency),
-             _delay_line(clk, tag_de, tag_e, K)]
+    parts = [_delay_line(clk, tag_a, tag_b, R), _delay_line(clk, tag_c, tag_d, geo.mul_latency),
+             _delay_line(clk, tag_de, tag_e, K), _delay_line(clk, flags_b1, flags_c, R - 1),
+             _delay_line(clk, a_b1, a_c, R - 1), _delay_line(clk, spike_b1, spike_c, R - 1)]
     sums = []
     for p in range(P):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
         weight, product, weight_d, term, acc_in, acc = (Signal(intbv(0)[16:]) for _ in range(6))

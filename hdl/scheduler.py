@@ -7,7 +7,9 @@ previous timestep. Phase ``L`` runs the update of layer ``L - 1`` alone: for
 ``L = 1`` it ends every timestep (forward and update share one weight memory);
 for ``L >= 2`` it is the drain the host port asks for before state that the
 pending update would change is read. A phase ends in the cycle its last engine
-reports done, and the next phase's engines start in that same cycle, so a run
+reports done, and the next phase's engines start in that same cycle (or, built with
+``start_register``, from a register one cycle later: every phase one cycle longer,
+and the phase decode no longer in the same cycle as the engines' counters), so a run
 lasts exactly the sum of its phases.
 
 Episode reset costs no pass over the memories: ``fresh[l]`` makes layer ``l``'s
@@ -28,7 +30,7 @@ from .protocol import COUNT_BITS
 
 @block
 def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psum_start, upd_start, par, first, fresh,
-              layers: int):
+              layers: int, start_register: bool = False):
     """``ctl``: the host port's requests, answered with ``done``, ``pending`` and
     ``cycles``; ``fwd_done``, ``upd_done``, ``upd_en`` (in) and ``fresh`` (out) hold one bit
     per layer (16-bit vectors, so that the 4-bit phase indexes them); ``psum_start``
@@ -102,13 +104,21 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
             sp_upd.next = upd_en[layer]
 
     @always_comb
-    def starts():
-        input_start.next = go and sp == 0
+    def finished():
         ctl.done.next = run_end
 
-    layer_starts = []
+    input_now = Signal(bool(0))
+
+    @always_comb
+    def starts():
+        input_now.next = go and sp == 0
+
+    layer_starts = [_start_line(clk, input_now, input_start, start_register)]
     for l in range(L):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
-        layer_starts.append(_layer_start(go, sp, sp_upd, sp_layer, psum_start[l], upd_start[l], l))
+        psum_now, upd_now = Signal(bool(0)), Signal(bool(0))
+        layer_starts += [_layer_start(go, sp, sp_upd, sp_layer, psum_now, upd_now, l),
+                         _start_line(clk, psum_now, psum_start[l], start_register),
+                         _start_line(clk, upd_now, upd_start[l], start_register)]
 
     @always(clk.posedge)
     def control():
@@ -156,7 +166,24 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
                 if upd_done[l]:
                     fresh.next[l] = 0
 
-    return progress, next_phase, start_lines, starts, control, layer_starts
+    return progress, next_phase, start_lines, finished, starts, control, layer_starts
+
+
+@block
+def _start_line(clk, now, line, registered: bool):
+    """``line`` follows ``now``: a wire, or (``registered``) one cycle later."""
+    if registered:
+        @always(clk.posedge)
+        def late():
+            line.next = now
+
+        return late
+
+    @always_comb
+    def wire():
+        line.next = now
+
+    return wire
 
 
 @block

@@ -124,6 +124,27 @@ def test_coefficients_in_two_beats_three_layers(backend):
     _check(net, coeffs, rng, HardwareConfig(lanes=3, plasticity_pairs=1, coeff_beats=2), backend, steps=3)
 
 
+# Block-RAM output registers (mem_latency = 2) on the engines' memories, registered
+# start lines, and the deeper units the timing rework uses (docs/timing.md): every simulator.
+@pytest.mark.parametrize("backend", ["myhdl", "icarus"], indirect=True)
+def test_registered_memory_reads_and_starts(backend):
+    net, coeffs, rng = _net([4, 7, 5, 3], seed=28, w_max=2.0)
+    _check(net, coeffs, rng, HardwareConfig(lanes=3, plasticity_pairs=2, mem_latency=2, start_register=True), backend,
+           steps=3)
+
+
+@pytest.mark.parametrize("pairs, beats, add, mul, halving, starts", [(2, 1, 6, 7, True, True),
+                                                                     (1, 4, 2, 3, False, False),
+                                                                     (4, 1, 1, 1, False, True)])
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_registered_memory_reads_across_latencies(pairs, beats, add, mul, halving, starts, backend):
+    net, coeffs, rng = _net([7, 4, 6, 2], seed=29, neurons=["lif", "linear", "lif"], lam=0.5, w_max=0.5)
+    hw = HardwareConfig(lanes=3, add_latency=add, mul_latency=mul, plasticity_pairs=pairs, coeff_beats=beats,
+                        trace_halving=halving, mem_latency=2, start_register=starts)
+    for state_every_step in (True, False):
+        _check(net, coeffs, rng, hw, backend, steps=4, state_every_step=state_every_step)
+
+
 @pytest.mark.parametrize("pairs, beats, add, mul", [(2, 2, 2, 2), (1, 2, 3, 1), (1, 4, 1, 0)])
 @pytest.mark.parametrize("backend", ["verilator"], indirect=True)
 def test_coefficients_in_beats_across_latencies(pairs, beats, add, mul, backend):

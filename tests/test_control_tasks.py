@@ -50,7 +50,8 @@ def test_the_population_code_tells_a_direction_from_its_opposite():
 
 
 def test_version_2_cheetah_targets_are_reachable_speeds_in_a_population_code():
-    cheetah, first = make_task("halfcheetah_vel", episode_length=5), make_task("halfcheetah_vel", episode_length=5, version=1)
+    cheetah = make_task("halfcheetah_vel", episode_length=5)
+    first = make_task("halfcheetah_vel", episode_length=5, version=1)
     assert (cheetah.v_low, cheetah.v_high) == (0.0, 3.0) and (first.v_low, first.v_high) == (1.0, 10.0)
     slow, fast = _features(cheetah, 0.2), _features(cheetah, 2.8)
     assert slow.shape == (9,) and int(np.argmax(slow[:-1])) == 0 and int(np.argmax(fast[:-1])) == 7

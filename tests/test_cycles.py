@@ -61,6 +61,28 @@ def test_single_layer_runs_update_after_forward():
     assert cycles.run_cycles(net, HW, 2) == 2 * (f1 + u1)
 
 
+def test_registered_reads_and_start_lines_by_hand():
+    """mem_latency 2: the psum's two reads and the update's one a cycle longer each;
+    start_register: one cycle at the head of every phase (the drain's too); a LIF
+    output register where mul > add costs nothing."""
+    import dataclasses
+
+    registered = dataclasses.replace(HW, mem_latency=2, start_register=True)
+    assert cycles.psum_latency(registered) == cycles.psum_latency(HW) + 2
+    assert cycles.update_latency(registered) == cycles.update_latency(HW) + 1
+    net = NetworkConfig(sizes=[6, 10, 3], neurons=["lif", "linear"])
+    plain_reads = dataclasses.replace(registered, mem_latency=1)
+    assert cycles.timestep_cycles(net, plain_reads) == cycles.timestep_cycles(net, HW) + 2   # two phases
+    assert cycles.epilogue_cycles(net, plain_reads) == cycles.epilogue_cycles(net, HW) + 1
+    assert cycles.epilogue_cycles(net, plain_reads, plasticity=False) == 0                  # no drain to run
+    single = NetworkConfig(sizes=[6, 10], neurons=["lif"])
+    assert cycles.timestep_cycles(single, plain_reads) == cycles.timestep_cycles(single, HW) + 2
+    assert cycles.timestep_cycles(single, plain_reads, plasticity=False) == (
+        cycles.timestep_cycles(single, HW, plasticity=False) + 1)                           # no update phase
+    later_mul = dataclasses.replace(HW, mul_latency=3)
+    assert cycles.neuron_cycles(7, later_mul, "lif") == 7 + 4 + 2 == cycles.neuron_cycles(7, later_mul, "linear")
+
+
 def test_gates_remove_updates():
     net = NetworkConfig(sizes=[6, 10, 3], plastic=[False, True])
     f1 = IN6 + (2 * 2 * 6 + 6) + (10 + 5)

@@ -38,7 +38,8 @@ def _nan_events_equal(run):
     return all(i == j and (a == b or (nan(a) and nan(b))) for (i, a), (j, b) in zip(run.events, run.expected_events))
 
 
-@pytest.mark.parametrize("geo", [NeuronGeometry(5, 2, "lif"), NeuronGeometry(6, 3, "linear", 1, 0)], ids=str)
+@pytest.mark.parametrize("geo", [NeuronGeometry(5, 2, "lif"), NeuronGeometry(6, 3, "linear", 1, 0),
+                                 NeuronGeometry(7, 2, "lif", 2, 3)], ids=str)   # the last: a registered output
 def test_small_units_on_every_backend(geo, backend):
     check(geo, np.random.default_rng(geo.n_out), backend)
 
@@ -61,6 +62,15 @@ def test_seeded_sweep_on_verilator(geo, backend):
     rng = np.random.default_rng(geo.n_out)
     for v_th, v_reset in ((0.5, 0.0), (0.25, -0.125), (1.0, 0.5)):
         check(geo, rng, backend, lam=0.75, v_th=v_th, v_reset=v_reset)
+
+
+def test_the_lif_output_register_costs_no_cycle():
+    """Where λ·S comes later than V + I (mul > add), a's register fills the wait."""
+    registered, plain = NeuronGeometry(7, 2, "lif", 2, 3), NeuronGeometry(7, 2, "lif", 3, 3)
+    assert registered.output_registered and not plain.output_registered
+    assert registered.a_ready == 4 and registered.trace_start == 4 == 1 + registered.mul_latency
+    hw = HardwareConfig(lanes=2, add_latency=2, mul_latency=3)
+    assert cycles.neuron_cycles(7, hw) == 7 + 4 + 2
 
 
 def test_lif_converts_lint_clean(tmp_path):

@@ -133,7 +133,7 @@ def _bench(s, layers, update, w_max, result):
 def _update_on_the_engine(backend, workdir, shapes, P, pairs, update, w_max, seed=0):
     rng = np.random.default_rng(seed)
     layers = [_Layer(rng, n_in, n_out, P) for n_in, n_out in shapes]
-    geo = PlasticityGeometry(tuple(shapes), P, 2, 2, pairs)
+    geo = PlasticityGeometry(tuple(shapes), P, 2, 2, pairs=pairs)
     words = []
     signals = _signals(geo, w_max)
     engine = unit_under_test(backend, workdir, f"plasticity_p{P}_m{pairs}", plasticity_test_top, signals, OUTPUTS,
