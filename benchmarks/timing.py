@@ -21,7 +21,7 @@ import time
 from fireflyp.bitstream.timing import (HOP_COSTS_NS, ecp5_fmax, estimate_design_timing, estimate_unit_timing,
                                        unit_verilog)
 from fireflyp.bitstream.yosys import yosys_version
-from fireflyp.config import HardwareConfig, ant_net, board_hardware
+from fireflyp.config import ant_net, board_hardware, hardware
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
 from fireflyp.provenance import write_result
 
@@ -74,7 +74,7 @@ def main() -> None:
         for latency in latencies:
             rows.append(_unit_row(op, latency, not args.no_ecp5))
     if args.flat:
-        hw = HardwareConfig.from_json(args.hw) if args.hw else board_hardware()
+        hw = hardware(args.hw)
         name = "board default (flat)" if hw == board_hardware() else f"{hw.to_dict()} (flat)"
         began = time.perf_counter()
         design = accelerator_design(AcceleratorGeometry.from_configs(ant_net(), hw))

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fireflyp.config import HardwareConfig, NetworkConfig
+from fireflyp.config import HardwareConfig, NetworkConfig, board_hardware
 from fireflyp.golden import F16, _check_array, check_coeffs
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
 from fireflyp.hdl.protocol import (FLAG_CLIP, FLAG_GATE, Op, ReadKind, Reg, WriteKind, flag_plastic, header,
@@ -47,7 +47,7 @@ class Accelerator:
                  plasticity: bool = True, vcd: str | None = None, link=None):
         if not isinstance(net, NetworkConfig):
             raise ValueError(f"net: expected a NetworkConfig, got {type(net).__name__}")
-        self.net, self.hw = net, hw or HardwareConfig()
+        self.net, self.hw = net, hw or board_hardware()
         self.coeffs = check_coeffs(net, coeffs)
         self.plasticity = bool(plasticity)
         self.backend = backend if link is None else type(link).__name__

@@ -149,9 +149,22 @@ def _check(n_words, n_responses, received, cycles, max_cycles, taken):
                             f"{received} of {n_responses} response words")
 
 
+# How each simulator of the backends' registry holds a live link (this module knows the
+# backends, the backends do not know links: building a model is theirs, talking to it ours).
+LINKS = {
+    "myhdl": lambda design, vcd: MyHDLLink(design, icarus=False, vcd=vcd),
+    "icarus": lambda design, vcd: MyHDLLink(design, icarus=True),
+    "verilator": lambda design, vcd: VerilatorLink(design),
+}
+
+
 def open_link(design: Design, backend: str, vcd: str | None = None) -> HostLink:
-    """A live link to ``design`` on ``backend`` (a name of the registry, ``BACKENDS``)."""
-    return get_backend(backend).link(design, vcd)
+    """A live link to ``design``'s host stream port on ``backend`` (a name of the registry,
+    ``BACKENDS``): the simulation stays up between transactions (``vcd``: myhdl only)."""
+    get_backend(backend).check()   # an unknown name or a missing simulator: named here
+    if vcd and backend != "myhdl":
+        raise ValueError(f"vcd: waveform dumps are written by the myhdl backend, not {backend!r}")
+    return LINKS[backend](design, vcd)
 
 
 class SerialLink(HostLink):

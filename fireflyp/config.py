@@ -337,6 +337,36 @@ def tiles(n: int, lanes: int) -> int:
     return -(-n // lanes)
 
 
+def pipelined_hardware() -> HardwareConfig:
+    """The board default's shape with the timing rework's registers (docs/timing.md): FP16
+    adder and multiplier at latency 6 and 7, block-RAM output registers, registered start
+    lines. It fits the xc7a35t by Yosys's count and is estimated at ~149 MHz where the
+    board default is at ~56; not the board default yet (docs/timing.md says why)."""
+    return HardwareConfig(lanes=8, plasticity_pairs=2, trace_halving=True, add_latency=6, mul_latency=7,
+                          mem_latency=2, start_register=True)
+
+
+# Named configurations (``--hw NAME`` on the command line, :func:`hardware`); each a
+# function so that a preset is built when asked for, the one place each is defined.
+HARDWARE_PRESETS = {
+    "board": ("the Cmod A7-35T's default (P = 8, 2 operator pairs, lam = 0.5 built in)", lambda: board_hardware()),
+    "fast": ("P = 16, 4 operator pairs (HardwareConfig()'s defaults; does not fit the xc7a35t)",
+             lambda: HardwareConfig()),
+    "pipelined": ("the board's shape with the timing rework's registers (docs/timing.md)",
+                  lambda: pipelined_hardware()),
+}
+
+
+def hardware(source: str | Path | None = None) -> HardwareConfig:
+    """A hardware configuration by preset name (:data:`HARDWARE_PRESETS`), JSON file or JSON
+    text; ``None`` is the board default, the one default of the command line and the API."""
+    if source is None:
+        return board_hardware()
+    if isinstance(source, str) and source in HARDWARE_PRESETS:
+        return HARDWARE_PRESETS[source][1]()
+    return HardwareConfig.from_json(source)
+
+
 def board_hardware() -> HardwareConfig:
     """The board default: the configuration built for the Cmod A7-35T (xc7a35t).
     Chosen from the Pareto table of docs/resources.md: the fastest one whose Yosys

@@ -14,7 +14,7 @@ import dataclasses
 import numpy as np
 
 from . import cycles
-from .config import HardwareConfig, NetworkConfig
+from .config import HardwareConfig, NetworkConfig, board_hardware
 from .golden import COEFF_NAMES, F16, Golden
 from .workloads.mnist.network import MNIST_NET
 
@@ -58,7 +58,7 @@ def run_demo(n_images: int = 4, timesteps: int = 4, seed: int = 0, hw: HardwareC
     from fireflyp.workloads.mnist import mnist_arrays, pixels_fp16
     from fireflyp.workloads.mnist.shipped import load_coeffs
 
-    hw = hw or HardwareConfig()
+    hw = hw or board_hardware()
     net = MNIST_NET
     images, labels = mnist_arrays(train=False)
     x = pixels_fp16(images[:n_images])

@@ -1,30 +1,84 @@
 """Running a tutorial: its ```python blocks, in order, in one namespace, as the test suite and
 ``make docs-figures`` do. Each block is registered with :mod:`linecache` under a name like
 ``01-fp16-in-myhdl.md, block 5``, so tracebacks show its lines and MyHDL's ``@block`` (which
-reads a function's source) works on code defined in a tutorial."""
+reads a function's source) works on code defined in a tutorial.
+
+The prose is checked too: after a block, every ``prints `…` `` claim of the paragraph right
+after it must appear in what that block printed — whitespace runs compare as one space, and
+``...`` or ``…`` inside the claim stands for any text (the digits a claim leaves out) — so a
+tutorial's words cannot drift from its code."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import linecache
 import re
+import sys
 from pathlib import Path
 
 BLOCK = re.compile(r"^```python\n(.*?)^```", re.MULTILINE | re.DOTALL)
+FENCE = re.compile(r"^```[^\n]*\n.*?^```", re.MULTILINE | re.DOTALL)
+# "prints `A`", "prints the two phases: `A`, `B` and `C`", "prints the accuracy (`A`": the
+# spans a claim lists, right after "prints" or after the colon or parenthesis that introduces them
+CLAIM = re.compile(r"\bprints(?:\s+|\s[^`.;]{0,60}?[:(]\s*)(`[^`]+`(?:(?:,\s*|\s+)(?:and\s+)?`[^`]+`)*)")
+SPAN = re.compile(r"`([^`]+)`")
 
 
 def blocks(tutorial: str | Path) -> list[str]:
     return BLOCK.findall(Path(tutorial).read_text())
 
 
-def run(tutorial: str | Path, namespace: dict | None = None) -> dict:
-    """Execute every block of ``tutorial``; a failing block raises with its name and code."""
+def claims(tutorial: str | Path) -> list[list[str]]:
+    """Per python block, the ``prints `…` `` claims of the paragraph right after it (later
+    paragraphs describe other things: shell commands, exercises)."""
+    text = Path(tutorial).read_text()
+    fences = list(FENCE.finditer(text))
+    out = []
+    for k, fence in enumerate(fences):
+        if not fence.group(0).startswith("```python\n"):
+            continue
+        prose = text[fence.end():fences[k + 1].start() if k + 1 < len(fences) else len(text)]
+        prose = prose.strip("\n").split("\n\n")[0]
+        out.append([span for listed in CLAIM.findall(prose) for span in SPAN.findall(listed)])
+    return out
+
+
+def _pattern(claim: str) -> re.Pattern:
+    parts = re.split(r"\.\.\.|…", " ".join(claim.split()))
+    return re.compile(".*?".join(re.escape(part) for part in parts), re.DOTALL)
+
+
+class _Tee(io.StringIO):
+    """What a block prints, kept, and still shown."""
+
+    def __init__(self, shown):
+        super().__init__()
+        self._shown = shown
+
+    def write(self, text):
+        self._shown.write(text)
+        return super().write(text)
+
+
+def run(tutorial: str | Path, namespace: dict | None = None, *, check_claims: bool = True) -> dict:
+    """Execute every block of ``tutorial``; a failing block raises with its name and code, and
+    (``check_claims``) a ``prints `…` `` claim its output does not hold raises with both."""
     tutorial = Path(tutorial)
     namespace = {} if namespace is None else namespace
+    claimed = claims(tutorial)
     for number, code in enumerate(blocks(tutorial), 1):
         name = f"{tutorial.name}, block {number}"
         linecache.cache[name] = (len(code), None, code.splitlines(keepends=True), name)
+        printed = _Tee(sys.stdout)
         try:
-            exec(compile(code, name, "exec"), namespace)
+            with contextlib.redirect_stdout(printed):
+                exec(compile(code, name, "exec"), namespace)
         except Exception as err:
             raise AssertionError(f"{name} failed: {err!r}\n{code}") from err
+        output = " ".join(printed.getvalue().split())
+        for claim in claimed[number - 1] if check_claims else ():
+            if not _pattern(claim).search(output):
+                raise AssertionError(f"{name}: the prose says it prints `{claim}`, it printed:\n"
+                                     f"{printed.getvalue()}")
     return namespace

@@ -79,3 +79,16 @@ def test_from_json_errors_name_the_file_and_line(tmp_path):
         NetworkConfig.from_json(wrong)
     with pytest.raises(ValueError, match="missing.json: NetworkConfig file not found"):
         NetworkConfig.from_json(tmp_path / "missing.json")
+
+
+def test_hardware_presets_by_name_json_or_default():
+    from fireflyp.config import HARDWARE_PRESETS, board_hardware, hardware, pipelined_hardware
+
+    assert hardware() == hardware("board") == board_hardware()
+    assert hardware("fast") == HardwareConfig() and hardware("fast").lanes == 16
+    piped = hardware("pipelined")
+    assert piped == pipelined_hardware() and (piped.mem_latency, piped.start_register) == (2, True)
+    assert hardware('{"lanes": 4}') == HardwareConfig(lanes=4)
+    assert set(HARDWARE_PRESETS) == {"board", "fast", "pipelined"}
+    with pytest.raises(ValueError, match="HardwareConfig file"):
+        hardware("no_such_preset_or_file.json")

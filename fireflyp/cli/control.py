@@ -75,6 +75,8 @@ def _cmd_control_plot(args) -> int:
             controller, log = run_label(run)
             logs[f"{Path(run).name} ({controller})"] = (controller, log)
         print(f"wrote {plots.learning_curves(logs, args.out, 'training')}")
+        beside = Path(args.out).with_name(Path(args.out).stem + "_search" + Path(args.out).suffix)
+        print(f"wrote {plots.search_diagnostics({k: log for k, (_, log) in logs.items()}, beside, 'training')}")
     else:
         for name in suite.replot(args.results):
             print(f"wrote {args.results}/{name}")
@@ -159,7 +161,8 @@ def add_parsers(sub) -> None:
     ev.add_argument("--json", type=output_file, help="write the result here")
     ev.set_defaults(func=_cmd_control_eval)
     pl = control_sub.add_parser("plot", help="learning curves of run folders, or redraw a suite's figures")
-    pl.add_argument("--runs", nargs="+", help="`control train` run folders (learning curves into --out)")
+    pl.add_argument("--runs", nargs="+", help="`control train` run folders (learning curves into --out, the search's "
+                                              "drift, rank and clip diagnostics beside it as OUT_search.png)")
     pl.add_argument("--out", default="learning.png", type=output_file)
     pl.add_argument("--results", default="docs/results/control", help="a `control suite` folder to redraw")
     pl.set_defaults(func=_cmd_control_plot)

@@ -12,8 +12,8 @@ from .arguments import (config_source, operator_latency, output_file, output_fol
                         test_images)
 from .errors import EXIT_NO_VIVADO
 
-BOARD_HW_HELP = ("HardwareConfig JSON (default: the board configuration, fireflyp.config.board_hardware: P = 8, "
-                 "2 operator pairs per plasticity lane, lam = 0.5 built in, 200 MHz)")
+BOARD_HW_HELP = ("a preset (board, fast, pipelined: fireflyp.config.HARDWARE_PRESETS) or HardwareConfig JSON "
+                 "(default: board, P = 8, 2 operator pairs per plasticity lane, lam = 0.5 built in)")
 
 
 def _cmd_info(args) -> int:
@@ -53,29 +53,35 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_demo(args) -> int:
-    from ..config import HardwareConfig
+    import dataclasses
+
+    from ..config import hardware
     from ..demo import print_report, run_demo
 
+    hw = hardware(args.hw)
+    overrides = {name: value for name, value in (("lanes", args.lanes), ("clock_mhz", args.clock_mhz))
+                 if value is not None}
+    hw = dataclasses.replace(hw, **overrides) if overrides else hw
     # missing MNIST data (exit 6) and bad values (exit 2) end at main()'s boundary
-    result = run_demo(n_images=args.images, timesteps=args.timesteps, seed=args.seed,
-                      hw=HardwareConfig(lanes=args.lanes, clock_mhz=args.clock_mhz), trained=not args.random)
+    result = run_demo(n_images=args.images, timesteps=args.timesteps, seed=args.seed, hw=hw,
+                      trained=not args.random)
     print_report(result)
     if args.rtl != "none":
         from rich.console import Console
 
         from ..demo_rtl import print_cosim
 
-        print_cosim(args.rtl, HardwareConfig(lanes=args.lanes, clock_mhz=args.clock_mhz), Console(soft_wrap=True))
+        print_cosim(args.rtl, hw, Console(soft_wrap=True))
     return 0
 
 
 def _accelerator_configs(args):
     """``--net``/``--hw`` of convert and estimate (defaults: the ant control net on the
     board configuration)."""
-    from ..config import HardwareConfig, NetworkConfig, ant_net, board_hardware
+    from ..config import NetworkConfig, ant_net, hardware
 
     net = NetworkConfig.from_json(args.net) if args.net else ant_net()
-    hw = HardwareConfig.from_json(args.hw) if args.hw else board_hardware()
+    hw = hardware(args.hw)
     return net, hw
 
 
@@ -194,13 +200,13 @@ def _print_timing(args, design) -> None:
 def _cmd_cosim(args) -> int:
     import numpy as np
 
-    from ..config import HardwareConfig, NetworkConfig, ant_net
+    from ..config import NetworkConfig, ant_net, hardware
     from ..cosim.accelerator_check import compare, random_inputs
     from ..golden import random_coeffs
     from ..hdl.accelerator import AcceleratorGeometry
 
     net = NetworkConfig.from_json(args.net) if args.net else ant_net()
-    hw = HardwareConfig.from_json(args.hw) if args.hw else HardwareConfig()
+    hw = hardware(args.hw)
     AcceleratorGeometry.from_configs(net, hw)   # sizes the hardware cannot hold: refused before any allocation
     rng = np.random.default_rng(args.seed)
     coeffs = random_coeffs(net, rng)
@@ -229,11 +235,11 @@ def _cmd_cosim(args) -> int:
 
 def _cmd_bitstream(args) -> int:
     from ..bitstream.vivado import REPORTS, run_vivado, vivado_available, write_build
-    from ..config import HardwareConfig, NetworkConfig, board_hardware
+    from ..config import NetworkConfig, hardware
     from ..hdl.board import BoardConfig
 
     net = NetworkConfig.from_json(args.net)
-    hw = HardwareConfig.from_json(args.hw) if args.hw else board_hardware()
+    hw = hardware(args.hw)
     built = write_build(net, hw, args.out, BoardConfig(core_mhz=hw.clock_mhz, baud=args.baud))
     m = built["mmcm"]
     print(f"wrote {built['verilog']}, board.xdc, build.tcl into {args.out} (top {built['top']}; MMCM "
@@ -304,15 +310,16 @@ def add_parsers(sub) -> None:
     demo.add_argument("--timesteps", type=positive, default=4, help="timesteps per digit (default 4)")
     demo.add_argument("--random", action="store_true", help="random coefficients instead of the trained rule")
     demo.add_argument("--seed", type=int, default=0, help="seed of the random coefficients")
-    demo.add_argument("--lanes", type=positive, default=16, help="processing elements P (default 16)")
-    demo.add_argument("--clock-mhz", type=positive_float, default=200.0, help="core clock (default 200)")
+    demo.add_argument("--hw", type=config_source, help=BOARD_HW_HELP)
+    demo.add_argument("--lanes", type=positive, default=None, help="processing elements P (default: --hw's)")
+    demo.add_argument("--clock-mhz", type=positive_float, default=None, help="core clock (default: --hw's, 200)")
     demo.add_argument("--rtl", choices=["all", "control", "none"], default="all",
                       help="co-simulate the RTL on Verilator: ant and MNIST configs (all), ant only, or none")
     demo.set_defaults(func=_cmd_demo)
 
     co = sub.add_parser("cosim", help="run the accelerator RTL beside the golden model on random inputs")
     co.add_argument("--net", type=config_source, help="NetworkConfig JSON (default: the ant controller, 29-128-8)")
-    co.add_argument("--hw", type=config_source, help="HardwareConfig JSON (default: P = 16)")
+    co.add_argument("--hw", type=config_source, help=BOARD_HW_HELP)
     co.add_argument("--backend", choices=BACKENDS, default="verilator")
     co.add_argument("--steps", type=positive, default=5)
     co.add_argument("--inputs", choices=["mixed", "spikes", "values"], default="mixed")

@@ -38,6 +38,34 @@ def learning_curves(logs: dict, out, title: str) -> Path:
     return _save(fig, out)
 
 
+def search_diagnostics(logs: dict, out, title: str) -> Path:
+    """``logs``: label → ``log.jsonl`` path. Is the search moving on signal? Left: the mean's
+    RMS over its null walk's (the same PGPE fed random fitness; 1 = noise alone); middle: the
+    rank reproducibility ``rank_rho``; right: the mean policy's clipped action fraction. Logs
+    from before these were recorded draw nothing for them."""
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(9.6, 3))
+    for number, (label, path) in enumerate(logs.items()):
+        rows = read_log(path)
+        style = dict(color=f"C{number}", label=label)
+        drift = [(r["env_steps"] / 1e6, r["mean_rms"] / r["null_mean_rms"]) for r in rows
+                 if r.get("null_mean_rms")]
+        ranks = [(r["env_steps"] / 1e6, r["rank_rho"]) for r in rows if r.get("rank_rho") is not None]
+        clipped = [(r["env_steps"] / 1e6, r["mean_policy_clipped"]) for r in rows if "mean_policy_clipped" in r]
+        for ax, points in zip(axes, (drift, ranks, clipped)):
+            if points:
+                ax.plot(*np.array(points).T, marker="." if points is ranks else None, **style)
+    axes[0].axhline(1.0, color="k", ls=":", lw=0.8)
+    for ax, ylabel in zip(axes, ("mean RMS / null walk's", "rank correlation ρ (two key sets)",
+                                 "mean policy: actions clipped")):
+        ax.set_xlabel("environment steps (millions)")
+        ax.set_ylabel(ylabel, fontsize=8)
+    axes[1].axhline(0.0, color="k", ls=":", lw=0.8)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(f"{title}: does the search move on signal?", fontsize=9)
+    return _save(fig, out)
+
+
 def sweep(results: dict, out) -> Path:
     """``results``: controller → an ``evaluate`` result of the 72-target sweep."""
     plt = pyplot()
