@@ -6,7 +6,10 @@ generations, which compile, are left out):
 
 * ``default``: one process, XLA's own CPU threading (what ``make control-train`` did);
 * ``one_core``: one process pinned to core 0 with single-threaded XLA;
-* ``two_runs``: two such processes at once, one per core (what ``make control-campaign`` does).
+* ``two_runs``: two such processes at once, one per core (what ``make control-campaign`` does);
+* ``two_devices``: one process whose candidates are sharded over two XLA host devices
+  (``--devices 2``, ``XLA_FLAGS=--xla_force_host_platform_device_count=2``, single-threaded
+  XLA): one run on both cores, the way a GPU node's devices would share it (docs/scaling.md).
 
 Simulated steps = (population + 1) × 8 targets × episode length per generation, the
 work the scan does; live steps stop at an ant's termination (the budget the logs count).
@@ -30,17 +33,20 @@ SINGLE_THREAD = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads
 WARMUP = 3          # generations left out: compilation and the first cache writes
 
 
-def _command(task, controller, generations, population, episode_length, out):
+def _command(task, controller, generations, population, episode_length, out, devices=1):
     return [str(Path(sys.executable).with_name("fireflyp")), "control", "train", "--task", task, "--controller",
             controller, "--generations", str(generations), "--population", str(population),
-            "--episode-length", str(episode_length), "--out", str(out)]
+            "--episode-length", str(episode_length), "--rank-check-every", "0", "--devices", str(devices),
+            "--out", str(out)]
 
 
-def _launch(command, core=None):
+def _launch(command, core=None, devices=1):
     env = dict(os.environ)
     if core is not None:
         env["XLA_FLAGS"] = SINGLE_THREAD
         command = ["taskset", "-c", str(core), *command]
+    if devices > 1:
+        env["XLA_FLAGS"] = f"{SINGLE_THREAD} --xla_force_host_platform_device_count={devices}"
     return subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
@@ -59,10 +65,11 @@ def measure(task, controller, generations, population, episode_length) -> dict:
     simulated = (population + 1) * 8 * episode_length
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for mode, cores in (("default", [None]), ("one_core", [0]), ("two_runs", [0, 1])):
+        for mode, cores, devices in (("default", [None], 1), ("one_core", [0], 1), ("two_runs", [0, 1], 1),
+                                     ("two_devices", [None], 2)):
             runs = [Path(tmp) / f"{mode}_{i}" for i in range(len(cores))]
-            procs = [_launch(_command(task, controller, generations, population, episode_length, run), core)
-                     for run, core in zip(runs, cores)]
+            procs = [_launch(_command(task, controller, generations, population, episode_length, run, devices), core,
+                             devices) for run, core in zip(runs, cores)]
             for proc in procs:
                 if proc.wait():
                     raise RuntimeError(f"{mode}: `fireflyp control train` exited with {proc.returncode}")

@@ -28,8 +28,15 @@ def _template(name: str, **fields) -> str:
     return string.Template((TEMPLATES / name).read_text()).substitute(fields)
 
 
+# the Cmod A7-35T's FPGA on the JTAG chain and its configuration flash, as Vivado's
+# hardware manager names them
+JTAG_DEVICE = "xc7a35t"
+FLASH_PART = "mx25l3233f-spi-x1_x2_x4"
+
+
 def write_build(net: NetworkConfig, hw: HardwareConfig, out, board: BoardConfig | None = None) -> dict:
-    """Write the Verilog, XDC and Tcl for ``net`` on the Cmod A7 into ``out``."""
+    """Write the Verilog, XDC, the build Tcl (bitstream and flash image) and the programming
+    Tcl for ``net`` on the Cmod A7 into ``out``."""
     board = board or BoardConfig(core_mhz=hw.clock_mhz)
     if hw.part != PART:
         raise ValueError(f"part={hw.part!r}: this flow targets the Cmod A7-35T ({PART})")
@@ -42,6 +49,8 @@ def write_build(net: NetworkConfig, hw: HardwareConfig, out, board: BoardConfig 
     (out / "board.xdc").write_text(_template("board.xdc.in", part=PART, period=f"{period:.3f}",
                                              half=f"{period / 2:.3f}"))
     (out / "build.tcl").write_text(_template("build.tcl.in", top=design.name, part=PART, verilog=verilog.name))
+    (out / "program.tcl").write_text(_template("program.tcl.in", top=design.name, device=JTAG_DEVICE,
+                                               flash=FLASH_PART))
     net.to_json(out / "net.json")
     hw.to_json(out / "hw.json")
     return {"top": design.name, "verilog": verilog, "mmcm": mmcm, "clks_per_bit": board.clks_per_bit,

@@ -3,9 +3,10 @@
 ``01-fp16-in-myhdl.md, block 5``, so tracebacks show its lines and MyHDL's ``@block`` (which
 reads a function's source) works on code defined in a tutorial.
 
-The prose is checked too: after a block, every ``prints `…` `` claim of the paragraph right
-after it must appear in what that block printed — whitespace runs compare as one space, and
-``...`` or ``…`` inside the claim stands for any text (the digits a claim leaves out) — so a
+The prose is checked too: after a block, every ``prints `…` `` claim of the paragraph
+right after it, and every line of an "Expected output" block that paragraph introduces,
+must appear in what that block printed — whitespace runs compare as one space, and ``...``
+or ``…`` inside a claim stands for any text (the digits a claim leaves out) — so a
 tutorial's words cannot drift from its code."""
 
 from __future__ import annotations
@@ -38,9 +39,13 @@ def claims(tutorial: str | Path) -> list[list[str]]:
     for k, fence in enumerate(fences):
         if not fence.group(0).startswith("```python\n"):
             continue
-        prose = text[fence.end():fences[k + 1].start() if k + 1 < len(fences) else len(text)]
+        following = fences[k + 1] if k + 1 < len(fences) else None
+        prose = text[fence.end():following.start() if following else len(text)]
         prose = prose.strip("\n").split("\n\n")[0]
-        out.append([span for listed in CLAIM.findall(prose) for span in SPAN.findall(listed)])
+        found = [span for listed in CLAIM.findall(prose) for span in SPAN.findall(listed)]
+        if prose.startswith("Expected output") and following and following.group(0).startswith("```\n"):
+            found += [line for line in following.group(0).splitlines()[1:-1] if line.strip()]
+        out.append(found)
     return out
 
 

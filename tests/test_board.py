@@ -55,8 +55,15 @@ def test_bitstream_folder_without_vivado(tmp_path):
     for step in ("synth_design", "opt_design", "place_design", "phys_opt_design", "route_design",
                  "report_utilization -hierarchical", "report_power", "report_timing_summary", "write_bitstream"):
         assert step in tcl
-    # a bitstream only after the routed design meets setup and hold
+    # a bitstream only after the routed design meets setup and hold, then the flash image of it
     assert tcl.index("get_timing_paths -delay_type max") < tcl.index("exit 2") < tcl.index("write_bitstream")
+    assert tcl.index("write_bitstream") < tcl.index("write_cfgmem") and "-interface SPIx4" in tcl
+    assert "CONFIG_MODE SPIx4" in xdc and "SPI_BUSWIDTH 4" in xdc
+    program = (out / "program.tcl").read_text()
+    top = next(out.glob("board_*.v")).stem
+    for step in ("open_hw_manager", "get_hw_devices xc7a35t*", f"PROGRAM.FILE {top}.bit", "program_hw_devices",
+                 "mx25l3233f-spi-x1_x2_x4", f"PROGRAM.FILES [list {top}.mcs]", "program_hw_cfgmem"):
+        assert step in program, step
     verilog_text = next(out.glob("board_*.v")).read_text()
     synchroniser = re.search(r"ASYNC_REG TRUE \[get_cells \{(.*)\}\]", xdc).group(1).split()
     assert all(f"reg {name[:-len('_reg')]}" in verilog_text for name in synchroniser) and len(synchroniser) == 2

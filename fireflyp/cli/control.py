@@ -18,7 +18,7 @@ def _cmd_control_train(args) -> int:
                          sigma_init=args.sigma_init, term_scale=args.term_scale, task_version=args.task_version,
                          target_encoding=args.target_encoding,
                          readout_scale=args.readout_scale, fitness=args.fitness, envs_per_call=args.envs_per_call,
-                         rank_check_every=args.rank_check_every)
+                         rank_check_every=args.rank_check_every, devices=args.devices)
     policy = train(args.out, config)
     print(f"{policy.meta['generations_done']} generations, {policy.meta['env_steps']:,} environment steps; "
           f"policy in {args.out}/policy.npz")
@@ -134,6 +134,9 @@ def add_parsers(sub) -> None:
                     help="rank candidates per training target and sum the ranks, or sum the raw returns")
     tr.add_argument("--envs-per-call", type=positive, default=ENVS_PER_CALL,
                     help="episodes per compiled rollout call (speed only; <= 128 ran fastest here)")
+    tr.add_argument("--devices", type=positive, default=1,
+                    help="JAX devices that share each rollout's candidates (GPUs, or CPU cores split with "
+                         "XLA_FLAGS=--xla_force_host_platform_device_count=N; docs/scaling.md)")
     tr.add_argument("--rank-check-every", type=non_negative, default=10,
                     help="re-run the population on other environment keys every N generations and log the rank "
                          "correlation (0: never)")

@@ -235,14 +235,14 @@ def _cmd_cosim(args) -> int:
 
 def _cmd_bitstream(args) -> int:
     from ..bitstream.vivado import REPORTS, run_vivado, vivado_available, write_build
-    from ..config import NetworkConfig, hardware
+    from ..config import NetworkConfig, ant_net, hardware
     from ..hdl.board import BoardConfig
 
-    net = NetworkConfig.from_json(args.net)
+    net = NetworkConfig.from_json(args.net) if args.net else ant_net()
     hw = hardware(args.hw)
     built = write_build(net, hw, args.out, BoardConfig(core_mhz=hw.clock_mhz, baud=args.baud))
     m = built["mmcm"]
-    print(f"wrote {built['verilog']}, board.xdc, build.tcl into {args.out} (top {built['top']}; MMCM "
+    print(f"wrote {built['verilog']}, board.xdc, build.tcl, program.tcl into {args.out} (top {built['top']}; MMCM "
           f"{m.f_in_mhz:g} MHz x {m.mult:g} / {m.divclk} / {m.out_div:g} = {m.f_out_mhz:g} MHz; UART {args.baud} baud)")
     if not vivado_available():
         print(f"vivado is not on PATH: the folder is ready; run `cd {args.out} && vivado -mode batch -source "
@@ -334,7 +334,7 @@ def add_parsers(sub) -> None:
     co.set_defaults(func=_cmd_cosim)
     bit = sub.add_parser("bitstream", help="Verilog, XDC and Vivado Tcl for the Cmod A7-35T; runs Vivado if present "
                                            f"(exit {EXIT_NO_VIVADO} when it is not)")
-    bit.add_argument("--net", required=True, type=config_source, help="NetworkConfig JSON")
+    bit.add_argument("--net", type=config_source, help="NetworkConfig JSON (default: the ant controller, 29-128-8)")
     bit.add_argument("--hw", default=None, type=config_source, help=BOARD_HW_HELP)
     bit.add_argument("--out", required=True, help="build folder", type=output_folder)
     bit.add_argument("--baud", type=positive, default=1_000_000, help="UART baud rate (default 1 000 000)")

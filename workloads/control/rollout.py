@@ -63,8 +63,14 @@ def injury_masks(net, key, fraction):
                  for l in range(net.n_layers))
 
 
-def make_rollout(task, net, controller: str, *, record: bool = False):
+def make_rollout(task, net, controller: str, *, record: bool = False, devices: int = 1):
     """``fn(thetas (C, D), targets (K, t), mean, std, key, perturbation) -> dict`` (jitted).
+
+    ``devices``: how many of JAX's local devices share the candidates (the population axis
+    sharded over a one-axis mesh, XLA partitioning the program: several GPUs, or the CPU
+    cores of one host split with ``XLA_FLAGS=--xla_force_host_platform_device_count=N``).
+    Each candidate's episodes are computed as on one device; only the sums of the
+    observation moments over candidates may differ in their last float32 bits.
 
     Returns ``returns (C, K)``, ``length (C, K)`` (steps before termination), the
     observation moments ``obs_count, obs_sum, obs_sq`` over every live step, the
@@ -116,17 +122,46 @@ def make_rollout(task, net, controller: str, *, record: bool = False):
     per_target = jax.vmap(episode, in_axes=(None, 0, None, None, 0, None))
 
     @jax.jit
-    def run(thetas, targets, mean, std, key, perturb):
+    def run(thetas, real, targets, mean, std, key, perturb):
         keys = episode_keys(key, targets.shape[0])
         out = jax.vmap(per_target, in_axes=(0, None, None, None, None, None))(thetas, targets, mean, std, keys,
                                                                               perturb)
-        for name in ("obs_count", "obs_sum", "obs_sq"):
-            out[name] = out[name].sum(axis=(0, 1))
+        for name in ("obs_count", "obs_sum", "obs_sq"):   # padding rows (real = 0) count for nothing
+            weight = real.reshape(real.shape + (1,) * (out[name].ndim - 1))
+            out[name] = (out[name] * weight).sum(axis=(0, 1))
         return out
 
+    spread = _candidate_sharding(devices)
+
     def call(thetas, targets, mean, std, key, perturbation: Perturbation = NO_PERTURBATION):
-        out = run(jnp.asarray(thetas, jnp.float32), jnp.asarray(targets, jnp.float32),
-                  jnp.asarray(mean, jnp.float32), jnp.asarray(std, jnp.float32), key, perturbation.as_array())
-        return jax.tree_util.tree_map(np.asarray, out)
+        thetas = np.asarray(thetas, np.float32)
+        count = len(thetas)
+        real = np.ones(count, np.float32)
+        if spread is not None and count % devices:   # pad to a multiple of the devices, rows that count nothing
+            pad = devices - count % devices
+            thetas = np.concatenate([thetas, np.repeat(thetas[-1:], pad, axis=0)])
+            real = np.concatenate([real, np.zeros(pad, np.float32)])
+        thetas, real = jnp.asarray(thetas), jnp.asarray(real)
+        if spread is not None:
+            thetas, real = jax.device_put(thetas, spread), jax.device_put(real, spread)
+        out = run(thetas, real, jnp.asarray(targets, jnp.float32), jnp.asarray(mean, jnp.float32),
+                  jnp.asarray(std, jnp.float32), key, perturbation.as_array())
+        out = jax.tree_util.tree_map(np.asarray, out)
+        return {name: value if name.startswith("obs_") else value[:count] for name, value in out.items()}
 
     return call
+
+
+def _candidate_sharding(devices: int):
+    """The population axis over the first ``devices`` local devices (``None`` for one)."""
+    if isinstance(devices, bool) or not isinstance(devices, int) or devices < 1:
+        raise ValueError(f"devices={devices!r}: must be an integer >= 1")
+    if devices == 1:
+        return None
+    available = jax.local_devices()
+    if devices > len(available):
+        raise ValueError(f"devices={devices}: JAX sees {len(available)} local device(s) ({available[0].platform}); "
+                         "on a CPU, XLA_FLAGS=--xla_force_host_platform_device_count=N makes N of them")
+    from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+    return NamedSharding(Mesh(np.array(available[:devices]), ("candidates",)), PartitionSpec("candidates"))

@@ -67,6 +67,7 @@ class TrainConfig:
     readout_scale: float = READOUT_SCALE        # policy.READOUT_SCALE: the readout's rule terms
     fitness: str = "per_target"                 # FITNESS: how returns on the targets become one number
     envs_per_call: int = ENVS_PER_CALL          # episodes per compiled call (speed only)
+    devices: int = 1                            # JAX devices sharing each call's candidates (rollout.py)
     rank_check_every: int = 10                  # generations between rank checks; 0: none
 
     def __post_init__(self):
@@ -78,10 +79,10 @@ class TrainConfig:
             raise ValueError(f"target_encoding={self.target_encoding!r}: expected one of {ENCODINGS} or None")
         if self.fitness not in FITNESS:
             raise ValueError(f"fitness={self.fitness!r}: expected one of {FITNESS}")
-        for name in ("envs_per_call", "rank_check_every"):
+        for name, least in (("envs_per_call", 1), ("rank_check_every", 0), ("devices", 1)):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < (name == "envs_per_call"):
-                raise ValueError(f"{name}={value!r}: must be an integer >= {int(name == 'envs_per_call')}")
+            if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                raise ValueError(f"{name}={value!r}: must be an integer >= {least}")
         for name in ("sigma_init", "max_speed", "readout_scale"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
@@ -98,9 +99,9 @@ FITNESS = ("per_target", "sum")
 DEFAULTS = json.loads(json.dumps(dataclasses.asdict(TrainConfig())))   # as a checkpoint holds them
 # a checkpoint written before these fields existed ran with these values, not today's defaults
 BEFORE_FIELDS = dict(task_version=1, target_encoding=None, readout_scale=1.0, fitness="sum", envs_per_call=128,
-                     rank_check_every=0)
+                     rank_check_every=0, devices=1)
 # may change between a run and its resume: the budget, and how the work is cut (not what it computes)
-BUDGET = ("generations", "max_env_steps", "envs_per_call", "rank_check_every")
+BUDGET = ("generations", "max_env_steps", "envs_per_call", "rank_check_every", "devices")
 
 
 def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int):
@@ -154,7 +155,7 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> Policy:
         norm, env_steps = _load_checkpoint(checkpoint, config, pgpe, task.obs_size)
     _trim_log(log, pgpe.generation)
     null = NullWalk(space.dim, config, pgpe.generation)
-    rollout = make_rollout(task, net, config.controller)
+    rollout = make_rollout(task, net, config.controller, devices=config.devices)
     targets = task.training_targets()
     chunk = max(1, config.envs_per_call // len(targets))   # candidates per compiled call
     base_key = jax.random.PRNGKey(config.seed)
@@ -294,7 +295,8 @@ def _command(config: TrainConfig, out: Path) -> list[str]:
             *(["--target-encoding", config.target_encoding] if config.target_encoding else []),
             "--readout-scale", f"{config.readout_scale:g}",
             "--fitness", config.fitness, "--envs-per-call", str(config.envs_per_call),
-            "--rank-check-every", str(config.rank_check_every), "--out", str(out),
+            "--rank-check-every", str(config.rank_check_every),
+            *(["--devices", str(config.devices)] if config.devices > 1 else []), "--out", str(out),
             *(["--max-env-steps", str(config.max_env_steps)] if config.max_env_steps else []),
             *(["--backend", config.backend] if config.backend else [])]
 
