@@ -11,7 +11,7 @@ PY := $(VENV)/bin/python
 PIP := $(PY) -m pip -q --disable-pip-version-check
 LOCK := requirements.lock
 # every optional group: the lock holds the union, so one venv runs every workload
-EXTRAS := mnist,control,test,board
+EXTRAS := mnist,control,test,board,cluster
 DEPS_KEY := $(shell cat setup.cfg pyproject.toml $(wildcard $(LOCK)) | sha256sum | cut -c1-12)
 STAMP := $(VENV)/.deps-$(DEPS_KEY)
 VPI := $(VENV)/lib/myhdl.vpi

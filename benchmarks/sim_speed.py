@@ -1,6 +1,7 @@
 """Simulated cycles per second of the whole accelerator on each installed Verilator.
 
-    taskset -c 0 python benchmarks/sim_speed.py [--steps 400] [--verilators wheel system] [--json OUT]
+    taskset -c 0 python benchmarks/sim_speed.py [--steps 400] [--verilators wheel system]
+                                                [--nets ant mnist] [--configs board p16_pairs4 pipelined] [--json OUT]
 
 For the ant (29-128-8) and MNIST (784-1024-10) nets, on the board default and on
 P = 16 with four operator pairs (the fast configuration), in one process so the
@@ -24,7 +25,7 @@ import time
 
 import numpy as np
 
-from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware
+from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware, pipelined_hardware
 from fireflyp.cosim.accelerator import Accelerator
 from fireflyp.cosim.accelerator_check import random_inputs
 from fireflyp.golden import random_coeffs
@@ -32,7 +33,8 @@ from fireflyp.provenance import write_result
 from fireflyp.tools import VERILATOR_CHOICES, verilator
 
 NETS = {"ant": ant_net(), "mnist": NetworkConfig(sizes=[784, 1024, 10], neurons=["lif", "linear"])}
-CONFIGS = {"board": board_hardware(), "p16_pairs4": HardwareConfig(lanes=16, trace_halving=True)}
+CONFIGS = {"board": board_hardware(), "p16_pairs4": HardwareConfig(lanes=16, trace_halving=True),
+           "pipelined": pipelined_hardware()}   # the timing rework's registers (docs/timing.md)
 
 
 def rate(net: NetworkConfig, hw: HardwareConfig, steps: int) -> dict:
@@ -58,6 +60,8 @@ def main() -> None:
     parser.add_argument("--mnist-steps", type=int, default=3)
     parser.add_argument("--json")
     parser.add_argument("--verilators", nargs="+", choices=VERILATOR_CHOICES, default=list(VERILATOR_CHOICES))
+    parser.add_argument("--nets", nargs="+", choices=list(NETS), default=list(NETS))
+    parser.add_argument("--configs", nargs="+", choices=list(CONFIGS), default=list(CONFIGS))
     args = parser.parse_args()
     results = {}
     for choice in args.verilators:
@@ -68,9 +72,11 @@ def main() -> None:
         runs = results.setdefault(choice, {"version": tool.version().splitlines()[0]})
         with tempfile.TemporaryDirectory(prefix="fireflyp-sim-speed-") as cache:
             os.environ["FIREFLYP_CACHE"] = cache       # cold builds, and nothing left behind
-            for net_name, net in NETS.items():
+            for net_name in args.nets:
+                net = NETS[net_name]
                 steps = args.steps if net_name == "ant" else args.mnist_steps + 1
-                for hw_name, hw in CONFIGS.items():
+                for hw_name in args.configs:
+                    hw = CONFIGS[hw_name]
                     r = runs.setdefault(net_name, {})[hw_name] = {**rate(net, hw, steps), "hardware": hw.to_dict()}
                     print(f"{choice:<7}{net_name:<6}{hw_name:<12}{r['cycles_per_s']:>12,.0f} cycles/s  "
                           f"({r['cycles']:,} cycles in {r['wall_s']:.2f} s; built in {r['build_s']:.0f} s)",

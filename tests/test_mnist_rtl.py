@@ -132,3 +132,30 @@ def test_two_workers_give_what_one_process_gives(tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["images_00000-00002.json", "images_00002-00004.json"]
     # every image's state read back in one; in the other every 2nd and each shard's last: images 1 and 3
     assert one.states_checked == 4 and two.states_checked == 2
+
+
+@pytest.mark.slow
+def test_ray_tasks_give_what_the_process_pool_gives(tmp_path, monkeypatch):
+    """The shards as Ray tasks on a local instance (2 CPUs): the same records (predictions,
+    outputs' verdicts, cycles, states checked) as the process pool, and each shard says
+    where it ran."""
+    pytest.importorskip("ray")
+    from fireflyp.config import board_hardware
+    from fireflyp.readers import read_json
+    from fireflyp.workloads.mnist import evaluate
+
+    monkeypatch.setattr(evaluate, "SHARD_IMAGES", 2)              # 4 images: two shards
+    runs = {}
+    for executor in ("process", "ray"):
+        folder = tmp_path / executor
+        runs[executor] = evaluate.evaluate(backend="verilator", limit=4, hw=board_hardware(), progress=False,
+                                           workers=2, shards=folder, state_every=2, executor=executor)
+    pool, ray = runs["process"], runs["ray"]
+    for key in ("predictions", "cycles_per_image", "state_mismatches", "model_cycles_match", "states_checked",
+                "predictions_match_golden"):
+        assert getattr(pool, key) == getattr(ray, key), key
+    for name in ("images_00000-00002.json", "images_00002-00004.json"):
+        a, b = (read_json(tmp_path / executor / name, "shard") for executor in ("process", "ray"))
+        assert a["records"] == b["records"] and a["settings"] == b["settings"]
+        assert b["run"]["executor"] == "ray" and b["run"]["host"] and b["run"]["cpu"]
+    assert ray.shard_runs["hosts"] and sum(ray.shard_runs["hosts"].values()) == 2

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from .arguments import input_file, output_file, output_folder, positive, positive_float, write_json_if_asked
+from .arguments import (config_source, input_file, output_file, output_folder, positive, positive_float,
+                        write_json_if_asked)
 
 
 def _cmd_mnist_train(args) -> int:
@@ -29,17 +30,18 @@ def _cmd_mnist_fetch(args) -> int:
 def _cmd_mnist_eval(args) -> int:
     from ..workloads.mnist.evaluate import evaluate, write_json
 
-    from ..config import HardwareConfig, board_hardware
+    from ..config import hardware
 
-    if args.backend == "golden" and (args.workers > 1 or args.shards or args.state_every != 1):
-        print("fireflyp mnist eval: --workers, --shards and --state-every are for an RTL backend (verilator, "
-              "icarus); the golden model batches its images instead", file=sys.stderr)
+    if args.backend == "golden" and (args.workers > 1 or args.shards or args.state_every != 1
+                                     or args.executor != "process"):
+        print("fireflyp mnist eval: --workers, --shards, --state-every and --executor are for an RTL backend "
+              "(verilator, icarus); the golden model batches its images instead", file=sys.stderr)
         return 2
-    hw = board_hardware() if args.hardware == "board" else HardwareConfig()
+    hw = hardware(args.hardware)
     result = evaluate(args.coeffs, backend=args.backend, split=args.split, start=args.start, limit=args.limit,
                       timesteps=args.timesteps, batch=args.batch, plasticity=args.gate == "on",
                       engine=args.engine, encoding=args.encoding, hw=hw, workers=args.workers, shards=args.shards,
-                      state_every=args.state_every)
+                      state_every=args.state_every, executor=args.executor, ray_address=args.ray_address)
     print(result.summary())
     return write_json_if_asked(args, result, write_json)
 
@@ -119,10 +121,16 @@ def add_parsers(sub) -> None:
     ev.add_argument("--batch", type=positive, default=32)
     ev.add_argument("--gate", choices=["on", "off"], default="on", help="global plasticity gate")
     ev.add_argument("--encoding", choices=["direct", "bernoulli"], default="direct")
-    ev.add_argument("--hardware", choices=["board", "fast"], default="board",
-                    help="the accelerator configuration: board = the Cmod A7-35T default (P = 8, 2 operator pairs); "
-                         "fast = HardwareConfig() (P = 16, 4 pairs)")
-    ev.add_argument("--workers", type=positive, default=1, help="RTL backends: worker processes, one per core")
+    ev.add_argument("--hardware", "--hw", type=config_source, default="board",
+                    help="the accelerator configuration: a preset (board = the Cmod A7-35T default, P = 8, 2 operator "
+                         "pairs; fast = P = 16, 4 pairs; pipelined: docs/timing.md) or HardwareConfig JSON")
+    ev.add_argument("--workers", type=positive, default=1,
+                    help="RTL backends: worker processes, one per core (with --executor ray and no cluster: the "
+                         "local Ray instance's CPUs)")
+    ev.add_argument("--executor", choices=["process", "ray"], default="process",
+                    help="RTL backends: a local process pool, or Ray tasks (the [cluster] extra; docs/scaling.md)")
+    ev.add_argument("--ray-address", default=None,
+                    help="--executor ray: the cluster to join (default: $RAY_ADDRESS, else a local instance)")
     ev.add_argument("--shards", type=output_folder, default=None,
                     help="RTL backends: keep each finished shard of images here; a rerun resumes from them")
     ev.add_argument("--state-every", type=positive, default=1, metavar="K",

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from fireflyp import cycles
-from fireflyp.config import HardwareConfig, NetworkConfig
+from fireflyp.config import HardwareConfig, NetworkConfig, board_hardware
 from fireflyp.cosim.backends import BACKENDS as SIMULATORS
 from fireflyp.golden import Golden
 
@@ -34,7 +34,7 @@ def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", 
              timesteps: int | None = None, batch: int = 32, plasticity: bool = True, engine: str = "torch",
              encoding: str = "direct", seed: int = 0, hw: HardwareConfig | None = None,
              progress: bool = True, workers: int = 1, shards: str | Path | None = None,
-             state_every: int = 1) -> MnistEvaluation:
+             state_every: int = 1, executor: str = "process", ray_address: str | None = None) -> MnistEvaluation:
     """Accuracy on images ``start .. start+limit`` of ``split`` (``test``, or
     ``validation`` to compare choices), with per-image predictions and the cycle
     model's frames/s for the activity actually seen. On an RTL backend, ``workers``
@@ -42,13 +42,18 @@ def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", 
     shard of :data:`SHARD_IMAGES` images there, so a stopped run resumes. Every image's
     prediction, outputs and cycle count are checked on the RTL; its final W, V and traces
     (read back over the host port, about as many cycles as the image itself) for every
-    ``state_every``-th image and the last of each shard."""
+    ``state_every``-th image and the last of each shard. ``executor``: ``process`` (a
+    local pool of ``workers`` processes) or ``ray`` (the shards as Ray tasks on the cluster
+    at ``ray_address``, else ``RAY_ADDRESS``, else a local one of ``workers`` CPUs:
+    docs/scaling.md); the result and the shard files are the same either way."""
     from tqdm import tqdm
 
     if backend not in BACKENDS:
         raise ValueError(f"backend {backend!r}: unknown; choose from {list(BACKENDS)}")
     if workers < 1:
         raise ValueError(f"workers={workers}: must be >= 1")
+    if executor not in EXECUTORS:
+        raise ValueError(f"executor {executor!r}: choose from {list(EXECUTORS)}")
     if state_every < 1:
         raise ValueError(f"state_every={state_every}: must be >= 1")
     if encoding not in ("direct", "bernoulli"):
@@ -56,7 +61,7 @@ def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", 
     coeffs, meta = load_coeffs(coeffs_path)
     net = NetworkConfig.from_dict(meta["net"])
     timesteps = timesteps or meta["train"]["timesteps"]
-    hw = hw or HardwareConfig()
+    hw = hw or board_hardware()
     images, labels = split_arrays(split)
     stop = len(images) if limit is None else min(start + limit, len(images))
     if not 0 <= start < stop:
@@ -71,7 +76,8 @@ def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", 
                "backend": backend, "split": split, "first": start, "stop": stop, "timesteps": timesteps,
                "plasticity": plasticity, "encoding": encoding, "seed": seed, "hw": hw.to_dict(),
                "state_every": state_every}
-        return _evaluate_rtl(job, hw, shards=shards, workers=workers, progress=progress)
+        return _evaluate_rtl(job, hw, shards=shards, workers=workers, progress=progress,
+                             executor=(executor, ray_address))
     if engine == "torch":
         from fireflyp.golden_torch import TorchGolden as Model
     elif engine == "numpy":
@@ -170,14 +176,48 @@ def _rtl_images(job: dict) -> list[dict]:
     return records
 
 
-def _timed_shard(piece: dict) -> tuple[list[dict], float]:
-    """A worker's shard: its records and the seconds it took (the model's load included)."""
+EXECUTORS = ("process", "ray")
+
+
+def _timed_shard(piece: dict) -> tuple[list[dict], float, dict]:
+    """A worker's shard: its records, the seconds it took (the model's load included) and
+    where it ran (host and CPU: a Ray worker's, not the driver's)."""
+    import socket
+
+    from fireflyp.provenance import cpu
+
     began = time.perf_counter()
     records = _rtl_images(piece)
-    return records, time.perf_counter() - began
+    return records, time.perf_counter() - began, {"host": socket.gethostname(), "cpu": cpu()["model"]}
 
 
-def _sharded(job: dict, shards: Path | None, workers: int, progress: bool) -> tuple[list[dict], dict]:
+def _on_ray(todo: list, keep, workers: int, address: str | None) -> None:
+    """Each shard of ``todo`` as a Ray task; ``keep`` takes each as it finishes (the driver
+    writes the shard files, as with the process pool)."""
+    import os
+
+    import ray   # the [cluster] extra; the command line's error boundary names it when missing
+
+    address = address or os.environ.get("RAY_ADDRESS")
+    started = not ray.is_initialized()
+    if started:   # a cluster's address, or a local one of `workers` CPUs
+        ray.init(address=address, num_cpus=None if address else workers, include_dashboard=False,
+                 log_to_driver=False)
+    try:
+        shard = ray.remote(num_cpus=1)(_timed_shard)
+        waiting = {shard.remote(piece): (piece, path) for piece, path in todo}
+        pending = list(waiting)
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            piece, path = waiting[ready[0]]
+            keep(piece, path, ray.get(ready[0]))
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _sharded(job: dict, shards: Path | None, workers: int, progress: bool,
+             executor: tuple = ("process", None)) -> tuple[list[dict], dict]:
     """Every image of ``job``'s range, in shards of :data:`SHARD_IMAGES` run by
     ``workers`` processes; with ``shards`` (a folder) each finished shard is kept
     there and a rerun with the same settings takes it instead of running it again.
@@ -191,7 +231,7 @@ def _sharded(job: dict, shards: Path | None, workers: int, progress: bool) -> tu
 
     from fireflyp.paths import write_atomically
     from fireflyp.readers import read_json
-    from fireflyp.provenance import cpu, git_state
+    from fireflyp.provenance import git_state
 
     settings = {k: v for k, v in job.items() if k not in ("first", "stop")}
     pieces = [dict(job, first=a, stop=min(a + SHARD_IMAGES, job["stop"]))
@@ -214,16 +254,19 @@ def _sharded(job: dict, shards: Path | None, workers: int, progress: bool) -> tu
     code = {key: git_state().get(key) for key in ("commit", "dirty")}   # the code this run started with
 
     def keep(piece, path, shard):
-        records, seconds = shard
+        records, seconds, where = shard
         done[piece["first"]] = records
-        runs[piece["first"]] = {"seconds": round(seconds, 1), "workers": workers, **code, "cpu": cpu()["model"],
+        runs[piece["first"]] = {"seconds": round(seconds, 1), "workers": workers, **code, **where,
+                                "executor": executor[0],
                                 "date": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")}
         if path is not None:   # written whole or not at all: a run killed mid-write leaves no torn shard
             write_atomically(path, json.dumps({"settings": settings, "records": records, "run": runs[piece["first"]],
                                                "digest": shard_digest(settings, records, runs[piece["first"]])}))
         bar.update(len(records))
 
-    if workers == 1:
+    if executor[0] == "ray" and todo:
+        _on_ray(todo, keep, workers, executor[1])
+    elif workers == 1:
         for piece, path in todo:
             keep(piece, path, _timed_shard(piece))
     elif todo:
@@ -286,19 +329,21 @@ def _shard_runs(runs: list[dict | None]) -> dict:
     return {"shards": len(runs), "timed": len(timed),
             "worker_seconds": round(sum(run["seconds"] for run in timed), 1),
             "commits": dict(Counter(run["commit"] for run in timed)),
-            "cpus": dict(Counter(run["cpu"] for run in timed))}
+            "cpus": dict(Counter(run["cpu"] for run in timed)),
+            "hosts": dict(Counter(run.get("host", "not recorded") for run in timed))}
 
 
-def _evaluate_rtl(job: dict, hw: HardwareConfig, *, shards, workers, progress) -> MnistEvaluation:
+def _evaluate_rtl(job: dict, hw: HardwareConfig, *, shards, workers, progress,
+                  executor: tuple = ("process", None)) -> MnistEvaluation:
     """The RTL beside the golden model, image by image (see :func:`_rtl_images`)."""
     began = time.time()
     if shards is None:
-        records, shard_runs = _sharded(job, None, workers, progress)
+        records, shard_runs = _sharded(job, None, workers, progress, executor)
     else:
         from fireflyp.paths import run_lock
 
         with run_lock(shards, f"mnist eval --shards {shards}"):   # two runs never write one shard folder
-            records, shard_runs = _sharded(job, Path(shards), workers, progress)
+            records, shard_runs = _sharded(job, Path(shards), workers, progress, executor)
     hits = sum(r["prediction"] == r["label"] for r in records)
     mean_cycles = float(np.mean([r["cycles"] for r in records]))
     return MnistEvaluation(
