@@ -65,7 +65,9 @@ def first_difference(rtl: np.ndarray, golden: np.ndarray):
     return tuple(int(i) for i in np.argwhere(differ)[0])
 
 
-def _state_divergence(step, acc, golden) -> Divergence | None:
+def state_divergence(step, acc, golden) -> Divergence | None:
+    """The first W, V or trace value where the device ``acc`` and ``golden`` differ after
+    timestep ``step`` (``None``: every bit equal); the MNIST evaluation's final-state check too."""
     for name in ("weights", "v", "traces"):
         for layer, (r, g) in enumerate(zip(getattr(acc, name), getattr(golden, name))):
             at = first_difference(r, g)
@@ -99,7 +101,7 @@ def compare(net, coeffs, hw, backend: str, xs: np.ndarray, *, state_every_step: 
                 divergence = Divergence(t, "cycles", None, (), acc.cycles, expected)
                 break
             if state_every_step or t == len(xs) - 1:
-                divergence = _state_divergence(t, acc, golden)
+                divergence = state_divergence(t, acc, golden)
                 expected += drain if pending else 0
                 pending = False
                 if divergence is None and acc.cycles != expected:

@@ -141,7 +141,7 @@ def _rtl_images(job: dict) -> list[dict]:
     model's count, and where the two first differ (outputs of a timestep, or the final
     W, V and traces), if they do. Runs in a worker process of a sharded run."""
     from fireflyp.cosim.accelerator import Accelerator
-    from fireflyp.cosim.accelerator_check import _state_divergence, first_difference
+    from fireflyp.cosim.accelerator_check import state_divergence, first_difference
 
     coeffs, meta = load_coeffs(job["coeffs"])
     net = NetworkConfig.from_dict(meta["net"])
@@ -167,7 +167,7 @@ def _rtl_images(job: dict) -> list[dict]:
             device_cycles = acc.cycles       # read before the state: no drain counted
             check_state = (i - job["first"] + 1) % job["state_every"] == 0 or i == job["stop"] - 1
             if diverged is None and check_state:
-                state = _state_divergence(job["timesteps"] - 1, acc, golden)
+                state = state_divergence(job["timesteps"] - 1, acc, golden)
                 diverged = None if state is None else str(state)
             records.append({"image": i, "label": int(labels[i]), "prediction": int(total.argmax()),
                             "golden_prediction": int(total_golden.argmax()), "cycles": device_cycles,

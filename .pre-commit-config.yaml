@@ -1,0 +1,17 @@
+# `pre-commit install` once, then every commit runs these on the files it changes.
+# Local hooks: they use the venv's locked tools (`make setup`), so no hook version can
+# drift from what CI runs (`make lint`, tests/test_lint.py).
+repos:
+  - repo: local
+    hooks:
+      - id: ruff
+        name: ruff check (ruff.toml)
+        entry: .venv/bin/ruff check --force-exclude
+        language: system
+        types: [python]
+      - id: lock
+        name: the venv matches requirements.lock
+        entry: .venv/bin/python -m fireflyp.lock check requirements.lock
+        language: system
+        pass_filenames: false
+        files: ^(requirements\.lock|setup\.cfg)$
