@@ -148,7 +148,9 @@ CAMPAIGN_STEPS ?= 30000000
 CAMPAIGN_TASKS ?= ant_dir halfcheetah_vel
 CAMPAIGN_SEED ?= 0
 CAMPAIGN_RUNS := $(CONTROL_RUNS)/campaign
-ONE_CORE := XLA_FLAGS="--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1" taskset -c
+# (only XLA flags here: a bare word such as TensorFlow's intra_op_parallelism_threads=1 makes XLA drop
+# every flag after it, the package's own --xla_cpu_max_isa among them; measured 2026-12-20)
+ONE_CORE := XLA_FLAGS="--xla_cpu_multi_thread_eigen=false" taskset -c
 CAMPAIGN_TRAIN = $(VENV)/bin/fireflyp control train --population 32 --episode-length 200 --generations 100000 \
 	  --max-env-steps $(CAMPAIGN_STEPS) --seed $(CAMPAIGN_SEED)
 control-campaign: setup

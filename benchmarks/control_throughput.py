@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-SINGLE_THREAD = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+SINGLE_THREAD = "--xla_cpu_multi_thread_eigen=false"   # an XLA flag only: a bare word ends XLA's flag parsing
 WARMUP = 3          # generations left out: compilation and the first cache writes
 
 
@@ -46,7 +46,7 @@ def _launch(command, core=None, devices=1):
         env["XLA_FLAGS"] = SINGLE_THREAD
         command = ["taskset", "-c", str(core), *command]
     if devices > 1:
-        env["XLA_FLAGS"] = f"{SINGLE_THREAD} --xla_force_host_platform_device_count={devices}"
+        env["XLA_FLAGS"] = f"--xla_force_host_platform_device_count={devices} {SINGLE_THREAD}"
     return subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
