@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import multiprocessing as mp
 import os
 import time
 from pathlib import Path
@@ -95,8 +94,15 @@ def _save(path: Path, state: dict) -> None:
     os.replace(tmp, path)
 
 
-def verify(ops=("add", "mul"), workers: int = 2, state_path: Path | None = None, progress: bool = True) -> dict:
+def verify(ops=("add", "mul"), workers: int = 2, state_path: Path | None = None, progress: bool = True,
+           executor: str = "process", address: str | None = None) -> dict:
+    """Every operand pair of ``ops`` on the Verilator models against the reference, in blocks
+    run by ``workers`` local processes or (``executor="ray"``) as Ray tasks on the cluster at
+    ``address`` (:mod:`fireflyp.executors`); the state file is written after every block, so a
+    stopped run resumes, whichever ran the blocks."""
     from tqdm import tqdm
+
+    from fireflyp.executors import unordered
 
     from .fp16_units import verilator_model
 
@@ -109,17 +115,17 @@ def verify(ops=("add", "mul"), workers: int = 2, state_path: Path | None = None,
     bars = {op: tqdm(total=TASKS, initial=len(state[op]["done"]), desc=f"{op} blocks of 2^24 pairs",
                      disable=not progress) for op in ops}
     last = time.time()
-    with mp.get_context("spawn").Pool(workers) as pool:
-        for op, task, bad, first in pool.imap_unordered(_check_batch, todo):
-            entry = state[op]
-            entry["done"].append(task)
-            entry["mismatches"] += bad
-            entry["first"] = (entry["first"] + first)[:10]
-            now = time.time()
-            state["wall_seconds"] += now - last   # summed over resumed runs
-            last = now
-            _save(state_path, state)
-            bars[op].update(1)
+    for _, (op, task, bad, first) in unordered(_check_batch, todo, workers=workers, executor=executor,
+                                               address=address):
+        entry = state[op]
+        entry["done"].append(task)
+        entry["mismatches"] += bad
+        entry["first"] = (entry["first"] + first)[:10]
+        now = time.time()
+        state["wall_seconds"] += now - last   # summed over resumed runs
+        last = now
+        _save(state_path, state)
+        bars[op].update(1)
     for bar in bars.values():
         bar.close()
     for op in ops:
@@ -134,6 +140,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description="exhaustive FP16 unit check on Verilator")
     parser.add_argument("--ops", nargs="+", default=["add", "mul"], choices=["add", "mul"])
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 2)
+    parser.add_argument("--executor", choices=["process", "ray"], default="process",
+                        help="local processes, or Ray tasks (the [cluster] extra; docs/scaling.md)")
+    parser.add_argument("--ray-address", default=None, help="--executor ray: the cluster (default: $RAY_ADDRESS)")
     parser.add_argument("--state", type=Path, help="checkpoint file (default: in the cache)")
     parser.add_argument("--restart", action="store_true", help="discard the checkpoint first")
     parser.add_argument("--json", type=Path, help="also write the finished result here, with its provenance")
@@ -141,7 +150,7 @@ def main() -> None:
     state_path = args.state or cache_dir() / "fp16-exhaustive.json"
     if args.restart and state_path.exists():
         state_path.unlink()
-    state = verify(args.ops, args.workers, state_path)
+    state = verify(args.ops, args.workers, state_path, executor=args.executor, address=args.ray_address)
     summary = summarize(state, args.ops, args.workers)
     for op, entry in summary["ops"].items():
         print(f"{op}: {entry['pairs_checked']:,} pairs checked, {entry['mismatches']} mismatches, "

@@ -31,7 +31,7 @@ ARGUMENT_CASES = [  # argv, what stderr must say (argparse: exit 2 before anythi
 @pytest.mark.parametrize("option", [["--workers", "2"], ["--state-every", "5"]])
 def test_rtl_options_for_the_golden_model_are_refused_before_any_work(option, capsys):
     assert main(["mnist", "eval", *option, "--limit", "1"]) == EXIT_BAD_INPUT
-    assert "--workers, --shards and --state-every are for an RTL backend" in capsys.readouterr().err
+    assert "--workers, --shards, --state-every and --executor are for an RTL backend" in capsys.readouterr().err
 
 
 @pytest.mark.smoke

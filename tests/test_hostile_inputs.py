@@ -270,7 +270,7 @@ def _fake_shard(piece: dict):
     records = [{"image": i, "label": i % 10, "prediction": i % 10, "golden_prediction": i % 10, "cycles": 100,
                 "model_cycles": 100, "mismatch": None, "state_checked": True}
                for i in range(piece["first"], piece["stop"])]
-    return records, 0.01
+    return records, 0.01, {"host": "test", "cpu": "test"}
 
 
 @pytest.mark.parametrize("tamper, message", [

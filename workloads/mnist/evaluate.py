@@ -18,6 +18,7 @@ import numpy as np
 
 from fireflyp import cycles
 from fireflyp.config import HardwareConfig, NetworkConfig, board_hardware
+from fireflyp.executors import check_executor, unordered
 from fireflyp.cosim.backends import BACKENDS as SIMULATORS
 from fireflyp.golden import Golden
 
@@ -52,8 +53,7 @@ def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", 
         raise ValueError(f"backend {backend!r}: unknown; choose from {list(BACKENDS)}")
     if workers < 1:
         raise ValueError(f"workers={workers}: must be >= 1")
-    if executor not in EXECUTORS:
-        raise ValueError(f"executor {executor!r}: choose from {list(EXECUTORS)}")
+    check_executor(executor)
     if state_every < 1:
         raise ValueError(f"state_every={state_every}: must be >= 1")
     if encoding not in ("direct", "bernoulli"):
@@ -176,9 +176,6 @@ def _rtl_images(job: dict) -> list[dict]:
     return records
 
 
-EXECUTORS = ("process", "ray")
-
-
 def _timed_shard(piece: dict) -> tuple[list[dict], float, dict]:
     """A worker's shard: its records, the seconds it took (the model's load included) and
     where it ran (host and CPU: a Ray worker's, not the driver's)."""
@@ -191,31 +188,6 @@ def _timed_shard(piece: dict) -> tuple[list[dict], float, dict]:
     return records, time.perf_counter() - began, {"host": socket.gethostname(), "cpu": cpu()["model"]}
 
 
-def _on_ray(todo: list, keep, workers: int, address: str | None) -> None:
-    """Each shard of ``todo`` as a Ray task; ``keep`` takes each as it finishes (the driver
-    writes the shard files, as with the process pool)."""
-    import os
-
-    import ray   # the [cluster] extra; the command line's error boundary names it when missing
-
-    address = address or os.environ.get("RAY_ADDRESS")
-    started = not ray.is_initialized()
-    if started:   # a cluster's address, or a local one of `workers` CPUs
-        ray.init(address=address, num_cpus=None if address else workers, include_dashboard=False,
-                 log_to_driver=False)
-    try:
-        shard = ray.remote(num_cpus=1)(_timed_shard)
-        waiting = {shard.remote(piece): (piece, path) for piece, path in todo}
-        pending = list(waiting)
-        while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
-            piece, path = waiting[ready[0]]
-            keep(piece, path, ray.get(ready[0]))
-    finally:
-        if started:
-            ray.shutdown()
-
-
 def _sharded(job: dict, shards: Path | None, workers: int, progress: bool,
              executor: tuple = ("process", None)) -> tuple[list[dict], dict]:
     """Every image of ``job``'s range, in shards of :data:`SHARD_IMAGES` run by
@@ -224,7 +196,6 @@ def _sharded(job: dict, shards: Path | None, workers: int, progress: bool,
     Each shard file also says how it was run (``run``: the worker's seconds, the
     commit, the CPU, the date); the second value returned sums that over the shards:
     a run resumed across sessions reports the time all of them took."""
-    import multiprocessing as mp
     from datetime import datetime, timezone
 
     from tqdm import tqdm
@@ -264,15 +235,10 @@ def _sharded(job: dict, shards: Path | None, workers: int, progress: bool,
                                                "digest": shard_digest(settings, records, runs[piece["first"]])}))
         bar.update(len(records))
 
-    if executor[0] == "ray" and todo:
-        _on_ray(todo, keep, workers, executor[1])
-    elif workers == 1:
-        for piece, path in todo:
-            keep(piece, path, _timed_shard(piece))
-    elif todo:
-        with mp.get_context("spawn").Pool(workers) as pool:
-            for (piece, path), shard in zip(todo, pool.imap(_timed_shard, [piece for piece, _ in todo])):
-                keep(piece, path, shard)
+    paths = {piece["first"]: path for piece, path in todo}
+    for piece, shard in unordered(_timed_shard, [piece for piece, _ in todo], workers=workers,
+                                  executor=executor[0], address=executor[1]):
+        keep(piece, paths[piece["first"]], shard)
     bar.close()
     return [record for first in sorted(done) for record in done[first]], _shard_runs(list(runs.values()))
 
