@@ -164,9 +164,12 @@ control-campaign: setup
 
 # Decide before scaling (docs/control.md, "The paired experiment"): on the cheetah's reachable
 # targets, today's plastic rule (plain target code, one term scale for both layers, summed
-# returns, population 32, ClipUp 0.15) against the fixed one (the defaults: population code
-# + bias, readout terms x0.03, per-target ranks, population 256, ClipUp 0.02), PAIRED_STEPS
-# environment steps each, one run per core, niced. Resumable like the campaign.
+# returns, population 32, ClipUp 0.15) against the fixed one (population code + bias, readout
+# terms x0.03, per-target ranks, population 256, ClipUp 0.02), PAIRED_STEPS environment steps
+# each, one run per core, niced. Resumable like the campaign. The two later variants of
+# docs/control.md's table: PAIRED_FIXED="--readout-scale 0.1 --population 128 --max-speed 0.03"
+# (or 64 / 0.1) make control-paired.
+PAIRED_FIXED ?= --readout-scale 0.03 --population 256 --max-speed 0.02
 PAIRED_STEPS ?= 20000000
 PAIRED_RUNS := $(CONTROL_RUNS)/paired
 PAIRED_TRAIN = nice -n 10 $(VENV)/bin/fireflyp control train --task halfcheetah_vel --controller plastic \
@@ -176,7 +179,7 @@ control-paired: setup
 	@set -e; \
 	$(ONE_CORE) 0 $(PAIRED_TRAIN) --target-encoding plain --readout-scale 1 --fitness sum --population 32 \
 	  --max-speed 0.15 --out $(PAIRED_RUNS)/before_s$(CAMPAIGN_SEED) & before=$$!; \
-	$(ONE_CORE) 1 $(PAIRED_TRAIN) --out $(PAIRED_RUNS)/fixed_s$(CAMPAIGN_SEED) & fixed=$$!; \
+	$(ONE_CORE) 1 $(PAIRED_TRAIN) $(PAIRED_FIXED) --out $(PAIRED_RUNS)/fixed_s$(CAMPAIGN_SEED) & fixed=$$!; \
 	wait $$before; wait $$fixed
 
 # the tutorials' figures, drawn by the tutorials' own code blocks

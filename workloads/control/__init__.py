@@ -43,8 +43,9 @@ def feature_size(task: str, encoding: str) -> int:
 # The search's defaults, here so the command line shows them without importing JAX: at the
 # first campaigns' population 32 and ClipUp step 0.15 the PGPE mean walked as far as noise
 # alone walks it (docs/control.md, "What moves the plastic rule"); the readout's rule terms
-# at this fraction of the hidden layer's scales (policy.py says why).
+# at this fraction of the hidden layer's scales (policy.py says why; 0.03, the point-mass
+# pilot's, left the cheetah's mean policy standing still: docs/control.md, "The paired experiment").
 POPULATION = 256
 MAX_SPEED = 0.02
-READOUT_SCALE = 0.03
+READOUT_SCALE = 0.1
 ENVS_PER_CALL = 128
