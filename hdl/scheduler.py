@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from myhdl import Signal, always, always_comb, block, intbv
 
+from .fp16 import stage   # a start line: a wire, or with start_register a register
 from .ports import RunControl
 from .protocol import COUNT_BITS
 
@@ -113,12 +114,12 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
     def starts():
         input_now.next = go and sp == 0
 
-    layer_starts = [_start_line(clk, input_now, input_start, start_register)]
+    layer_starts = [stage(clk, input_now, input_start, start_register)]
     for l in range(L):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
         psum_now, upd_now = Signal(bool(0)), Signal(bool(0))
         layer_starts += [_layer_start(go, sp, sp_upd, sp_layer, psum_now, upd_now, l),
-                         _start_line(clk, psum_now, psum_start[l], start_register),
-                         _start_line(clk, upd_now, upd_start[l], start_register)]
+                         stage(clk, psum_now, psum_start[l], start_register),
+                         stage(clk, upd_now, upd_start[l], start_register)]
 
     @always(clk.posedge)
     def control():
@@ -168,22 +169,6 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
 
     return progress, next_phase, start_lines, finished, starts, control, layer_starts
 
-
-@block
-def _start_line(clk, now, line, registered: bool):
-    """``line`` follows ``now``: a wire, or (``registered``) one cycle later."""
-    if registered:
-        @always(clk.posedge)
-        def late():
-            line.next = now
-
-        return late
-
-    @always_comb
-    def wire():
-        line.next = now
-
-    return wire
 
 
 @block
