@@ -196,3 +196,12 @@ def test_the_report_gives_the_board_default_at_its_estimated_clock(tmp_path):
     assert figures["MNIST frames/s at the estimated Fmax"].ours < figures["MNIST frames/s"].ours
     (tmp_path / "timing.json").unlink()                       # no estimate: no such rows, nothing invented
     assert not any("estimated" in name for name in (f.name for f in gather(tmp_path)))
+
+
+def test_report_outside_the_checkout_finds_its_results(tmp_path, monkeypatch):
+    """Run from another folder, `fireflyp report` reads the checkout's docs/results."""
+    from fireflyp.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", "--out", str(tmp_path / "out")]) == 0
+    assert (tmp_path / "out" / "report.json").is_file()

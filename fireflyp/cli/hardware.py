@@ -258,11 +258,21 @@ def _cmd_bitstream(args) -> int:
     if missing:
         print(f"vivado finished but did not write {missing}", file=sys.stderr)
         return 1
-    return _report("docs/results", vivado=args.out)
+    return _report(results_folder(None), vivado=args.out)
+
+
+def results_folder(asked) -> Path:
+    """``--results``, else ``docs/results`` here, else the checkout's this package runs from
+    (so ``report`` works outside the repository's folder; an installed wheel has none)."""
+    if asked is not None:
+        return Path(asked)
+    here = Path("docs/results")
+    checkout = Path(__file__).resolve().parents[2] / "docs" / "results"
+    return here if here.is_dir() or not checkout.is_dir() else checkout
 
 
 def _cmd_report(args) -> int:
-    return _report(args.results, vivado=args.vivado, top=args.top, out=args.out)
+    return _report(results_folder(args.results), vivado=args.vivado, top=args.top, out=args.out)
 
 
 def _report(results, *, vivado=None, top=None, out=None) -> int:
@@ -340,7 +350,8 @@ def add_parsers(sub) -> None:
     bit.add_argument("--baud", type=positive, default=1_000_000, help="UART baud rate (default 1 000 000)")
     bit.set_defaults(func=_cmd_bitstream)
     rep = sub.add_parser("report", help="our measured figures beside the paper's, each with its source")
-    rep.add_argument("--results", default="docs/results", help="folder of result JSON files")
+    rep.add_argument("--results", default=None,
+                     help="folder of result JSON files (default: docs/results here, else the checkout's)")
     rep.add_argument("--vivado", default=None,
                      help="a Vivado report, run folder (impl_1, synth_1) or project folder: reports are found by "
                           "their contents, routed over placed over synthesized, newest first")
