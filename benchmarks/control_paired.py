@@ -22,12 +22,12 @@ import numpy as np
 
 from fireflyp.readers import open_npz, read_json_lines
 from fireflyp.workloads.control.evaluate import evaluate
-from fireflyp.workloads.control.train import DEFAULTS, BEFORE_FIELDS, TrainConfig, train
+from fireflyp.workloads.control.train import TrainConfig, saved_config, train
 
 
 def policy_at_checkpoint(run: Path):
     with open_npz(run / "checkpoint.npz", "PGPE checkpoint") as data:
-        saved = {**DEFAULTS, **BEFORE_FIELDS, **json.loads(str(data["config"]))}
+        saved = saved_config(data)
         generation = int(data["generation"])
     saved["term_scale"] = tuple(saved["term_scale"])
     config = dataclasses.replace(TrainConfig(**saved), generations=generation, max_env_steps=None)

@@ -11,14 +11,13 @@ and hidden spike rate at the end. The ant's standing-still return over 200 steps
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from fireflyp.readers import open_npz, read_json_lines
-from fireflyp.workloads.control.train import DEFAULTS
+from fireflyp.workloads.control.train import saved_config
 
 WINDOW = 10
 
@@ -26,7 +25,7 @@ WINDOW = 10
 def summarize(run: Path) -> dict:
     rows = read_json_lines(run / "log.jsonl", "training log")
     with open_npz(run / "checkpoint.npz", "PGPE checkpoint") as data:
-        config = {**DEFAULTS, **json.loads(str(data["config"]))}   # fields added later: their defaults
+        config = saved_config(data)   # fields added later: what such a run used
     targets = len(rows[0]["mean_policy_returns"])
     mean_policy = np.array([r["mean_policy_return"] for r in rows])
     population = np.array([r["fitness_mean"] for r in rows]) / targets

@@ -82,6 +82,7 @@ def _cmd_mnist_plasticity_study(args) -> int:
 
 
 def add_parsers(sub) -> None:
+    from ..executors import EXECUTORS
     from ..workloads.mnist.evaluate import BACKENDS
     from ..workloads.mnist.arms import ARMS
 
@@ -127,7 +128,7 @@ def add_parsers(sub) -> None:
     ev.add_argument("--workers", type=positive, default=1,
                     help="RTL backends: worker processes, one per core (with --executor ray and no cluster: the "
                          "local Ray instance's CPUs)")
-    ev.add_argument("--executor", choices=["process", "ray"], default="process",
+    ev.add_argument("--executor", choices=EXECUTORS, default="process",
                     help="RTL backends: a local process pool, or Ray tasks (the [cluster] extra; docs/scaling.md)")
     ev.add_argument("--ray-address", default=None,
                     help="--executor ray: the cluster to join (default: $RAY_ADDRESS, else a local instance)")

@@ -104,10 +104,17 @@ BEFORE_FIELDS = dict(task_version=1, target_encoding=None, readout_scale=1.0, fi
 BUDGET = ("generations", "max_env_steps", "envs_per_call", "rank_check_every", "devices")
 
 
+def saved_config(data) -> dict:
+    """A checkpoint's settings (its ``config`` array), the fields it predates filled with
+    what such a run used: today's defaults, or for the fields of task version 2 the
+    values before them (:data:`BEFORE_FIELDS`)."""
+    return {**DEFAULTS, **BEFORE_FIELDS, **json.loads(str(data["config"]))}
+
+
 def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int):
     with open_npz(path, "PGPE checkpoint") as data:
         try:
-            saved = {**DEFAULTS, **BEFORE_FIELDS, **json.loads(str(data["config"]))}
+            saved = saved_config(data)
             asked = json.loads(json.dumps(dataclasses.asdict(config)))   # tuples compare as the saved lists
             diff = {k: (saved[k], v) for k, v in asked.items() if k not in BUDGET and saved[k] != v}
             if diff:  # a larger budget than before is a resume that goes further
