@@ -65,9 +65,10 @@ def psum_test_top(clk, host_we, host_sel, host_addr, host_data, n_events, start,
 @block
 def neuron_test_top(clk, host_we, host_sel, host_addr, host_data, lam, v_th, v_reset, start, read_sel, read_addr,
                     read_data, done, n_events, geo: NeuronGeometry):
-    """The unit with its memories, loadable from flat ports for testing: ``host_sel``
-    0 writes psum word ``host_addr``, 1 writes V, 2 writes the old trace; ``read_sel``
-    0 reads V, 1 the new trace, 2 an event ``{i, a}``, 3 an activation (one cycle later)."""
+    """The unit with its memories (those it reads at ``geo.mem_latency``), loadable from
+    flat ports for testing: ``host_sel`` 0 writes psum word ``host_addr``, 1 writes V, 2
+    writes the old trace; ``read_sel`` 0 reads V, 1 the new trace, 2 an event ``{i, a}``,
+    3 an activation (one cycle later)."""
     N, W = geo.n_out, 16 * geo.lanes
     nb, tbits = geo.neuron_bits, address_bits(geo.tiles)
     sig = lambda bits: Signal(intbv(0)[bits:]) if bits > 1 else Signal(bool(0))  # noqa: E731
@@ -137,10 +138,10 @@ def neuron_test_top(clk, host_we, host_sel, host_addr, host_data, lam, v_th, v_r
         p_wdata.next = host_data[W:]
 
     return (host, remember_sel, read_mux, v_host_read, old_trace_load, psum_load,
-            sdp_ram(clk, p_we, p_waddr, p_wdata, p_raddr, p_rdata, geo.tiles),
-            sdp_ram(clk, v_mem_we, v_mem_waddr, v_mem_wdata, v_mem_raddr, v_rdata, N),
+            sdp_ram(clk, p_we, p_waddr, p_wdata, p_raddr, p_rdata, geo.tiles, latency=geo.mem_latency),
+            sdp_ram(clk, v_mem_we, v_mem_waddr, v_mem_wdata, v_mem_raddr, v_rdata, N, latency=geo.mem_latency),
             sdp_ram(clk, v_mem_we, v_mem_waddr, v_mem_wdata, v_copy_raddr, v_out, N),
-            sdp_ram(clk, so_we, so_waddr, so_wdata, so_raddr, so_rdata, N),
+            sdp_ram(clk, so_we, so_waddr, so_wdata, so_raddr, so_rdata, N, latency=geo.mem_latency),
             sdp_ram(clk, s_we, s_waddr, s_wdata, sn_raddr, sn_rdata, N),
             sdp_ram(clk, ev_we, ev_waddr, ev_wdata, ev_raddr, ev_rdata, N),
             sdp_ram(clk, act_we, act_waddr, act_wdata, act_raddr, act_rdata, N),

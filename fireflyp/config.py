@@ -275,8 +275,8 @@ class HardwareConfig(_JsonMixin):
         recurrence length of the psum accumulation) and multiplier (>= 0).
     mem_latency : int
         Read latency of the block RAMs the engines read (weights, coefficients, event
-        lists, packed traces): 1, or 2 with the RAMs' output registers (DO_REG), one
-        cycle more per read and 2.5 ns less on the path behind it. The cycle model takes
+        lists, traces, psum words, V, inputs): 1, or 2 with the RAMs' output registers
+        (DO_REG), one cycle more per read and 2.5 ns less on the path behind it. The cycle model takes
         any value up to 4; the RTL builds 1 and 2.
     plasticity_pairs : {1, 2, 4}
         FP16 multipliers and adders per plasticity lane. The rule has four products

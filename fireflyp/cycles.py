@@ -62,13 +62,15 @@ def psum_latency(hw: HardwareConfig) -> int:
 
 def neuron_cycles(n_out: int, hw: HardwareConfig, neuron: str = "lif") -> int:
     """Cycles of the neuron and trace unit, ``start`` to ``done``: one neuron per
-    cycle, then the drain. The output ``a`` is known ``1 + add`` cycles after a
-    neuron is issued (``lif``: ``V + I``, then the halving and compare, with a
-    register of their own where ``mul > add``) or 1 (``linear``); the trace add starts
-    when both ``a`` and ``λ·S`` (issued at cycle 1) are there and takes ``add`` more.
-    Pinned by the RTL (``hdl/neuron.py``, ``tests/test_neuron.py``)."""
-    a_ready = NEURON_KINDS[neuron].output_latency(hw.add_latency, hw.mul_latency)
-    return n_out + max(a_ready, 1 + hw.mul_latency) + hw.add_latency
+    cycle, then the drain. A neuron's memories answer ``mem_latency`` (R) cycles after
+    it is issued; its output ``a`` is known ``R + add`` cycles after issue (``lif``:
+    ``V + I``, then the halving and compare, with a register of their own where
+    ``mul > add``) or R (``linear``); the trace add starts when both ``a`` and ``λ·S``
+    (issued at cycle R) are there and takes ``add`` more. Pinned by the RTL
+    (``hdl/neuron.py``, ``tests/test_neuron.py``)."""
+    R = hw.mem_latency
+    a_ready = NEURON_KINDS[neuron].output_latency(hw.add_latency, hw.mul_latency) + R - 1
+    return n_out + max(a_ready, R + hw.mul_latency) + hw.add_latency
 
 
 def input_cycles(n0: int, hw: HardwareConfig) -> int:

@@ -55,7 +55,7 @@ class AcceleratorGeometry:
     plasticity_pairs: int = 4
     trace_halving: bool = False
     coeff_beats: int = 1
-    mem_latency: int = 1    # the engines' memories (weights, coefficients, events, packed traces)
+    mem_latency: int = 1    # the memories the engines read (weights, coefficients, events, traces, psums, V, inputs)
     start_register: bool = False   # the scheduler's start lines from a register (one cycle more per phase)
 
     @classmethod
@@ -216,12 +216,14 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         nb, tb = address_bits(n), address_bits(geo.tiles(n))
         s_wa, s_ra, s_raw = _sig(nb + 1), _sig(nb + 1), _sig(16)
         parts += [_concat2(par, pr.s.waddr, s_wa), _bank_read(npar, h.reading, h.raddr, pr.s.raddr, s_ra),
-                  sdp_ram(clk, pr.s.we, s_wa, pr.s.wdata, s_ra, s_raw, 2 << nb, contents=f"traces {g}"),
+                  sdp_ram(clk, pr.s.we, s_wa, pr.s.wdata, s_ra, s_raw, 2 << nb, contents=f"traces {g}",
+                          latency=geo.mem_latency),
                   _mask(first, s_raw, pr.s.rdata)]
         host_trace.append(pr.s.rdata)
         q_we, q_waddr, q_wdata = _flag(), _sig(tb), _sig(WIDE)
         q_wa, q_ra, q_rdata = _sig(tb + 1), _sig(tb + 1), _sig(WIDE)
-        parts += [_packer(clk, pr.s.we, pr.s.waddr, pr.s.wdata, q_we, q_waddr, q_wdata, n, P),
+        produced = input_done if g == 0 else neuron_done[g - 1]     # with the producer's last trace write
+        parts += [_packer(clk, pr.s.we, produced, pr.s.wdata, q_we, q_waddr, q_wdata, n, P),
                   _concat2(par, q_waddr, q_wa),
                   sdp_ram(clk, q_we, q_wa, q_wdata, q_ra, q_rdata, 2 << tb, contents=f"packed traces {g}",
                           latency=geo.mem_latency)]
@@ -233,9 +235,10 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     in_waddr = _sig(address_bits(t0))
     pr = prod[0]           # the input stage has no V: pr.v.rdata stays an undriven +0
     parts += [_host_write(h.we, h.wkind, h.layer, int(WriteKind.INPUT), 0, h.waddr, in_we, in_waddr),
-              sdp_ram(clk, in_we, in_waddr, h.wdata(WIDE, 0), pr.p.raddr, pr.p.rdata, t0, contents="input")]
+              sdp_ram(clk, in_we, in_waddr, h.wdata(WIDE, 0), pr.p.raddr, pr.p.rdata, t0, contents="input",
+                      latency=geo.mem_latency)]
     parts.append(_neuron(clk, input_start, input_done, lam, v_th, v_reset, pr,
-                         NeuronGeometry(n0, P, "linear", K, M, geo.trace_halving)))
+                         NeuronGeometry(n0, P, "linear", K, M, geo.trace_halving, geo.mem_latency)))
 
     # --- the plasticity engine, shared by the layers (the schedule runs one update at a time)
     ug = geo.plasticity
@@ -272,7 +275,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     host_weights, host_v = [], []
     for l in range(L):
         n_in, n_out = sizes[l], sizes[l + 1]
-        ng = NeuronGeometry(n_out, P, geo.neurons[l], K, M, geo.trace_halving)
+        ng = NeuronGeometry(n_out, P, geo.neurons[l], K, M, geo.trace_halving, geo.mem_latency)
         src, out = prod[l], prod[l + 1]
         words, ab = geo.words(l), address_bits(geo.words(l))
         tiles, tbits = geo.tiles(n_out), address_bits(geo.tiles(n_out))
@@ -301,11 +304,13 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         r_we, r_wa, psum_done = _flag(), _sig(tbits), _flag()
         parts += [_layer_done(p_done, p_current, l, psum_done),
                   _layer_write(res.we, res.waddr, p_current, l, r_we, r_wa),
-                  sdp_ram(clk, r_we, r_wa, res.wdata, out.p.raddr, out.p.rdata, tiles, contents=f"psums {l}")]
+                  sdp_ram(clk, r_we, r_wa, res.wdata, out.p.raddr, out.p.rdata, tiles, contents=f"psums {l}",
+                          latency=geo.mem_latency)]
         if ng.kind == "lif":
             v_ra, v_raw = _sig(ng.neuron_bits), _sig(16)
             parts += [_host_or(h.reading, h.raddr, out.v.raddr, v_ra),
-                      sdp_ram(clk, out.v.we, out.v.waddr, out.v.wdata, v_ra, v_raw, n_out, contents=f"V {l}"),
+                      sdp_ram(clk, out.v.we, out.v.waddr, out.v.wdata, v_ra, v_raw, n_out, contents=f"V {l}",
+                              latency=geo.mem_latency),
                       _mask(first, v_raw, out.v.rdata)]
         # a linear layer has no V memory: out.v.rdata stays an undriven +0 (a constant wire)
         host_v.append(out.v.rdata)
@@ -318,7 +323,8 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         packed_readers[l + 1].append((post.raddr, upd_busy[l], old_bank))
 
     parts += [select_by(u_current, host_weights, u_w.rdata), select_by(p_current, host_weights, p_w.rdata),
-              select_by(p_current, ev_lists, p_ev.rdata), select_by(p_current, event_counts, p_events)]
+              select_by(p_current, ev_lists, p_ev.rdata),
+              _pick_by_start([input_done] + psum_start[1:], event_counts, p_events)]   # sampled with the start
 
     # packed trace read ports: the layer the plasticity engine updates now
     for g in range(L + 1):
@@ -458,6 +464,33 @@ def _first_start(starts: list, start, layer_bits: list):
 
 
 @block
+def _pick_by_start(starts: list, values: list, out):
+    """``out`` = the value of the layer whose start line is high (at most one is), +0
+    when none: an AND-OR of the lines themselves, so no layer index is encoded first."""
+    parts, previous = [], Signal(intbv(0)[len(out):])     # undriven: the +0 the chain starts from
+    for line, value in zip(starts, values):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
+        either = Signal(intbv(0)[len(out):])
+        parts.append(_or_if(line, value, previous, either))
+        previous = either
+    parts.append(connect(previous, out))
+    return parts
+
+
+@block
+def _or_if(line, value, previous, out):
+    """``out = previous | (value if line else 0)``."""
+
+    @always_comb
+    def pick():
+        if line:
+            out.next = previous | value
+        else:
+            out.next = previous
+
+    return pick
+
+
+@block
 def _any_of(lines, mask: int, q):
     """``q = (lines & mask) != 0``."""
 
@@ -562,58 +595,53 @@ def _packed_read(par, npar, readers, q):
 
 
 @block
-def _packer(clk, we, waddr, wdata, q_we, q_waddr, q_wdata, n: int, lanes: int):
-    """Streams of ascending traces (one per cycle, from index 0) -> lane-packed
-    words, written in the cycle of each tile's last trace."""
+def _packer(clk, we, last, wdata, q_we, q_waddr, q_wdata, n: int, lanes: int):
+    """Streams of ascending traces (one per cycle, from index 0; ``last`` with the
+    stream's last write, the producer's ``done``) -> lane-packed words, written in the
+    cycle of each tile's last trace. The lane and tile come from counters the last
+    write resets, not from the write address, so no address compare sits between
+    the producer's delay line and the packed memory's write enable."""
     P, lb = lanes, address_bits(lanes)
     lane, tile = Signal(intbv(0)[lb:]), Signal(intbv(0)[len(q_waddr):])
-    cur_lane, cur_tile = Signal(intbv(0)[lb:]), Signal(intbv(0)[len(q_waddr):])
     held = [Signal(intbv(0)[16:]) for _ in range(P)]
     merged = [Signal(intbv(0)[16:]) for _ in range(P)]
 
     @always_comb
-    def position():
-        if waddr == 0:
-            cur_lane.next = 0
-            cur_tile.next = 0
-        else:
-            cur_lane.next = lane
-            cur_tile.next = tile
-
-    @always_comb
     def write():
-        q_we.next = we and (cur_lane == P - 1 or waddr == n - 1)
-        q_waddr.next = cur_tile
+        q_we.next = we and (lane == P - 1 or last)
+        q_waddr.next = tile
 
     @always(clk.posedge)
     def advance():
         if we:
-            if cur_lane == P - 1:
+            if last:
                 lane.next = 0
-                tile.next = cur_tile + 1
+                tile.next = 0
+            elif lane == P - 1:
+                lane.next = 0
+                tile.next = tile + 1
             else:
-                lane.next = cur_lane + 1
-                tile.next = cur_tile
+                lane.next = lane + 1
 
-    parts = [position, write, advance]
+    parts = [write, advance]
     for p in range(P):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
-        parts.append(_packer_lane(clk, we, cur_lane, wdata, held[p], merged[p], p))
+        parts.append(_packer_lane(clk, we, lane, wdata, held[p], merged[p], p))
     parts.append(connect(ConcatSignal(*reversed(merged)), q_wdata) if P > 1 else connect(merged[0], q_wdata))
     return parts
 
 
 @block
-def _packer_lane(clk, we, cur_lane, wdata, held, merged, p: int):
+def _packer_lane(clk, we, lane, wdata, held, merged, p: int):
     @always_comb
     def merge():
-        if we and cur_lane == p:
+        if we and lane == p:
             merged.next = wdata
         else:
             merged.next = held
 
     @always(clk.posedge)
     def hold():
-        if we and cur_lane == p:
+        if we and lane == p:
             held.next = wdata
 
     return merge, hold

@@ -107,6 +107,111 @@ def _delay_line(clk, d, q, cycles: int):
     return regs
 
 
+@block
+def leading_zeros(x, count):
+    """``count`` = the leading zeros of ``x`` (combinational), ``2^k - 1`` for ``x = 0``
+    where ``2^k`` is the next power of two above ``len(x)`` (``x`` is counted padded to
+    ``2^k`` bits that end in a 1). A tree: pairs of bits, then pairs of pairs, each level one
+    small mux per count bit, so the depth grows with ``log2`` of the width (a halving
+    search shifts before each test: a chain as long as the count has bits, each link a
+    wide zero test and a shift). Ports: ``x`` (in), ``count`` (out, at least ``k`` bits)."""
+    width = len(x)
+    k = width.bit_length()
+    padded = Signal(intbv(0)[1 << k:])
+    parts = [_padded_with_one(x, padded)]
+    level = []
+    for i in range(1 << (k - 1)):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
+        zero, first = Signal(bool(0)), Signal(intbv(0)[1:])
+        parts.append(_zeros_of_pair(padded, i, zero, first, lowest=i == 0))
+        level.append((zero, first))
+    while len(level) > 1:
+        merged = []
+        for m in range(len(level) // 2):
+            (zero_lo, count_lo), (zero_hi, count_hi) = level[2 * m], level[2 * m + 1]
+            zero, both = Signal(bool(0)), Signal(intbv(0)[len(count_lo) + 1:])
+            parts.append(_zeros_of_halves(zero_hi, count_hi, zero_lo, count_lo, zero, both, lowest=m == 0))
+            merged.append((zero, both))
+        level = merged
+    parts.append(_widened_count(level[0][1], count))
+    return parts
+
+
+@block
+def _padded_with_one(x, padded):
+    """``padded`` = ``x`` followed by 0s and a last 1 (so it is never 0)."""
+    pad = len(padded) - len(x)
+
+    @always_comb
+    def pack():
+        padded.next = concat(x, intbv(1)[pad:])
+
+    return pack
+
+
+@block
+def _zeros_of_pair(padded, i: int, zero, first, lowest: bool):
+    """Bits ``2i+1, 2i`` of ``padded``: both zero, and the leading zeros among them (0 or 1).
+    The lowest node of each level drives no ``zero``: only its parent's ``zero`` would
+    read it, and the lowest node's parent needs none (the padding ends in a 1)."""
+    if lowest:
+        @always_comb
+        def lowest_leaf():
+            first.next = padded[0] and not padded[1]     # (padded[0] is the padding's 1)
+
+        return lowest_leaf
+
+    @always_comb
+    def leaf():
+        zero.next = not (padded[2 * i + 1] or padded[2 * i])
+        first.next = not padded[2 * i + 1]
+
+    return leaf
+
+
+@block
+def _zeros_of_halves(zero_hi, count_hi, zero_lo, count_lo, zero, count, lowest: bool):
+    """Two halves' leading zeros joined: all of the high half's and then the low half's,
+    or the high half's; the lowest node of a level drives no ``zero`` (see :func:`_zeros_of_pair`)."""
+
+    if lowest:
+        @always_comb
+        def join_lowest():
+            if zero_hi:
+                count.next = concat(True, count_lo)
+            else:
+                count.next = concat(False, count_hi)
+
+        return join_lowest
+
+    @always_comb
+    def join():
+        zero.next = zero_hi and zero_lo
+        if zero_hi:
+            count.next = concat(True, count_lo)
+        else:
+            count.next = concat(False, count_hi)
+
+    return join
+
+
+@block
+def _widened_count(d, q):
+    """``q`` = ``d``, zero-extended."""
+    extra = len(q) - len(d)
+    if extra == 0:
+        @always_comb
+        def same():
+            q.next = d
+
+        return same
+
+    @always_comb
+    def widen():
+        q.next = concat(intbv(0)[extra:], d)
+
+    return widen
+
+
 ADD_SLOTS = ("output", "normalised", "aligned", "summed", "ordered", "counted")   # the order latency fills them
 
 
@@ -137,7 +242,8 @@ def fp16_add(clk, a, b, y, latency: int = 2):
 
     Six combinational sub-blocks, each followed by a register slot that
     :func:`_add_slots` fills or leaves a wire: order (classify, compare magnitudes,
-    swap) -> align (unpack, shift the smaller significand right with its sticky bit)
+    swap, the exponents' difference) -> align (unpack, shift the smaller significand
+    right with its sticky bit)
     -> sum (add or subtract as one carry chain) -> count (the leading zeros and the
     shift they allow, bounded by the exponent) -> normalise (the shift) -> round to
     nearest even and pack.
@@ -146,17 +252,26 @@ def fp16_add(clk, a, b, y, latency: int = 2):
     """
     used, extra = _add_slots(latency)
 
-    # order -> slot "ordered": special cases, the operand of larger magnitude first
+    # order -> slot "ordered": special cases, the operand of larger magnitude first, and
+    # the alignment shift (the exponents' difference, taken beside the magnitude compare)
     c0, s0, z0, sub0 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(bool(0)), Signal(bool(0))
-    hi0, lo0 = Signal(intbv(0)[15:]), Signal(intbv(0)[15:])
-    c0q, s0q, z0q, sub0q, hi0q, lo0q = map(_like, (c0, s0, z0, sub0, hi0, lo0))
+    hi0, lo0, shift0 = Signal(intbv(0)[15:]), Signal(intbv(0)[15:]), Signal(intbv(0)[5:])
+    c0q, s0q, z0q, sub0q, hi0q, lo0q, shift0q = map(_like, (c0, s0, z0, sub0, hi0, lo0, shift0))
 
     @always_comb
     def order():
         mag_a = intbv(0)[15:]
         mag_b = intbv(0)[15:]
+        e_a = intbv(0)[5:]
+        e_b = intbv(0)[5:]
         mag_a[:] = a[15:0]
         mag_b[:] = b[15:0]
+        e_a[:] = a[15:10]              # subnormals: effective exponent 1
+        if a[15:10] == 0:
+            e_a[:] = 1
+        e_b[:] = b[15:10]
+        if b[15:10] == 0:
+            e_b[:] = 1
         a_nan = a[15:10] == EXP_MAX and a[10:0] != 0
         b_nan = b[15:10] == EXP_MAX and b[10:0] != 0
         a_inf = mag_a == INF
@@ -171,10 +286,12 @@ def fp16_add(clk, a, b, y, latency: int = 2):
             hi0.next = mag_b
             lo0.next = mag_a
             s0.next = b[15]
+            shift0.next = e_b - e_a
         else:
             hi0.next = mag_a
             lo0.next = mag_b
             s0.next = a[15]
+            shift0.next = e_a - e_b
         z0.next = a[15] and b[15]          # the sign of an exact zero sum
         sub0.next = a[15] != b[15]
 
@@ -187,13 +304,9 @@ def fp16_add(clk, a, b, y, latency: int = 2):
     @always_comb
     def align():
         e_hi = intbv(0)[5:]
-        e_lo = intbv(0)[5:]
         sig_hi = intbv(0)[14:]
         sig_lo = intbv(0)[14:]
-        shift = intbv(0)[5:]
         aligned = intbv(0)[14:]
-        low = intbv(0)[16:]      # the trailing-zero search
-        tz = intbv(0)[5:]
         # subnormals: no hidden bit, effective exponent 1
         if hi0q[15:10] == 0:
             e_hi[:] = 1
@@ -202,28 +315,16 @@ def fp16_add(clk, a, b, y, latency: int = 2):
             e_hi[:] = hi0q[15:10]
             sig_hi[:] = concat(intbv(1)[1:], hi0q[10:0], intbv(0)[3:])
         if lo0q[15:10] == 0:
-            e_lo[:] = 1
             sig_lo[:] = concat(intbv(0)[1:], lo0q[10:0], intbv(0)[3:])
         else:
-            e_lo[:] = lo0q[15:10]
             sig_lo[:] = concat(intbv(1)[1:], lo0q[10:0], intbv(0)[3:])
-        shift[:] = e_hi - e_lo
-        aligned[:] = sig_lo >> shift       # 0 once shift >= 14
-        # sticky: a set bit is shifted out exactly when the shift passes sig_lo's
-        # trailing zeros (cheaper than shifting back and comparing)
-        low[:] = concat(intbv(0)[2:], sig_lo)
-        if low[8:0] == 0:
-            low[:] = low >> 8
-            tz[3] = 1
-        if low[4:0] == 0:
-            low[:] = low >> 4
-            tz[2] = 1
-        if low[2:0] == 0:
-            low[:] = low >> 2
-            tz[1] = 1
-        if not low[0]:
-            tz[0] = 1
-        if sig_lo != 0 and shift > tz:
+        aligned[:] = sig_lo >> shift0q      # 0 once the shift reaches 14
+        # sticky: a set bit among those the shift drops, i.e. bit i with shift > i (bits 0..2
+        # are the guard bits, always 0; written out: a loop's index compares as a signed integer)
+        if ((sig_lo[3] and shift0q > 3) or (sig_lo[4] and shift0q > 4) or (sig_lo[5] and shift0q > 5)
+                or (sig_lo[6] and shift0q > 6) or (sig_lo[7] and shift0q > 7) or (sig_lo[8] and shift0q > 8)
+                or (sig_lo[9] and shift0q > 9) or (sig_lo[10] and shift0q > 10) or (sig_lo[11] and shift0q > 11)
+                or (sig_lo[12] and shift0q > 12) or (sig_lo[13] and shift0q > 13)):
             aligned[0] = 1
         c1.next = c0q
         s1.next = s0q
@@ -266,11 +367,12 @@ def fp16_add(clk, a, b, y, latency: int = 2):
     shift4, e4 = Signal(intbv(0)[5:]), Signal(intbv(0)[6:])
     c4q, s4q, total4q, shift4q, e4q = map(_like, (c4, s4, total4, shift4, e4))
 
+    lz3 = Signal(intbv(0)[5:])        # leading zeros of total[13:0] (15 when it is 0)
+    counter = leading_zeros(total3q(14, 0), lz3)
+
     @always_comb
     def count():
-        x = intbv(0)[14:]
         e = intbv(0)[6:]
-        lz = intbv(0)[5:]
         shift = intbv(0)[5:]
         ex = intbv(0)[5:]
         e[:] = concat(intbv(0)[1:], e3q)
@@ -283,25 +385,14 @@ def fp16_add(clk, a, b, y, latency: int = 2):
         if total3q[14]:
             e4.next = e + 1          # a carry out: one right shift, in the normalise stage
         else:
-            # leading zeros of total[13:0], by halving search
-            x[:] = total3q[14:0]
-            if x[14:6] == 0:
-                x[:] = concat(x[6:0], intbv(0)[8:])
-                lz[3] = 1
-            if x[14:10] == 0:
-                x[:] = concat(x[10:0], intbv(0)[4:])
-                lz[2] = 1
-            if x[14:12] == 0:
-                x[:] = concat(x[12:0], intbv(0)[2:])
-                lz[1] = 1
-            if not x[13]:
-                lz[0] = 1
             # the left shift stops at exponent 1: below that the result is subnormal
-            if lz < e3q:
-                shift[:] = lz
+            # (the exponent after it is found beside the comparison, not behind it)
+            if lz3 < e3q:
+                shift[:] = lz3
+                ex[:] = e3q - lz3
             elif e3q != 0:                 # (e3q is 0 only in an unfilled pipeline)
                 shift[:] = e3q - 1
-            ex[:] = e3q - shift
+                ex[:] = 1
             e4.next = concat(intbv(0)[1:], ex)
         shift4.next = shift
 
@@ -318,13 +409,14 @@ def fp16_add(clk, a, b, y, latency: int = 2):
             norm[:] = total4q[15:1]
             norm[0] = total4q[1] or total4q[0]
         else:
-            norm[:] = total4q[14:0] << shift4q
+            # (masked: in a MyHDL delta cycle the count may still be the last operand's)
+            norm[:] = (total4q[14:0] << shift4q) & intbv(0x3FFF)[14:]
         sig2.next = norm[14:3]
         g2.next = norm[2]
         st2.next = norm[1] or norm[0]
 
-    ordered = _slot_group(clk, list(zip((c0, s0, z0, sub0, hi0, lo0), (c0q, s0q, z0q, sub0q, hi0q, lo0q))),
-                          used["ordered"])
+    ordered = _slot_group(clk, list(zip((c0, s0, z0, sub0, hi0, lo0, shift0),
+                                        (c0q, s0q, z0q, sub0q, hi0q, lo0q, shift0q))), used["ordered"])
     aligned = _slot_group(clk, list(zip((c1, s1, z1, sub1, e1, hi1, lo1), (c1q, s1q, z1q, sub1q, e1q, hi1q, lo1q))),
                           used["aligned"])
     summed = _slot_group(clk, list(zip((c3, s3, z3, e3, total3), (c3q, s3q, z3q, e3q, total3q))), used["summed"])
@@ -332,7 +424,7 @@ def fp16_add(clk, a, b, y, latency: int = 2):
                           used["counted"])
     rest = _round_and_output(clk, c2, s2, e2, sig2, g2, st2, y, int(used["normalised"]) + 2 * int(used["output"]),
                              extra)
-    return order, align, add_or_subtract, count, normalise, ordered, aligned, summed, counted, rest
+    return order, align, add_or_subtract, counter, count, normalise, ordered, aligned, summed, counted, rest
 
 
 def _normalised_signals():
@@ -373,54 +465,40 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
     """``y = a * b`` in binary16, ``latency`` cycles later.
 
     Sub-blocks, each followed by a register slot :func:`_mul_slots` fills or leaves a
-    wire: unpack (classify, significands with their hidden bits, exponent sum) -> the
-    11x11 significand product alone (what Yosys maps to one DSP48E1, its operand and
-    product registers absorbed as AREG/BREG and MREG) -> leading (the product's leading
-    and trailing zeros) -> plan (the shift and exponent they give, or the right shift
-    below 2^-14 with its sticky bit) -> normalise (the shift) -> round to nearest even
-    and pack.
+    wire: unpack (significands with their hidden bits, exponents) -> the 11x11
+    significand product (what Yosys maps to one DSP48E1, its operand and product
+    registers absorbed as AREG/BREG and MREG) beside the exponents' sum and the special
+    cases -> leading (the
+    product's leading zeros, :func:`leading_zeros`) -> plan (the shift and exponent they
+    give, or the right shift below 2^-14 with its sticky bit, taken from the bits it
+    drops) -> normalise (the shift) -> round to nearest even and pack.
 
     Ports: ``clk`` (in), ``a``, ``b`` (in, 16 bits), ``y`` (out, 16 bits).
     """
     used, extra = _mul_slots(latency)
 
-    # unpack -> slot "unpacked"
-    c0, s0, esum0 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[6:])
+    # unpack -> slot "unpacked" (the special cases and the exponents' sum are found behind
+    # it, from the unpacked fields, beside the product)
+    s0 = Signal(bool(0))
+    ea0, eb0 = Signal(intbv(0)[5:]), Signal(intbv(0)[5:])
     sig_a, sig_b = Signal(intbv(0)[11:]), Signal(intbv(0)[11:])
-    c0q, s0q, esum0q, sig_aq, sig_bq = map(_like, (c0, s0, esum0, sig_a, sig_b))
+    s0q, ea0q, eb0q, sig_aq, sig_bq = map(_like, (s0, ea0, eb0, sig_a, sig_b))
 
     @always_comb
     def unpack():
-        ea = intbv(0)[5:]
-        eb = intbv(0)[5:]
-        a_nan = a[15:10] == EXP_MAX and a[10:0] != 0
-        b_nan = b[15:10] == EXP_MAX and b[10:0] != 0
-        a_inf = a[15:0] == INF
-        b_inf = b[15:0] == INF
-        a_zero = a[15:0] == 0
-        b_zero = b[15:0] == 0
-        if a_nan or b_nan or (a_inf and b_zero) or (b_inf and a_zero):
-            c0.next = IS_NAN
-        elif a_inf or b_inf:
-            c0.next = IS_INF
-        elif a_zero or b_zero:
-            c0.next = IS_ZERO
-        else:
-            c0.next = NORMAL
         s0.next = a[15] != b[15]
         if a[15:10] == 0:
-            ea[:] = 1
+            ea0.next = 1
             sig_a.next = concat(intbv(0)[1:], a[10:0])
         else:
-            ea[:] = a[15:10]
+            ea0.next = a[15:10]
             sig_a.next = concat(intbv(1)[1:], a[10:0])
         if b[15:10] == 0:
-            eb[:] = 1
+            eb0.next = 1
             sig_b.next = concat(intbv(0)[1:], b[10:0])
         else:
-            eb[:] = b[15:10]
+            eb0.next = b[15:10]
             sig_b.next = concat(intbv(1)[1:], b[10:0])
-        esum0.next = ea + eb
 
     # the product -> slot "product"
     c1, s1 = Signal(intbv(0)[2:]), Signal(bool(0))
@@ -429,56 +507,34 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
 
     @always_comb
     def multiply():
+        # an exponent field of 31 stays 31 in ea/eb; a significand of 0 is a zero
+        a_nan = ea0q == EXP_MAX and sig_aq[10:0] != 0
+        b_nan = eb0q == EXP_MAX and sig_bq[10:0] != 0
+        a_inf = ea0q == EXP_MAX and sig_aq[10:0] == 0
+        b_inf = eb0q == EXP_MAX and sig_bq[10:0] == 0
+        a_zero = sig_aq == 0
+        b_zero = sig_bq == 0
+        if a_nan or b_nan or (a_inf and b_zero) or (b_inf and a_zero):
+            c1.next = IS_NAN
+        elif a_inf or b_inf:
+            c1.next = IS_INF
+        elif a_zero or b_zero:
+            c1.next = IS_ZERO
+        else:
+            c1.next = NORMAL
         prod1.next = sig_aq * sig_bq
-        c1.next = c0q
         s1.next = s0q
-        esum1.next = esum0q
+        esum1.next = ea0q + eb0q
 
-    # leading -> slot "zeros": the product's leading zeros, and its trailing zeros for the sticky bit
+    # leading -> slot "zeros": the product's leading zeros (the sticky bit of a right
+    # shift is found in plan, straight from the bits the shift drops)
     c5, s5, prod5, esum5 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[22:]), Signal(intbv(0)[6:])
-    lz5, tz5 = Signal(intbv(0)[6:]), Signal(intbv(0)[6:])
-    c5q, s5q, prod5q, esum5q, lz5q, tz5q = map(_like, (c5, s5, prod5, esum5, lz5, tz5))
+    lz5 = Signal(intbv(0)[6:])
+    c5q, s5q, prod5q, esum5q, lz5q = map(_like, (c5, s5, prod5, esum5, lz5))
+    counter = leading_zeros(prod1q, lz5)
 
     @always_comb
     def leading():
-        x = intbv(0)[22:]
-        low = intbv(0)[32:]
-        lz = intbv(0)[6:]
-        tz = intbv(0)[6:]
-        # leading zeros of the product, by halving search
-        x[:] = prod1q
-        if x[22:6] == 0:
-            x[:] = concat(x[6:0], intbv(0)[16:])
-            lz[4] = 1
-        if x[22:14] == 0:
-            x[:] = concat(x[14:0], intbv(0)[8:])
-            lz[3] = 1
-        if x[22:18] == 0:
-            x[:] = concat(x[18:0], intbv(0)[4:])
-            lz[2] = 1
-        if x[22:20] == 0:
-            x[:] = concat(x[20:0], intbv(0)[2:])
-            lz[1] = 1
-        if not x[21]:
-            lz[0] = 1
-        # trailing zeros, the same way: a right shift loses a set bit exactly when it passes them
-        low[:] = concat(intbv(0)[10:], prod1q)
-        if low[16:0] == 0:
-            low[:] = low >> 16
-            tz[4] = 1
-        if low[8:0] == 0:
-            low[:] = low >> 8
-            tz[3] = 1
-        if low[4:0] == 0:
-            low[:] = low >> 4
-            tz[2] = 1
-        if low[2:0] == 0:
-            low[:] = low >> 2
-            tz[1] = 1
-        if not low[0]:
-            tz[0] = 1
-        lz5.next = lz
-        tz5.next = tz
         c5.next = c1q
         s5.next = s1q
         prod5.next = prod1q
@@ -507,12 +563,17 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
         elif esum5q >= 15:
             shift[:] = esum5q - 15
         right4.next = esum5q < 15
-        sticky4.next = 0
         if esum5q < 15:
             # below 2^-14: align right by 15 - esum (at most 13, as esum >= 2)
             shift[:] = 15 - esum5q
-            if prod5q != 0 and shift > tz5q:
-                sticky4.next = 1
+        # sticky: a set bit among the 15 - esum the right shift drops, i.e. bit i with
+        # esum + i < 15 (each term a function of esum alone, beside the shift's subtraction)
+        # (written out: a loop's index would compare as a 32-bit signed integer in Verilog)
+        sticky4.next = ((prod5q[0] and esum5q < 15) or (prod5q[1] and esum5q < 14) or (prod5q[2] and esum5q < 13)
+                        or (prod5q[3] and esum5q < 12) or (prod5q[4] and esum5q < 11) or (prod5q[5] and esum5q < 10)
+                        or (prod5q[6] and esum5q < 9) or (prod5q[7] and esum5q < 8) or (prod5q[8] and esum5q < 7)
+                        or (prod5q[9] and esum5q < 6) or (prod5q[10] and esum5q < 5) or (prod5q[11] and esum5q < 4)
+                        or (prod5q[12] and esum5q < 3))
         shift4.next = shift
         e4.next = exp
         c4.next = c5q
@@ -530,7 +591,8 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
             if sticky4q:
                 norm[0] = 1
         else:
-            norm[:] = prod4q << shift4q
+            # (masked: in a MyHDL delta cycle the count may still be the last product's)
+            norm[:] = (prod4q << shift4q) & intbv(0x3FFFFF)[22:]
         e2.next = e4q
         c2.next = c4q
         s2.next = s4q
@@ -538,16 +600,16 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
         g2.next = norm[10]
         st2.next = norm[10:0] != 0
 
-    unpacked = _slot_group(clk, list(zip((c0, s0, esum0, sig_a, sig_b), (c0q, s0q, esum0q, sig_aq, sig_bq))),
+    unpacked = _slot_group(clk, list(zip((s0, ea0, eb0, sig_a, sig_b), (s0q, ea0q, eb0q, sig_aq, sig_bq))),
                            used["unpacked"])
     product = _slot_group(clk, list(zip((c1, s1, prod1, esum1), (c1q, s1q, prod1q, esum1q))), used["product"])
-    zeros = _slot_group(clk, list(zip((c5, s5, prod5, esum5, lz5, tz5), (c5q, s5q, prod5q, esum5q, lz5q, tz5q))),
+    zeros = _slot_group(clk, list(zip((c5, s5, prod5, esum5, lz5), (c5q, s5q, prod5q, esum5q, lz5q))),
                         used["zeros"])
     counted = _slot_group(clk, list(zip((c4, s4, prod4, e4, shift4, right4, sticky4),
                                         (c4q, s4q, prod4q, e4q, shift4q, right4q, sticky4q))), used["counted"])
     rest = _round_and_output(clk, c2, s2, e2, sig2, g2, st2, y, int(used["normalised"]) + 2 * int(used["output"]),
                              extra)
-    return unpack, multiply, leading, plan, normalise, unpacked, product, zeros, counted, rest
+    return unpack, multiply, counter, leading, plan, normalise, unpacked, product, zeros, counted, rest
 
 
 @block

@@ -5,7 +5,11 @@ tile), this unit walks the neurons one per cycle, in ascending order:
 
 * ``lif``: ``V <- (V + I) * 0.5`` (an add, then the exact halving), spike where
   ``V >= v_th`` (never on NaN), spiking neurons reset to ``v_reset``; the output
-  ``a`` is 1.0 or 0.0. ``linear``: ``a = I``.
+  ``a`` is 1.0 or 0.0. ``linear``: ``a = I``. The compare does not wait for the
+  halving: ``(V + I) * 0.5 >= v_th`` exactly when ``V + I >= t``, where ``t`` is the
+  least binary16 value whose half reaches ``v_th`` (:func:`fire_threshold`, kept in a
+  register as an integer key, :func:`order_key`, so the compare is one integer compare:
+  :func:`at_least`), so halving and compare run side by side.
 * trace: ``S <- λ*S + a`` (a multiply issued as soon as the old trace is read,
   then an add once ``a`` is known; built with ``trace_halving``, for λ = 0.5
   only, the multiply is an exact halving with the multiplier's latency), read from the previous timestep's trace memory
@@ -16,12 +20,13 @@ tile), this unit walks the neurons one per cycle, in ascending order:
   also written to the activation memory (the host reads the last layer's outputs
   there).
 
-Timing: neuron ``i`` is issued ``i + 1`` cycles after ``start``; its ``a`` is known
-``A`` cycles later (``A = 1 + add_latency`` for ``lif``, one more where the halving and
+Timing: neuron ``i`` is issued ``i + 1`` cycles after ``start``; its memories (psum
+word, V, old trace) answer ``R = mem_latency`` cycles later; its ``a`` is known ``A``
+cycles after issue (``A = R + add_latency`` for ``lif``, one more where the halving and
 compare have a register of their own because ``mul_latency > add_latency`` leaves the
-cycle free: :meth:`fireflyp.config.NeuronKind.output_latency`; 1 for ``linear``), the trace
-add starts at ``D = max(A, 1 + mul_latency)`` and its result is written ``add_latency``
-cycles after that. ``done`` comes with the last trace write:
+cycle free: :meth:`fireflyp.config.NeuronKind.output_latency`; ``R`` for ``linear``), the
+trace add starts at ``D = max(A, R + mul_latency)`` and its result is written
+``add_latency`` cycles after that. ``done`` comes with the last trace write:
 ``n_out + D + add_latency`` cycles after ``start`` (:func:`fireflyp.cycles.neuron_cycles`).
 """
 
@@ -33,13 +38,15 @@ from myhdl import Signal, always, always_comb, block, concat, intbv
 
 from fireflyp import config
 
-from .fp16 import _delay_line, fp16_ge, fp16_half, stage
+from .fp16 import CANONICAL_NAN, EXP_MAX, INF, _delay_line, fp16_half, stage
 from .operators import fp_add, fp_mul
 from .lanes import lane_select
 from .memory import address_bits
 from .ports import RamPort, ReadPort, WritePort
 
 ONE = 0x3C00
+MOST_NEGATIVE_FINITE = 0xFBFF
+LEAST_NEGATIVE_SUBNORMAL = 0x8001    # -2^-24, whose half rounds to -0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,12 +57,15 @@ class NeuronGeometry:
     add_latency: int = 2
     mul_latency: int = 2
     trace_halving: bool = False    # λ = 0.5 only: λ*S is an exact halving, no multiplier
+    mem_latency: int = 1           # read latency of the memories it reads (psum words, V, old traces)
 
     def __post_init__(self):
         if self.kind not in config.NEURON_KINDS:
             raise ValueError(f"kind={self.kind!r}: choose from {list(config.NEURON_KINDS)}")
         if self.n_out < 1 or self.lanes < 1 or self.add_latency < 1 or self.mul_latency < 0:
             raise ValueError(f"{self}: sizes and add_latency must be >= 1, mul_latency >= 0")
+        if self.mem_latency < 1:
+            raise ValueError(f"mem_latency={self.mem_latency}: a memory answers at least one cycle after its address")
 
     @property
     def tiles(self) -> int:
@@ -72,7 +82,7 @@ class NeuronGeometry:
     @property
     def a_ready(self) -> int:
         """Cycles from issuing a neuron to knowing its output ``a``."""
-        return config.NEURON_KINDS[self.kind].output_latency(self.add_latency, self.mul_latency)
+        return config.NEURON_KINDS[self.kind].output_latency(self.add_latency, self.mul_latency) + self.mem_latency - 1
 
     @property
     def output_registered(self) -> bool:
@@ -81,7 +91,7 @@ class NeuronGeometry:
 
     @property
     def trace_start(self) -> int:
-        return max(self.a_ready, 1 + self.mul_latency)
+        return max(self.a_ready, self.mem_latency + self.mul_latency)
 
 
 @block
@@ -93,7 +103,7 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
     the new); ``s``: the traces (read the previous timestep's bank, write this
     one's); ``ev``, ``act``: the next layer's event list and the activation memory
     (written); ``n_events`` (out: events written so far since ``start``)."""
-    N, P, K, M = geo.n_out, geo.lanes, geo.add_latency, geo.mul_latency
+    N, P, K, M, R = geo.n_out, geo.lanes, geo.add_latency, geo.mul_latency, geo.mem_latency
     nb, lb, tbits = geo.neuron_bits, address_bits(P), address_bits(geo.tiles)
     A, D = geo.a_ready, geo.trace_start
 
@@ -124,7 +134,7 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
         v.raddr.next = i
         s.raddr.next = i
 
-    # cycle 1 after issue: the memories answer; pick this neuron's lane
+    # cycle R after issue: the memories answer; pick this neuron's lane
     tag0 = Signal(intbv(0)[2 + nb + lb:])    # issued, last, i, lane
     tag1 = Signal(intbv(0)[2 + nb + lb:])
     current = Signal(intbv(0)[16:])
@@ -136,7 +146,7 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
         tag0.next = concat(busy, last, i, lane)
 
     picked = Signal(intbv(0)[16:])
-    parts = [walk, issue, make_tag, stage(clk, tag0, tag1, True),
+    parts = [walk, issue, make_tag, _delay_line(clk, tag0, tag1, R),
              lane_select(p.rdata, tag1, picked, P),   # this neuron's lane of the psum word
              stage(clk, picked, current, False)]
 
@@ -153,9 +163,15 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
     if geo.kind == "lif":
         total, halved, fired = Signal(intbv(0)[16:]), Signal(intbv(0)[16:]), Signal(bool(0))
         a_now, v_now = Signal(intbv(0)[16:]), Signal(intbv(0)[16:])   # before the optional register
+        fire_now, key_now, key_at = Signal(intbv(0)[16:]), Signal(intbv(0)[16:]), Signal(intbv(0)[16:])
+        never_now, never = Signal(bool(0)), Signal(bool(0))
         extra = int(geo.output_registered)
-        parts += [fp_add(clk, v.rdata, current, total, latency=K), fp16_half(total, halved),
-                  fp16_ge(halved, v_th, fired), _delay_line(clk, tag_i, tag_a, K + extra),
+        # v_th is written by the host between runs, so its derived threshold can sit behind
+        # a register: a run's first compare comes dozens of cycles after RUN.
+        parts += [fire_threshold(v_th, fire_now), order_key(fire_now, key_now, never_now),
+                  stage(clk, key_now, key_at, True), stage(clk, never_now, never, True),
+                  fp_add(clk, v.rdata, current, total, latency=K), fp16_half(total, halved),
+                  at_least(total, key_at, never, fired), _delay_line(clk, tag_i, tag_a, K + extra),
                   stage(clk, a_now, a_out, bool(extra))]
         v_new = Signal(intbv(0)[16:])
         parts.append(stage(clk, v_now, v_new, bool(extra)))
@@ -187,7 +203,7 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
 
         parts.append(passthrough)
 
-    # trace: λ*S issued at cycle 1, added to a at cycle D, written K cycles later
+    # trace: λ*S issued at cycle R, added to a at cycle D, written K cycles later
     decayed, decayed_d, a_d, s_new = (Signal(intbv(0)[16:]) for _ in range(4))
     tag_d, tag_s = (Signal(intbv(0)[2 + nb:]) for _ in range(2))   # issued, last, i
     if geo.trace_halving:   # S * 0.5, with the multiplier's latency (the same schedule)
@@ -196,7 +212,7 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
     else:
         parts.append(fp_mul(clk, lam, s.rdata, decayed, latency=M))
     parts += [
-              _delay_line(clk, decayed, decayed_d, D - 1 - M),
+              _delay_line(clk, decayed, decayed_d, D - R - M),
               _delay_line(clk, a_out, a_d, D - A), _delay_line(clk, tag_a, tag_d, D - A),
               fp_add(clk, decayed_d, a_d, s_new, latency=K), _delay_line(clk, tag_d, tag_s, K)]
 
@@ -225,3 +241,94 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
 
     parts += [outputs, events]
     return parts
+
+
+@block
+def fire_threshold(v_th, t):
+    """``t``: the least binary16 value ``x`` with ``x * 0.5 >= v_th`` (combinational), so
+    that ``fp16_ge(x, t) == fp16_ge(fp16_half(x), v_th)`` for every ``x``: the halving is
+    monotone, so the ``x`` that fire form the values from ``t`` up. Mostly ``t = 2 * v_th``;
+    the exceptions come from the halving's rounding below 2^-13 and from overflow:
+
+    * ``v_th`` NaN: NaN (nothing fires); ``+inf``: ``+inf``; ``-inf``: ``-inf``;
+    * ``|v_th| >= 2^15`` (beyond half the largest finite value): ``+inf``, or for a
+      negative ``v_th`` the most negative finite value;
+    * ``v_th = +2^-14`` (the least normal): the largest subnormal, whose half rounds up to it;
+    * ``v_th`` subnormal or zero, ``k`` units of 2^-24: ``t`` is ``m`` units, the least
+      (positive ``v_th``) or the most negative (negative) ``m`` with ``round_even(m / 2)``
+      on the right side of ``k``: ``2k - 1`` or ``2k`` for ``+k`` (``k`` even or odd),
+      ``-(2k + 1)`` or ``-2k`` for ``-k``; ``±0`` gives ``-1`` unit (its half is ``-0``).
+
+    Ports: ``v_th`` (in, 16 bits), ``t`` (out, 16 bits). Checked for every ``v_th`` against
+    every ``x`` by ``tests/test_neuron.py``.
+    """
+
+    @always_comb
+    def derive():
+        exp = intbv(0)[5:]
+        units = intbv(0)[11:]
+        negative = bool(v_th[15])
+        if v_th[15:10] == 31:
+            if v_th[10:0] != 0:
+                t.next = CANONICAL_NAN
+            else:
+                t.next = v_th
+        elif v_th[15:10] == 30:
+            if negative:
+                t.next = MOST_NEGATIVE_FINITE
+            else:
+                t.next = INF
+        elif v_th[15:10] >= 2 or negative and v_th[15:10] == 1 or v_th[10:0] != 0 and v_th[15:10] == 1:
+            exp[:] = v_th[15:10] + 1
+            t.next = concat(v_th[15], exp, v_th[10:0])
+        elif v_th[15:10] == 1:
+            t.next = 0x07FF                   # +2^-14: the largest subnormal
+        elif v_th[10:0] == 0:
+            t.next = LEAST_NEGATIVE_SUBNORMAL
+        else:
+            units[:] = concat(v_th[10:0], intbv(0)[1:])     # 2k
+            if negative and not v_th[0]:
+                units[:] = units + 1
+            elif not negative and not v_th[0]:
+                units[:] = units - 1
+            t.next = concat(v_th[15], intbv(0)[4:], units)
+
+    return derive
+
+
+@block
+def order_key(t, key, never):
+    """``key``: ``t``'s place in the order of binary16 values as an unsigned integer
+    (negative values with all bits inverted, the others with the sign bit set), so
+    that for every non-NaN ``x`` and every ``t`` other than ±0, ``x >= t`` exactly when
+    ``key(x) >= key(t)`` (the two zeros get adjacent keys; :func:`fire_threshold` never
+    gives a zero). ``never``: ``t`` is NaN, so nothing is at least ``t``. Combinational.
+    Ports: ``t`` (in, 16 bits), ``key`` (out, 16 bits), ``never`` (out)."""
+
+    @always_comb
+    def encode():
+        never.next = t[15:10] == EXP_MAX and t[10:0] != 0
+        if t[15]:
+            key.next = ~t
+        else:
+            key.next = concat(True, t[15:0])
+
+    return encode
+
+
+@block
+def at_least(x, key, never, y):
+    """``y``: ``x >= t`` for the ``t`` whose :func:`order_key` is ``key``/``never``
+    (combinational; false for a NaN ``x``). One 16-bit compare of ``x``'s key.
+    Ports: ``x``, ``key`` (in, 16 bits), ``never`` (in), ``y`` (out)."""
+
+    @always_comb
+    def compare():
+        mine = intbv(0)[16:]
+        if x[15]:
+            mine[:] = ~x
+        else:
+            mine[:] = concat(True, x[15:0])
+        y.next = not never and not (x[15:10] == EXP_MAX and x[10:0] != 0) and mine >= key
+
+    return compare

@@ -35,7 +35,7 @@ from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intb
 
 from fireflyp import config
 
-from .fp16 import _delay_line
+from .fp16 import _delay_line, stage
 from .operators import fp_add, fp_mul
 from .lanes import lane_slice
 from .geometry import EngineGeometry
@@ -115,7 +115,7 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
               geo: PsumGeometry):
     """Ports: ``clk``; ``start`` (in, pulse) with ``layer`` (in: which layer),
     ``current`` (out: the layer of the run in progress, held until the next start),
-    ``n_events`` (in: events in the list); ``ev``: the event list's read port
+    ``n_events`` (in: events in the list, sampled with ``start``); ``ev``: the event list's read port
     (``rdata`` = ``{j, a}``); ``w``: the weights' read port (one ``16*P``-bit word);
     ``res``: the results' write port (one tile's sums); ``done`` (out, pulse with
     the last result)."""
@@ -138,24 +138,26 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
     group_row, row = Signal(intbv(0)[rb:]), Signal(intbv(0)[rb:])
     last_tile, last_group = Signal(intbv(0)[tb:]), Signal(intbv(0)[gb:])
     n_in, group_rows = Signal(intbv(0)[rb:]), Signal(intbv(0)[rb:])
-    last_e = Signal(intbv(0)[cb:])
+    # the event count and whether the list is empty, latched at start (n_events is read
+    # once, so its layer select stays off the sequencer's paths); ``e1`` counts one ahead
+    # of ``e``, so "the last event" is a compare of two registers, with no subtraction
+    events, empty = Signal(intbv(0)[cb:]), Signal(bool(0))
+    e1 = Signal(intbv(1)[cb:])            # at most the count (e1 = e + 1, e < count)
+    at_last = Signal(bool(0))
     valid_a, first_a, last_a, final_a, dummy_a = (Signal(bool(0)) for _ in range(5))
 
     @always_comb
     def event_count():
-        if n_events == 0:
-            last_e.next = 0
-        else:
-            last_e.next = n_events - 1
+        at_last.next = empty or e1 == events
 
     @always_comb
     def stage_a():
         ev.raddr.next = e[eb:]
         valid_a.next = busy and tile <= last_tile
         first_a.next = e == 0
-        last_a.next = e == last_e
-        final_a.next = busy and s == K - 1 and e == last_e and g == last_group
-        dummy_a.next = n_events == 0
+        last_a.next = at_last
+        final_a.next = busy and s == K - 1 and at_last and g == last_group
+        dummy_a.next = empty
 
     @always(clk.posedge)
     def sequencer():
@@ -164,6 +166,7 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
                 busy.next = 1
                 g.next = 0
                 e.next = 0
+                e1.next = 1
                 s.next = 0
                 base.next = 0
                 tile.next = 0
@@ -174,18 +177,22 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
                 last_group.next = LAST_GROUP[layer]
                 n_in.next = N_IN[layer]
                 group_rows.next = GROUP_ROWS[layer]
+                events.next = n_events
+                empty.next = n_events == 0
         elif s != K - 1:
             s.next = s + 1
             tile.next = tile + 1
             row.next = row + n_in
         else:
             s.next = 0
-            if e != last_e:
-                e.next = e + 1
+            if not at_last:
+                e.next = e1
+                e1.next = e1 + 1
                 tile.next = base
                 row.next = group_row
             else:
                 e.next = 0
+                e1.next = 1
                 if g != last_group:
                     g.next = g + 1
                     base.next = base + K
@@ -224,9 +231,21 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
 
     # ... then beside the data: C -> D (multiplier latency) -> E (adder latency)
     tag_c = ConcatSignal(flags_c, spike_c)
-    tag_d = Signal(intbv(0)[len(tag_c):])
+    tag_before_d, tag_d = Signal(intbv(0)[len(tag_c):]), Signal(intbv(0)[len(tag_c):])
     top = len(tag_c) - 1
-    first_d, dummy_d, spike_d = tag_d(top - 2), tag_d(top - 4), tag_d(0)
+    # the adders' operand choice, decoded a cycle before D into a register of its own:
+    # the register is fed by logic, so synthesis cannot fold it into the tag's shift
+    # register (an SRL's clock-to-out is three times a flip-flop's) and the choice
+    # reaches the adders' inputs from a flip-flop
+    choice_before_d, choice_d = Signal(intbv(0)[3:]), Signal(intbv(0)[3:])
+    take_acc, take_weight, take_product = choice_d(2), choice_d(1), choice_d(0)
+
+    @always_comb
+    def choose():
+        first = bool(tag_before_d[top - 2])
+        dummy = bool(tag_before_d[top - 4])
+        spike = bool(tag_before_d[0])
+        choice_before_d.next = concat(not first, spike and not dummy, not spike and not dummy)
     tag_de = Signal(intbv(0)[3 + tb:])      # what E still needs: final, valid, last, tile
     tag_e = Signal(intbv(0)[3 + tb:])
     top_e = 2 + tb
@@ -235,7 +254,9 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
     def narrow_tag():
         tag_de.next = concat(tag_d[top], tag_d[top - 1], tag_d[top - 3], tag_d[tb + 1:1])
 
-    parts = [_delay_line(clk, tag_a, tag_b, R), _delay_line(clk, tag_c, tag_d, geo.mul_latency),
+    late = int(geo.mul_latency >= 1)      # the last of the multiplier's cycles holds the choice's register
+    parts = [_delay_line(clk, tag_a, tag_b, R), _delay_line(clk, tag_c, tag_before_d, geo.mul_latency - late),
+             stage(clk, tag_before_d, tag_d, bool(late)), choose, stage(clk, choice_before_d, choice_d, bool(late)),
              _delay_line(clk, tag_de, tag_e, K), _delay_line(clk, flags_b1, flags_c, R - 1),
              _delay_line(clk, a_b1, a_c, R - 1), _delay_line(clk, spike_b1, spike_c, R - 1)]
     sums = []
@@ -244,7 +265,7 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
         parts.append(lane_slice(w.rdata, p, weight))
         parts.append(fp_mul(clk, weight, a_c, product, latency=geo.mul_latency))
         parts.append(_delay_line(clk, weight, weight_d, geo.mul_latency))
-        parts.append(_lane_accumulate(product, weight_d, dummy_d, spike_d, first_d, acc, term, acc_in))
+        parts.append(_lane_accumulate(product, weight_d, take_product, take_weight, take_acc, acc, term, acc_in))
         parts.append(fp_add(clk, term, acc_in, acc, latency=K))
         sums.append(acc)
     TILE_BITS = len(res.waddr)
@@ -261,21 +282,21 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
 
 
 @block
-def _lane_accumulate(product, weight_d, dummy_d, spike_d, first_d, acc, term, acc_in):
-    """The adder's operands: the product (the weight itself for a spike, +0 for
-    the dummy slot of an empty event list) and the running sum (+0 to start)."""
+def _lane_accumulate(product, weight_d, take_product, take_weight, take_acc, acc, term, acc_in):
+    """The adder's operands: the product, or the weight itself for a spike, or +0 for
+    the dummy slot of an empty event list; and the running sum, or +0 to start."""
 
     @always_comb
     def select():
-        if dummy_d:
-            term.next = 0
-        elif spike_d:
+        if take_product:
+            term.next = product
+        elif take_weight:
             term.next = weight_d
         else:
-            term.next = product
-        if first_d:
-            acc_in.next = 0
-        else:
+            term.next = 0
+        if take_acc:
             acc_in.next = acc
+        else:
+            acc_in.next = 0
 
     return select

@@ -34,75 +34,55 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
               layers: int, start_register: bool = False):
     """``ctl``: the host port's requests, answered with ``done``, ``pending`` and
     ``cycles``; ``fwd_done``, ``upd_done``, ``upd_en`` (in) and ``fresh`` (out) hold one bit
-    per layer (16-bit vectors, so that the 4-bit phase indexes them); ``psum_start``
-    and ``upd_start`` are lists of one start line per layer (``psum_start[0]`` stays
-    low: the input stage's ``done`` starts layer 0's psum)."""
+    per layer (16-bit vectors); ``psum_start`` and ``upd_start`` are lists of one start
+    line per layer (``psum_start[0]`` stays low: the input stage's ``done`` starts layer
+    0's psum).
+
+    The next phase is one of three: the phase a request set (``kick``), 0 (a timestep
+    ends) or ``phase + 1``. Each candidate is decoded from registers alone
+    (:func:`_phase_lines`) and the running phase's completion only picks one, so the
+    done lines and the phase decode are not one chain; what the running phase needs
+    (whether it ends the timestep, whether it is the drain, whether the run is in its
+    last timestep) is latched with it, and any done line counts, as only the engines
+    the phase started are running."""
     L = layers
     DRAIN = L                      # the update-only phase
+    LINES = 7                      # see _phase_lines
     running, kick = Signal(bool(0)), Signal(bool(0))
-    phase, sp, sp_layer = Signal(intbv(0)[4:]), Signal(intbv(0)[4:]), Signal(intbv(0)[4:])
+    phase, sp, following = Signal(intbv(0)[4:]), Signal(intbv(0)[4:]), Signal(intbv(0)[4:])
     steps = Signal(intbv(0)[COUNT_BITS:])
+    final_step = Signal(bool(0))          # steps == 1, kept beside steps
     CYCLE_BITS = len(ctl.cycles)
     fwd_out, upd_out = Signal(bool(0)), Signal(bool(0))
-    complete, step_end, run_end, go, sp_upd = (Signal(bool(0)) for _ in range(5))
+    complete, step_end, run_end, go = (Signal(bool(0)) for _ in range(4))
+    in_last, in_drain = Signal(bool(0)), Signal(bool(0))   # of the running phase
+    zero = Signal(intbv(0)[4:])           # the first phase of a timestep (an undriven constant)
+    kicked, restarted, advanced, chosen = (Signal(intbv(0)[LINES:]) for _ in range(4))
 
     @always_comb
     def progress():
-        fwd_now = bool(0)
-        upd_now = bool(0)
-        last = bool(0)
-        layer = intbv(0)[4:]
-        if phase == 0 or phase == DRAIN:
-            layer[:] = L - 1
-        else:
-            layer[:] = phase - 1
-        if phase != DRAIN:
-            fwd_now = fwd_done[phase]
-        upd_now = upd_done[layer]
+        # any done line is the running phase's: only the engines it started run (one
+        # forward pass at a time, one plasticity engine), so no decode picks a line
+        fwd_now = fwd_done != 0
+        upd_now = upd_done != 0
         complete.next = running and (not fwd_out or fwd_now) and (not upd_out or upd_now)
-        if L == 1:
-            if upd_en[0]:
-                last = phase == 1
-            else:
-                last = phase == 0
-        else:
-            last = phase == L - 1
-        step_end.next = running and (not fwd_out or fwd_now) and (not upd_out or upd_now) and last
+        step_end.next = running and (not fwd_out or fwd_now) and (not upd_out or upd_now) and in_last
         run_end.next = running and (not fwd_out or fwd_now) and (not upd_out or upd_now) and (
-            (last and steps == 1) or (L > 1 and phase == DRAIN))
+            (in_last and final_step) or (L > 1 and in_drain))
 
     @always_comb
     def next_phase():
+        following.next = phase + 1
         go.next = kick or (complete and not run_end)
         if kick:
             sp.next = phase
+            chosen.next = kicked
         elif step_end:
             sp.next = 0
+            chosen.next = restarted
         else:
-            sp.next = phase + 1
-
-    @always_comb
-    def start_lines():
-        layer = intbv(0)[4:]
-        if sp == 0 or sp == DRAIN:
-            layer[:] = L - 1
-        else:
-            layer[:] = sp - 1
-        sp_layer.next = layer
-        if sp == 0:
-            if L == 1:
-                sp_upd.next = 0
-            elif kick:
-                sp_upd.next = ctl.pending
-            else:
-                sp_upd.next = upd_en[L - 1]
-        elif sp == DRAIN:
-            if L == 1:
-                sp_upd.next = upd_en[0]
-            else:
-                sp_upd.next = 1
-        else:
-            sp_upd.next = upd_en[layer]
+            sp.next = following
+            chosen.next = advanced
 
     @always_comb
     def finished():
@@ -114,12 +94,15 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
     def starts():
         input_now.next = go and sp == 0
 
-    layer_starts = [stage(clk, input_now, input_start, start_register)]
+    parts = [_phase_lines(phase, True, ctl.pending, upd_en, kicked, L),
+             _phase_lines(zero, False, ctl.pending, upd_en, restarted, L),
+             _phase_lines(following, False, ctl.pending, upd_en, advanced, L),
+             stage(clk, input_now, input_start, start_register)]
     for l in range(L):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
         psum_now, upd_now = Signal(bool(0)), Signal(bool(0))
-        layer_starts += [_layer_start(go, sp, sp_upd, sp_layer, psum_now, upd_now, l),
-                         stage(clk, psum_now, psum_start[l], start_register),
-                         stage(clk, upd_now, upd_start[l], start_register)]
+        parts += [_layer_start(go, sp, chosen, psum_now, upd_now, l),
+                  stage(clk, psum_now, psum_start[l], start_register),
+                  stage(clk, upd_now, upd_start[l], start_register)]
 
     @always(clk.posedge)
     def control():
@@ -135,10 +118,12 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
                 kick.next = 1
                 phase.next = 0
                 steps.next = ctl.run_steps
+                final_step.next = ctl.run_steps == 1
             elif ctl.drain_req:
                 kick.next = 1
                 phase.next = DRAIN
                 steps.next = 1
+                final_step.next = 1
             if running:
                 counted = intbv(0)[CYCLE_BITS + 1:]
                 counted[:] = ctl.cycles + 1
@@ -146,16 +131,18 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
             if go:
                 running.next = 1
                 phase.next = sp
-                fwd_out.next = sp != DRAIN
-                upd_out.next = sp_upd
-                if sp == 0 or sp == DRAIN:
+                fwd_out.next = not chosen[DRAINS]
+                upd_out.next = chosen[UPDATES]
+                in_last.next = chosen[ENDS_STEP]
+                in_drain.next = chosen[DRAINS]
+                if sp == 0 or chosen[DRAINS]:
                     ctl.pending.next = 0
             else:
                 if run_end:
                     running.next = 0
-                    if L > 1 and phase != DRAIN:
+                    if L > 1 and not in_drain:
                         ctl.pending.next = upd_en[L - 1]
-                if phase != DRAIN and fwd_done[phase]:
+                if fwd_done != 0:
                     fwd_out.next = 0
                 if upd_done != 0:
                     upd_out.next = 0
@@ -163,23 +150,76 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
                 par.next = not par
                 first.next = 0
                 steps.next = steps - 1
+                final_step.next = steps == 2
             for l in range(L):
                 if upd_done[l]:
                     fresh.next[l] = 0
 
-    return progress, next_phase, start_lines, finished, starts, control, layer_starts
+    return progress, next_phase, finished, starts, control, parts
 
+
+UPDATES, ENDS_STEP, DRAINS = 0, 5, 6      # the bits of _phase_lines (the update's layer: 1..4)
 
 
 @block
-def _layer_start(go, sp, sp_upd, sp_layer, psum_start, upd_start, layer: int):
+def _phase_lines(c, kicked: bool, pending, upd_en, lines, layers: int):
+    """What phase ``c`` is, from registers only (combinational), as the bits of
+    ``lines``: :data:`UPDATES` whether it runs an update, above it the layer whose update
+    it runs (4 bits), :data:`ENDS_STEP` whether it ends the timestep, :data:`DRAINS`
+    whether it is the drain. Phase 0 runs the last layer's pending update (``pending``
+    where a request ``kicked`` the run, else the plastic flag); the drain runs it alone."""
+    L = layers
+    DRAIN = L
+    KICKED = int(kicked)
+
+    @always_comb
+    def decode():
+        v = intbv(0)[7:]
+        layer = intbv(0)[4:]
+        upd = bool(0)
+        if c == 0 or c == DRAIN:
+            layer[:] = L - 1
+        else:
+            layer[:] = c - 1
+        if c == 0:
+            if L == 1:
+                upd = False
+            elif KICKED == 1:
+                upd = bool(pending)
+            else:
+                upd = bool(upd_en[L - 1])
+        elif c == DRAIN:
+            if L == 1:
+                upd = bool(upd_en[0])
+            else:
+                upd = True
+        else:
+            upd = bool(upd_en[layer])
+        v[UPDATES] = upd
+        v[5:1] = layer
+        if L == 1:
+            if upd_en[0]:
+                v[ENDS_STEP] = c == 1
+            else:
+                v[ENDS_STEP] = c == 0
+        else:
+            v[ENDS_STEP] = c == L - 1
+        v[DRAINS] = c == DRAIN
+        lines.next = v
+
+    return decode
+
+
+@block
+def _layer_start(go, sp, chosen, psum_start, upd_start, layer: int):
     """Start lines of one layer's psum unit (phase ``layer``; layer 0's psum is
-    started by the input stage instead) and plasticity engine."""
+    started by the input stage instead) and plasticity engine, from the next phase
+    ``sp`` and its decoded lines ``chosen`` (:func:`_phase_lines`)."""
     forward_phase = layer if layer > 0 else (1 << len(sp)) - 1   # unreachable (phases <= 14) for layer 0
 
     @always_comb
     def lines():
         psum_start.next = go and sp == forward_phase
-        upd_start.next = go and sp_upd and sp_layer == layer
+        upd_start.next = go and chosen[UPDATES] and chosen[5:1] == layer
 
     return lines
