@@ -14,31 +14,17 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from fireflyp.readers import open_npz, read_json_lines
+from fireflyp.readers import read_json_lines
 from fireflyp.workloads.control.evaluate import evaluate
-from fireflyp.workloads.control.train import TrainConfig, saved_config, train
-
-
-def policy_at_checkpoint(run: Path):
-    with open_npz(run / "checkpoint.npz", "PGPE checkpoint") as data:
-        saved = saved_config(data)
-        generation = int(data["generation"])
-    saved["term_scale"] = tuple(saved["term_scale"])
-    config = dataclasses.replace(TrainConfig(**saved), generations=generation, max_env_steps=None)
-    with tempfile.TemporaryDirectory() as tmp:
-        copy = Path(tmp) / run.name
-        shutil.copytree(run, copy, ignore=shutil.ignore_patterns(".fireflyp-run.lock"))
-        return train(copy, config, progress=False), config
+from fireflyp.workloads.control.train import checkpoint_policy
 
 
 def summarize(run: Path) -> dict:
-    policy, config = policy_at_checkpoint(run)
+    policy, config = checkpoint_policy(run)
     result = evaluate(policy, progress=False)
     log = read_json_lines(run / "log.jsonl", "training log")
     last = log[-1]

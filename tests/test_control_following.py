@@ -91,3 +91,19 @@ def test_cli_refuses_a_bad_term_scale_and_budget(capsys):
         with pytest.raises(SystemExit) as exit_:
             main(["control", "train", "--task", "ant_dir", "--out", "/tmp/never", *bad])
         assert exit_.value.code == 2 and says in capsys.readouterr().err
+
+
+def test_readaptation_counts_the_steps_to_close_most_of_the_new_gap():
+    T, switch = 60, 20
+    steps = np.arange(T)
+    before, after = np.asarray([1.0, 2.0, 1.0]), np.asarray([2.0, 1.0, 1.05])
+    v = np.empty((3, T))
+    v[0] = np.where(steps < switch + 5, 1.0, 2.0)       # jumps to the new target 5 steps after the switch
+    v[1] = 2.0                                          # never moves: never re-adapts
+    v[2] = 1.0                                          # already within 0.1 m/s of the new target: no gap
+    got = following.readaptation(v, before, after, switch, window=10, closed=0.7)
+    # the 10-step mean error falls to 0.3 of the gap once 7 of its 10 steps are at the new speed
+    assert got[0] == 5 + 6
+    assert np.isnan(got[1]) and np.isnan(got[2])
+    with pytest.raises(ValueError, match="switch_step=55"):
+        following.readaptation(v, before, after, 55)

@@ -134,3 +134,22 @@ def test_importing_the_tasks_prints_nothing_on_stdout():
     out = subprocess.run([sys.executable, "-c", "import fireflyp.workloads.control.tasks"], capture_output=True,
                          text=True, timeout=120, check=True)
     assert out.stdout == ""
+
+
+def test_the_adaptation_switch_sends_each_task_far_from_its_target():
+    ant, cheetah, arm = (make_task(name, episode_length=4) for name in ("ant_dir", "halfcheetah_vel", "ur5e_reach"))
+    np.testing.assert_allclose(ant.switched_target(jnp.asarray([0.5])), [0.5 - math.pi], atol=1e-6)
+    np.testing.assert_allclose(ant.switched_target(jnp.asarray([-3.0])), [math.pi - 3.0], atol=1e-6)
+    np.testing.assert_allclose(cheetah.switched_target(jnp.asarray([0.5])), [2.5])      # mirrored in [0, 3]
+    goal = np.asarray(ur5e.SHOULDER) + np.asarray([0.3, -0.2, 0.1])
+    np.testing.assert_allclose(arm.switched_target(jnp.asarray(goal)), np.asarray(ur5e.SHOULDER) + [-0.3, 0.2, 0.1],
+                               atol=1e-6)
+    state = cheetah.reset(jax.random.PRNGKey(0), jnp.asarray([0.5]))
+    switched = cheetah.switch(state)
+    np.testing.assert_allclose(switched.info["target"], [2.5])
+    assert not np.allclose(cheetah.features(switched), cheetah.features(state))   # the controller sees it
+    np.testing.assert_array_equal(switched.obs, state.obs)
+    arm_state = arm.reset(jax.random.PRNGKey(0), jnp.asarray(goal, jnp.float32))
+    moved = arm.switch(arm_state)
+    ee = arm.env.ee(arm_state.pipeline_state)
+    np.testing.assert_allclose(moved.info["distance"], np.linalg.norm(ee - moved.info["target"]), rtol=1e-6)

@@ -176,11 +176,20 @@ def test_perturbations_change_the_episode_from_their_step_on(controller):
     policy = _random_policy("halfcheetah_vel", 8, controller=controller)
     targets = [[5.0]]
     clean = np.asarray(evaluate(policy, targets=targets, record=True, progress=False)["reward"])
-    for perturbation in (Perturbation(fail_step=4, fail_actuator=0), Perturbation(injury_step=4)):
+    for perturbation in (Perturbation(fail_step=4, fail_actuator=0), Perturbation(injury_step=4),
+                         Perturbation(switch_step=4)):
         hit = np.asarray(evaluate(policy, targets=targets, record=True, progress=False,
                                   perturbation=perturbation)["reward"])
         np.testing.assert_array_equal(hit[..., :4], clean[..., :4])
         assert not np.array_equal(hit[..., 4:], clean[..., 4:])
+    # the FP16 host loop switches the target at the same step
+    clean16, switched16 = (np.asarray(evaluate(policy, targets=targets, numerics="fp16", progress=False,
+                                               perturbation=p)["reward"])
+                           for p in (Perturbation(), Perturbation(switch_step=4)))
+    np.testing.assert_array_equal(switched16[..., :4], clean16[..., :4])
+    assert not np.array_equal(switched16[..., 4:], clean16[..., 4:])
+    with pytest.raises(ValueError, match="switch_step=8: must be in 0..7"):
+        evaluate(policy, targets=targets, perturbation=Perturbation(switch_step=8), progress=False)
     with pytest.raises(ValueError, match="targets: halfcheetah_vel takes 1 number"):
         evaluate(policy, targets=[[1.0, 2.0]], progress=False)
 

@@ -39,6 +39,8 @@ def _perturbation(args, episode_length: int):
     step = args.perturb_step if args.perturb_step is not None else episode_length // 2
     if args.perturb == "leg":
         return Perturbation(fail_step=step, fail_actuator=args.actuator)
+    if args.perturb == "switch":
+        return Perturbation(switch_step=step)
     return Perturbation(injury_step=step, injury_fraction=args.injury_fraction)
 
 
@@ -153,7 +155,9 @@ def add_parsers(sub) -> None:
     ev.add_argument("--numerics", choices=["float32", "fp16"], default="float32",
                     help="JAX float32 controller, or the bit-exact FP16 golden model")
     ev.add_argument("--episode-length", type=positive, default=None, help="default: the training length")
-    ev.add_argument("--perturb", choices=["none", "leg", "injury"], default="none")
+    ev.add_argument("--perturb", choices=["none", "leg", "injury", "switch"], default="none",
+                    help="leg failure, synapse injury, or a switch of the target (ant: the opposite direction; "
+                         "cheetah: the velocity mirrored in its range) at --perturb-step")
     ev.add_argument("--perturb-step", type=int, default=None, help="default: mid-episode")
     ev.add_argument("--actuator", type=int, default=0, help="leg failure: the actuator held at 0")
     ev.add_argument("--injury-fraction", type=finite_float, default=0.5, help="injury: fraction of synapses cut")

@@ -151,6 +151,7 @@ class HostLoop:
         self.step = jax.jit(jax.vmap(task.step))
         self.progress = jax.jit(jax.vmap(task.progress))
         self.outcome = jax.jit(jax.vmap(task.outcome))
+        self.switch = jax.jit(jax.vmap(task.switch))
 
     @staticmethod
     def actions(y16: np.ndarray, t: int, perturbation: Perturbation) -> np.ndarray:
@@ -175,6 +176,8 @@ def host_episodes(loop: HostLoop, controller, targets, key, perturbation: Pertur
             masks = jax.vmap(lambda k: injury_masks(controller.net, k, perturbation.injury_fraction))(keys[:, 1])
             for l, mask in enumerate(masks):
                 controller.weights[l] = np.where(np.asarray(mask), controller.weights[l], F16(0))
+        if t == perturbation.switch_step:
+            state = loop.switch(state)
         y = controller.step(np.asarray(loop.inputs(state)))
         state = loop.step(state, jnp.asarray(loop.actions(y, t, perturbation)))
         rewards.append(np.asarray(state.reward) * alive)

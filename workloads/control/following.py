@@ -71,6 +71,30 @@ def summarize(task: str, per_episode: dict, targets) -> dict:
     raise ValueError(f"task={task!r}: no target-following metrics")
 
 
+def readaptation(velocity, before, after, switch_step: int, *, window: int = 10, closed: float = 0.7) -> np.ndarray:
+    """``halfcheetah_vel`` after a target switch: per episode, the steps from ``switch_step``
+    until the ``window``-step mean of ``|v - v*|`` (v* the new target ``after``) has closed
+    ``closed`` of the gap it had over the ``window`` steps before the switch; NaN where it
+    never does, or where there was no gap (the old velocity already within 0.1 m/s of v*).
+    ``velocity (K, T)`` per step, ``before``, ``after`` ``(K,)``: one episode per target."""
+    velocity = np.asarray(velocity, np.float64)
+    after = np.asarray(after, np.float64)[:, None]
+    if not window <= switch_step <= velocity.shape[1] - window:
+        raise ValueError(f"switch_step={switch_step}: needs {window} steps on each side in {velocity.shape[1]}")
+    error = np.abs(velocity - after)
+    gap = error[:, switch_step - window:switch_step].mean(axis=1)
+    kernel = np.ones(window) / window
+    steps = np.full(len(velocity), np.nan)
+    for k in range(len(velocity)):
+        if gap[k] < 0.1:
+            continue
+        smoothed = np.convolve(error[k, switch_step:], kernel, mode="valid")   # mean of steps s .. s+window-1
+        hit = np.flatnonzero(smoothed <= (1.0 - closed) * gap[k])
+        if hit.size:
+            steps[k] = hit[0] + window - 1        # the window's last step: when the mean is known
+    return steps
+
+
 def headline(task: str, summary: dict) -> str:
     """One table cell: the aim's figure of the task."""
     if task == "ant_dir":

@@ -7,7 +7,9 @@ policies, not luck). Perturbations are traced values, so one compile serves all:
 * leg failure: from step ``fail_step`` on, actuator ``fail_actuator`` is held at 0;
 * neural injury: at step ``injury_step``, a random ``injury_fraction`` of every
   layer's synapses is set to 0 (the plastic rule may regrow them; fixed weights
-  stay cut).
+  stay cut);
+* target switch: from step ``switch_step`` on, the episode's target is
+  :meth:`Task.switched_target` of the one it started with (the adaptation test).
 """
 
 from __future__ import annotations
@@ -28,11 +30,12 @@ class Perturbation:
     fail_actuator: int = 0
     injury_step: int = -1        # -1: off
     injury_fraction: float = 0.5
+    switch_step: int = -1        # -1: off
 
     def check(self, n_actuators: int, episode_length: int) -> "Perturbation":
         """Refuse what a traced rollout would silently ignore (an out-of-range actuator
         one-hot encodes to all zeros; a step past the episode never comes)."""
-        for name in ("fail_step", "injury_step"):
+        for name in ("fail_step", "injury_step", "switch_step"):
             step = getattr(self, name)
             if step != -1 and not 0 <= step < episode_length:
                 raise ValueError(f"{name}={step}: must be in 0..{episode_length - 1} (the episode has "
@@ -44,8 +47,8 @@ class Perturbation:
         return self
 
     def as_array(self):
-        return jnp.asarray([self.fail_step, self.fail_actuator, self.injury_step, self.injury_fraction],
-                           jnp.float32)
+        return jnp.asarray([self.fail_step, self.fail_actuator, self.injury_step, self.injury_fraction,
+                            self.switch_step], jnp.float32)
 
 
 NO_PERTURBATION = Perturbation()
@@ -92,6 +95,7 @@ def make_rollout(task, net, controller: str, *, record: bool = False, devices: i
         def body(carry, t):
             env_state, snn_state, alive = carry
             snn_state = jax.lax.cond(t == perturb[2], lambda s: snn.injure(s, masks), lambda s: s, snn_state)
+            env_state = jax.lax.cond(t == perturb[4], task.switch, lambda s: s, env_state)
             obs = task.observe(env_state)
             x = jnp.concatenate([normalize(obs, mean, std, jnp), task.features(env_state)])
             snn_state, y = snn.step(net, controller, params, snn_state, x)

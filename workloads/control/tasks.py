@@ -123,6 +123,14 @@ class Task:
         """The raw observation (before normalization)."""
         return state.obs
 
+    def switched_target(self, target):
+        """The target an episode switches to in the adaptation test (one far from ``target``)."""
+        raise NotImplementedError
+
+    def switch(self, state):
+        """``state`` with its target replaced by :meth:`switched_target` (Brax's step keeps ``info``)."""
+        return state.replace(info={**state.info, "target": self.switched_target(state.info["target"])})
+
     def features(self, state):
         raise NotImplementedError
 
@@ -162,6 +170,10 @@ class AntDir(Task):
                   + m["reward_survive"] + m["reward_ctrl"] + m["reward_contact"])
         return nxt.replace(reward=reward)   # Brax's step keeps state.info, the target with it
 
+    def switched_target(self, target):
+        """The opposite direction."""
+        return jnp.angle(jnp.exp(1j * (jnp.asarray(target, jnp.float32) + math.pi))).astype(jnp.float32)
+
     def progress(self, state):
         """Displacement along the target direction (m): the number the plots show."""
         theta = state.info["target"][0]
@@ -200,6 +212,10 @@ class HalfCheetahVel(Task):
         v_target = state.info["target"][0]
         reward = -jnp.abs(nxt.metrics["x_velocity"] - v_target) - 0.01 * jnp.sum(action ** 2)
         return nxt.replace(reward=reward)   # Brax's step keeps state.info, the target with it
+
+    def switched_target(self, target):
+        """The velocity mirrored in the task's range: slow becomes fast, fast slow."""
+        return self.v_low + self.v_high - jnp.asarray(target, jnp.float32)
 
     def progress(self, state):
         return state.metrics["x_velocity"]
@@ -258,6 +274,16 @@ class Ur5eReach(Task):
         metrics = {**nxt.metrics, "reached": nxt.metrics["reached"] + reached}
         return nxt.replace(reward=reward, metrics=metrics,
                            info={**nxt.info, "target": new_goal, "goal_key": key, "distance": new_distance})
+
+    def switched_target(self, target):
+        """The goal turned half a circle about the shoulder's vertical axis."""
+        shoulder = jnp.asarray(ur5e.SHOULDER, jnp.float32)
+        return shoulder + (jnp.asarray(target, jnp.float32) - shoulder) * jnp.asarray([-1.0, -1.0, 1.0])
+
+    def switch(self, state):
+        goal = self.switched_target(state.info["target"])
+        distance = jnp.linalg.norm(self.env.ee(state.pipeline_state) - goal)
+        return state.replace(info={**state.info, "target": goal, "distance": distance})
 
     def progress(self, state):
         return state.metrics["reached"]

@@ -111,6 +111,25 @@ def saved_config(data) -> dict:
     return {**DEFAULTS, **BEFORE_FIELDS, **json.loads(str(data["config"]))}
 
 
+def checkpoint_policy(run: str | Path) -> tuple[Policy, TrainConfig]:
+    """The policy of a run folder's last checkpoint (the search's mean), with the run's
+    settings, without touching the folder: a copy is resumed for zero generations. A run
+    still going, or stopped before its budget, can be evaluated this way."""
+    import shutil
+    import tempfile
+
+    run = Path(run)
+    with open_npz(run / "checkpoint.npz", "PGPE checkpoint") as data:
+        saved = saved_config(data)
+        generation = int(data["generation"])
+    saved["term_scale"] = tuple(saved["term_scale"])
+    config = dataclasses.replace(TrainConfig(**saved), generations=generation, max_env_steps=None)
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp) / run.name
+        shutil.copytree(run, copy, ignore=shutil.ignore_patterns(".fireflyp-run.lock"))
+        return train(copy, config, progress=False), config
+
+
 def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int):
     with open_npz(path, "PGPE checkpoint") as data:
         try:

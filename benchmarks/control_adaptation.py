@@ -1,0 +1,102 @@
+"""Re-adaptation after a target switch (issue 32's adaptation test): each policy runs the
+cheetah's 64 novel targets with the target mirrored in its range (v* -> v_low + v_high - v*)
+at mid-episode; the steps until it has closed 70 % of the new gap, plastic beside weights.
+
+    python benchmarks/control_adaptation.py RUN_OR_POLICY [...] [--switch-step 100]
+                                            [--json docs/results/control/adaptation.json]
+
+A run folder is read at its last checkpoint (as benchmarks/control_paired.py does); a
+policy.npz as it is. float32 (what training ran), one episode per target, seed 0; the
+figure (JSON's name with .png) shows the median velocity error around the switch and a
+few episodes' velocities.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from fireflyp.provenance import write_result
+from fireflyp.workloads.control.evaluate import evaluate
+from fireflyp.workloads.control.following import readaptation
+from fireflyp.workloads.control.policy_file import load_policy
+from fireflyp.workloads.control.rollout import Perturbation
+from fireflyp.workloads.control.tasks import make_task
+from fireflyp.workloads.control.train import checkpoint_policy
+
+
+def _policy(source: Path):
+    return checkpoint_policy(source)[0] if source.is_dir() else load_policy(source)
+
+
+def adaptation(source: Path, switch_step: int | None) -> dict:
+    policy = _policy(source)
+    if policy.task != "halfcheetah_vel":
+        raise ValueError(f"{source}: a {policy.task} policy; the switch test is measured on halfcheetah_vel")
+    task = make_task(policy.task, version=policy.task_version, encoding=policy.encoding)
+    switch = task.episode_length // 2 if switch_step is None else switch_step
+    targets = task.novel_targets()
+    result = evaluate(policy, targets=targets, perturbation=Perturbation(switch_step=switch), record=True,
+                      progress=False)
+    velocity = np.asarray(result["progress"])[0]                    # (targets, T): x velocity per step
+    after = np.asarray([task.switched_target(t) for t in targets])[:, 0]
+    steps = readaptation(velocity, targets[:, 0], after, switch)
+    done = np.isfinite(steps)
+    return {"source": str(source), "controller": policy.controller, "switch_step": switch,
+            "targets_before": targets[:, 0].tolist(), "targets_after": after.tolist(),
+            "readaptation_steps": [None if not ok else int(s) for s, ok in zip(steps, done)],
+            "fraction_readapted": float(done.mean()),
+            "median_readaptation_steps": float(np.median(steps[done])) if done.any() else None,
+            "mean_return": result["mean_return"], "velocity": velocity.round(4).tolist()}
+
+
+def _figure(rows: list, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax_err, ax_v) = plt.subplots(1, 2, figsize=(11, 4))
+    for row in rows:
+        v = np.asarray(row["velocity"])
+        before, after, switch = np.asarray(row["targets_before"]), np.asarray(row["targets_after"]), row["switch_step"]
+        target = np.where(np.arange(v.shape[1])[None, :] < switch, before[:, None], after[:, None])
+        label = f"{row['controller']} ({Path(row['source']).name})"
+        ax_err.plot(np.median(np.abs(v - target), axis=0), label=label)
+        for k in (8, 32, 56):
+            line, = ax_v.plot(v[k], lw=1, label=label if k == 8 else None)
+            ax_v.plot(target[k], color=line.get_color(), lw=0.8, ls=":")
+    for ax in (ax_err, ax_v):
+        ax.axvline(rows[0]["switch_step"], color="k", lw=0.8)
+        ax.set_xlabel("step")
+    ax_err.set_ylabel("median |v - v*| over the 64 novel targets (m/s)")
+    ax_v.set_ylabel("forward velocity (m/s); dotted: v*")
+    ax_err.legend(fontsize=8)
+    ax_v.legend(fontsize=8)
+    fig.suptitle("halfcheetah_vel: the target mirrored in [0, 3] m/s at the vertical line")
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("sources", nargs="+", type=Path, help="run folders or policy.npz files")
+    parser.add_argument("--switch-step", type=int, default=None, help="default: mid-episode")
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args()
+    rows = [adaptation(source, args.switch_step) for source in args.sources]
+    for row in rows:
+        print(f"{row['controller']:>8} {Path(row['source']).name:<28} readapted {row['fraction_readapted']:.0%}, "
+              f"median {row['median_readaptation_steps']} steps, return {row['mean_return']:.1f}")
+    if args.json:
+        write_result(args.json, {"runs": rows},
+                     inputs={str(s): s / "checkpoint.npz" if s.is_dir() else s for s in args.sources})
+        _figure(rows, args.json.with_suffix(".png"))
+        print(f"wrote {args.json} and {args.json.with_suffix('.png')}")
+
+
+if __name__ == "__main__":
+    main()
