@@ -59,20 +59,22 @@ def _figure(rows: list, out: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, (ax_err, ax_v) = plt.subplots(1, 2, figsize=(11, 4))
-    for row in rows:
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for colour, row in zip(colours, rows):
         v = np.asarray(row["velocity"])
         before, after, switch = np.asarray(row["targets_before"]), np.asarray(row["targets_after"]), row["switch_step"]
         target = np.where(np.arange(v.shape[1])[None, :] < switch, before[:, None], after[:, None])
         label = f"{row['controller']} ({Path(row['source']).name})"
-        ax_err.plot(np.median(np.abs(v - target), axis=0), label=label)
-        for k in (8, 32, 56):
-            line, = ax_v.plot(v[k], lw=1, label=label if k == 8 else None)
-            ax_v.plot(target[k], color=line.get_color(), lw=0.8, ls=":")
+        ax_err.plot(np.median(np.abs(v - target), axis=0), color=colour, label=label)
+        for k, style in ((8, "-"), (56, "--")):     # slow -> fast, and fast -> slow
+            ax_v.plot(v[k], color=colour, lw=1, ls=style, label=label if k == 8 else None)
+    for k, style in ((8, "-"), (56, "--")):
+        ax_v.plot(target[k], color="k", lw=1, ls=style)
     for ax in (ax_err, ax_v):
         ax.axvline(rows[0]["switch_step"], color="k", lw=0.8)
         ax.set_xlabel("step")
     ax_err.set_ylabel("median |v - v*| over the 64 novel targets (m/s)")
-    ax_v.set_ylabel("forward velocity (m/s); dotted: v*")
+    ax_v.set_ylabel("forward velocity (m/s); black: v* (two targets)")
     ax_err.legend(fontsize=8)
     ax_v.legend(fontsize=8)
     fig.suptitle("halfcheetah_vel: the target mirrored in [0, 3] m/s at the vertical line")
