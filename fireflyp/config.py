@@ -340,8 +340,9 @@ def tiles(n: int, lanes: int) -> int:
 def pipelined_hardware() -> HardwareConfig:
     """The board default's shape with the timing rework's registers (docs/timing.md): FP16
     adder and multiplier at latency 6 and 7, block-RAM output registers, registered start
-    lines. It fits the xc7a35t by Yosys's count and is estimated at ~149 MHz where the
-    board default is at ~56; not the board default yet (docs/timing.md says why)."""
+    lines, neuron memories read through their output registers. docs/timing.md gives its
+    estimated clock and resources beside the board default's; it is not the board default
+    yet (docs/timing.md says why)."""
     return HardwareConfig(lanes=8, plasticity_pairs=2, trace_halving=True, add_latency=6, mul_latency=7,
                           mem_latency=2, start_register=True)
 

@@ -129,7 +129,9 @@ def leading_zeros(x, count):
         for m in range(len(level) // 2):
             (zero_lo, count_lo), (zero_hi, count_hi) = level[2 * m], level[2 * m + 1]
             zero, both = Signal(bool(0)), Signal(intbv(0)[len(count_lo) + 1:])
-            parts.append(_zeros_of_halves(zero_hi, count_hi, zero_lo, count_lo, zero, both, lowest=m == 0))
+            parts.append(_zeros_of_halves(zero_hi, count_hi, count_lo, both))
+            if m != 0:
+                parts.append(_both_zero(zero_hi, zero_lo, zero))
             merged.append((zero, both))
         level = merged
     parts.append(_widened_count(level[0][1], count))
@@ -169,29 +171,29 @@ def _zeros_of_pair(padded, i: int, zero, first, lowest: bool):
 
 
 @block
-def _zeros_of_halves(zero_hi, count_hi, zero_lo, count_lo, zero, count, lowest: bool):
+def _zeros_of_halves(zero_hi, count_hi, count_lo, count):
     """Two halves' leading zeros joined: all of the high half's and then the low half's,
-    or the high half's; the lowest node of a level drives no ``zero`` (see :func:`_zeros_of_pair`)."""
-
-    if lowest:
-        @always_comb
-        def join_lowest():
-            if zero_hi:
-                count.next = concat(True, count_lo)
-            else:
-                count.next = concat(False, count_hi)
-
-        return join_lowest
+    or the high half's."""
 
     @always_comb
     def join():
-        zero.next = zero_hi and zero_lo
         if zero_hi:
             count.next = concat(True, count_lo)
         else:
             count.next = concat(False, count_hi)
 
     return join
+
+
+@block
+def _both_zero(zero_hi, zero_lo, zero):
+    """``zero``: both halves are zero (not built for the lowest node of a level: see :func:`_zeros_of_pair`)."""
+
+    @always_comb
+    def both():
+        zero.next = zero_hi and zero_lo
+
+    return both
 
 
 @block
