@@ -19,11 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from fireflyp.provenance import write_result
-from fireflyp.workloads.control.evaluate import evaluate
+from fireflyp.workloads.control.evaluate import evaluate, task_of
 from fireflyp.workloads.control.following import readaptation
 from fireflyp.workloads.control.policy_file import load_policy
 from fireflyp.workloads.control.rollout import Perturbation
-from fireflyp.workloads.control.tasks import make_task
 from fireflyp.workloads.control.train import checkpoint_policy
 
 
@@ -35,7 +34,7 @@ def adaptation(source: Path, switch_step: int | None) -> dict:
     policy = _policy(source)
     if policy.task != "halfcheetah_vel":
         raise ValueError(f"{source}: a {policy.task} policy; the switch test is measured on halfcheetah_vel")
-    task = make_task(policy.task, version=policy.task_version, encoding=policy.encoding)
+    task = task_of(policy)      # the task evaluate runs: the policy's backend, length, version, encoding
     switch = task.episode_length // 2 if switch_step is None else switch_step
     targets = task.novel_targets()
     result = evaluate(policy, targets=targets, perturbation=Perturbation(switch_step=switch), record=True,

@@ -268,12 +268,12 @@ def fire_threshold(v_th, t):
         exp = intbv(0)[5:]
         units = intbv(0)[11:]
         negative = bool(v_th[15])
-        if v_th[15:10] == 31:
+        if v_th[15:10] == EXP_MAX:
             if v_th[10:0] != 0:
                 t.next = CANONICAL_NAN
             else:
                 t.next = v_th
-        elif v_th[15:10] == 30:
+        elif v_th[15:10] == EXP_MAX - 1:
             if negative:
                 t.next = MOST_NEGATIVE_FINITE
             else:
@@ -319,16 +319,12 @@ def order_key(t, key, never):
 @block
 def at_least(x, key, never, y):
     """``y``: ``x >= t`` for the ``t`` whose :func:`order_key` is ``key``/``never``
-    (combinational; false for a NaN ``x``). One 16-bit compare of ``x``'s key.
+    (combinational; false for a NaN ``x``): ``x``'s own key, and one 16-bit compare.
     Ports: ``x``, ``key`` (in, 16 bits), ``never`` (in), ``y`` (out)."""
+    mine, x_nan = Signal(intbv(0)[16:]), Signal(bool(0))
 
     @always_comb
     def compare():
-        mine = intbv(0)[16:]
-        if x[15]:
-            mine[:] = ~x
-        else:
-            mine[:] = concat(True, x[15:0])
-        y.next = not never and not (x[15:10] == EXP_MAX and x[10:0] != 0) and mine >= key
+        y.next = not never and not x_nan and mine >= key
 
-    return compare
+    return order_key(x, mine, x_nan), compare

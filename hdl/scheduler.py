@@ -47,7 +47,6 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
     the phase started are running."""
     L = layers
     DRAIN = L                      # the update-only phase
-    LINES = 7                      # see _phase_lines
     running, kick = Signal(bool(0)), Signal(bool(0))
     phase, sp, following = Signal(intbv(0)[4:]), Signal(intbv(0)[4:]), Signal(intbv(0)[4:])
     steps = Signal(intbv(0)[COUNT_BITS:])
@@ -57,7 +56,7 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
     complete, step_end, run_end, go = (Signal(bool(0)) for _ in range(4))
     in_last, in_drain = Signal(bool(0)), Signal(bool(0))   # of the running phase
     zero = Signal(intbv(0)[4:])           # the first phase of a timestep (an undriven constant)
-    kicked, restarted, advanced, chosen = (Signal(intbv(0)[LINES:]) for _ in range(4))
+    kicked, restarted, advanced, chosen = (Signal(intbv(0)[PHASE_LINES:]) for _ in range(4))
 
     @always_comb
     def progress():
@@ -65,10 +64,10 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
         # forward pass at a time, one plasticity engine), so no decode picks a line
         fwd_now = fwd_done != 0
         upd_now = upd_done != 0
-        complete.next = running and (not fwd_out or fwd_now) and (not upd_out or upd_now)
-        step_end.next = running and (not fwd_out or fwd_now) and (not upd_out or upd_now) and in_last
-        run_end.next = running and (not fwd_out or fwd_now) and (not upd_out or upd_now) and (
-            (in_last and final_step) or (L > 1 and in_drain))
+        engines_done = running and (not fwd_out or fwd_now) and (not upd_out or upd_now)
+        complete.next = engines_done
+        step_end.next = engines_done and in_last
+        run_end.next = engines_done and ((in_last and final_step) or (L > 1 and in_drain))
 
     @always_comb
     def next_phase():
@@ -158,7 +157,8 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
     return progress, next_phase, finished, starts, control, parts
 
 
-UPDATES, ENDS_STEP, DRAINS = 0, 5, 6      # the bits of _phase_lines (the update's layer: 1..4)
+# the bits of _phase_lines: whether it updates, the update's layer, ends the timestep, is the drain
+UPDATES, LAYER_LOW, LAYER_HIGH, ENDS_STEP, DRAINS, PHASE_LINES = 0, 1, 5, 5, 6, 7
 
 
 @block
@@ -174,7 +174,7 @@ def _phase_lines(c, kicked: bool, pending, upd_en, lines, layers: int):
 
     @always_comb
     def decode():
-        v = intbv(0)[7:]
+        v = intbv(0)[PHASE_LINES:]
         layer = intbv(0)[4:]
         upd = bool(0)
         if c == 0 or c == DRAIN:
@@ -196,7 +196,7 @@ def _phase_lines(c, kicked: bool, pending, upd_en, lines, layers: int):
         else:
             upd = bool(upd_en[layer])
         v[UPDATES] = upd
-        v[5:1] = layer
+        v[LAYER_HIGH:LAYER_LOW] = layer
         if L == 1:
             if upd_en[0]:
                 v[ENDS_STEP] = c == 1
@@ -220,6 +220,6 @@ def _layer_start(go, sp, chosen, psum_start, upd_start, layer: int):
     @always_comb
     def lines():
         psum_start.next = go and sp == forward_phase
-        upd_start.next = go and chosen[UPDATES] and chosen[5:1] == layer
+        upd_start.next = go and chosen[UPDATES] and chosen[LAYER_HIGH:LAYER_LOW] == layer
 
     return lines
