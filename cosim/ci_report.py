@@ -5,10 +5,15 @@ test case: the steps before the first divergence passed, the diverging one faile
 (its message is the divergence: quantity, layer, index, RTL and golden values with
 their bits), the steps after it were not run (skipped). A CI dashboard then shows
 which step of which configuration broke, without anyone writing Python.
+
+``python -m fireflyp.cosim.ci_report build/junit/*.xml`` condenses JUnit files (pytest's
+and these) into a Markdown summary, the tests, failures and skips of each file and
+the failing cases by name, for a CI job's log and its step summary.
 """
 
 from __future__ import annotations
 
+import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -69,3 +74,41 @@ def write_junit(path: str | Path, record: dict) -> Path:
     ET.indent(tree)
     tree.write(path, encoding="utf-8", xml_declaration=True)
     return path
+
+
+def junit_summary(paths) -> str:
+    """A Markdown summary of JUnit XML files: one table row per file (tests, failures,
+    errors, skipped), then each failing or erroring case with the first line of its
+    message. A file that is missing or not JUnit XML raises ``ValueError`` naming it."""
+    rows, failing = [], []
+    for path in map(Path, paths):
+        try:
+            root = ET.parse(path).getroot()
+        except (OSError, ET.ParseError) as err:
+            raise ValueError(f"{path}: not a readable JUnit XML file ({err})") from None
+        suites = [root] if root.tag == "testsuite" else root.findall("testsuite")
+        if root.tag not in ("testsuite", "testsuites"):
+            raise ValueError(f"{path}: not JUnit XML (root element <{root.tag}>)")
+        counts = {key: sum(int(suite.get(key, 0)) for suite in suites)
+                  for key in ("tests", "failures", "errors", "skipped")}
+        rows.append(f"| {path.name} | {counts['tests']} | {counts['failures']} | {counts['errors']} "
+                    f"| {counts['skipped']} |")
+        for case in (case for suite in suites for case in suite.iter("testcase")):
+            for kind in ("failure", "error"):
+                found = case.find(kind)
+                if found is not None:
+                    first = (found.get("message") or found.text or "").strip().splitlines()
+                    where = ".".join(filter(None, (case.get("classname"), case.get("name"))))
+                    failing.append(f"- **{kind}** `{where}`: {first[0] if first else '(no message)'}")
+    lines = ["| file | tests | failures | errors | skipped |", "|---|---|---|---|---|", *rows]
+    if failing:
+        lines += ["", "Failing cases:", *failing]
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    try:
+        print(junit_summary(sys.argv[1:]), end="")
+    except ValueError as err:
+        print(f"ci_report: {err}", file=sys.stderr)
+        sys.exit(2)

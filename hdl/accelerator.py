@@ -289,14 +289,15 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         event_counts.append(_widened(src.n_events, len(p_events)))
 
         # weights: one reader at a time (host, plasticity engine or psum unit)
-        w_ra, w_raw, w_eff = _sig(ab), _sig(WIDE), _sig(WIDE)
+        w_ra, w_raw, w_eff, w_ok = _sig(ab), _sig(WIDE), _sig(WIDE), _flag()
         w_we, w_wa = _flag(), _sig(ab)
         parts += [_layer_done(u_done, u_current, l, plast_done[l]),
                   _busy(clk, upd_start[l], plast_done[l], upd_busy[l]),
-                  _weight_read(h.reading, h.raddr, upd_busy[l], u_w.raddr, p_w.raddr, w_ra),
+                  _weight_read(h.reading, h.raddr, upd_busy[l], u_w.raddr, p_current, l, p_w.raddr, w_ra, w_ok,
+                               words),
                   _layer_write(u_w.we, u_w.waddr, u_current, l, w_we, w_wa),
                   sdp_ram(clk, w_we, w_wa, u_w.wdata, w_ra, w_raw, words, contents=f"weights {l}",
-                          latency=geo.mem_latency),
+                          latency=geo.mem_latency, read_ok=w_ok if (1 << ab) > words else None),
                   _mask(fresh(l), w_raw, w_eff)]
         host_weights.append(w_eff)
 
@@ -423,19 +424,41 @@ def _host_or(h_reading, h_raddr, raddr, q):
 
 
 @block
-def _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_raddr, q):
+def _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_layer, layer: int, psum_raddr, q, ok, words: int):
+    """Layer ``layer``'s weight read address ``q`` (the host's, the update engine's, else
+    the psum unit's) and its read enable ``ok``: no read where the address is past the
+    layer's words (the host's shared address, the update engine's in the first cycles of
+    a run), so the memory keeps its last word. The psum unit's address is in range while
+    it runs this layer (``psum_layer``), so ``ok`` needs no compare behind its address
+    adder."""
     ab = len(q)
+    host, engine = Signal(intbv(0)[ab:]), Signal(intbv(0)[ab:])   # the shared addresses, cut to this layer's
+
+    @always_comb
+    def cut():
+        host.next = h_raddr[ab:]
+        engine.next = u_raddr[ab:]   # the shared engine's address is as wide as its largest layer's
 
     @always_comb
     def select():
         if h_reading:
-            q.next = h_raddr[ab:]
+            q.next = host
         elif upd_busy:
-            q.next = u_raddr[ab:]   # the shared engine's address is as wide as its largest layer's
+            q.next = engine
         else:
             q.next = psum_raddr[ab:]
 
-    return select
+    @always_comb
+    def enable():
+        if h_reading:
+            ok.next = host < words
+        elif upd_busy:
+            ok.next = engine < words   # early in a run the engine's delayed address is the last run's
+        else:
+            ok.next = psum_layer == layer
+
+    # an address of ab bits that cannot pass the words needs no guard (the RAM reads always)
+    return (cut, select, enable) if (1 << ab) > words else (cut, select)
 
 
 @block

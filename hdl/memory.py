@@ -54,7 +54,8 @@ READ_LATENCIES = (1, 2)
 
 
 @block
-def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ram", latency: int = 1):
+def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ram", latency: int = 1,
+            read_ok=None):
     """Simple dual-port RAM: one write port, one read port with ``latency`` cycles of
     latency (the Xilinx simple-dual-port template; ``latency = 2`` adds the output
     register a block RAM has inside, DO_REG, which takes the RAM's 2.5 ns clock-to-out
@@ -64,8 +65,12 @@ def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ra
 
     Where the read address can name a word past ``depth`` (shared read addresses
     such as the host's), such a read keeps the old ``rdata`` instead of reading
-    outside the array. ``contents`` names what it holds (for :func:`recorded_memories`;
-    not ``name``, which MyHDL's ``@block`` takes for itself).
+    outside the array. ``read_ok`` (in, optional) is that guard decided by the caller
+    instead, who knows which of its readers' addresses can be out of range: the RAM
+    reads only while it is high (a read enable), and its own address compare, which
+    would sit behind the caller's address select, is left out. ``contents`` names what
+    it holds (for :func:`recorded_memories`; not ``name``, which MyHDL's ``@block`` takes
+    for itself).
     """
     if latency not in READ_LATENCIES:
         raise ValueError(f"latency={latency}: a block RAM reads in one of {READ_LATENCIES} cycles")
@@ -79,7 +84,14 @@ def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ra
         if we:
             mem[waddr].next = wdata
 
-    if (1 << len(raddr)) > depth:
+    if read_ok is not None:
+        @always(clk.posedge)
+        def enabled_read():
+            if read_ok:
+                word.next = mem[raddr]
+
+        reads = [enabled_read]
+    elif (1 << len(raddr)) > depth:
         @always(clk.posedge)
         def guarded_read():
             if raddr < depth:

@@ -43,6 +43,7 @@ from .operators import fp_add, fp_mul
 from .lanes import lane_select
 from .memory import address_bits
 from .ports import RamPort, ReadPort, WritePort
+from .tags import tag_line
 
 ONE = 0x3C00
 MOST_NEGATIVE_FINITE = 0xFBFF
@@ -205,7 +206,8 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
 
     # trace: λ*S issued at cycle R, added to a at cycle D, written K cycles later
     decayed, decayed_d, a_d, s_new = (Signal(intbv(0)[16:]) for _ in range(4))
-    tag_d, tag_s = (Signal(intbv(0)[2 + nb:]) for _ in range(2))   # issued, last, i
+    tag_d = Signal(intbv(0)[2 + nb:])    # issued, last, i
+    tag_s = Signal(intbv(0)[1 + nb:])    # issued, i
     if geo.trace_halving:   # S * 0.5, with the multiplier's latency (the same schedule)
         s_half = Signal(intbv(0)[16:])     # (a name of its own: MyHDL names signals by their variable)
         parts += [fp16_half(s.rdata, s_half), _delay_line(clk, s_half, decayed, M)]
@@ -214,7 +216,9 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
     parts += [
               _delay_line(clk, decayed, decayed_d, D - R - M),
               _delay_line(clk, a_out, a_d, D - A), _delay_line(clk, tag_a, tag_d, D - A),
-              fp_add(clk, decayed_d, a_d, s_new, latency=K), _delay_line(clk, tag_d, tag_s, K)]
+              fp_add(clk, decayed_d, a_d, s_new, latency=K)]
+    done_s = Signal(bool(0))      # a flip-flop of its own: the scheduler decides behind it
+    parts.append(tag_line(clk, tag_d, tag_s, done_s, K))
 
     count = Signal(intbv(0)[geo.count_bits:])
 
@@ -226,10 +230,10 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
         act.we.next = tag_d[nb + 1]
         act.waddr.next = tag_d[nb:0]
         act.wdata.next = a_d
-        s.we.next = tag_s[nb + 1]
+        s.we.next = tag_s[nb]
         s.waddr.next = tag_s[nb:0]
         s.wdata.next = s_new
-        done.next = tag_s[nb]
+        done.next = done_s
         n_events.next = count
 
     @always(clk.posedge)

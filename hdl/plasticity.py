@@ -50,6 +50,7 @@ from .geometry import EngineGeometry
 from .lanes import connect, lane_select, lane_slice, select_by
 from .memory import address_bits
 from .ports import RamPort, ReadPort
+from .tags import tag_line
 
 
 @dataclasses.dataclass(frozen=True)
@@ -206,7 +207,7 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPor
     # D0, R cycles after issue: the memories answer; pick S_pre[j] from its lane
     s_pre = Signal(intbv(0)[16:])
     wide_tag = Signal(intbv(0)[2 + ab:])         # issued, last, address
-    tag_w, tag_out = Signal(intbv(0)[ab:]), Signal(intbv(0)[2 + ab:])   # the weight address; all
+    tag_w, tag_out = Signal(intbv(0)[ab:]), Signal(intbv(0)[1 + ab:])   # the weight address; issued, address
 
     @always_comb
     def narrow():
@@ -215,7 +216,7 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPor
     parts = [sequencer, issue, narrow, _delay_line(clk, tag0, tag1, R), _delay_line(clk, sub, phase, R),
              lane_select(pre.rdata, tag1, s_pre, P),
              _delay_line(clk, tag1(lb + ab, lb), tag_w, geo.weight_delay - R),   # weight read issued here
-             _delay_line(clk, wide_tag, tag_out, geo.schedule.write)]
+             tag_line(clk, wide_tag, tag_out, done, geo.schedule.write)]
 
     @always_comb
     def weight_read():
@@ -242,10 +243,9 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPor
 
     @always_comb
     def write_back():
-        w.we.next = tag_out[ab + 1]
+        w.we.next = tag_out[ab]
         w.waddr.next = tag_out[ab:]
         w.wdata.next = gathered
-        done.next = tag_out[ab]
 
     parts += [weight_read, write_back] + ([] if geo.beats == 1 else [coeff_row])
     return parts

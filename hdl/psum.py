@@ -238,7 +238,7 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
     # register (an SRL's clock-to-out is three times a flip-flop's) and the choice
     # reaches the adders' inputs from a flip-flop
     choice_before_d, choice_d = Signal(intbv(0)[3:]), Signal(intbv(0)[3:])
-    take_acc, take_weight, take_product = choice_d(2), choice_d(1), choice_d(0)
+    take_acc, take_product = choice_d(2), choice_d(0)     # choice_d(1), the spike's: see _spike_term
 
     @always_comb
     def choose():
@@ -259,13 +259,21 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
              stage(clk, tag_before_d, tag_d, bool(late)), choose, stage(clk, choice_before_d, choice_d, bool(late)),
              _delay_line(clk, tag_de, tag_e, K), _delay_line(clk, flags_b1, flags_c, R - 1),
              _delay_line(clk, a_b1, a_c, R - 1), _delay_line(clk, spike_b1, spike_c, R - 1)]
+    spike_before_d = choice_before_d(1)
     sums = []
     for p in range(P):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
         weight, product, weight_d, term, acc_in, acc = (Signal(intbv(0)[16:]) for _ in range(6))
+        weight_before_d, spike_term = Signal(intbv(0)[16:]), Signal(intbv(0)[16:])
         parts.append(lane_slice(w.rdata, p, weight))
         parts.append(fp_mul(clk, weight, a_c, product, latency=geo.mul_latency))
-        parts.append(_delay_line(clk, weight, weight_d, geo.mul_latency))
-        parts.append(_lane_accumulate(product, weight_d, take_product, take_weight, take_acc, acc, term, acc_in))
+        # the weight waits beside the multiplier; its last register holds the spike's
+        # term (the weight, or +0), chosen a cycle early like the adders' operand choice,
+        # so it is fed by logic and stays a flip-flop: the adder's alignment starts from a
+        # flip-flop's clock-to-out, not a shift register's
+        parts.append(_delay_line(clk, weight, weight_before_d, geo.mul_latency - late))
+        parts.append(_spike_term(weight_before_d, spike_before_d, spike_term))
+        parts.append(stage(clk, spike_term, weight_d, bool(late)))
+        parts.append(_lane_accumulate(product, weight_d, take_product, take_acc, acc, term, acc_in))
         parts.append(fp_add(clk, term, acc_in, acc, latency=K))
         sums.append(acc)
     TILE_BITS = len(res.waddr)
@@ -282,18 +290,31 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
 
 
 @block
-def _lane_accumulate(product, weight_d, take_product, take_weight, take_acc, acc, term, acc_in):
-    """The adder's operands: the product, or the weight itself for a spike, or +0 for
-    the dummy slot of an empty event list; and the running sum, or +0 to start."""
+def _spike_term(weight, take_weight, term):
+    """A spike's term: the weight itself, or +0 where the slot takes none (the dummy
+    slot of an empty event list, or a graded event, which takes the product)."""
+
+    @always_comb
+    def select():
+        if take_weight:
+            term.next = weight
+        else:
+            term.next = 0
+
+    return select
+
+
+@block
+def _lane_accumulate(product, spike_term, take_product, take_acc, acc, term, acc_in):
+    """The adder's operands: the product, else the spike's term (the weight, or +0 for
+    the dummy slot of an empty event list); and the running sum, or +0 to start."""
 
     @always_comb
     def select():
         if take_product:
             term.next = product
-        elif take_weight:
-            term.next = weight_d
         else:
-            term.next = 0
+            term.next = spike_term
         if take_acc:
             acc_in.next = acc
         else:

@@ -22,7 +22,7 @@ reads bank ``not par``.
 
 from __future__ import annotations
 
-from myhdl import Signal, always, always_comb, block, intbv
+from myhdl import Signal, always, always_comb, block, concat, intbv
 
 from .fp16 import stage   # a start line: a wire, or with start_register a register
 from .ports import RunControl
@@ -52,6 +52,9 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
     steps = Signal(intbv(0)[COUNT_BITS:])
     final_step = Signal(bool(0))          # steps == 1, kept beside steps
     CYCLE_BITS = len(ctl.cycles)
+    LOW_BITS = CYCLE_BITS // 2
+    HIGH_BITS = CYCLE_BITS - LOW_BITS
+    LOW_ALL_ONES, HIGH_ALL_ONES = (1 << LOW_BITS) - 1, (1 << HIGH_BITS) - 1
     fwd_out, upd_out = Signal(bool(0)), Signal(bool(0))
     complete, step_end, run_end, go = (Signal(bool(0)) for _ in range(4))
     in_last, in_drain = Signal(bool(0)), Signal(bool(0))   # of the running phase
@@ -124,9 +127,21 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
                 steps.next = 1
                 final_step.next = 1
             if running:
-                counted = intbv(0)[CYCLE_BITS + 1:]
-                counted[:] = ctl.cycles + 1
-                ctl.cycles.next = counted[CYCLE_BITS:]   # wraps around
+                # two half-width counters (wrapping around): the upper half counts when
+                # the lower is about to wrap, so no carry runs through all the bits in a cycle
+                low = intbv(0)[LOW_BITS:]
+                high = intbv(0)[HIGH_BITS:]
+                low[:] = ctl.cycles[LOW_BITS:]
+                high[:] = ctl.cycles[CYCLE_BITS:LOW_BITS]
+                if low == LOW_ALL_ONES:
+                    low[:] = 0
+                    if high == HIGH_ALL_ONES:
+                        high[:] = 0
+                    else:
+                        high[:] = high + 1
+                else:
+                    low[:] = low + 1
+                ctl.cycles.next = concat(high, low)
             if go:
                 running.next = 1
                 phase.next = sp

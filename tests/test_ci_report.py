@@ -44,3 +44,28 @@ def test_a_divergence_fails_its_step_and_skips_the_rest(tmp_path):
     failure = suite.findall("testcase")[1].find("failure")
     assert failure is not None
     assert "weights[0][2, 1]: RTL 0.5 (0x3800) != golden 0.25 (0x3400)" in failure.get("message")
+
+
+def test_junit_summary_names_each_failing_case(tmp_path):
+    from fireflyp.cosim.ci_report import junit_summary
+    (tmp_path / "a.xml").write_text(
+        '<testsuites><testsuite name="pytest" tests="3" failures="1" errors="0" skipped="1">'
+        '<testcase classname="tests.test_x" name="test_ok"/>'
+        '<testcase classname="tests.test_x" name="test_bad"><failure>assert 1 == 2\nmore</failure>'
+        '</testcase><testcase classname="tests.test_x" name="test_skip"><skipped/></testcase>'
+        '</testsuite></testsuites>')
+    (tmp_path / "b.xml").write_text('<testsuite name="cosim" tests="2" failures="0" errors="0" skipped="0">'
+                                    '<testcase name="timestep 0"/><testcase name="timestep 1"/></testsuite>')
+    text = junit_summary([tmp_path / "a.xml", tmp_path / "b.xml"])
+    assert "| a.xml | 3 | 1 | 0 | 1 |" in text and "| b.xml | 2 | 0 | 0 | 0 |" in text
+    assert "- **failure** `tests.test_x.test_bad`: assert 1 == 2" in text and "more" not in text
+
+
+def test_junit_summary_names_a_bad_file(tmp_path):
+    from fireflyp.cosim.ci_report import junit_summary
+    (tmp_path / "bad.xml").write_text("<html>")
+    with pytest.raises(ValueError, match="bad.xml: not a readable JUnit XML"):
+        junit_summary([tmp_path / "bad.xml"])
+    (tmp_path / "other.xml").write_text("<html/>")
+    with pytest.raises(ValueError, match=r"other.xml: not JUnit XML \(root element <html>\)"):
+        junit_summary([tmp_path / "other.xml"])

@@ -26,6 +26,7 @@ jobs:
     steps:
       - uses: actions/checkout@v4
       - uses: actions/setup-python@v5
+        id: python
         with:
           python-version: "3.11"
       - name: Simulators (Debian/Ubuntu packages)
@@ -34,13 +35,14 @@ jobs:
         uses: actions/cache@v4
         with:
           path: .venv
-          key: venv-${{ runner.os }}-py3.11-${{ hashFiles('requirements.lock', 'setup.cfg', 'pyproject.toml') }}
+          # the full Python version: a venv's interpreter link breaks when the patch release moves
+          key: venv-${{ runner.os }}-py${{ steps.python.outputs.python-version }}-${{ hashFiles('requirements.lock', 'setup.cfg', 'pyproject.toml') }}
       - name: Restore the simulator cache (keyed by the lock and the HDL)
         uses: actions/cache@v4
         with:
           path: ${{ env.FIREFLYP_CACHE }}
-          key: sims-${{ runner.os }}-${{ hashFiles('requirements.lock', 'hdl/**', 'cosim/**') }}
-          restore-keys: sims-${{ runner.os }}-
+          key: sims-${{ runner.os }}-py${{ steps.python.outputs.python-version }}-${{ hashFiles('requirements.lock', 'hdl/**', 'cosim/**') }}
+          restore-keys: sims-${{ runner.os }}-py${{ steps.python.outputs.python-version }}-
       - name: Tier
         id: tier
         run: |
@@ -57,9 +59,33 @@ jobs:
           echo '{"lanes": 4}' > build/ci-hw.json
           .venv/bin/fireflyp cosim --net build/ci-net.json --hw build/ci-hw.json --backend verilator --steps 8 \
             --json build/junit/cosim.json --junit build/junit/cosim.xml
+      - name: Test summary (from the JUnit XML)
+        if: always()
+        run: |
+          .venv/bin/python -m fireflyp.cosim.ci_report build/junit/*.xml | tee -a "$GITHUB_STEP_SUMMARY"
       - name: Upload JUnit XML and results
         if: always()
         uses: actions/upload-artifact@v4
         with:
           name: fireflyp-${{ steps.tier.outputs.target }}-results
           path: build/junit/
+
+  wheel:
+    # the package from its wheel alone, as a hardware engineer installs it: no extras,
+    # no repository, only Icarus (.ci/wheel-check says what it runs)
+    runs-on: ubuntu-24.04
+    timeout-minutes: 20
+    steps:
+      - uses: actions/checkout@v4
+      - uses: actions/setup-python@v5
+        with:
+          python-version: "3.11"
+      - name: Icarus
+        run: sudo apt-get update && sudo apt-get install -y iverilog bc
+      - name: Build the wheel and sdist, install the wheel in a fresh venv, use it
+        run: PYTHON=python .ci/wheel-check build/wheel-check
+      - name: Upload the wheel and sdist
+        uses: actions/upload-artifact@v4
+        with:
+          name: fireflyp-dist
+          path: build/wheel-check/dist/
