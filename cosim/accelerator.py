@@ -50,6 +50,7 @@ class Accelerator:
         self.net, self.hw = net, hw or board_hardware()
         self.coeffs = check_coeffs(net, coeffs)
         self.plasticity = bool(plasticity)
+        self.answer: int | None = None   # the last step's RUN response (see run)
         self.backend = backend if link is None else type(link).__name__
         self.geometry = AcceleratorGeometry.from_configs(net, self.hw)
         self.design = accelerator_design(self.geometry)
@@ -75,11 +76,13 @@ class Accelerator:
         """One timestep: ``x`` ``(1, n0)`` float16 -> the last layer's outputs ``(1, nL)``."""
         a = _check_array("x", x, (1, self.net.sizes[0]))
         self.write_input(a[0])
-        self.run(1)
+        self.answer = self.run(1)   # the counter when the outputs existed (the update beside may run on)
         return self.read(ReadKind.OUTPUT, 0, self.net.sizes[-1])[None]
 
     def run(self, steps: int) -> int:
-        """``steps`` timesteps on the input last written; returns the cycle counter."""
+        """``steps`` timesteps on the input last written; returns the cycle counter when
+        the run was answered: its outputs exist, the update beside the last forward pass
+        may still run (:func:`fireflyp.cycles.answer_cycles`; :attr:`cycles` waits for it)."""
         self._state = None
         return int(self._link.transact([header(Op.RUN, count=steps)], 1)[0])
 

@@ -25,7 +25,7 @@ from .accelerator import Accelerator
 @dataclasses.dataclass
 class Divergence:
     step: int
-    quantity: str           # outputs, weights, v, traces or cycles
+    quantity: str           # outputs, weights, v, traces, cycles or answer (the RUN response's counter)
     layer: int | None
     index: tuple
     rtl: object
@@ -35,6 +35,8 @@ class Divergence:
         where = f"{self.quantity}" + (f"[{self.layer}]" if self.layer is not None else "")
         if self.quantity == "cycles":
             return f"timestep {self.step}: cycles: RTL {self.rtl} != model {self.golden}"
+        if self.quantity == "answer":
+            return f"timestep {self.step}: the RUN's answer came at cycle {self.rtl}, the model says {self.golden}"
         return (f"timestep {self.step}: {where}{list(self.index)}: RTL {_show(self.rtl)} != golden "
                 f"{_show(self.golden)}")
 
@@ -91,8 +93,12 @@ def compare(net, coeffs, hw, backend: str, xs: np.ndarray, *, state_every_step: 
             y = acc.step(x[None])
             y_golden = golden.step(x[None])
             active = [int(a[0]) for a in golden.active_inputs]
+            answer = expected + cycle_model.answer_cycles(net, hw, active, first=not pending, plasticity=plasticity)
             expected += cycle_model.timestep_cycles(net, hw, active, first=not pending, plasticity=plasticity)
             pending = drain > 0
+            if acc.answer != answer:
+                divergence = Divergence(t, "answer", None, (), acc.answer, answer)
+                break
             at = first_difference(y, y_golden)
             if at is not None:
                 divergence = Divergence(t, "outputs", None, at[1:], y[at], y_golden[at])

@@ -155,14 +155,14 @@ def neuron_test_top(clk, host_we, host_sel, host_addr, host_data, lam, v_th, v_r
 
 @block
 def scheduler_test_top(clk, reset_req, run_req, drain_req, run_steps, fwd_done, upd_done, upd_en, input_start,
-                       psum_starts, upd_starts, done, pending, par, first, fresh, cycles, layers: int):
+                       psum_starts, upd_starts, done, busy, pending, par, first, fresh, cycles, layers: int):
     """The scheduler with its per-layer start lines as 16-bit vectors (bit l: layer
     l), so that it converts alone (a list of signals cannot be a port): the other
     ports are the scheduler's own."""
     psum_start = [Signal(bool(0)) for _ in range(layers)]
     upd_start = [Signal(bool(0)) for _ in range(layers)]
     ctl = RunControl.of(reset_req=reset_req, run_req=run_req, drain_req=drain_req, run_steps=run_steps, done=done,
-                        pending=pending, cycles=cycles)
+                        busy=busy, pending=pending, cycles=cycles)
     core = scheduler(clk, ctl, fwd_done, upd_done, upd_en, input_start, psum_start, upd_start, par, first, fresh,
                      layers)
     padding = 16 - layers
@@ -180,7 +180,8 @@ def scheduler_test_top(clk, reset_req, run_req, drain_req, run_steps, fwd_done, 
 @block
 def host_port_test_top(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, h_we, h_wkind, h_layer,
                        h_waddr, h_wdata, h_reading, h_rkind, h_raddr, h_rdata, cfg_we, cfg_reg, cfg_val, reset_req,
-                       run_req, drain_req, run_steps, sched_done, pending, cycles, lanes: int, coeff_beats: int = 1):
+                       run_req, drain_req, run_steps, sched_done, sched_busy, pending, cycles, lanes: int,
+                       coeff_beats: int = 1):
     """:func:`~fireflyp.hdl.host_port.host_port` with every interface's signals as ports."""
     return host_port(clk, Stream.of(valid=cmd_valid, ready=cmd_ready, data=cmd_data),
                      Stream.of(valid=rsp_valid, ready=rsp_ready, data=rsp_data),
@@ -188,7 +189,8 @@ def host_port_test_top(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready
                                    reading=h_reading, rkind=h_rkind, raddr=h_raddr, rdata=h_rdata),
                      ConfigWrite.of(we=cfg_we, reg=cfg_reg, value=cfg_val),
                      RunControl.of(reset_req=reset_req, run_req=run_req, drain_req=drain_req, run_steps=run_steps,
-                                   done=sched_done, pending=pending, cycles=cycles), lanes, coeff_beats)
+                                   done=sched_done, busy=sched_busy, pending=pending, cycles=cycles), lanes,
+                     coeff_beats)
 
 
 @block

@@ -192,6 +192,21 @@ def timestep_cycles(net: NetworkConfig, hw: HardwareConfig, active=None, *, firs
     return sum(p.cycles for p in timestep_phases(net, hw, active, first=first, plasticity=plasticity))
 
 
+def answer_cycles(net: NetworkConfig, hw: HardwareConfig, active=None, *, first: bool = False,
+                  plasticity: bool = True) -> int:
+    """Cycles from the start of a run's final timestep to the run's answer: the RUN
+    response comes in the cycle the last layer's forward pass is done, so the update
+    beside it (layer ``L - 2``'s) is not waited for: it ends in the background, while the
+    host reads the outputs, and the counter counts it (the timestep's whole is still
+    :func:`timestep_cycles`). With ``L = 1`` the update follows the forward pass and the
+    answer waits for it."""
+    phases = timestep_phases(net, hw, active, first=first, plasticity=plasticity)
+    if net.n_layers == 1:
+        return sum(p.cycles for p in phases)
+    *before, last = phases
+    return sum(p.cycles for p in before) + last.start + last.forward
+
+
 def epilogue_cycles(net: NetworkConfig, hw: HardwareConfig, *, plasticity: bool = True) -> int:
     """The last layer's update that closes a run (0 when ``L = 1``: already serial)."""
     if net.n_layers == 1:

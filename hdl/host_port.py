@@ -2,8 +2,13 @@
 handshakes (a word moves in a cycle where both are high), decoded into memory
 writes and reads, config register writes, runs and drains (docs/protocol.md).
 
-Only commands that must see the state after a pending last-layer update (reading
-weights, writing coefficients or config) first ask the scheduler to drain it.
+A run is answered when its outputs exist, while the update beside its last forward
+pass still runs (the scheduler's ``busy``). Writing the input and reading the outputs
+go ahead meanwhile (no engine touches those memories then); every other command
+waits until the engines are done, so the host never sees or changes state an engine
+is working on, and the cycle counter it reads is a run's whole. Commands that must
+see the state after a pending last-layer update (reading weights, writing
+coefficients or config) then ask the scheduler to drain it.
 """
 
 from __future__ import annotations
@@ -14,7 +19,8 @@ from .ports import ConfigWrite, HostMemory, RunControl, Stream
 from .protocol import (COUNT_BITS, KIND_FIELD, LAYER_FIELD, OP_FIELD, VALUE_BITS, Op, ReadKind, WriteKind,
                        words_per_item)
 
-STATE = enum("IDLE", "ADDR", "WDATA", "CFG", "RISSUE", "RWAIT", "RSEND", "RUNWAIT", "DRAINWAIT", "SEND1")
+STATE = enum("IDLE", "DECODE", "ADDR", "MEMWAIT", "WDATA", "CFG", "RISSUE", "RWAIT", "RSEND", "RUNWAIT", "DRAINWAIT",
+             "LATCH", "SEND1")
 
 
 @block
@@ -43,16 +49,32 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
     wide_in = [Signal(intbv(0)[32:]) for _ in range(slots)]
     RBUF_PAD = len(rbuf) - len(h.rdata)
     waited = Signal(intbv(0, min=0, max=max(read_latency, 2)))   # cycles in RISSUE
+    reply = Signal(intbv(0)[len(ctl.cycles):])   # a run's or drain's answer: the counter, latched
+    # memory commands that need the engines done first (all but the input's write and
+    # the outputs' read), and those of them that need a pending update drained as well
+    waits, drains = Signal(bool(0)), Signal(bool(0))
+
+    @always_comb
+    def memory_command():
+        if op == int(Op.WRITE):
+            waits.next = h.wkind == int(WriteKind.COEFF)
+            drains.next = h.wkind == int(WriteKind.COEFF)
+        else:
+            waits.next = h.rkind != int(ReadKind.OUTPUT)
+            drains.next = h.rkind == int(ReadKind.WEIGHT)
 
     @always_comb
     def handshake():
         cmd.ready.next = state == STATE.IDLE or state == STATE.ADDR or state == STATE.WDATA
         rsp.valid.next = state == STATE.RSEND or state == STATE.SEND1
         if state == STATE.SEND1:
-            rsp.data.next = ctl.cycles
+            rsp.data.next = reply
         else:
             rsp.data.next = rbuf[32:0]
-        h.reading.next = state == STATE.RISSUE or state == STATE.RWAIT or state == STATE.RSEND
+        # the read ports switch to the host only for state reads: the outputs' memory is the
+        # host's alone, and an output read may overlap the engines' last update
+        h.reading.next = (state == STATE.RISSUE or state == STATE.RWAIT or state == STATE.RSEND) and \
+            h.rkind != int(ReadKind.OUTPUT)
         h.raddr.next = addr
         cfg.we.next = state == STATE.CFG
 
@@ -73,29 +95,36 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
                 cfg.reg.next = cmd.data[KIND_HI:KIND_LO]
                 cfg.value.next = cmd.data[VALUE_BITS:]
                 word.next = 0
-                if cmd.data[OP_HI:OP_LO] == int(Op.RESET):
-                    ctl.reset_req.next = 1
-                elif cmd.data[OP_HI:OP_LO] == int(Op.CONFIG):
-                    if ctl.pending:
-                        ctl.drain_req.next = 1
-                        after.next = STATE.CFG
-                        state.next = STATE.DRAINWAIT
-                    else:
-                        state.next = STATE.CFG
-                elif cmd.data[OP_HI:OP_LO] == int(Op.WRITE) or cmd.data[OP_HI:OP_LO] == int(Op.READ):
-                    state.next = STATE.ADDR
-                elif cmd.data[OP_HI:OP_LO] == int(Op.RUN):
-                    if cmd.data[COUNT_BITS:] == 0:
-                        state.next = STATE.SEND1
-                    else:
-                        ctl.run_req.next = 1
-                        state.next = STATE.RUNWAIT
-                elif cmd.data[OP_HI:OP_LO] == int(Op.DRAIN):
-                    if ctl.pending:
-                        ctl.drain_req.next = 1
-                        state.next = STATE.RUNWAIT
-                    else:
-                        state.next = STATE.SEND1
+                state.next = STATE.DECODE
+        elif state == STATE.DECODE:   # the header, from its registers; control commands wait for the engines
+            if op == int(Op.WRITE) or op == int(Op.READ):
+                state.next = STATE.ADDR
+            elif ctl.busy:
+                state.next = STATE.DECODE
+            elif op == int(Op.RESET):
+                ctl.reset_req.next = 1
+                state.next = STATE.IDLE
+            elif op == int(Op.CONFIG):
+                if ctl.pending:
+                    ctl.drain_req.next = 1
+                    after.next = STATE.CFG
+                    state.next = STATE.DRAINWAIT
+                else:
+                    state.next = STATE.CFG
+            elif op == int(Op.RUN):
+                if count == 0:
+                    state.next = STATE.LATCH
+                else:
+                    ctl.run_req.next = 1
+                    state.next = STATE.RUNWAIT
+            elif op == int(Op.DRAIN):
+                if ctl.pending:
+                    ctl.drain_req.next = 1
+                    state.next = STATE.RUNWAIT
+                else:
+                    state.next = STATE.LATCH
+            else:
+                state.next = STATE.IDLE
         elif state == STATE.ADDR:
             if cmd.valid:
                 addr.next = cmd.data[COUNT_BITS:]
@@ -104,12 +133,11 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
                         per_word.next = COEFF_WORDS
                     else:
                         per_word.next = LANE_WORDS
+                    after.next = STATE.WDATA
                     if count == 0:
                         state.next = STATE.IDLE
-                    elif h.wkind == int(WriteKind.COEFF) and ctl.pending:
-                        ctl.drain_req.next = 1
-                        after.next = STATE.WDATA
-                        state.next = STATE.DRAINWAIT
+                    elif waits:
+                        state.next = STATE.MEMWAIT
                     else:
                         state.next = STATE.WDATA
                 else:
@@ -117,14 +145,20 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
                         per_word.next = LANE_WORDS
                     else:
                         per_word.next = 1
+                    after.next = STATE.RISSUE
                     if count == 0:
                         state.next = STATE.IDLE
-                    elif h.rkind == int(ReadKind.WEIGHT) and ctl.pending:
-                        ctl.drain_req.next = 1
-                        after.next = STATE.RISSUE
-                        state.next = STATE.DRAINWAIT
+                    elif waits:
+                        state.next = STATE.MEMWAIT
                     else:
                         state.next = STATE.RISSUE
+        elif state == STATE.MEMWAIT:   # until the engines are done, then drain if the command needs it
+            if not ctl.busy:
+                if drains and ctl.pending:
+                    ctl.drain_req.next = 1
+                    state.next = STATE.DRAINWAIT
+                else:
+                    state.next = after
         elif state == STATE.WDATA:
             if cmd.valid:
                 if word == per_word - 1:
@@ -163,7 +197,10 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
                     word.next = word + 1
         elif state == STATE.RUNWAIT:
             if ctl.done:
-                state.next = STATE.SEND1
+                state.next = STATE.LATCH
+        elif state == STATE.LATCH:   # the counter as the answer left it: it may count on behind it
+            reply.next = ctl.cycles
+            state.next = STATE.SEND1
         elif state == STATE.DRAINWAIT:
             if ctl.done:
                 state.next = after
@@ -172,7 +209,7 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
                 state.next = STATE.IDLE
 
     # payload word k of a memory word lands in slot k
-    parts = [handshake, fsm]
+    parts = [handshake, memory_command, fsm]
     for k in range(slots):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
         parts.append(_slot(clk, cmd.valid, state, word, k, cmd.data, wide_in[k]))
     parts.append(_join(wide_in, h.wdata))

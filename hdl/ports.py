@@ -95,11 +95,13 @@ class ConfigWrite(_Interface):
 class RunControl(_Interface):
     """Between the host port and the scheduler: pulses ``reset_req``, ``run_req``
     (for ``run_steps`` timesteps) and ``drain_req`` from the host; ``done`` (pulse:
-    the request finished), ``pending`` (an update still to drain) and ``cycles``
-    (the device's cycle counter) back."""
-    FIELDS = ("reset_req", "run_req", "drain_req", "run_steps", "done", "pending", "cycles")
+    the request is answered: a run's outputs exist), ``busy`` (the engines still run:
+    after a run's answer, the update beside its last forward pass), ``pending`` (an
+    update still to drain) and ``cycles`` (the device's cycle counter) back."""
+    FIELDS = ("reset_req", "run_req", "drain_req", "run_steps", "done", "busy", "pending", "cycles")
 
     def __init__(self, count_bits: int, cycle_bits: int):
         self.reset_req, self.run_req, self.drain_req = (Signal(bool(0)) for _ in range(3))
         self.run_steps = _sig(count_bits)
-        self.done, self.pending, self.cycles = Signal(bool(0)), Signal(bool(0)), _sig(cycle_bits)
+        self.done, self.busy, self.pending, self.cycles = Signal(bool(0)), Signal(bool(0)), Signal(bool(0)), \
+            _sig(cycle_bits)

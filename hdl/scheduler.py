@@ -12,6 +12,12 @@ reports done, and the next phase's engines start in that same cycle (or, built w
 and the phase decode no longer in the same cycle as the engines' counters), so a run
 lasts exactly the sum of its phases.
 
+A run is answered (``done``) in the cycle its final timestep's last forward pass is
+done: the outputs exist, and the update of layer ``L - 2`` beside it runs on (``busy``)
+while the host reads them; the host port holds every command that needs the engines or
+their state until it ends. The cycle counter counts it, so a run's total is the sum of
+its phases either way.
+
 Episode reset costs no pass over the memories: ``fresh[l]`` makes layer ``l``'s
 weights read as +0 until its first update has rewritten every word, and
 ``first`` makes V and the old traces read as +0 during the first timestep.
@@ -86,9 +92,18 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
             sp.next = following
             chosen.next = advanced
 
+    # the answer to a run: the cycle the final timestep's last forward pass is done (the
+    # outputs exist); the update beside it runs on while the host reads them (``busy``).
+    # A drain, and with L = 1 (the update after the forward pass), answer at their end.
+    ANSWER_EARLY = L > 1
+
     @always_comb
     def finished():
-        ctl.done.next = run_end
+        if ANSWER_EARLY and not in_drain:
+            ctl.done.next = running and in_last and final_step and fwd_out and fwd_done != 0
+        else:
+            ctl.done.next = run_end
+        ctl.busy.next = running
 
     input_now = Signal(bool(0))
 

@@ -24,4 +24,5 @@ def test_of_refuses_names_the_interface_does_not_have(kind, signals):
 def test_a_new_interface_has_its_fields_at_their_widths():
     ctl = RunControl(count_bits=12, cycle_bits=32)
     assert {name: len(getattr(ctl, name)) for name in RunControl.FIELDS} == {
-        "reset_req": 1, "run_req": 1, "drain_req": 1, "run_steps": 12, "done": 1, "pending": 1, "cycles": 32}
+        "reset_req": 1, "run_req": 1, "drain_req": 1, "run_steps": 12, "done": 1, "busy": 1, "pending": 1,
+        "cycles": 32}

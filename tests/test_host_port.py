@@ -1,7 +1,9 @@
 """The host stream port alone (MyHDL, and its Verilog on Icarus), against the protocol: a scripted host on the
 command and response streams, a memory that answers reads one cycle later, and a
-scheduler stub that answers a run or a drain after a fixed delay. A fault in the
-port shows here, next to its cause, instead of as a divergence of the whole top."""
+scheduler stub that answers a run or a drain after a fixed delay (a run's engines
+stay busy a while after its answer, as the update beside its last forward pass does).
+A fault in the port shows here, next to its cause, instead of as a divergence of the
+whole top."""
 
 import pytest
 from myhdl import Signal, StopSimulation, always, block, instance, intbv
@@ -15,6 +17,7 @@ pytestmark = pytest.mark.parametrize("backend", ["myhdl", "icarus"], indirect=Tr
 LANES = 2
 CYCLES = 0x1234ABCD          # what the scheduler stub's cycle counter reads
 SCHEDULER_DELAY = 5          # cycles from a run or drain request to done
+BACKGROUND = 40              # cycles a run's engines stay busy after its answer
 
 
 def _sig(bits):
@@ -35,7 +38,7 @@ def _signals(pending_level) -> dict:
         h_reading=_sig(1), h_rkind=_sig(4), h_raddr=_sig(COUNT_BITS), h_rdata=_sig(max(16 * LANES, 32)),
         cfg_we=_sig(1), cfg_reg=_sig(4), cfg_val=_sig(16),
         reset_req=_sig(1), run_req=_sig(1), drain_req=_sig(1), run_steps=_sig(COUNT_BITS),
-        sched_done=_sig(1), pending=Signal(bool(pending_level)), cycles=Signal(intbv(CYCLES)[32:]))
+        sched_done=_sig(1), sched_busy=_sig(1), pending=Signal(bool(pending_level)), cycles=Signal(intbv(CYCLES)[32:]))
 
 
 OUTPUTS = {"cmd_ready", "rsp_valid", "rsp_data", "h_we", "h_wkind", "h_layer", "h_waddr", "h_wdata", "h_reading",
@@ -53,8 +56,8 @@ def _bench(s, commands, log):
     h_raddr, h_rdata = s["h_raddr"], s["h_rdata"]
     cfg_we, cfg_reg, cfg_val = s["cfg_we"], s["cfg_reg"], s["cfg_val"]
     reset_req, run_req, drain_req, run_steps = s["reset_req"], s["run_req"], s["drain_req"], s["run_steps"]
-    sched_done, pending = s["sched_done"], s["pending"]
-    countdown = [0]
+    sched_done, sched_busy, pending = s["sched_done"], s["sched_busy"], s["pending"]
+    countdown, busy_for = [0], [0]
 
     @always(clk.posedge)
     def peripherals():
@@ -65,9 +68,16 @@ def _bench(s, commands, log):
             if countdown[0] == 0:
                 sched_done.next = 1
                 pending.next = 0                          # a drain (or a run's end) leaves nothing pending
+        if busy_for[0]:
+            busy_for[0] -= 1
+            if busy_for[0] == 0:
+                sched_busy.next = 0
+                log.append(("idle",))
         if run_req or drain_req:
             log.append(("run", int(run_steps)) if run_req else ("drain",))
             countdown[0] = SCHEDULER_DELAY
+            busy_for[0] = SCHEDULER_DELAY + (BACKGROUND if run_req else 0)
+            sched_busy.next = 1
         if reset_req:
             log.append(("reset",))
         if h_we:
@@ -126,7 +136,7 @@ def test_a_coefficient_write_assembles_its_words_low_slot_first(run):
 
 def test_a_coefficient_write_drains_a_pending_update_first(run):
     log = run([header(Op.WRITE, WriteKind.COEFF, 0, 1), 0, *range(words_per_item("coeff", LANES))], pending=True)
-    assert [entry[0] for entry in log] == ["drain", "write"]
+    assert [entry[0] for entry in log] == ["drain", "idle", "write"]
 
 
 def test_a_weight_read_answers_every_word_in_order(run):
@@ -136,19 +146,33 @@ def test_a_weight_read_answers_every_word_in_order(run):
 
 def test_run_requests_its_steps_and_answers_the_cycle_counter(run):
     log = run([header(Op.RUN, 0, 0, 3), None, header(Op.RUN, 0, 0, 0)])
-    assert log == [("run", 3), ("response", CYCLES), ("response", CYCLES)]   # RUN 0: the counter at once
+    assert log == [("run", 3), ("response", CYCLES), ("idle",), ("response", CYCLES)]   # RUN 0: the counter at once
 
 
 def test_drain_and_reset(run):
-    assert run([header(Op.DRAIN)], pending=True) == [("drain",), ("response", CYCLES)]
+    assert run([header(Op.DRAIN)], pending=True) == [("drain",), ("idle",), ("response", CYCLES)]
     assert run([header(Op.DRAIN)], pending=False) == [("response", CYCLES)]   # nothing to finish
     assert run([header(Op.RESET)]) == [("reset",)]
 
 
+def test_after_a_run_outputs_are_read_at_once_and_everything_else_waits_for_the_engines(run):
+    # the answer comes while the engines still run: the outputs' read and the input's write go
+    # ahead; a state read, a run, a reset wait until the engines are done
+    lane_words = words_per_item("input", LANES)
+    log = run([header(Op.RUN, 0, 0, 1), header(Op.READ, ReadKind.OUTPUT, 0, 1), 3,
+               header(Op.WRITE, WriteKind.INPUT, 0, 1), 0, *range(lane_words), header(Op.READ, ReadKind.V, 1, 1), 5,
+               header(Op.RUN, 0, 0, 1), None, header(Op.RESET)])
+    written = sum(w << (32 * k) for k, w in enumerate(range(lane_words)))
+    assert log[:4] == [("run", 1), ("response", CYCLES), ("response", _memory_word(3)),
+                       ("write", int(WriteKind.INPUT), 0, 0, written)]
+    assert log[4:] == [("idle",), ("response", _memory_word(5)), ("run", 1), ("response", CYCLES), ("idle",),
+                       ("reset",)]
+
+
 def test_reading_weights_or_writing_config_drains_first_other_reads_do_not(run):
     weights = run([header(Op.READ, ReadKind.WEIGHT, 0, 1), 0], pending=True)
-    assert weights == [("drain",), ("response", _memory_word(0))]
+    assert weights == [("drain",), ("idle",), ("response", _memory_word(0))]
     config = run([header(Op.CONFIG, Reg.LAM, 0, 0x3800)], pending=True)
-    assert config == [("drain",), ("config", int(Reg.LAM), 0x3800)]
+    assert config == [("drain",), ("idle",), ("config", int(Reg.LAM), 0x3800)]
     traces = run([header(Op.READ, ReadKind.TRACE, 1, 1), 2], pending=True)   # an update never changes traces
     assert traces == [("response", _memory_word(2))]

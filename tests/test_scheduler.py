@@ -53,23 +53,24 @@ def _signals(net) -> dict:
     return dict(clk=flag(), reset_req=flag(), run_req=flag(), drain_req=flag(), run_steps=vector(COUNT_BITS),
                 fwd_done=vector(), upd_done=vector(),
                 upd_en=Signal(intbv(sum(1 << l for l in range(net.n_layers) if net.plastic[l]))[16:]),
-                input_start=flag(), psum_starts=vector(), upd_starts=vector(), done=flag(), pending=flag(),
+                input_start=flag(), psum_starts=vector(), upd_starts=vector(), done=flag(), busy=flag(), pending=flag(),
                 par=flag(), first=flag(), fresh=vector(), cycles=vector(32))
 
 
-OUTPUTS = {"input_start", "psum_starts", "upd_starts", "done", "pending", "par", "first", "fresh", "cycles"}
+OUTPUTS = {"input_start", "psum_starts", "upd_starts", "done", "busy", "pending", "par", "first", "fresh", "cycles"}
 
 
 @block
 def _bench(s, net, hw, script, log):
     """``script``: ("reset",), ("run", steps) or ("drain",), each waited on until the
-    scheduler on the signals ``s`` is done; ``log`` gets the cycle counter and
-    ``pending`` after each run or drain."""
+    scheduler on the signals ``s`` is done and no longer busy, as the host port waits;
+    ``log`` gets, for each run or drain, the cycle counter at its answer, the counter
+    once the engines are done, and ``pending`` then."""
     L = net.n_layers
     forward, update = _engine_lengths(net, hw)
     clk, reset_req, run_req, drain_req, run_steps = s["clk"], s["reset_req"], s["run_req"], s["drain_req"], \
         s["run_steps"]
-    done, pending, counter = s["done"], s["pending"], s["cycles"]
+    done, busy, pending, counter = s["done"], s["busy"], s["pending"], s["cycles"]
     fwd_bits, upd_bits = [Signal(bool(0)) for _ in range(16)], [Signal(bool(0)) for _ in range(16)]
     starts = [Signal(bool(0)) for _ in range(L)]
     upd_starts = [Signal(bool(0)) for _ in range(L)]
@@ -110,14 +111,17 @@ def _bench(s, net, hw, script, log):
             elif pending:                 # as the host port does: a drain only when an update is pending
                 drain_req.next = 1
             else:
-                log.append((command, int(counter), bool(pending)))
+                log.append((command, int(counter), int(counter), bool(pending)))
                 continue
             yield clk.negedge
             run_req.next = drain_req.next = 0
             while not done:
                 yield clk.negedge
             yield clk.negedge
-            log.append((command, int(counter), bool(pending)))
+            answered = int(counter)           # what the host port latches for the response
+            while busy:
+                yield clk.negedge
+            log.append((command, answered, int(counter), bool(pending)))
         raise StopSimulation
 
     return lines, start_lines, engines, host, free_clock(clk)
@@ -147,22 +151,31 @@ NETS = [NetworkConfig(sizes=[3, 5, 2], neurons=["lif", "linear"]),
 def test_a_run_then_a_drain_costs_what_the_cycle_model_says(run, net, steps):
     hw = HardwareConfig(lanes=2)
     log = run(net, hw, [("reset",), ("run", steps), ("drain",)])
-    (_, after_run, pending_after_run), (_, after_drain, pending_after_drain) = log
+    (_, answered, after_run, pending_after_run), (_, drain_answered, after_drain, pending_after_drain) = log
     expected = cycles.run_cycles(net, hw, steps)
-    assert after_drain == expected
+    assert after_drain == drain_answered == expected
     assert after_run == expected - cycles.epilogue_cycles(net, hw)
+    # the answer: the last timestep's last forward pass done, the update beside it not waited for
+    last = cycles.timestep_cycles(net, hw, first=steps == 1)
+    assert answered == after_run - last + cycles.answer_cycles(net, hw, first=steps == 1)
+    assert (answered < after_run) == (net.n_layers > 1 and _update_outlasts_the_last_forward(net, hw))
     assert pending_after_run == (net.n_layers > 1) and not pending_after_drain
+
+
+def _update_outlasts_the_last_forward(net, hw) -> bool:
+    last = cycles.timestep_phases(net, hw)[-1]
+    return last.update > last.forward
 
 
 def test_runs_back_to_back_overlap_the_pending_update(run):
     # two runs of one step without a drain between cost one run of two steps
     net, hw = NETS[2], HardwareConfig(lanes=3, plasticity_pairs=1)
     log = run(net, hw, [("reset",), ("run", 1), ("run", 1), ("drain",)])
-    assert log[-1][1] == cycles.run_cycles(net, hw, 2)
+    assert log[-1][2] == cycles.run_cycles(net, hw, 2)
 
 
 def test_a_layer_that_does_not_learn_is_never_updated(run):
     net = NetworkConfig(sizes=[4, 6, 2], neurons=["lif", "linear"], plastic=[True, False])
     hw = HardwareConfig(lanes=2)
     log = run(net, hw, [("reset",), ("run", 2), ("drain",)])
-    assert log[-1][1] == cycles.run_cycles(net, hw, 2) and not log[0][2]   # nothing left pending
+    assert log[-1][2] == cycles.run_cycles(net, hw, 2) and not log[0][3]   # nothing left pending
