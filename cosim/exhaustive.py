@@ -1,6 +1,7 @@
 """All 2^32 operand pairs of an FP16 unit on Verilator, against numpy.float16.
 
-    python -m fireflyp.cosim.exhaustive [--ops add mul] [--workers 2] [--state FILE] [--json FILE]
+    python -m fireflyp.cosim.exhaustive [--ops add mul] [--latency add=6 mul=7] [--workers 2]
+                                        [--state FILE] [--json FILE]
 
 The pairs are split into 65 536 blocks (one per value of ``a``, all ``b``); workers
 take blocks in batches, and every finished batch is recorded in a JSON state file,
@@ -13,7 +14,10 @@ The checkpoint belongs to one design: its ``design_key`` hashes the sources that
 define the units and how they are simulated (:data:`DESIGN_SOURCES`) with the
 Verilator and numpy versions. A checkpoint with another key (a source edited, even
 a comment, or another simulator) is discarded and the run starts over, so "0
-mismatches, complete" always speaks of the code that is there now.
+mismatches, complete" always speaks of the code that is there now. ``--latency`` checks
+the units with pipeline registers placed for that latency (default: each unit's own,
+:data:`fireflyp.cosim.fp16_units.DEFAULT_LATENCY`); the latencies are part of the key
+and of the default state file's name.
 """
 
 from __future__ import annotations
@@ -41,14 +45,14 @@ TASKS = (1 << 16) // BATCH
 
 
 def _check_batch(args):
-    op, task = args
+    op, latency, task = args
     from .fp16_units import mismatches, reference, run
 
     b = np.arange(BLOCK, dtype=np.uint32).astype(np.uint16)
     a_values = np.arange(task * BATCH, (task + 1) * BATCH, dtype=np.uint32).astype(np.uint16)
     a = np.repeat(a_values, BLOCK)
     bb = np.tile(b, BATCH)
-    bad = mismatches(reference(op, a, bb), run(op, a, bb, backend="verilator"), op)
+    bad = mismatches(reference(op, a, bb), run(op, a, bb, backend="verilator", latency=latency), op)
     first = [(int(a[i]), int(bb[i])) for i in bad[:5]]
     return op, task, int(len(bad)), first
 
@@ -63,8 +67,16 @@ def _source_file(relative: str) -> Path:
     return path
 
 
-def design_key() -> dict:
-    """The hash that ties a checkpoint to the sources and simulator it checked."""
+def latencies(given: dict | None = None) -> dict:
+    """Each unit's pipeline latency: ``given``'s, else the unit's default."""
+    from .fp16_units import DEFAULT_LATENCY
+
+    return {op: int((given or {}).get(op, DEFAULT_LATENCY[op])) for op in ("add", "mul")}
+
+
+def design_key(latency: dict | None = None) -> dict:
+    """The hash that ties a checkpoint to the sources, simulator and latencies it checked.
+    At the units' default latencies the key is the sources' and versions' alone."""
     from fireflyp.tools import tool_version
 
     digest = hashlib.sha256()
@@ -72,7 +84,10 @@ def design_key() -> dict:
         digest.update(relative.encode() + b"\0" + _source_file(relative).read_bytes() + b"\0")
     versions = {"verilator": tool_version("verilator"), "numpy": np.__version__}
     digest.update(json.dumps(versions, sort_keys=True).encode())
-    return {"design_key": digest.hexdigest()[:16], "sources": list(DESIGN_SOURCES), **versions}
+    chosen = latencies(latency)
+    if chosen != latencies():
+        digest.update(json.dumps(chosen, sort_keys=True).encode())
+    return {"design_key": digest.hexdigest()[:16], "sources": list(DESIGN_SOURCES), **versions, "latency": chosen}
 
 
 def _load(path: Path, ops, key: dict) -> dict:
@@ -95,7 +110,7 @@ def _save(path: Path, state: dict) -> None:
 
 
 def verify(ops=("add", "mul"), workers: int = 2, state_path: Path | None = None, progress: bool = True,
-           executor: str = "process", address: str | None = None) -> dict:
+           executor: str = "process", address: str | None = None, latency: dict | None = None) -> dict:
     """Every operand pair of ``ops`` on the Verilator models against the reference, in blocks
     run by ``workers`` local processes or (``executor="ray"``) as Ray tasks on the cluster at
     ``address`` (:mod:`fireflyp.executors`); the state file is written after every block, so a
@@ -106,12 +121,14 @@ def verify(ops=("add", "mul"), workers: int = 2, state_path: Path | None = None,
 
     from .fp16_units import verilator_model
 
-    state_path = Path(state_path or cache_dir() / "fp16-exhaustive.json")
-    state = _load(state_path, ops, design_key())
+    chosen = latencies(latency)
+    suffix = "" if chosen == latencies() else "-" + "-".join(f"{op}{chosen[op]}" for op in sorted(chosen))
+    state_path = Path(state_path or cache_dir() / f"fp16-exhaustive{suffix}.json")
+    state = _load(state_path, ops, design_key(chosen))
     for op in ops:               # build once, before the workers load the cached library
-        verilator_model(op, 2)
+        verilator_model(op, chosen[op])
     done = {op: set(state[op]["done"]) for op in ops}
-    todo = [(op, t) for op in ops for t in range(TASKS) if t not in done[op]]
+    todo = [(op, chosen[op], t) for op in ops for t in range(TASKS) if t not in done[op]]
     bars = {op: tqdm(total=TASKS, initial=len(state[op]["done"]), desc=f"{op} blocks of 2^24 pairs",
                      disable=not progress) for op in ops}
     last = time.time()
@@ -146,11 +163,22 @@ def main() -> None:
     parser.add_argument("--state", type=Path, help="checkpoint file (default: in the cache)")
     parser.add_argument("--restart", action="store_true", help="discard the checkpoint first")
     parser.add_argument("--json", type=Path, help="also write the finished result here, with its provenance")
+    parser.add_argument("--latency", nargs="+", default=[], metavar="OP=N",
+                        help="pipeline latency of a unit (default: each unit's own), e.g. add=6 mul=7")
     args = parser.parse_args()
-    state_path = args.state or cache_dir() / "fp16-exhaustive.json"
+    latency = {}
+    for item in args.latency:
+        op, _, value = item.partition("=")
+        if op not in ("add", "mul") or not value.isdigit():
+            parser.error(f"--latency {item}: expected add=N or mul=N with N a whole number")
+        latency[op] = int(value)
+    chosen = latencies(latency)
+    suffix = "" if chosen == latencies() else "-" + "-".join(f"{op}{chosen[op]}" for op in sorted(chosen))
+    state_path = args.state or cache_dir() / f"fp16-exhaustive{suffix}.json"
     if args.restart and state_path.exists():
         state_path.unlink()
-    state = verify(args.ops, args.workers, state_path, executor=args.executor, address=args.ray_address)
+    state = verify(args.ops, args.workers, state_path, executor=args.executor, address=args.ray_address,
+                   latency=chosen)
     summary = summarize(state, args.ops, args.workers)
     for op, entry in summary["ops"].items():
         print(f"{op}: {entry['pairs_checked']:,} pairs checked, {entry['mismatches']} mismatches, "
@@ -170,7 +198,7 @@ def summarize(state: dict, ops, workers: int) -> dict:
     per_op = {op: {"pairs_checked": len(set(state[op]["done"])) * BATCH * BLOCK, "mismatches": state[op]["mismatches"],
                    "complete": state[op]["complete"], "first": state[op]["first"]} for op in ops}
     return {"check": "every binary16 operand pair against numpy.float16 on Verilator, NaN = NaN",
-            **{k: state[k] for k in ("design_key", "sources", "verilator", "numpy")},
+            **{k: state[k] for k in ("design_key", "sources", "verilator", "numpy", "latency")},
             "ops": per_op, "wall_seconds": state["wall_seconds"], "workers": workers,
             "passed": all(e["complete"] and e["mismatches"] == 0 for e in per_op.values())}
 

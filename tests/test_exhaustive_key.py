@@ -55,3 +55,26 @@ def test_the_committed_result_is_of_the_design_in_this_checkout():
     assert result["ops"]["add"]["pairs_checked"] == result["ops"]["mul"]["pairs_checked"] == 1 << 32
     if result["verilator"] == key["verilator"] and result["numpy"] == key["numpy"]:
         assert result["design_key"] == key["design_key"], "the units changed since the exhaustive run"
+
+
+def test_the_latencies_checked_are_part_of_the_key(sources):
+    default = exhaustive.design_key()
+    assert default["latency"] == exhaustive.latencies() and exhaustive.design_key(exhaustive.latencies()) == default
+    deeper = exhaustive.design_key({"add": 6, "mul": 7})
+    assert deeper["design_key"] != default["design_key"] and deeper["latency"] == {"add": 6, "mul": 7}
+
+
+def test_the_pipelined_units_result_if_kept_is_of_this_checkout():
+    """docs/results/fp16_exhaustive_pipelined.json: the units at the `pipelined` preset's
+    latencies (add 6, mul 7), all 2^32 pairs of each."""
+    from pathlib import Path
+
+    path = Path(__file__).parent.parent / "docs/results/fp16_exhaustive_pipelined.json"
+    if not path.exists():
+        pytest.skip("no exhaustive run of the pipelined units kept")
+    result = json.loads(path.read_text())
+    key = exhaustive.design_key({"add": 6, "mul": 7})
+    assert result["passed"] and result["latency"] == {"add": 6, "mul": 7}
+    assert result["ops"]["add"]["pairs_checked"] == result["ops"]["mul"]["pairs_checked"] == 1 << 32
+    if result["verilator"] == key["verilator"] and result["numpy"] == key["numpy"]:
+        assert result["design_key"] == key["design_key"], "the units changed since the exhaustive run"
