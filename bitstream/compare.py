@@ -41,6 +41,9 @@ TIME_CONDITIONS = "cycles at an assumed clock, no timing closure, host transfers
 PAPER = {  # FireFly-P, docs/design.md §6
     "MNIST accuracy (%)": 97.5, "MNIST frames/s": 32.0, "control step (µs)": 8.0, "LUT": 10_900,
     "FF": 16_600, "BRAM tiles": 20.5, "DSP": 47, "power (W)": 0.713,
+    # the latency the host waits for per step, the paper's control step beside it
+    "control step to the answer, board default, at the estimated Fmax (µs)": 8.0,
+    "control step to the answer, pipelined preset, at the estimated Fmax (µs)": 8.0,
 }
 
 
@@ -91,7 +94,14 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
             f"RTL cycle counter, shipped ant rule, {board.steps}-step episode, board default "
             f"(P={board.lanes}, {board.hardware['plasticity_pairs']} operator pairs), {board.clock_mhz:g} "
             f"MHz, mean ({TIME_CONDITIONS})" if board else "")
+    if board is not None and board.answer_cycles_mean is not None:
+        add("control step to the answer, board default (µs)", board.answer_us_mean,
+            f"RTL cycle counter in the RUN response, shipped ant rule, {board.steps}-step episode, board default, "
+            f"{board.clock_mhz:g} MHz, mean: the outputs exist, the update beside the last forward pass runs on "
+            f"({TIME_CONDITIONS})")
     _at_estimated_clock(add, results, board, rtl)
+    _at_estimated_clock(add, results, load_episode(results / "rtl_episode_ant_pipelined.json"), None,
+                        timing_file="timing_pipelined.json", label="pipelined preset")
     ant = {r["config"]: r for r in (latency or {}).get("rows", [])}.get("ant")
     if ant is not None:
         measured = "= RTL, measured on a fully active step" if ant.get("worst_equals_rtl") else "model only"
@@ -138,28 +148,36 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
     return figures
 
 
-def _at_estimated_clock(add, results: Path, board, rtl) -> None:
-    """The board default's estimated Fmax (``make bench-timing``) and its µs and frames/s
-    at that clock: the figures the assumed 200 MHz overstates until timing closes."""
+def _at_estimated_clock(add, results: Path, board, rtl, timing_file: str = "timing.json",
+                        label: str = "board default") -> None:
+    """A configuration's estimated Fmax (``make bench-timing`` for the board default,
+    ``timing_file`` for another) and its µs and frames/s at that clock: the figures the
+    assumed 200 MHz overstates until timing closes. ``board``: that configuration's RTL
+    episode; a record of another configuration is not used."""
     from fireflyp.config import HardwareConfig
 
-    timing = load_result(results / "timing.json")
+    timing = load_result(results / timing_file)
     row = next((r for r in (timing or {}).get("rows", []) if r.get("hardware")), None)
     if row is None:
         return
-    timed = HardwareConfig.from_dict(row["hardware"], where=f"{results / 'timing.json'}: hardware")
+    timed = HardwareConfig.from_dict(row["hardware"], where=f"{results / timing_file}: hardware")
     same = lambda hardware: hardware is not None and HardwareConfig.from_dict(hardware) == timed  # noqa: E731
     # (a record written before a field existed ran with that field's default: compared as configs)
     quoted = next(e for e in row["estimates"] if e["per_hop_ns"] == 0.30)
     spread = ", ".join(f"{e['fmax_mhz']:g} at {e['per_hop_ns']:.2f}" for e in row["estimates"])
     fmax = quoted["fmax_mhz"]
     source = (f"static timing estimate of the flat Yosys netlist, Artix-7 -1 cell delays, 0.30 ns per hop "
-              f"(MHz: {spread}), docs/results/timing.json; an estimate until Vivado closes timing")
-    add("estimated Fmax, board default (MHz)", fmax, source)
+              f"(MHz: {spread}), docs/results/{timing_file}; an estimate until Vivado closes timing")
+    add(f"estimated Fmax, {label} (MHz)", fmax, source)
     if board is not None and same(board.hardware):
-        add("control step, board default, at the estimated Fmax (µs)", board.cycles_per_step_mean / fmax,
+        add(f"control step, {label}, at the estimated Fmax (µs)", board.cycles_per_step_mean / fmax,
             f"RTL cycle counter ({board.cycles_per_step_mean:.0f} cycles per step, shipped ant rule) at {fmax:g} MHz, "
             "the estimated clock")
+        if board.answer_cycles_mean is not None:
+            add(f"control step to the answer, {label}, at the estimated Fmax (µs)", board.answer_cycles_mean / fmax,
+                f"RTL cycle counter in the RUN response ({board.answer_cycles_mean:.0f} cycles per step to the "
+                f"answer, shipped ant rule) at {fmax:g} MHz, the estimated clock; the step's rest (the update "
+                f"beside the last forward pass) overlaps the host's transfers")
     if rtl is not None and same(rtl.hardware):
         add("MNIST frames/s at the estimated Fmax", fmax * 1e6 / rtl.cycles_per_image,
             f"RTL cycle counter ({rtl.cycles_per_image:.0f} cycles per image, {rtl.images}) at {fmax:g} MHz, "

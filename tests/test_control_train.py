@@ -199,8 +199,10 @@ def test_ant_episode_on_the_rtl_is_bit_identical_and_cycle_exact(tmp_path):
     save_policy(tmp_path / "ant.npz", policy)
     result = rtl_episode(tmp_path / "ant.npz", [0.3], steps=6, progress=False)
     assert result.bit_identical, result.mismatches
-    assert result.cycles_equal_model
+    assert result.cycles_equal_model and result.answers_equal_model
     assert len(result.cycles_per_step) == 6 and min(result.cycles_per_step) > 0
+    # the answer does not wait for the update beside the last forward pass (layer 0's, the long one)
+    assert all(0 < a < c for a, c in zip(result.answer_cycles_per_step, result.cycles_per_step))
     # and the same controller drove the same environment in the golden-only FP16 path
     fp16 = fp16_episodes(task_of(policy, 6), policy, np.array([[0.3]]), jax.random.PRNGKey(0))
     assert fp16["returns"][0] == pytest.approx(result.rtl_return, rel=1e-5)

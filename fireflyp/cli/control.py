@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .arguments import (finite_float, input_file, non_negative, output_file, output_folder, population, positive,
-                        positive_float, step_count, term_scale, write_json_if_asked)
+from .arguments import (config_source, finite_float, input_file, non_negative, output_file, output_folder,
+                        population, positive, positive_float, step_count, term_scale, write_json_if_asked)
 
 
 def _cmd_control_train(args) -> int:
@@ -53,7 +53,10 @@ def _cmd_control_eval(args) -> int:
         raise ValueError(f"{policy.meta['path']}: holds {policy.task}/{policy.controller}, "
                          f"not {args.task}/{args.controller}")
     if args.rtl:
-        result = rtl_episode(policy, args.targets, steps=args.episode_length or 100, seed=args.seed)
+        from ..config import hardware
+
+        result = rtl_episode(policy, args.targets, steps=args.episode_length or 100, seed=args.seed,
+                             hw=hardware(args.hw))
         print(result.summary())
     else:
         length = args.episode_length or policy.meta["training"]["episode_length"]
@@ -164,6 +167,9 @@ def add_parsers(sub) -> None:
     ev.add_argument("--rtl", action="store_true",
                     help="one episode on the Verilator RTL beside the golden model (--targets: one target, "
                          "default the first training one; plastic only)")
+    ev.add_argument("--hw", type=config_source, default=None,
+                    help="--rtl: the accelerator's configuration, a preset (board, fast, pipelined) or "
+                         "HardwareConfig JSON (default: board)")
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--json", type=output_file, help="write the result here")
     ev.set_defaults(func=_cmd_control_eval)

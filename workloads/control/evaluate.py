@@ -202,17 +202,21 @@ class _Lockstep:
     def __init__(self, acc, golden: Golden, hw):
         self.acc, self.golden, self.hw = acc, golden, hw
         self.mismatches, self.counts, self.predicted = [], [], []
+        self.answers, self.predicted_answers = [], []
 
     def step(self, x):
         from fireflyp import cycles
 
         t = len(self.counts)
+        before = self.counts[-1] if self.counts else 0
         y_rtl, y_gold = self.acc.step(x), self.golden.step(x)
         if not bits_equal(y_rtl, y_gold):
             self.mismatches.append(f"step {t}: outputs differ")
+        self.answers.append(self.acc.answer - before)   # the RUN response: the counter at the answer
         self.counts.append(self.acc.cycles)
         active = [int(a[0]) for a in self.golden.active_inputs]
         self.predicted.append(cycles.timestep_cycles(self.golden.net, self.hw, active, first=t == 0))
+        self.predicted_answers.append(cycles.answer_cycles(self.golden.net, self.hw, active, first=t == 0))
         return y_rtl
 
 
@@ -255,6 +259,8 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
     alone = fp16_episodes(task, policy, targets, jax.random.PRNGKey(seed))
     per_step = np.diff([0, *counts])
     steady = per_step[1:] if steps > 1 else per_step
+    answers = np.array(lockstep.answers)
+    steady_answers = answers[1:] if steps > 1 else answers
     return RtlEpisode(task=policy.task, policy=policy.meta.get("path"), target=targets[0].tolist(), steps=steps,
                 backend=backend, lanes=hw.lanes, clock_mhz=hw.clock_mhz, hardware=hw.to_dict(),
                 bit_identical=not mismatches, mismatches=mismatches[:20],
@@ -265,6 +271,9 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
                 rtl_return=float(episode["returns"][0]), golden_return=float(alone["returns"][0]),
                 trajectory_rtl=episode["outcome"][0].tolist(), trajectory_golden=alone["outcome"][0].tolist(),
                 trajectories_equal=bool(np.array_equal(episode["outcome"], alone["outcome"])),
+                answer_cycles_per_step=answers.tolist(), answer_cycles_mean=float(steady_answers.mean()),
+                answer_us_mean=cycles.microseconds(float(steady_answers.mean()), hw),
+                answers_equal_model=bool(np.array_equal(answers, lockstep.predicted_answers)),
                 wall_s=time.perf_counter() - started)
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from fireflyp.readers import typed_fields
 
 # the per-step lists, left out of the suite's summary (they are in the episode's own file)
-PER_STEP = ("cycles_per_step", "trajectory_rtl", "trajectory_golden")
+PER_STEP = ("cycles_per_step", "answer_cycles_per_step", "trajectory_rtl", "trajectory_golden")
 
 
 @dataclass(frozen=True)
@@ -40,12 +40,21 @@ class RtlEpisode:
     trajectories_equal: bool | None = None
     trajectory_rtl: list | None = field(default=None, repr=False)
     trajectory_golden: list | None = field(default=None, repr=False)
+    # each step's latency to the RUN's answer (the outputs exist; the update beside the last
+    # forward pass may run on), from the RUN response against the counter before the step,
+    # and whether it equals fireflyp.cycles.answer_cycles (files from before the early answer lack these)
+    answer_cycles_per_step: list[int] | None = field(default=None, repr=False)
+    answer_cycles_mean: float | None = None      # steady state (from the second step)
+    answer_us_mean: float | None = None          # at clock_mhz
+    answers_equal_model: bool | None = None
 
     def summary(self) -> str:
         """The line ``fireflyp control eval --rtl`` prints."""
+        answer = "" if self.answer_cycles_mean is None else \
+            f"; answered after {self.answer_cycles_mean:.0f} cycles = {self.answer_us_mean:.2f} µs"
         return (f"RTL episode ({self.steps} steps): bit-identical {self.bit_identical}, cycles == model "
                 f"{self.cycles_equal_model}, {self.cycles_per_step_mean:.0f} cycles = {self.us_per_step_mean:.2f} µs "
-                f"per control step at {self.clock_mhz:g} MHz")
+                f"per control step at {self.clock_mhz:g} MHz{answer}")
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
