@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware, pipelined_hardware
+from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware, two_stage_hardware
 from fireflyp.cosim.accelerator import Accelerator
 from fireflyp.cosim.accelerator_check import random_inputs
 from fireflyp.golden import random_coeffs
@@ -34,7 +34,7 @@ from fireflyp.tools import VERILATOR_CHOICES, verilator
 
 NETS = {"ant": ant_net(), "mnist": NetworkConfig(sizes=[784, 1024, 10], neurons=["lif", "linear"])}
 CONFIGS = {"board": board_hardware(), "p16_pairs4": HardwareConfig(lanes=16, trace_halving=True),
-           "pipelined": pipelined_hardware()}   # the timing rework's registers (docs/timing.md)
+           "two_stage": two_stage_hardware()}   # the first board default, before the timing rework (docs/timing.md)
 
 
 def rate(net: NetworkConfig, hw: HardwareConfig, steps: int) -> dict:

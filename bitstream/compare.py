@@ -43,7 +43,7 @@ PAPER = {  # FireFly-P, docs/design.md §6
     "FF": 16_600, "BRAM tiles": 20.5, "DSP": 47, "power (W)": 0.713,
     # the latency the host waits for per step, the paper's control step beside it
     "control step to the answer, board default, at the estimated Fmax (µs)": 8.0,
-    "control step to the answer, pipelined preset, at the estimated Fmax (µs)": 8.0,
+    "control step to the answer, two-stage configuration, at the estimated Fmax (µs)": 8.0,
 }
 
 
@@ -100,8 +100,9 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
             f"{board.clock_mhz:g} MHz, mean: the outputs exist, the update beside the last forward pass runs on "
             f"({TIME_CONDITIONS})")
     _at_estimated_clock(add, results, board, rtl)
-    _at_estimated_clock(add, results, load_episode(results / "rtl_episode_ant_pipelined.json"), None,
-                        timing_file="timing_pipelined.json", label="pipelined preset")
+    # the first board default (two-stage units), on which the earlier records ran
+    _at_estimated_clock(add, results, load_episode(results / "rtl_episode_ant_two_stage.json"), rtl,
+                        timing_file="timing_two_stage.json", label="two-stage configuration")
     ant = {r["config"]: r for r in (latency or {}).get("rows", [])}.get("ant")
     if ant is not None:
         measured = "= RTL, measured on a fully active step" if ant.get("worst_equals_rtl") else "model only"
@@ -179,9 +180,9 @@ def _at_estimated_clock(add, results: Path, board, rtl, timing_file: str = "timi
                 f"answer, shipped ant rule) at {fmax:g} MHz, the estimated clock; the step's rest (the update "
                 f"beside the last forward pass) overlaps the host's transfers")
     if rtl is not None and same(rtl.hardware):
-        add("MNIST frames/s at the estimated Fmax", fmax * 1e6 / rtl.cycles_per_image,
+        add(f"MNIST frames/s, {label}, at the estimated Fmax", fmax * 1e6 / rtl.cycles_per_image,
             f"RTL cycle counter ({rtl.cycles_per_image:.0f} cycles per image, {rtl.images}) at {fmax:g} MHz, "
-            "the estimated clock")
+            "the estimated clock of the configuration it ran on")
 
 
 def markdown(figures: list[Figure]) -> str:

@@ -337,24 +337,26 @@ def tiles(n: int, lanes: int) -> int:
     return -(-n // lanes)
 
 
-def pipelined_hardware() -> HardwareConfig:
-    """The board default's shape with the timing rework's registers (docs/timing.md): FP16
-    adder and multiplier at latency 6 and 7, block-RAM output registers, registered start
-    lines, neuron memories read through their output registers. docs/timing.md gives its
-    estimated clock and resources beside the board default's; it is not the board default
-    yet (docs/timing.md says why)."""
-    return HardwareConfig(lanes=8, plasticity_pairs=2, trace_halving=True, add_latency=6, mul_latency=7,
-                          mem_latency=2, start_register=True)
+def two_stage_hardware() -> HardwareConfig:
+    """The first board default, before the timing rework: the board's shape with FP16 adder
+    and multiplier in two stages (latency 2) and one-cycle memory reads. Estimated at 63 MHz
+    (docs/timing.md); the results recorded before the switch ran on it (each record names
+    its configuration)."""
+    return HardwareConfig(lanes=8, plasticity_pairs=2, trace_halving=True)
 
 
 # Named configurations (``--hw NAME`` on the command line, :func:`hardware`); each a
 # function so that a preset is built when asked for, the one place each is defined.
 HARDWARE_PRESETS = {
-    "board": ("the Cmod A7-35T's default (P = 8, 2 operator pairs, lam = 0.5 built in)", lambda: board_hardware()),
+    "board": ("the Cmod A7-35T's default (P = 8, 2 operator pairs, lam = 0.5 built in, the FP16 units at "
+              "latency 6 / 7, registered memory reads and start lines: 200 MHz by the estimate)",
+              lambda: board_hardware()),
+    "pipelined": ("the board default (its name while the timing rework ran beside the first default)",
+                  lambda: board_hardware()),
+    "two_stage": ("the first board default: FP16 units in two stages, one-cycle reads (63 MHz by the estimate)",
+                  lambda: two_stage_hardware()),
     "fast": ("P = 16, 4 operator pairs (HardwareConfig()'s defaults; does not fit the xc7a35t)",
              lambda: HardwareConfig()),
-    "pipelined": ("the board's shape with the timing rework's registers (docs/timing.md)",
-                  lambda: pipelined_hardware()),
 }
 
 
@@ -369,9 +371,12 @@ def hardware(source: str | Path | None = None) -> HardwareConfig:
 
 
 def board_hardware() -> HardwareConfig:
-    """The board default: the configuration built for the Cmod A7-35T (xc7a35t).
-    Chosen from the Pareto table of docs/resources.md: the fastest one whose Yosys
-    synthesis fits the part (P = 16 with one operator pair per lane needs 24.8 k
-    LUT of its 20.8 k); its worst-case ant control step, 7.9 µs at 200 MHz, is
-    within the paper's 8 µs."""
-    return HardwareConfig(lanes=8, plasticity_pairs=2, trace_halving=True)
+    """The board default: the configuration built for the Cmod A7-35T (xc7a35t). Its
+    shape (P = 8, 2 operator pairs per plasticity lane) is the fastest of the Pareto
+    table of docs/resources.md whose Yosys synthesis fits the part; its registers are
+    the timing rework's (docs/timing.md): FP16 adder and multiplier at latency 6 and 7,
+    block-RAM output registers, registered start lines, so that the static timing
+    estimate reaches 200 MHz (an estimate until Vivado closes timing), where a fully
+    active ant step is answered in 7.7 µs (the paper: 8)."""
+    return HardwareConfig(lanes=8, plasticity_pairs=2, trace_halving=True, add_latency=6, mul_latency=7,
+                          mem_latency=2, start_register=True)

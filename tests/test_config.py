@@ -82,13 +82,16 @@ def test_from_json_errors_name_the_file_and_line(tmp_path):
 
 
 def test_hardware_presets_by_name_json_or_default():
-    from fireflyp.config import HARDWARE_PRESETS, board_hardware, hardware, pipelined_hardware
+    from fireflyp.config import HARDWARE_PRESETS, board_hardware, hardware, two_stage_hardware
 
-    assert hardware() == hardware("board") == board_hardware()
+    assert hardware() == hardware("board") == board_hardware() == hardware("pipelined")
+    board = board_hardware()
+    assert (board.lanes, board.plasticity_pairs, board.add_latency, board.mul_latency) == (8, 2, 6, 7)
+    assert (board.mem_latency, board.start_register) == (2, True)
     assert hardware("fast") == HardwareConfig() and hardware("fast").lanes == 16
-    piped = hardware("pipelined")
-    assert piped == pipelined_hardware() and (piped.mem_latency, piped.start_register) == (2, True)
+    first = hardware("two_stage")
+    assert first == two_stage_hardware() and (first.add_latency, first.mul_latency, first.mem_latency) == (2, 2, 1)
     assert hardware('{"lanes": 4}') == HardwareConfig(lanes=4)
-    assert set(HARDWARE_PRESETS) == {"board", "fast", "pipelined"}
+    assert set(HARDWARE_PRESETS) == {"board", "fast", "pipelined", "two_stage"}
     with pytest.raises(ValueError, match="HardwareConfig file"):
         hardware("no_such_preset_or_file.json")

@@ -185,16 +185,31 @@ def test_the_report_gives_the_board_default_at_its_estimated_clock(tmp_path):
     from fireflyp.bitstream.compare import gather
 
     shipped = Path(__file__).parents[1] / "docs" / "results"
-    for name in ("timing.json", "rtl_episode_ant_board.json", "mnist_rtl_board_full.json"):
+    for name in ("timing.json", "rtl_episode_ant_board.json", "timing_two_stage.json",
+                 "rtl_episode_ant_two_stage.json", "mnist_rtl_board_full.json"):
         shutil.copy(shipped / name, tmp_path / name)
     figures = {f.name: f for f in gather(tmp_path)}
-    fmax = json.loads((shipped / "timing.json").read_text())["rows"][-1]["estimates"][1]["fmax_mhz"]
-    episode = json.loads((shipped / "rtl_episode_ant_board.json").read_text())
-    assert figures["estimated Fmax, board default (MHz)"].ours == fmax
-    assert figures["control step, board default, at the estimated Fmax (µs)"].ours == \
-        pytest.approx(episode["cycles_per_step_mean"] / fmax)
-    assert figures["MNIST frames/s at the estimated Fmax"].ours < figures["MNIST frames/s"].ours
-    (tmp_path / "timing.json").unlink()                       # no estimate: no such rows, nothing invented
+    for timing, episode, label in (("timing.json", "rtl_episode_ant_board.json", "board default"),
+                                   ("timing_two_stage.json", "rtl_episode_ant_two_stage.json",
+                                    "two-stage configuration")):
+        fmax = json.loads((shipped / timing).read_text())["rows"][-1]["estimates"][1]["fmax_mhz"]
+        record = json.loads((shipped / episode).read_text())
+        assert figures[f"estimated Fmax, {label} (MHz)"].ours == fmax
+        assert figures[f"control step, {label}, at the estimated Fmax (µs)"].ours == \
+            pytest.approx(record["cycles_per_step_mean"] / fmax)
+        assert figures[f"control step to the answer, {label}, at the estimated Fmax (µs)"].ours == \
+            pytest.approx(record["answer_cycles_mean"] / fmax)
+    # the MNIST run's frames/s at the estimate of the configuration it ran on, and no other
+    from fireflyp.config import HardwareConfig
+
+    mnist = HardwareConfig.from_dict(json.loads((shipped / "mnist_rtl_board_full.json").read_text())["hardware"])
+    at = [name for name in figures if name.startswith("MNIST frames/s,") and "estimated" in name]
+    assert len(at) == 1 and figures[at[0]].ours < figures["MNIST frames/s"].ours
+    two_stage = json.loads((shipped / "timing_two_stage.json").read_text())["rows"][-1]["hardware"]
+    two_stage = HardwareConfig.from_dict(two_stage)
+    assert ("two-stage" in at[0]) == (mnist == two_stage)
+    for timing in ("timing.json", "timing_two_stage.json"):   # no estimate: no such rows, nothing invented
+        (tmp_path / timing).unlink()
     assert not any("estimated" in name for name in (f.name for f in gather(tmp_path)))
 
 

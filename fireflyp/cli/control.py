@@ -168,7 +168,7 @@ def add_parsers(sub) -> None:
                     help="one episode on the Verilator RTL beside the golden model (--targets: one target, "
                          "default the first training one; plastic only)")
     ev.add_argument("--hw", type=config_source, default=None,
-                    help="--rtl: the accelerator's configuration, a preset (board, fast, pipelined) or "
+                    help="--rtl: the accelerator's configuration, a preset (board, two_stage, fast) or "
                          "HardwareConfig JSON (default: board)")
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--json", type=output_file, help="write the result here")

@@ -12,8 +12,9 @@ from .arguments import (config_source, operator_latency, output_file, output_fol
                         test_images)
 from .errors import EXIT_NO_VIVADO
 
-BOARD_HW_HELP = ("a preset (board, fast, pipelined: fireflyp.config.HARDWARE_PRESETS) or HardwareConfig JSON "
-                 "(default: board, P = 8, 2 operator pairs per plasticity lane, lam = 0.5 built in)")
+BOARD_HW_HELP = ("a preset (board, two_stage, fast: fireflyp.config.HARDWARE_PRESETS) or HardwareConfig JSON "
+                 "(default: board, P = 8, 2 operator pairs per plasticity lane, lam = 0.5 built in, "
+                 "FP16 units at latency 6 / 7)")
 
 
 def _cmd_info(args) -> int:
