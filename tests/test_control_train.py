@@ -275,8 +275,11 @@ def test_shipped_ant_rule_on_the_rtl_reproduces_the_recorded_episode():
     from fireflyp.workloads.control.policy_file import shipped_policy
 
     recorded = json.loads((Path(__file__).parent.parent / "docs/results/control/rtl_episode_ant_dir.json").read_text())
+    from fireflyp.config import HardwareConfig
+
+    hw = HardwareConfig.from_dict(recorded["hardware"])    # the configuration it was recorded on
     result = rtl_episode(shipped_policy("ant_dir", "plastic"), recorded["target"], steps=recorded["steps"],
-                         progress=False)
+                         hw=hw, progress=False)
     assert result.bit_identical, result.mismatches
     assert result.cycles_equal_model
     assert result.cycles_per_step == recorded["cycles_per_step"]
