@@ -79,25 +79,21 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
     if rtl is not None:
         add("MNIST accuracy on the RTL (%)", 100 * rtl.accuracy,
             f"Verilator RTL, {rtl.images} (predictions == golden: {rtl.predictions_match_golden})")
-        hw = rtl.hardware or {}
         add("MNIST frames/s", rtl.fps, f"RTL cycle counter, {rtl.images}, T={rtl.timesteps}, "
-            f"P={rtl.lanes}, FP16 add/mul latency {hw.get('add_latency', 2)}/{hw.get('mul_latency', 2)}, "
-            f"{rtl.clock_mhz:g} MHz ({TIME_CONDITIONS})")
+            f"P={rtl.lanes}, {_unit_latencies(rtl.hardware)}, {rtl.clock_mhz:g} MHz ({TIME_CONDITIONS})")
     else:
         add("MNIST frames/s", None, "")
     episode = load_episode(results / "control" / "rtl_episode_ant_dir.json")
     add("control step (µs)", None if episode is None else episode.us_per_step_mean,
         f"RTL cycle counter, shipped ant rule, {episode.steps}-step episode, P={episode.lanes}, "
-        f"FP16 add/mul latency {episode.hardware.get('add_latency', 2)}/{episode.hardware.get('mul_latency', 2)}, "
-        f"{episode.clock_mhz:g} MHz, mean ({TIME_CONDITIONS})" if episode else "")
+        f"{_unit_latencies(episode.hardware)}, {episode.clock_mhz:g} MHz, mean ({TIME_CONDITIONS})" if episode else "")
     board = load_episode(results / "rtl_episode_ant_board.json")   # the configuration the resources below are of
     # when the suite's episode already ran on the board default, that one row says it (the newer rule's)
     if episode is None or board is None or board.hardware != episode.hardware:
         add("control step, board default (µs)", None if board is None else board.us_per_step_mean,
             f"RTL cycle counter, shipped ant rule, {board.steps}-step episode, board default "
-            f"(P={board.lanes}, {board.hardware['plasticity_pairs']} operator pairs, FP16 add/mul latency "
-            f"{board.hardware.get('add_latency', 2)}/{board.hardware.get('mul_latency', 2)}), {board.clock_mhz:g} "
-            f"MHz, mean ({TIME_CONDITIONS})" if board else "")
+            f"(P={board.lanes}, {board.hardware['plasticity_pairs']} operator pairs, "
+            f"{_unit_latencies(board.hardware)}), {board.clock_mhz:g} MHz, mean ({TIME_CONDITIONS})" if board else "")
     if board is not None and board.answer_cycles_mean is not None:
         add("control step to the answer, board default (µs)", board.answer_us_mean,
             f"RTL cycle counter in the RUN response, shipped ant rule, {board.steps}-step episode, board default, "
@@ -151,6 +147,15 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
         met = {True: "met", False: "NOT met", None: "not stated"}[timing.constraints_met]
         figures.append(Figure("timing constraints", met, src, None))
     return figures
+
+
+def _unit_latencies(hardware: dict | None) -> str:
+    """A record's FP16 unit latencies, as a source names them (a record written before a
+    field existed ran with that field's default)."""
+    from fireflyp.config import HardwareConfig
+
+    hw = HardwareConfig.from_dict(hardware or {})
+    return f"FP16 add/mul latency {hw.add_latency}/{hw.mul_latency}"
 
 
 def _at_estimated_clock(add, results: Path, board, rtl, timing_file: str = "timing.json",

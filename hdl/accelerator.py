@@ -289,7 +289,8 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         event_counts.append(_widened(src.n_events, len(p_events)))
 
         # weights: one reader at a time (host, plasticity engine or psum unit)
-        w_ra, w_raw, w_eff, w_ok = _sig(ab), _sig(WIDE), _sig(WIDE), _flag()
+        w_ra, w_raw, w_eff = _sig(ab), _sig(WIDE), _sig(WIDE)
+        w_ok = _flag() if (1 << ab) > words else None   # an address that cannot pass the words needs no guard
         w_we, w_wa = _flag(), _sig(ab)
         parts += [_layer_done(u_done, u_current, l, plast_done[l]),
                   _busy(clk, upd_start[l], plast_done[l], upd_busy[l]),
@@ -297,7 +298,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
                                words),
                   _layer_write(u_w.we, u_w.waddr, u_current, l, w_we, w_wa),
                   sdp_ram(clk, w_we, w_wa, u_w.wdata, w_ra, w_raw, words, contents=f"weights {l}",
-                          latency=geo.mem_latency, read_ok=w_ok if (1 << ab) > words else None),
+                          latency=geo.mem_latency, read_ok=w_ok),
                   _mask(fresh(l), w_raw, w_eff)]
         host_weights.append(w_eff)
 
@@ -430,7 +431,7 @@ def _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_layer, layer: int, 
     layer's words (the host's shared address, the update engine's in the first cycles of
     a run), so the memory keeps its last word. The psum unit's address is in range while
     it runs this layer (``psum_layer``), so ``ok`` needs no compare behind its address
-    adder."""
+    adder. ``ok`` is None where the address cannot pass the words: the RAM reads always."""
     ab = len(q)
     host, engine = Signal(intbv(0)[ab:]), Signal(intbv(0)[ab:])   # the shared addresses, cut to this layer's
 
@@ -448,17 +449,19 @@ def _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_layer, layer: int, 
         else:
             q.next = psum_raddr[ab:]
 
-    @always_comb
-    def enable():
-        if h_reading:
-            ok.next = host < words
-        elif upd_busy:
-            ok.next = engine < words   # early in a run the engine's delayed address is the last run's
-        else:
-            ok.next = psum_layer == layer
+    parts = [cut, select]
+    if ok is not None:
+        @always_comb
+        def enable():
+            if h_reading:
+                ok.next = host < words
+            elif upd_busy:
+                ok.next = engine < words   # early in a run the engine's delayed address is the last run's
+            else:
+                ok.next = psum_layer == layer
 
-    # an address of ab bits that cannot pass the words needs no guard (the RAM reads always)
-    return (cut, select, enable) if (1 << ab) > words else (cut, select)
+        parts.append(enable)
+    return parts
 
 
 @block
