@@ -114,6 +114,15 @@ class Accelerator:
         """Finish a pending last-layer update; returns the cycle counter."""
         return int(self._link.transact([header(Op.DRAIN)], 1)[0])
 
+    def recover(self) -> None:
+        """After a framing slip on a serial link (a lost or extra byte: answers missing or
+        wrong): a BREAK restarts the board's link and resets the episode, then the
+        registers and coefficients are written again, since a command cut short may have
+        written part of them."""
+        self._link.resynchronise()
+        self._configure()
+        self.reset()
+
     def close(self) -> None:
         """End the simulation (or release the serial port); closing twice is harmless,
         and any use after it says so instead of reaching a dead simulator."""

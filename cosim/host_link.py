@@ -45,6 +45,12 @@ class HostLink(abc.ABC):
     @abc.abstractmethod
     def _transact(self, words: np.ndarray, n_responses: int, max_cycles: int) -> np.ndarray: ...
 
+    def resynchronise(self) -> None:
+        """Restart the device's side of the link after a framing slip (serial links only:
+        a word-level link cannot slip)."""
+        raise NotImplementedError(f"{type(self).__name__} moves whole words and cannot lose framing; "
+                                  "only a SerialLink resynchronises")
+
     def close(self) -> None:
         pass
 
@@ -171,9 +177,10 @@ class SerialLink(HostLink):
     """The host stream protocol over a serial port: each 32-bit word as four
     bytes, little-endian (the board top's UART bridge, ``hdl/uart.py``).
 
-    ``port`` is anything with pyserial's ``write(bytes)``, ``read(n)`` and
-    ``flush()``: a ``serial.Serial`` for the board (:func:`open_serial`), or a
-    :class:`SimulatedBoard` for the Verilator model of the board top.
+    ``port`` is anything with pyserial's ``write(bytes)``, ``read(n)``, ``flush()``,
+    ``send_break()`` and ``reset_input_buffer()``: a ``serial.Serial`` for the board
+    (:func:`open_serial`), or a :class:`SimulatedBoard` for the Verilator model of the
+    board top.
     """
 
     def __init__(self, port):
@@ -189,10 +196,22 @@ class SerialLink(HostLink):
             raise DeviceTimeout(f"serial: {len(data)} of {4 * n_responses} response bytes arrived")
         return np.frombuffer(data, "<u4").astype(np.uint32)
 
+    def resynchronise(self) -> None:
+        """A BREAK on the line: the board's UART bridge drops any partial word and its host
+        port restarts with a protocol ``RESET`` (config and coefficients are kept, though a
+        command cut short may have written part of them); bytes of an answer cut short are
+        dropped here. The way out of a lost or extra byte, without reconfiguring the FPGA."""
+        self._port.flush()
+        self._port.send_break(BREAK_SECONDS)
+        self._port.reset_input_buffer()
+
     def close(self):
         close = getattr(self._port, "close", None)
         if close:
             close()
+
+
+BREAK_SECONDS = 0.01   # 10 000 bit times at 1 Mbaud; the board needs hdl.uart.BREAK_BITS
 
 
 def open_serial(device: str, baud: int = 1_000_000, timeout: float = 5.0) -> SerialLink:
@@ -232,6 +251,19 @@ class SimulatedBoard:
 
     def flush(self) -> None:
         self._exchange(0)
+
+    def send_break(self, duration: float = 0.25) -> None:
+        """The line low for 27 bit times (``duration`` is not simulated): a 0x00 byte at a
+        third of the baud rate, the way a UART without a break control makes one; then
+        three bit times high, its stop bit."""
+        self.flush()
+        cpb = self.clks_per_bit
+        _, cycles, _, errors = self._model.uart(b"\0", 0, 3 * cpb, self.max_cycles, idle_after=4 * cpb)
+        self.cycles_run += cycles
+        self.framing_errors += errors
+
+    def reset_input_buffer(self) -> None:
+        """Nothing is buffered: each exchange returns only the bytes asked for."""
 
     def read(self, n: int) -> bytes:
         return self._exchange(n)

@@ -286,7 +286,8 @@ def draw_block_diagram(geo, memories, path):
 
 def draw_board_paths(built: dict, hw, path):
     """The Cmod A7 board top's clock path (oscillator pin, MMCM with its
-    multiplier and dividers, BUFGCE held until lock) and its UART path (pins,
+    multiplier and dividers, a free-running BUFG, LOCKED synchronised into the reset of
+    the bridge and the host port) and its UART path (pins,
     clocks per bit, the byte-to-word bridge into the host stream port), with the
     numbers of the build folder ``built`` (:func:`fireflyp.bitstream.vivado.write_build`).
     Returns the figure's path."""
@@ -302,18 +303,19 @@ def draw_board_paths(built: dict, hw, path):
     box(1, 27, 16, 11, "oscillator", [f"{mmcm.f_in_mhz:g} MHz", "pin L17 (sysclk)"], "#e8e8e8")
     box(23, 27, 22, 11, "MMCME2", [f"x {mmcm.mult:g} / {mmcm.divclk} -> VCO {vco:g} MHz",
                                    f"/ {mmcm.out_div:g} -> {core:g} MHz", "LOCKED"])
-    box(51, 27, 16, 11, "BUFGCE", ["core clock,", "enabled once locked"])
+    box(51, 27, 16, 11, "BUFG", ["core clock,", "free-running"])
     box(74, 18, 34, 20, "accelerator", [f"P = {hw.lanes}, {hw.plasticity_pairs} operator pair(s)",
                                          f"core clock {core:g} MHz (a target:", "no timing closure yet)",
                                          "host stream port"], "#fbe3cf")
     box(1, 12, 16, 9, "UART in", ["pin J17 (uart_txd_in)"], "#e8e8e8")
     box(1, 1, 16, 9, "UART out", ["pin J18 (uart_rxd_out)"], "#e8e8e8")
     box(23, 3, 22, 16, "UART bridge", [f"{built['clks_per_bit']} clocks per bit", f"= {baud:,.0f} baud",
-                                        "4 bytes <-> 1 word,", "little-endian"])
+                                        "4 bytes <-> 1 word, little-endian;", "a BREAK restarts the link"])
     box(84, 1, 24, 11, "LEDs", ["A17: heartbeat", "C16: overrun or unlocked"], "#e8e8e8")
     arrow((17, 32.5), (23, 32.5), "12 MHz")
     arrow((45, 32.5), (51, 32.5))
     arrow((67, 32.5), (74, 32.5), "clk")
+    arrow((34, 27), (34, 19), "LOCKED, 2 flops: reset")
     arrow((17, 16), (23, 16), "bits")
     arrow((23, 5.5), (17, 5.5), "bits")
     arrow((45, 15), (74, 23), "cmd words")

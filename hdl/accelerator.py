@@ -155,7 +155,8 @@ def _vector(bits: list):
 
 
 @block
-def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, geo: AcceleratorGeometry):
+def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, geo: AcceleratorGeometry,
+                link_reset=None):
     L, P, K, M = geo.layers, geo.lanes, geo.add_latency, geo.mul_latency
     WIDE = 16 * P
     parts = []
@@ -165,7 +166,7 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     cfg, ctl = ConfigWrite(4, 16), RunControl(COUNT_BITS, 32)
     parts.append(host_port(clk, Stream.of(valid=cmd_valid, ready=cmd_ready, data=cmd_data),
                            Stream.of(valid=rsp_valid, ready=rsp_ready, data=rsp_data), h, cfg, ctl, P,
-                           geo.coeff_beats, geo.mem_latency))
+                           geo.coeff_beats, geo.mem_latency, link_reset))
 
     lam, v_th, v_reset, w_max, flags = (_sig(16) for _ in range(5))
 

@@ -6,6 +6,14 @@ Pins (Digilent's Cmod A7 master XDC names): ``sysclk`` L17 (12 MHz),
 ``led[0]`` A17 (heartbeat: the core clock runs), ``led[1]`` C16 (UART overrun, or
 the MMCM not locked).
 
+Reset: the core clock runs free from a BUFG; the MMCM's asynchronous ``LOCKED``
+passes a two-flop synchroniser (``ASYNC_REG`` in the XDC) into the core domain, and
+until it is high the UART bridge and the host port are held in a synchronous reset.
+They are the only logic an outside event moves (the receive pin); every engine waits
+for a request from the host port, so an unlocked clock finds them idle. The host
+resets the same two over the wire with a BREAK (``hdl/uart.py``), which also performs
+the protocol's ``RESET``: the way out of a framing slip without reconfiguring.
+
 ``mmcm=None`` builds the simulation variant: the core clock is ``sysclk`` itself
 (Verilator and MyHDL have no MMCM model); the UART timing is the same in core
 clock cycles, so the bit-level co-simulation covers the bridge and the port.
@@ -91,12 +99,25 @@ def board_top(sysclk, uart_txd_in, uart_rxd_out, led, geo: AcceleratorGeometry, 
         core, locked = Signal(bool(0)), Signal(bool(0))
         parts.append(mmcm_clock(sysclk, core, locked, round(1000.0 / mmcm.f_in_mhz, 3), mmcm.mult, mmcm.divclk,
                                 mmcm.out_div))
+    # LOCKED into the core domain: both flops start (and stay, until lock) at "not locked"
+    locked_meta, locked_sync, link_reset = Signal(bool(0)), Signal(bool(0)), Signal(bool(0))
     cmd_valid, cmd_ready, rsp_valid, rsp_ready, overrun = (Signal(bool(0)) for _ in range(5))
     cmd_data, rsp_data = Signal(intbv(0)[32:]), Signal(intbv(0)[32:])
     heartbeat = Signal(intbv(0)[27:])   # the top bit toggles every 0.67 s at 200 MHz
-    parts += [accelerator(core, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, geo),
+    not_locked = Signal(bool(1))
+    parts += [accelerator(core, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, geo, link_reset),
               uart_bridge(core, uart_txd_in, uart_rxd_out, Stream.of(valid=cmd_valid, ready=cmd_ready, data=cmd_data),
-                          Stream.of(valid=rsp_valid, ready=rsp_ready, data=rsp_data), overrun, clks_per_bit)]
+                          Stream.of(valid=rsp_valid, ready=rsp_ready, data=rsp_data), overrun, not_locked,
+                          link_reset, clks_per_bit)]
+
+    @always(core.posedge)
+    def synchronise_locked():
+        locked_meta.next = locked
+        locked_sync.next = locked_meta
+
+    @always_comb
+    def hold():
+        not_locked.next = not locked_sync
 
     @always(core.posedge)
     def beat():
@@ -107,24 +128,36 @@ def board_top(sysclk, uart_txd_in, uart_rxd_out, led, geo: AcceleratorGeometry, 
     @always_comb
     def leds():
         led.next[0] = heartbeat[len(heartbeat) - 1]
-        led.next[1] = overrun or not locked   # lit: the UART lost a word, or the MMCM has not locked
+        led.next[1] = overrun or not_locked   # lit: the UART lost a word, or the MMCM has not locked
 
-    return parts + [beat, leds]
+    return parts + [synchronise_locked, hold, beat, leds]
+
+
+STAND_IN_LOCK_CYCLES = 16   # the MyHDL stand-in's lock time (a real MMCM takes ~100 µs)
 
 
 @block
 def mmcm_clock(clk_in, clk_out, locked, period: float, mult: float, divclk: int, out_div: float):
-    """MMCME2_BASE + BUFGCE (the core clock stops until the MMCM has locked, so
-    the initial-value state is never disturbed by an unstable clock). In MyHDL
-    simulation a stand-in passes the input clock through."""
+    """MMCME2_BASE + a free-running BUFG; ``locked`` is the MMCM's asynchronous LOCKED
+    (the board top synchronises it and holds its reset until it is high). In MyHDL
+    simulation a stand-in passes the input clock through and locks after
+    :data:`STAND_IN_LOCK_CYCLES` input cycles."""
+    waited = Signal(intbv(0, min=0, max=STAND_IN_LOCK_CYCLES + 1))
 
     @always_comb
     def stand_in():
         clk_out.next = clk_in
 
+    @always(clk_in.posedge)
+    def lock():
+        if waited == STAND_IN_LOCK_CYCLES:
+            locked.next = 1
+        else:
+            waited.next = waited + 1
+
     clk_out.driven = "wire"
     locked.driven = "wire"
-    return stand_in
+    return stand_in, lock
 
 
 mmcm_clock.verilog_code = """
@@ -144,7 +177,7 @@ MMCME2_BASE #(
     .PWRDWN(1'b0),
     .RST(1'b0)
 );
-BUFGCE fireflyp_core_bufg (.I(fireflyp_mmcm_clk0), .CE($locked), .O($clk_out));
+BUFG fireflyp_core_bufg (.I(fireflyp_mmcm_clk0), .O($clk_out));
 """
 
 
@@ -158,7 +191,7 @@ module MMCME2_BASE #(parameter real CLKIN1_PERIOD = 10.0, parameter real CLKFBOU
     assign CLKOUT0 = CLKIN1;
     assign LOCKED = !RST && !PWRDWN;
 endmodule
-module BUFGCE (input I, input CE, output O);
-    assign O = I & CE;
+module BUFG (input I, output O);
+    assign O = I;
 endmodule
 """

@@ -9,6 +9,11 @@ waits until the engines are done, so the host never sees or changes state an eng
 is working on, and the cycle counter it reads is a run's whole. Commands that must
 see the state after a pending last-layer update (reading weights, writing
 coefficients or config) then ask the scheduler to drain it.
+
+``link_reset`` (the board's: the MMCM not locked, or a BREAK on the UART line) puts
+the port into a protocol ``RESET`` whatever it was doing: a command cut short by a
+framing slip no longer waits for payload that will never come. The reset is issued
+once the line is released and the engines are done, like any ``RESET``.
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ STATE = enum("IDLE", "DECODE", "ADDR", "MEMWAIT", "WDATA", "CFG", "RISSUE", "RWA
 
 @block
 def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ctl: RunControl, lanes: int,
-              coeff_beats: int = 1, read_latency: int = 1):
+              coeff_beats: int = 1, read_latency: int = 1, link_reset=None):
     """``cmd``, ``rsp``: the 32-bit command and response streams; ``h``: the host's
     side of the memories (``h.wdata`` holds ``2*lanes`` words, written one cycle
     after its last payload word; ``h.reading`` switches the read ports to
@@ -33,7 +38,10 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
     slowest memory's, the others hold their word meanwhile); ``cfg``: a register
     write; ``ctl``: ``reset_req``, ``run_req`` (with ``run_steps``) and ``drain_req``
     pulses to the scheduler, which answers ``done``; ``coeff_beats``: a coefficient
-    item is ``ceil(2*lanes / coeff_beats)`` stream words."""
+    item is ``ceil(2*lanes / coeff_beats)`` stream words; ``link_reset`` (in, synchronous;
+    None: never) restarts the port with a ``RESET``."""
+    if link_reset is None:
+        link_reset = Signal(bool(0))   # undriven: a constant
     slots = 2 * lanes
     COEFF_WORDS, LANE_WORDS = words_per_item("coeff", lanes, coeff_beats), words_per_item("input", lanes)
     # header fields (protocol.py), as constants the converter inlines
@@ -84,7 +92,12 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
         ctl.run_req.next = 0
         ctl.drain_req.next = 0
         h.we.next = 0
-        if state == STATE.IDLE:
+        if link_reset:   # DECODE answers it when released: a RESET, once the engines are done
+            op.next = int(Op.RESET)
+            word.next = 0
+            waited.next = 0
+            state.next = STATE.DECODE
+        elif state == STATE.IDLE:
             if cmd.valid:
                 op.next = cmd.data[OP_HI:OP_LO]
                 h.wkind.next = cmd.data[WKIND_HI:KIND_LO]

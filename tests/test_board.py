@@ -8,16 +8,18 @@ import sys
 
 import numpy as np
 import pytest
+from myhdl import delay
 
 from fireflyp.bitstream.vivado import write_build
 from fireflyp.config import HardwareConfig, NetworkConfig
 from fireflyp.cosim.accelerator import Accelerator
 from fireflyp.cosim.accelerator_check import compare, random_inputs
-from fireflyp.cosim.host_link import SerialLink, SimulatedBoard
+from fireflyp.cosim.host_link import DeviceTimeout, SerialLink, SimulatedBoard
 from fireflyp.golden import random_coeffs
 from fireflyp.hdl.accelerator import AcceleratorGeometry, lint_waived
 from fireflyp.hdl.board import PRIMITIVES_FOR_LINT, BoardConfig, Mmcm, board_design
 from fireflyp.hdl.design import convert, lint
+from fireflyp.hdl.protocol import Op, WriteKind, header
 
 NET = NetworkConfig(sizes=[3, 5, 2], neurons=["lif", "linear"], w_max=1.0)
 HW = HardwareConfig(lanes=2)
@@ -65,10 +67,14 @@ def test_bitstream_folder_without_vivado(tmp_path):
                  "mx25l3233f-spi-x1_x2_x4", f"PROGRAM.FILES [list {top}.mcs]", "program_hw_cfgmem"):
         assert step in program, step
     verilog_text = next(out.glob("board_*.v")).read_text()
-    synchroniser = re.search(r"ASYNC_REG TRUE \[get_cells \{(.*)\}\]", xdc).group(1).split()
-    assert all(f"reg {name[:-len('_reg')]}" in verilog_text for name in synchroniser) and len(synchroniser) == 2
-    verilog = next(out.glob("board_*.v")).read_text()
-    assert "MMCME2_BASE" in verilog and ".CLKFBOUT_MULT_F(50.0)" in verilog and "BUFGCE" in verilog
+    synchronisers = re.findall(r"ASYNC_REG TRUE \[get_cells \{(.*)\}\]", xdc)
+    assert len(synchronisers) == 2                    # the UART pin's and the MMCM's LOCKED
+    for synchroniser in synchronisers:
+        names = synchroniser.split()
+        assert len(names) == 2 and all(f"reg {name[:-len('_reg')]} = " in verilog_text for name in names)
+    assert "MMCME2_BASE" in verilog_text and ".CLKFBOUT_MULT_F(50.0)" in verilog_text
+    assert re.search(r"^BUFG fireflyp_core_bufg \(\.I\(fireflyp_mmcm_clk0\), \.O\(core\)\);$", verilog_text, re.M)
+    assert "BUFGCE" not in verilog_text               # the clock runs free; LOCKED resets, synchronised
 
 
 def test_build_rejects_another_part(tmp_path):
@@ -93,6 +99,103 @@ def test_serial_driver_against_the_board_model_bit_level_uart():
     assert result.ok, str(result.divergence)
     assert result.rtl_cycles == result.model_cycles
     assert board.framing_errors == 0 and board.cycles_run > 8 * 10 * 4   # the bytes really went bit by bit
+
+
+def test_a_framing_slip_is_recovered_by_a_break():
+    """A write cut short leaves the host port waiting for payload, and a stray byte
+    shifts every later word: the device answers nothing. A BREAK restarts the bridge and
+    the host port with a RESET; the same session then runs exact again."""
+    rng = np.random.default_rng(1)
+    coeffs = random_coeffs(NET, rng, scale=(0.5, 0.5, 0.5, 0.3))
+    board = SimulatedBoard(board_design(AcceleratorGeometry.from_configs(NET, HW), clks_per_bit=8), 8,
+                           max_cycles=200_000)
+    with Accelerator(NET, coeffs, HW, link=SerialLink(board)) as acc:
+        assert acc.cycles == 0
+        acc.run(2)
+        ran = acc.cycles
+        assert ran > 0
+        cut_short = np.array([header(Op.WRITE, WriteKind.INPUT, 0, 4), 0, 0x3C003C00], "<u4")   # 1 of 4 items
+        board.write(cut_short.tobytes() + b"\x00")                                            # and a stray byte
+        with pytest.raises(DeviceTimeout):
+            acc.cycles          # its words are the write's payload, then halves of words
+        acc.recover()
+        assert acc.cycles == 0  # the break reset the episode
+        result = compare(NET, coeffs, HW, "verilator", random_inputs(rng, 3, 3), accelerator=acc)
+    assert result.ok, str(result.divergence)
+    assert result.rtl_cycles == result.model_cycles and board.framing_errors == 0
+
+
+def _uart_frames(rx, data: bytes, cpb: int):
+    """Drive ``rx`` with 8N1 frames of ``data``, ``cpb`` cycles of 10 time units per bit."""
+    for byte in data:
+        for bit in [0] + [(byte >> k) & 1 for k in range(8)] + [1]:
+            rx.next = bit
+            yield delay(10 * cpb)
+
+
+def test_the_bridge_is_held_by_reset_and_restarted_by_a_break():
+    """MyHDL, the bridge alone: bytes under ``reset`` (the MMCM not locked) make no word;
+    after it, four bytes make one; a break drops a partial word, holds ``link_reset``
+    and clears ``overrun``, and the next four bytes are a word again."""
+    from myhdl import Signal, StopSimulation, always, block, instance, intbv
+
+    from fireflyp.hdl.ports import Stream
+    from fireflyp.hdl.uart import BREAK_BITS, uart_bridge
+
+    cpb = 4
+    clk, rx, tx, overrun, reset, link_reset = (Signal(bool(v)) for v in (0, 1, 1, 0, 1, 0))
+    cmd = Stream.of(valid=Signal(bool(0)), ready=Signal(bool(1)), data=Signal(intbv(0)[32:]))
+    rsp = Stream.of(valid=Signal(bool(0)), ready=Signal(bool(0)), data=Signal(intbv(0)[32:]))
+    words, restarted = [], []
+
+    @block
+    def bench():
+        @instance
+        def clock():
+            while True:
+                yield delay(5)
+                clk.next = not clk
+
+        @always(clk.posedge)
+        def watch():
+            if cmd.valid:
+                words.append(int(cmd.data))
+            if link_reset:
+                restarted.append(1)
+
+        @instance
+        def host():
+            yield _uart_frames(rx, b"\x11\x22\x33\x44", cpb)           # while not locked
+            reset.next = 0
+            yield delay(40)
+            assert words == [] and restarted
+            restarted.clear()
+            yield _uart_frames(rx, b"\x01\x02\x03\x04", cpb)
+            yield delay(40)
+            assert words == [0x04030201] and not restarted
+            cmd.ready.next = 0       # the port busy: a word waits, the next is lost (overrun), half a word more
+            yield _uart_frames(rx, bytes(range(5, 15)), cpb)
+            yield delay(40)
+            assert overrun
+            rx.next = 0
+            yield delay(10 * cpb * (BREAK_BITS + 5))                      # the break
+            rx.next = 1
+            yield delay(10 * cpb * 2)
+            assert restarted and not overrun
+            words.clear()
+            cmd.ready.next = 1
+            yield _uart_frames(rx, b"\xaa\xbb\xcc\xdd", cpb)
+            yield delay(40)
+            assert words == [0xDDCCBBAA]
+            raise StopSimulation
+
+        return clock, watch, host, uart_bridge(clk, rx, tx, cmd, rsp, overrun, reset, link_reset, cpb)
+
+    sim = bench()
+    try:
+        sim.run_sim(quiet=True)
+    finally:
+        sim.quit_sim()
 
 
 def _tcl_commands(text: str) -> list[list[str]]:
