@@ -1,6 +1,6 @@
 # `pre-commit install` once, then every commit runs these on the files it changes.
 # Local hooks: they use the venv's locked tools (`make setup`), so no hook version can
-# drift from what CI runs (`make lint`, tests/test_lint.py).
+# drift from what CI runs (`make lint`, `make typecheck`, tests/test_lint.py).
 repos:
   - repo: local
     hooks:
@@ -9,6 +9,12 @@ repos:
         entry: .venv/bin/ruff check --force-exclude
         language: system
         types: [python]
+      - id: mypy
+        name: mypy (pyproject.toml [tool.mypy])
+        entry: make typecheck
+        language: system
+        types: [python]
+        pass_filenames: false
       - id: lock
         name: the venv matches requirements.lock
         entry: .venv/bin/python -m fireflyp.lock check requirements.lock

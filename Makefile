@@ -19,7 +19,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps lock check-lock lint smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-timing control-train control-campaign control-paired control-suite docs-figures verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps lock check-lock lint typecheck smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-timing control-train control-campaign control-paired control-suite docs-figures verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 	@$(VENV)/bin/fireflyp mnist fetch >/dev/null
@@ -91,6 +91,12 @@ smoke: check-lock
 # ruff.toml's rules over the whole tree (tests/test_lint.py runs the same in `make test`)
 lint: check-lock
 	$(PY) -m ruff check .
+
+# pyproject.toml's [tool.mypy] over the package as it installs, linked up under build/
+# (tests/test_lint.py runs the same in `make test`)
+typecheck: check-lock
+	rm -rf build/typecheck && $(PY) tests/package_layout.py build/typecheck >/dev/null
+	cd build/typecheck && $(abspath $(PY)) -m mypy --config-file ../../pyproject.toml -p fireflyp
 
 # pytest-xdist workers for the default tier: 2 halves its wall time on 2 cores
 # (README, CI); WORKERS=0 runs it in one process

@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from fireflyp.demo import MNIST_NET, demo_coeffs
+from fireflyp.app.demo import MNIST_NET, demo_coeffs
 from fireflyp.workloads.mnist import pixels_fp16
 from fireflyp.golden import F16, Golden, plasticity_update
 from fireflyp.workloads.mnist import mnist_arrays

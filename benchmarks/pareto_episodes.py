@@ -3,17 +3,36 @@ the Pareto grid (docs/resources.md): cycles per control step as the device count
 them, checked bit-identical to the FP16 golden model and equal to the cycle model.
 
     python benchmarks/pareto_episodes.py [--lanes 4 8 16] [--pairs 1 2 4] [--json OUT]
+                                         [--workers N] [--executor process|ray] [--ray-address ADDR]
+
+Each configuration is one task (``fireflyp.executors``): a local process pool by default,
+or Ray tasks on a cluster (``--executor ray``; the ``[cluster]`` extra), each worker
+building its own Verilator model. The rows come back in the grid's order whichever ran
+them, with the host each ran on.
 """
 
 from __future__ import annotations
 
 import argparse
+import socket
 
 from fireflyp.config import HardwareConfig
+from fireflyp.executors import EXECUTORS, unordered
 from fireflyp.provenance import write_result
 from fireflyp.workloads.control.evaluate import rtl_episode
 
 POLICY = "workloads/control/trained/ant_dir_plastic.npz"
+FIELDS = ("bit_identical", "cycles_equal_model", "cycles_per_step_mean", "cycles_per_step_max", "us_per_step_mean",
+          "steps", "wall_s")
+
+
+def episode(config: tuple[int, int]) -> dict:
+    """One grid point's RTL episode (a task: module level, one picklable argument)."""
+    lanes, pairs = config
+    r = rtl_episode(POLICY, hw=HardwareConfig(lanes=lanes, plasticity_pairs=pairs, trace_halving=True),
+                    progress=False)
+    return {"lanes": lanes, "plasticity_pairs": pairs, **{k: getattr(r, k) for k in FIELDS},
+            "host": socket.gethostname()}
 
 
 def main() -> None:
@@ -21,19 +40,21 @@ def main() -> None:
     parser.add_argument("--lanes", type=int, nargs="+", default=[4, 8, 16])
     parser.add_argument("--pairs", type=int, nargs="+", default=[1, 2, 4])
     parser.add_argument("--json")
+    parser.add_argument("--workers", type=int, default=1, help="configurations at once (one per core)")
+    parser.add_argument("--executor", choices=EXECUTORS, default="process")
+    parser.add_argument("--ray-address", default=None, help="--executor ray: the cluster (default $RAY_ADDRESS)")
     args = parser.parse_args()
-    rows = []
-    for lanes in args.lanes:
-        for pairs in args.pairs:
-            hw = HardwareConfig(lanes=lanes, plasticity_pairs=pairs, trace_halving=True)
-            r = rtl_episode(POLICY, hw=hw, progress=False)
-            rows.append({"lanes": lanes, "plasticity_pairs": pairs, **{k: getattr(r, k) for k in (
-                "bit_identical", "cycles_equal_model", "cycles_per_step_mean", "cycles_per_step_max",
-                "us_per_step_mean", "steps", "wall_s")}})
-            print(f"P={lanes:<3} pairs={pairs}: {r.cycles_per_step_mean:.0f} cycles = {r.us_per_step_mean:.2f} µs "
-                  f"per step, bit-identical {r.bit_identical}, = model {r.cycles_equal_model}", flush=True)
+    grid = [(lanes, pairs) for lanes in args.lanes for pairs in args.pairs]
+    done = {}
+    for config, row in unordered(episode, grid, workers=args.workers, executor=args.executor,
+                                 address=args.ray_address):
+        done[config] = row
+        print(f"P={row['lanes']:<3} pairs={row['plasticity_pairs']}: {row['cycles_per_step_mean']:.0f} cycles = "
+              f"{row['us_per_step_mean']:.2f} µs per step, bit-identical {row['bit_identical']}, = model "
+              f"{row['cycles_equal_model']} ({row['host']}, {row['wall_s']:.0f} s)", flush=True)
+    rows = [done[config] for config in grid]
     if args.json:
-        write_result(args.json, {"policy": POLICY, "configs": rows})
+        write_result(args.json, {"policy": POLICY, "executor": args.executor, "configs": rows})
 
 
 if __name__ == "__main__":

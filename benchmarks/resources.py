@@ -26,8 +26,8 @@ import dataclasses
 import time
 
 from fireflyp import cycles
-from fireflyp.bitstream.yosys import (capacity, estimate_composed, estimate_design, estimate_memories, fit_check,
-                                      yosys_version)
+from fireflyp.bitstream.yosys import capacity, estimate_composed, estimate_design, estimate_memories, fit_check
+from fireflyp.tools import yosys_version
 from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
 from fireflyp.provenance import write_result

@@ -20,7 +20,7 @@ import time
 
 from fireflyp.bitstream.timing import (HOP_COSTS_NS, ecp5_fmax, estimate_design_timing, estimate_unit_timing,
                                        unit_verilog)
-from fireflyp.bitstream.yosys import yosys_version
+from fireflyp.tools import yosys_version
 from fireflyp.config import ant_net, board_hardware, hardware
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
 from fireflyp.provenance import write_result

@@ -151,8 +151,8 @@ def discover(path: str | Path, top: str | None = None) -> VivadoRun:
     designs = sorted({r.design for r in found if r.design})
     if top is not None:
         if top not in designs:
-            found = ", ".join(designs) or "none"
-            raise VivadoRunError(f"{root}: no reports of design {top!r} (designs found: {found})")
+            raise VivadoRunError(f"{root}: no reports of design {top!r} (designs found: "
+                                 f"{', '.join(designs) or 'none'})")
         passed += [(r.path, f"design {r.design}, not {top}") for r in found if r.design not in (None, top)]
         found = [r for r in found if r.design in (None, top)]
     elif len(designs) > 1:

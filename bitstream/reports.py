@@ -18,6 +18,7 @@ import dataclasses
 import math
 import re
 from pathlib import Path
+from typing import Any, NoReturn
 
 
 class ReportParseError(ValueError):
@@ -80,7 +81,7 @@ class ReportHeader:
 def header_fields(lines: list[str]) -> dict:
     """The ``| Key : value`` lines at the top of a Vivado report, keys lower case
     (``tool version``, ``date``, ``command``, ``design``, ``device``, ``design state``)."""
-    fields = {}
+    fields: dict[str, str] = {}
     for line in lines[:40]:
         m = re.match(r"^\|\s*([A-Za-z][A-Za-z ]*?)\s*:\s*(.*?)\s*$", line)
         if m:
@@ -101,7 +102,7 @@ class _Lines:
         self.lines = text.splitlines()   # CRLF and LF alike
         self.path = path
 
-    def fail(self, line: int | None, message: str):
+    def fail(self, line: int | None, message: str) -> NoReturn:
         raise ReportParseError(self.path, line, message)
 
     def header(self) -> ReportHeader:
@@ -245,7 +246,8 @@ _FF = ("Slice Registers", "CLB Registers", "Register as Flip Flop")
 def parse_utilization(source) -> UtilizationReport:
     text, path = _read(source)
     lines = _Lines(text, path)
-    sites, seen = {}, False
+    sites: dict[str, Any] = {}
+    seen = False
     for title in _SITE_SECTIONS:
         at = lines.section(title)
         if at is None:

@@ -56,6 +56,7 @@ class Accelerator:
         self.design = accelerator_design(self.geometry)
         # ``link``: an open HostLink instead (a serial port to the board, ``host_link.SerialLink``)
         self._link = link if link is not None else open_link(self.design, backend, vcd=vcd)
+        self._state: dict | None = None   # the state read back, until the device changes it
         self._configure()
         self.reset()
 

@@ -62,8 +62,9 @@ class Backend(abc.ABC):
     name: str
 
     @abc.abstractmethod
-    def check(self) -> None:
-        """Raise :class:`SimulatorNotFound` if the simulator cannot run here."""
+    def check(self) -> object:
+        """Raise :class:`SimulatorNotFound` if the simulator cannot run here (else return
+        what was found, where a backend has something to say: Verilator's install)."""
 
     @abc.abstractmethod
     def stream(self, design: Design, inputs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -71,7 +72,7 @@ class Backend(abc.ABC):
         cycle ``i`` before the rising edge (so a ``latency``-register pipeline
         answers input ``i`` at output index ``i + latency``)."""
 
-    def instance(self, design: Design, signals: dict, workdir: str | Path):
+    def instance(self, design: Design, signals: dict, workdir: str | Path | None):
         """``design`` on ``signals`` as something a MyHDL simulation runs, for a bench
         written in MyHDL (memory models, handshakes that answer the design) to drive
         on this simulator; ``workdir`` holds what a build writes."""
@@ -205,7 +206,7 @@ class VerilatorModel:
         self._lib.ff_create.restype = ctypes.c_void_p
         self._lib.ff_destroy.argtypes = [ctypes.c_void_p]
         ports = [*design.inputs, *design.outputs]
-        self._lib.ff_stream.argtypes = [ctypes.c_void_p, ctypes.c_uint64] + [ctypes.c_void_p] * len(ports)
+        self._lib.ff_stream.argtypes = [ctypes.c_void_p, ctypes.c_uint64, *[ctypes.c_void_p] * len(ports)]
         if UART_PORT_NAMES <= {p.name for p in design.ports}:
             self._lib.ff_uart.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_uint64, ctypes.c_void_p,
                                           ctypes.c_uint64, ctypes.c_uint64, ctypes.c_uint64, ctypes.c_uint64,
@@ -305,7 +306,7 @@ class VerilatorBackend(Backend):
                 verilog_text = convert(design, tmp).read_text()
         shim = self._shim(design)
         version = self.check().version()
-        key = hashlib.sha256("\0".join([verilog_text or design.source_key, shim, version, *self.VERILATOR_FLAGS,
+        key = hashlib.sha256("\0".join([verilog_text or design.source_key or "", shim, version, *self.VERILATOR_FLAGS,
                                         *self.CXX_FLAGS, *self.SHIM_WARNINGS, self.OPT_FAST, self.OPT_SLOW]).encode()
                           ).hexdigest()[:16]
         return cache_dir("verilator", f"{design.name}-{key}"), verilog_text, shim

@@ -68,9 +68,9 @@ def write_junit(path: str | Path, record: dict) -> Path:
     cycles.text = f"device cycles {record['rtl_cycles']}, cycle model {record['model_cycles']}"
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tree = ET.ElementTree(ET.Element("testsuites", name="fireflyp", tests=suite.get("tests"),
-                                     failures=suite.get("failures")))
-    tree.getroot().append(suite)
+    root = ET.Element("testsuites", name="fireflyp", tests=suite.get("tests", "0"), failures=suite.get("failures", "0"))
+    root.append(suite)
+    tree = ET.ElementTree(root)
     ET.indent(tree)
     tree.write(path, encoding="utf-8", xml_declaration=True)
     return path

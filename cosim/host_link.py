@@ -25,7 +25,7 @@ import numpy as np
 
 from fireflyp.hdl.design import Design
 
-from .backends import get_backend
+from .backends import VerilatorBackend, VerilatorModel, get_backend
 
 _open_myhdl_link = None
 
@@ -55,9 +55,15 @@ class HostLink(abc.ABC):
         self.close()
 
 
+def _verilator_model(design: Design) -> VerilatorModel:
+    backend = get_backend("verilator")
+    assert isinstance(backend, VerilatorBackend)   # the registry's entry of that name
+    return backend.build(design)
+
+
 class VerilatorLink(HostLink):
     def __init__(self, design: Design):
-        self._model = get_backend("verilator").build(design)
+        self._model = _verilator_model(design)
 
     def _transact(self, words, n_responses, max_cycles):
         rsp, cycles, taken, received = self._model.transact(words, n_responses, max_cycles)
@@ -86,11 +92,11 @@ class MyHDLLink(HostLink):
         backend.check()
         signals = design.signals()
         self._tmp = tempfile.TemporaryDirectory(prefix="fireflyp-icarus-") if icarus else None
-        dut = backend.instance(design, signals, self._tmp and self._tmp.name)
+        dut = backend.instance(design, signals, self._tmp.name if self._tmp else None)
         if vcd and not icarus:   # MyHDL writes <vcd>.vcd into the working directory
             dut.config_sim(trace=True, name=vcd, tracebackup=False)
-        self._commands = collections.deque()
-        self._responses = []
+        self._commands: collections.deque[int] = collections.deque()
+        self._responses: list[int] = []
         s = signals
 
         @instance
@@ -209,7 +215,7 @@ class SimulatedBoard:
     with the UART simulated bit by bit (``clks_per_bit`` core cycles per bit)."""
 
     def __init__(self, design: Design, clks_per_bit: int, max_cycles: int = 2_000_000_000):
-        self._model = get_backend("verilator").build(design)
+        self._model = _verilator_model(design)
         self.clks_per_bit, self.max_cycles = clks_per_bit, max_cycles
         self._pending = b""
         self.cycles_run = 0

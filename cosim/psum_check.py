@@ -53,8 +53,8 @@ def run_psum(geo: PsumGeometry, weights: np.ndarray, a: np.ndarray, backend: str
             for p in range(geo.lanes):
                 word |= int(w_bits[t * geo.lanes + p, j]) << (16 * p)
             rows.append((1, 0, t * geo.n_in + j, word, 0, 0))
-    for e, j in enumerate(events):
-        rows.append((1, 1, e, (int(j) << 16) | int(a.view(np.uint16)[j]), 0, 0))
+    for e, index in enumerate(events):
+        rows.append((1, 1, e, (int(index) << 16) | int(a.view(np.uint16)[index]), 0, 0))
     start_at = len(rows)
     rows.append((0, 0, 0, 0, 1, 0))
     budget = (geo.groups * geo.add_latency * max(len(events), 1) + 2 * geo.mem_latency + geo.mul_latency

@@ -26,7 +26,9 @@ class RecordingLink(HostLink):
     """A link that passes every transaction on and keeps its words and responses."""
 
     def __init__(self, inner: HostLink):
-        self.inner, self.commands, self.responses = inner, [], []
+        self.inner = inner
+        self.commands: list[np.ndarray] = []
+        self.responses: list[np.ndarray] = []
 
     def _transact(self, words, n_responses, max_cycles):
         responses = self.inner.transact(words, n_responses, max_cycles)
@@ -92,12 +94,12 @@ NETLIST_SCRIPT = "read_verilog {src}; synth -top {top} -flatten; memory_map; opt
 
 
 def gate_netlist(verilog: str | Path, out: str | Path, *, timeout: float = 1800) -> Path:
-    """``verilog``'s top synthesised by Yosys (``bitstream.yosys.yosys_command``) into a
+    """``verilog``'s top synthesised by Yosys (``fireflyp.tools.yosys_command``) into a
     gate-level netlist at ``out``, with the same module name and ports, so the
     travelling testbench runs on it unchanged (``tests/test_testbench.py``)."""
     import subprocess
 
-    from fireflyp.bitstream.yosys import yosys_command
+    from fireflyp.tools import yosys_command
 
     import shutil
     import tempfile

@@ -19,7 +19,7 @@ import json
 import math
 import re
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, NoReturn, Sequence, TypeVar
 
 import numpy as np
 
@@ -54,7 +54,7 @@ PLASTICITY_PAIRS = (1, 2, 4)   # divide the rule's four products and four sums
 COEFF_BEATS = (1, 2, 4)        # divide a synapse's four coefficients
 
 
-def _fail(field: str, value: Any, why: str) -> None:
+def _fail(field: str, value: Any, why: str) -> NoReturn:
     raise ValueError(f"{field}={value!r}: {why}")
 
 
@@ -78,13 +78,13 @@ def _fp16_constant(field: str, value: Any, *, allow_none: bool = False) -> float
         return None
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         _fail(field, value, "must be a number")
-    value = float(value)
-    if not math.isfinite(value):
-        _fail(field, value, "must be finite")
-    nearest = float(np.float16(value))
-    if nearest != value:
-        _fail(field, value, f"is not exactly representable in float16; the nearest value is {nearest!r}")
-    return value
+    number = float(value)
+    if not math.isfinite(number):
+        _fail(field, number, "must be finite")
+    nearest = float(np.float16(number))
+    if nearest != number:
+        _fail(field, number, f"is not exactly representable in float16; the nearest value is {nearest!r}")
+    return number
 
 
 def _positive_int(field: str, value: Any, maximum: int | None = None) -> int:
@@ -116,19 +116,23 @@ def _check_keys(cls: type, d: Any, where: str) -> None:
         raise ValueError(f"{where}: unknown field(s) {unknown}; known fields are {sorted(names)}")
 
 
-def is_json_text(source) -> bool:
+def is_json_text(source: object) -> bool:
     """Whether a ``--net``/``--hw`` value is JSON text rather than a file's path."""
     return str(source).lstrip()[:1] in ("{", "[")
+
+
+_Config = TypeVar("_Config", bound="_JsonMixin")
 
 
 class _JsonMixin:
     """``to_dict``/``from_dict`` and ``to_json``/``from_json`` shared by the configs."""
 
-    def to_dict(self) -> dict:
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
+    def to_dict(self) -> dict[str, Any]:
+        fields = dataclasses.asdict(self)   # type: ignore[call-overload]  # every subclass is a dataclass
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in fields.items()}
 
     @classmethod
-    def from_dict(cls, d: dict, *, where: str | None = None):
+    def from_dict(cls: type[_Config], d: Any, *, where: str | None = None) -> _Config:   # d: checked here
         where = where or cls.__name__
         _check_keys(cls, d, where)
         try:
@@ -145,7 +149,7 @@ class _JsonMixin:
         return text
 
     @classmethod
-    def from_json(cls, source: str | Path):
+    def from_json(cls: type[_Config], source: str | Path) -> _Config:
         """Load from a JSON file path or a JSON string; errors name the file."""
         from .readers import MAX_CONFIG_BYTES, loads, read_text
 
@@ -154,8 +158,9 @@ class _JsonMixin:
         what = f"{cls.__name__} file" if path is not None else f"{cls.__name__} JSON"
         if path is not None:   # a regular file of bounded size: a FIFO or /dev/zero is refused, not read
             text = read_text(path, what, max_bytes=MAX_CONFIG_BYTES)
-        elif len(source) > MAX_CONFIG_BYTES:
-            raise ValueError(f"{where}: {len(source)} characters, more than a config can be ({MAX_CONFIG_BYTES})")
+        elif len(str(source)) > MAX_CONFIG_BYTES:
+            raise ValueError(f"{where}: {len(str(source))} characters, more than a config can be "
+                             f"({MAX_CONFIG_BYTES})")
         else:
             text = str(source)
         return cls.from_dict(loads(text, where, what), where=where)
@@ -188,16 +193,20 @@ class NetworkConfig(_JsonMixin):
         Naming the field, for any invalid value.
     """
 
-    sizes: tuple[int, ...]
-    neurons: tuple[str, ...] | None = None
+    # Any sequence goes in; __post_init__ keeps tuples, and fills the two defaults, so a
+    # constructed config never holds None for neurons or plastic (hence the ignores).
+    sizes: Sequence[int]
+    neurons: Sequence[str] = None   # type: ignore[assignment]
     lam: float = 0.5
     v_th: float = 0.5
     v_reset: float = 0.0
     w_max: float | None = None
-    plastic: tuple[bool, ...] | None = None
+    plastic: Sequence[bool] = None  # type: ignore[assignment]
 
-    def __post_init__(self):
-        set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen)
+    def __post_init__(self) -> None:
+        def set_(name: str, value: Any) -> None:   # the dataclass is frozen
+            object.__setattr__(self, name, value)
+
         sizes = self.sizes
         if isinstance(sizes, (str, bytes)) or not isinstance(sizes, Sequence):
             _fail("sizes", sizes, "must be a list of layer widths")
@@ -308,7 +317,7 @@ class HardwareConfig(_JsonMixin):
     coeff_beats: int = 1
     start_register: bool = False
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         bounds = {"lanes": MAX_LANES, "add_latency": MAX_OPERATOR_LATENCY, "mem_latency": MAX_MEM_LATENCY,
                   "plasticity_pairs": None, "coeff_beats": None}
         for name, maximum in bounds.items():
@@ -347,7 +356,7 @@ def two_stage_hardware() -> HardwareConfig:
 
 # Named configurations (``--hw NAME`` on the command line, :func:`hardware`); each a
 # function so that a preset is built when asked for, the one place each is defined.
-HARDWARE_PRESETS = {
+HARDWARE_PRESETS: dict[str, tuple[str, Callable[[], HardwareConfig]]] = {
     "board": ("the Cmod A7-35T's default (P = 8, 2 operator pairs, lam = 0.5 built in, the FP16 units at "
               "latency 6 / 7, registered memory reads and start lines: 200 MHz by the estimate)",
               lambda: board_hardware()),

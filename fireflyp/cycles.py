@@ -47,7 +47,7 @@ import numpy as np
 
 from . import config
 from .config import NEURON_KINDS, HardwareConfig, NetworkConfig
-from .rule_schedule import rule_schedule
+from .rule_schedule import RuleSchedule, rule_schedule
 
 
 # --- per-unit latencies (pipeline fill and drain, in cycles) --------------------------
@@ -91,7 +91,7 @@ def update_latency(hw: HardwareConfig) -> int:
     return hw.mem_latency + schedule.write - (schedule.interval - 1)
 
 
-def _rule_schedule(hw: HardwareConfig):
+def _rule_schedule(hw: HardwareConfig) -> RuleSchedule:
     return rule_schedule(hw.plasticity_pairs, hw.add_latency, hw.mul_latency, hw.coeff_beats)
 
 
@@ -141,23 +141,27 @@ class Phase:
         return self.start + max(self.forward, self.update)
 
 
-def _active_list(net: NetworkConfig, active) -> list[int]:
+# per layer, the non-zero inputs of its psum (a list, an array); None: every input (the worst case)
+Active = Sequence[int] | np.ndarray | None
+
+
+def _active_list(net: NetworkConfig, active: Active) -> list[int]:
     if active is None:  # worst case: every input non-zero
         return list(net.sizes[:-1])
-    active = [int(a) for a in np.asarray(active).reshape(-1)]
-    if len(active) != net.n_layers:
-        raise ValueError(f"active: expected {net.n_layers} counts (one per layer), got {len(active)}")
-    return active
+    counts = [int(a) for a in np.asarray(active).reshape(-1)]
+    if len(counts) != net.n_layers:
+        raise ValueError(f"active: expected {net.n_layers} counts (one per layer), got {len(counts)}")
+    return counts
 
 
-def _update(net, hw, layer, plasticity):
+def _update(net: NetworkConfig, hw: HardwareConfig, layer: int | None, plasticity: bool) -> tuple[int | None, int]:
     if layer is None or not (plasticity and net.plastic[layer]):
         return None, 0
     n_out, n_in = net.layer_shape(layer)
     return layer, update_cycles(n_in, n_out, hw)
 
 
-def timestep_phases(net: NetworkConfig, hw: HardwareConfig, active=None, *, first: bool = False,
+def timestep_phases(net: NetworkConfig, hw: HardwareConfig, active: Active = None, *, first: bool = False,
                     plasticity: bool = True) -> list[Phase]:
     """Phases of one timestep.
 
@@ -186,13 +190,13 @@ def timestep_phases(net: NetworkConfig, hw: HardwareConfig, active=None, *, firs
     return phases
 
 
-def timestep_cycles(net: NetworkConfig, hw: HardwareConfig, active=None, *, first: bool = False,
+def timestep_cycles(net: NetworkConfig, hw: HardwareConfig, active: Active = None, *, first: bool = False,
                     plasticity: bool = True) -> int:
     """Cycles from the start of one timestep to the start of the next, in a run."""
     return sum(p.cycles for p in timestep_phases(net, hw, active, first=first, plasticity=plasticity))
 
 
-def answer_cycles(net: NetworkConfig, hw: HardwareConfig, active=None, *, first: bool = False,
+def answer_cycles(net: NetworkConfig, hw: HardwareConfig, active: Active = None, *, first: bool = False,
                   plasticity: bool = True) -> int:
     """Cycles from the start of a run's final timestep to the run's answer: the RUN
     response comes in the cycle the last layer's forward pass is done, so the update
@@ -215,25 +219,23 @@ def epilogue_cycles(net: NetworkConfig, hw: HardwareConfig, *, plasticity: bool 
     return update + int(hw.start_register) if update else 0
 
 
-def run_cycles(net: NetworkConfig, hw: HardwareConfig, active_per_step: Sequence | int, *,
+def run_cycles(net: NetworkConfig, hw: HardwareConfig, active_per_step: Sequence[Active] | int, *,
                plasticity: bool = True) -> int:
     """Cycles of a run of timesteps starting right after a reset, epilogue included.
 
     ``active_per_step``: a sequence with one ``active`` entry per timestep (each
     ``None`` or a per-layer list), or an int ``T`` for ``T`` worst-case steps.
     """
-    if isinstance(active_per_step, (int, np.integer)):
-        active_per_step = [None] * int(active_per_step)
-    if len(active_per_step) < 1:
+    steps: Sequence[Active] = [None] * int(active_per_step) if isinstance(active_per_step, (int, np.integer)) \
+        else active_per_step
+    if len(steps) < 1:
         raise ValueError("active_per_step: a run needs at least one timestep")
-    total = sum(
-        timestep_cycles(net, hw, act, first=(t == 0), plasticity=plasticity)
-        for t, act in enumerate(active_per_step)
-    )
+    total = sum(timestep_cycles(net, hw, act, first=(t == 0), plasticity=plasticity) for t, act in enumerate(steps))
     return total + epilogue_cycles(net, hw, plasticity=plasticity)
 
 
-def control_step_cycles(net: NetworkConfig, hw: HardwareConfig, active=None, *, plasticity: bool = True) -> int:
+def control_step_cycles(net: NetworkConfig, hw: HardwareConfig, active: Active = None, *,
+                        plasticity: bool = True) -> int:
     """Latency of one control step: one timestep, inference and plasticity, with
     the device idle before and after (the host steps the environment between)."""
     return run_cycles(net, hw, [active], plasticity=plasticity)
@@ -244,9 +246,9 @@ def lower_bound_cycles(net: NetworkConfig, hw: HardwareConfig) -> int:
     return config.tiles(net.synapses, hw.lanes)
 
 
-def microseconds(cycles: int, hw: HardwareConfig) -> float:
+def microseconds(cycles: float, hw: HardwareConfig) -> float:
     return cycles / hw.clock_mhz
 
 
-def frames_per_second(cycles_per_frame: int, hw: HardwareConfig) -> float:
+def frames_per_second(cycles_per_frame: float, hw: HardwareConfig) -> float:
     return hw.clock_mhz * 1e6 / cycles_per_frame

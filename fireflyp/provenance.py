@@ -93,7 +93,7 @@ def tool_version(name: str) -> str | None:
 
 
 def package_versions() -> dict[str, str | None]:
-    out = {}
+    out: dict[str, str | None] = {}
     for name in PACKAGES:
         try:
             out[name] = metadata.version(name)
@@ -117,7 +117,7 @@ def command_line(argv: list[str] | None = None) -> str:
 def cpu(cpuinfo: Path = Path("/proc/cpuinfo")) -> dict:
     """The host processor's model name and its widest SIMD extension (``None`` where
     ``cpuinfo`` does not say: not Linux, or not x86)."""
-    fields = {}
+    fields: dict[str, str] = {}
     try:
         for line in cpuinfo.read_text().splitlines():   # the first core's lines
             key, _, value = line.partition(":")

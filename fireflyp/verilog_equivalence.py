@@ -53,7 +53,9 @@ def tokens(text: str) -> list[str]:
 
 def items(toks: list[str]) -> list[Item]:
     """The module items: a new one starts at each item keyword at nesting depth 0."""
-    found, current, depth = [], [], 0
+    found: list[Item] = []
+    current: list[str] = []
+    depth = 0
     for t in toks:
         if depth == 0 and t in _ITEM_START and current:
             found.append(tuple(current))

@@ -19,7 +19,8 @@ import myhdl._instance
 
 def _stack(context: int = 1):
     """``inspect.stack()`` without source lines: (frame, file, line, function, None, None)."""
-    records, frame = [], sys._getframe(1)
+    records = []
+    frame: types.FrameType | None = sys._getframe(1)
     while frame is not None:
         code = frame.f_code
         records.append((frame, code.co_filename, frame.f_lineno, code.co_name, None, None))

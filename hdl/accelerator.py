@@ -209,7 +209,8 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     sizes = geo.sizes
     prod = [_NeuronPorts(n, geo.tiles(n), P) for n in sizes]      # group g's producer
     packed = []            # group g: (read address, read data) of its packed trace memory
-    packed_readers = [[] for _ in sizes]   # group g: the (address, busy, old bank) of each engine reading it
+    # group g: the (address, busy, old bank) of each engine reading it
+    packed_readers: list[list] = [[] for _ in sizes]
     host_trace = []
     for g, n in enumerate(sizes):
         pr = prod[g]

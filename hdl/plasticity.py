@@ -265,7 +265,7 @@ def plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old,
     sig = lambda: Signal(intbv(0)[16:])  # noqa: E731
     interval = schedule.interval
     producers = dict(s_pre=s_pre, s_post=s_post, alpha=alpha, beta=beta, gamma=gamma, delta=delta, w=w_old)
-    outputs = {}
+    outputs: dict = {}
     for slot in schedule.slots:
         key = (slot.operation.kind, slot.unit)
         outputs.setdefault(key, sig())
@@ -298,7 +298,7 @@ def plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old,
         unit = fp_mul if kind == "mul" else fp_add
         parts.append(unit(clk, operands[0], operands[1], y, latency=schedule.latency(kind)))
 
-    by_source = {}
+    by_source: dict = {}
     for source, delay, delayed in taps.values():
         by_source.setdefault(id(source), (source, []))[1].append((delay, delayed))
     for source, chain_taps in by_source.values():

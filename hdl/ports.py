@@ -66,6 +66,9 @@ class Stream(_Interface):
     """A valid/ready word stream (the host port's ``cmd`` and ``rsp``): ``data``
     moves on a cycle where ``valid`` and ``ready`` are both high."""
     FIELDS = ("valid", "ready", "data")
+    valid: Signal
+    ready: Signal
+    data: Signal
 
 
 class HostMemory(_Interface):

@@ -47,7 +47,7 @@ def test_bad_arguments_stop_before_any_work(argv, message, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, target", [(["mnist", "fetch"], "fireflyp.workloads.mnist.data.fetch_pickle"),
-                                          (["demo"], "fireflyp.demo.run_demo")])
+                                          (["demo"], "fireflyp.app.demo.run_demo")])
 def test_missing_mnist_data_is_exit_status_6(argv, target, monkeypatch, capsys):
     from fireflyp.cli import EXIT_NO_DATA
     from fireflyp.workloads.mnist.data import MnistDataError

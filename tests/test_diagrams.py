@@ -2,7 +2,7 @@
 
 import pytest
 
-from fireflyp import diagrams
+from fireflyp.app import diagrams
 
 VCD = """$timescale 1ns $end
 $scope module top $end

@@ -6,7 +6,7 @@ import pytest
 pytest.importorskip("torch")
 
 from fireflyp.config import NetworkConfig  # noqa: E402
-from fireflyp.demo import MNIST_NET, demo_coeffs  # noqa: E402
+from fireflyp.app.demo import MNIST_NET, demo_coeffs  # noqa: E402
 from fireflyp.workloads.mnist import pixels_fp16  # noqa: E402
 from fireflyp.golden import Golden, random_coeffs  # noqa: E402
 from fireflyp.golden import bits_equal as same  # noqa: E402

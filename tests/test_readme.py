@@ -3,7 +3,7 @@
 
 from pathlib import Path
 
-from fireflyp import tutorials
+from fireflyp.app import tutorials
 
 README = Path(__file__).parents[1] / "README.md"
 

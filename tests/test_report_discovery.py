@@ -5,7 +5,7 @@ non-project mode with our Tcl's names, synthesis only, and two designs in one tr
 import pytest
 from vivado_reports import hierarchical_text, power_text, timing_text, utilization_text
 
-from fireflyp.bitstream.compare import gather
+from fireflyp.app.report import gather
 from fireflyp.bitstream.discover import VivadoRunError, classify, discover, state_rank
 from fireflyp.cli import main
 

@@ -115,7 +115,7 @@ def test_report_puts_sources_beside_the_paper(tmp_path):
 
     from test_mnist_results import golden_evaluation
 
-    from fireflyp.bitstream.compare import gather, markdown, write
+    from fireflyp.app.report import gather, markdown, write
 
     results, vivado = tmp_path / "results", tmp_path / "vivado"
     results.mkdir()
@@ -160,19 +160,25 @@ def test_table_ii_sets_the_paper_row_beside_ours_and_says_what_is_missing(tmp_pa
 
     from test_mnist_results import golden_evaluation, rtl_evaluation
 
-    from fireflyp.bitstream import table2
-    from fireflyp.bitstream.result_files import MNIST_GOLDEN, MNIST_RTL
+    from fireflyp.app import mnist_comparison
+    from fireflyp.app.result_files import MNIST_GOLDEN, MNIST_RTL
 
     (tmp_path / MNIST_GOLDEN).write_text(json.dumps(golden_evaluation(correct=9801, count=10000)
                                                                     .to_dict()))
     (tmp_path / MNIST_RTL).write_text(json.dumps(rtl_evaluation().to_dict()))
-    rows = table2.rows(tmp_path)
-    assert [r.work for r in rows] == ["FireFly-P", "fireflyp, FP16 golden model", "fireflyp, RTL"]
-    assert rows[0].accuracy_pct == 97.5 and rows[0].fps == 32 and "as reported in the paper" in rows[0].source
-    assert rows[1].accuracy_pct == pytest.approx(98.01) and rows[2].accuracy_pct == pytest.approx(90.0)
-    text = table2.markdown(rows)
-    assert "| fireflyp, RTL |" in text and "prior hardware rows of the paper's Table II are not reproduced" in text
-    assert [r.work for r in table2.rows(tmp_path / "nothing")] == ["FireFly-P"]     # no results: the paper's row
+    rows = mnist_comparison.rows(tmp_path)
+    prior = len(mnist_comparison.PRIOR_ROWS)
+    assert prior == 6
+    assert [r.work for r in rows[prior:]] == ["FireFly-P", "fireflyp, FP16 golden model", "fireflyp, RTL"]
+    paper = rows[prior]
+    assert paper.accuracy_pct == 97.5 and paper.fps == 32 and "as reported in the paper" in paper.source
+    assert rows[prior + 1].accuracy_pct == pytest.approx(98.01) and rows[prior + 2].accuracy_pct == pytest.approx(90.0)
+    assert all("as printed in the paper's Table II" in r.source and '"' in r.source for r in rows[:prior])
+    text = mnist_comparison.markdown(rows)
+    assert "| fireflyp, RTL |" in text and "at an assumed" in text      # no timing record beside these results
+    # the paper's "forward / learning" pairs, with — where it gives none
+    assert "| 317 / 61 |" in text and "| 1.89 / — |" in text and "| — / — |" in text and "| 32 |" in text
+    assert [r.work for r in mnist_comparison.rows(tmp_path / "nothing")][prior:] == ["FireFly-P"]   # nothing else
 
 
 def test_the_report_gives_the_board_default_at_its_estimated_clock(tmp_path):
@@ -182,7 +188,7 @@ def test_the_report_gives_the_board_default_at_its_estimated_clock(tmp_path):
     import shutil
     from pathlib import Path
 
-    from fireflyp.bitstream.compare import gather
+    from fireflyp.app.report import gather
 
     shipped = Path(__file__).parents[1] / "docs" / "results"
     for name in ("timing.json", "rtl_episode_ant_board.json", "timing_two_stage.json",
@@ -208,6 +214,12 @@ def test_the_report_gives_the_board_default_at_its_estimated_clock(tmp_path):
     two_stage = json.loads((shipped / "timing_two_stage.json").read_text())["rows"][-1]["hardware"]
     two_stage = HardwareConfig.from_dict(two_stage)
     assert ("two-stage" in at[0]) == (mnist == two_stage)
+    # Table II gives the same run at the same clock
+    from fireflyp.app import mnist_comparison
+
+    rtl_row = next(r for r in mnist_comparison.our_rows(tmp_path) if r.work == "fireflyp, RTL")
+    assert rtl_row.fps == pytest.approx(figures[at[0]].ours) and rtl_row.clock_mhz < 200
+    assert "at the estimated Fmax of its configuration" in rtl_row.source
     for timing in ("timing.json", "timing_two_stage.json"):   # no estimate: no such rows, nothing invented
         (tmp_path / timing).unlink()
     assert not any("estimated" in name for name in (f.name for f in gather(tmp_path)))

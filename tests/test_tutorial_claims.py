@@ -3,7 +3,7 @@ block does not print stops the run, naming the block and the claim."""
 
 import pytest
 
-from fireflyp import tutorials
+from fireflyp.app import tutorials
 
 PAGE = """# A page
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from fireflyp import tutorials
+from fireflyp.app import tutorials
 
 TUTORIALS = sorted((Path(__file__).parent.parent / "docs" / "tutorials").glob("*.md"))
 

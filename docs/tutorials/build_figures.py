@@ -11,7 +11,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from fireflyp import tutorials
+from fireflyp.app import tutorials
 
 HERE = Path(__file__).parent
 DRAWN_BY = ("00-snn-primer", "02-accelerator", "05-vivado")   # the tutorials whose blocks draw linked figures

@@ -55,18 +55,18 @@ def _cmd_control_eval(args) -> int:
     if args.rtl:
         from ..config import hardware
 
-        result = rtl_episode(policy, args.targets, steps=args.episode_length or 100, seed=args.seed,
-                             hw=hardware(args.hw))
-        print(result.summary())
-    else:
-        length = args.episode_length or policy.meta["training"]["episode_length"]
-        result = evaluate(policy, targets=args.targets, episodes=args.episodes, numerics=args.numerics,
-                          perturbation=_perturbation(args, length), seed=args.seed, episode_length=args.episode_length,
-                          record=args.perturb != "none")
-        split = (f"; 8 training targets {result['train_mean']:.2f}, 64 novel {result['novel_mean']:.2f}"
-                 if "novel_mean" in result else "")
-        print(f"{args.task} {args.controller} ({args.numerics}): mean return {result['mean_return']:.2f} over "
-              f"{len(result['targets'])} targets x {args.episodes} episodes{split}")
+        episode = rtl_episode(policy, args.targets, steps=args.episode_length or 100, seed=args.seed,
+                              hw=hardware(args.hw))
+        print(episode.summary())
+        return write_json_if_asked(args, episode, write_json)
+    length = args.episode_length or policy.meta["training"]["episode_length"]
+    result = evaluate(policy, targets=args.targets, episodes=args.episodes, numerics=args.numerics,
+                      perturbation=_perturbation(args, length), seed=args.seed, episode_length=args.episode_length,
+                      record=args.perturb != "none")
+    split = (f"; 8 training targets {result['train_mean']:.2f}, 64 novel {result['novel_mean']:.2f}"
+             if "novel_mean" in result else "")
+    print(f"{args.task} {args.controller} ({args.numerics}): mean return {result['mean_return']:.2f} over "
+          f"{len(result['targets'])} targets x {args.episodes} episodes{split}")
     return write_json_if_asked(args, result, write_json)
 
 

@@ -57,7 +57,7 @@ def _cmd_demo(args) -> int:
     import dataclasses
 
     from ..config import hardware
-    from ..demo import print_report, run_demo
+    from ..app.demo import print_report, run_demo
 
     hw = hardware(args.hw)
     overrides = {name: value for name, value in (("lanes", args.lanes), ("clock_mhz", args.clock_mhz))
@@ -70,7 +70,7 @@ def _cmd_demo(args) -> int:
     if args.rtl != "none":
         from rich.console import Console
 
-        from ..demo_rtl import print_cosim
+        from ..app.demo_rtl import print_cosim
 
         print_cosim(args.rtl, hw, Console(soft_wrap=True))
     return 0
@@ -128,7 +128,9 @@ def _cmd_convert(args) -> int:
         return 0
     library = None
     if args.unit == "board":
-        from ..hdl.board import PRIMITIVES_FOR_LINT as library
+        from ..hdl.board import PRIMITIVES_FOR_LINT
+
+        library = PRIMITIVES_FOR_LINT
     try:
         warnings = lint(path, library)
     except FileNotFoundError as err:
@@ -278,7 +280,7 @@ def _cmd_report(args) -> int:
 
 def _report(results, *, vivado=None, top=None, out=None) -> int:
     """Our figures beside the paper's (``fireflyp report``, and after a Vivado run)."""
-    from ..bitstream.compare import gather, markdown, write
+    from ..app.report import gather, markdown, write
     from ..bitstream.discover import discover, relative
 
     # a bad report or folder is a ValueError: main() reports it (exit 2)
@@ -299,11 +301,11 @@ def _report(results, *, vivado=None, top=None, out=None) -> int:
         if missing:
             print(f"  no {', '.join(missing)} report found")
         print()
-    from ..bitstream import table2
+    from ..app import mnist_comparison
 
     print(markdown(figures), end="")
-    table_ii = table2.rows(Path(results))
-    print("\nMNIST against the paper's Table II:\n" + table2.markdown(table_ii), end="")
+    table_ii = mnist_comparison.rows(Path(results))
+    print("\nMNIST against the paper's Table II:\n" + mnist_comparison.markdown(table_ii), end="")
     if out:
         md, js = write(figures, Path(out), table_ii)
         print(f"wrote {md} and {js}")

@@ -201,8 +201,11 @@ class _Lockstep:
 
     def __init__(self, acc, golden: Golden, hw):
         self.acc, self.golden, self.hw = acc, golden, hw
-        self.mismatches, self.counts, self.predicted = [], [], []
-        self.answers, self.predicted_answers = [], []
+        self.mismatches: list[str] = []
+        self.counts: list[int] = []
+        self.predicted: list[int] = []
+        self.answers: list[int] = []
+        self.predicted_answers: list[int] = []
 
     def step(self, x):
         from fireflyp import cycles

@@ -19,7 +19,7 @@ which is the golden model's skip for finite weights.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import jax.numpy as jnp
 
@@ -49,7 +49,7 @@ def n_params(net: NetworkConfig, controller: str) -> int:
 
 def unflatten(net: NetworkConfig, controller: str, flat):
     """Flat parameter vector → per layer ``{alpha, beta, gamma, delta}`` or ``{weight}``."""
-    layers = [dict() for _ in range(net.n_layers)]
+    layers: list[dict[str, Any]] = [dict() for _ in range(net.n_layers)]
     offset = 0
     for name, l, (r, c) in param_shapes(net, controller):
         layers[l][name] = flat[offset:offset + r * c].reshape(r, c)

@@ -8,6 +8,7 @@ learning curves, one ant episode on the Verilator RTL; JSON beside every figure.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -32,7 +33,7 @@ def run_suite(out, *, tasks=TASKS, trained_dir=None, episodes: int = 2, rtl_step
               progress: bool = True) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    summary = {"tasks": {}, "files": {}, "logs": {}}
+    summary: dict[str, dict[str, Any]] = {"tasks": {}, "files": {}, "logs": {}}
     previous = out / "summary.json"
     if previous.exists():  # a suite of some tasks updates theirs and keeps the others'
         summary.update({k: v for k, v in read_json(previous, "suite summary").items() if k != "provenance"})
@@ -111,7 +112,7 @@ def replot(out) -> list[str]:
     if not (out / "summary.json").exists():
         raise ValueError(f"{out}: no summary.json (run `fireflyp control suite --out {out}` first)")
     summary = read_json(out / "summary.json", "suite summary")
-    names = []
+    names: list[str] = []
     for task, rows in summary["tasks"].items():
         logs = {k: v for k, v in summary.get("logs", {}).get(task, {}).items() if Path(v[1]).exists()}
         names += _figures(out, task, rows, logs).values()

@@ -40,6 +40,7 @@ from __future__ import annotations
 import math
 import os
 import warnings
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -84,6 +85,7 @@ class Task:
 
     name: str
     target_size: int
+    env: Any            # the Brax environment, made by each task's __init__
 
     def __init__(self, backend: str, episode_length: int, version: int = LATEST_TASK_VERSION,
                  encoding: str | None = None):

@@ -32,6 +32,7 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import jax
 import numpy as np
@@ -192,7 +193,7 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> Policy:
                initial=env_steps if by_steps else pgpe.generation, unit="step" if by_steps else "gen",
                unit_scale=by_steps, desc=f"{config.task} {config.controller}", disable=not progress, file=sys.stderr)
     for generation in range(pgpe.generation, config.generations):
-        if by_steps and env_steps >= config.max_env_steps:
+        if config.max_env_steps is not None and env_steps >= config.max_env_steps:
             break
         z = pgpe.ask()
         thetas = space.theta(np.concatenate([z, pgpe.mean[None]]))   # the last row: the current mean
@@ -204,7 +205,7 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> Policy:
                              "candidate(s) with a non-finite return (the simulation diverged); "
                              "the last checkpoint is kept")
         fitness = shaped_fitness(returns[:-1], config.fitness)
-        entry = dict(generation=generation)
+        entry: dict[str, Any] = {"generation": generation}
         if config.rank_check_every and generation % config.rank_check_every == 0:
             again = _episodes(rollout, thetas[:-1], targets, norm, jax.random.fold_in(key, RANK_CHECK_KEY), chunk)
             rho = spearman(fitness, shaped_fitness(again["returns"], config.fitness))

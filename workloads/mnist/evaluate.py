@@ -13,6 +13,7 @@ import json
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,6 +26,9 @@ from fireflyp.golden import Golden
 from .data import pixels_fp16, split_arrays
 from .results import MnistEvaluation
 from .shipped import SHIPPED, coeffs_file, load_coeffs
+
+if TYPE_CHECKING:   # torch only when the torch engine runs
+    from fireflyp.golden_torch import TorchGolden
 
 # the golden model, or an RTL simulator of the registry (MyHDL's own: hours per image at this size)
 BACKENDS = ("golden", *(name for name in SIMULATORS if name != "myhdl"))
@@ -78,31 +82,33 @@ def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", 
                "state_every": state_every}
         return _evaluate_rtl(job, hw, shards=shards, workers=workers, progress=progress,
                              executor=(executor, ray_address))
+    model: Golden | TorchGolden
     if engine == "torch":
-        from fireflyp.golden_torch import TorchGolden as Model
+        from fireflyp.golden_torch import TorchGolden
+
+        model = TorchGolden(net, coeffs, plasticity=plasticity)
     elif engine == "numpy":
-        Model = Golden
+        model = Golden(net, coeffs, plasticity=plasticity)
     else:
         raise ValueError(f"engine {engine!r}: choose 'torch' or 'numpy'")
-    model = Model(net, coeffs, plasticity=plasticity)
     rng = np.random.default_rng(seed)
-    predictions, image_cycles = [], []
+    predictions: list[int] = []
+    image_cycles: list[int] = []
     began = time.time()
     for i in tqdm(range(start, stop, batch), desc=f"FP16 {engine} golden, T={timesteps}", disable=not progress):
         chunk = slice(i, min(i + batch, stop))
         x = pixels_fp16(images[chunk])
         model.reset(batch=len(x))
         total = np.zeros((len(x), net.sizes[-1]), np.float64)
-        activity = []
+        active_per_step = []
         for _ in range(timesteps):
             step_x = x if encoding == "direct" else (rng.random(x.shape) < x).astype(np.float16)
             total += model.step(step_x)
-            activity.append(np.stack(model.active_inputs, axis=1))
+            active_per_step.append(np.stack(model.active_inputs, axis=1))
         predictions.extend(total.argmax(axis=1).tolist())
-        activity = np.stack(activity)  # (T, B, L)
+        activity = np.stack(active_per_step)  # (T, B, L)
         image_cycles.extend(_image_cycles(net, hw, activity[:, b], plasticity) for b in range(len(x)))
-    predictions = np.array(predictions)
-    hits = int((predictions == labels[start:stop]).sum())
+    hits = int((np.array(predictions) == labels[start:stop]).sum())
     mean_cycles = float(np.mean(image_cycles))
     return MnistEvaluation(
         backend=backend, engine=engine, coeffs=str(coeffs_path or "shipped"), split=split, start=start,
@@ -110,7 +116,7 @@ def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", 
         wall_seconds=time.time() - began, clock_mhz=hw.clock_mhz, lanes=hw.lanes, cycles_per_image=mean_cycles,
         fps=cycles.frames_per_second(mean_cycles, hw),
         cycles_source="fireflyp.cycles model on the golden model's activity (not RTL)",
-        predictions=predictions.tolist())
+        predictions=predictions)
 
 
 def _image_cycles(net, hw, activity, plasticity) -> int:
@@ -261,7 +267,8 @@ def _kept_records(path: Path, kept, settings: dict, piece: dict) -> list[dict]:
     if not isinstance(kept, dict):
         raise ValueError(f"{path}: not an RTL shard (a JSON {type(kept).__name__})")
     if kept.get("settings") != settings:
-        theirs = kept.get("settings") if isinstance(kept.get("settings"), dict) else {}
+        given = kept.get("settings")
+        theirs = given if isinstance(given, dict) else {}
         differ = sorted(k for k in {*settings, *theirs} if settings.get(k) != theirs.get(k))
         hint = (" (the RTL changed: if only signal names did, python -m fireflyp.verilog_equivalence "
                 "on the two conversions says so)" if differ == ["verilog"] else "")

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -140,10 +141,10 @@ def run_study(out: str | Path, study: StudyConfig = StudyConfig()) -> dict:
 def gains(rows: list[dict]) -> dict:
     """Each full-rule arm minus δ-only, paired by seed: mean, sample standard
     deviation and the per-seed values, in accuracy (0.01 = one percentage point)."""
-    by_seed = {}
+    by_seed: dict[int, dict] = {}
     for r in rows:
         by_seed.setdefault(r["seed"], {})[r["arm"]] = r
-    summary = {}
+    summary: dict[str, Any] = {}
     for arm in sorted({r["arm"] for r in rows} - {"delta_only"}):
         summary[arm] = {}
         for key in ("float32_validation_accuracy", "fp16_validation_accuracy"):

@@ -10,8 +10,8 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from . import cycles
-from .plotting import pyplot
+from .. import cycles
+from ..plotting import pyplot
 
 
 # --- the phase timeline ------------------------------------------------------------------
@@ -82,7 +82,9 @@ def read_vcd(path, names) -> dict[str, Trace]:
     from the VCD file ``path``; a name the file lacks is an error naming it and the
     file, with the names that end the same way."""
     path = Path(path)
-    scope, codes, declared = [], {}, {}
+    scope: list[str] = []
+    codes: dict[str, list[Trace]] = {}
+    declared: dict[str, tuple[str, int]] = {}
     lines = iter(path.read_text().splitlines())
     for line in lines:
         words = line.split()

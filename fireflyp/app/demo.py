@@ -13,10 +13,10 @@ import dataclasses
 
 import numpy as np
 
-from . import cycles
-from .config import HardwareConfig, NetworkConfig, board_hardware
-from .golden import COEFF_NAMES, F16, Golden
-from .workloads.mnist.network import MNIST_NET
+from .. import cycles
+from ..config import HardwareConfig, NetworkConfig, board_hardware
+from ..golden import COEFF_NAMES, F16, Golden
+from ..workloads.mnist.network import MNIST_NET
 
 PAPER_MNIST_FPS = 32.0
 # Initial scales that make layer-1 neurons spike from the first images (docs/design.md §7).
@@ -65,7 +65,7 @@ def run_demo(n_images: int = 4, timesteps: int = 4, seed: int = 0, hw: HardwareC
     coeffs = load_coeffs()[0] if trained else demo_coeffs(net, seed)
     golden = Golden(net, coeffs)
     golden.reset(batch=n_images)
-    outputs, spikes, mean_w, max_w, activity = [], [], [], [], []
+    outputs, spikes, mean_w, max_w, active_per_step = [], [], [], [], []
     steps = range(timesteps)
     if progress:
         from tqdm import tqdm
@@ -76,8 +76,8 @@ def run_demo(n_images: int = 4, timesteps: int = 4, seed: int = 0, hw: HardwareC
         spikes.append(golden.active_inputs[1].copy())  # layer 2's events are layer 1's spikes
         mean_w.append([float(np.abs(w.astype(np.float32)).mean()) for w in golden.weights])
         max_w.append([float(np.abs(w.astype(np.float32)).max()) for w in golden.weights])
-        activity.append(np.stack(golden.active_inputs, axis=1))  # (B, L)
-    activity = np.stack(activity)  # (T, B, L)
+        active_per_step.append(np.stack(golden.active_inputs, axis=1))  # (B, L)
+    activity = np.stack(active_per_step)  # (T, B, L)
     step_cycles = np.array([[cycles.timestep_cycles(net, hw, activity[t, b], first=(t == 0))
                              for b in range(n_images)] for t in range(timesteps)])
     image_cycles = np.array([cycles.run_cycles(net, hw, list(activity[:, b])) for b in range(n_images)])

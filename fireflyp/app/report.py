@@ -34,8 +34,8 @@ from pathlib import Path
 
 from fireflyp.provenance import write_result
 
-from .discover import VivadoRun, discover, parse_chosen, relative
-from .result_files import MNIST_GOLDEN, MNIST_RTL, load_episode, load_mnist, load_result
+from fireflyp.bitstream.discover import VivadoRun, discover, parse_chosen, relative
+from .result_files import MNIST_GOLDEN, MNIST_RTL, load_episode, load_mnist, load_result, load_timing
 
 TIME_CONDITIONS = "cycles at an assumed clock, no timing closure, host transfers excluded"
 PAPER = {  # FireFly-P, docs/design.md §6
@@ -113,8 +113,11 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
 
     run = vivado if isinstance(vivado, VivadoRun) or vivado is None else discover(vivado, top)
     parsed = parse_chosen(run) if run is not None else {}
-    source = lambda kind, what: f"Vivado {run.chosen[kind].tool_version} {what} ({run.chosen[kind].state}), " \
-        f"{relative(run.chosen[kind].path, run.root)}"  # noqa: E731
+    def source(kind: str, what: str) -> str:   # only asked for a report that was parsed, so run is not None
+        assert run is not None
+        chosen = run.chosen[kind]
+        return f"Vivado {chosen.tool_version} {what} ({chosen.state}), {relative(chosen.path, run.root)}"
+
     util = parsed.get("utilization")
     if util is not None:
         for name, res in (("LUT", util.lut), ("FF", util.ff), ("BRAM tiles", util.bram_tile), ("DSP", util.dsp)):
@@ -164,22 +167,12 @@ def _at_estimated_clock(add, results: Path, board, rtl, timing_file: str = "timi
     ``timing_file`` for another) and its µs and frames/s at that clock: the figures the
     assumed 200 MHz overstates until timing closes. ``board``: that configuration's RTL
     episode; a record of another configuration is not used."""
-    from fireflyp.config import HardwareConfig
-
-    timing = load_result(results / timing_file)
-    row = next((r for r in (timing or {}).get("rows", []) if r.get("hardware")), None)
-    if row is None:
+    estimate = load_timing(results / timing_file)
+    if estimate is None:
         return
-    timed = HardwareConfig.from_dict(row["hardware"], where=f"{results / timing_file}: hardware")
-    same = lambda hardware: hardware is not None and HardwareConfig.from_dict(hardware) == timed  # noqa: E731
-    # (a record written before a field existed ran with that field's default: compared as configs)
-    quoted = next(e for e in row["estimates"] if e["per_hop_ns"] == 0.30)
-    spread = ", ".join(f"{e['fmax_mhz']:g} at {e['per_hop_ns']:.2f}" for e in row["estimates"])
-    fmax = quoted["fmax_mhz"]
-    source = (f"static timing estimate of the flat Yosys netlist, Artix-7 -1 cell delays, 0.30 ns per hop "
-              f"(MHz: {spread}), docs/results/{timing_file}; an estimate until Vivado closes timing")
-    add(f"estimated Fmax, {label} (MHz)", fmax, source)
-    if board is not None and same(board.hardware):
+    fmax = estimate.fmax_mhz
+    add(f"estimated Fmax, {label} (MHz)", fmax, estimate.source())
+    if board is not None and estimate.is_of(board.hardware):
         add(f"control step, {label}, at the estimated Fmax (µs)", board.cycles_per_step_mean / fmax,
             f"RTL cycle counter ({board.cycles_per_step_mean:.0f} cycles per step, shipped ant rule) at {fmax:g} MHz, "
             "the estimated clock")
@@ -188,7 +181,7 @@ def _at_estimated_clock(add, results: Path, board, rtl, timing_file: str = "timi
                 f"RTL cycle counter in the RUN response ({board.answer_cycles_mean:.0f} cycles per step to the "
                 f"answer, shipped ant rule) at {fmax:g} MHz, the estimated clock; the step's rest (the update "
                 f"beside the last forward pass) overlaps the host's transfers")
-    if rtl is not None and same(rtl.hardware):
+    if rtl is not None and estimate.is_of(rtl.hardware):
         add(f"MNIST frames/s, {label}, at the estimated Fmax", fmax * 1e6 / rtl.cycles_per_image,
             f"RTL cycle counter ({rtl.cycles_per_image:.0f} cycles per image, {rtl.images}) at {fmax:g} MHz, "
             "the estimated clock of the configuration it ran on")
@@ -202,8 +195,8 @@ def markdown(figures: list[Figure]) -> str:
 
 def write(figures: list[Figure], out: Path, table_ii: list | None = None) -> tuple[Path, Path]:
     """``report.md`` (the figures, then the MNIST comparison of the paper's Table II when
-    given, :mod:`.table2`) and ``report.json`` (the figures)."""
-    from .table2 import markdown as table_ii_markdown
+    given, :mod:`.mnist_comparison`) and ``report.json`` (the figures)."""
+    from .mnist_comparison import markdown as table_ii_markdown
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

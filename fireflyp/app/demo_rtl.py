@@ -5,15 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import cycles
-from .config import HardwareConfig, ant_net
-from .golden import random_coeffs
+from .. import cycles
+from ..config import HardwareConfig, ant_net
+from ..golden import random_coeffs
 
 ANT = ant_net()
 
 
 def control_cosim(hw: HardwareConfig, steps: int = 5, seed: int = 0) -> dict:
-    from .cosim.accelerator_check import compare, random_inputs
+    from ..cosim.accelerator_check import compare, random_inputs
 
     rng = np.random.default_rng(seed)
     coeffs = random_coeffs(ANT, rng)
@@ -26,7 +26,7 @@ def control_cosim(hw: HardwareConfig, steps: int = 5, seed: int = 0) -> dict:
 
 
 def mnist_cosim(hw: HardwareConfig) -> dict:
-    from .workloads.mnist.evaluate import evaluate
+    from ..workloads.mnist.evaluate import evaluate
 
     result = evaluate(backend="verilator", limit=1, hw=hw, progress=False)
     return {"net": "mnist 784-1024-10", "ok": result.predictions_match_golden and not result.state_mismatches,
@@ -36,7 +36,7 @@ def mnist_cosim(hw: HardwareConfig) -> dict:
 
 
 def print_cosim(which: str, hw: HardwareConfig, console) -> None:
-    from .cosim.backends import SimulatorNotFound
+    from ..cosim.backends import SimulatorNotFound
 
     console.print(f"[bold]Co-simulation[/bold]: the accelerator RTL on Verilator (P={hw.lanes}) beside the golden "
                   "model (the first run builds each model, a minute or two)")
