@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from fireflyp.config import HardwareConfig, NetworkConfig, board_hardware
-from fireflyp.golden import F16, _check_array, check_coeffs
+from fireflyp.golden import F16, check_array, check_coeffs
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
 from fireflyp.hdl.protocol import (FLAG_CLIP, FLAG_GATE, Op, ReadKind, Reg, WriteKind, flag_plastic, header,
                                    words_per_item)
@@ -75,7 +75,7 @@ class Accelerator:
 
     def step(self, x: np.ndarray) -> np.ndarray:
         """One timestep: ``x`` ``(1, n0)`` float16 -> the last layer's outputs ``(1, nL)``."""
-        a = _check_array("x", x, (1, self.net.sizes[0]))
+        a = check_array("x", x, (1, self.net.sizes[0]))
         self.write_input(a[0])
         self.answer = self.run(1)   # the counter when the outputs existed (the update beside may run on)
         return self.read(ReadKind.OUTPUT, 0, self.net.sizes[-1])[None]

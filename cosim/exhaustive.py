@@ -74,6 +74,12 @@ def latencies(given: dict | None = None) -> dict:
     return {op: int((given or {}).get(op, DEFAULT_LATENCY[op])) for op in ("add", "mul")}
 
 
+def default_state_path(chosen: dict) -> Path:
+    """The checkpoint's file in the cache: one per set of latencies (none named at the defaults)."""
+    suffix = "" if chosen == latencies() else "-" + "-".join(f"{op}{chosen[op]}" for op in sorted(chosen))
+    return cache_dir() / f"fp16-exhaustive{suffix}.json"
+
+
 def design_key(latency: dict | None = None) -> dict:
     """The hash that ties a checkpoint to the sources, simulator and latencies it checked.
     At the units' default latencies the key is the sources' and versions' alone."""
@@ -122,8 +128,7 @@ def verify(ops=("add", "mul"), workers: int = 2, state_path: Path | None = None,
     from .fp16_units import verilator_model
 
     chosen = latencies(latency)
-    suffix = "" if chosen == latencies() else "-" + "-".join(f"{op}{chosen[op]}" for op in sorted(chosen))
-    state_path = Path(state_path or cache_dir() / f"fp16-exhaustive{suffix}.json")
+    state_path = Path(state_path or default_state_path(chosen))
     state = _load(state_path, ops, design_key(chosen))
     for op in ops:               # build once, before the workers load the cached library
         verilator_model(op, chosen[op])
@@ -173,8 +178,7 @@ def main() -> None:
             parser.error(f"--latency {item}: expected add=N or mul=N with N a whole number")
         latency[op] = int(value)
     chosen = latencies(latency)
-    suffix = "" if chosen == latencies() else "-" + "-".join(f"{op}{chosen[op]}" for op in sorted(chosen))
-    state_path = args.state or cache_dir() / f"fp16-exhaustive{suffix}.json"
+    state_path = args.state or default_state_path(chosen)
     if args.restart and state_path.exists():
         state_path.unlink()
     state = verify(args.ops, args.workers, state_path, executor=args.executor, address=args.ray_address,

@@ -35,6 +35,7 @@ from __future__ import annotations
 from typing import Mapping, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .config import NetworkConfig
 
@@ -47,7 +48,8 @@ COEFF_NAMES = ("alpha", "beta", "gamma", "delta")
 
 def trace_update(trace: np.ndarray, a: np.ndarray, lam: np.float16) -> np.ndarray:
     """:math:`S \\leftarrow \\lambda S + a` (a multiply, then an add)."""
-    return lam * trace + a
+    updated: np.ndarray = lam * trace + a
+    return updated
 
 
 def psum(w: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -70,7 +72,8 @@ def psum(w: np.ndarray, a: np.ndarray) -> np.ndarray:
     return acc
 
 
-def lif_neuron(v: np.ndarray, current: np.ndarray, v_th: np.float16, v_reset: np.float16):
+def lif_neuron(v: np.ndarray, current: np.ndarray, v_th: np.float16,
+               v_reset: np.float16) -> tuple[np.ndarray, np.ndarray]:
     """Leaky integrate-and-fire with τ_m = 2. Returns ``(spikes, v_new)``.
 
     ``V ← (V + I) · 0.5``; spike where ``V >= v_th`` (NaN never spikes); spiking
@@ -81,7 +84,8 @@ def lif_neuron(v: np.ndarray, current: np.ndarray, v_th: np.float16, v_reset: np
     return fired.astype(F16), np.where(fired, v_reset, v)
 
 
-def plasticity_update(w, pre, post, coeffs: Mapping[str, np.ndarray], w_max: np.float16 | None):
+def plasticity_update(w: np.ndarray, pre: np.ndarray, post: np.ndarray, coeffs: Mapping[str, np.ndarray],
+                      w_max: np.float16 | None) -> np.ndarray:
     """Apply ``Δw_ij = α·S_j·S_i + β·S_j + γ·S_i + δ`` to a batch of weights.
 
     ``w``: ``(B, n_out, n_in)``; ``pre``: ``(B, n_in)`` (pre-synaptic trace, this
@@ -103,26 +107,28 @@ def plasticity_update(w, pre, post, coeffs: Mapping[str, np.ndarray], w_max: np.
     return w
 
 
-def bit_differences(a, b) -> np.ndarray:
+def bit_differences(a: ArrayLike, b: ArrayLike) -> np.ndarray:
     """Where two float16 arrays (or their uint16 bit patterns) differ as binary16 bit
     patterns, any NaN counting equal to any NaN (docs/design.md §3: the RTL may emit one
     canonical NaN). The one comparison every RTL-against-golden check uses."""
-    a, b = np.asarray(a), np.asarray(b)
-    a = a.view(F16) if a.dtype == np.uint16 else a.astype(F16, copy=False)
-    b = b.view(F16) if b.dtype == np.uint16 else b.astype(F16, copy=False)
-    return (a.view(np.uint16) != b.view(np.uint16)) & ~(np.isnan(a) & np.isnan(b))
+    x, y = np.asarray(a), np.asarray(b)
+    x = x.view(F16) if x.dtype == np.uint16 else x.astype(F16, copy=False)
+    y = y.view(F16) if y.dtype == np.uint16 else y.astype(F16, copy=False)
+    differ: np.ndarray = (x.view(np.uint16) != y.view(np.uint16)) & ~(np.isnan(x) & np.isnan(y))
+    return differ
 
 
-def bits_equal(a, b) -> bool:
+def bits_equal(a: ArrayLike, b: ArrayLike) -> bool:
     """Equal shapes and no :func:`bit_differences`."""
-    a, b = np.asarray(a), np.asarray(b)
-    return a.shape == b.shape and not bit_differences(a, b).any()
+    x, y = np.asarray(a), np.asarray(b)
+    return x.shape == y.shape and not bit_differences(x, y).any()
 
 
 # --- the stateful wrapper ------------------------------------------------------------
 
 
-def _check_array(field: str, value, shape: tuple[int, ...]) -> np.ndarray:
+def check_array(field: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
+    """``value`` itself, once it is a float16 array of ``shape``; else ``ValueError`` naming ``field``."""
     if not isinstance(value, np.ndarray):
         raise ValueError(f"{field}: expected a numpy.float16 array of shape {shape}, got {type(value).__name__}")
     if value.dtype != F16:
@@ -132,7 +138,7 @@ def _check_array(field: str, value, shape: tuple[int, ...]) -> np.ndarray:
     return value
 
 
-def check_coeffs(net: NetworkConfig, coeffs: Sequence[Mapping[str, np.ndarray]]) -> list[dict]:
+def check_coeffs(net: NetworkConfig, coeffs: Sequence[Mapping[str, np.ndarray]]) -> list[dict[str, np.ndarray]]:
     """Validate per-layer ``{alpha, beta, gamma, delta}`` float16 arrays; return copies."""
     if isinstance(coeffs, Mapping) or not isinstance(coeffs, Sequence) or len(coeffs) != net.n_layers:
         raise ValueError(f"coeffs: expected a list of {net.n_layers} dicts (one per layer)")
@@ -144,7 +150,7 @@ def check_coeffs(net: NetworkConfig, coeffs: Sequence[Mapping[str, np.ndarray]])
         arrays = {}
         for name in COEFF_NAMES:
             field = f"coeffs[{layer}][{name!r}]"
-            arr = _check_array(field, c[name], net.layer_shape(layer))
+            arr = check_array(field, c[name], net.layer_shape(layer))
             if not np.isfinite(arr).all():
                 raise ValueError(f"{field}: contains NaN or infinity")
             arrays[name] = arr.copy()
@@ -175,7 +181,7 @@ class Golden:
         psum consumed, ``(B,)`` ints (what the cycle model needs).
     """
 
-    def __init__(self, net: NetworkConfig, coeffs, *, plasticity: bool = True):
+    def __init__(self, net: NetworkConfig, coeffs: Sequence[Mapping[str, np.ndarray]], *, plasticity: bool = True):
         if not isinstance(net, NetworkConfig):
             raise ValueError(f"net: expected a NetworkConfig, got {type(net).__name__}")
         self.net = net
@@ -202,7 +208,7 @@ class Golden:
     def step(self, x: np.ndarray) -> np.ndarray:
         """Advance every episode by one timestep; return the last layer's outputs ``(B, nL)``."""
         net = self.net
-        a = _check_array("x", x, (self.batch, net.sizes[0]))
+        a = check_array("x", x, (self.batch, net.sizes[0]))
         with np.errstate(all="ignore"):  # overflow to inf and NaN are IEEE results, not errors
             return self._step(a)
 
@@ -228,7 +234,8 @@ class Golden:
         return np.stack([self.step(x) for x in xs])
 
 
-def random_coeffs(net: NetworkConfig, rng: np.random.Generator, scale: Sequence[float] = (0.05, 0.05, 0.05, 0.01)):
+def random_coeffs(net: NetworkConfig, rng: np.random.Generator,
+                  scale: Sequence[float] = (0.05, 0.05, 0.05, 0.01)) -> list[dict[str, np.ndarray]]:
     """Random float16 coefficients, ``N(0, scale)`` per term: for demos and tests."""
     return [
         {name: (rng.standard_normal(net.layer_shape(l)) * s).astype(F16) for name, s in zip(COEFF_NAMES, scale)}

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from .golden import Golden, _check_array
+from .golden import Golden, check_array
 
 HALF = torch.float16
 
@@ -59,7 +59,7 @@ class TorchGolden(Golden):
         self.traces = [s.numpy() for s in self._s]
 
     def step(self, x: np.ndarray) -> np.ndarray:
-        a = torch.from_numpy(_check_array("x", x, (self.batch, self.net.sizes[0])))
+        a = torch.from_numpy(check_array("x", x, (self.batch, self.net.sizes[0])))
         net = self.net
         self._s[0] = self._t_lam * self._s[0] + a
         for l in range(net.n_layers):

@@ -31,10 +31,7 @@ FLOORS = (
 )
 
 # private names imported across packages, each with why it is still so
-PRIVATE_EXCEPTIONS = {
-    ("fireflyp.cosim.accelerator", "fireflyp.golden", "_check_array"):
-        "fireflyp/golden.py is among the sources the exhaustive FP16 check hashes: made public at its next re-run",
-}
+PRIVATE_EXCEPTIONS: dict[tuple[str, str, str], str] = {}
 
 
 @dataclasses.dataclass(frozen=True)
