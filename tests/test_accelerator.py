@@ -7,7 +7,8 @@ import pytest
 
 from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware
 from fireflyp.cosim.accelerator import Accelerator
-from fireflyp.cosim.accelerator_check import compare, first_difference, random_inputs
+from fireflyp.cosim.accelerator_check import compare, random_inputs
+from fireflyp.cosim.lockstep import first_difference
 from fireflyp import cycles
 from fireflyp.golden import F16, Golden, random_coeffs
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design, lint_waived

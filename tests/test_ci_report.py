@@ -8,7 +8,8 @@ import pytest
 
 from fireflyp.cli import main
 from fireflyp.config import HardwareConfig, NetworkConfig
-from fireflyp.cosim.accelerator_check import Comparison, Divergence
+from fireflyp.cosim.accelerator_check import Comparison
+from fireflyp.cosim.lockstep import Divergence
 from fireflyp.cosim.ci_report import cosim_record, step_outcomes, write_junit
 
 pytestmark = pytest.mark.smoke   # part of `make smoke`

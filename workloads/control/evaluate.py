@@ -20,7 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm import tqdm
 
-from fireflyp.golden import COEFF_NAMES, F16, Golden, bits_equal
+from fireflyp.golden import COEFF_NAMES, F16, Golden
 
 from . import following
 from .policy import normalize
@@ -195,34 +195,6 @@ def fp16_episodes(task, policy: Policy, targets, key, perturbation: Perturbation
     return host_episodes(HostLoop(task, policy), golden_controller(policy, len(targets)), targets, key, perturbation)
 
 
-class _Lockstep:
-    """The RTL as the controller with the golden model beside it: each step's outputs
-    compared bit for bit, the device's cycle counter and the cycle model's prediction kept."""
-
-    def __init__(self, acc, golden: Golden, hw):
-        self.acc, self.golden, self.hw = acc, golden, hw
-        self.mismatches: list[str] = []
-        self.counts: list[int] = []
-        self.predicted: list[int] = []
-        self.answers: list[int] = []
-        self.predicted_answers: list[int] = []
-
-    def step(self, x):
-        from fireflyp import cycles
-
-        t = len(self.counts)
-        before = self.counts[-1] if self.counts else 0
-        y_rtl, y_gold = self.acc.step(x), self.golden.step(x)
-        if not bits_equal(y_rtl, y_gold):
-            self.mismatches.append(f"step {t}: outputs differ")
-        self.answers.append(self.acc.answer - before)   # the RUN response: the counter at the answer
-        self.counts.append(self.acc.cycles)
-        active = [int(a[0]) for a in self.golden.active_inputs]
-        self.predicted.append(cycles.timestep_cycles(self.golden.net, self.hw, active, first=t == 0))
-        self.predicted_answers.append(cycles.answer_cycles(self.golden.net, self.hw, active, first=t == 0))
-        return y_rtl
-
-
 # --- one episode through the RTL --------------------------------------------------------------
 
 def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, seed: int = 0, hw=None,
@@ -236,6 +208,7 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
     from fireflyp import cycles
     from fireflyp.config import board_hardware
     from fireflyp.cosim.accelerator import Accelerator
+    from fireflyp.cosim.lockstep import Lockstep
 
     if not isinstance(policy, Policy):
         policy = load_policy(policy)
@@ -248,27 +221,30 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
         raise ValueError(f"target: one {task.name} target, got {len(targets)}")
     started = time.perf_counter()
     with Accelerator(policy.net, policy.layers16(), hw, backend) as acc:
-        acc.reset()
-        lockstep = _Lockstep(acc, golden_controller(policy, 1), hw)
+        lockstep = Lockstep(acc, golden_controller(policy, 1), hw)
+        lockstep.reset()
         episode = host_episodes(HostLoop(task, policy), lockstep, targets, jax.random.PRNGKey(seed),
                                 progress="RTL episode" if progress else None)
-        mismatches, counts = lockstep.mismatches, lockstep.counts
-        for name in ("weights", "v", "traces"):
-            for l, (a, b) in enumerate(zip(getattr(acc, name), getattr(lockstep.golden, name))):
-                if not bits_equal(a, b):
-                    mismatches.append(f"end: {name}[{l}] differ")
+        steps_run = list(lockstep.steps)              # the counts before the state read's drain
+        lockstep.check_state()                        # W, V and traces at the end
+        mismatches = [str(d) for d in lockstep.bit_divergences]
+    # per step: the device's cycles and its answer (counted from the step's start), beside the model's
+    counts = [s.cycles for s in steps_run]
+    per_step = np.diff([0, *counts])
+    predicted = np.diff([0, *(s.model_cycles for s in steps_run)])
+    answers = np.array([s.answer - before for s, before in zip(steps_run, [0, *counts])])
+    predicted_answers = np.array([s.model_answer - before
+                                  for s, before in zip(steps_run, [0, *(s.model_cycles for s in steps_run)])])
     # the same episode with the FP16 golden model alone as the controller: the trajectory the
     # RTL-driven one must reproduce (same controller bits -> same actions -> same physics)
     alone = fp16_episodes(task, policy, targets, jax.random.PRNGKey(seed))
-    per_step = np.diff([0, *counts])
     steady = per_step[1:] if steps > 1 else per_step
-    answers = np.array(lockstep.answers)
     steady_answers = answers[1:] if steps > 1 else answers
     return RtlEpisode(task=policy.task, policy=policy.meta.get("path"), target=targets[0].tolist(), steps=steps,
                 backend=backend, lanes=hw.lanes, clock_mhz=hw.clock_mhz, hardware=hw.to_dict(),
                 bit_identical=not mismatches, mismatches=mismatches[:20],
                 cycles_per_step=per_step.tolist(),
-                cycles_equal_model=bool(np.array_equal(per_step, lockstep.predicted)),
+                cycles_equal_model=bool(np.array_equal(per_step, predicted)),
                 cycles_per_step_mean=float(steady.mean()), cycles_per_step_max=int(steady.max()),
                 us_per_step_mean=cycles.microseconds(float(steady.mean()), hw),
                 rtl_return=float(episode["returns"][0]), golden_return=float(alone["returns"][0]),
@@ -276,7 +252,7 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
                 trajectories_equal=bool(np.array_equal(episode["outcome"], alone["outcome"])),
                 answer_cycles_per_step=answers.tolist(), answer_cycles_mean=float(steady_answers.mean()),
                 answer_us_mean=cycles.microseconds(float(steady_answers.mean()), hw),
-                answers_equal_model=bool(np.array_equal(answers, lockstep.predicted_answers)),
+                answers_equal_model=bool(np.array_equal(answers, predicted_answers)),
                 wall_s=time.perf_counter() - started)
 
 

@@ -147,7 +147,7 @@ def _rtl_images(job: dict) -> list[dict]:
     model's count, and where the two first differ (outputs of a timestep, or the final
     W, V and traces), if they do. Runs in a worker process of a sharded run."""
     from fireflyp.cosim.accelerator import Accelerator
-    from fireflyp.cosim.accelerator_check import state_divergence, first_difference
+    from fireflyp.cosim.lockstep import Lockstep
 
     coeffs, meta = load_coeffs(job["coeffs"])
     net = NetworkConfig.from_dict(meta["net"])
@@ -156,29 +156,25 @@ def _rtl_images(job: dict) -> list[dict]:
     golden = Golden(net, coeffs, plasticity=job["plasticity"])
     records = []
     with Accelerator(net, coeffs, hw, job["backend"], plasticity=job["plasticity"]) as acc:
+        lockstep = Lockstep(acc, golden, hw, plasticity=job["plasticity"])
         for i in range(job["first"], job["stop"]):
             x = pixels_fp16(images[i:i + 1])
             rng = np.random.default_rng([job["seed"], i])      # one stream per image: any sharding, same spikes
-            acc.reset()
-            golden.reset()
-            total, total_golden, activity, diverged = np.zeros(net.sizes[-1]), np.zeros(net.sizes[-1]), [], None
-            for t in range(job["timesteps"]):
+            lockstep.reset()
+            total, total_golden = np.zeros(net.sizes[-1]), np.zeros(net.sizes[-1])
+            for _ in range(job["timesteps"]):
                 step_x = x if job["encoding"] == "direct" else (rng.random(x.shape) < x).astype(np.float16)
-                y, y_golden = acc.step(step_x), golden.step(step_x)
-                total += y[0]
-                total_golden += y_golden[0]
-                activity.append([int(a[0]) for a in golden.active_inputs])
-                if diverged is None and first_difference(y, y_golden) is not None:
-                    diverged = f"outputs at timestep {t}"
-            device_cycles = acc.cycles       # read before the state: no drain counted
+                total += lockstep.step(step_x)[0]
+                total_golden += lockstep.golden_outputs[0]
+            last = lockstep.steps[-1]        # the counts before the state is read: no drain counted
             check_state = (i - job["first"] + 1) % job["state_every"] == 0 or i == job["stop"] - 1
-            if diverged is None and check_state:
-                state = state_divergence(job["timesteps"] - 1, acc, golden)
-                diverged = None if state is None else str(state)
+            if not lockstep.bit_divergences and check_state:
+                lockstep.check_state()
+            diverged = lockstep.bit_divergences[0] if lockstep.bit_divergences else None
             records.append({"image": i, "label": int(labels[i]), "prediction": int(total.argmax()),
-                            "golden_prediction": int(total_golden.argmax()), "cycles": device_cycles,
-                            "model_cycles": _image_cycles(net, hw, activity, job["plasticity"]),
-                            "mismatch": diverged, "state_checked": check_state})
+                            "golden_prediction": int(total_golden.argmax()), "cycles": last.cycles,
+                            "model_cycles": last.model_cycles,
+                            "mismatch": None if diverged is None else str(diverged), "state_checked": check_state})
     return records
 
 
