@@ -7,7 +7,7 @@ the golden model, the RTL registers and the JSON file always hold the same bits.
 
 Examples
 --------
->>> net = NetworkConfig(sizes=[28, 128, 8], neurons=["lif", "linear"])
+>>> net = NetworkConfig(sizes=[29, 128, 8], neurons=["lif", "linear"])
 >>> NetworkConfig.from_dict(net.to_dict()) == net
 True
 """

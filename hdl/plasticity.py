@@ -1,4 +1,5 @@
-"""The plasticity engine of one layer: every synapse, every timestep, P lanes.
+"""The plasticity engine, one for every layer (the layer a start names, one at a time):
+every synapse, every timestep, P lanes.
 
 The weight words of the forward engine (one ``16*P``-bit word per ``(tile, j)``,
 address ``tile*n_in + j``) are visited in address order, one every ``interval``

@@ -63,11 +63,11 @@ def term_scale(text: str) -> tuple:
 
 
 def test_images(text: str) -> int:
-    from ..workloads.mnist.data import SIZES
+    from ..workloads.mnist.data import IMAGES
 
     value = positive(text)
-    if value > SIZES[False]:
-        raise argparse.ArgumentTypeError(f"{text}: the MNIST test set has {SIZES[False]} images")
+    if value > IMAGES["test"]:
+        raise argparse.ArgumentTypeError(f"{text}: the MNIST test set has {IMAGES['test']} images")
     return value
 
 

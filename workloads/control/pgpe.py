@@ -14,11 +14,9 @@ The algorithm, as evosax 0.3.2 implements it (``evosax.algorithms.PGPE`` with
   ``max_sigma_change`` of its σ;
 * the mean starts at zero.
 
-Until 2026-12-17 this module held its own numpy implementation of the same steps;
-on a shifted sphere in the factored ant rule's dimension the two reached the same
-distance to the optimum within their seeds' spread (docs/control.md, "What moves the
-plastic rule"), so the library's is used. A checkpoint written by the numpy implementation
-resumes here from its mean, σ and velocity (:meth:`Pgpe.load_state_dict`).
+A checkpoint of the project's earlier numpy implementation of the same steps resumes
+here from its mean, σ and velocity (:meth:`Pgpe.load_state_dict`); why the library's
+replaced it: docs/control.md, "What moves the plastic rule".
 
 The search runs in a scaled space ``z``; the caller maps ``θ = scale ⊙ z`` (one
 scale per parameter block) so that one σ suits terms of very different sizes.

@@ -53,9 +53,9 @@ class MnistEvaluation:
     def images(self) -> str:
         """Which images, for a table's source column: the whole split, its first ``count``,
         or the range."""
-        from .data import SIZES, VALIDATION_SIZE
+        from .data import IMAGES, VALIDATION_SIZE
 
-        whole = SIZES[False] if self.split == "test" else VALIDATION_SIZE
+        whole = IMAGES["test"] if self.split == "test" else VALIDATION_SIZE
         if self.start == 0 and self.count == whole:
             return f"all {whole:,} {self.split} images".replace(",", " ")
         if self.start == 0:
