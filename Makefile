@@ -19,7 +19,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps lock check-lock lint typecheck smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-timing control-train control-campaign control-paired control-suite docs-figures verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps lock check-lock lint typecheck docs smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-timing control-train control-campaign control-paired control-suite docs-figures verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 	@$(VENV)/bin/fireflyp mnist fetch >/dev/null
@@ -91,6 +91,11 @@ smoke: check-lock
 # ruff.toml's rules over the whole tree (tests/test_lint.py runs the same in `make test`)
 lint: check-lock
 	$(PY) -m ruff check .
+
+# the API reference from the docstrings (numpy style), one HTML page per module -> build/api/
+# (tests/test_api_docs.py builds it too)
+docs: setup
+	$(PY) -m fireflyp.app.api_docs build/api
 
 # pyproject.toml's [tool.mypy] over the package as it installs, linked up under build/
 # (tests/test_lint.py runs the same in `make test`)

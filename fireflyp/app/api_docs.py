@@ -1,0 +1,52 @@
+"""The API reference: one HTML page per module of the package, from its docstrings
+(numpy style), by pdoc (the ``[test]`` extra). ``make docs`` writes it to ``build/api/``.
+
+    python -m fireflyp.app.api_docs OUT
+
+A module pdoc cannot import is a failure here, named, not a page left out in silence.
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from pathlib import Path
+
+# the installed packages: fireflyp's own folder, and the four mapped beside it (setup.cfg's package_dir)
+PACKAGES = ("fireflyp", "fireflyp.hdl", "fireflyp.cosim", "fireflyp.workloads", "fireflyp.bitstream")
+
+
+def build(out: str | Path) -> tuple[Path, list[str]]:
+    """Write the reference to ``out``; return its index page and pdoc's warnings."""
+    import pdoc
+    import pdoc.render
+
+    pdoc.render.configure(docformat="numpy", search=True)
+    out = Path(out)
+    problems = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            pdoc.pdoc(*PACKAGES, output_directory=out)
+        except RuntimeError as err:     # a package itself would not import
+            problems.append(f"{err}: {err.__cause__!r}")
+    # pdoc warns (and leaves the page out) where a submodule would not import or a docstring link is broken
+    problems += [str(w.message).splitlines()[0] for w in caught if "pdoc" in (w.filename or "")]
+    return out / "index.html", problems
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 1:
+        print("usage: python -m fireflyp.app.api_docs OUT", file=sys.stderr)
+        return 2
+    index, problems = build(args[0])
+    for problem in problems:
+        print(f"api_docs: {problem}", file=sys.stderr)
+    pages = sum(1 for _ in index.parent.rglob("*.html"))
+    print(f"{index}: {pages} pages")
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
