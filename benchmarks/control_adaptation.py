@@ -34,21 +34,28 @@ def adaptation(source: Path, switch_step: int | None) -> dict:
     policy = _policy(source)
     if policy.task != "halfcheetah_vel":
         raise ValueError(f"{source}: a {policy.task} policy; the switch test is measured on halfcheetah_vel")
-    task = task_of(policy)      # the task evaluate runs: the policy's backend, length, version, encoding
+    task = task_of(policy)  # the task evaluate runs: the policy's backend, length, version, encoding
     switch = task.episode_length // 2 if switch_step is None else switch_step
     targets = task.novel_targets()
-    result = evaluate(policy, targets=targets, perturbation=Perturbation(switch_step=switch), record=True,
-                      progress=False)
-    velocity = np.asarray(result["progress"])[0]                    # (targets, T): x velocity per step
+    result = evaluate(
+        policy, targets=targets, perturbation=Perturbation(switch_step=switch), record=True, progress=False
+    )
+    velocity = np.asarray(result["progress"])[0]  # (targets, T): x velocity per step
     after = np.asarray([task.switched_target(t) for t in targets])[:, 0]
     steps = readaptation(velocity, targets[:, 0], after, switch)
     done = np.isfinite(steps)
-    return {"source": str(source), "controller": policy.controller, "switch_step": switch,
-            "targets_before": targets[:, 0].tolist(), "targets_after": after.tolist(),
-            "readaptation_steps": [None if not ok else int(s) for s, ok in zip(steps, done)],
-            "fraction_readapted": float(done.mean()),
-            "median_readaptation_steps": float(np.median(steps[done])) if done.any() else None,
-            "mean_return": result["mean_return"], "velocity": velocity.round(4).tolist()}
+    return {
+        "source": str(source),
+        "controller": policy.controller,
+        "switch_step": switch,
+        "targets_before": targets[:, 0].tolist(),
+        "targets_after": after.tolist(),
+        "readaptation_steps": [None if not ok else int(s) for s, ok in zip(steps, done)],
+        "fraction_readapted": float(done.mean()),
+        "median_readaptation_steps": float(np.median(steps[done])) if done.any() else None,
+        "mean_return": result["mean_return"],
+        "velocity": velocity.round(4).tolist(),
+    }
 
 
 def _figure(rows: list, out: Path) -> None:
@@ -65,7 +72,7 @@ def _figure(rows: list, out: Path) -> None:
         target = np.where(np.arange(v.shape[1])[None, :] < switch, before[:, None], after[:, None])
         label = f"{row['controller']} ({Path(row['source']).name})"
         ax_err.plot(np.median(np.abs(v - target), axis=0), color=colour, label=label)
-        for k, style in ((8, "-"), (56, "--")):     # slow -> fast, and fast -> slow
+        for k, style in ((8, "-"), (56, "--")):  # slow -> fast, and fast -> slow
             ax_v.plot(v[k], color=colour, lw=1, ls=style, label=label if k == 8 else None)
     for k, style in ((8, "-"), (56, "--")):
         ax_v.plot(target[k], color="k", lw=1, ls=style)
@@ -90,11 +97,14 @@ def main() -> None:
     args = parser.parse_args()
     rows = [adaptation(source, args.switch_step) for source in args.sources]
     for row in rows:
-        print(f"{row['controller']:>8} {Path(row['source']).name:<28} readapted {row['fraction_readapted']:.0%}, "
-              f"median {row['median_readaptation_steps']} steps, return {row['mean_return']:.1f}")
+        print(
+            f"{row['controller']:>8} {Path(row['source']).name:<28} readapted {row['fraction_readapted']:.0%}, "
+            f"median {row['median_readaptation_steps']} steps, return {row['mean_return']:.1f}"
+        )
     if args.json:
-        write_result(args.json, {"runs": rows},
-                     inputs={str(s): s / "checkpoint.npz" if s.is_dir() else s for s in args.sources})
+        write_result(
+            args.json, {"runs": rows}, inputs={str(s): s / "checkpoint.npz" if s.is_dir() else s for s in args.sources}
+        )
         _figure(rows, args.json.with_suffix(".png"))
         print(f"wrote {args.json} and {args.json.with_suffix('.png')}")
 

@@ -30,14 +30,22 @@ def summarize(run: Path) -> dict:
     last = log[-1]
     ranks = [row["rank_rho"] for row in log if row.get("rank_rho") is not None]
     novel = result["following"]["novel"]
-    return {"run": run.name, "task": policy.task, "settings": {k: v for k, v in dataclasses.asdict(config).items()
-                                                             if k not in ("generations", "max_env_steps")},
-            "generations": last["generation"] + 1, "env_steps": last["env_steps"],
-            "mean_rms": last["mean_rms"], "null_mean_rms": last["null_mean_rms"],
-            "drift_over_noise": last["mean_rms"] / last["null_mean_rms"],
-            "rank_rho_mean": float(np.mean(ranks)) if ranks else None, "rank_checks": len(ranks),
-            "mean_policy_clipped": last["mean_policy_clipped"], "train_mean_return": result["train_mean"],
-            "novel_mean_return": result["novel_mean"], "novel_following": novel}
+    return {
+        "run": run.name,
+        "task": policy.task,
+        "settings": {k: v for k, v in dataclasses.asdict(config).items() if k not in ("generations", "max_env_steps")},
+        "generations": last["generation"] + 1,
+        "env_steps": last["env_steps"],
+        "mean_rms": last["mean_rms"],
+        "null_mean_rms": last["null_mean_rms"],
+        "drift_over_noise": last["mean_rms"] / last["null_mean_rms"],
+        "rank_rho_mean": float(np.mean(ranks)) if ranks else None,
+        "rank_checks": len(ranks),
+        "mean_policy_clipped": last["mean_policy_clipped"],
+        "train_mean_return": result["train_mean"],
+        "novel_mean_return": result["novel_mean"],
+        "novel_following": novel,
+    }
 
 
 def main() -> None:
@@ -49,8 +57,22 @@ def main() -> None:
     for run in args.runs:
         row = summarize(run)
         rows.append(row)
-        print(json.dumps({k: row[k] for k in ("run", "env_steps", "drift_over_noise", "rank_rho_mean",
-                                               "mean_policy_clipped", "novel_mean_return")}), flush=True)
+        print(
+            json.dumps(
+                {
+                    k: row[k]
+                    for k in (
+                        "run",
+                        "env_steps",
+                        "drift_over_noise",
+                        "rank_rho_mean",
+                        "mean_policy_clipped",
+                        "novel_mean_return",
+                    )
+                }
+            ),
+            flush=True,
+        )
         print("   novel:", json.dumps(row["novel_following"]), flush=True)
     if args.json:
         from fireflyp.provenance import write_result

@@ -29,15 +29,32 @@ from pathlib import Path
 
 import numpy as np
 
-SINGLE_THREAD = "--xla_cpu_multi_thread_eigen=false"   # an XLA flag only: a bare word ends XLA's flag parsing
-WARMUP = 3          # generations left out: compilation and the first cache writes
+SINGLE_THREAD = "--xla_cpu_multi_thread_eigen=false"  # an XLA flag only: a bare word ends XLA's flag parsing
+WARMUP = 3  # generations left out: compilation and the first cache writes
 
 
 def _command(task, controller, generations, population, episode_length, out, devices=1):
-    return [str(Path(sys.executable).with_name("fireflyp")), "control", "train", "--task", task, "--controller",
-            controller, "--generations", str(generations), "--population", str(population),
-            "--episode-length", str(episode_length), "--rank-check-every", "0", "--devices", str(devices),
-            "--out", str(out)]
+    return [
+        str(Path(sys.executable).with_name("fireflyp")),
+        "control",
+        "train",
+        "--task",
+        task,
+        "--controller",
+        controller,
+        "--generations",
+        str(generations),
+        "--population",
+        str(population),
+        "--episode-length",
+        str(episode_length),
+        "--rank-check-every",
+        "0",
+        "--devices",
+        str(devices),
+        "--out",
+        str(out),
+    ]
 
 
 def _launch(command, core=None, devices=1):
@@ -56,34 +73,58 @@ def _rates(log: Path, simulated_per_generation: int) -> dict:
         raise ValueError(f"{log}: {len(rows)} generations; need more than {WARMUP + 1} to time")
     seconds = np.diff([r["seconds"] for r in rows])[WARMUP:]
     live = np.diff([r["env_steps"] for r in rows])[WARMUP:]
-    return {"seconds_per_generation": float(np.median(seconds)),
-            "simulated_steps_per_s": simulated_per_generation / float(np.median(seconds)),
-            "live_steps_per_s": float(live.sum() / seconds.sum()), "generations_timed": len(seconds)}
+    return {
+        "seconds_per_generation": float(np.median(seconds)),
+        "simulated_steps_per_s": simulated_per_generation / float(np.median(seconds)),
+        "live_steps_per_s": float(live.sum() / seconds.sum()),
+        "generations_timed": len(seconds),
+    }
 
 
 def measure(task, controller, generations, population, episode_length) -> dict:
     simulated = (population + 1) * 8 * episode_length
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for mode, cores, devices in (("default", [None], 1), ("one_core", [0], 1), ("two_runs", [0, 1], 1),
-                                     ("two_devices", [None], 2)):
+        for mode, cores, devices in (
+            ("default", [None], 1),
+            ("one_core", [0], 1),
+            ("two_runs", [0, 1], 1),
+            ("two_devices", [None], 2),
+        ):
             runs = [Path(tmp) / f"{mode}_{i}" for i in range(len(cores))]
-            procs = [_launch(_command(task, controller, generations, population, episode_length, run, devices), core,
-                             devices) for run, core in zip(runs, cores)]
+            procs = [
+                _launch(
+                    _command(task, controller, generations, population, episode_length, run, devices), core, devices
+                )
+                for run, core in zip(runs, cores)
+            ]
             for proc in procs:
                 if proc.wait():
                     raise RuntimeError(f"{mode}: `fireflyp control train` exited with {proc.returncode}")
             per_run = [_rates(run / "log.jsonl", simulated) for run in runs]
-            results[mode] = {"runs": per_run,
-                             "simulated_steps_per_s": sum(r["simulated_steps_per_s"] for r in per_run),
-                             "live_steps_per_s": sum(r["live_steps_per_s"] for r in per_run)}
-            print(f"{mode:9s} {results[mode]['simulated_steps_per_s']:8.0f} simulated steps/s "
-                  f"({results[mode]['live_steps_per_s']:.0f} live)", flush=True)
+            results[mode] = {
+                "runs": per_run,
+                "simulated_steps_per_s": sum(r["simulated_steps_per_s"] for r in per_run),
+                "live_steps_per_s": sum(r["live_steps_per_s"] for r in per_run),
+            }
+            print(
+                f"{mode:9s} {results[mode]['simulated_steps_per_s']:8.0f} simulated steps/s "
+                f"({results[mode]['live_steps_per_s']:.0f} live)",
+                flush=True,
+            )
     base = results["default"]["simulated_steps_per_s"]
     for mode in results:
         results[mode]["speedup_vs_default"] = results[mode]["simulated_steps_per_s"] / base
-    return dict(task=task, controller=controller, population=population, episode_length=episode_length,
-                generations=generations, warmup_generations=WARMUP, cores=os.cpu_count(), modes=results)
+    return dict(
+        task=task,
+        controller=controller,
+        population=population,
+        episode_length=episode_length,
+        generations=generations,
+        warmup_generations=WARMUP,
+        cores=os.cpu_count(),
+        modes=results,
+    )
 
 
 def main(argv=None) -> int:

@@ -55,8 +55,9 @@ def naive_layer(w, a, pre, v, trace, c, lif, lam, rows):
         post = trace[i]
         for j in range(n_in):
             p = pre[j] * post
-            w[i, j] = w[i, j] + ((c["alpha"][i, j] * p + c["beta"][i, j] * pre[j])
-                                 + (c["gamma"][i, j] * post + c["delta"][i, j]))
+            w[i, j] = w[i, j] + (
+                (c["alpha"][i, j] * p + c["beta"][i, j] * pre[j]) + (c["gamma"][i, j] * post + c["delta"][i, j])
+            )
 
 
 def naive_timestep_seconds(coeffs, x, rows: int) -> tuple[float, int]:
@@ -90,8 +91,7 @@ def main() -> None:
     synapses = MNIST_NET.synapses
     results = {"synapses_per_timestep": synapses}
     print(f"MNIST {'-'.join(map(str, MNIST_NET.sizes))}: {synapses:,} synapses per timestep")
-    print(f"{'implementation':<34}{'batch':>6}{'timesteps/s':>14}{'synapse updates/s':>20}"
-          f"{'plasticity alone':>20}")
+    print(f"{'implementation':<34}{'batch':>6}{'timesteps/s':>14}{'synapse updates/s':>20}{'plasticity alone':>20}")
 
     from fireflyp.golden_torch import TorchGolden
 
@@ -101,8 +101,10 @@ def main() -> None:
         fast.reset(batch=batch)
         fast.step(x)
         fast_s = best_time(lambda: fast.step(x), args.repeats)
-        results[f"torch_golden_batch{batch}"] = {"timesteps_per_s": batch / fast_s,
-                                                 "synapse_updates_per_s": synapses * batch / fast_s}
+        results[f"torch_golden_batch{batch}"] = {
+            "timesteps_per_s": batch / fast_s,
+            "synapse_updates_per_s": synapses * batch / fast_s,
+        }
         print(f"{'TorchGolden (same bits)':<34}{batch:>6}{batch / fast_s:>14.2f}{synapses * batch / fast_s:>20.3e}")
         golden = Golden(MNIST_NET, coeffs)
         golden.reset(batch=batch)
@@ -111,17 +113,26 @@ def main() -> None:
         w, pre, post = golden.weights[0], golden.traces[0], golden.traces[1]
         upd_s = best_time(lambda: plasticity_update(w, pre, post, coeffs[0], None), args.repeats)
         layer1 = w[0].size * batch
-        results[f"golden_batch{batch}"] = {"timesteps_per_s": batch / step_s,
-                                           "synapse_updates_per_s": synapses * batch / step_s,
-                                           "plasticity_only_updates_per_s": layer1 / upd_s}
-        print(f"{'Golden (vectorised numpy.float16)':<34}{batch:>6}{batch / step_s:>14.2f}"
-              f"{synapses * batch / step_s:>20.3e}{layer1 / upd_s:>20.3e}")
+        results[f"golden_batch{batch}"] = {
+            "timesteps_per_s": batch / step_s,
+            "synapse_updates_per_s": synapses * batch / step_s,
+            "plasticity_only_updates_per_s": layer1 / upd_s,
+        }
+        print(
+            f"{'Golden (vectorised numpy.float16)':<34}{batch:>6}{batch / step_s:>14.2f}"
+            f"{synapses * batch / step_s:>20.3e}{layer1 / upd_s:>20.3e}"
+        )
 
     naive_s, rows = naive_timestep_seconds(coeffs, pixels_fp16(images[:1])[0], args.naive_rows)
-    results["naive_batch1"] = {"timesteps_per_s": 1 / naive_s, "synapse_updates_per_s": synapses / naive_s,
-                               "rows_timed_per_layer": rows}
-    print(f"{'naive per-op numpy.float16':<34}{1:>6}{1 / naive_s:>14.4f}{synapses / naive_s:>20.3e}"
-          f"   (timed on {rows or 'all'} rows per layer, scaled)")
+    results["naive_batch1"] = {
+        "timesteps_per_s": 1 / naive_s,
+        "synapse_updates_per_s": synapses / naive_s,
+        "rows_timed_per_layer": rows,
+    }
+    print(
+        f"{'naive per-op numpy.float16':<34}{1:>6}{1 / naive_s:>14.4f}{synapses / naive_s:>20.3e}"
+        f"   (timed on {rows or 'all'} rows per layer, scaled)"
+    )
     speedup = results["golden_batch1"]["timesteps_per_s"] * naive_s
     print(f"Golden vs naive at batch 1: {speedup:,.0f}x")
     results["speedup_batch1"] = speedup

@@ -43,8 +43,10 @@ CONTROL = {"ant": ant_net().sizes, "halfcheetah": [18, 128, 6]}
 
 def fully_active_step(net: NetworkConfig, hw: HardwareConfig, steps: int = 4) -> dict:
     """The RTL's cycles on the first step in which every layer's every input is non-zero."""
-    coeffs = [{name: np.full(net.layer_shape(l), 0.25, np.float16) for name in ("alpha", "beta", "gamma", "delta")}
-              for l in range(net.n_layers)]
+    coeffs = [
+        {name: np.full(net.layer_shape(l), 0.25, np.float16) for name in ("alpha", "beta", "gamma", "delta")}
+        for l in range(net.n_layers)
+    ]
     x = np.ones((1, net.sizes[0]), np.float16)
     golden = Golden(net, coeffs)
     with Accelerator(net, coeffs, hw, "verilator") as acc:
@@ -72,8 +74,7 @@ def control_config(name: str, sizes, hw: HardwareConfig, steps: int, seed: int =
             acc.step(x[None])
             golden.step(x[None])
             counts.append(acc.cycles)
-            predicted.append(cycles.timestep_cycles(net, hw, [int(a[0]) for a in golden.active_inputs],
-                                                    first=t == 0))
+            predicted.append(cycles.timestep_cycles(net, hw, [int(a[0]) for a in golden.active_inputs], first=t == 0))
         wall = time.perf_counter() - start
         simulated = acc._link.cycles_run
     per_step = np.diff([0, *counts])
@@ -82,16 +83,23 @@ def control_config(name: str, sizes, hw: HardwareConfig, steps: int, seed: int =
     full = fully_active_step(net, hw)
     bound = cycles.lower_bound_cycles(net, hw)
     return {
-        "config": name, "sizes": sizes,
-        "worst_cycles_per_step": worst, "worst_us": cycles.microseconds(worst, hw),
-        "worst_rtl_cycles": full["rtl_cycles"], "worst_equals_rtl": full["rtl_cycles"] == worst,
+        "config": name,
+        "sizes": sizes,
+        "worst_cycles_per_step": worst,
+        "worst_us": cycles.microseconds(worst, hw),
+        "worst_rtl_cycles": full["rtl_cycles"],
+        "worst_equals_rtl": full["rtl_cycles"] == worst,
         "worst_isolated_step_cycles": cycles.control_step_cycles(net, hw),
-        "rtl_cycles_per_step_mean": float(steady.mean()), "rtl_cycles_per_step_max": int(steady.max()),
+        "rtl_cycles_per_step_mean": float(steady.mean()),
+        "rtl_cycles_per_step_max": int(steady.max()),
         "rtl_us_per_step_mean": cycles.microseconds(float(steady.mean()), hw),
         "rtl_equals_model": bool(np.array_equal(per_step, predicted)),
-        "lower_bound_cycles": bound, "worst_over_bound": worst / bound,
-        "rtl_over_bound": float(steady.mean()) / bound, "paper_us": PAPER_CONTROL_US,
-        "verilator_cycles_per_s": simulated / wall, "device_cycles_per_s": counts[-1] / wall,
+        "lower_bound_cycles": bound,
+        "worst_over_bound": worst / bound,
+        "rtl_over_bound": float(steady.mean()) / bound,
+        "paper_us": PAPER_CONTROL_US,
+        "verilator_cycles_per_s": simulated / wall,
+        "device_cycles_per_s": counts[-1] / wall,
     }
 
 
@@ -103,12 +111,17 @@ def mnist_config(hw: HardwareConfig) -> dict:
     net = NetworkConfig(sizes=[784, 1024, 10], neurons=["lif", "linear"])
     worst = cycles.timestep_cycles(net, hw)
     return {
-        "config": "mnist", "sizes": [784, 1024, 10], "timesteps": result.timesteps,
-        "rtl_cycles_per_image": result.cycles_per_image, "rtl_fps": result.fps,
-        "rtl_equals_model": result.model_cycles_match, "worst_cycles_per_step": worst,
+        "config": "mnist",
+        "sizes": [784, 1024, 10],
+        "timesteps": result.timesteps,
+        "rtl_cycles_per_image": result.cycles_per_image,
+        "rtl_fps": result.fps,
+        "rtl_equals_model": result.model_cycles_match,
+        "worst_cycles_per_step": worst,
         "lower_bound_cycles": cycles.lower_bound_cycles(net, hw),
         "rtl_over_bound": result.cycles_per_image / result.timesteps / cycles.lower_bound_cycles(net, hw),
-        "paper_fps": PAPER_FPS, "wall_s_incl_build": time.perf_counter() - start,
+        "paper_fps": PAPER_FPS,
+        "wall_s_incl_build": time.perf_counter() - start,
     }
 
 
@@ -116,27 +129,39 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--no-mnist", action="store_true")
-    parser.add_argument("--hardware", choices=("board", "fast"), default="board",
-                        help="board: board_hardware(), what the Cmod A7-35T holds; fast: HardwareConfig(), P = 16")
+    parser.add_argument(
+        "--hardware",
+        choices=("board", "fast"),
+        default="board",
+        help="board: board_hardware(), what the Cmod A7-35T holds; fast: HardwareConfig(), P = 16",
+    )
     parser.add_argument("--json")
     args = parser.parse_args()
     hw = board_hardware() if args.hardware == "board" else HardwareConfig(clock_mhz=200)
     rows = [control_config(name, sizes, hw, args.steps) for name, sizes in CONTROL.items()]
-    print(f"P = {hw.lanes}, {hw.plasticity_pairs} pairs, {hw.clock_mhz:g} MHz; RTL = Verilator model's cycle counter, "
-          "steady state")
-    print(f"{'config':<12}{'worst cyc':>10}{'worst µs':>9}{'RTL cyc':>9}{'RTL µs':>8}{'bound':>7}"
-          f"{'RTL/bound':>10}{'paper µs':>9}{'model==RTL':>11}{'sim cyc/s':>11}")
+    print(
+        f"P = {hw.lanes}, {hw.plasticity_pairs} pairs, {hw.clock_mhz:g} MHz; RTL = Verilator model's cycle counter, "
+        "steady state"
+    )
+    print(
+        f"{'config':<12}{'worst cyc':>10}{'worst µs':>9}{'RTL cyc':>9}{'RTL µs':>8}{'bound':>7}"
+        f"{'RTL/bound':>10}{'paper µs':>9}{'model==RTL':>11}{'sim cyc/s':>11}"
+    )
     for r in rows:
-        print(f"{r['config']:<12}{r['worst_cycles_per_step']:>10}{r['worst_us']:>9.2f}"
-              f"{r['rtl_cycles_per_step_mean']:>9.0f}{r['rtl_us_per_step_mean']:>8.2f}{r['lower_bound_cycles']:>7}"
-              f"{r['rtl_over_bound']:>10.2f}{r['paper_us']:>9.1f}{str(r['rtl_equals_model']):>11}"
-              f"{r['verilator_cycles_per_s']:>11.3g}")
+        print(
+            f"{r['config']:<12}{r['worst_cycles_per_step']:>10}{r['worst_us']:>9.2f}"
+            f"{r['rtl_cycles_per_step_mean']:>9.0f}{r['rtl_us_per_step_mean']:>8.2f}{r['lower_bound_cycles']:>7}"
+            f"{r['rtl_over_bound']:>10.2f}{r['paper_us']:>9.1f}{str(r['rtl_equals_model']):>11}"
+            f"{r['verilator_cycles_per_s']:>11.3g}"
+        )
     if not args.no_mnist:
         m = mnist_config(hw)
         rows.append(m)
-        print(f"mnist T={m['timesteps']}: {m['rtl_cycles_per_image']:,.0f} cycles/image = {m['rtl_fps']:,.0f} frames/s "
-              f"(paper {PAPER_FPS:g}); {m['rtl_over_bound']:.2f}x the bound per timestep; "
-              f"model == RTL: {m['rtl_equals_model']}")
+        print(
+            f"mnist T={m['timesteps']}: {m['rtl_cycles_per_image']:,.0f} cycles/image = {m['rtl_fps']:,.0f} frames/s "
+            f"(paper {PAPER_FPS:g}); {m['rtl_over_bound']:.2f}x the bound per timestep; "
+            f"model == RTL: {m['rtl_equals_model']}"
+        )
     if args.json:
         write_result(args.json, {"lanes": hw.lanes, "clock_mhz": hw.clock_mhz, "hardware": hw.to_dict(), "rows": rows})
         print(f"wrote {args.json}")

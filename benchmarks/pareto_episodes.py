@@ -22,17 +22,27 @@ from fireflyp.provenance import write_result
 from fireflyp.workloads.control.evaluate import rtl_episode
 
 POLICY = "workloads/control/trained/ant_dir_plastic.npz"
-FIELDS = ("bit_identical", "cycles_equal_model", "cycles_per_step_mean", "cycles_per_step_max", "us_per_step_mean",
-          "steps", "wall_s")
+FIELDS = (
+    "bit_identical",
+    "cycles_equal_model",
+    "cycles_per_step_mean",
+    "cycles_per_step_max",
+    "us_per_step_mean",
+    "steps",
+    "wall_s",
+)
 
 
 def episode(config: tuple[int, int]) -> dict:
     """One grid point's RTL episode (a task: module level, one picklable argument)."""
     lanes, pairs = config
-    r = rtl_episode(POLICY, hw=HardwareConfig(lanes=lanes, plasticity_pairs=pairs, trace_halving=True),
-                    progress=False)
-    return {"lanes": lanes, "plasticity_pairs": pairs, **{k: getattr(r, k) for k in FIELDS},
-            "host": socket.gethostname()}
+    r = rtl_episode(POLICY, hw=HardwareConfig(lanes=lanes, plasticity_pairs=pairs, trace_halving=True), progress=False)
+    return {
+        "lanes": lanes,
+        "plasticity_pairs": pairs,
+        **{k: getattr(r, k) for k in FIELDS},
+        "host": socket.gethostname(),
+    }
 
 
 def main() -> None:
@@ -46,12 +56,14 @@ def main() -> None:
     args = parser.parse_args()
     grid = [(lanes, pairs) for lanes in args.lanes for pairs in args.pairs]
     done = {}
-    for config, row in unordered(episode, grid, workers=args.workers, executor=args.executor,
-                                 address=args.ray_address):
+    for config, row in unordered(episode, grid, workers=args.workers, executor=args.executor, address=args.ray_address):
         done[config] = row
-        print(f"P={row['lanes']:<3} pairs={row['plasticity_pairs']}: {row['cycles_per_step_mean']:.0f} cycles = "
-              f"{row['us_per_step_mean']:.2f} µs per step, bit-identical {row['bit_identical']}, = model "
-              f"{row['cycles_equal_model']} ({row['host']}, {row['wall_s']:.0f} s)", flush=True)
+        print(
+            f"P={row['lanes']:<3} pairs={row['plasticity_pairs']}: {row['cycles_per_step_mean']:.0f} cycles = "
+            f"{row['us_per_step_mean']:.2f} µs per step, bit-identical {row['bit_identical']}, = model "
+            f"{row['cycles_equal_model']} ({row['host']}, {row['wall_s']:.0f} s)",
+            flush=True,
+        )
     rows = [done[config] for config in grid]
     if args.json:
         write_result(args.json, {"policy": POLICY, "executor": args.executor, "configs": rows})

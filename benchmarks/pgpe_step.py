@@ -29,15 +29,16 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def baseline_module(commit: str):
     """``workloads/control/pgpe.py`` as it was at ``commit``, imported under another name."""
-    source = subprocess.run(["git", "-C", str(ROOT), "show", f"{commit}:workloads/control/pgpe.py"],
-                            capture_output=True, text=True)
+    source = subprocess.run(
+        ["git", "-C", str(ROOT), "show", f"{commit}:workloads/control/pgpe.py"], capture_output=True, text=True
+    )
     if source.returncode != 0:
         sys.exit(f"--baseline {commit}: {source.stderr.strip()}")
     path = Path(tempfile.mkdtemp()) / "numpy_pgpe.py"
     path.write_text(source.stdout)
     spec = importlib.util.spec_from_file_location("numpy_pgpe", path)
     module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module        # dataclasses look their module up there
+    sys.modules[spec.name] = module  # dataclasses look their module up there
     spec.loader.exec_module(module)
     return module
 
@@ -45,11 +46,11 @@ def baseline_module(commit: str):
 def seconds_per_generation(make, generations: int) -> float:
     es = make()
     x = es.ask()
-    es.tell(-(x ** 2).sum(axis=1))        # evosax compiles here
+    es.tell(-(x**2).sum(axis=1))  # evosax compiles here
     began = time.perf_counter()
     for _ in range(generations):
         x = es.ask()
-        es.tell(-(x ** 2).sum(axis=1))
+        es.tell(-(x**2).sum(axis=1))
     return (time.perf_counter() - began) / generations
 
 
@@ -63,8 +64,10 @@ def main(argv=None) -> int:
     numpy_pgpe = baseline_module(args.baseline)
     rows = []
     for dim in map(int, args.dims.split(",")):
-        for name, make in (("numpy", lambda: numpy_pgpe.Pgpe(dim, numpy_pgpe.PgpeConfig(population=32))),
-                           ("evosax", lambda: Pgpe(dim, PgpeConfig(population=32)))):
+        for name, make in (
+            ("numpy", lambda: numpy_pgpe.Pgpe(dim, numpy_pgpe.PgpeConfig(population=32))),
+            ("evosax", lambda: Pgpe(dim, PgpeConfig(population=32))),
+        ):
             ms = 1e3 * seconds_per_generation(make, args.generations)
             rows.append(dict(implementation=name, dim=dim, population=32, ms_per_generation=round(ms, 2)))
             print(f"{dim:6d} dimensions  {name:6s}  {ms:7.2f} ms per ask + tell", flush=True)

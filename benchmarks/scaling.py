@@ -25,21 +25,36 @@ WAYS = (("process", 1), ("process", 2), ("ray", 2))
 def measure(images: int, shard: int) -> dict:
     evaluate.SHARD_IMAGES = shard
     hw = board_hardware()
-    evaluate.evaluate(backend="verilator", limit=1, hw=hw, progress=False)   # builds the model (not timed)
+    evaluate.evaluate(backend="verilator", limit=1, hw=hw, progress=False)  # builds the model (not timed)
     rows, first = [], None
     for executor, workers in WAYS:
         began = time.perf_counter()
-        result = evaluate.evaluate(backend="verilator", limit=images, hw=hw, progress=False, workers=workers,
-                                   executor=executor, state_every=images)
+        result = evaluate.evaluate(
+            backend="verilator",
+            limit=images,
+            hw=hw,
+            progress=False,
+            workers=workers,
+            executor=executor,
+            state_every=images,
+        )
         wall = time.perf_counter() - began
         summary = (result.predictions, result.cycles_per_image, result.states_checked, result.state_mismatches)
         first = first or summary
         if summary != first:
             raise AssertionError(f"{executor} x {workers}: the records differ from {WAYS[0]}'s")
-        rows.append({"executor": executor, "workers": workers, "wall_s": round(wall, 2),
-                     "worker_seconds": result.shard_runs["worker_seconds"]})
-        print(f"{executor:8s} x {workers}: {wall:6.1f} s wall, {result.shard_runs['worker_seconds']:.1f} "
-              f"worker-seconds", flush=True)
+        rows.append(
+            {
+                "executor": executor,
+                "workers": workers,
+                "wall_s": round(wall, 2),
+                "worker_seconds": result.shard_runs["worker_seconds"],
+            }
+        )
+        print(
+            f"{executor:8s} x {workers}: {wall:6.1f} s wall, {result.shard_runs['worker_seconds']:.1f} worker-seconds",
+            flush=True,
+        )
     base = rows[0]["wall_s"]
     for row in rows:
         row["speedup"] = round(base / row["wall_s"], 2)

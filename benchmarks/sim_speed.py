@@ -33,8 +33,11 @@ from fireflyp.provenance import write_result
 from fireflyp.tools import VERILATOR_CHOICES, verilator
 
 NETS = {"ant": ant_net(), "mnist": NetworkConfig(sizes=[784, 1024, 10], neurons=["lif", "linear"])}
-CONFIGS = {"board": board_hardware(), "p16_pairs4": HardwareConfig(lanes=16, trace_halving=True),
-           "two_stage": two_stage_hardware()}   # the first board default, before the timing rework (docs/timing.md)
+CONFIGS = {
+    "board": board_hardware(),
+    "p16_pairs4": HardwareConfig(lanes=16, trace_halving=True),
+    "two_stage": two_stage_hardware(),
+}  # the first board default, before the timing rework (docs/timing.md)
 
 
 def rate(net: NetworkConfig, hw: HardwareConfig, steps: int) -> dict:
@@ -43,15 +46,20 @@ def rate(net: NetworkConfig, hw: HardwareConfig, steps: int) -> dict:
     xs = random_inputs(rng, steps, net.sizes[0], "values")
     start = time.perf_counter()
     with Accelerator(net, coeffs, hw, "verilator") as acc:
-        build_s = time.perf_counter() - start   # conversion + cold Verilator/g++ build + load
+        build_s = time.perf_counter() - start  # conversion + cold Verilator/g++ build + load
         acc.reset()
-        acc.step(xs[0][None])             # warm: first transfer of every memory path
+        acc.step(xs[0][None])  # warm: first transfer of every memory path
         before, start = acc.cycles, time.perf_counter()
         for x in xs[1:]:
             acc.step(x[None])
         wall, simulated = time.perf_counter() - start, acc.cycles - before
-    return {"steps": steps - 1, "cycles": simulated, "wall_s": wall, "cycles_per_s": simulated / wall,
-            "build_s": build_s}
+    return {
+        "steps": steps - 1,
+        "cycles": simulated,
+        "wall_s": wall,
+        "cycles_per_s": simulated / wall,
+        "build_s": build_s,
+    }
 
 
 def main() -> None:
@@ -71,16 +79,18 @@ def main() -> None:
         os.environ["FIREFLYP_VERILATOR"] = choice
         runs = results.setdefault(choice, {"version": tool.version().splitlines()[0]})
         with tempfile.TemporaryDirectory(prefix="fireflyp-sim-speed-") as cache:
-            os.environ["FIREFLYP_CACHE"] = cache       # cold builds, and nothing left behind
+            os.environ["FIREFLYP_CACHE"] = cache  # cold builds, and nothing left behind
             for net_name in args.nets:
                 net = NETS[net_name]
                 steps = args.steps if net_name == "ant" else args.mnist_steps + 1
                 for hw_name in args.configs:
                     hw = CONFIGS[hw_name]
                     r = runs.setdefault(net_name, {})[hw_name] = {**rate(net, hw, steps), "hardware": hw.to_dict()}
-                    print(f"{choice:<7}{net_name:<6}{hw_name:<12}{r['cycles_per_s']:>12,.0f} cycles/s  "
-                          f"({r['cycles']:,} cycles in {r['wall_s']:.2f} s; built in {r['build_s']:.0f} s)",
-                          flush=True)
+                    print(
+                        f"{choice:<7}{net_name:<6}{hw_name:<12}{r['cycles_per_s']:>12,.0f} cycles/s  "
+                        f"({r['cycles']:,} cycles in {r['wall_s']:.2f} s; built in {r['build_s']:.0f} s)",
+                        flush=True,
+                    )
     if args.json:
         write_result(args.json, results)
 

@@ -18,8 +18,13 @@ from __future__ import annotations
 import argparse
 import time
 
-from fireflyp.bitstream.timing import (HOP_COSTS_NS, ecp5_fmax, estimate_design_timing, estimate_unit_timing,
-                                       unit_verilog)
+from fireflyp.bitstream.timing import (
+    HOP_COSTS_NS,
+    ecp5_fmax,
+    estimate_design_timing,
+    estimate_unit_timing,
+    unit_verilog,
+)
 from fireflyp.tools import yosys_version
 from fireflyp.config import ant_net, board_hardware, hardware
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
@@ -29,10 +34,14 @@ from fireflyp.provenance import write_result
 def _row(name: str, estimates, seconds: float, ecp5: dict | None = None) -> dict:
     quoted = estimates[HOP_COSTS_NS.index(0.30)]
     routed = f"   ECP5 routed {ecp5['fmax_mhz']:.1f} MHz" if ecp5 else ""
-    print(f"{name:<24} " + "  ".join(f"{e.fmax_mhz:6.1f}" for e in estimates) + " MHz" + routed +
-          f"   {quoted.worst.luts} LUT + {quoted.worst.carry4} CARRY4: {quoted.worst.start} -> {quoted.worst.end}")
-    return {"design": name, "seconds": round(seconds, 1), "estimates": [e.to_dict() for e in estimates],
-            "ecp5": ecp5}
+    print(
+        f"{name:<24} "
+        + "  ".join(f"{e.fmax_mhz:6.1f}" for e in estimates)
+        + " MHz"
+        + routed
+        + f"   {quoted.worst.luts} LUT + {quoted.worst.carry4} CARRY4: {quoted.worst.start} -> {quoted.worst.end}"
+    )
+    return {"design": name, "seconds": round(seconds, 1), "estimates": [e.to_dict() for e in estimates], "ecp5": ecp5}
 
 
 def _unit_row(op: str, latency: int, route: bool) -> dict:
@@ -62,13 +71,17 @@ def main() -> None:
     parser.add_argument("--mul", type=int, nargs="*", default=[2, 3, 4, 5, 6], help="multiplier latencies")
     parser.add_argument("--flat", action="store_true", help="also the accelerator, flat (~5 min)")
     parser.add_argument("--hw", default=None, help="the flat top's HardwareConfig JSON (default: the board default)")
-    parser.add_argument("--ecp5-flat", action="store_true",
-                        help="also place and route the flat top on the ECP5 (~7 min more)")
+    parser.add_argument(
+        "--ecp5-flat", action="store_true", help="also place and route the flat top on the ECP5 (~7 min more)"
+    )
     parser.add_argument("--no-ecp5", action="store_true", help="skip the ECP5 place and route of each unit")
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
-    print(f"{yosys_version()} synth_xilinx -flatten; Fmax at " + " / ".join(f"{h:.2f}" for h in HOP_COSTS_NS)
-          + " ns per hop")
+    print(
+        f"{yosys_version()} synth_xilinx -flatten; Fmax at "
+        + " / ".join(f"{h:.2f}" for h in HOP_COSTS_NS)
+        + " ns per hop"
+    )
     rows = []
     for op, latencies in (("add", args.add), ("mul", args.mul)):
         for latency in latencies:
@@ -79,12 +92,20 @@ def main() -> None:
         began = time.perf_counter()
         design = accelerator_design(AcceleratorGeometry.from_configs(ant_net(), hw))
         ecp5 = _ecp5_of_design(design) if args.ecp5_flat else None
-        rows.append({**_row(name, estimate_design_timing(design), time.perf_counter() - began, ecp5),
-                     "hardware": hw.to_dict()})
+        rows.append(
+            {**_row(name, estimate_design_timing(design), time.perf_counter() - began, ecp5), "hardware": hw.to_dict()}
+        )
     if args.json:
-        write_result(args.json, {"method": "fireflyp.bitstream.timing: register-to-register, Artix-7 -1 cell "
-                                           "delays from Yosys's share/xilinx/cells_sim.v, a routing cost per hop",
-                                 "hop_costs_ns": list(HOP_COSTS_NS), "yosys": yosys_version(), "rows": rows})
+        write_result(
+            args.json,
+            {
+                "method": "fireflyp.bitstream.timing: register-to-register, Artix-7 -1 cell "
+                "delays from Yosys's share/xilinx/cells_sim.v, a routing cost per hop",
+                "hop_costs_ns": list(HOP_COSTS_NS),
+                "yosys": yosys_version(),
+                "rows": rows,
+            },
+        )
         print(f"wrote {args.json}")
 
 

@@ -32,16 +32,20 @@ from .reports import header_fields, tool_version
 KINDS = ("utilization", "hierarchical", "power", "timing")
 _COMMANDS = {"report_utilization": "utilization", "report_power": "power", "report_timing_summary": "timing"}
 # what a report without a Command line (older or edited files) is recognised by
-_TITLES = (("Utilization by Hierarchy", "hierarchical"), ("Design Timing Summary", "timing"),
-           ("Total On-Chip Power", "power"), ("Site Type", "utilization"))
+_TITLES = (
+    ("Utilization by Hierarchy", "hierarchical"),
+    ("Design Timing Summary", "timing"),
+    ("Total On-Chip Power", "power"),
+    ("Site Type", "utilization"),
+)
 
 
 @dataclasses.dataclass(frozen=True)
 class FoundReport:
     path: Path
-    kind: str                     # one of KINDS
+    kind: str  # one of KINDS
     design: str | None
-    state: str | None             # the header's Design State, as written
+    state: str | None  # the header's Design State, as written
     date: datetime.datetime | None
     tool_version: str | None
 
@@ -83,10 +87,11 @@ def state_rank(state: str | None, path: Path | None = None) -> int:
 @dataclasses.dataclass(frozen=True)
 class VivadoRun:
     """The report chosen for each kind (None when the run has none) and what was passed over."""
+
     root: Path
     design: str | None
-    chosen: dict                  # kind -> FoundReport
-    passed_over: list             # (path, reason)
+    chosen: dict  # kind -> FoundReport
+    passed_over: list  # (path, reason)
 
     def get(self, kind: str) -> FoundReport | None:
         return self.chosen.get(kind)
@@ -127,8 +132,9 @@ def classify(path: Path) -> FoundReport | str:
         kind = next((k for title, k in _TITLES if title in text), None)
         if kind is None:
             return "not a Vivado utilization, power or timing report"
-    return FoundReport(path, kind, fields.get("design"), fields.get("design state"), _date(fields.get("date")),
-                       tool_version(fields))
+    return FoundReport(
+        path, kind, fields.get("design"), fields.get("design state"), _date(fields.get("date")), tool_version(fields)
+    )
 
 
 def discover(path: str | Path, top: str | None = None) -> VivadoRun:
@@ -146,13 +152,16 @@ def discover(path: str | Path, top: str | None = None) -> VivadoRun:
             passed.append((file, result))
     if not found:
         what = "the file" if root.is_file() else f"none of the {len(files)} .rpt files"
-        raise VivadoRunError(f"{root}: {what} is a Vivado utilization, power or timing summary report"
-                             + "".join(f"\n  {p}: {why}" for p, why in passed[:10]))
+        raise VivadoRunError(
+            f"{root}: {what} is a Vivado utilization, power or timing summary report"
+            + "".join(f"\n  {p}: {why}" for p, why in passed[:10])
+        )
     designs = sorted({r.design for r in found if r.design})
     if top is not None:
         if top not in designs:
-            raise VivadoRunError(f"{root}: no reports of design {top!r} (designs found: "
-                                 f"{', '.join(designs) or 'none'})")
+            raise VivadoRunError(
+                f"{root}: no reports of design {top!r} (designs found: {', '.join(designs) or 'none'})"
+            )
         passed += [(r.path, f"design {r.design}, not {top}") for r in found if r.design not in (None, top)]
         found = [r for r in found if r.design in (None, top)]
     elif len(designs) > 1:
@@ -160,15 +169,22 @@ def discover(path: str | Path, top: str | None = None) -> VivadoRun:
         raise VivadoRunError(f"{root}: reports of {len(designs)} designs; choose one with --top:\n{listing}")
     chosen = {}
     for kind in KINDS:
-        candidates = sorted((r for r in found if r.kind == kind),
-                            key=lambda r: (r.state_rank, r.date or datetime.datetime.min, str(r.path)), reverse=True)
+        candidates = sorted(
+            (r for r in found if r.kind == kind),
+            key=lambda r: (r.state_rank, r.date or datetime.datetime.min, str(r.path)),
+            reverse=True,
+        )
         if candidates:
             chosen[kind] = candidates[0]
             best = candidates[0]
             for other in candidates[1:]:
-                why = ("an earlier design state" if other.state_rank < best.state_rank
-                       else "older" if (other.date or datetime.datetime.min) < (best.date or datetime.datetime.min)
-                       else "same state and date, another file chosen")
+                why = (
+                    "an earlier design state"
+                    if other.state_rank < best.state_rank
+                    else "older"
+                    if (other.date or datetime.datetime.min) < (best.date or datetime.datetime.min)
+                    else "same state and date, another file chosen"
+                )
                 passed.append((other.path, f"{kind}: {why} than {best.path.name}"))
     return VivadoRun(root, top or (designs[0] if designs else None), chosen, passed)
 
@@ -177,6 +193,10 @@ def parse_chosen(run: VivadoRun) -> dict:
     """The parsed report of each chosen kind (``fireflyp.bitstream.reports`` objects)."""
     from .reports import parse_hierarchical_utilization, parse_power, parse_timing, parse_utilization
 
-    parsers = {"utilization": parse_utilization, "hierarchical": parse_hierarchical_utilization,
-               "power": parse_power, "timing": parse_timing}
+    parsers = {
+        "utilization": parse_utilization,
+        "hierarchical": parse_hierarchical_utilization,
+        "power": parse_power,
+        "timing": parse_timing,
+    }
     return {kind: parsers[kind](report.path) for kind, report in run.chosen.items()}

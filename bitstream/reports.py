@@ -32,6 +32,7 @@ class ReportParseError(ValueError):
 
 # --- cells ------------------------------------------------------------------------------
 
+
 @dataclasses.dataclass(frozen=True)
 class Number:
     """A numeric cell: ``value`` (None for NA/blank/---), ``below`` for ``<x``."""
@@ -62,12 +63,13 @@ def parse_number(cell: str) -> Number:
 
 # --- common structure -------------------------------------------------------------------------
 
+
 @dataclasses.dataclass(frozen=True)
 class ReportHeader:
-    tool_version: str | None      # "2022.2"
-    device: str | None            # as written, e.g. "7a35tcpg236-1" or "xc7a35tcpg236-1"
+    tool_version: str | None  # "2022.2"
+    device: str | None  # as written, e.g. "7a35tcpg236-1" or "xc7a35tcpg236-1"
     design: str | None
-    design_state: str | None      # "Synthesized", "Routed", ...
+    design_state: str | None  # "Synthesized", "Routed", ...
 
     @property
     def part(self) -> str | None:
@@ -99,7 +101,7 @@ def tool_version(fields: dict) -> str | None:
 
 class _Lines:
     def __init__(self, text: str, path):
-        self.lines = text.splitlines()   # CRLF and LF alike
+        self.lines = text.splitlines()  # CRLF and LF alike
         self.path = path
 
     def fail(self, line: int | None, message: str) -> NoReturn:
@@ -107,8 +109,9 @@ class _Lines:
 
     def header(self) -> ReportHeader:
         fields = header_fields(self.lines)
-        return ReportHeader(tool_version(fields), fields.get("device"), fields.get("design"),
-                            fields.get("design state"))
+        return ReportHeader(
+            tool_version(fields), fields.get("device"), fields.get("design"), fields.get("design state")
+        )
 
     def check_complete(self, kind: str) -> None:
         """A report cut short is an error, not a partial result: every section its own
@@ -117,21 +120,23 @@ class _Lines:
         if toc is None:
             return
         listed = []
-        for line in self.lines[toc + 2:]:         # after the title and its underline
+        for line in self.lines[toc + 2 :]:  # after the title and its underline
             entry = re.match(r"^\s*\d+(?:\.\d+)*\.?\s+(.+?)\s*$", line)
             if not entry:
                 break
             listed.append(entry.group(1))
         for title in listed:
             if self.section(title, start=toc + 2 + len(listed)) is None:
-                self.fail(None, f"{kind} report cut short: section {title!r}, listed in its table of contents, "
-                                "is missing")
+                self.fail(
+                    None, f"{kind} report cut short: section {title!r}, listed in its table of contents, is missing"
+                )
 
     def section(self, *titles: str, start: int = 0) -> int | None:
         """Index of the line holding one of ``titles`` as a section title
         (optionally numbered: ``3. Memory``, ``1.1 On-Chip Components``)."""
-        pattern = re.compile(r"^\s*(?:\|\s*)?(?:\d+(?:\.\d+)*\.?\s+)?(" + "|".join(map(re.escape, titles))
-                             + r")\s*$", re.IGNORECASE)
+        pattern = re.compile(
+            r"^\s*(?:\|\s*)?(?:\d+(?:\.\d+)*\.?\s+)?(" + "|".join(map(re.escape, titles)) + r")\s*$", re.IGNORECASE
+        )
         for i in range(start, len(self.lines) - 1):
             # a title, not its table-of-contents entry: the next line underlines it
             underline = self.lines[i + 1].strip().lstrip("|").strip()
@@ -218,6 +223,7 @@ def _read(source) -> tuple[str, object]:
 
 # --- utilization ----------------------------------------------------------------------------------
 
+
 @dataclasses.dataclass(frozen=True)
 class Resource:
     used: float | None
@@ -234,7 +240,7 @@ class UtilizationReport:
     ramb36: Resource | None
     ramb18: Resource | None
     dsp: Resource | None
-    sites: dict            # every "Site Type" row: name -> Resource
+    sites: dict  # every "Site Type" row: name -> Resource
     path: str
 
 
@@ -259,9 +265,14 @@ def parse_utilization(source) -> UtilizationReport:
         util = _column(lines, header, ("Util%",), f"section {title!r}", at + 1, required=False)
         for line, cells, _ in rows:
             name = cells[site].rstrip("*").strip()
-            sites.setdefault(name, Resource(
-                _number(lines, cells[used], line, name).value, _number(lines, cells[avail], line, name).value,
-                None if util is None else _number(lines, cells[util], line, name).value))
+            sites.setdefault(
+                name,
+                Resource(
+                    _number(lines, cells[used], line, name).value,
+                    _number(lines, cells[avail], line, name).value,
+                    None if util is None else _number(lines, cells[util], line, name).value,
+                ),
+            )
         seen = True
     if not seen:
         lines.fail(None, "no 'Slice Logic'/'CLB Logic' section: not a utilization report")
@@ -275,21 +286,34 @@ def parse_utilization(source) -> UtilizationReport:
             lines.fail(None, f"no {' or '.join(names)} row in the utilization tables")
         return None
 
-    return UtilizationReport(lines.header(), find(_LUT, True), find(_FF, True), find(("Block RAM Tile",)),
-                             find(("RAMB36/FIFO", "RAMB36")), find(("RAMB18",)), find(("DSPs", "DSP48E1", "DSP48E2")),
-                             sites, str(path))
+    return UtilizationReport(
+        lines.header(),
+        find(_LUT, True),
+        find(_FF, True),
+        find(("Block RAM Tile",)),
+        find(("RAMB36/FIFO", "RAMB36")),
+        find(("RAMB18",)),
+        find(("DSPs", "DSP48E1", "DSP48E2")),
+        sites,
+        str(path),
+    )
 
 
-_HIERARCHY_COLUMNS = {"lut": ("Total LUTs",), "ff": ("FFs",), "ramb36": ("RAMB36",), "ramb18": ("RAMB18",),
-                      "dsp": ("DSP Blocks", "DSP48 Blocks", "DSPs")}   # names across Vivado versions
+_HIERARCHY_COLUMNS = {
+    "lut": ("Total LUTs",),
+    "ff": ("FFs",),
+    "ramb36": ("RAMB36",),
+    "ramb18": ("RAMB18",),
+    "dsp": ("DSP Blocks", "DSP48 Blocks", "DSPs"),
+}  # names across Vivado versions
 
 
 @dataclasses.dataclass(frozen=True)
 class HierarchyRow:
     instance: str
     module: str
-    depth: int                 # 0 for the top, 1 for its children, ...
-    values: dict               # column name -> float or None
+    depth: int  # 0 for the top, 1 for its children, ...
+    values: dict  # column name -> float or None
     lut: float | None = None
     ff: float | None = None
     ramb36: float | None = None
@@ -298,8 +322,9 @@ class HierarchyRow:
 
     @classmethod
     def from_values(cls, instance: str, module: str, depth: int, values: dict) -> "HierarchyRow":
-        picked = {field: next((values[n] for n in names if n in values), None)
-                  for field, names in _HIERARCHY_COLUMNS.items()}
+        picked = {
+            field: next((values[n] for n in names if n in values), None) for field, names in _HIERARCHY_COLUMNS.items()
+        }
         return cls(instance, module, depth, values, **picked)
 
 
@@ -326,19 +351,21 @@ def parse_hierarchical_utilization(source) -> HierarchicalUtilization:
     base = rows[0][2]
     parsed = []
     for line, cells, indent in rows:
-        values = {header[k]: _number(lines, c, line, header[k]).value
-                  for k, c in enumerate(cells) if k not in (inst, mod)}
+        values = {
+            header[k]: _number(lines, c, line, header[k]).value for k, c in enumerate(cells) if k not in (inst, mod)
+        }
         parsed.append(HierarchyRow.from_values(cells[inst], cells[mod], max(0, (indent - base) // 2), values))
     return HierarchicalUtilization(lines.header(), parsed, str(lines.path))
 
 
 # --- power -------------------------------------------------------------------------------------------
 
+
 @dataclasses.dataclass(frozen=True)
 class PowerComponent:
     name: str
     power_w: float | None
-    below: bool                # the report said "<x"
+    below: bool  # the report said "<x"
     used: float | None
     available: float | None
 
@@ -351,17 +378,17 @@ class PowerReport:
     static_w: float | None
     junction_c: float | None
     confidence: str | None
-    components: dict           # name -> PowerComponent
+    components: dict  # name -> PowerComponent
     path: str
 
 
 def parse_power(source) -> PowerReport:
     lines, at = _open_section(source, "Summary", "power")
-    _, rows = lines.table(at, "power summary", header_is_data=True)   # a key/value table: no header row
+    _, rows = lines.table(at, "power summary", header_is_data=True)  # a key/value table: no header row
     summary, where = {}, {}
     for line, cells, _ in rows:
         if len(cells) >= 2:
-            key = re.sub(r"\s*\(.*?\)\s*", "", cells[0]).strip().lower()   # "Dynamic (W)" -> "dynamic"
+            key = re.sub(r"\s*\(.*?\)\s*", "", cells[0]).strip().lower()  # "Dynamic (W)" -> "dynamic"
             summary[key], where[key] = cells[1], line
 
     def value(key, required=False):
@@ -388,11 +415,20 @@ def parse_power(source) -> PowerReport:
             a = None if avail is None else _number(lines, cells[avail], line, cells[name]).value
             components[cells[name]] = PowerComponent(cells[name], p.value, p.below, u, a)
     confidence = summary.get("confidence level")
-    return PowerReport(lines.header(), total, value("dynamic"), value("device static"), value("junction temperature"),
-                       confidence.strip() if confidence else None, components, str(lines.path))
+    return PowerReport(
+        lines.header(),
+        total,
+        value("dynamic"),
+        value("device static"),
+        value("junction temperature"),
+        confidence.strip() if confidence else None,
+        components,
+        str(lines.path),
+    )
 
 
 # --- timing ------------------------------------------------------------------------------------------
+
 
 @dataclasses.dataclass(frozen=True)
 class Clock:
@@ -400,7 +436,7 @@ class Clock:
     period_ns: float | None
     frequency_mhz: float | None
     waveform: str
-    depth: int                 # generated clocks are indented under their source
+    depth: int  # generated clocks are indented under their source
 
 
 @dataclasses.dataclass(frozen=True)
@@ -412,7 +448,7 @@ class TimingReport:
     whs: float | None
     ths: float | None
     ths_failing_endpoints: int | None
-    constraints_met: bool | None   # None when the report states neither
+    constraints_met: bool | None  # None when the report states neither
     clocks: list
     path: str
 
@@ -448,7 +484,7 @@ def parse_timing(source) -> TimingReport:
         return None if v is None else int(v)
 
     met = None
-    rest = "\n".join(lines.lines[k:k + 12]).lower()
+    rest = "\n".join(lines.lines[k : k + 12]).lower()
     if "timing constraints are not met" in rest:
         met = False
     elif "timing constraints are met" in rest:
@@ -459,22 +495,38 @@ def parse_timing(source) -> TimingReport:
         j = clock_at + 1
         while j < len(lines.lines) and not lines.lines[j].startswith("Clock "):
             j += 1
-        j += 2   # the header and its dashes
+        j += 2  # the header and its dashes
         pattern = re.compile(r"^(\s*)(\S+)\s+\{([^}]*)\}\s+(\S+)\s+(\S+)\s*$")
         while j < len(lines.lines) and lines.lines[j].strip():
             m = pattern.match(lines.lines[j])
             if not m:
                 lines.fail(j + 1, f"Clock Summary: cannot read {lines.lines[j].strip()!r}")
-            clocks.append(Clock(m.group(2), _number(lines, m.group(4), j + 1, "Period(ns)").value,
-                                _number(lines, m.group(5), j + 1, "Frequency(MHz)").value, m.group(3).strip(),
-                                len(m.group(1)) // 2))
+            clocks.append(
+                Clock(
+                    m.group(2),
+                    _number(lines, m.group(4), j + 1, "Period(ns)").value,
+                    _number(lines, m.group(5), j + 1, "Frequency(MHz)").value,
+                    m.group(3).strip(),
+                    len(m.group(1)) // 2,
+                )
+            )
             j += 1
-    return TimingReport(lines.header(), row.get("WNS(ns)"), row.get("TNS(ns)"), count("TNS Failing Endpoints"),
-                        row.get("WHS(ns)"), row.get("THS(ns)"), count("THS Failing Endpoints"), met, clocks,
-                        str(lines.path))
+    return TimingReport(
+        lines.header(),
+        row.get("WNS(ns)"),
+        row.get("TNS(ns)"),
+        count("TNS Failing Endpoints"),
+        row.get("WHS(ns)"),
+        row.get("THS(ns)"),
+        count("THS Failing Endpoints"),
+        met,
+        clocks,
+        str(lines.path),
+    )
 
 
 # --- any ---------------------------------------------------------------------------------------------
+
 
 def parse(source):
     """Detect the kind of report and parse it."""
@@ -487,5 +539,6 @@ def parse(source):
         return parse_hierarchical_utilization(path)
     if re.search(r"Site Type", text):
         return parse_utilization(path)
-    raise ReportParseError(path, None, "not a Vivado utilization, hierarchical utilization, power or timing "
-                                       "summary report")
+    raise ReportParseError(
+        path, None, "not a Vivado utilization, hierarchical utilization, power or timing summary report"
+    )

@@ -21,7 +21,7 @@ from fireflyp.hdl.design import convert
 PART = "xc7a35tcpg236-1"
 REPORTS = ("utilization.rpt", "utilization_hierarchical.rpt", "power.rpt", "timing_summary.rpt")
 
-TEMPLATES = Path(__file__).parent / "templates"   # board.xdc.in, build.tcl.in: the files Vivado reads
+TEMPLATES = Path(__file__).parent / "templates"  # board.xdc.in, build.tcl.in: the files Vivado reads
 
 
 def _template(name: str, **fields) -> str:
@@ -46,15 +46,14 @@ def write_build(net: NetworkConfig, hw: HardwareConfig, out, board: BoardConfig 
     out.mkdir(parents=True, exist_ok=True)
     verilog = convert(design, out)
     period = 1000.0 / board.clock_in_mhz
-    (out / "board.xdc").write_text(_template("board.xdc.in", part=PART, period=f"{period:.3f}",
-                                             half=f"{period / 2:.3f}"))
+    (out / "board.xdc").write_text(
+        _template("board.xdc.in", part=PART, period=f"{period:.3f}", half=f"{period / 2:.3f}")
+    )
     (out / "build.tcl").write_text(_template("build.tcl.in", top=design.name, part=PART, verilog=verilog.name))
-    (out / "program.tcl").write_text(_template("program.tcl.in", top=design.name, device=JTAG_DEVICE,
-                                               flash=FLASH_PART))
+    (out / "program.tcl").write_text(_template("program.tcl.in", top=design.name, device=JTAG_DEVICE, flash=FLASH_PART))
     net.to_json(out / "net.json")
     hw.to_json(out / "hw.json")
-    return {"top": design.name, "verilog": verilog, "mmcm": mmcm, "clks_per_bit": board.clks_per_bit,
-            "folder": out}
+    return {"top": design.name, "verilog": verilog, "mmcm": mmcm, "clks_per_bit": board.clks_per_bit, "folder": out}
 
 
 def vivado_available() -> bool:
@@ -64,5 +63,9 @@ def vivado_available() -> bool:
 def run_vivado(out) -> subprocess.CompletedProcess:
     out = Path(out)
     with open(out / "vivado.log", "w") as log:
-        return subprocess.run(["vivado", "-mode", "batch", "-nojournal", "-source", "build.tcl"], cwd=out,
-                              stdout=log, stderr=subprocess.STDOUT)
+        return subprocess.run(
+            ["vivado", "-mode", "batch", "-nojournal", "-source", "build.tcl"],
+            cwd=out,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+        )

@@ -21,9 +21,20 @@ FF_CELLS = ("FDRE", "FDSE", "FDCE", "FDPE", "LDCE", "LDPE")
 LUT_CELLS = ("LUT1", "LUT2", "LUT3", "LUT4", "LUT5", "LUT6", "INV")
 # LUTs used as memory (distributed RAM, shift registers), LUTs per cell (7-series
 # CLB guide UG474): Vivado counts them among the slice LUTs, so the LUT figure does too
-LUTRAM_CELLS = {"RAM32X1S": 1, "RAM64X1S": 1, "RAM128X1S": 2, "RAM256X1S": 4, "RAM32X1D": 2, "RAM64X1D": 2,
-                "RAM128X1D": 4, "RAM32M": 4, "RAM64M": 4, "SRL16E": 1, "SRLC32E": 1}
-REGISTERED_CELLS = ("DSP48E1", "RAMB18E1", "RAMB36E1")   # a path ends at them (their outputs are registered)
+LUTRAM_CELLS = {
+    "RAM32X1S": 1,
+    "RAM64X1S": 1,
+    "RAM128X1S": 2,
+    "RAM256X1S": 4,
+    "RAM32X1D": 2,
+    "RAM64X1D": 2,
+    "RAM128X1D": 4,
+    "RAM32M": 4,
+    "RAM64M": 4,
+    "SRL16E": 1,
+    "SRLC32E": 1,
+}
+REGISTERED_CELLS = ("DSP48E1", "RAMB18E1", "RAMB36E1")  # a path ends at them (their outputs are registered)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -37,7 +48,7 @@ class Utilization:
     ramb18: int
     ramb36: int
     source: str = "yosys synth_xilinx"
-    lutram: int = 0          # of ``lut``: LUTs used as memory
+    lutram: int = 0  # of ``lut``: LUTs used as memory
     cells: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -45,9 +56,16 @@ class Utilization:
         return self.ramb36 + self.ramb18 / 2
 
     def rows(self) -> list[tuple[str, float]]:
-        return [("LUT", self.lut), ("LUT as memory", self.lutram), ("FF", self.ff), ("CARRY4", self.carry4),
-                ("DSP48E1", self.dsp), ("RAMB18", self.ramb18), ("RAMB36", self.ramb36),
-                ("BRAM tiles", self.bram_tile)]
+        return [
+            ("LUT", self.lut),
+            ("LUT as memory", self.lutram),
+            ("FF", self.ff),
+            ("CARRY4", self.carry4),
+            ("DSP48E1", self.dsp),
+            ("RAMB18", self.ramb18),
+            ("RAMB36", self.ramb36),
+            ("BRAM tiles", self.bram_tile),
+        ]
 
 
 # capacity of the target parts (7-series data sheet DS180): LUT, FF, CARRY4 (= slices), DSP48E1, RAMB18, RAMB36
@@ -68,21 +86,36 @@ def capacity(part: str) -> Utilization:
 def fit_check(util: Utilization, part: str) -> list[tuple[str, float, float, bool]]:
     """(resource, used, available, fits) for LUT, FF, DSP and BRAM tiles."""
     cap = capacity(part)
-    return [(name, used, avail, used <= avail) for name, used, avail in
-            (("LUT", util.lut, cap.lut), ("FF", util.ff, cap.ff), ("DSP48E1", util.dsp, cap.dsp),
-             ("BRAM tiles", util.bram_tile, cap.bram_tile))]
+    return [
+        (name, used, avail, used <= avail)
+        for name, used, avail in (
+            ("LUT", util.lut, cap.lut),
+            ("FF", util.ff, cap.ff),
+            ("DSP48E1", util.dsp, cap.dsp),
+            ("BRAM tiles", util.bram_tile, cap.bram_tile),
+        )
+    ]
 
 
 def utilization_from_cells(cells: dict[str, int], source: str = "yosys synth_xilinx") -> Utilization:
     count = lambda names: sum(cells.get(n, 0) for n in names)  # noqa: E731
     lutram = sum(cells.get(name, 0) * luts for name, luts in LUTRAM_CELLS.items())
-    return Utilization(lut=count(LUT_CELLS) + lutram, ff=count(FF_CELLS), carry4=cells.get("CARRY4", 0),
-                       dsp=cells.get("DSP48E1", 0), ramb18=cells.get("RAMB18E1", 0),
-                       ramb36=cells.get("RAMB36E1", 0), source=source, lutram=lutram, cells=dict(cells))
+    return Utilization(
+        lut=count(LUT_CELLS) + lutram,
+        ff=count(FF_CELLS),
+        carry4=cells.get("CARRY4", 0),
+        dsp=cells.get("DSP48E1", 0),
+        ramb18=cells.get("RAMB18E1", 0),
+        ramb36=cells.get("RAMB36E1", 0),
+        source=source,
+        lutram=lutram,
+        cells=dict(cells),
+    )
 
 
-def synthesize(sources: dict[str, str], top: str, *, timeout: float = 1800, longest_path: bool = False,
-               cut: tuple = ()) -> dict:
+def synthesize(
+    sources: dict[str, str], top: str, *, timeout: float = 1800, longest_path: bool = False, cut: tuple = ()
+) -> dict:
     """Run ``synth_xilinx -family xc7`` on ``sources`` (file name -> Verilog text) in
     a scratch folder (the WebAssembly Yosys sees only its working folder); return
     the cell counts and, if asked, the longest combinational path (``ltp`` after
@@ -95,7 +128,7 @@ def synthesize(sources: dict[str, str], top: str, *, timeout: float = 1800, long
             Path(tmp, name).write_text(text)
         reads = "; ".join(f"read_verilog {name}" for name in sources)
         script = f"{reads}; synth_xilinx -family xc7 -top {top}; tee -q -o stat.json stat -json"
-        if longest_path:   # cut the netlist at registers (and DSP/RAM cells, registered inside) first
+        if longest_path:  # cut the netlist at registers (and DSP/RAM cells, registered inside) first
             script += "".join(f"; delete t:{cell}" for cell in (*FF_CELLS, *REGISTERED_CELLS, *cut))
             script += "; tee -q -o ltp.txt ltp"
         stat = run_tool([*command, "-q", "-p", script], tmp, top, timeout, produces="stat.json")
@@ -160,14 +193,16 @@ class ComposedEstimate:
     rest: Utilization
     units: dict
     counts: dict
-    longest_path: int        # the longest of the rest's and each operator's own
+    longest_path: int  # the longest of the rest's and each operator's own
     seconds: float
 
     @property
     def total(self) -> Utilization:
         fields = ("lut", "ff", "carry4", "dsp", "ramb18", "ramb36", "lutram")
-        sums = {f: getattr(self.rest, f) + sum(n * getattr(self.units[key], f) for key, n in self.counts.items())
-                for f in fields}
+        sums = {
+            f: getattr(self.rest, f) + sum(n * getattr(self.units[key], f) for key, n in self.counts.items())
+            for f in fields
+        }
         return Utilization(**sums, source=f"{self.rest.source}, composed")
 
 
@@ -192,8 +227,13 @@ def estimate_composed(design, *, timeout: float = 1800) -> ComposedEstimate:
     for kind, module in BOX_MODULES.items():
         for latency in re.findall(rf"^\s*{module} #\(\.LATENCY\((\d+)\)\)", verilog, flags=re.M):
             counts[(kind, int(latency))] = counts.get((kind, int(latency)), 0) + 1
-    rest = synthesize({f"{design.name}.v": verilog, "boxes.v": box_declarations()}, design.name,
-                      timeout=timeout, longest_path=True, cut=tuple(BOX_MODULES.values()))
+    rest = synthesize(
+        {f"{design.name}.v": verilog, "boxes.v": box_declarations()},
+        design.name,
+        timeout=timeout,
+        longest_path=True,
+        cut=tuple(BOX_MODULES.values()),
+    )
     cells = {k: v for k, v in rest["cells"].items() if k not in BOX_MODULES.values()}
     version = yosys_version()
     units, paths = {}, [rest["longest_path"]]
@@ -201,8 +241,13 @@ def estimate_composed(design, *, timeout: float = 1800) -> ComposedEstimate:
         run = _synthesize_design(unit_design(kind, latency), timeout=timeout, longest_path=True)
         units[(kind, latency)] = utilization_from_cells(run["cells"], source=f"{version} synth_xilinx")
         paths.append(run["longest_path"])
-    return ComposedEstimate(utilization_from_cells(cells, source=f"{version} synth_xilinx"), units, counts,
-                            max(paths), time.perf_counter() - start)
+    return ComposedEstimate(
+        utilization_from_cells(cells, source=f"{version} synth_xilinx"),
+        units,
+        counts,
+        max(paths),
+        time.perf_counter() - start,
+    )
 
 
 def estimate_memories(design, *, timeout: float = 1800) -> list[tuple]:

@@ -21,8 +21,17 @@ import numpy as np
 from fireflyp.config import HardwareConfig, NetworkConfig, board_hardware
 from fireflyp.golden import F16, check_array, check_coeffs
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
-from fireflyp.hdl.protocol import (FLAG_CLIP, FLAG_GATE, Op, ReadKind, Reg, WriteKind, flag_plastic, header,
-                                   words_per_item)
+from fireflyp.hdl.protocol import (
+    FLAG_CLIP,
+    FLAG_GATE,
+    Op,
+    ReadKind,
+    Reg,
+    WriteKind,
+    flag_plastic,
+    header,
+    words_per_item,
+)
 from fireflyp.rule_schedule import coefficient_beats
 
 from .host_link import open_link
@@ -43,20 +52,29 @@ def _as_words(halves: np.ndarray) -> np.ndarray:
 class Accelerator:
     """One episode at a time on the RTL, with :class:`fireflyp.golden.Golden`'s interface."""
 
-    def __init__(self, net: NetworkConfig, coeffs, hw: HardwareConfig | None = None, backend: str = "verilator", *,
-                 plasticity: bool = True, vcd: str | None = None, link=None):
+    def __init__(
+        self,
+        net: NetworkConfig,
+        coeffs,
+        hw: HardwareConfig | None = None,
+        backend: str = "verilator",
+        *,
+        plasticity: bool = True,
+        vcd: str | None = None,
+        link=None,
+    ):
         if not isinstance(net, NetworkConfig):
             raise ValueError(f"net: expected a NetworkConfig, got {type(net).__name__}")
         self.net, self.hw = net, hw or board_hardware()
         self.coeffs = check_coeffs(net, coeffs)
         self.plasticity = bool(plasticity)
-        self.answer: int | None = None   # the last step's RUN response (see run)
+        self.answer: int | None = None  # the last step's RUN response (see run)
         self.backend = backend if link is None else type(link).__name__
         self.geometry = AcceleratorGeometry.from_configs(net, self.hw)
         self.design = accelerator_design(self.geometry)
         # ``link``: an open HostLink instead (a serial port to the board, ``host_link.SerialLink``)
         self._link = link if link is not None else open_link(self.design, backend, vcd=vcd)
-        self._state: dict | None = None   # the state read back, until the device changes it
+        self._state: dict | None = None  # the state read back, until the device changes it
         self._configure()
         self.reset()
 
@@ -77,7 +95,7 @@ class Accelerator:
         """One timestep: ``x`` ``(1, n0)`` float16 -> the last layer's outputs ``(1, nL)``."""
         a = check_array("x", x, (1, self.net.sizes[0]))
         self.write_input(a[0])
-        self.answer = self.run(1)   # the counter when the outputs existed (the update beside may run on)
+        self.answer = self.run(1)  # the counter when the outputs existed (the update beside may run on)
         return self.read(ReadKind.OUTPUT, 0, self.net.sizes[-1])[None]
 
     def run(self, steps: int) -> int:
@@ -90,7 +108,7 @@ class Accelerator:
     def write_input(self, x: np.ndarray) -> None:
         P = self.hw.lanes
         padded = np.zeros(self.geometry.tiles(self.net.sizes[0]) * P, np.uint16)
-        padded[:len(x)] = _bits16(x)
+        padded[: len(x)] = _bits16(x)
         words = _as_words(padded.reshape(-1, P))
         self._write(WriteKind.INPUT, 0, padded.size // P, words)
 
@@ -167,8 +185,12 @@ class Accelerator:
 
     def _configure(self) -> None:
         net = self.net
-        regs = {Reg.LAM: net.lam, Reg.V_TH: net.v_th, Reg.V_RESET: net.v_reset,
-                Reg.W_MAX: 0.0 if net.w_max is None else net.w_max}
+        regs = {
+            Reg.LAM: net.lam,
+            Reg.V_TH: net.v_th,
+            Reg.V_RESET: net.v_reset,
+            Reg.W_MAX: 0.0 if net.w_max is None else net.w_max,
+        }
         words = [header(Op.CONFIG, reg, count=int(np.float16(v).view(np.uint16))) for reg, v in regs.items()]
         self._send(words + [self._flags_word()])
         for l in range(net.n_layers):
@@ -178,7 +200,7 @@ class Accelerator:
         P, beats = self.hw.lanes, self.hw.coeff_beats
         n_out, n_in = self.net.layer_shape(layer)
         tiles = self.geometry.tiles(n_out)
-        rows = coefficient_beats(beats)            # the names in each row of a word, lane by lane
+        rows = coefficient_beats(beats)  # the names in each row of a word, lane by lane
         packed = np.zeros((tiles * P, n_in, beats, len(rows[0])), np.uint16)
         for r, names in enumerate(rows):
             for k, name in enumerate(names):

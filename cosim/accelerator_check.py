@@ -35,8 +35,18 @@ class Comparison:
         return self.divergence is None
 
 
-def compare(net, coeffs, hw, backend: str, xs: np.ndarray, *, state_every_step: bool = True,
-            plasticity: bool = True, vcd: str | None = None, accelerator: Accelerator | None = None) -> Comparison:
+def compare(
+    net,
+    coeffs,
+    hw,
+    backend: str,
+    xs: np.ndarray,
+    *,
+    state_every_step: bool = True,
+    plasticity: bool = True,
+    vcd: str | None = None,
+    accelerator: Accelerator | None = None,
+) -> Comparison:
     """Step the golden model and the RTL through ``xs``; stop at the first divergence."""
     xs = np.asarray(xs, F16)
     golden = Golden(net, coeffs, plasticity=plasticity)

@@ -38,12 +38,25 @@ def cosim_record(result: Comparison, *, net, hw, backend: str, inputs: str, seed
     """The JSON body of a co-simulation (``fireflyp.provenance.write_result`` adds provenance)."""
     divergence = result.divergence
     return {
-        "passed": result.ok, "backend": backend, "net": net.to_dict(), "hw": hw.to_dict(), "inputs": inputs,
-        "seed": seed, "steps": result.steps, "rtl_cycles": result.rtl_cycles, "model_cycles": result.model_cycles,
+        "passed": result.ok,
+        "backend": backend,
+        "net": net.to_dict(),
+        "hw": hw.to_dict(),
+        "inputs": inputs,
+        "seed": seed,
+        "steps": result.steps,
+        "rtl_cycles": result.rtl_cycles,
+        "model_cycles": result.model_cycles,
         "wall_s": result.wall_s,
-        "first_divergence": None if divergence is None else {
-            "step": divergence.step, "quantity": divergence.quantity, "layer": divergence.layer,
-            "index": list(divergence.index), "text": str(divergence)},
+        "first_divergence": None
+        if divergence is None
+        else {
+            "step": divergence.step,
+            "quantity": divergence.quantity,
+            "layer": divergence.layer,
+            "index": list(divergence.index),
+            "text": str(divergence),
+        },
         "per_step": step_outcomes(result),
     }
 
@@ -53,13 +66,19 @@ def write_junit(path: str | Path, record: dict) -> Path:
     sizes = "-".join(map(str, record["net"]["sizes"]))
     name = f"fireflyp cosim {sizes} P={record['hw']['lanes']} on {record['backend']}"
     cases = record["per_step"]
-    suite = ET.Element("testsuite", name=name, tests=str(len(cases)),
-                       failures=str(sum(c["status"] == "failed" for c in cases)),
-                       skipped=str(sum(c["status"] == "skipped" for c in cases)), errors="0",
-                       time=f"{record['wall_s']:.3f}")
+    suite = ET.Element(
+        "testsuite",
+        name=name,
+        tests=str(len(cases)),
+        failures=str(sum(c["status"] == "failed" for c in cases)),
+        skipped=str(sum(c["status"] == "skipped" for c in cases)),
+        errors="0",
+        time=f"{record['wall_s']:.3f}",
+    )
     for case in cases:
-        element = ET.SubElement(suite, "testcase", classname=f"cosim.{record['backend']}.{sizes}",
-                                name=f"timestep {case['step']}")
+        element = ET.SubElement(
+            suite, "testcase", classname=f"cosim.{record['backend']}.{sizes}", name=f"timestep {case['step']}"
+        )
         if case["status"] == "failed":
             ET.SubElement(element, "failure", message=case["message"], type="divergence").text = case["message"]
         elif case["status"] == "skipped":
@@ -89,10 +108,12 @@ def junit_summary(paths) -> str:
         suites = [root] if root.tag == "testsuite" else root.findall("testsuite")
         if root.tag not in ("testsuite", "testsuites"):
             raise ValueError(f"{path}: not JUnit XML (root element <{root.tag}>)")
-        counts = {key: sum(int(suite.get(key, 0)) for suite in suites)
-                  for key in ("tests", "failures", "errors", "skipped")}
-        rows.append(f"| {path.name} | {counts['tests']} | {counts['failures']} | {counts['errors']} "
-                    f"| {counts['skipped']} |")
+        counts = {
+            key: sum(int(suite.get(key, 0)) for suite in suites) for key in ("tests", "failures", "errors", "skipped")
+        }
+        rows.append(
+            f"| {path.name} | {counts['tests']} | {counts['failures']} | {counts['errors']} | {counts['skipped']} |"
+        )
         for case in (case for suite in suites for case in suite.iter("testcase")):
             for kind in ("failure", "error"):
                 found = case.find(kind)

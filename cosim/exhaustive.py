@@ -35,12 +35,19 @@ from fireflyp.paths import cache_dir
 
 # what decides the result: the units' RTL, the harness around them, the Verilator
 # build and its shim, the reference, the bitwise comparison and this checker
-DESIGN_SOURCES = ("hdl/fp16.py", "hdl/units.py", "hdl/design.py", "cosim/backends.py",
-                  "cosim/templates/verilator_shim.cpp.in", "cosim/fp16_units.py", "fireflyp/golden.py",
-                  "cosim/exhaustive.py")
+DESIGN_SOURCES = (
+    "hdl/fp16.py",
+    "hdl/units.py",
+    "hdl/design.py",
+    "cosim/backends.py",
+    "cosim/templates/verilator_shim.cpp.in",
+    "cosim/fp16_units.py",
+    "fireflyp/golden.py",
+    "cosim/exhaustive.py",
+)
 
-BLOCK = 1 << 16          # one value of a, every b
-BATCH = 256              # blocks per task: 2^24 pairs
+BLOCK = 1 << 16  # one value of a, every b
+BATCH = 256  # blocks per task: 2^24 pairs
 TASKS = (1 << 16) // BATCH
 
 
@@ -99,8 +106,10 @@ def design_key(latency: dict | None = None) -> dict:
 def _load(path: Path, ops, key: dict) -> dict:
     state = json.loads(path.read_text()) if path.is_file() else {}
     if state and state.get("design_key") != key["design_key"]:
-        print(f"{path}: checkpoint is of design {state.get('design_key')}, the sources now give "
-              f"{key['design_key']}: starting over")
+        print(
+            f"{path}: checkpoint is of design {state.get('design_key')}, the sources now give "
+            f"{key['design_key']}: starting over"
+        )
         state = {}
     state.update(key)
     for op in ops:
@@ -115,8 +124,15 @@ def _save(path: Path, state: dict) -> None:
     os.replace(tmp, path)
 
 
-def verify(ops=("add", "mul"), workers: int = 2, state_path: Path | None = None, progress: bool = True,
-           executor: str = "process", address: str | None = None, latency: dict | None = None) -> dict:
+def verify(
+    ops=("add", "mul"),
+    workers: int = 2,
+    state_path: Path | None = None,
+    progress: bool = True,
+    executor: str = "process",
+    address: str | None = None,
+    latency: dict | None = None,
+) -> dict:
     """Every operand pair of ``ops`` on the Verilator models against the reference, in blocks
     run by ``workers`` local processes or (``executor="ray"``) as Ray tasks on the cluster at
     ``address`` (:mod:`fireflyp.executors`); the state file is written after every block, so a
@@ -130,21 +146,22 @@ def verify(ops=("add", "mul"), workers: int = 2, state_path: Path | None = None,
     chosen = latencies(latency)
     state_path = Path(state_path or default_state_path(chosen))
     state = _load(state_path, ops, design_key(chosen))
-    for op in ops:               # build once, before the workers load the cached library
+    for op in ops:  # build once, before the workers load the cached library
         verilator_model(op, chosen[op])
     done = {op: set(state[op]["done"]) for op in ops}
     todo = [(op, chosen[op], t) for op in ops for t in range(TASKS) if t not in done[op]]
-    bars = {op: tqdm(total=TASKS, initial=len(state[op]["done"]), desc=f"{op} blocks of 2^24 pairs",
-                     disable=not progress) for op in ops}
+    bars = {
+        op: tqdm(total=TASKS, initial=len(state[op]["done"]), desc=f"{op} blocks of 2^24 pairs", disable=not progress)
+        for op in ops
+    }
     last = time.time()
-    for _, (op, task, bad, first) in unordered(_check_batch, todo, workers=workers, executor=executor,
-                                               address=address):
+    for _, (op, task, bad, first) in unordered(_check_batch, todo, workers=workers, executor=executor, address=address):
         entry = state[op]
         entry["done"].append(task)
         entry["mismatches"] += bad
         entry["first"] = (entry["first"] + first)[:10]
         now = time.time()
-        state["wall_seconds"] += now - last   # summed over resumed runs
+        state["wall_seconds"] += now - last  # summed over resumed runs
         last = now
         _save(state_path, state)
         bars[op].update(1)
@@ -162,14 +179,23 @@ def main() -> None:
     parser = argparse.ArgumentParser(description="exhaustive FP16 unit check on Verilator")
     parser.add_argument("--ops", nargs="+", default=["add", "mul"], choices=["add", "mul"])
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 2)
-    parser.add_argument("--executor", choices=["process", "ray"], default="process",
-                        help="local processes, or Ray tasks (the [cluster] extra; docs/scaling.md)")
+    parser.add_argument(
+        "--executor",
+        choices=["process", "ray"],
+        default="process",
+        help="local processes, or Ray tasks (the [cluster] extra; docs/scaling.md)",
+    )
     parser.add_argument("--ray-address", default=None, help="--executor ray: the cluster (default: $RAY_ADDRESS)")
     parser.add_argument("--state", type=Path, help="checkpoint file (default: in the cache)")
     parser.add_argument("--restart", action="store_true", help="discard the checkpoint first")
     parser.add_argument("--json", type=Path, help="also write the finished result here, with its provenance")
-    parser.add_argument("--latency", nargs="+", default=[], metavar="OP=N",
-                        help="pipeline latency of a unit (default: each unit's own), e.g. add=6 mul=7")
+    parser.add_argument(
+        "--latency",
+        nargs="+",
+        default=[],
+        metavar="OP=N",
+        help="pipeline latency of a unit (default: each unit's own), e.g. add=6 mul=7",
+    )
     args = parser.parse_args()
     latency = {}
     for item in args.latency:
@@ -181,14 +207,17 @@ def main() -> None:
     state_path = args.state or default_state_path(chosen)
     if args.restart and state_path.exists():
         state_path.unlink()
-    state = verify(args.ops, args.workers, state_path, executor=args.executor, address=args.ray_address,
-                   latency=chosen)
+    state = verify(args.ops, args.workers, state_path, executor=args.executor, address=args.ray_address, latency=chosen)
     summary = summarize(state, args.ops, args.workers)
     for op, entry in summary["ops"].items():
-        print(f"{op}: {entry['pairs_checked']:,} pairs checked, {entry['mismatches']} mismatches, "
-              f"complete={entry['complete']}, first={entry['first'][:3]}")
-    print(f"design {summary['design_key']} (Verilator {summary['verilator']}), wall time "
-          f"{summary['wall_seconds']:.0f} s with {args.workers} workers (state: {state_path})")
+        print(
+            f"{op}: {entry['pairs_checked']:,} pairs checked, {entry['mismatches']} mismatches, "
+            f"complete={entry['complete']}, first={entry['first'][:3]}"
+        )
+    print(
+        f"design {summary['design_key']} (Verilator {summary['verilator']}), wall time "
+        f"{summary['wall_seconds']:.0f} s with {args.workers} workers (state: {state_path})"
+    )
     if args.json and summary["passed"]:
         from fireflyp.provenance import write_result
 
@@ -199,12 +228,23 @@ def main() -> None:
 
 def summarize(state: dict, ops, workers: int) -> dict:
     """The result worth keeping: counts per op and the design it belongs to (no block lists)."""
-    per_op = {op: {"pairs_checked": len(set(state[op]["done"])) * BATCH * BLOCK, "mismatches": state[op]["mismatches"],
-                   "complete": state[op]["complete"], "first": state[op]["first"]} for op in ops}
-    return {"check": "every binary16 operand pair against numpy.float16 on Verilator, NaN = NaN",
-            **{k: state[k] for k in ("design_key", "sources", "verilator", "numpy", "latency")},
-            "ops": per_op, "wall_seconds": state["wall_seconds"], "workers": workers,
-            "passed": all(e["complete"] and e["mismatches"] == 0 for e in per_op.values())}
+    per_op = {
+        op: {
+            "pairs_checked": len(set(state[op]["done"])) * BATCH * BLOCK,
+            "mismatches": state[op]["mismatches"],
+            "complete": state[op]["complete"],
+            "first": state[op]["first"],
+        }
+        for op in ops
+    }
+    return {
+        "check": "every binary16 operand pair against numpy.float16 on Verilator, NaN = NaN",
+        **{k: state[k] for k in ("design_key", "sources", "verilator", "numpy", "latency")},
+        "ops": per_op,
+        "wall_seconds": state["wall_seconds"],
+        "workers": workers,
+        "passed": all(e["complete"] and e["mismatches"] == 0 for e in per_op.values()),
+    }
 
 
 if __name__ == "__main__":

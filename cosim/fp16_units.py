@@ -33,8 +33,9 @@ def verilator_model(op: str, latency: int) -> VerilatorModel:
     return VerilatorBackend().build(unit_design(op, latency))
 
 
-def run(op: str, a_bits: np.ndarray, b_bits: np.ndarray, backend: str = "verilator",
-        latency: int | None = None) -> np.ndarray:
+def run(
+    op: str, a_bits: np.ndarray, b_bits: np.ndarray, backend: str = "verilator", latency: int | None = None
+) -> np.ndarray:
     """Results of ``op`` on the operand pairs, as uint16 bit patterns.
 
     ``op`` is one of ``add``, ``mul``, ``ge``, ``half``, ``clip`` (``b`` is ignored
@@ -51,7 +52,7 @@ def run(op: str, a_bits: np.ndarray, b_bits: np.ndarray, backend: str = "verilat
     a, b = np.concatenate([a, drain]), np.concatenate([b, drain])
     if backend == "verilator":
         model = verilator_model(op, latency)
-        parts = [model.stream({"a": a[i:i + CHUNK], "b": b[i:i + CHUNK]})["y"] for i in range(0, len(a), CHUNK)]
+        parts = [model.stream({"a": a[i : i + CHUNK], "b": b[i : i + CHUNK]})["y"] for i in range(0, len(a), CHUNK)]
         y = np.concatenate(parts) if parts else np.zeros(0, np.uint16)
     else:
         y = get_backend(backend).stream(unit_design(op, latency), {"a": a, "b": b})["y"]

@@ -35,7 +35,7 @@ class DeviceTimeout(RuntimeError):
 
 
 class HostLink(abc.ABC):
-    cycles_run = 0   # clock cycles simulated by this link so far (host transfers included)
+    cycles_run = 0  # clock cycles simulated by this link so far (host transfers included)
 
     def transact(self, words, n_responses: int, max_cycles: int = 50_000_000) -> np.ndarray:
         words = np.ascontiguousarray(words, np.uint32).reshape(-1)
@@ -48,8 +48,9 @@ class HostLink(abc.ABC):
     def resynchronise(self) -> None:
         """Restart the device's side of the link after a framing slip (serial links only:
         a word-level link cannot slip)."""
-        raise NotImplementedError(f"{type(self).__name__} moves whole words and cannot lose framing; "
-                                  "only a SerialLink resynchronises")
+        raise NotImplementedError(
+            f"{type(self).__name__} moves whole words and cannot lose framing; only a SerialLink resynchronises"
+        )
 
     def close(self) -> None:
         pass
@@ -63,7 +64,7 @@ class HostLink(abc.ABC):
 
 def _verilator_model(design: Design) -> VerilatorModel:
     backend = get_backend("verilator")
-    assert isinstance(backend, VerilatorBackend)   # the registry's entry of that name
+    assert isinstance(backend, VerilatorBackend)  # the registry's entry of that name
     return backend.build(design)
 
 
@@ -92,14 +93,16 @@ class MyHDLLink(HostLink):
         from myhdl import Simulation, delay, instance
 
         if _open_myhdl_link is not None:
-            raise RuntimeError("a myhdl/icarus accelerator link is already open in this process; close it first "
-                               "(MyHDL keeps one simulator per process)")
+            raise RuntimeError(
+                "a myhdl/icarus accelerator link is already open in this process; close it first "
+                "(MyHDL keeps one simulator per process)"
+            )
         backend = get_backend("icarus" if icarus else "myhdl")
         backend.check()
         signals = design.signals()
         self._tmp = tempfile.TemporaryDirectory(prefix="fireflyp-icarus-") if icarus else None
         dut = backend.instance(design, signals, self._tmp.name if self._tmp else None)
-        if vcd and not icarus:   # MyHDL writes <vcd>.vcd into the working directory
+        if vcd and not icarus:  # MyHDL writes <vcd>.vcd into the working directory
             dut.config_sim(trace=True, name=vcd, tracebackup=False)
         self._commands: collections.deque[int] = collections.deque()
         self._responses: list[int] = []
@@ -107,7 +110,7 @@ class MyHDLLink(HostLink):
 
         @instance
         def host():
-            s["cmd_valid"].next = 1   # an event before cycle 0 (see backends._MyHDLDriven)
+            s["cmd_valid"].next = 1  # an event before cycle 0 (see backends._MyHDLDriven)
             yield delay(1)
             while True:
                 s["cmd_valid"].next = 1 if self._commands else 0
@@ -153,12 +156,16 @@ class MyHDLLink(HostLink):
 
 def _check(n_words, n_responses, received, cycles, max_cycles, taken):
     if received > n_responses:
-        raise RuntimeError(f"the device sent {received} response words, {n_responses} expected: "
-                           "the command stream and the device disagree on the protocol")
+        raise RuntimeError(
+            f"the device sent {received} response words, {n_responses} expected: "
+            "the command stream and the device disagree on the protocol"
+        )
     if received < n_responses or (taken is not None and taken < n_words):
-        raise DeviceTimeout(f"after {cycles} cycles (limit {max_cycles}) the device took "
-                            f"{taken} of {n_words} command words and sent "
-                            f"{received} of {n_responses} response words")
+        raise DeviceTimeout(
+            f"after {cycles} cycles (limit {max_cycles}) the device took "
+            f"{taken} of {n_words} command words and sent "
+            f"{received} of {n_responses} response words"
+        )
 
 
 # How each simulator of the backends' registry holds a live link (this module knows the
@@ -173,7 +180,7 @@ LINKS = {
 def open_link(design: Design, backend: str, vcd: str | None = None) -> HostLink:
     """A live link to ``design``'s host stream port on ``backend`` (a name of the registry,
     ``BACKENDS``): the simulation stays up between transactions (``vcd``: myhdl only)."""
-    get_backend(backend).check()   # an unknown name or a missing simulator: named here
+    get_backend(backend).check()  # an unknown name or a missing simulator: named here
     if vcd and backend != "myhdl":
         raise ValueError(f"vcd: waveform dumps are written by the myhdl backend, not {backend!r}")
     return LINKS[backend](design, vcd)
@@ -217,7 +224,7 @@ class SerialLink(HostLink):
             close()
 
 
-BREAK_SECONDS = 0.01   # 10 000 bit times at 1 Mbaud; the board needs hdl.uart.BREAK_BITS
+BREAK_SECONDS = 0.01  # 10 000 bit times at 1 Mbaud; the board needs hdl.uart.BREAK_BITS
 
 
 def open_serial(device: str, baud: int = 1_000_000, timeout: float = 5.0) -> SerialLink:
@@ -246,8 +253,9 @@ class SimulatedBoard:
 
     def _exchange(self, n_rx: int) -> bytes:
         # after the last byte, a few bit times for the bridge to hand the word on
-        rx, cycles, sent, errors = self._model.uart(self._pending, n_rx, self.clks_per_bit, self.max_cycles,
-                                                    idle_after=4 * self.clks_per_bit)
+        rx, cycles, sent, errors = self._model.uart(
+            self._pending, n_rx, self.clks_per_bit, self.max_cycles, idle_after=4 * self.clks_per_bit
+        )
         self.cycles_run += cycles
         self.framing_errors += errors
         if sent < len(self._pending):

@@ -29,7 +29,7 @@ TIMING_QUANTITIES = ("cycles", "answer")
 @dataclasses.dataclass
 class Divergence:
     step: int
-    quantity: str           # one of BIT_QUANTITIES or TIMING_QUANTITIES (answer: the RUN response's counter)
+    quantity: str  # one of BIT_QUANTITIES or TIMING_QUANTITIES (answer: the RUN response's counter)
     layer: int | None
     index: tuple
     rtl: object
@@ -45,8 +45,7 @@ class Divergence:
             return f"timestep {self.step}: cycles: RTL {self.rtl} != model {self.golden}"
         if self.quantity == "answer":
             return f"timestep {self.step}: the RUN's answer came at cycle {self.rtl}, the model says {self.golden}"
-        return (f"timestep {self.step}: {where}{list(self.index)}: RTL {_show(self.rtl)} != golden "
-                f"{_show(self.golden)}")
+        return f"timestep {self.step}: {where}{list(self.index)}: RTL {_show(self.rtl)} != golden {_show(self.golden)}"
 
 
 def _show(value: object) -> str:
@@ -76,9 +75,10 @@ def state_divergence(step: int, acc, golden: Golden) -> Divergence | None:
 @dataclasses.dataclass(frozen=True)
 class StepCycles:
     """One timestep's counts, device beside model, as totals since the episode's reset."""
-    answer: int          # the RUN response: the counter when the outputs existed
+
+    answer: int  # the RUN response: the counter when the outputs existed
     model_answer: int
-    cycles: int          # the counter after the step (the update beside the last forward pass included)
+    cycles: int  # the counter after the step (the update beside the last forward pass included)
     model_cycles: int
 
 
@@ -96,9 +96,9 @@ class Lockstep:
     def _clear(self) -> None:
         self.divergences: list[Divergence] = []
         self.steps: list[StepCycles] = []
-        self.golden_outputs: np.ndarray = np.zeros((1, 0), F16)   # the golden model's outputs of the last step
-        self.model_cycles = 0        # the cycle model's total since the reset
-        self._pending = False        # a last-layer update the device has not finished yet
+        self.golden_outputs: np.ndarray = np.zeros((1, 0), F16)  # the golden model's outputs of the last step
+        self.model_cycles = 0  # the cycle model's total since the reset
+        self._pending = False  # a last-layer update the device has not finished yet
 
     def reset(self) -> None:
         """A new episode on both."""
@@ -123,8 +123,9 @@ class Lockstep:
         self.golden_outputs = y_golden
         net, hw, first = self.golden.net, self.hw, not self._pending
         active = [int(a[0]) for a in self.golden.active_inputs]
-        model_answer = self.model_cycles + cycle_model.answer_cycles(net, hw, active, first=first,
-                                                                     plasticity=self.plasticity)
+        model_answer = self.model_cycles + cycle_model.answer_cycles(
+            net, hw, active, first=first, plasticity=self.plasticity
+        )
         self.model_cycles += cycle_model.timestep_cycles(net, hw, active, first=first, plasticity=self.plasticity)
         self._pending = self._drain > 0
         if self.acc.answer != model_answer:

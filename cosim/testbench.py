@@ -65,12 +65,21 @@ def write_testbench(design, commands, responses, out: str | Path, *, clock_mhz: 
     (out / "responses.hex").write_text("".join(f"{w:08x}\n" for w in responses))
     half_period = 1000.0 / clock_mhz / 2
     text = string.Template(TEMPLATE.read_text()).substitute(
-        top=design.name, n_commands=len(commands), n_responses=len(responses), half_period=f"{half_period:g}",
-        max_cycles=50 * len(commands) + 1_000_000)
+        top=design.name,
+        n_commands=len(commands),
+        n_responses=len(responses),
+        half_period=f"{half_period:g}",
+        max_cycles=50 * len(commands) + 1_000_000,
+    )
     bench = out / f"tb_{design.name}.v"
     bench.write_text(text)
-    return {"testbench": bench, "commands": out / "commands.hex", "responses": out / "responses.hex",
-            "n_commands": len(commands), "n_responses": len(responses)}
+    return {
+        "testbench": bench,
+        "commands": out / "commands.hex",
+        "responses": out / "responses.hex",
+        "n_commands": len(commands),
+        "n_responses": len(responses),
+    }
 
 
 def accelerator_testbench(net, hw, out, *, steps: int = 3, seed: int = 0, backend: str = "verilator") -> dict:
@@ -110,8 +119,9 @@ def gate_netlist(verilog: str | Path, out: str | Path, *, timeout: float = 1800)
     with tempfile.TemporaryDirectory(prefix="fireflyp-netlist-") as tmp:
         shutil.copy(verilog, Path(tmp, verilog.name))
         script = NETLIST_SCRIPT.format(src=verilog.name, top=verilog.stem, out="netlist.v")
-        done = subprocess.run([*yosys_command(), "-q", "-p", script], cwd=tmp, capture_output=True, text=True,
-                              timeout=timeout)
+        done = subprocess.run(
+            [*yosys_command(), "-q", "-p", script], cwd=tmp, capture_output=True, text=True, timeout=timeout
+        )
         if done.returncode != 0 or not Path(tmp, "netlist.v").is_file():
             raise RuntimeError(f"yosys could not synthesise {verilog}:\n{(done.stdout + done.stderr)[-3000:]}")
         shutil.move(Path(tmp, "netlist.v"), out)

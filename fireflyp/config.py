@@ -23,14 +23,15 @@ from typing import Any, Callable, NoReturn, Sequence, TypeVar
 
 import numpy as np
 
+
 @dataclasses.dataclass(frozen=True)
 class NeuronKind:
     """What the cycle model and the hardware need to know of a neuron kind; its step
     itself is written once per model of the network (docs/extending.md lists them)."""
 
     name: str
-    letter: str          # its letter in a design's name (so two kinds never share a Verilator build)
-    thresholded: bool    # compares V with v_th after the add (LIF), or passes its current on (linear)
+    letter: str  # its letter in a design's name (so two kinds never share a Verilator build)
+    thresholded: bool  # compares V with v_th after the add (LIF), or passes its current on (linear)
 
     def output_latency(self, add_latency: int, mul_latency: int) -> int:
         """Cycles from issuing a neuron to knowing its output ``a``: ``V + I``, then the
@@ -48,10 +49,11 @@ class NeuronKind:
 
 
 # the registry: the only list of neuron kinds (config validation, the cycle model and the HDL read it)
-NEURON_KINDS = {kind.name: kind for kind in (NeuronKind("lif", "l", thresholded=True),
-                                             NeuronKind("linear", "n", thresholded=False))}
-PLASTICITY_PAIRS = (1, 2, 4)   # divide the rule's four products and four sums
-COEFF_BEATS = (1, 2, 4)        # divide a synapse's four coefficients
+NEURON_KINDS = {
+    kind.name: kind for kind in (NeuronKind("lif", "l", thresholded=True), NeuronKind("linear", "n", thresholded=False))
+}
+PLASTICITY_PAIRS = (1, 2, 4)  # divide the rule's four products and four sums
+COEFF_BEATS = (1, 2, 4)  # divide a synapse's four coefficients
 
 
 def _fail(field: str, value: Any, why: str) -> NoReturn:
@@ -64,12 +66,19 @@ def check_operator_sharing(pairs: Any, beats: Any) -> None:
     divide four, and a word's beats fit the ``4 / pairs`` cycles of its interval.
     The one check of :class:`HardwareConfig` and :func:`~fireflyp.rule_schedule.rule_schedule`."""
     if pairs not in PLASTICITY_PAIRS:
-        _fail("plasticity_pairs", pairs,
-              f"must be one of {list(PLASTICITY_PAIRS)} (operators that share the rule's 4 products and 4 sums)")
+        _fail(
+            "plasticity_pairs",
+            pairs,
+            f"must be one of {list(PLASTICITY_PAIRS)} (operators that share the rule's 4 products and 4 sums)",
+        )
     interval = 4 // pairs
     if beats not in COEFF_BEATS or beats > interval:
-        _fail("coeff_beats", beats, f"must be one of {[b for b in COEFF_BEATS if b <= interval]} with "
-              f"plasticity_pairs={pairs} (one beat per cycle of a synapse's {interval}-cycle interval)")
+        _fail(
+            "coeff_beats",
+            beats,
+            f"must be one of {[b for b in COEFF_BEATS if b <= interval]} with "
+            f"plasticity_pairs={pairs} (one beat per cycle of a synapse's {interval}-cycle interval)",
+        )
 
 
 def _fp16_constant(field: str, value: Any, *, allow_none: bool = False) -> float | None:
@@ -103,7 +112,7 @@ def _positive_int(field: str, value: Any, maximum: int | None = None) -> int:
 MAX_WIDTH = 1 << 16
 MAX_SYNAPSES = 1 << 28
 MAX_LANES = 1024
-MAX_OPERATOR_LATENCY = 32        # cycles of one FP16 adder or multiplier: 6 stages do 200 MHz
+MAX_OPERATOR_LATENCY = 32  # cycles of one FP16 adder or multiplier: 6 stages do 200 MHz
 MAX_MEM_LATENCY = 4
 
 
@@ -128,11 +137,11 @@ class _JsonMixin:
     """``to_dict``/``from_dict`` and ``to_json``/``from_json`` shared by the configs."""
 
     def to_dict(self) -> dict[str, Any]:
-        fields = dataclasses.asdict(self)   # type: ignore[call-overload]  # every subclass is a dataclass
+        fields = dataclasses.asdict(self)  # type: ignore[call-overload]  # every subclass is a dataclass
         return {k: list(v) if isinstance(v, tuple) else v for k, v in fields.items()}
 
     @classmethod
-    def from_dict(cls: type[_Config], d: Any, *, where: str | None = None) -> _Config:   # d: checked here
+    def from_dict(cls: type[_Config], d: Any, *, where: str | None = None) -> _Config:  # d: checked here
         where = where or cls.__name__
         _check_keys(cls, d, where)
         try:
@@ -156,11 +165,10 @@ class _JsonMixin:
         path = None if is_json_text(source) else Path(source)
         where = str(path) if path else f"{cls.__name__} JSON"
         what = f"{cls.__name__} file" if path is not None else f"{cls.__name__} JSON"
-        if path is not None:   # a regular file of bounded size: a FIFO or /dev/zero is refused, not read
+        if path is not None:  # a regular file of bounded size: a FIFO or /dev/zero is refused, not read
             text = read_text(path, what, max_bytes=MAX_CONFIG_BYTES)
         elif len(str(source)) > MAX_CONFIG_BYTES:
-            raise ValueError(f"{where}: {len(str(source))} characters, more than a config can be "
-                             f"({MAX_CONFIG_BYTES})")
+            raise ValueError(f"{where}: {len(str(source))} characters, more than a config can be ({MAX_CONFIG_BYTES})")
         else:
             text = str(source)
         return cls.from_dict(loads(text, where, what), where=where)
@@ -196,7 +204,7 @@ class NetworkConfig(_JsonMixin):
     # Any sequence goes in; __post_init__ keeps tuples, and fills the two defaults, so a
     # constructed config never holds None for neurons or plastic (hence the ignores).
     sizes: Sequence[int]
-    neurons: Sequence[str] = None   # type: ignore[assignment]
+    neurons: Sequence[str] = None  # type: ignore[assignment]
     lam: float = 0.5
     v_th: float = 0.5
     v_reset: float = 0.0
@@ -204,7 +212,7 @@ class NetworkConfig(_JsonMixin):
     plastic: Sequence[bool] = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
-        def set_(name: str, value: Any) -> None:   # the dataclass is frozen
+        def set_(name: str, value: Any) -> None:  # the dataclass is frozen
             object.__setattr__(self, name, value)
 
         sizes = self.sizes
@@ -214,8 +222,12 @@ class NetworkConfig(_JsonMixin):
             _fail("sizes", sizes, "needs an input width and at least one layer (L >= 1)")
         set_("sizes", tuple(_positive_int(f"sizes[{i}]", n, MAX_WIDTH) for i, n in enumerate(sizes)))
         if self.synapses > MAX_SYNAPSES:
-            _fail("sizes", list(self.sizes), f"has {self.synapses} synapses, more than {MAX_SYNAPSES} "
-                  "(the golden model's state would not fit in memory)")
+            _fail(
+                "sizes",
+                list(self.sizes),
+                f"has {self.synapses} synapses, more than {MAX_SYNAPSES} "
+                "(the golden model's state would not fit in memory)",
+            )
         n_layers = len(self.sizes) - 1
 
         neurons = self.neurons
@@ -264,7 +276,7 @@ def ant_net() -> NetworkConfig:
     return NetworkConfig(sizes=[29, 128, 8], neurons=["lif", "linear"])
 
 
-_PART = re.compile(r"xc[0-9a-z]+-[0-9a-z]+")   # fullmatch: "$" would let a trailing newline through
+_PART = re.compile(r"xc[0-9a-z]+-[0-9a-z]+")  # fullmatch: "$" would let a trailing newline through
 
 
 @dataclasses.dataclass(frozen=True)
@@ -318,8 +330,13 @@ class HardwareConfig(_JsonMixin):
     start_register: bool = False
 
     def __post_init__(self) -> None:
-        bounds = {"lanes": MAX_LANES, "add_latency": MAX_OPERATOR_LATENCY, "mem_latency": MAX_MEM_LATENCY,
-                  "plasticity_pairs": None, "coeff_beats": None}
+        bounds = {
+            "lanes": MAX_LANES,
+            "add_latency": MAX_OPERATOR_LATENCY,
+            "mem_latency": MAX_MEM_LATENCY,
+            "plasticity_pairs": None,
+            "coeff_beats": None,
+        }
         for name, maximum in bounds.items():
             object.__setattr__(self, name, _positive_int(name, getattr(self, name), maximum))
         check_operator_sharing(self.plasticity_pairs, self.coeff_beats)
@@ -357,15 +374,23 @@ def two_stage_hardware() -> HardwareConfig:
 # Named configurations (``--hw NAME`` on the command line, :func:`hardware`); each a
 # function so that a preset is built when asked for, the one place each is defined.
 HARDWARE_PRESETS: dict[str, tuple[str, Callable[[], HardwareConfig]]] = {
-    "board": ("the Cmod A7-35T's default (P = 8, 2 operator pairs, lam = 0.5 built in, the FP16 units at "
-              "latency 6 / 7, registered memory reads and start lines: 200 MHz by the estimate)",
-              lambda: board_hardware()),
-    "pipelined": ("the board default (its name while the timing rework ran beside the first default)",
-                  lambda: board_hardware()),
-    "two_stage": ("the first board default: FP16 units in two stages, one-cycle reads (63 MHz by the estimate)",
-                  lambda: two_stage_hardware()),
-    "fast": ("P = 16, 4 operator pairs (HardwareConfig()'s defaults; does not fit the xc7a35t)",
-             lambda: HardwareConfig()),
+    "board": (
+        "the Cmod A7-35T's default (P = 8, 2 operator pairs, lam = 0.5 built in, the FP16 units at "
+        "latency 6 / 7, registered memory reads and start lines: 200 MHz by the estimate)",
+        lambda: board_hardware(),
+    ),
+    "pipelined": (
+        "the board default (its name while the timing rework ran beside the first default)",
+        lambda: board_hardware(),
+    ),
+    "two_stage": (
+        "the first board default: FP16 units in two stages, one-cycle reads (63 MHz by the estimate)",
+        lambda: two_stage_hardware(),
+    ),
+    "fast": (
+        "P = 16, 4 operator pairs (HardwareConfig()'s defaults; does not fit the xc7a35t)",
+        lambda: HardwareConfig(),
+    ),
 }
 
 
@@ -387,5 +412,12 @@ def board_hardware() -> HardwareConfig:
     block-RAM output registers, registered start lines, so that the static timing
     estimate reaches 200 MHz (an estimate until Vivado closes timing), where a fully
     active ant step is answered in 7.7 µs (the paper: 8)."""
-    return HardwareConfig(lanes=8, plasticity_pairs=2, trace_halving=True, add_latency=6, mul_latency=7,
-                          mem_latency=2, start_register=True)
+    return HardwareConfig(
+        lanes=8,
+        plasticity_pairs=2,
+        trace_halving=True,
+        add_latency=6,
+        mul_latency=7,
+        mem_latency=2,
+        start_register=True,
+    )

@@ -103,7 +103,7 @@ def _psum_issue(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
         raise ValueError(f"active={active}: must be between 0 and n_in={n_in}")
     tiles = config.tiles(n_out, hw.lanes)
     k = hw.add_latency
-    return config.tiles(tiles, k) * k * max(active, 1)     # tiles in groups of k
+    return config.tiles(tiles, k) * k * max(active, 1)  # tiles in groups of k
 
 
 def psum_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
@@ -131,10 +131,10 @@ class Phase:
     """One phase of a timestep: the engines that run side by side and its length."""
 
     forward_layer: int | None  # 0-based layer whose forward engine runs, or None
-    update_layer: int | None   # 0-based layer whose plasticity engine runs, or None
-    forward: int               # cycles the forward engine needs (0 if idle)
-    update: int                # cycles the plasticity engine needs (0 if idle)
-    start: int = 0             # the start lines' register (HardwareConfig.start_register): 0 or 1
+    update_layer: int | None  # 0-based layer whose plasticity engine runs, or None
+    forward: int  # cycles the forward engine needs (0 if idle)
+    update: int  # cycles the plasticity engine needs (0 if idle)
+    start: int = 0  # the start lines' register (HardwareConfig.start_register): 0 or 1
 
     @property
     def cycles(self) -> int:
@@ -161,8 +161,9 @@ def _update(net: NetworkConfig, hw: HardwareConfig, layer: int | None, plasticit
     return layer, update_cycles(n_in, n_out, hw)
 
 
-def timestep_phases(net: NetworkConfig, hw: HardwareConfig, active: Active = None, *, first: bool = False,
-                    plasticity: bool = True) -> list[Phase]:
+def timestep_phases(
+    net: NetworkConfig, hw: HardwareConfig, active: Active = None, *, first: bool = False, plasticity: bool = True
+) -> list[Phase]:
     """Phases of one timestep.
 
     ``active``: per layer, the number of non-zero inputs of its psum (as recorded
@@ -185,19 +186,21 @@ def timestep_phases(net: NetworkConfig, hw: HardwareConfig, active: Active = Non
         phases.append(Phase(l, up_layer, fwd, up, int(hw.start_register)))
     if L == 1:
         up_layer, up = _update(net, hw, 0, plasticity)
-        if up:   # with no update the scheduler skips this phase
+        if up:  # with no update the scheduler skips this phase
             phases.append(Phase(None, up_layer, 0, up, int(hw.start_register)))
     return phases
 
 
-def timestep_cycles(net: NetworkConfig, hw: HardwareConfig, active: Active = None, *, first: bool = False,
-                    plasticity: bool = True) -> int:
+def timestep_cycles(
+    net: NetworkConfig, hw: HardwareConfig, active: Active = None, *, first: bool = False, plasticity: bool = True
+) -> int:
     """Cycles from the start of one timestep to the start of the next, in a run."""
     return sum(p.cycles for p in timestep_phases(net, hw, active, first=first, plasticity=plasticity))
 
 
-def answer_cycles(net: NetworkConfig, hw: HardwareConfig, active: Active = None, *, first: bool = False,
-                  plasticity: bool = True) -> int:
+def answer_cycles(
+    net: NetworkConfig, hw: HardwareConfig, active: Active = None, *, first: bool = False, plasticity: bool = True
+) -> int:
     """Cycles from the start of a run's final timestep to the run's answer: the RUN
     response comes in the cycle the last layer's forward pass is done, so the update
     beside it (layer ``L - 2``'s) is not waited for: it ends in the background, while the
@@ -219,23 +222,26 @@ def epilogue_cycles(net: NetworkConfig, hw: HardwareConfig, *, plasticity: bool 
     return update + int(hw.start_register) if update else 0
 
 
-def run_cycles(net: NetworkConfig, hw: HardwareConfig, active_per_step: Sequence[Active] | int, *,
-               plasticity: bool = True) -> int:
+def run_cycles(
+    net: NetworkConfig, hw: HardwareConfig, active_per_step: Sequence[Active] | int, *, plasticity: bool = True
+) -> int:
     """Cycles of a run of timesteps starting right after a reset, epilogue included.
 
     ``active_per_step``: a sequence with one ``active`` entry per timestep (each
     ``None`` or a per-layer list), or an int ``T`` for ``T`` worst-case steps.
     """
-    steps: Sequence[Active] = [None] * int(active_per_step) if isinstance(active_per_step, (int, np.integer)) \
-        else active_per_step
+    steps: Sequence[Active] = (
+        [None] * int(active_per_step) if isinstance(active_per_step, (int, np.integer)) else active_per_step
+    )
     if len(steps) < 1:
         raise ValueError("active_per_step: a run needs at least one timestep")
     total = sum(timestep_cycles(net, hw, act, first=(t == 0), plasticity=plasticity) for t, act in enumerate(steps))
     return total + epilogue_cycles(net, hw, plasticity=plasticity)
 
 
-def control_step_cycles(net: NetworkConfig, hw: HardwareConfig, active: Active = None, *,
-                        plasticity: bool = True) -> int:
+def control_step_cycles(
+    net: NetworkConfig, hw: HardwareConfig, active: Active = None, *, plasticity: bool = True
+) -> int:
     """Latency of one control step: one timestep, inference and plasticity, with
     the device idle before and after (the host steps the environment between)."""
     return run_cycles(net, hw, [active], plasticity=plasticity)

@@ -31,8 +31,9 @@ def _tagged(fn: Callable, pair):
     return index, fn(item)
 
 
-def unordered(fn: Callable, items: Iterable, *, workers: int = 1, executor: str = "process",
-              address: str | None = None) -> Iterator[tuple]:
+def unordered(
+    fn: Callable, items: Iterable, *, workers: int = 1, executor: str = "process", address: str | None = None
+) -> Iterator[tuple]:
     """``(item, fn(item))`` for every item, in the order they finish."""
     check_executor(executor)
     items = list(items)
@@ -52,13 +53,12 @@ def unordered(fn: Callable, items: Iterable, *, workers: int = 1, executor: str 
 
 
 def _on_ray(fn: Callable, items: list, workers: int, address: str | None) -> Iterator[tuple]:
-    import ray   # the [cluster] extra; the command line's error boundary names it when missing
+    import ray  # the [cluster] extra; the command line's error boundary names it when missing
 
     address = address or os.environ.get("RAY_ADDRESS")
     started = not ray.is_initialized()
     if started:
-        ray.init(address=address, num_cpus=None if address else workers, include_dashboard=False,
-                 log_to_driver=False)
+        ray.init(address=address, num_cpus=None if address else workers, include_dashboard=False, log_to_driver=False)
     try:
         task = ray.remote(num_cpus=1)(fn)
         waiting = {task.remote(item): item for item in items}

@@ -72,8 +72,9 @@ def psum(w: np.ndarray, a: np.ndarray) -> np.ndarray:
     return acc
 
 
-def lif_neuron(v: np.ndarray, current: np.ndarray, v_th: np.float16,
-               v_reset: np.float16) -> tuple[np.ndarray, np.ndarray]:
+def lif_neuron(
+    v: np.ndarray, current: np.ndarray, v_th: np.float16, v_reset: np.float16
+) -> tuple[np.ndarray, np.ndarray]:
     """Leaky integrate-and-fire with τ_m = 2. Returns ``(spikes, v_new)``.
 
     ``V ← (V + I) · 0.5``; spike where ``V >= v_th`` (NaN never spikes); spiking
@@ -84,8 +85,9 @@ def lif_neuron(v: np.ndarray, current: np.ndarray, v_th: np.float16,
     return fired.astype(F16), np.where(fired, v_reset, v)
 
 
-def plasticity_update(w: np.ndarray, pre: np.ndarray, post: np.ndarray, coeffs: Mapping[str, np.ndarray],
-                      w_max: np.float16 | None) -> np.ndarray:
+def plasticity_update(
+    w: np.ndarray, pre: np.ndarray, post: np.ndarray, coeffs: Mapping[str, np.ndarray], w_max: np.float16 | None
+) -> np.ndarray:
     """Apply ``Δw_ij = α·S_j·S_i + β·S_j + γ·S_i + δ`` to a batch of weights.
 
     ``w``: ``(B, n_out, n_in)``; ``pre``: ``(B, n_in)`` (pre-synaptic trace, this
@@ -95,11 +97,11 @@ def plasticity_update(w: np.ndarray, pre: np.ndarray, post: np.ndarray, coeffs: 
     """
     pre = pre[:, None, :]
     post = post[:, :, None]
-    left = post * pre                    # p = S_i · S_j (an IEEE product commutes: the contract's S_j · S_i)
+    left = post * pre  # p = S_i · S_j (an IEEE product commutes: the contract's S_j · S_i)
     np.multiply(coeffs["alpha"], left, out=left)
-    left += coeffs["beta"] * pre         # (α·p) + (β·S_j)
+    left += coeffs["beta"] * pre  # (α·p) + (β·S_j)
     right = coeffs["gamma"] * post
-    right = right + coeffs["delta"]      # (γ·S_i) + δ, broadcast to (B, n_out, n_in)
+    right = right + coeffs["delta"]  # (γ·S_i) + δ, broadcast to (B, n_out, n_in)
     left += right
     w += left
     if w_max is not None:
@@ -234,8 +236,9 @@ class Golden:
         return np.stack([self.step(x) for x in xs])
 
 
-def random_coeffs(net: NetworkConfig, rng: np.random.Generator,
-                  scale: Sequence[float] = (0.05, 0.05, 0.05, 0.01)) -> list[dict[str, np.ndarray]]:
+def random_coeffs(
+    net: NetworkConfig, rng: np.random.Generator, scale: Sequence[float] = (0.05, 0.05, 0.05, 0.01)
+) -> list[dict[str, np.ndarray]]:
     """Random float16 coefficients, ``N(0, scale)`` per term: for demos and tests."""
     return [
         {name: (rng.standard_normal(net.layer_shape(l)) * s).astype(F16) for name, s in zip(COEFF_NAMES, scale)}

@@ -81,10 +81,10 @@ class TorchGolden(Golden):
     def _plasticity(self, l: int) -> None:
         c, w = self._coeffs[l], self._w[l]
         pre, post = self._s[l][:, None, :], self._s[l + 1][:, :, None]
-        left = post * pre                        # p = S_j · S_i
+        left = post * pre  # p = S_j · S_i
         left = c["alpha"] * left
-        left += c["beta"] * pre                  # (α·p) + (β·S_j)
-        right = c["gamma"] * post + c["delta"]   # (γ·S_i) + δ
+        left += c["beta"] * pre  # (α·p) + (β·S_j)
+        right = c["gamma"] * post + c["delta"]  # (γ·S_i) + δ
         left += right
         w += left
         if self._t_w_max is not None:

@@ -66,7 +66,7 @@ def installed() -> dict[str, str]:
     found: dict[str, str] = {}
     for dist in metadata.distributions():
         name = dist.metadata["Name"]
-        if name:                      # a half-removed distribution has no metadata
+        if name:  # a half-removed distribution has no metadata
             found.setdefault(canonical(name), dist.version)
     return found
 
@@ -74,8 +74,8 @@ def installed() -> dict[str, str]:
 @dataclass(frozen=True)
 class Difference:
     name: str
-    locked: str | None      # None: installed but not in the lock
-    installed: str | None   # None: in the lock but not installed
+    locked: str | None  # None: installed but not in the lock
+    installed: str | None  # None: in the lock but not installed
 
     def __str__(self) -> str:
         if self.installed is None:
@@ -113,12 +113,13 @@ def main(argv: list[str] | None = None) -> int:
         print("\n".join(d.name for d in diffs if d.locked is None))
         return 0
     if diffs:
-        print(f"error: the venv ({sys.prefix}) is not {args.lock}: {len(diffs)} "
-              f"package(s) differ:", file=sys.stderr)
+        print(f"error: the venv ({sys.prefix}) is not {args.lock}: {len(diffs)} package(s) differ:", file=sys.stderr)
         for diff in diffs:
             print(f"  {diff}", file=sys.stderr)
-        print("fix: `make clean setup` reinstalls the lock; after editing setup.cfg, "
-              "`make lock` re-resolves it", file=sys.stderr)
+        print(
+            "fix: `make clean setup` reinstalls the lock; after editing setup.cfg, `make lock` re-resolves it",
+            file=sys.stderr,
+        )
         return 1
     print(f"venv matches {args.lock.name}: {len(locked)} packages")
     return 0

@@ -18,7 +18,7 @@ def cache_dir(*parts: str) -> Path:
     return path
 
 
-PART_MARK = ".part-"      # in the name of every temporary file of replaced_atomically
+PART_MARK = ".part-"  # in the name of every temporary file of replaced_atomically
 
 
 def _remove_stale_parts(folder: Path) -> list[Path]:
@@ -57,7 +57,7 @@ def save_npz_atomically(path: str | Path, *, compressed: bool = False, **arrays)
     """``numpy.savez`` to ``path`` through :func:`replaced_atomically` (checkpoints, trained files)."""
     import numpy as np
 
-    with replaced_atomically(path) as tmp:   # tmp ends in .npz, so numpy writes exactly there
+    with replaced_atomically(path) as tmp:  # tmp ends in .npz, so numpy writes exactly there
         (np.savez_compressed if compressed else np.savez)(tmp, **arrays)
     return Path(path)
 
@@ -147,24 +147,33 @@ def run_lock(folder: str | Path, command: str = ""):
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             holder = _holder(lock_file)
-            raise ValueError(f"{folder}: in use by another run (PID {holder.get('pid', '?')} on "
-                             f"{holder.get('host', '?')}, since {holder.get('started', '?')}: "
-                             f"{holder.get('command') or 'fireflyp'}); wait for it to end or use another folder"
-                             ) from None
+            raise ValueError(
+                f"{folder}: in use by another run (PID {holder.get('pid', '?')} on "
+                f"{holder.get('host', '?')}, since {holder.get('started', '?')}: "
+                f"{holder.get('command') or 'fireflyp'}); wait for it to end or use another folder"
+            ) from None
         stale = _holder(lock_file)
         if stale and stale.get("pid") != os.getpid():
             gone = "no longer running" if not _alive(stale.get("pid")) else "its lock released"
             print(f"note: {lock_file}: a stale lock of PID {stale.get('pid')} ({gone}) taken over", file=sys.stderr)
         handle.seek(0)
         handle.truncate()
-        handle.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
-                                 "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "command": command}))
+        handle.write(
+            json.dumps(
+                {
+                    "pid": os.getpid(),
+                    "host": socket.gethostname(),
+                    "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                    "command": command,
+                }
+            )
+        )
         handle.flush()
         _remove_stale_parts(folder)
         try:
             yield folder
         finally:
-            lock_file.unlink(missing_ok=True)   # still under the flock: no other run holds it
+            lock_file.unlink(missing_ok=True)  # still under the flock: no other run holds it
     finally:
         handle.close()
 
@@ -188,12 +197,16 @@ def refuse_overlaps(inputs: dict[str, Path], outputs: dict[str, Path], output_fo
         for option, path in group.items():
             key = _identity(Path(path))
             if key in seen:
-                raise ValueError(f"{path}: given as {seen[key]} and as {option}; a run never writes over "
-                                 "its inputs or one output over another: give another path")
+                raise ValueError(
+                    f"{path}: given as {seen[key]} and as {option}; a run never writes over "
+                    "its inputs or one output over another: give another path"
+                )
             seen[key] = option
     for option, folder in output_folders.items():
         folder = Path(folder).resolve()
         for name, path in inputs.items():
             if folder in Path(path).resolve().parents:
-                raise ValueError(f"{path}: the input {name} lies inside the output folder {option} {folder}, "
-                                 "which the run writes into; copy it elsewhere first")
+                raise ValueError(
+                    f"{path}: the input {name} lies inside the output folder {option} {folder}, "
+                    "which the run writes into; copy it elsewhere first"
+                )

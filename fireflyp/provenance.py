@@ -40,7 +40,7 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("numpy", "torch", "jax", "jaxlib", "brax", "mujoco", "mujoco-mjx", "myhdl")
 # the simulators and the synthesis tool (fireflyp.tools knows how to ask each)
 TOOLS = ("verilator", "iverilog", "yosys")
-NOT_CODE = ("docs/",)          # prefixes of tracked paths that cannot change a result (and *.md)
+NOT_CODE = ("docs/",)  # prefixes of tracked paths that cannot change a result (and *.md)
 FIELDS = ("commit", "dirty", "inputs", "packages", "tools", "python", "cores", "cpu", "date", "command")
 # fields recorded since a date: a result written before has none (its date says which)
 RECORDED_SINCE = {"cpu": "2026-12-16T19:40:00Z"}
@@ -72,8 +72,11 @@ def git_state() -> dict:
     if commit is None:
         return {"commit": None, "dirty": None}
     status = _git("status", "--porcelain", "--untracked-files=no") or ""
-    changed = [path for path in (line[3:] for line in status.splitlines())
-               if not path.startswith(NOT_CODE) and not path.endswith(".md")]
+    changed = [
+        path
+        for path in (line[3:] for line in status.splitlines())
+        if not path.startswith(NOT_CODE) and not path.endswith(".md")
+    ]
     state = {"commit": commit.strip(), "dirty": bool(changed)}
     if changed:
         state["dirty_files"] = changed[:20]
@@ -106,7 +109,7 @@ def command_line(argv: list[str] | None = None) -> str:
     """The command as a user would type it again (``fireflyp mnist eval …``)."""
     argv = list(sys.argv if argv is None else argv)
     spec = getattr(sys.modules.get("__main__"), "__spec__", None)
-    if argv and argv[0].endswith(".py") and spec is not None:     # python -m package.module
+    if argv and argv[0].endswith(".py") and spec is not None:  # python -m package.module
         argv[0] = "python -m " + spec.name.removesuffix(".__main__")
     elif argv:
         argv[0] = Path(argv[0]).name
@@ -119,7 +122,7 @@ def cpu(cpuinfo: Path = Path("/proc/cpuinfo")) -> dict:
     ``cpuinfo`` does not say: not Linux, or not x86)."""
     fields: dict[str, str] = {}
     try:
-        for line in cpuinfo.read_text().splitlines():   # the first core's lines
+        for line in cpuinfo.read_text().splitlines():  # the first core's lines
             key, _, value = line.partition(":")
             fields.setdefault(key.strip(), value.strip())
     except OSError:
@@ -130,19 +133,22 @@ def cpu(cpuinfo: Path = Path("/proc/cpuinfo")) -> dict:
 
 def provenance(inputs: Mapping[str, str | Path] | None = None, command: str | None = None) -> dict:
     """The record of :data:`FIELDS`; ``inputs`` maps a role (``coeffs``, ``policy``) to a file."""
-    return {**copy.deepcopy(git_state()),
-            "inputs": {role: file_digest(path) for role, path in (inputs or {}).items()},
-            "packages": package_versions(),
-            "tools": {name: tool_version(name) for name in TOOLS},
-            "python": platform.python_version(),
-            "cores": os.cpu_count(),
-            "cpu": cpu(),
-            "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-            "command": command if command is not None else command_line()}
+    return {
+        **copy.deepcopy(git_state()),
+        "inputs": {role: file_digest(path) for role, path in (inputs or {}).items()},
+        "packages": package_versions(),
+        "tools": {name: tool_version(name) for name in TOOLS},
+        "python": platform.python_version(),
+        "cores": os.cpu_count(),
+        "cpu": cpu(),
+        "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "command": command if command is not None else command_line(),
+    }
 
 
-def write_result(path: str | Path, result, *, inputs: Mapping[str, str | Path] | None = None,
-                 record: dict | None = None) -> Path:
+def write_result(
+    path: str | Path, result, *, inputs: Mapping[str, str | Path] | None = None, record: dict | None = None
+) -> Path:
     """Write ``result`` as JSON with its provenance first, through a temporary file.
 
     A dict gains a ``provenance`` key; a list becomes ``{"provenance": …, "rows": [...]}``.
@@ -169,7 +175,17 @@ def backfill(path: str | Path, commit: str, note: str) -> Path:
     body = read_json(path, "result file")
     if isinstance(body, Mapping) and "provenance" in body:
         raise ValueError(f"{path}: already has a provenance record")
-    record = {"commit": commit, "dirty": None, "inputs": {}, "packages": dict.fromkeys(PACKAGES),
-              "tools": dict.fromkeys(TOOLS), "python": None, "cores": None, "cpu": None, "date": None, "command": None,
-              "backfilled": f"recorded after the fact: committed in {commit[:12]}; {note}"}
+    record = {
+        "commit": commit,
+        "dirty": None,
+        "inputs": {},
+        "packages": dict.fromkeys(PACKAGES),
+        "tools": dict.fromkeys(TOOLS),
+        "python": None,
+        "cores": None,
+        "cpu": None,
+        "date": None,
+        "command": None,
+        "backfilled": f"recorded after the fact: committed in {commit[:12]}; {note}",
+    }
     return write_result(path, body if isinstance(body, Mapping) else list(body), record=record)

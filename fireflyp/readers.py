@@ -18,10 +18,10 @@ import stat
 import zipfile
 from pathlib import Path
 
-MAX_CONFIG_BYTES = 1 << 20        # a NetworkConfig/HardwareConfig: a few hundred bytes in practice
-MAX_JSON_BYTES = 256 << 20        # results, shards, logs: the whole-test-set MNIST result is ~1 MB
-MAX_JSON_DEPTH = 64               # our files nest 5 deep at most
-MAX_ARRAY_BYTES = 4 << 30         # one member of an .npz: the MNIST coefficients are 13 MB in all
+MAX_CONFIG_BYTES = 1 << 20  # a NetworkConfig/HardwareConfig: a few hundred bytes in practice
+MAX_JSON_BYTES = 256 << 20  # results, shards, logs: the whole-test-set MNIST result is ~1 MB
+MAX_JSON_DEPTH = 64  # our files nest 5 deep at most
+MAX_ARRAY_BYTES = 4 << 30  # one member of an .npz: the MNIST coefficients are 13 MB in all
 
 
 def regular_file(path: str | Path, what: str, *, max_bytes: int) -> Path:
@@ -83,14 +83,15 @@ def loads(text: str, where: str, what: str):
     too_deep = f"{where}: JSON nested more than {MAX_JSON_DEPTH} deep, so not a {what}"
     try:
         value = json.loads(text, object_pairs_hook=_unique_keys)
-    except RecursionError:             # deeper than the parser goes (hundreds of levels)
+    except RecursionError:  # deeper than the parser goes (hundreds of levels)
         raise ValueError(too_deep) from None
     except _DuplicateKey as err:
         raise ValueError(f"{where}: key(s) {', '.join(map(repr, err.keys))} given twice in this {what}") from None
     except json.JSONDecodeError as err:
         empty = " (the file is empty)" if not text.strip() else ""
-        raise ValueError(f"{where}:{err.lineno}:{err.colno}: not valid JSON{empty}: {err.msg} "
-                         f"(a damaged or truncated {what}?)") from None
+        raise ValueError(
+            f"{where}:{err.lineno}:{err.colno}: not valid JSON{empty}: {err.msg} (a damaged or truncated {what}?)"
+        ) from None
     if _depth(value) > MAX_JSON_DEPTH:
         raise ValueError(too_deep)
     return value
@@ -116,8 +117,11 @@ def read_json_lines(path: str | Path, what: str, *, torn_tail: str = "error") ->
             row = loads(line, f"{path}:{number}", what)
         except ValueError as err:
             if torn_tail == "drop" and index == len(lines) - 1:
-                print(f"warning: {path}:{number}: dropped a torn last line of this {what} "
-                      "(a run stopped while writing it)", file=sys.stderr)
+                print(
+                    f"warning: {path}:{number}: dropped a torn last line of this {what} "
+                    "(a run stopped while writing it)",
+                    file=sys.stderr,
+                )
                 break
             raise ValueError(f"{path}:{number}: not a JSON line in this {what} ({err})") from None
         if not isinstance(row, dict):
@@ -163,8 +167,9 @@ def open_npz(path: str | Path, what: str):
             for name in archive.namelist():
                 claimed = _member_bytes(archive, name)
                 if claimed > MAX_ARRAY_BYTES:
-                    raise ValueError(f"member {name}: claims {claimed} bytes, more than {MAX_ARRAY_BYTES} "
-                                     f"a {what} can hold")
+                    raise ValueError(
+                        f"member {name}: claims {claimed} bytes, more than {MAX_ARRAY_BYTES} a {what} can hold"
+                    )
         return np.load(path, allow_pickle=False)
     except (OSError, EOFError, ValueError, zipfile.BadZipFile, KeyError) as err:
         raise ValueError(f"{path}: damaged {what} ({type(err).__name__}: {err})") from None
@@ -196,7 +201,7 @@ def conforms(value, hint) -> bool:
         return isinstance(value, list) and all(conforms(v, item) for v in value)
     if origin is dict or hint is dict:
         return isinstance(value, dict)
-    return True   # a hint this checker does not know: the record's own checks apply
+    return True  # a hint this checker does not know: the record's own checks apply
 
 
 def typed_fields(cls, data, source: str, what: str) -> dict:

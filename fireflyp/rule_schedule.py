@@ -44,7 +44,7 @@ PRODUCTS_AND_SUMS = 4
 # Values every operation can read in the cycle the lane's memories answer (t = 0);
 # with coefficients in several beats, a coefficient in the cycle of its beat.
 TRACES = ("s_pre", "s_post")
-COEFFICIENTS = ("alpha", "beta", "gamma", "delta")   # the order of a one-beat word, lane 0 lowest
+COEFFICIENTS = ("alpha", "beta", "gamma", "delta")  # the order of a one-beat word, lane 0 lowest
 INPUTS = TRACES + COEFFICIENTS
 # The old weight is read from memory just in time for the last sum.
 WEIGHT = "w"
@@ -53,8 +53,8 @@ WEIGHT = "w"
 @dataclasses.dataclass(frozen=True)
 class Operation:
     result: str
-    kind: str               # "mul" or "add"
-    operands: tuple         # (a, b) as the operator sees them
+    kind: str  # "mul" or "add"
+    operands: tuple  # (a, b) as the operator sees them
 
 
 RULE = (
@@ -84,8 +84,8 @@ class RuleSchedule:
     pairs: int
     add_latency: int
     mul_latency: int
-    slots: tuple            # one Slot per operation of RULE, in RULE's order
-    beats: int = 1          # words the coefficient memory holds a synapse's four coefficients in
+    slots: tuple  # one Slot per operation of RULE, in RULE's order
+    beats: int = 1  # words the coefficient memory holds a synapse's four coefficients in
 
     @property
     def interval(self) -> int:
@@ -134,7 +134,7 @@ def coefficient_beats(beats: int) -> tuple:
     if beats == 1:
         return (COEFFICIENTS,)
     per = len(COEFFICIENTS) // beats
-    return tuple(FIRST_USE[b * per:(b + 1) * per] for b in range(beats))
+    return tuple(FIRST_USE[b * per : (b + 1) * per] for b in range(beats))
 
 
 @functools.lru_cache(maxsize=None)
@@ -146,7 +146,7 @@ def rule_schedule(pairs: int, add_latency: int, mul_latency: int, beats: int = 1
     coefficients come in that many cycles, one beat per cycle of a word's interval."""
     check_operator_sharing(pairs, beats)
     interval = PRODUCTS_AND_SUMS // pairs
-    taken: set = set()            # (kind, unit, t mod interval)
+    taken: set = set()  # (kind, unit, t mod interval)
     slots = []
     partial = RuleSchedule(pairs, add_latency, mul_latency, (), beats)
     for op in RULE:

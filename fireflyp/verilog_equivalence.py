@@ -24,17 +24,35 @@ import dataclasses
 import re
 from pathlib import Path
 
-_TOKEN = re.compile(r"""
+_TOKEN = re.compile(
+    r"""
     (?P<skip>//[^\n]*|/\*.*?\*/|\s+)
   | (?P<string>"(?:\\.|[^"\\])*")
   | (?P<number>\d*'[sS]?[bodhBODH][0-9a-fA-FxzXZ_?]+|\d+(?:\.\d+)?)
   | (?P<name>[A-Za-z_$][A-Za-z0-9_$]*)
   | (?P<op><<<|>>>|===|!==|<=|>=|==|!=|&&|\|\||<<|>>|\*\*|\S)
-""", re.S | re.X)
+""",
+    re.S | re.X,
+)
 _OPEN = {"begin", "case", "casez", "casex", "fork", "function", "task"}
 _CLOSE = {"end", "endcase", "join", "endfunction", "endtask"}
-_ITEM_START = {"reg", "wire", "integer", "assign", "always", "initial", "input", "output", "inout", "module",
-               "endmodule", "localparam", "parameter", "function", "task"}
+_ITEM_START = {
+    "reg",
+    "wire",
+    "integer",
+    "assign",
+    "always",
+    "initial",
+    "input",
+    "output",
+    "inout",
+    "module",
+    "endmodule",
+    "localparam",
+    "parameter",
+    "function",
+    "task",
+}
 _DECLARATION = {"reg", "wire", "input", "output", "inout", "integer"}
 _IDENTIFIER = re.compile(r"[A-Za-z_]\w*")
 
@@ -122,12 +140,12 @@ def pair_names(old: list[Item], new: list[Item], gone: set[str], came: set[str])
 
 @dataclasses.dataclass
 class Comparison:
-    renamed: dict[str, str]          # old name -> new name
-    unpaired_old: list[str]          # declared only in the old text, no counterpart found
+    renamed: dict[str, str]  # old name -> new name
+    unpaired_old: list[str]  # declared only in the old text, no counterpart found
     unpaired_new: list[str]
-    only_old: list[Item]             # items left over after the renaming
+    only_old: list[Item]  # items left over after the renaming
     only_new: list[Item]
-    count: int                       # items in the old text
+    count: int  # items in the old text
 
     @property
     def equivalent(self) -> bool:
@@ -135,9 +153,11 @@ class Comparison:
 
     def summary(self) -> str:
         verdict = "equivalent up to renaming" if self.equivalent else "NOT equivalent"
-        return (f"{verdict}: {self.count} module items, {len(self.renamed)} signals renamed, "
-                f"{len(self.only_old)} old and {len(self.only_new)} new items unmatched, "
-                f"{len(self.unpaired_old) + len(self.unpaired_new)} names without a counterpart")
+        return (
+            f"{verdict}: {self.count} module items, {len(self.renamed)} signals renamed, "
+            f"{len(self.only_old)} old and {len(self.only_new)} new items unmatched, "
+            f"{len(self.unpaired_old) + len(self.unpaired_new)} names without a counterpart"
+        )
 
 
 def compare(old_text: str, new_text: str) -> Comparison:
@@ -148,10 +168,14 @@ def compare(old_text: str, new_text: str) -> Comparison:
     mapping = pair_names(old, new, gone, came)
     renamed = collections.Counter(canonical(tuple(mapping.get(t, t) for t in item)) for item in old)
     target = collections.Counter(canonical(item) for item in new)
-    return Comparison(renamed=mapping, unpaired_old=sorted(gone - set(mapping)),
-                      unpaired_new=sorted(came - set(mapping.values())),
-                      only_old=list((renamed - target).elements()), only_new=list((target - renamed).elements()),
-                      count=len(old))
+    return Comparison(
+        renamed=mapping,
+        unpaired_old=sorted(gone - set(mapping)),
+        unpaired_new=sorted(came - set(mapping.values())),
+        only_old=list((renamed - target).elements()),
+        only_new=list((target - renamed).elements()),
+        count=len(old),
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -55,27 +55,40 @@ class AcceleratorGeometry:
     plasticity_pairs: int = 4
     trace_halving: bool = False
     coeff_beats: int = 1
-    mem_latency: int = 1    # the memories the engines read (weights, coefficients, events, traces, psums, V, inputs)
-    start_register: bool = False   # the scheduler's start lines from a register (one cycle more per phase)
+    mem_latency: int = 1  # the memories the engines read (weights, coefficients, events, traces, psums, V, inputs)
+    start_register: bool = False  # the scheduler's start lines from a register (one cycle more per phase)
 
     @classmethod
     def from_configs(cls, net, hw) -> "AcceleratorGeometry":
         if hw.mem_latency not in READ_LATENCIES:
-            raise ValueError(f"mem_latency={hw.mem_latency}: the RTL's block RAMs read in one of {READ_LATENCIES} "
-                             "cycles (2: with their output registers)")
+            raise ValueError(
+                f"mem_latency={hw.mem_latency}: the RTL's block RAMs read in one of {READ_LATENCIES} "
+                "cycles (2: with their output registers)"
+            )
         if hw.trace_halving and net.lam != 0.5:
             raise ValueError(f"lam={net.lam}: hardware built with trace_halving runs only networks with lam = 0.5")
-        return cls(tuple(net.sizes), tuple(net.neurons), hw.lanes, hw.add_latency, hw.mul_latency,
-                   hw.plasticity_pairs, hw.trace_halving, hw.coeff_beats, hw.mem_latency, hw.start_register)
+        return cls(
+            tuple(net.sizes),
+            tuple(net.neurons),
+            hw.lanes,
+            hw.add_latency,
+            hw.mul_latency,
+            hw.plasticity_pairs,
+            hw.trace_halving,
+            hw.coeff_beats,
+            hw.mem_latency,
+            hw.start_register,
+        )
 
     def __post_init__(self):
         unknown = sorted(set(self.neurons) - set(config.NEURON_KINDS))
         if unknown:
-            raise ValueError(f"neurons={list(self.neurons)}: the accelerator builds "
-                             f"{sorted(config.NEURON_KINDS)}, not {unknown}")
+            raise ValueError(
+                f"neurons={list(self.neurons)}: the accelerator builds {sorted(config.NEURON_KINDS)}, not {unknown}"
+            )
         if not 1 <= self.layers <= MAX_LAYERS:
             raise ValueError(f"sizes={list(self.sizes)}: the accelerator supports 1 to {MAX_LAYERS} layers")
-        rows = max(self.words(l) for l in range(self.layers)) * self.coeff_beats   # the largest write: coefficients
+        rows = max(self.words(l) for l in range(self.layers)) * self.coeff_beats  # the largest write: coefficients
         if max(self.sizes) > 1 << COUNT_BITS or rows > 1 << COUNT_BITS:
             raise ValueError(f"sizes={list(self.sizes)}: a memory would exceed the protocol's 2^{COUNT_BITS} words")
 
@@ -101,28 +114,43 @@ class AcceleratorGeometry:
     @property
     def plasticity(self) -> PlasticityGeometry:
         """The one plasticity engine, for every layer."""
-        return PlasticityGeometry(self.shapes, self.lanes, self.add_latency, self.mul_latency, self.mem_latency,
-                                  self.plasticity_pairs,
-                                  self.coeff_beats)
+        return PlasticityGeometry(
+            self.shapes,
+            self.lanes,
+            self.add_latency,
+            self.mul_latency,
+            self.mem_latency,
+            self.plasticity_pairs,
+            self.coeff_beats,
+        )
 
     @property
     def name(self) -> str:
         kinds = "".join(config.NEURON_KINDS[k].letter for k in self.neurons)
-        return (f"fireflyp_{'_'.join(map(str, self.sizes))}_{kinds}_p{self.lanes}"
-                f"_a{self.add_latency}_m{self.mul_latency}_r{self.plasticity_pairs}{'_h' if self.trace_halving else ''}"
-                f"{f'_c{self.coeff_beats}' if self.coeff_beats > 1 else ''}"
-                f"{f'_d{self.mem_latency}' if self.mem_latency > 1 else ''}{'_s' if self.start_register else ''}")
+        return (
+            f"fireflyp_{'_'.join(map(str, self.sizes))}_{kinds}_p{self.lanes}"
+            f"_a{self.add_latency}_m{self.mul_latency}_r{self.plasticity_pairs}{'_h' if self.trace_halving else ''}"
+            f"{f'_c{self.coeff_beats}' if self.coeff_beats > 1 else ''}"
+            f"{f'_d{self.mem_latency}' if self.mem_latency > 1 else ''}{'_s' if self.start_register else ''}"
+        )
 
 
-HOST_PORTS = (Port("clk", 1, "in"), Port("cmd_valid", 1, "in"), Port("cmd_ready", 1, "out"),
-              Port("cmd_data", 32, "in"), Port("rsp_valid", 1, "out"), Port("rsp_ready", 1, "in"),
-              Port("rsp_data", 32, "out"))
+HOST_PORTS = (
+    Port("clk", 1, "in"),
+    Port("cmd_valid", 1, "in"),
+    Port("cmd_ready", 1, "out"),
+    Port("cmd_data", 32, "in"),
+    Port("rsp_valid", 1, "out"),
+    Port("rsp_ready", 1, "in"),
+    Port("rsp_data", 32, "out"),
+)
 
 
 def accelerator_design(geo: AcceleratorGeometry) -> Design:
     """The top as a :class:`~fireflyp.hdl.design.Design` (convertible, simulatable)."""
-    return Design(geo.name, lambda **sig: accelerator(**sig, geo=geo), HOST_PORTS,
-                  source_key=hdl_source_key("accelerator", geo))
+    return Design(
+        geo.name, lambda **sig: accelerator(**sig, geo=geo), HOST_PORTS, source_key=hdl_source_key("accelerator", geo)
+    )
 
 
 def lint_waived(warning: str) -> bool:
@@ -151,12 +179,13 @@ VECTOR_BITS = 16  # per-layer flag vectors, indexed by the scheduler's 4-bit pha
 
 def _vector(bits: list):
     """A 16-bit signal whose bit ``k`` follows ``bits[k]`` (the rest 0)."""
-    return ConcatSignal(intbv(0)[VECTOR_BITS - len(bits):], *reversed(bits))
+    return ConcatSignal(intbv(0)[VECTOR_BITS - len(bits) :], *reversed(bits))
 
 
 @block
-def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, geo: AcceleratorGeometry,
-                link_reset=None):
+def accelerator(
+    clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, geo: AcceleratorGeometry, link_reset=None
+):
     L, P, K, M = geo.layers, geo.lanes, geo.add_latency, geo.mul_latency
     WIDE = 16 * P
     parts = []
@@ -164,9 +193,20 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     # --- host port and config registers -------------------------------------------
     h = HostMemory(field_bits=4, addr_bits=COUNT_BITS, wdata_bits=64 * P, rdata_bits=max(WIDE, 32))
     cfg, ctl = ConfigWrite(4, 16), RunControl(COUNT_BITS, 32)
-    parts.append(host_port(clk, Stream.of(valid=cmd_valid, ready=cmd_ready, data=cmd_data),
-                           Stream.of(valid=rsp_valid, ready=rsp_ready, data=rsp_data), h, cfg, ctl, P,
-                           geo.coeff_beats, geo.mem_latency, link_reset))
+    parts.append(
+        host_port(
+            clk,
+            Stream.of(valid=cmd_valid, ready=cmd_ready, data=cmd_data),
+            Stream.of(valid=rsp_valid, ready=rsp_ready, data=rsp_data),
+            h,
+            cfg,
+            ctl,
+            P,
+            geo.coeff_beats,
+            geo.mem_latency,
+            link_reset,
+        )
+    )
 
     lam, v_th, v_reset, w_max, flags = (_sig(16) for _ in range(5))
 
@@ -203,13 +243,28 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     fwd_done, upd_done = _vector(neuron_done), _vector(plast_done)
     npar = _flag()
     parts.append(_invert(par, npar))
-    parts.append(scheduler(clk, ctl, fwd_done, upd_done, upd_en, input_start, psum_start, upd_start, par, first, fresh,
-                           L, geo.start_register))
+    parts.append(
+        scheduler(
+            clk,
+            ctl,
+            fwd_done,
+            upd_done,
+            upd_en,
+            input_start,
+            psum_start,
+            upd_start,
+            par,
+            first,
+            fresh,
+            L,
+            geo.start_register,
+        )
+    )
 
     # --- neuron groups: producers' ports and the trace memories ------------------------
     sizes = geo.sizes
-    prod = [_NeuronPorts(n, geo.tiles(n), P) for n in sizes]      # group g's producer
-    packed = []            # group g: (read address, read data) of its packed trace memory
+    prod = [_NeuronPorts(n, geo.tiles(n), P) for n in sizes]  # group g's producer
+    packed = []  # group g: (read address, read data) of its packed trace memory
     # group g: the (address, busy, old bank) of each engine reading it
     packed_readers: list[list] = [[] for _ in sizes]
     host_trace = []
@@ -217,30 +272,58 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         pr = prod[g]
         nb, tb = address_bits(n), address_bits(geo.tiles(n))
         s_wa, s_ra, s_raw = _sig(nb + 1), _sig(nb + 1), _sig(16)
-        parts += [_concat2(par, pr.s.waddr, s_wa), _bank_read(npar, h.reading, h.raddr, pr.s.raddr, s_ra),
-                  sdp_ram(clk, pr.s.we, s_wa, pr.s.wdata, s_ra, s_raw, 2 << nb, contents=f"traces {g}",
-                          latency=geo.mem_latency),
-                  _mask(first, s_raw, pr.s.rdata)]
+        parts += [
+            _concat2(par, pr.s.waddr, s_wa),
+            _bank_read(npar, h.reading, h.raddr, pr.s.raddr, s_ra),
+            sdp_ram(
+                clk, pr.s.we, s_wa, pr.s.wdata, s_ra, s_raw, 2 << nb, contents=f"traces {g}", latency=geo.mem_latency
+            ),
+            _mask(first, s_raw, pr.s.rdata),
+        ]
         host_trace.append(pr.s.rdata)
         q_we, q_waddr, q_wdata = _flag(), _sig(tb), _sig(WIDE)
         q_wa, q_ra, q_rdata = _sig(tb + 1), _sig(tb + 1), _sig(WIDE)
-        produced = input_done if g == 0 else neuron_done[g - 1]     # with the producer's last trace write
-        parts += [_packer(clk, pr.s.we, produced, pr.s.wdata, q_we, q_waddr, q_wdata, n, P),
-                  _concat2(par, q_waddr, q_wa),
-                  sdp_ram(clk, q_we, q_wa, q_wdata, q_ra, q_rdata, 2 << tb, contents=f"packed traces {g}",
-                          latency=geo.mem_latency)]
+        produced = input_done if g == 0 else neuron_done[g - 1]  # with the producer's last trace write
+        parts += [
+            _packer(clk, pr.s.we, produced, pr.s.wdata, q_we, q_waddr, q_wdata, n, P),
+            _concat2(par, q_waddr, q_wa),
+            sdp_ram(
+                clk, q_we, q_wa, q_wdata, q_ra, q_rdata, 2 << tb, contents=f"packed traces {g}", latency=geo.mem_latency
+            ),
+        ]
         packed.append((q_ra, q_rdata))
 
     # the input stage: a linear neuron unit over the inputs
     n0, t0 = sizes[0], geo.tiles(sizes[0])
     in_we = _flag()
     in_waddr = _sig(address_bits(t0))
-    pr = prod[0]           # the input stage has no V: pr.v.rdata stays an undriven +0
-    parts += [_host_write(h.we, h.wkind, h.layer, int(WriteKind.INPUT), 0, h.waddr, in_we, in_waddr),
-              sdp_ram(clk, in_we, in_waddr, h.wdata(WIDE, 0), pr.p.raddr, pr.p.rdata, t0, contents="input",
-                      latency=geo.mem_latency)]
-    parts.append(_neuron(clk, input_start, input_done, lam, v_th, v_reset, pr,
-                         NeuronGeometry(n0, P, "linear", K, M, geo.trace_halving, geo.mem_latency)))
+    pr = prod[0]  # the input stage has no V: pr.v.rdata stays an undriven +0
+    parts += [
+        _host_write(h.we, h.wkind, h.layer, int(WriteKind.INPUT), 0, h.waddr, in_we, in_waddr),
+        sdp_ram(
+            clk,
+            in_we,
+            in_waddr,
+            h.wdata(WIDE, 0),
+            pr.p.raddr,
+            pr.p.rdata,
+            t0,
+            contents="input",
+            latency=geo.mem_latency,
+        ),
+    ]
+    parts.append(
+        _neuron(
+            clk,
+            input_start,
+            input_done,
+            lam,
+            v_th,
+            v_reset,
+            pr,
+            NeuronGeometry(n0, P, "linear", K, M, geo.trace_halving, geo.mem_latency),
+        )
+    )
 
     # --- the plasticity engine, shared by the layers (the schedule runs one update at a time)
     ug = geo.plasticity
@@ -248,19 +331,30 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     u_start, u_done, u_current = _flag(), _flag(), _sig(4)
     u_layer_bits = [_flag() for _ in range(4)]
     u_layer = ConcatSignal(*reversed(u_layer_bits))
-    u_w = RamPort(uab, WIDE)           # the weight word of the layer it updates (routed by u_current)
+    u_w = RamPort(uab, WIDE)  # the weight word of the layer it updates (routed by u_current)
     c = ReadPort(ug.coeff_addr_bits, ug.coeff_bits)
     c_we, c_waddr = _flag(), _sig(ug.coeff_addr_bits)
-    c_wdata = h.wdata if ug.beats == 1 else h.wdata(ug.coeff_bits, 0)   # a row is the payload's low slots
+    c_wdata = h.wdata if ug.beats == 1 else h.wdata(ug.coeff_bits, 0)  # a row is the payload's low slots
     pre, post = ReadPort(ug.bits(ug.pre_words), WIDE), ReadPort(ug.bits(ug.tiles_of), WIDE)
     upd_busy = [_flag() for _ in range(L)]
-    parts += [_first_start(upd_start, u_start, u_layer_bits),
-              _coeff_write(clk, h.we, h.wkind, h.layer, h.waddr, c_we, c_waddr, ug),
-              sdp_ram(clk, c_we, c_waddr, c_wdata, c.raddr, c.rdata, ug.coeff_rows, contents="coefficients",
-                      latency=geo.mem_latency),
-              plasticity_unit(clk, u_start, u_layer, u_done, u_current, clip_en, w_max, c, pre, post, u_w, ug),
-              select_by(u_current, [packed[g][1] for g in range(L)], pre.rdata),
-              select_by(u_current, [packed[g + 1][1] for g in range(L)], post.rdata)]
+    parts += [
+        _first_start(upd_start, u_start, u_layer_bits),
+        _coeff_write(clk, h.we, h.wkind, h.layer, h.waddr, c_we, c_waddr, ug),
+        sdp_ram(
+            clk,
+            c_we,
+            c_waddr,
+            c_wdata,
+            c.raddr,
+            c.rdata,
+            ug.coeff_rows,
+            contents="coefficients",
+            latency=geo.mem_latency,
+        ),
+        plasticity_unit(clk, u_start, u_layer, u_done, u_current, clip_en, w_max, c, pre, post, u_w, ug),
+        select_by(u_current, [packed[g][1] for g in range(L)], pre.rdata),
+        select_by(u_current, [packed[g + 1][1] for g in range(L)], post.rdata),
+    ]
 
     # --- the psum unit, shared by the layers (forward passes run one at a time) -------------
     pg = geo.psum
@@ -269,9 +363,11 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     p_layer = ConcatSignal(*reversed(p_layer_bits))
     p_ev, p_events = ReadPort(pg.event_bits, pg.event_bits + 16), _sig(pg.count_bits)
     p_w, res = ReadPort(pg.row_bits, WIDE), WritePort(pg.tile_bits, WIDE)
-    parts += [_first_start([input_done] + psum_start[1:], p_start, p_layer_bits),
-              psum_unit(clk, p_start, p_layer, p_current, p_events, p_ev, p_w, res, p_done, pg)]
-    ev_lists, event_counts = [], []     # per layer, widened to the unit's ports
+    parts += [
+        _first_start([input_done] + psum_start[1:], p_start, p_layer_bits),
+        psum_unit(clk, p_start, p_layer, p_current, p_events, p_ev, p_w, res, p_done, pg),
+    ]
+    ev_lists, event_counts = [], []  # per layer, widened to the unit's ports
 
     # --- the layers -----------------------------------------------------------------------
     host_weights, host_v = [], []
@@ -284,38 +380,82 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
 
         # the event list of this layer's inputs, written by their producer
         ev_raddr, ev_rdata = _sig(len(src.ev.waddr)), _sig(len(src.ev.wdata))
-        parts += [_low_bits(p_ev.raddr, ev_raddr),
-                  sdp_ram(clk, src.ev.we, src.ev.waddr, src.ev.wdata, ev_raddr, ev_rdata, n_in,
-                          contents=f"events {l}", latency=geo.mem_latency)]
+        parts += [
+            _low_bits(p_ev.raddr, ev_raddr),
+            sdp_ram(
+                clk,
+                src.ev.we,
+                src.ev.waddr,
+                src.ev.wdata,
+                ev_raddr,
+                ev_rdata,
+                n_in,
+                contents=f"events {l}",
+                latency=geo.mem_latency,
+            ),
+        ]
         ev_lists.append(_widened(ev_rdata, len(p_ev.rdata)))
         event_counts.append(_widened(src.n_events, len(p_events)))
 
         # weights: one reader at a time (host, plasticity engine or psum unit)
         w_ra, w_raw, w_eff = _sig(ab), _sig(WIDE), _sig(WIDE)
-        w_ok = _flag() if (1 << ab) > words else None   # an address that cannot pass the words needs no guard
+        w_ok = _flag() if (1 << ab) > words else None  # an address that cannot pass the words needs no guard
         w_we, w_wa = _flag(), _sig(ab)
-        parts += [_layer_done(u_done, u_current, l, plast_done[l]),
-                  _busy(clk, upd_start[l], plast_done[l], upd_busy[l]),
-                  _weight_read(h.reading, h.raddr, upd_busy[l], u_w.raddr, p_current, l, p_w.raddr, w_ra, w_ok,
-                               words),
-                  _layer_write(u_w.we, u_w.waddr, u_current, l, w_we, w_wa),
-                  sdp_ram(clk, w_we, w_wa, u_w.wdata, w_ra, w_raw, words, contents=f"weights {l}",
-                          latency=geo.mem_latency, read_ok=w_ok),
-                  _mask(fresh(l), w_raw, w_eff)]
+        parts += [
+            _layer_done(u_done, u_current, l, plast_done[l]),
+            _busy(clk, upd_start[l], plast_done[l], upd_busy[l]),
+            _weight_read(h.reading, h.raddr, upd_busy[l], u_w.raddr, p_current, l, p_w.raddr, w_ra, w_ok, words),
+            _layer_write(u_w.we, u_w.waddr, u_current, l, w_we, w_wa),
+            sdp_ram(
+                clk,
+                w_we,
+                w_wa,
+                u_w.wdata,
+                w_ra,
+                w_raw,
+                words,
+                contents=f"weights {l}",
+                latency=geo.mem_latency,
+                read_ok=w_ok,
+            ),
+            _mask(fresh(l), w_raw, w_eff),
+        ]
         host_weights.append(w_eff)
 
         # the forward engine: the shared psum unit's results, then this layer's neuron unit
         r_we, r_wa, psum_done = _flag(), _sig(tbits), _flag()
-        parts += [_layer_done(p_done, p_current, l, psum_done),
-                  _layer_write(res.we, res.waddr, p_current, l, r_we, r_wa),
-                  sdp_ram(clk, r_we, r_wa, res.wdata, out.p.raddr, out.p.rdata, tiles, contents=f"psums {l}",
-                          latency=geo.mem_latency)]
+        parts += [
+            _layer_done(p_done, p_current, l, psum_done),
+            _layer_write(res.we, res.waddr, p_current, l, r_we, r_wa),
+            sdp_ram(
+                clk,
+                r_we,
+                r_wa,
+                res.wdata,
+                out.p.raddr,
+                out.p.rdata,
+                tiles,
+                contents=f"psums {l}",
+                latency=geo.mem_latency,
+            ),
+        ]
         if ng.kind == "lif":
             v_ra, v_raw = _sig(ng.neuron_bits), _sig(16)
-            parts += [_host_or(h.reading, h.raddr, out.v.raddr, v_ra),
-                      sdp_ram(clk, out.v.we, out.v.waddr, out.v.wdata, v_ra, v_raw, n_out, contents=f"V {l}",
-                              latency=geo.mem_latency),
-                      _mask(first, v_raw, out.v.rdata)]
+            parts += [
+                _host_or(h.reading, h.raddr, out.v.raddr, v_ra),
+                sdp_ram(
+                    clk,
+                    out.v.we,
+                    out.v.waddr,
+                    out.v.wdata,
+                    v_ra,
+                    v_raw,
+                    n_out,
+                    contents=f"V {l}",
+                    latency=geo.mem_latency,
+                ),
+                _mask(first, v_raw, out.v.rdata),
+            ]
         # a linear layer has no V memory: out.v.rdata stays an undriven +0 (a constant wire)
         host_v.append(out.v.rdata)
         parts.append(_neuron(clk, psum_done, neuron_done[l], lam, v_th, v_reset, out, ng))
@@ -326,9 +466,12 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
         packed_readers[l].append((pre.raddr, upd_busy[l], old_bank))
         packed_readers[l + 1].append((post.raddr, upd_busy[l], old_bank))
 
-    parts += [select_by(u_current, host_weights, u_w.rdata), select_by(p_current, host_weights, p_w.rdata),
-              select_by(p_current, ev_lists, p_ev.rdata),
-              _pick_by_start([input_done] + psum_start[1:], event_counts, p_events)]   # sampled with the start
+    parts += [
+        select_by(u_current, host_weights, u_w.rdata),
+        select_by(p_current, host_weights, p_w.rdata),
+        select_by(p_current, ev_lists, p_ev.rdata),
+        _pick_by_start([input_done] + psum_start[1:], event_counts, p_events),
+    ]  # sampled with the start
 
     # packed trace read ports: the layer the plasticity engine updates now
     for g in range(L + 1):
@@ -337,8 +480,11 @@ def accelerator(clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_d
     # the last layer's outputs, for the host
     out = prod[L]
     act_rdata = _sig(16)
-    parts.append(sdp_ram(clk, out.act.we, out.act.waddr, out.act.wdata, h.raddr(out.nb, 0), act_rdata, sizes[L],
-                         contents="outputs"))
+    parts.append(
+        sdp_ram(
+            clk, out.act.we, out.act.waddr, out.act.wdata, h.raddr(out.nb, 0), act_rdata, sizes[L], contents="outputs"
+        )
+    )
 
     # --- host reads ---------------------------------------------------------------------------
     candidates = [(int(ReadKind.WEIGHT), l, host_weights[l]) for l in range(L)]
@@ -435,12 +581,12 @@ def _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_layer, layer: int, 
     it runs this layer (``psum_layer``), so ``ok`` needs no compare behind its address
     adder. ``ok`` is None where the address cannot pass the words: the RAM reads always."""
     ab = len(q)
-    host, engine = Signal(intbv(0)[ab:]), Signal(intbv(0)[ab:])   # the shared addresses, cut to this layer's
+    host, engine = Signal(intbv(0)[ab:]), Signal(intbv(0)[ab:])  # the shared addresses, cut to this layer's
 
     @always_comb
     def cut():
         host.next = h_raddr[ab:]
-        engine.next = u_raddr[ab:]   # the shared engine's address is as wide as its largest layer's
+        engine.next = u_raddr[ab:]  # the shared engine's address is as wide as its largest layer's
 
     @always_comb
     def select():
@@ -453,12 +599,13 @@ def _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_layer, layer: int, 
 
     parts = [cut, select]
     if ok is not None:
+
         @always_comb
         def enable():
             if h_reading:
                 ok.next = host < words
             elif upd_busy:
-                ok.next = engine < words   # early in a run the engine's delayed address is the last run's
+                ok.next = engine < words  # early in a run the engine's delayed address is the last run's
             else:
                 ok.next = psum_layer == layer
 
@@ -486,7 +633,7 @@ def _first_start(starts: list, start, layer_bits: list):
     parts = [_any_of(lines, (1 << len(starts)) - 1, start)]
     for k, bit in enumerate(layer_bits):  # bit k is set for the layers whose index has bit k
         mask = sum(1 << l for l in range(len(starts)) if l >> k & 1)
-        if mask:        # else the bit stays an undriven 0
+        if mask:  # else the bit stays an undriven 0
             parts.append(_any_of(lines, mask, bit))
     return parts
 
@@ -495,9 +642,9 @@ def _first_start(starts: list, start, layer_bits: list):
 def _pick_by_start(starts: list, values: list, out):
     """``out`` = the value of the layer whose start line is high (at most one is), +0
     when none: an AND-OR of the lines themselves, so no layer index is encoded first."""
-    parts, previous = [], Signal(intbv(0)[len(out):])     # undriven: the +0 the chain starts from
+    parts, previous = [], Signal(intbv(0)[len(out) :])  # undriven: the +0 the chain starts from
     for line, value in zip(starts, values):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
-        either = Signal(intbv(0)[len(out):])
+        either = Signal(intbv(0)[len(out) :])
         parts.append(_or_if(line, value, previous, either))
         previous = either
     parts.append(connect(previous, out))
@@ -543,7 +690,7 @@ def _low_bits(d, q):
 
 def _widened(sig, width: int):
     """``sig`` zero-extended to ``width`` bits (a shared unit's port)."""
-    return sig if len(sig) == width else ConcatSignal(intbv(0)[width - len(sig):], sig)
+    return sig if len(sig) == width else ConcatSignal(intbv(0)[width - len(sig) :], sig)
 
 
 @block
@@ -575,7 +722,7 @@ def _coeff_write(clk, h_we, h_wkind, h_layer, h_waddr, we, waddr, geo: Plasticit
     ``h_layer``, which the host port sets at a command's header, cycles before the
     first word is written."""
     BASE = tuple(geo.coeff_base(l) * geo.beats if l < geo.layers else 0 for l in range(1 << 4))
-    base = Signal(intbv(0)[len(waddr):])
+    base = Signal(intbv(0)[len(waddr) :])
     cb = len(waddr)
 
     @always(clk.posedge)
@@ -584,7 +731,7 @@ def _coeff_write(clk, h_we, h_wkind, h_layer, h_waddr, we, waddr, geo: Plasticit
 
     @always_comb
     def decode():
-        total = intbv(0)[cb + 1:]
+        total = intbv(0)[cb + 1 :]
         total[:] = base + h_waddr[cb:]
         we.next = h_we and h_wkind == int(WriteKind.COEFF) and h_layer < geo.layers
         waddr.next = total[cb:]
@@ -609,7 +756,7 @@ def _packed_read(par, npar, readers, q):
     """Read address of a packed trace memory: ``readers`` is one or two
     ``(addr, busy, old_bank)``; the first busy one wins."""
     tb = len(q) - 1
-    (a0, b0, old0), (a1, _, old1) = readers[0], readers[-1]   # the second one's busy: implied
+    (a0, b0, old0), (a1, _, old1) = readers[0], readers[-1]  # the second one's busy: implied
     bank0, bank1 = (npar if old0 else par), (npar if old1 else par)
 
     @always_comb
@@ -630,7 +777,7 @@ def _packer(clk, we, last, wdata, q_we, q_waddr, q_wdata, n: int, lanes: int):
     write resets, not from the write address, so no address compare sits between
     the producer's delay line and the packed memory's write enable."""
     P, lb = lanes, address_bits(lanes)
-    lane, tile = Signal(intbv(0)[lb:]), Signal(intbv(0)[len(q_waddr):])
+    lane, tile = Signal(intbv(0)[lb:]), Signal(intbv(0)[len(q_waddr) :])
     held = [Signal(intbv(0)[16:]) for _ in range(P)]
     merged = [Signal(intbv(0)[16:]) for _ in range(P)]
 
@@ -679,10 +826,10 @@ def _packer_lane(clk, we, lane, wdata, held, merged, p: int):
 def _read_mux(kind, layer, candidates, out):
     """``out`` = the candidate ``(kind, layer, signal)`` that matches (``layer`` -1:
     any), zero-extended; +0 when none does."""
-    previous = Signal(intbv(0)[len(out):])   # undriven: the constant +0 that ends the chain
+    previous = Signal(intbv(0)[len(out) :])  # undriven: the constant +0 that ends the chain
     links = []
     for k, (want_kind, want_layer, value) in enumerate(candidates):  # a chain of 2-way muxes
-        link = Signal(intbv(0)[len(out):])
+        link = Signal(intbv(0)[len(out) :])
         links.append(_read_link(kind, layer, want_kind, want_layer, value, previous, link))
         previous = link
     links.append(connect(previous, out))
@@ -697,7 +844,7 @@ def _read_link(kind, layer, want_kind: int, want_layer: int, value, previous, ou
     wide = value
     parts = []
     if pad > 0:
-        wide = Signal(intbv(0)[len(out):])
+        wide = Signal(intbv(0)[len(out) :])
         parts.append(_zero_extend(value, wide))
 
     @always_comb

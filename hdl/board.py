@@ -50,12 +50,12 @@ class Mmcm:
         """The exact (or nearest) setting; ``ValueError`` when nothing is within 0.5 %."""
         best = None
         for divclk in range(1, 11):
-            for mult8 in range(16, 513):            # CLKFBOUT_MULT_F 2.000-64.000 in 1/8 steps
+            for mult8 in range(16, 513):  # CLKFBOUT_MULT_F 2.000-64.000 in 1/8 steps
                 mult = mult8 / 8
                 vco = f_in_mhz * mult / divclk
                 if not 600 <= vco <= 1200:
                     continue
-                for out8 in range(8, 1025):        # CLKOUT0_DIVIDE_F 1.000-128.000 in 1/8 steps
+                for out8 in range(8, 1025):  # CLKOUT0_DIVIDE_F 1.000-128.000 in 1/8 steps
                     f = vco / (out8 / 8)
                     err = abs(f - f_out_mhz)
                     if best is None or err < best[0] - 1e-9:
@@ -79,36 +79,57 @@ class BoardConfig:
         return cpb
 
 
-BOARD_PORTS = (Port("sysclk", 1, "in"), Port("uart_txd_in", 1, "in"), Port("uart_rxd_out", 1, "out"),
-               Port("led", 2, "out"))
+BOARD_PORTS = (
+    Port("sysclk", 1, "in"),
+    Port("uart_txd_in", 1, "in"),
+    Port("uart_rxd_out", 1, "out"),
+    Port("led", 2, "out"),
+)
 
 
 def board_design(geo: AcceleratorGeometry, clks_per_bit: int, mmcm: Mmcm | None = None) -> Design:
     name = f"board_{geo.name}_b{clks_per_bit}" + ("" if mmcm is None else "_mmcm")
-    return Design(name, lambda **sig: board_top(**sig, geo=geo, clks_per_bit=clks_per_bit, mmcm=mmcm), BOARD_PORTS,
-                  clock="sysclk", source_key=hdl_source_key("board", geo, clks_per_bit, mmcm))
+    return Design(
+        name,
+        lambda **sig: board_top(**sig, geo=geo, clks_per_bit=clks_per_bit, mmcm=mmcm),
+        BOARD_PORTS,
+        clock="sysclk",
+        source_key=hdl_source_key("board", geo, clks_per_bit, mmcm),
+    )
 
 
 @block
-def board_top(sysclk, uart_txd_in, uart_rxd_out, led, geo: AcceleratorGeometry, clks_per_bit: int,
-              mmcm: Mmcm | None = None):
+def board_top(
+    sysclk, uart_txd_in, uart_rxd_out, led, geo: AcceleratorGeometry, clks_per_bit: int, mmcm: Mmcm | None = None
+):
     parts = []
     if mmcm is None:
-        core, locked = sysclk, Signal(bool(1))   # undriven: a constant "locked"
+        core, locked = sysclk, Signal(bool(1))  # undriven: a constant "locked"
     else:
         core, locked = Signal(bool(0)), Signal(bool(0))
-        parts.append(mmcm_clock(sysclk, core, locked, round(1000.0 / mmcm.f_in_mhz, 3), mmcm.mult, mmcm.divclk,
-                                mmcm.out_div))
+        parts.append(
+            mmcm_clock(sysclk, core, locked, round(1000.0 / mmcm.f_in_mhz, 3), mmcm.mult, mmcm.divclk, mmcm.out_div)
+        )
     # LOCKED into the core domain: both flops start (and stay, until lock) at "not locked"
     locked_meta, locked_sync, link_reset = Signal(bool(0)), Signal(bool(0)), Signal(bool(0))
     cmd_valid, cmd_ready, rsp_valid, rsp_ready, overrun = (Signal(bool(0)) for _ in range(5))
     cmd_data, rsp_data = Signal(intbv(0)[32:]), Signal(intbv(0)[32:])
-    heartbeat = Signal(intbv(0)[27:])   # the top bit toggles every 0.67 s at 200 MHz
+    heartbeat = Signal(intbv(0)[27:])  # the top bit toggles every 0.67 s at 200 MHz
     not_locked = Signal(bool(1))
-    parts += [accelerator(core, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, geo, link_reset),
-              uart_bridge(core, uart_txd_in, uart_rxd_out, Stream.of(valid=cmd_valid, ready=cmd_ready, data=cmd_data),
-                          Stream.of(valid=rsp_valid, ready=rsp_ready, data=rsp_data), overrun, not_locked,
-                          link_reset, clks_per_bit)]
+    parts += [
+        accelerator(core, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, geo, link_reset),
+        uart_bridge(
+            core,
+            uart_txd_in,
+            uart_rxd_out,
+            Stream.of(valid=cmd_valid, ready=cmd_ready, data=cmd_data),
+            Stream.of(valid=rsp_valid, ready=rsp_ready, data=rsp_data),
+            overrun,
+            not_locked,
+            link_reset,
+            clks_per_bit,
+        ),
+    ]
 
     @always(core.posedge)
     def synchronise_locked():
@@ -123,17 +144,17 @@ def board_top(sysclk, uart_txd_in, uart_rxd_out, led, geo: AcceleratorGeometry, 
     def beat():
         counted = intbv(0)[28:]
         counted[:] = heartbeat + 1
-        heartbeat.next = counted[27:]   # wraps around
+        heartbeat.next = counted[27:]  # wraps around
 
     @always_comb
     def leds():
         led.next[0] = heartbeat[len(heartbeat) - 1]
-        led.next[1] = overrun or not_locked   # lit: the UART lost a word, or the MMCM has not locked
+        led.next[1] = overrun or not_locked  # lit: the UART lost a word, or the MMCM has not locked
 
     return parts + [synchronise_locked, hold, beat, leds]
 
 
-STAND_IN_LOCK_CYCLES = 16   # the MyHDL stand-in's lock time (a real MMCM takes ~100 µs)
+STAND_IN_LOCK_CYCLES = 16  # the MyHDL stand-in's lock time (a real MMCM takes ~100 µs)
 
 
 @block

@@ -36,7 +36,7 @@ class Design:
     source_key: str | None = None
 
     def signals(self) -> dict:
-        return {p.name: Signal(intbv(0)[p.width:]) if p.width > 1 else Signal(bool(0)) for p in self.ports}
+        return {p.name: Signal(intbv(0)[p.width :]) if p.width > 1 else Signal(bool(0)) for p in self.ports}
 
     @property
     def inputs(self) -> list[Port]:
@@ -71,8 +71,7 @@ def convert(design: Design, out_dir: str | Path, *, testbench: bool = False) -> 
     instance = design.factory(**design.signals())
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # "port not used: clk" for latency 0 (see docs/fp16.md)
-        instance.convert(hdl="Verilog", path=str(out_dir), name=design.name, testbench=testbench,
-                         initial_values=True)
+        instance.convert(hdl="Verilog", path=str(out_dir), name=design.name, testbench=testbench, initial_values=True)
     path = out_dir / f"{design.name}.v"
     path.write_text(deterministic(path.read_text()))
     return path
@@ -98,6 +97,7 @@ def deterministic(verilog: str) -> str:
     """The same Verilog for the same design in every process: MyHDL orders the
     sensitivity lists of combinational blocks by Python's per-process string
     hashing and stamps the date and output path; sort the former, drop the latter."""
+
     def sort_list(m):
         names = [n.strip() for n in m.group(2).split(",")]
         if any(n.startswith(("posedge", "negedge")) for n in names):
@@ -122,10 +122,20 @@ def lint(verilog: str | Path, library: str | None = None) -> list[str]:
     if library is not None:
         (verilog.parent / "lint_library.v").write_text(library)
         files.append("lint_library.v")
-    out = subprocess.run(tool.command("--lint-only", "-Wall", "--top-module", verilog.stem, *files),
-                         cwd=verilog.parent, env=tool.env, capture_output=True, text=True)
-    return [line for line in (out.stdout + out.stderr).splitlines() if line.startswith("%")
-            and not line.startswith(("%Error: Exiting due to", *INTENDED)) and "lint_library.v" not in line]
+    out = subprocess.run(
+        tool.command("--lint-only", "-Wall", "--top-module", verilog.stem, *files),
+        cwd=verilog.parent,
+        env=tool.env,
+        capture_output=True,
+        text=True,
+    )
+    return [
+        line
+        for line in (out.stdout + out.stderr).splitlines()
+        if line.startswith("%")
+        and not line.startswith(("%Error: Exiting due to", *INTENDED))
+        and "lint_library.v" not in line
+    ]
 
 
 # Verilator >= 5.02x warns of a register declared with an initial value and assigned in

@@ -46,19 +46,22 @@ def stage(clk, d, q, registered: bool):
     Ports: ``clk`` (in), ``d`` (in), ``q`` (out).
     """
     if registered:
+
         @always(clk.posedge)
         def reg():
             q.next = d
+
         return reg
 
     @always_comb
     def wire():
         q.next = d
+
     return wire
 
 
 def _like(sig):
-    return Signal(intbv(0)[len(sig):]) if len(sig) > 1 else Signal(bool(0))
+    return Signal(intbv(0)[len(sig) :]) if len(sig) > 1 else Signal(bool(0))
 
 
 @block
@@ -117,7 +120,7 @@ def leading_zeros(x, count):
     wide zero test and a shift). Ports: ``x`` (in), ``count`` (out, at least ``k`` bits)."""
     width = len(x)
     k = width.bit_length()
-    padded = Signal(intbv(0)[1 << k:])
+    padded = Signal(intbv(0)[1 << k :])
     parts = [_padded_with_one(x, padded)]
     level = []
     for i in range(1 << (k - 1)):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
@@ -128,7 +131,7 @@ def leading_zeros(x, count):
         merged = []
         for m in range(len(level) // 2):
             (zero_lo, count_lo), (zero_hi, count_hi) = level[2 * m], level[2 * m + 1]
-            zero, both = Signal(bool(0)), Signal(intbv(0)[len(count_lo) + 1:])
+            zero, both = Signal(bool(0)), Signal(intbv(0)[len(count_lo) + 1 :])
             parts.append(_zeros_of_halves(zero_hi, count_hi, count_lo, both))
             if m != 0:
                 parts.append(_both_zero(zero_hi, zero_lo, zero))
@@ -156,9 +159,10 @@ def _zeros_of_pair(padded, i: int, zero, first, lowest: bool):
     The lowest node of each level drives no ``zero``: only its parent's ``zero`` would
     read it, and the lowest node's parent needs none (the padding ends in a 1)."""
     if lowest:
+
         @always_comb
         def lowest_leaf():
-            first.next = padded[0] and not padded[1]     # (padded[0] is the padding's 1)
+            first.next = padded[0] and not padded[1]  # (padded[0] is the padding's 1)
 
         return lowest_leaf
 
@@ -201,6 +205,7 @@ def _widened_count(d, q):
     """``q`` = ``d``, zero-extended."""
     extra = len(q) - len(d)
     if extra == 0:
+
         @always_comb
         def same():
             q.next = d
@@ -214,7 +219,7 @@ def _widened_count(d, q):
     return widen
 
 
-ADD_SLOTS = ("output", "normalised", "aligned", "summed", "ordered", "counted")   # the order latency fills them
+ADD_SLOTS = ("output", "normalised", "aligned", "summed", "ordered", "counted")  # the order latency fills them
 
 
 def _add_slots(latency: int) -> tuple[dict, int]:
@@ -268,7 +273,7 @@ def fp16_add(clk, a, b, y, latency: int = 2):
         e_b = intbv(0)[5:]
         mag_a[:] = a[15:0]
         mag_b[:] = b[15:0]
-        e_a[:] = a[15:10]              # subnormals: effective exponent 1
+        e_a[:] = a[15:10]  # subnormals: effective exponent 1
         if a[15:10] == 0:
             e_a[:] = 1
         e_b[:] = b[15:10]
@@ -284,7 +289,7 @@ def fp16_add(clk, a, b, y, latency: int = 2):
             c0.next = IS_INF
         else:
             c0.next = NORMAL
-        if mag_b > mag_a:       # ('big' and 'small' are Verilog keywords: hi and lo)
+        if mag_b > mag_a:  # ('big' and 'small' are Verilog keywords: hi and lo)
             hi0.next = mag_b
             lo0.next = mag_a
             s0.next = b[15]
@@ -294,12 +299,17 @@ def fp16_add(clk, a, b, y, latency: int = 2):
             lo0.next = mag_b
             s0.next = a[15]
             shift0.next = e_a - e_b
-        z0.next = a[15] and b[15]          # the sign of an exact zero sum
+        z0.next = a[15] and b[15]  # the sign of an exact zero sum
         sub0.next = a[15] != b[15]
 
     # align -> slot "aligned": significands with 3 guard bits, the smaller one shifted
-    c1, s1, z1, sub1, e1 = (Signal(intbv(0)[2:]), Signal(bool(0)), Signal(bool(0)), Signal(bool(0)),
-                            Signal(intbv(0)[5:]))
+    c1, s1, z1, sub1, e1 = (
+        Signal(intbv(0)[2:]),
+        Signal(bool(0)),
+        Signal(bool(0)),
+        Signal(bool(0)),
+        Signal(intbv(0)[5:]),
+    )
     hi1, lo1 = Signal(intbv(0)[14:]), Signal(intbv(0)[14:])
     c1q, s1q, z1q, sub1q, e1q, hi1q, lo1q = map(_like, (c1, s1, z1, sub1, e1, hi1, lo1))
 
@@ -320,13 +330,22 @@ def fp16_add(clk, a, b, y, latency: int = 2):
             sig_lo[:] = concat(intbv(0)[1:], lo0q[10:0], intbv(0)[3:])
         else:
             sig_lo[:] = concat(intbv(1)[1:], lo0q[10:0], intbv(0)[3:])
-        aligned[:] = sig_lo >> shift0q      # 0 once the shift reaches 14
+        aligned[:] = sig_lo >> shift0q  # 0 once the shift reaches 14
         # sticky: a set bit among those the shift drops, i.e. bit i with shift > i (bits 0..2
         # are the guard bits, always 0; written out: a loop's index compares as a signed integer)
-        if ((sig_lo[3] and shift0q > 3) or (sig_lo[4] and shift0q > 4) or (sig_lo[5] and shift0q > 5)
-                or (sig_lo[6] and shift0q > 6) or (sig_lo[7] and shift0q > 7) or (sig_lo[8] and shift0q > 8)
-                or (sig_lo[9] and shift0q > 9) or (sig_lo[10] and shift0q > 10) or (sig_lo[11] and shift0q > 11)
-                or (sig_lo[12] and shift0q > 12) or (sig_lo[13] and shift0q > 13)):
+        if (
+            (sig_lo[3] and shift0q > 3)
+            or (sig_lo[4] and shift0q > 4)
+            or (sig_lo[5] and shift0q > 5)
+            or (sig_lo[6] and shift0q > 6)
+            or (sig_lo[7] and shift0q > 7)
+            or (sig_lo[8] and shift0q > 8)
+            or (sig_lo[9] and shift0q > 9)
+            or (sig_lo[10] and shift0q > 10)
+            or (sig_lo[11] and shift0q > 11)
+            or (sig_lo[12] and shift0q > 12)
+            or (sig_lo[13] and shift0q > 13)
+        ):
             aligned[0] = 1
         c1.next = c0q
         s1.next = s0q
@@ -337,13 +356,18 @@ def fp16_add(clk, a, b, y, latency: int = 2):
         lo1.next = aligned
 
     # sum -> slot "summed": hi + lo or hi - lo as one carry chain, hi + (lo ^ sub) + sub
-    c3, s3, z3, e3, total3 = (Signal(intbv(0)[2:]), Signal(bool(0)), Signal(bool(0)), Signal(intbv(0)[5:]),
-                              Signal(intbv(0)[15:]))
+    c3, s3, z3, e3, total3 = (
+        Signal(intbv(0)[2:]),
+        Signal(bool(0)),
+        Signal(bool(0)),
+        Signal(intbv(0)[5:]),
+        Signal(intbv(0)[15:]),
+    )
     c3q, s3q, z3q, e3q, total3q = map(_like, (c3, s3, z3, e3, total3))
 
     @always_comb
     def add_or_subtract():
-        flip = intbv(0)[14:]        # lo, inverted for a subtraction
+        flip = intbv(0)[14:]  # lo, inverted for a subtraction
         wide_hi = intbv(0)[15:]
         wide_lo = intbv(0)[15:]
         carry_in = intbv(0)[15:]
@@ -357,7 +381,7 @@ def fp16_add(clk, a, b, y, latency: int = 2):
         carry_in[:] = concat(intbv(0)[14:], sub1q)
         chain[:] = wide_hi + wide_lo + carry_in
         if sub1q:
-            chain[14] = 0                  # hi >= lo: the subtraction's carry out is always 1, not a bit
+            chain[14] = 0  # hi >= lo: the subtraction's carry out is always 1, not a bit
         total3.next = chain
         c3.next = c1q
         s3.next = s1q
@@ -369,7 +393,7 @@ def fp16_add(clk, a, b, y, latency: int = 2):
     shift4, e4 = Signal(intbv(0)[5:]), Signal(intbv(0)[6:])
     c4q, s4q, total4q, shift4q, e4q = map(_like, (c4, s4, total4, shift4, e4))
 
-    lz3 = Signal(intbv(0)[5:])        # leading zeros of total[13:0] (15 when it is 0)
+    lz3 = Signal(intbv(0)[5:])  # leading zeros of total[13:0] (15 when it is 0)
     counter = leading_zeros(total3q(14, 0), lz3)
 
     @always_comb
@@ -385,14 +409,14 @@ def fp16_add(clk, a, b, y, latency: int = 2):
             c4.next = IS_ZERO
             s4.next = z3q
         if total3q[14]:
-            e4.next = e + 1          # a carry out: one right shift, in the normalise stage
+            e4.next = e + 1  # a carry out: one right shift, in the normalise stage
         else:
             # the left shift stops at exponent 1: below that the result is subnormal
             # (the exponent after it is found beside the comparison, not behind it)
             if lz3 < e3q:
                 shift[:] = lz3
                 ex[:] = e3q - lz3
-            elif e3q != 0:                 # (e3q is 0 only in an unfilled pipeline)
+            elif e3q != 0:  # (e3q is 0 only in an unfilled pipeline)
                 shift[:] = e3q - 1
                 ex[:] = 1
             e4.next = concat(intbv(0)[1:], ex)
@@ -417,23 +441,35 @@ def fp16_add(clk, a, b, y, latency: int = 2):
         g2.next = norm[2]
         st2.next = norm[1] or norm[0]
 
-    ordered = _slot_group(clk, list(zip((c0, s0, z0, sub0, hi0, lo0, shift0),
-                                        (c0q, s0q, z0q, sub0q, hi0q, lo0q, shift0q))), used["ordered"])
-    aligned = _slot_group(clk, list(zip((c1, s1, z1, sub1, e1, hi1, lo1), (c1q, s1q, z1q, sub1q, e1q, hi1q, lo1q))),
-                          used["aligned"])
+    ordered = _slot_group(
+        clk,
+        list(zip((c0, s0, z0, sub0, hi0, lo0, shift0), (c0q, s0q, z0q, sub0q, hi0q, lo0q, shift0q))),
+        used["ordered"],
+    )
+    aligned = _slot_group(
+        clk, list(zip((c1, s1, z1, sub1, e1, hi1, lo1), (c1q, s1q, z1q, sub1q, e1q, hi1q, lo1q))), used["aligned"]
+    )
     summed = _slot_group(clk, list(zip((c3, s3, z3, e3, total3), (c3q, s3q, z3q, e3q, total3q))), used["summed"])
-    counted = _slot_group(clk, list(zip((c4, s4, total4, shift4, e4), (c4q, s4q, total4q, shift4q, e4q))),
-                          used["counted"])
-    rest = _round_and_output(clk, c2, s2, e2, sig2, g2, st2, y, int(used["normalised"]) + 2 * int(used["output"]),
-                             extra)
+    counted = _slot_group(
+        clk, list(zip((c4, s4, total4, shift4, e4), (c4q, s4q, total4q, shift4q, e4q))), used["counted"]
+    )
+    rest = _round_and_output(
+        clk, c2, s2, e2, sig2, g2, st2, y, int(used["normalised"]) + 2 * int(used["output"]), extra
+    )
     return order, align, add_or_subtract, counter, count, normalise, ordered, aligned, summed, counted, rest
 
 
 def _normalised_signals():
     """What stage 2 of both units hands on: special-case code, sign, exponent,
     11-bit significand (hidden bit at bit 10), guard bit, sticky bit."""
-    return (Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[6:]), Signal(intbv(0)[11:]),
-            Signal(bool(0)), Signal(bool(0)))
+    return (
+        Signal(intbv(0)[2:]),
+        Signal(bool(0)),
+        Signal(intbv(0)[6:]),
+        Signal(intbv(0)[11:]),
+        Signal(bool(0)),
+        Signal(bool(0)),
+    )
 
 
 @block
@@ -449,7 +485,7 @@ def _round_and_output(clk, code, sign, exp, sig11, guard, sticky, y, registers: 
     return slots, round_pack(*held, packed), _delay_line(clk, packed, y, int(reg3) + extra)
 
 
-MUL_SLOTS = ("output", "normalised", "product", "unpacked", "counted", "zeros")   # the order latency fills them
+MUL_SLOTS = ("output", "normalised", "product", "unpacked", "counted", "zeros")  # the order latency fills them
 
 
 def _mul_slots(latency: int) -> tuple[dict, int]:
@@ -571,11 +607,21 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
         # sticky: a set bit among the 15 - esum the right shift drops, i.e. bit i with
         # esum + i < 15 (each term a function of esum alone, beside the shift's subtraction)
         # (written out: a loop's index would compare as a 32-bit signed integer in Verilog)
-        sticky4.next = ((prod5q[0] and esum5q < 15) or (prod5q[1] and esum5q < 14) or (prod5q[2] and esum5q < 13)
-                        or (prod5q[3] and esum5q < 12) or (prod5q[4] and esum5q < 11) or (prod5q[5] and esum5q < 10)
-                        or (prod5q[6] and esum5q < 9) or (prod5q[7] and esum5q < 8) or (prod5q[8] and esum5q < 7)
-                        or (prod5q[9] and esum5q < 6) or (prod5q[10] and esum5q < 5) or (prod5q[11] and esum5q < 4)
-                        or (prod5q[12] and esum5q < 3))
+        sticky4.next = (
+            (prod5q[0] and esum5q < 15)
+            or (prod5q[1] and esum5q < 14)
+            or (prod5q[2] and esum5q < 13)
+            or (prod5q[3] and esum5q < 12)
+            or (prod5q[4] and esum5q < 11)
+            or (prod5q[5] and esum5q < 10)
+            or (prod5q[6] and esum5q < 9)
+            or (prod5q[7] and esum5q < 8)
+            or (prod5q[8] and esum5q < 7)
+            or (prod5q[9] and esum5q < 6)
+            or (prod5q[10] and esum5q < 5)
+            or (prod5q[11] and esum5q < 4)
+            or (prod5q[12] and esum5q < 3)
+        )
         shift4.next = shift
         e4.next = exp
         c4.next = c5q
@@ -602,15 +648,19 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
         g2.next = norm[10]
         st2.next = norm[10:0] != 0
 
-    unpacked = _slot_group(clk, list(zip((s0, ea0, eb0, sig_a, sig_b), (s0q, ea0q, eb0q, sig_aq, sig_bq))),
-                           used["unpacked"])
+    unpacked = _slot_group(
+        clk, list(zip((s0, ea0, eb0, sig_a, sig_b), (s0q, ea0q, eb0q, sig_aq, sig_bq))), used["unpacked"]
+    )
     product = _slot_group(clk, list(zip((c1, s1, prod1, esum1), (c1q, s1q, prod1q, esum1q))), used["product"])
-    zeros = _slot_group(clk, list(zip((c5, s5, prod5, esum5, lz5), (c5q, s5q, prod5q, esum5q, lz5q))),
-                        used["zeros"])
-    counted = _slot_group(clk, list(zip((c4, s4, prod4, e4, shift4, right4, sticky4),
-                                        (c4q, s4q, prod4q, e4q, shift4q, right4q, sticky4q))), used["counted"])
-    rest = _round_and_output(clk, c2, s2, e2, sig2, g2, st2, y, int(used["normalised"]) + 2 * int(used["output"]),
-                             extra)
+    zeros = _slot_group(clk, list(zip((c5, s5, prod5, esum5, lz5), (c5q, s5q, prod5q, esum5q, lz5q))), used["zeros"])
+    counted = _slot_group(
+        clk,
+        list(zip((c4, s4, prod4, e4, shift4, right4, sticky4), (c4q, s4q, prod4q, e4q, shift4q, right4q, sticky4q))),
+        used["counted"],
+    )
+    rest = _round_and_output(
+        clk, c2, s2, e2, sig2, g2, st2, y, int(used["normalised"]) + 2 * int(used["output"]), extra
+    )
     return unpack, multiply, counter, leading, plan, normalise, unpacked, product, zeros, counted, rest
 
 
@@ -631,9 +681,9 @@ def fp16_ge(a, b, y):
         elif both_zero:
             y.next = 1
         elif a[15] != b[15]:
-            y.next = b[15]                 # a positive, b negative
+            y.next = b[15]  # a positive, b negative
         elif a[15]:
-            y.next = a[15:0] <= b[15:0]    # both negative: smaller magnitude is larger
+            y.next = a[15:0] <= b[15:0]  # both negative: smaller magnitude is larger
         else:
             y.next = a[15:0] >= b[15:0]
 
@@ -669,7 +719,7 @@ def fp16_half(a, y):
                 sig[10] = 1
             halved[:] = sig >> 1
             if sig[0] and halved[0]:
-                halved[:] = halved + 1     # tie: round to even
+                halved[:] = halved + 1  # tie: round to even
             y.next = concat(a[15], intbv(0)[4:], halved)
 
     return halve

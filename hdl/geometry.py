@@ -21,14 +21,15 @@ class EngineGeometry:
     lanes: int
     add_latency: int = 2
     mul_latency: int = 2
-    mem_latency: int = 1     # read latency of the memories the engine reads (memory.READ_LATENCIES)
+    mem_latency: int = 1  # read latency of the memories the engine reads (memory.READ_LATENCIES)
 
     def __post_init__(self):
         from .memory import READ_LATENCIES
 
         if self.mem_latency not in READ_LATENCIES:
-            raise ValueError(f"mem_latency={self.mem_latency}: the RTL's block RAMs read in one of {READ_LATENCIES} "
-                             "cycles")
+            raise ValueError(
+                f"mem_latency={self.mem_latency}: the RTL's block RAMs read in one of {READ_LATENCIES} cycles"
+            )
         if not self.shapes:
             raise ValueError(f"{type(self).__name__}: shapes: an engine needs at least one layer")
         for n_in, n_out in self.shapes:

@@ -21,16 +21,38 @@ from __future__ import annotations
 from myhdl import Signal, always, always_comb, block, concat, enum, intbv
 
 from .ports import ConfigWrite, HostMemory, RunControl, Stream
-from .protocol import (COUNT_BITS, KIND_FIELD, LAYER_FIELD, OP_FIELD, VALUE_BITS, Op, ReadKind, WriteKind,
-                       words_per_item)
+from .protocol import COUNT_BITS, KIND_FIELD, LAYER_FIELD, OP_FIELD, VALUE_BITS, Op, ReadKind, WriteKind, words_per_item
 
-STATE = enum("IDLE", "DECODE", "ADDR", "MEMWAIT", "WDATA", "CFG", "RISSUE", "RWAIT", "RSEND", "RUNWAIT", "DRAINWAIT",
-             "LATCH", "SEND1")
+STATE = enum(
+    "IDLE",
+    "DECODE",
+    "ADDR",
+    "MEMWAIT",
+    "WDATA",
+    "CFG",
+    "RISSUE",
+    "RWAIT",
+    "RSEND",
+    "RUNWAIT",
+    "DRAINWAIT",
+    "LATCH",
+    "SEND1",
+)
 
 
 @block
-def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ctl: RunControl, lanes: int,
-              coeff_beats: int = 1, read_latency: int = 1, link_reset=None):
+def host_port(
+    clk,
+    cmd: Stream,
+    rsp: Stream,
+    h: HostMemory,
+    cfg: ConfigWrite,
+    ctl: RunControl,
+    lanes: int,
+    coeff_beats: int = 1,
+    read_latency: int = 1,
+    link_reset=None,
+):
     """``cmd``, ``rsp``: the 32-bit command and response streams; ``h``: the host's
     side of the memories (``h.wdata`` holds ``2*lanes`` words, written one cycle
     after its last payload word; ``h.reading`` switches the read ports to
@@ -41,23 +63,23 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
     item is ``ceil(2*lanes / coeff_beats)`` stream words; ``link_reset`` (in, synchronous;
     None: never) restarts the port with a ``RESET``."""
     if link_reset is None:
-        link_reset = Signal(bool(0))   # undriven: a constant
+        link_reset = Signal(bool(0))  # undriven: a constant
     slots = 2 * lanes
     COEFF_WORDS, LANE_WORDS = words_per_item("coeff", lanes, coeff_beats), words_per_item("input", lanes)
     # header fields (protocol.py), as constants the converter inlines
     OP_HI, OP_LO = OP_FIELD
     KIND_HI, KIND_LO = KIND_FIELD
     LAYER_HI, LAYER_LO = LAYER_FIELD
-    WKIND_HI = KIND_LO + len(h.wkind)          # the write kinds need fewer bits than the field
+    WKIND_HI = KIND_LO + len(h.wkind)  # the write kinds need fewer bits than the field
     state, after = Signal(STATE.IDLE), Signal(STATE.IDLE)
     op = Signal(intbv(0)[4:])
     count, addr = Signal(intbv(0)[COUNT_BITS:]), Signal(intbv(0)[COUNT_BITS:])
-    per_word, word = Signal(intbv(0)[8:]), Signal(intbv(0)[8:])   # stream words per memory word, and which
-    rbuf = Signal(intbv(0)[32 * slots:])
+    per_word, word = Signal(intbv(0)[8:]), Signal(intbv(0)[8:])  # stream words per memory word, and which
+    rbuf = Signal(intbv(0)[32 * slots :])
     wide_in = [Signal(intbv(0)[32:]) for _ in range(slots)]
     RBUF_PAD = len(rbuf) - len(h.rdata)
-    waited = Signal(intbv(0, min=0, max=max(read_latency, 2)))   # cycles in RISSUE
-    reply = Signal(intbv(0)[len(ctl.cycles):])   # a run's or drain's answer: the counter, latched
+    waited = Signal(intbv(0, min=0, max=max(read_latency, 2)))  # cycles in RISSUE
+    reply = Signal(intbv(0)[len(ctl.cycles) :])  # a run's or drain's answer: the counter, latched
     # memory commands that need the engines done first (all but the input's write and
     # the outputs' read), and those of them that need a pending update drained as well
     waits, drains = Signal(bool(0)), Signal(bool(0))
@@ -81,8 +103,9 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
             rsp.data.next = rbuf[32:0]
         # the read ports switch to the host only for state reads: the outputs' memory is the
         # host's alone, and an output read may overlap the engines' last update
-        h.reading.next = (state == STATE.RISSUE or state == STATE.RWAIT or state == STATE.RSEND) and \
-            h.rkind != int(ReadKind.OUTPUT)
+        h.reading.next = (state == STATE.RISSUE or state == STATE.RWAIT or state == STATE.RSEND) and h.rkind != int(
+            ReadKind.OUTPUT
+        )
         h.raddr.next = addr
         cfg.we.next = state == STATE.CFG
 
@@ -92,7 +115,7 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
         ctl.run_req.next = 0
         ctl.drain_req.next = 0
         h.we.next = 0
-        if link_reset:   # DECODE answers it when released: a RESET, once the engines are done
+        if link_reset:  # DECODE answers it when released: a RESET, once the engines are done
             op.next = int(Op.RESET)
             word.next = 0
             waited.next = 0
@@ -109,7 +132,7 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
                 cfg.value.next = cmd.data[VALUE_BITS:]
                 word.next = 0
                 state.next = STATE.DECODE
-        elif state == STATE.DECODE:   # the header, from its registers; control commands wait for the engines
+        elif state == STATE.DECODE:  # the header, from its registers; control commands wait for the engines
             if op == int(Op.WRITE) or op == int(Op.READ):
                 state.next = STATE.ADDR
             elif ctl.busy:
@@ -165,7 +188,7 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
                         state.next = STATE.MEMWAIT
                     else:
                         state.next = STATE.RISSUE
-        elif state == STATE.MEMWAIT:   # until the engines are done, then drain if the command needs it
+        elif state == STATE.MEMWAIT:  # until the engines are done, then drain if the command needs it
             if not ctl.busy:
                 if drains and ctl.pending:
                     ctl.drain_req.next = 1
@@ -198,7 +221,7 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
             state.next = STATE.RSEND
         elif state == STATE.RSEND:
             if rsp.ready:
-                rbuf.next = concat(intbv(0)[32:], rbuf[len(rbuf):32])
+                rbuf.next = concat(intbv(0)[32:], rbuf[len(rbuf) : 32])
                 if word == per_word - 1:
                     addr.next = addr + 1
                     count.next = count - 1
@@ -211,7 +234,7 @@ def host_port(clk, cmd: Stream, rsp: Stream, h: HostMemory, cfg: ConfigWrite, ct
         elif state == STATE.RUNWAIT:
             if ctl.done:
                 state.next = STATE.LATCH
-        elif state == STATE.LATCH:   # the counter as the answer left it: it may count on behind it
+        elif state == STATE.LATCH:  # the counter as the answer left it: it may count on behind it
             reply.next = ctl.cycles
             state.next = STATE.SEND1
         elif state == STATE.DRAINWAIT:
@@ -248,6 +271,6 @@ def _join(words, wide):
 
     @always_comb
     def cut():
-        wide.next = joined[len(wide):]
+        wide.next = joined[len(wide) :]
 
     return cut

@@ -45,7 +45,7 @@ def select_by(select, values: list, out):
             if k + 1 == len(level):
                 merged.append(level[k])
                 continue
-            chosen = Signal(intbv(0)[len(out):])
+            chosen = Signal(intbv(0)[len(out) :])
             parts.append(_mux2(select(bit), level[k], level[k + 1], chosen))
             merged.append(chosen)
         level, bit = merged, bit + 1

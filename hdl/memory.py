@@ -54,8 +54,7 @@ READ_LATENCIES = (1, 2)
 
 
 @block
-def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ram", latency: int = 1,
-            read_ok=None):
+def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ram", latency: int = 1, read_ok=None):
     """Simple dual-port RAM: one write port, one read port with ``latency`` cycles of
     latency (the Xilinx simple-dual-port template; ``latency = 2`` adds the output
     register a block RAM has inside, DO_REG, which takes the RAM's 2.5 ns clock-to-out
@@ -76,8 +75,8 @@ def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ra
         raise ValueError(f"latency={latency}: a block RAM reads in one of {READ_LATENCIES} cycles")
     if _recorded is not None:
         _recorded.append(MemoryShape(contents, depth, len(wdata)))
-    mem = [Signal(intbv(0)[len(wdata):]) for _ in range(depth)]
-    word = rdata if latency == 1 else Signal(intbv(0)[len(rdata):])   # the array's own read register
+    mem = [Signal(intbv(0)[len(wdata) :]) for _ in range(depth)]
+    word = rdata if latency == 1 else Signal(intbv(0)[len(rdata) :])  # the array's own read register
 
     @always(clk.posedge)
     def write():
@@ -85,6 +84,7 @@ def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ra
             mem[waddr].next = wdata
 
     if read_ok is not None:
+
         @always(clk.posedge)
         def enabled_read():
             if read_ok:
@@ -92,6 +92,7 @@ def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ra
 
         reads = [enabled_read]
     elif (1 << len(raddr)) > depth:
+
         @always(clk.posedge)
         def guarded_read():
             if raddr < depth:
@@ -99,12 +100,14 @@ def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ra
 
         reads = [guarded_read]
     else:
+
         @always(clk.posedge)
         def read():
             word.next = mem[raddr]
 
         reads = [read]
     if latency == 2:
+
         @always(clk.posedge)
         def output_register():
             rdata.next = word
@@ -123,7 +126,13 @@ def memory_design(depth: int, width: int, latency: int = 1):
     from .design import Design, Port
 
     bits = address_bits(depth)
-    ports = (Port("clk", 1, "in"), Port("we", 1, "in"), Port("waddr", bits, "in"), Port("wdata", width, "in"),
-             Port("raddr", bits, "in"), Port("rdata", width, "out"))
+    ports = (
+        Port("clk", 1, "in"),
+        Port("we", 1, "in"),
+        Port("waddr", bits, "in"),
+        Port("wdata", width, "in"),
+        Port("raddr", bits, "in"),
+        Port("rdata", width, "out"),
+    )
     name = f"ram_{depth}x{width}" + ("" if latency == 1 else f"_d{latency}")
     return Design(name, lambda **sig: _ram_top(**sig, depth=depth, latency=latency), ports)

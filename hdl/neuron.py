@@ -47,7 +47,7 @@ from .tags import tag_line
 
 ONE = 0x3C00
 MOST_NEGATIVE_FINITE = 0xFBFF
-LEAST_NEGATIVE_SUBNORMAL = 0x8001    # -2^-24, whose half rounds to -0
+LEAST_NEGATIVE_SUBNORMAL = 0x8001  # -2^-24, whose half rounds to -0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -57,8 +57,8 @@ class NeuronGeometry:
     kind: str = "lif"
     add_latency: int = 2
     mul_latency: int = 2
-    trace_halving: bool = False    # λ = 0.5 only: λ*S is an exact halving, no multiplier
-    mem_latency: int = 1           # read latency of the memories it reads (psum words, V, old traces)
+    trace_halving: bool = False  # λ = 0.5 only: λ*S is an exact halving, no multiplier
+    mem_latency: int = 1  # read latency of the memories it reads (psum words, V, old traces)
 
     def __post_init__(self):
         if self.kind not in config.NEURON_KINDS:
@@ -96,8 +96,21 @@ class NeuronGeometry:
 
 
 @block
-def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s: RamPort, ev: WritePort,
-                act: WritePort, n_events, geo: NeuronGeometry):
+def neuron_unit(
+    clk,
+    start,
+    done,
+    lam,
+    v_th,
+    v_reset,
+    p: ReadPort,
+    v: RamPort,
+    s: RamPort,
+    ev: WritePort,
+    act: WritePort,
+    n_events,
+    geo: NeuronGeometry,
+):
     """Ports: ``clk``; ``start`` (in), ``done`` (out pulse); the constants ``lam``,
     ``v_th``, ``v_reset`` (in, 16 bits); ``p``: the psum results' read port (one
     ``16*P``-bit word per tile); ``v``: the membrane memory (read the old V, write
@@ -136,8 +149,8 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
         s.raddr.next = i
 
     # cycle R after issue: the memories answer; pick this neuron's lane
-    tag0 = Signal(intbv(0)[2 + nb + lb:])    # issued, last, i, lane
-    tag1 = Signal(intbv(0)[2 + nb + lb:])
+    tag0 = Signal(intbv(0)[2 + nb + lb :])  # issued, last, i, lane
+    tag1 = Signal(intbv(0)[2 + nb + lb :])
     current = Signal(intbv(0)[16:])
 
     @always_comb
@@ -147,33 +160,44 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
         tag0.next = concat(busy, last, i, lane)
 
     picked = Signal(intbv(0)[16:])
-    parts = [walk, issue, make_tag, _delay_line(clk, tag0, tag1, R),
-             lane_select(p.rdata, tag1, picked, P),   # this neuron's lane of the psum word
-             stage(clk, picked, current, False)]
+    parts = [
+        walk,
+        issue,
+        make_tag,
+        _delay_line(clk, tag0, tag1, R),
+        lane_select(p.rdata, tag1, picked, P),  # this neuron's lane of the psum word
+        stage(clk, picked, current, False),
+    ]
 
     # the neuron's output a, A cycles after issue
     a_out = Signal(intbv(0)[16:])
-    tag_a = Signal(intbv(0)[2 + nb:])       # issued, last, i (the lane is used up by the pick)
-    tag_i = Signal(intbv(0)[2 + nb:])
+    tag_a = Signal(intbv(0)[2 + nb :])  # issued, last, i (the lane is used up by the pick)
+    tag_i = Signal(intbv(0)[2 + nb :])
 
     @always_comb
     def narrow_tag():
-        tag_i.next = tag1[len(tag1):lb]
+        tag_i.next = tag1[len(tag1) : lb]
 
     parts.append(narrow_tag)
     if geo.kind == "lif":
         total, halved, fired = Signal(intbv(0)[16:]), Signal(intbv(0)[16:]), Signal(bool(0))
-        a_now, v_now = Signal(intbv(0)[16:]), Signal(intbv(0)[16:])   # before the optional register
+        a_now, v_now = Signal(intbv(0)[16:]), Signal(intbv(0)[16:])  # before the optional register
         fire_now, key_now, key_at = Signal(intbv(0)[16:]), Signal(intbv(0)[16:]), Signal(intbv(0)[16:])
         never_now, never = Signal(bool(0)), Signal(bool(0))
         extra = int(geo.output_registered)
         # v_th is written by the host between runs, so its derived threshold can sit behind
         # a register: a run's first compare comes dozens of cycles after RUN.
-        parts += [fire_threshold(v_th, fire_now), order_key(fire_now, key_now, never_now),
-                  stage(clk, key_now, key_at, True), stage(clk, never_now, never, True),
-                  fp_add(clk, v.rdata, current, total, latency=K), fp16_half(total, halved),
-                  at_least(total, key_at, never, fired), _delay_line(clk, tag_i, tag_a, K + extra),
-                  stage(clk, a_now, a_out, bool(extra))]
+        parts += [
+            fire_threshold(v_th, fire_now),
+            order_key(fire_now, key_now, never_now),
+            stage(clk, key_now, key_at, True),
+            stage(clk, never_now, never, True),
+            fp_add(clk, v.rdata, current, total, latency=K),
+            fp16_half(total, halved),
+            at_least(total, key_at, never, fired),
+            _delay_line(clk, tag_i, tag_a, K + extra),
+            stage(clk, a_now, a_out, bool(extra)),
+        ]
         v_new = Signal(intbv(0)[16:])
         parts.append(stage(clk, v_now, v_new, bool(extra)))
 
@@ -194,6 +218,7 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
 
         parts += [dynamics, write_v]
     else:
+
         @always_comb
         def passthrough():
             a_out.next = current
@@ -206,25 +231,27 @@ def neuron_unit(clk, start, done, lam, v_th, v_reset, p: ReadPort, v: RamPort, s
 
     # trace: λ*S issued at cycle R, added to a at cycle D, written K cycles later
     decayed, decayed_d, a_d, s_new = (Signal(intbv(0)[16:]) for _ in range(4))
-    tag_d = Signal(intbv(0)[2 + nb:])    # issued, last, i
-    tag_s = Signal(intbv(0)[1 + nb:])    # issued, i
-    if geo.trace_halving:   # S * 0.5, with the multiplier's latency (the same schedule)
-        s_half = Signal(intbv(0)[16:])     # (a name of its own: MyHDL names signals by their variable)
+    tag_d = Signal(intbv(0)[2 + nb :])  # issued, last, i
+    tag_s = Signal(intbv(0)[1 + nb :])  # issued, i
+    if geo.trace_halving:  # S * 0.5, with the multiplier's latency (the same schedule)
+        s_half = Signal(intbv(0)[16:])  # (a name of its own: MyHDL names signals by their variable)
         parts += [fp16_half(s.rdata, s_half), _delay_line(clk, s_half, decayed, M)]
     else:
         parts.append(fp_mul(clk, lam, s.rdata, decayed, latency=M))
     parts += [
-              _delay_line(clk, decayed, decayed_d, D - R - M),
-              _delay_line(clk, a_out, a_d, D - A), _delay_line(clk, tag_a, tag_d, D - A),
-              fp_add(clk, decayed_d, a_d, s_new, latency=K)]
-    done_s = Signal(bool(0))      # a flip-flop of its own: the scheduler decides behind it
+        _delay_line(clk, decayed, decayed_d, D - R - M),
+        _delay_line(clk, a_out, a_d, D - A),
+        _delay_line(clk, tag_a, tag_d, D - A),
+        fp_add(clk, decayed_d, a_d, s_new, latency=K),
+    ]
+    done_s = Signal(bool(0))  # a flip-flop of its own: the scheduler decides behind it
     parts.append(tag_line(clk, tag_d, tag_s, done_s, K))
 
-    count = Signal(intbv(0)[geo.count_bits:])
+    count = Signal(intbv(0)[geo.count_bits :])
 
     @always_comb
     def outputs():
-        ev.we.next = tag_d[nb + 1] and a_d[15:0] != 0       # ±0 is no event
+        ev.we.next = tag_d[nb + 1] and a_d[15:0] != 0  # ±0 is no event
         ev.waddr.next = count[nb:]
         ev.wdata.next = concat(tag_d[nb:0], a_d)
         act.we.next = tag_d[nb + 1]
@@ -286,11 +313,11 @@ def fire_threshold(v_th, t):
             exp[:] = v_th[15:10] + 1
             t.next = concat(v_th[15], exp, v_th[10:0])
         elif v_th[15:10] == 1:
-            t.next = 0x07FF                   # +2^-14: the largest subnormal
+            t.next = 0x07FF  # +2^-14: the largest subnormal
         elif v_th[10:0] == 0:
             t.next = LEAST_NEGATIVE_SUBNORMAL
         else:
-            units[:] = concat(v_th[10:0], intbv(0)[1:])     # 2k
+            units[:] = concat(v_th[10:0], intbv(0)[1:])  # 2k
             if negative and not v_th[0]:
                 units[:] = units + 1
             elif not negative and not v_th[0]:

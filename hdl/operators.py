@@ -28,7 +28,7 @@ def _black_box(module: str):
         y.driven = "wire"
 
         @always_comb
-        def stand_in():         # converted as the instance below, never simulated
+        def stand_in():  # converted as the instance below, never simulated
             y.next = a ^ b
 
         return stand_in
@@ -66,6 +66,8 @@ def black_boxes():
 
 def box_declarations() -> str:
     """Verilog black-box declarations of the placeholder modules, for Yosys."""
-    return "".join(f"(* blackbox *)\nmodule {name} #(parameter LATENCY = 2) "
-                   f"(input clk, input [15:0] a, input [15:0] b, output [15:0] y);\nendmodule\n"
-                   for name in BOX_MODULES.values())
+    return "".join(
+        f"(* blackbox *)\nmodule {name} #(parameter LATENCY = 2) "
+        f"(input clk, input [15:0] a, input [15:0] b, output [15:0] y);\nendmodule\n"
+        for name in BOX_MODULES.values()
+    )

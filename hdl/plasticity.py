@@ -64,10 +64,12 @@ class PlasticityGeometry(EngineGeometry):
 
     def __post_init__(self):
         super().__post_init__()
-        schedule = rule_schedule(self.pairs, self.add_latency, self.mul_latency, self.beats)   # validates pairs, beats
+        schedule = rule_schedule(self.pairs, self.add_latency, self.mul_latency, self.beats)  # validates pairs, beats
         if schedule.weight_read < self.mem_latency:
-            raise ValueError(f"mem_latency={self.mem_latency}: the weight word is needed {schedule.weight_read} "
-                             "cycle(s) after the coefficients arrive, too soon to read it")
+            raise ValueError(
+                f"mem_latency={self.mem_latency}: the weight word is needed {schedule.weight_read} "
+                "cycle(s) after the coefficients arrive, too soon to read it"
+            )
 
     @property
     def schedule(self) -> RuleSchedule:
@@ -121,8 +123,20 @@ class PlasticityGeometry(EngineGeometry):
 
 
 @block
-def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPort, pre: ReadPort, post: ReadPort,
-                    w: RamPort, geo: PlasticityGeometry):
+def plasticity_unit(
+    clk,
+    start,
+    layer,
+    done,
+    current,
+    clip_en,
+    w_max,
+    c: ReadPort,
+    pre: ReadPort,
+    post: ReadPort,
+    w: RamPort,
+    geo: PlasticityGeometry,
+):
     """Ports: ``clk``; ``start`` (in) with ``layer`` (in: which layer to update),
     ``done`` (out pulse with the last write), ``current`` (out: the layer of the run
     in progress, held until the next start: the top routes the memories by it);
@@ -137,7 +151,7 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPor
     LAST_WORD = tuple(geo.words(l) - 1 for l in range(geo.layers))
     LAST_J = tuple(geo.shapes[l][0] - 1 for l in range(geo.layers))
     BASE = tuple(geo.coeff_base(l) for l in range(geo.layers))
-    BEAT_BITS = address_bits(geo.beats)     # with beats > 1: the row = the low bits of the issue cycle
+    BEAT_BITS = address_bits(geo.beats)  # with beats > 1: the row = the low bits of the issue cycle
 
     # the sequencer: word address, (tile, j) with j split as (j div P, j mod P), and
     # the issue cycle within a word (free-running, so the lanes' phase runs on
@@ -145,7 +159,7 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPor
     busy = Signal(bool(0))
     addr, j = Signal(intbv(0)[ab:]), Signal(intbv(0)[jb:])
     tile, jt, jl = Signal(intbv(0)[tb:]), Signal(intbv(0)[pb:]), Signal(intbv(0)[lb:])
-    sub, phase = Signal(intbv(0)[address_bits(II):]), Signal(intbv(0)[address_bits(II):])
+    sub, phase = Signal(intbv(0)[address_bits(II) :]), Signal(intbv(0)[address_bits(II) :])
     last_word, last_j, base = Signal(intbv(0)[ab:]), Signal(intbv(0)[jb:]), Signal(intbv(0)[ab:])
 
     @always(clk.posedge)
@@ -169,7 +183,7 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPor
                 jt.next = 0
                 jl.next = 0
         elif sub == II - 1:
-            if addr == last_word:     # the last word: stop (advancing would run tile past its last value)
+            if addr == last_word:  # the last word: stop (advancing would run tile past its last value)
                 busy.next = 0
             else:
                 addr.next = addr + 1
@@ -186,9 +200,9 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPor
                     else:
                         jl.next = jl + 1
 
-    tag0 = Signal(intbv(0)[2 + ab + lb:])       # issued, last, address, lane of j
-    c_word = c.raddr if geo.beats == 1 else Signal(intbv(0)[ab:])   # the word; its rows follow the issue cycle
-    tag1 = Signal(intbv(0)[len(tag0):])
+    tag0 = Signal(intbv(0)[2 + ab + lb :])  # issued, last, address, lane of j
+    c_word = c.raddr if geo.beats == 1 else Signal(intbv(0)[ab:])  # the word; its rows follow the issue cycle
+    tag1 = Signal(intbv(0)[len(tag0) :])
 
     @always_comb
     def issue():
@@ -207,17 +221,23 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPor
 
     # D0, R cycles after issue: the memories answer; pick S_pre[j] from its lane
     s_pre = Signal(intbv(0)[16:])
-    wide_tag = Signal(intbv(0)[2 + ab:])         # issued, last, address
-    tag_w, tag_out = Signal(intbv(0)[ab:]), Signal(intbv(0)[1 + ab:])   # the weight address; issued, address
+    wide_tag = Signal(intbv(0)[2 + ab :])  # issued, last, address
+    tag_w, tag_out = Signal(intbv(0)[ab:]), Signal(intbv(0)[1 + ab :])  # the weight address; issued, address
 
     @always_comb
     def narrow():
-        wide_tag.next = tag1[len(tag1):lb]
+        wide_tag.next = tag1[len(tag1) : lb]
 
-    parts = [sequencer, issue, narrow, _delay_line(clk, tag0, tag1, R), _delay_line(clk, sub, phase, R),
-             lane_select(pre.rdata, tag1, s_pre, P),
-             _delay_line(clk, tag1(lb + ab, lb), tag_w, geo.weight_delay - R),   # weight read issued here
-             tag_line(clk, wide_tag, tag_out, done, geo.schedule.write)]
+    parts = [
+        sequencer,
+        issue,
+        narrow,
+        _delay_line(clk, tag0, tag1, R),
+        _delay_line(clk, sub, phase, R),
+        lane_select(pre.rdata, tag1, s_pre, P),
+        _delay_line(clk, tag1(lb + ab, lb), tag_w, geo.weight_delay - R),  # weight read issued here
+        tag_line(clk, wide_tag, tag_out, done, geo.schedule.write),
+    ]
 
     @always_comb
     def weight_read():
@@ -231,14 +251,17 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPor
     lanes = []
     for p in range(P):  # plain loops: MyHDL wants sub-blocks created in the block's own frame
         s_post, w_old, w_new = (Signal(intbv(0)[16:]) for _ in range(3))
-        row = {i: Signal(intbv(0)[16:]) for i in range(PER_ROW)}   # a dict: MyHDL would take a list for a RAM
+        row = {i: Signal(intbv(0)[16:]) for i in range(PER_ROW)}  # a dict: MyHDL would take a list for a RAM
         alpha, beta, gamma, delta = (row[PLACE[name]] for name in COEFFICIENTS)
         parts.append(lane_slice(post.rdata, p, s_post))
         for i in range(PER_ROW):
             parts.append(lane_slice(c.rdata, PER_ROW * p + i, row[i]))
         parts.append(lane_slice(w.rdata, p, w_old))
-        parts.append(plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old, clip_en, w_max, w_new,
-                                     geo.schedule))
+        parts.append(
+            plasticity_lane(
+                clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old, clip_en, w_max, w_new, geo.schedule
+            )
+        )
         lanes.append(w_new)
     gathered = ConcatSignal(*reversed(lanes)) if P > 1 else lanes[0]
 
@@ -253,8 +276,9 @@ def plasticity_unit(clk, start, layer, done, current, clip_en, w_max, c: ReadPor
 
 
 @block
-def plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old, clip_en, w_max, w_new,
-                    schedule: RuleSchedule):
+def plasticity_lane(
+    clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old, clip_en, w_max, w_new, schedule: RuleSchedule
+):
     """One synapse per ``schedule.interval`` cycles on ``schedule.pairs``
     multipliers and adders. ``phase`` counts ``0 .. interval-1`` and is 0 in the
     cycle the operands of a word arrive (``t = 0``); ``w_old`` must arrive at
@@ -272,7 +296,7 @@ def plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old,
         outputs.setdefault(key, sig())
         producers[slot.operation.result] = outputs[key]
 
-    taps = {}       # (producer signal's id, delay) -> the delayed signal
+    taps = {}  # (producer signal's id, delay) -> the delayed signal
 
     def tap(value: str, t: int):
         source, delay = producers[value], t - schedule.ready(value)
@@ -325,7 +349,7 @@ def _delay_taps(clk, d, taps: list):
     depth = max(delay for delay, _ in taps)
     chain = [d]
     for _ in range(depth):
-        chain.append(Signal(intbv(0)[len(d):]))
+        chain.append(Signal(intbv(0)[len(d) :]))
     parts = []
     for k in range(depth):  # plain loops: MyHDL wants sub-blocks created in the block's own frame
         parts.append(stage(clk, chain[k], chain[k + 1], True))

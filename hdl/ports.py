@@ -39,6 +39,7 @@ class _Interface:
 
 class ReadPort(_Interface):
     """``raddr`` (driven by the reader) and ``rdata`` (the memory's answer)."""
+
     FIELDS = ("raddr", "rdata")
 
     def __init__(self, addr_bits: int, data_bits: int):
@@ -47,6 +48,7 @@ class ReadPort(_Interface):
 
 class WritePort(_Interface):
     """``we``, ``waddr``, ``wdata``, all driven by the writer."""
+
     FIELDS = ("we", "waddr", "wdata")
 
     def __init__(self, addr_bits: int, data_bits: int):
@@ -55,6 +57,7 @@ class WritePort(_Interface):
 
 class RamPort(_Interface):
     """Both sides of one memory, for a unit that reads and writes it."""
+
     FIELDS = ReadPort.FIELDS + WritePort.FIELDS
 
     def __init__(self, addr_bits: int, data_bits: int):
@@ -65,6 +68,7 @@ class RamPort(_Interface):
 class Stream(_Interface):
     """A valid/ready word stream (the host port's ``cmd`` and ``rsp``): ``data``
     moves on a cycle where ``valid`` and ``ready`` are both high."""
+
     FIELDS = ("valid", "ready", "data")
     valid: Signal
     ready: Signal
@@ -76,6 +80,7 @@ class HostMemory(_Interface):
     ``wdata`` (``2*lanes`` words) to memory kind ``wkind`` of ``layer`` at
     ``waddr``; while ``reading``, the read ports follow ``raddr`` of kind ``rkind``
     and ``rdata`` answers a cycle later."""
+
     FIELDS = ("we", "wkind", "layer", "waddr", "wdata", "reading", "rkind", "raddr", "rdata")
 
     def __init__(self, *, field_bits: int, addr_bits: int, wdata_bits: int, rdata_bits: int):
@@ -89,6 +94,7 @@ class HostMemory(_Interface):
 class ConfigWrite(_Interface):
     """A register write: ``value`` into register ``reg`` on a cycle with ``we``
     (not ``val``: MyHDL reads that attribute name as a signal's value)."""
+
     FIELDS = ("we", "reg", "value")
 
     def __init__(self, reg_bits: int, value_bits: int):
@@ -101,10 +107,15 @@ class RunControl(_Interface):
     the request is answered: a run's outputs exist), ``busy`` (the engines still run:
     after a run's answer, the update beside its last forward pass), ``pending`` (an
     update still to drain) and ``cycles`` (the device's cycle counter) back."""
+
     FIELDS = ("reset_req", "run_req", "drain_req", "run_steps", "done", "busy", "pending", "cycles")
 
     def __init__(self, count_bits: int, cycle_bits: int):
         self.reset_req, self.run_req, self.drain_req = (Signal(bool(0)) for _ in range(3))
         self.run_steps = _sig(count_bits)
-        self.done, self.busy, self.pending, self.cycles = Signal(bool(0)), Signal(bool(0)), Signal(bool(0)), \
-            _sig(cycle_bits)
+        self.done, self.busy, self.pending, self.cycles = (
+            Signal(bool(0)),
+            Signal(bool(0)),
+            Signal(bool(0)),
+            _sig(cycle_bits),
+        )

@@ -50,8 +50,9 @@ class PsumGeometry(EngineGeometry):
     """Elaboration constants of the psum unit, for every layer it computes."""
 
     @classmethod
-    def layer(cls, n_in: int, n_out: int, lanes: int, add_latency: int = 2, mul_latency: int = 2,
-              mem_latency: int = 1) -> "PsumGeometry":
+    def layer(
+        cls, n_in: int, n_out: int, lanes: int, add_latency: int = 2, mul_latency: int = 2, mem_latency: int = 1
+    ) -> "PsumGeometry":
         """A unit for one layer (the unit tests' geometry)."""
         return cls(((n_in, n_out),), lanes, add_latency, mul_latency, mem_latency)
 
@@ -111,8 +112,7 @@ class PsumGeometry(EngineGeometry):
 
 
 @block
-def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, res: WritePort, done,
-              geo: PsumGeometry):
+def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, res: WritePort, done, geo: PsumGeometry):
     """Ports: ``clk``; ``start`` (in, pulse) with ``layer`` (in: which layer),
     ``current`` (out: the layer of the run in progress, held until the next start),
     ``n_events`` (in: events in the list, sampled with ``start``); ``ev``: the event list's read port
@@ -132,8 +132,8 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
     # counters, so no multiplier is needed to address the weights.
     busy = Signal(bool(0))
     g = Signal(intbv(0)[gb:])
-    e = Signal(intbv(0)[cb:])               # event index, as wide as the event count
-    s = Signal(intbv(0)[address_bits(K):])
+    e = Signal(intbv(0)[cb:])  # event index, as wide as the event count
+    s = Signal(intbv(0)[address_bits(K) :])
     base, tile = Signal(intbv(0)[tb:]), Signal(intbv(0)[tb:])
     group_row, row = Signal(intbv(0)[rb:]), Signal(intbv(0)[rb:])
     last_tile, last_group = Signal(intbv(0)[tb:]), Signal(intbv(0)[gb:])
@@ -142,7 +142,7 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
     # once, so its layer select stays off the sequencer's paths); ``e1`` counts one ahead
     # of ``e``, so "the last event" is a compare of two registers, with no subtraction
     events, empty = Signal(intbv(0)[cb:]), Signal(bool(0))
-    e1 = Signal(intbv(1)[cb:])            # at most the count (e1 = e + 1, e < count)
+    e1 = Signal(intbv(1)[cb:])  # at most the count (e1 = e + 1, e < count)
     at_last = Signal(bool(0))
     valid_a, first_a, last_a, final_a, dummy_a = (Signal(bool(0)) for _ in range(5))
 
@@ -204,10 +204,10 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
 
     # A -> B -> C: the control flags travel as one tag word per stage
     tag_a = ConcatSignal(final_a, valid_a, first_a, last_a, dummy_a, tile, row)
-    tag_b = Signal(intbv(0)[len(tag_a):])
-    flags_c = Signal(intbv(0)[5 + tb:])       # final, valid, first, last, dummy, tile
+    tag_b = Signal(intbv(0)[len(tag_a) :])
+    flags_c = Signal(intbv(0)[5 + tb :])  # final, valid, first, last, dummy, tile
     a_c, spike_c = Signal(intbv(0)[16:]), Signal(bool(0))
-    flags_b1, a_b1, spike_b1 = Signal(intbv(0)[5 + tb:]), Signal(intbv(0)[16:]), Signal(bool(0))   # B + 1
+    flags_b1, a_b1, spike_b1 = Signal(intbv(0)[5 + tb :]), Signal(intbv(0)[16:]), Signal(bool(0))  # B + 1
     VALID_B, DUMMY_B = rb + tb + 3, rb + tb
 
     # B: the event arrives; address the weight word
@@ -215,7 +215,7 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
     def stage_b():
         j = intbv(0)[rb:]
         addr = intbv(0)[rb:]
-        j[:] = concat(intbv(0)[rb - eb:], ev.rdata[eb + 16:16])
+        j[:] = concat(intbv(0)[rb - eb :], ev.rdata[eb + 16 : 16])
         addr[:] = tag_b[rb:0] + j
         if tag_b[VALID_B] and not tag_b[DUMMY_B]:
             w.raddr.next = addr
@@ -225,20 +225,20 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
     # C: the weight word arrives, R cycles after B; multiply (or bypass spikes)
     @always(clk.posedge)
     def to_c():
-        flags_b1.next = tag_b[len(tag_b):rb]
+        flags_b1.next = tag_b[len(tag_b) : rb]
         a_b1.next = ev.rdata[16:0]
         spike_b1.next = ev.rdata[16:0] == ONE
 
     # ... then beside the data: C -> D (multiplier latency) -> E (adder latency)
     tag_c = ConcatSignal(flags_c, spike_c)
-    tag_before_d, tag_d = Signal(intbv(0)[len(tag_c):]), Signal(intbv(0)[len(tag_c):])
+    tag_before_d, tag_d = Signal(intbv(0)[len(tag_c) :]), Signal(intbv(0)[len(tag_c) :])
     top = len(tag_c) - 1
     # the adders' operand choice, decoded a cycle before D into a register of its own:
     # the register is fed by logic, so synthesis cannot fold it into the tag's shift
     # register (an SRL's clock-to-out is three times a flip-flop's) and the choice
     # reaches the adders' inputs from a flip-flop
     choice_before_d, choice_d = Signal(intbv(0)[3:]), Signal(intbv(0)[3:])
-    take_acc, take_product = choice_d(2), choice_d(0)     # choice_d(1), the spike's: see _spike_term
+    take_acc, take_product = choice_d(2), choice_d(0)  # choice_d(1), the spike's: see _spike_term
 
     @always_comb
     def choose():
@@ -246,19 +246,27 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
         dummy = bool(tag_before_d[top - 4])
         spike = bool(tag_before_d[0])
         choice_before_d.next = concat(not first, spike and not dummy, not spike and not dummy)
-    tag_de = Signal(intbv(0)[3 + tb:])      # what E still needs: final, valid, last, tile
-    tag_e = Signal(intbv(0)[3 + tb:])
+
+    tag_de = Signal(intbv(0)[3 + tb :])  # what E still needs: final, valid, last, tile
+    tag_e = Signal(intbv(0)[3 + tb :])
     top_e = 2 + tb
 
     @always_comb
     def narrow_tag():
-        tag_de.next = concat(tag_d[top], tag_d[top - 1], tag_d[top - 3], tag_d[tb + 1:1])
+        tag_de.next = concat(tag_d[top], tag_d[top - 1], tag_d[top - 3], tag_d[tb + 1 : 1])
 
-    late = int(geo.mul_latency >= 1)      # the last of the multiplier's cycles holds the choice's register
-    parts = [_delay_line(clk, tag_a, tag_b, R), _delay_line(clk, tag_c, tag_before_d, geo.mul_latency - late),
-             stage(clk, tag_before_d, tag_d, bool(late)), choose, stage(clk, choice_before_d, choice_d, bool(late)),
-             _delay_line(clk, tag_de, tag_e, K), _delay_line(clk, flags_b1, flags_c, R - 1),
-             _delay_line(clk, a_b1, a_c, R - 1), _delay_line(clk, spike_b1, spike_c, R - 1)]
+    late = int(geo.mul_latency >= 1)  # the last of the multiplier's cycles holds the choice's register
+    parts = [
+        _delay_line(clk, tag_a, tag_b, R),
+        _delay_line(clk, tag_c, tag_before_d, geo.mul_latency - late),
+        stage(clk, tag_before_d, tag_d, bool(late)),
+        choose,
+        stage(clk, choice_before_d, choice_d, bool(late)),
+        _delay_line(clk, tag_de, tag_e, K),
+        _delay_line(clk, flags_b1, flags_c, R - 1),
+        _delay_line(clk, a_b1, a_c, R - 1),
+        _delay_line(clk, spike_b1, spike_c, R - 1),
+    ]
     spike_before_d = choice_before_d(1)
     sums = []
     for p in range(P):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
@@ -281,7 +289,7 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
 
     @always_comb
     def stage_e():
-        res.we.next = tag_e[top_e - 1] and tag_e[top_e - 2]      # valid and last event of the tile
+        res.we.next = tag_e[top_e - 1] and tag_e[top_e - 2]  # valid and last event of the tile
         res.waddr.next = tag_e[TILE_BITS:0]
         res.wdata.next = gathered
         done.next = tag_e[top_e]

@@ -30,14 +30,27 @@ from __future__ import annotations
 
 from myhdl import Signal, always, always_comb, block, concat, intbv
 
-from .fp16 import stage   # a start line: a wire, or with start_register a register
+from .fp16 import stage  # a start line: a wire, or with start_register a register
 from .ports import RunControl
 from .protocol import COUNT_BITS
 
 
 @block
-def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psum_start, upd_start, par, first, fresh,
-              layers: int, start_register: bool = False):
+def scheduler(
+    clk,
+    ctl: RunControl,
+    fwd_done,
+    upd_done,
+    upd_en,
+    input_start,
+    psum_start,
+    upd_start,
+    par,
+    first,
+    fresh,
+    layers: int,
+    start_register: bool = False,
+):
     """``ctl``: the host port's requests, answered with ``done``, ``pending`` and
     ``cycles``; ``fwd_done``, ``upd_done``, ``upd_en`` (in) and ``fresh`` (out) hold one bit
     per layer (16-bit vectors); ``psum_start`` and ``upd_start`` are lists of one start
@@ -52,19 +65,19 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
     last timestep) is latched with it, and any done line counts, as only the engines
     the phase started are running."""
     L = layers
-    DRAIN = L                      # the update-only phase
+    DRAIN = L  # the update-only phase
     running, kick = Signal(bool(0)), Signal(bool(0))
     phase, sp, following = Signal(intbv(0)[4:]), Signal(intbv(0)[4:]), Signal(intbv(0)[4:])
     steps = Signal(intbv(0)[COUNT_BITS:])
-    final_step = Signal(bool(0))          # steps == 1, kept beside steps
+    final_step = Signal(bool(0))  # steps == 1, kept beside steps
     CYCLE_BITS = len(ctl.cycles)
     LOW_BITS = CYCLE_BITS // 2
     HIGH_BITS = CYCLE_BITS - LOW_BITS
     LOW_ALL_ONES, HIGH_ALL_ONES = (1 << LOW_BITS) - 1, (1 << HIGH_BITS) - 1
     fwd_out, upd_out = Signal(bool(0)), Signal(bool(0))
     complete, step_end, run_end, go = (Signal(bool(0)) for _ in range(4))
-    in_last, in_drain = Signal(bool(0)), Signal(bool(0))   # of the running phase
-    zero = Signal(intbv(0)[4:])           # the first phase of a timestep (an undriven constant)
+    in_last, in_drain = Signal(bool(0)), Signal(bool(0))  # of the running phase
+    zero = Signal(intbv(0)[4:])  # the first phase of a timestep (an undriven constant)
     kicked, restarted, advanced, chosen = (Signal(intbv(0)[PHASE_LINES:]) for _ in range(4))
 
     @always_comb
@@ -111,15 +124,19 @@ def scheduler(clk, ctl: RunControl, fwd_done, upd_done, upd_en, input_start, psu
     def starts():
         input_now.next = go and sp == 0
 
-    parts = [_phase_lines(phase, True, ctl.pending, upd_en, kicked, L),
-             _phase_lines(zero, False, ctl.pending, upd_en, restarted, L),
-             _phase_lines(following, False, ctl.pending, upd_en, advanced, L),
-             stage(clk, input_now, input_start, start_register)]
+    parts = [
+        _phase_lines(phase, True, ctl.pending, upd_en, kicked, L),
+        _phase_lines(zero, False, ctl.pending, upd_en, restarted, L),
+        _phase_lines(following, False, ctl.pending, upd_en, advanced, L),
+        stage(clk, input_now, input_start, start_register),
+    ]
     for l in range(L):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
         psum_now, upd_now = Signal(bool(0)), Signal(bool(0))
-        parts += [_layer_start(go, sp, chosen, psum_now, upd_now, l),
-                  stage(clk, psum_now, psum_start[l], start_register),
-                  stage(clk, upd_now, upd_start[l], start_register)]
+        parts += [
+            _layer_start(go, sp, chosen, psum_now, upd_now, l),
+            stage(clk, psum_now, psum_start[l], start_register),
+            stage(clk, upd_now, upd_start[l], start_register),
+        ]
 
     @always(clk.posedge)
     def control():
@@ -245,7 +262,7 @@ def _layer_start(go, sp, chosen, psum_start, upd_start, layer: int):
     """Start lines of one layer's psum unit (phase ``layer``; layer 0's psum is
     started by the input stage instead) and plasticity engine, from the next phase
     ``sp`` and its decoded lines ``chosen`` (:func:`_phase_lines`)."""
-    forward_phase = layer if layer > 0 else (1 << len(sp)) - 1   # unreachable (phases <= 14) for layer 0
+    forward_phase = layer if layer > 0 else (1 << len(sp)) - 1  # unreachable (phases <= 14) for layer 0
 
     @always_comb
     def lines():

@@ -23,13 +23,17 @@ def tag_line(clk, tag, write, done, cycles: int):
     """
     ib = len(tag) - 2
     late = cycles >= 1
-    before = Signal(intbv(0)[len(tag):])
-    write_before, done_before = Signal(intbv(0)[ib + 1:]), Signal(bool(0))
+    before = Signal(intbv(0)[len(tag) :])
+    write_before, done_before = Signal(intbv(0)[ib + 1 :]), Signal(bool(0))
 
     @always_comb
     def split():
         write_before.next = concat(before[ib + 1], before[ib:0])
         done_before.next = before[ib + 1] and before[ib]
 
-    return (_delay_line(clk, tag, before, cycles - int(late)), split,
-            stage(clk, write_before, write, late), stage(clk, done_before, done, late))
+    return (
+        _delay_line(clk, tag, before, cycles - int(late)),
+        split,
+        stage(clk, write_before, write, late),
+        stage(clk, done_before, done, late),
+    )

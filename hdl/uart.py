@@ -23,7 +23,7 @@ from myhdl import Signal, always, always_comb, block, concat, enum, intbv
 
 from .ports import Stream
 
-BREAK_BITS = 20   # two frames' time: a break, never a byte (pyserial's send_break gives 0.25 s)
+BREAK_BITS = 20  # two frames' time: a break, never a byte (pyserial's send_break gives 0.25 s)
 
 
 @block
@@ -33,13 +33,13 @@ def uart_rx(clk, rx, data, valid, line_break, clear, clks_per_bit: int):
     is high again; ``clear`` (in) returns the receiver to waiting for a start bit."""
     RX = enum("IDLE", "START", "BITS", "STOP")
     state = Signal(RX.IDLE)
-    meta, sync = Signal(bool(1)), Signal(bool(1))     # two-flop synchroniser of the pin
+    meta, sync = Signal(bool(1)), Signal(bool(1))  # two-flop synchroniser of the pin
     count = Signal(intbv(0, min=0, max=clks_per_bit + 1))
     index = Signal(intbv(0)[3:])
     shift = Signal(intbv(0)[8:])
     HALF = clks_per_bit // 2
     BREAK_CYCLES = BREAK_BITS * clks_per_bit
-    low = Signal(intbv(0, min=0, max=BREAK_CYCLES + 1))   # cycles the line has been low, up to a break
+    low = Signal(intbv(0, min=0, max=BREAK_CYCLES + 1))  # cycles the line has been low, up to a break
 
     @always(clk.posedge)
     def detect_break():
@@ -57,13 +57,13 @@ def uart_rx(clk, rx, data, valid, line_break, clear, clks_per_bit: int):
         meta.next = rx
         sync.next = meta
         valid.next = 0
-        if clear or line_break:          # a frame begun in a break is none: wait for the line to rise
+        if clear or line_break:  # a frame begun in a break is none: wait for the line to rise
             state.next = RX.IDLE
         elif state == RX.IDLE:
             if not sync:
                 count.next = 0
                 state.next = RX.START
-        elif state == RX.START:          # to the middle of the start bit
+        elif state == RX.START:  # to the middle of the start bit
             if count == HALF - 1:
                 count.next = 0
                 if sync:
@@ -73,7 +73,7 @@ def uart_rx(clk, rx, data, valid, line_break, clear, clks_per_bit: int):
                     state.next = RX.BITS
             else:
                 count.next = count + 1
-        elif state == RX.BITS:           # one bit period later: the middle of each data bit
+        elif state == RX.BITS:  # one bit period later: the middle of each data bit
             if count == clks_per_bit - 1:
                 count.next = 0
                 shift.next = concat(sync, shift[8:1])
@@ -87,7 +87,7 @@ def uart_rx(clk, rx, data, valid, line_break, clear, clks_per_bit: int):
             if count == clks_per_bit - 1:
                 count.next = 0
                 state.next = RX.IDLE
-                if sync:                  # a valid stop bit
+                if sync:  # a valid stop bit
                     data.next = shift
                     valid.next = 1
             else:
@@ -99,7 +99,7 @@ def uart_rx(clk, rx, data, valid, line_break, clear, clks_per_bit: int):
 @block
 def uart_tx(clk, data, send, busy, tx, clks_per_bit: int):
     """A pulse on ``send`` while not ``busy`` transmits ``data``."""
-    frame = Signal(intbv(0x3FF)[10:])   # stop, 8 data bits LSB first, start; shifted out from bit 0
+    frame = Signal(intbv(0x3FF)[10:])  # stop, 8 data bits LSB first, start; shifted out from bit 0
     bits = Signal(intbv(0, min=0, max=11))
     count = Signal(intbv(0, min=0, max=clks_per_bit + 1))
 
@@ -175,7 +175,7 @@ def uart_bridge(clk, rx, tx, cmd: Stream, rsp: Stream, overrun, reset, link_rese
         tx_send.next = 0
         if link_reset:
             sending.next = 0
-        elif tx_send:                      # the transmitter takes this byte now: on to the next
+        elif tx_send:  # the transmitter takes this byte now: on to the next
             out_word.next = concat(intbv(0)[8:], out_word[32:8])
             if out_index == 3:
                 out_index.next = 0
@@ -190,5 +190,11 @@ def uart_bridge(clk, rx, tx, cmd: Stream, rsp: Stream, overrun, reset, link_rese
         elif not tx_busy:
             tx_send.next = 1
 
-    return (uart_rx(clk, rx, byte, byte_valid, line_break, link_reset, clks_per_bit),
-            uart_tx(clk, tx_data, tx_send, tx_busy, tx, clks_per_bit), ports, restart, commands, responses)
+    return (
+        uart_rx(clk, rx, byte, byte_valid, line_break, link_reset, clks_per_bit),
+        uart_tx(clk, tx_data, tx_send, tx_busy, tx, clks_per_bit),
+        ports,
+        restart,
+        commands,
+        responses,
+    )

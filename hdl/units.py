@@ -52,8 +52,7 @@ def _clip_harness(clk, a, b, y, latency):
     return fp16_clip(a, b, clipped), _delay_line(clk, clipped, y, latency)
 
 
-HARNESSES = {"add": _add_harness, "mul": _mul_harness, "ge": _ge_harness, "half": _half_harness,
-             "clip": _clip_harness}
+HARNESSES = {"add": _add_harness, "mul": _mul_harness, "ge": _ge_harness, "half": _half_harness, "clip": _clip_harness}
 DEFAULT_LATENCY = {"add": 2, "mul": 2, "ge": 0, "half": 0, "clip": 0}
 UNITS = tuple(HARNESSES)
 
@@ -80,5 +79,6 @@ def unit_design(op: str, latency: int | None = None) -> Design:
     if isinstance(latency, bool) or not isinstance(latency, int) or latency < 0:
         raise ValueError(f"latency={latency!r}: must be an integer >= 0")
     harness = HARNESSES[op]
-    return Design(name=f"fp16_{op}_l{latency}", factory=lambda **sig: harness(**sig, latency=latency),
-                  ports=VECTOR_PORTS)
+    return Design(
+        name=f"fp16_{op}_l{latency}", factory=lambda **sig: harness(**sig, latency=latency), ports=VECTOR_PORTS
+    )

@@ -9,8 +9,12 @@ from fireflyp.tools import simulators_required
 
 
 def pytest_addoption(parser):
-    parser.addoption("--sim", action="append", choices=BACKENDS,
-                     help="run co-simulation tests on this backend only (repeatable; default: all)")
+    parser.addoption(
+        "--sim",
+        action="append",
+        choices=BACKENDS,
+        help="run co-simulation tests on this backend only (repeatable; default: all)",
+    )
 
 
 def pytest_generate_tests(metafunc):

@@ -23,8 +23,10 @@ def unit_under_test(backend: str, workdir, name: str, unit, signals: dict, outpu
     """``unit(**signals, **params)`` on ``backend``: the MyHDL block itself, or (icarus)
     its converted Verilog compiled in ``workdir`` and cosimulated on the same signals,
     so one bench checks both. ``outputs``: the names of the ports the unit drives."""
-    ports = tuple(Port(n, len(s), "out" if n in outputs else "in")
-                  for n, s in sorted(signals.items(), key=lambda item: item[0] != "clk"))   # clock first
+    ports = tuple(
+        Port(n, len(s), "out" if n in outputs else "in")
+        for n, s in sorted(signals.items(), key=lambda item: item[0] != "clk")
+    )  # clock first
     design = Design(name, lambda **s: unit(**s, **params), ports)
     return get_backend(backend).instance(design, signals, workdir)
 
@@ -42,5 +44,5 @@ def simulate(bench, *units) -> None:
     try:
         sim.run(quiet=True)
     finally:
-        if not sim._finished:   # run() releases the simulator itself when it ends (twice closes vvp's pipes)
+        if not sim._finished:  # run() releases the simulator itself when it ends (twice closes vvp's pipes)
             sim.quit()

@@ -20,7 +20,7 @@ def package_folders(root: Path = ROOT) -> dict[str, str]:
     mapping = {}
     for line in setup["options"]["package_dir"].strip().splitlines():
         package, _, folder = (part.strip() for part in line.partition("="))
-        if "/" not in folder:   # subpackages of a mapped folder (workloads/mnist) follow it
+        if "/" not in folder:  # subpackages of a mapped folder (workloads/mnist) follow it
             mapping[package] = folder
     return mapping
 

@@ -130,18 +130,33 @@ def test_coefficients_in_two_beats_three_layers(backend):
 @pytest.mark.parametrize("backend", ["myhdl", "icarus"], indirect=True)
 def test_registered_memory_reads_and_starts(backend):
     net, coeffs, rng = _net([4, 7, 5, 3], seed=28, w_max=2.0)
-    _check(net, coeffs, rng, HardwareConfig(lanes=3, plasticity_pairs=2, mem_latency=2, start_register=True), backend,
-           steps=3)
+    _check(
+        net,
+        coeffs,
+        rng,
+        HardwareConfig(lanes=3, plasticity_pairs=2, mem_latency=2, start_register=True),
+        backend,
+        steps=3,
+    )
 
 
-@pytest.mark.parametrize("pairs, beats, add, mul, halving, starts", [(2, 1, 6, 7, True, True),
-                                                                     (1, 4, 2, 3, False, False),
-                                                                     (4, 1, 1, 1, False, True)])
+@pytest.mark.parametrize(
+    "pairs, beats, add, mul, halving, starts",
+    [(2, 1, 6, 7, True, True), (1, 4, 2, 3, False, False), (4, 1, 1, 1, False, True)],
+)
 @pytest.mark.parametrize("backend", ["verilator"], indirect=True)
 def test_registered_memory_reads_across_latencies(pairs, beats, add, mul, halving, starts, backend):
     net, coeffs, rng = _net([7, 4, 6, 2], seed=29, neurons=["lif", "linear", "lif"], lam=0.5, w_max=0.5)
-    hw = HardwareConfig(lanes=3, add_latency=add, mul_latency=mul, plasticity_pairs=pairs, coeff_beats=beats,
-                        trace_halving=halving, mem_latency=2, start_register=starts)
+    hw = HardwareConfig(
+        lanes=3,
+        add_latency=add,
+        mul_latency=mul,
+        plasticity_pairs=pairs,
+        coeff_beats=beats,
+        trace_halving=halving,
+        mem_latency=2,
+        start_register=starts,
+    )
     for state_every_step in (True, False):
         _check(net, coeffs, rng, hw, backend, steps=4, state_every_step=state_every_step)
 
@@ -203,7 +218,7 @@ def test_divergence_names_step_layer_index_and_values():
     wrong = [dict(c) for c in coeffs]
     wrong[1] = {k: v.copy() for k, v in coeffs[1].items()}
     wrong[1]["delta"][1, 2] = F16(0.125) + wrong[1]["delta"][1, 2]
-    with Accelerator(net, wrong, hw, "verilator") as acc:   # the device holds other coefficients
+    with Accelerator(net, wrong, hw, "verilator") as acc:  # the device holds other coefficients
         result = compare(net, coeffs, hw, "verilator", xs, accelerator=acc)
     assert not result.ok
     assert (result.divergence.step, result.divergence.quantity, result.divergence.layer) == (0, "weights", 1)
@@ -221,7 +236,7 @@ def test_config_write_drains_the_pending_update_first():
             acc.step(x[None])
             golden.step(x[None])
         before = acc.cycles
-        acc.set_plasticity(False)       # a CONFIG write: the last layer's pending update runs first
+        acc.set_plasticity(False)  # a CONFIG write: the last layer's pending update runs first
         assert acc.cycles == before + cycles.epilogue_cycles(net, hw)
         golden.plasticity = False
         for x in xs[2:]:
@@ -245,19 +260,21 @@ def test_driver_rejects_bad_input():
             acc.step(np.zeros((1, 4), F16))
     with pytest.raises(ValueError, match="backend"):
         Accelerator(net, coeffs, HardwareConfig(lanes=2), "modelsim")
-    acc.close()                                  # twice is harmless
+    acc.close()  # twice is harmless
     with pytest.raises(RuntimeError, match="already closed"):
         acc.step(np.zeros((1, 3), F16))
 
 
-@pytest.mark.parametrize("sizes, neurons, lanes", [([6, 10, 3], ["lif", "linear"], 4), ([5, 3], ["lif"], 1),
-                                                   ([4, 8, 6, 2], ["linear", "lif", "lif"], 3)])
+@pytest.mark.parametrize(
+    "sizes, neurons, lanes",
+    [([6, 10, 3], ["lif", "linear"], 4), ([5, 3], ["lif"], 1), ([4, 8, 6, 2], ["linear", "lif", "lif"], 3)],
+)
 def test_top_lints_clean(tmp_path, sizes, neurons, lanes):
     net = NetworkConfig(sizes=sizes, neurons=neurons)
     design = accelerator_design(AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=lanes)))
     warnings = lint(convert(design, tmp_path))
     serious = [w for w in warnings if not lint_waived(w)]
-    assert sum("CASEINCOMPLETE" in w for w in warnings) <= 1   # the host port's FSM only
+    assert sum("CASEINCOMPLETE" in w for w in warnings) <= 1  # the host port's FSM only
     assert serious == [], "\n".join(serious[:20])
 
 

@@ -33,10 +33,12 @@ def test_a_block_that_raises_keeps_the_old_file(tmp_path):
 def test_a_kill_mid_write_keeps_the_old_file(tmp_path):
     path = tmp_path / "shard.json"
     path.write_text("complete")
-    killed = ("import os, sys; from fireflyp.paths import replaced_atomically\n"
-              "with replaced_atomically(sys.argv[1]) as tmp:\n"
-              "    tmp.write_text('torn')\n"
-              "    os._exit(9)   # no finally, no replace: what SIGKILL does\n")
+    killed = (
+        "import os, sys; from fireflyp.paths import replaced_atomically\n"
+        "with replaced_atomically(sys.argv[1]) as tmp:\n"
+        "    tmp.write_text('torn')\n"
+        "    os._exit(9)   # no finally, no replace: what SIGKILL does\n"
+    )
     assert subprocess.run([sys.executable, "-c", killed, str(path)]).returncode == 9
     assert path.read_text() == "complete"
 

@@ -43,19 +43,47 @@ def test_bitstream_folder_without_vivado(tmp_path):
     (tmp_path / "net.json").write_text(NET.to_json())
     (tmp_path / "hw.json").write_text(HW.to_json())
     out = tmp_path / "build"
-    done = subprocess.run([sys.executable, "-m", "fireflyp.cli", "bitstream", "--net", str(tmp_path / "net.json"),
-                           "--hw", str(tmp_path / "hw.json"), "--out", str(out)], capture_output=True, text=True,
-                          timeout=300)
-    assert done.returncode == 3, done.stderr            # the distinct "no Vivado" exit code
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fireflyp.cli",
+            "bitstream",
+            "--net",
+            str(tmp_path / "net.json"),
+            "--hw",
+            str(tmp_path / "hw.json"),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 3, done.stderr  # the distinct "no Vivado" exit code
     assert "vivado is not on PATH" in done.stderr and "MMCM 12 MHz x 50 / 1 / 3 = 200 MHz" in done.stdout
     xdc = (out / "board.xdc").read_text()
-    for needle in ("PACKAGE_PIN L17", "PACKAGE_PIN J17 IOSTANDARD LVCMOS33 } [get_ports uart_txd_in]",
-                   "PACKAGE_PIN J18 IOSTANDARD LVCMOS33 } [get_ports uart_rxd_out]", "-period 83.333",
-                   "CONFIG_VOLTAGE 3.3", "CFGBVS VCCO"):
+    for needle in (
+        "PACKAGE_PIN L17",
+        "PACKAGE_PIN J17 IOSTANDARD LVCMOS33 } [get_ports uart_txd_in]",
+        "PACKAGE_PIN J18 IOSTANDARD LVCMOS33 } [get_ports uart_rxd_out]",
+        "-period 83.333",
+        "CONFIG_VOLTAGE 3.3",
+        "CFGBVS VCCO",
+    ):
         assert needle in xdc
     tcl = (out / "build.tcl").read_text()
-    for step in ("synth_design", "opt_design", "place_design", "phys_opt_design", "route_design",
-                 "report_utilization -hierarchical", "report_power", "report_timing_summary", "write_bitstream"):
+    for step in (
+        "synth_design",
+        "opt_design",
+        "place_design",
+        "phys_opt_design",
+        "route_design",
+        "report_utilization -hierarchical",
+        "report_power",
+        "report_timing_summary",
+        "write_bitstream",
+    ):
         assert step in tcl
     # a bitstream only after the routed design meets setup and hold, then the flash image of it
     assert tcl.index("get_timing_paths -delay_type max") < tcl.index("exit 2") < tcl.index("write_bitstream")
@@ -63,18 +91,25 @@ def test_bitstream_folder_without_vivado(tmp_path):
     assert "CONFIG_MODE SPIx4" in xdc and "SPI_BUSWIDTH 4" in xdc
     program = (out / "program.tcl").read_text()
     top = next(out.glob("board_*.v")).stem
-    for step in ("open_hw_manager", "get_hw_devices xc7a35t*", f"PROGRAM.FILE {top}.bit", "program_hw_devices",
-                 "mx25l3233f-spi-x1_x2_x4", f"PROGRAM.FILES [list {top}.mcs]", "program_hw_cfgmem"):
+    for step in (
+        "open_hw_manager",
+        "get_hw_devices xc7a35t*",
+        f"PROGRAM.FILE {top}.bit",
+        "program_hw_devices",
+        "mx25l3233f-spi-x1_x2_x4",
+        f"PROGRAM.FILES [list {top}.mcs]",
+        "program_hw_cfgmem",
+    ):
         assert step in program, step
     verilog_text = next(out.glob("board_*.v")).read_text()
     synchronisers = re.findall(r"ASYNC_REG TRUE \[get_cells \{(.*)\}\]", xdc)
-    assert len(synchronisers) == 2                    # the UART pin's and the MMCM's LOCKED
+    assert len(synchronisers) == 2  # the UART pin's and the MMCM's LOCKED
     for synchroniser in synchronisers:
         names = synchroniser.split()
-        assert len(names) == 2 and all(f"reg {name[:-len('_reg')]} = " in verilog_text for name in names)
+        assert len(names) == 2 and all(f"reg {name[: -len('_reg')]} = " in verilog_text for name in names)
     assert "MMCME2_BASE" in verilog_text and ".CLKFBOUT_MULT_F(50.0)" in verilog_text
     assert re.search(r"^BUFG fireflyp_core_bufg \(\.I\(fireflyp_mmcm_clk0\), \.O\(core\)\);$", verilog_text, re.M)
-    assert "BUFGCE" not in verilog_text               # the clock runs free; LOCKED resets, synchronised
+    assert "BUFGCE" not in verilog_text  # the clock runs free; LOCKED resets, synchronised
 
 
 def test_build_rejects_another_part(tmp_path):
@@ -98,7 +133,7 @@ def test_serial_driver_against_the_board_model_bit_level_uart():
         result = compare(NET, coeffs, HW, "verilator", random_inputs(rng, 3, 3), accelerator=acc)
     assert result.ok, str(result.divergence)
     assert result.rtl_cycles == result.model_cycles
-    assert board.framing_errors == 0 and board.cycles_run > 8 * 10 * 4   # the bytes really went bit by bit
+    assert board.framing_errors == 0 and board.cycles_run > 8 * 10 * 4  # the bytes really went bit by bit
 
 
 def test_a_framing_slip_is_recovered_by_a_break():
@@ -107,17 +142,18 @@ def test_a_framing_slip_is_recovered_by_a_break():
     the host port with a RESET; the same session then runs exact again."""
     rng = np.random.default_rng(1)
     coeffs = random_coeffs(NET, rng, scale=(0.5, 0.5, 0.5, 0.3))
-    board = SimulatedBoard(board_design(AcceleratorGeometry.from_configs(NET, HW), clks_per_bit=8), 8,
-                           max_cycles=200_000)
+    board = SimulatedBoard(
+        board_design(AcceleratorGeometry.from_configs(NET, HW), clks_per_bit=8), 8, max_cycles=200_000
+    )
     with Accelerator(NET, coeffs, HW, link=SerialLink(board)) as acc:
         assert acc.cycles == 0
         acc.run(2)
         ran = acc.cycles
         assert ran > 0
-        cut_short = np.array([header(Op.WRITE, WriteKind.INPUT, 0, 4), 0, 0x3C003C00], "<u4")   # 1 of 4 items
-        board.write(cut_short.tobytes() + b"\x00")                                            # and a stray byte
+        cut_short = np.array([header(Op.WRITE, WriteKind.INPUT, 0, 4), 0, 0x3C003C00], "<u4")  # 1 of 4 items
+        board.write(cut_short.tobytes() + b"\x00")  # and a stray byte
         with pytest.raises(DeviceTimeout):
-            acc.cycles          # its words are the write's payload, then halves of words
+            acc.cycles  # its words are the write's payload, then halves of words
         acc.recover()
         assert acc.cycles == 0  # the break reset the episode
         result = compare(NET, coeffs, HW, "verilator", random_inputs(rng, 3, 3), accelerator=acc)
@@ -165,7 +201,7 @@ def test_the_bridge_is_held_by_reset_and_restarted_by_a_break():
 
         @instance
         def host():
-            yield _uart_frames(rx, b"\x11\x22\x33\x44", cpb)           # while not locked
+            yield _uart_frames(rx, b"\x11\x22\x33\x44", cpb)  # while not locked
             reset.next = 0
             yield delay(40)
             assert words == [] and restarted
@@ -173,12 +209,12 @@ def test_the_bridge_is_held_by_reset_and_restarted_by_a_break():
             yield _uart_frames(rx, b"\x01\x02\x03\x04", cpb)
             yield delay(40)
             assert words == [0x04030201] and not restarted
-            cmd.ready.next = 0       # the port busy: a word waits, the next is lost (overrun), half a word more
+            cmd.ready.next = 0  # the port busy: a word waits, the next is lost (overrun), half a word more
             yield _uart_frames(rx, bytes(range(5, 15)), cpb)
             yield delay(40)
             assert overrun
             rx.next = 0
-            yield delay(10 * cpb * (BREAK_BITS + 5))                      # the break
+            yield delay(10 * cpb * (BREAK_BITS + 5))  # the break
             rx.next = 1
             yield delay(10 * cpb * 2)
             assert restarted and not overrun
@@ -234,8 +270,8 @@ def test_generated_xdc_and_tcl_parse_and_name_only_what_exists(tmp_path):
     ports = {p.name for p in BOARD_PORTS}
     xdc = _tcl_commands((tmp_path / "board.xdc").read_text())
     assert {c[0] for c in xdc} <= {"set_property", "create_clock", "set_false_path"}
-    xdc = [c for c in xdc if not any("get_cells" in w for w in c)]   # the synchroniser's cells, checked above
-    named = {m for c in xdc for w in c for m in re.findall(r"get_ports \{?(\w+)", w)}   # led[0] -> led
+    xdc = [c for c in xdc if not any("get_cells" in w for w in c)]  # the synchroniser's cells, checked above
+    named = {m for c in xdc for w in c for m in re.findall(r"get_ports \{?(\w+)", w)}  # led[0] -> led
     assert named == ports
     tcl = _tcl_commands((tmp_path / "build.tcl").read_text())
     assert [c[1] for c in tcl if c[0] in ("read_verilog", "read_xdc")] == [built["verilog"].name, "board.xdc"]

@@ -12,7 +12,7 @@ from fireflyp.cosim.accelerator_check import Comparison
 from fireflyp.cosim.lockstep import Divergence
 from fireflyp.cosim.ci_report import cosim_record, step_outcomes, write_junit
 
-pytestmark = pytest.mark.smoke   # part of `make smoke`
+pytestmark = pytest.mark.smoke  # part of `make smoke`
 
 NET = NetworkConfig(sizes=[3, 5, 2], neurons=["lif", "linear"])
 
@@ -21,8 +21,26 @@ def test_cli_writes_json_and_junit_a_ci_can_read(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     NET.to_json(tmp_path / "net.json")
     HardwareConfig(lanes=2).to_json(tmp_path / "hw.json")
-    assert main(["cosim", "--net", "net.json", "--hw", "hw.json", "--backend", "myhdl", "--steps", "2",
-                 "--json", "out/cosim.json", "--junit", "out/cosim.xml"]) == 0
+    assert (
+        main(
+            [
+                "cosim",
+                "--net",
+                "net.json",
+                "--hw",
+                "hw.json",
+                "--backend",
+                "myhdl",
+                "--steps",
+                "2",
+                "--json",
+                "out/cosim.json",
+                "--junit",
+                "out/cosim.xml",
+            ]
+        )
+        == 0
+    )
     record = json.loads((tmp_path / "out" / "cosim.json").read_text())
     assert record["passed"] and record["first_divergence"] is None
     assert [s["status"] for s in record["per_step"]] == ["passed", "passed"]
@@ -49,14 +67,18 @@ def test_a_divergence_fails_its_step_and_skips_the_rest(tmp_path):
 
 def test_junit_summary_names_each_failing_case(tmp_path):
     from fireflyp.cosim.ci_report import junit_summary
+
     (tmp_path / "a.xml").write_text(
         '<testsuites><testsuite name="pytest" tests="3" failures="1" errors="0" skipped="1">'
         '<testcase classname="tests.test_x" name="test_ok"/>'
         '<testcase classname="tests.test_x" name="test_bad"><failure>assert 1 == 2\nmore</failure>'
         '</testcase><testcase classname="tests.test_x" name="test_skip"><skipped/></testcase>'
-        '</testsuite></testsuites>')
-    (tmp_path / "b.xml").write_text('<testsuite name="cosim" tests="2" failures="0" errors="0" skipped="0">'
-                                    '<testcase name="timestep 0"/><testcase name="timestep 1"/></testsuite>')
+        "</testsuite></testsuites>"
+    )
+    (tmp_path / "b.xml").write_text(
+        '<testsuite name="cosim" tests="2" failures="0" errors="0" skipped="0">'
+        '<testcase name="timestep 0"/><testcase name="timestep 1"/></testsuite>'
+    )
     text = junit_summary([tmp_path / "a.xml", tmp_path / "b.xml"])
     assert "| a.xml | 3 | 1 | 0 | 1 |" in text and "| b.xml | 2 | 0 | 0 | 0 |" in text
     assert "- **failure** `tests.test_x.test_bad`: assert 1 == 2" in text and "more" not in text
@@ -64,6 +86,7 @@ def test_junit_summary_names_each_failing_case(tmp_path):
 
 def test_junit_summary_names_a_bad_file(tmp_path):
     from fireflyp.cosim.ci_report import junit_summary
+
     (tmp_path / "bad.xml").write_text("<html>")
     with pytest.raises(ValueError, match="bad.xml: not a readable JUnit XML"):
         junit_summary([tmp_path / "bad.xml"])

@@ -48,8 +48,12 @@ def test_info_reports_versions_and_tools(capsys):
 
 def test_demo_prints_a_report():
     # Through the installed console script, as a user runs it.
-    out = subprocess.run([sys.executable, "-m", "fireflyp.cli", "demo", "--images", "2", "--timesteps", "2",
-                          "--rtl", "control"], capture_output=True, text=True, timeout=900)
+    out = subprocess.run(
+        [sys.executable, "-m", "fireflyp.cli", "demo", "--images", "2", "--timesteps", "2", "--rtl", "control"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert out.returncode == 0, out.stderr
     assert "Layer-2 outputs" in out.stdout and "frames/s" in out.stdout and "mean |W1|" in out.stdout
     assert "classified correctly by the learned rule" in out.stdout
@@ -69,8 +73,10 @@ def test_cosim_reports_agreement_and_writes_a_vcd(tmp_path, monkeypatch, capsys)
     monkeypatch.chdir(tmp_path)
     (tmp_path / "net.json").write_text('{"sizes": [3, 5, 2], "neurons": ["lif", "linear"]}')
     (tmp_path / "hw.json").write_text('{"lanes": 2}')
-    assert main(["cosim", "--net", "net.json", "--hw", "hw.json", "--backend", "myhdl", "--steps", "2",
-                 "--vcd", "wave"]) == 0
+    assert (
+        main(["cosim", "--net", "net.json", "--hw", "hw.json", "--backend", "myhdl", "--steps", "2", "--vcd", "wave"])
+        == 0
+    )
     out = capsys.readouterr().out
     assert "bit-identical to the golden model" in out and "waveform: wave.vcd" in out
     assert (tmp_path / "wave.vcd").stat().st_size > 1000
@@ -82,7 +88,9 @@ def test_building_the_command_line_imports_neither_torch_nor_jax():
     import subprocess
     import sys
 
-    probe = ("import sys, fireflyp.cli; fireflyp.cli.build_parser(); "
-             "print(sorted(m for m in ('torch', 'jax', 'brax') if m in sys.modules))")
+    probe = (
+        "import sys, fireflyp.cli; fireflyp.cli.build_parser(); "
+        "print(sorted(m for m in ('torch', 'jax', 'brax') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"

@@ -19,8 +19,10 @@ ARGUMENT_CASES = [  # argv, what stderr must say (argparse: exit 2 before anythi
     (["report", "--out", "{file}"], "argument --out: {file}: is a file; give a folder"),
     (["cosim", "--steps", "0"], "argument --steps"),
     (["demo", "--images", "10001"], "argument --images: 10001: the MNIST test set has 10000 images"),
-    (["control", "train", "--task", "ant_dir", "--out", "{tmp}/run", "--population", "7"],
-     "argument --population: 7: must be an even number >= 2"),
+    (
+        ["control", "train", "--task", "ant_dir", "--out", "{tmp}/run", "--population", "7"],
+        "argument --population: 7: must be an even number >= 2",
+    ),
     (["control", "suite", "--rtl-steps", "-1"], "argument --rtl-steps: -1: must be >= 0"),
     (["mnist", "eval", "--backend", "verilator", "--workers", "0"], "argument --workers: 0: must be >= 1"),
     (["mnist", "eval", "--backend", "verilator", "--state-every", "0"], "argument --state-every: 0: must be >= 1"),
@@ -46,8 +48,10 @@ def test_bad_arguments_stop_before_any_work(argv, message, tmp_path, capsys):
     assert fill(message) in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv, target", [(["mnist", "fetch"], "fireflyp.workloads.mnist.data.fetch_pickle"),
-                                          (["demo"], "fireflyp.app.demo.run_demo")])
+@pytest.mark.parametrize(
+    "argv, target",
+    [(["mnist", "fetch"], "fireflyp.workloads.mnist.data.fetch_pickle"), (["demo"], "fireflyp.app.demo.run_demo")],
+)
 def test_missing_mnist_data_is_exit_status_6(argv, target, monkeypatch, capsys):
     from fireflyp.cli import EXIT_NO_DATA
     from fireflyp.workloads.mnist.data import MnistDataError
@@ -72,12 +76,15 @@ def test_report_on_a_missing_vivado_folder_fails(capsys):
     assert "/nonexistent/run: no such file or folder" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("extra, message", [
-    (["--perturb", "leg", "--actuator", "99"], "fail_actuator=99: this task has actuators 0..7"),
-    (["--perturb", "leg", "--perturb-step", "-5"], "fail_step=-5: must be in 0..9"),
-    (["--perturb", "injury", "--injury-fraction", "2"], "injury_fraction=2.0: must be between 0 and 1"),
-    (["--perturb", "injury", "--perturb-step", "10"], "injury_step=10: must be in 0..9"),
-])
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--perturb", "leg", "--actuator", "99"], "fail_actuator=99: this task has actuators 0..7"),
+        (["--perturb", "leg", "--perturb-step", "-5"], "fail_step=-5: must be in 0..9"),
+        (["--perturb", "injury", "--injury-fraction", "2"], "injury_fraction=2.0: must be between 0 and 1"),
+        (["--perturb", "injury", "--perturb-step", "10"], "injury_step=10: must be in 0..9"),
+    ],
+)
 def test_perturbations_out_of_range_are_refused_not_ignored(extra, message, capsys):
     argv = ["control", "eval", "--task", "ant_dir", "--targets", "0", "--episode-length", "10", *extra]
     assert main(argv) == EXIT_BAD_INPUT
@@ -94,12 +101,16 @@ def test_an_unusable_cache_is_one_line_with_its_path(tmp_path):
 
 
 def test_a_missing_simulator_names_the_install(tmp_path):
-    bin_only = Path(sys.executable).parent     # the venv's python, none of the simulators
+    bin_only = Path(sys.executable).parent  # the venv's python, none of the simulators
     net = tmp_path / "net.json"
     net.write_text('{"sizes": [3, 2]}')
     env = {**os.environ, "PATH": str(bin_only), "FIREFLYP_CACHE": str(tmp_path / "cache")}
-    done = subprocess.run([sys.executable, "-m", "fireflyp.cli", "cosim", "--net", str(net), "--backend", "verilator"],
-                          capture_output=True, text=True, env=env)
+    done = subprocess.run(
+        [sys.executable, "-m", "fireflyp.cli", "cosim", "--net", str(net), "--backend", "verilator"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert done.returncode == EXIT_NO_SIMULATOR, done.stderr[-1500:]
     assert "Traceback" not in done.stderr and "apt-get install" in done.stderr
 
@@ -141,15 +152,27 @@ def _damaged(kind, folder):
         path.write_bytes(bytes(range(256)) * 4)
     elif kind == "truncated":
         whole = SHIPPED.read_bytes()
-        path.write_bytes(whole[:len(whole) // 2])
+        path.write_bytes(whole[: len(whole) // 2])
     return path
 
 
 @pytest.mark.smoke
-@pytest.mark.parametrize("kind, message", [("empty", "is empty (0 bytes)"), ("random", "not a .npz archive"),
-                                           ("truncated", "not a .npz archive"), ("missing", "not found")])
-@pytest.mark.parametrize("argv, what", [(["mnist", "eval", "--limit", "1", "--coeffs"], "coefficient file"),
-                                        (["control", "eval", "--task", "ant_dir", "--policy"], "policy file")])
+@pytest.mark.parametrize(
+    "kind, message",
+    [
+        ("empty", "is empty (0 bytes)"),
+        ("random", "not a .npz archive"),
+        ("truncated", "not a .npz archive"),
+        ("missing", "not found"),
+    ],
+)
+@pytest.mark.parametrize(
+    "argv, what",
+    [
+        (["mnist", "eval", "--limit", "1", "--coeffs"], "coefficient file"),
+        (["control", "eval", "--task", "ant_dir", "--policy"], "policy file"),
+    ],
+)
 def test_damaged_or_missing_files_name_the_file(kind, message, argv, what, tmp_path, capsys):
     path = _damaged(kind, tmp_path)
     assert main([*argv, str(path)]) == EXIT_BAD_INPUT
@@ -162,12 +185,22 @@ def test_damaged_or_missing_files_name_the_file(kind, message, argv, what, tmp_p
 @pytest.mark.parametrize("kind, message", [("random", "not a .npz archive"), ("missing", "not found")])
 def test_a_damaged_or_missing_warm_start_names_the_file(kind, message, tmp_path, capsys):
     path = _damaged(kind, tmp_path)
-    argv = ["mnist", "train", "--out", str(tmp_path / "run"), "--limit", "8", "--epochs", "1",
-            "--warm-start", str(path)]
+    argv = [
+        "mnist",
+        "train",
+        "--out",
+        str(tmp_path / "run"),
+        "--limit",
+        "8",
+        "--epochs",
+        "1",
+        "--warm-start",
+        str(path),
+    ]
     assert main(argv) == EXIT_BAD_INPUT
     err = capsys.readouterr().err
     assert f"{path}: " in err and message in err and "Traceback" not in err
-    assert not (tmp_path / "run" / "checkpoint.pt").exists()             # refused before any training
+    assert not (tmp_path / "run" / "checkpoint.pt").exists()  # refused before any training
 
 
 def test_a_damaged_checkpoint_names_the_file(tmp_path, capsys):
@@ -181,9 +214,14 @@ def test_a_damaged_checkpoint_names_the_file(tmp_path, capsys):
 
 
 @pytest.mark.smoke
-@pytest.mark.parametrize("content, message", [("", "summary.json:1:1: not valid JSON (the file is empty)"),
-                                              ('{"tasks": {', "summary.json:1:12: not valid JSON"),
-                                              (b"\xff\xfe\x00", "summary.json: not a text file")])
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        ("", "summary.json:1:1: not valid JSON (the file is empty)"),
+        ('{"tasks": {', "summary.json:1:12: not valid JSON"),
+        (b"\xff\xfe\x00", "summary.json: not a text file"),
+    ],
+)
 def test_a_damaged_suite_summary_names_file_line_and_column(content, message, tmp_path, capsys):
     path = tmp_path / "summary.json"
     path.write_bytes(content if isinstance(content, bytes) else content.encode())
@@ -205,8 +243,9 @@ def test_a_damaged_training_log_names_its_line(tmp_path, capsys):
 
 
 @pytest.mark.smoke
-@pytest.mark.parametrize("folder, message", [("missing", "results folder not found"),
-                                             ("empty", "holds none of the result files")])
+@pytest.mark.parametrize(
+    "folder, message", [("missing", "results folder not found"), ("empty", "holds none of the result files")]
+)
 def test_report_with_nothing_readable_fails(folder, message, tmp_path, capsys):
     results = tmp_path / folder
     if folder == "empty":
@@ -222,16 +261,25 @@ def test_a_testbench_for_an_fp16_unit_is_refused_before_converting(tmp_path, cap
     assert not (tmp_path / "rtl").exists()
 
 
-@pytest.mark.parametrize("argv, package, extra", [
-    (["mnist", "train", "--out", "{tmp}/run"], "torch", "mnist"),
-    (["control", "train", "--task", "ant_dir", "--out", "{tmp}/run"], "jax", "control"),
-])
+@pytest.mark.parametrize(
+    "argv, package, extra",
+    [
+        (["mnist", "train", "--out", "{tmp}/run"], "torch", "mnist"),
+        (["control", "train", "--task", "ant_dir", "--out", "{tmp}/run"], "jax", "control"),
+    ],
+)
 def test_a_verb_whose_extra_is_missing_says_which_to_install(argv, package, extra, tmp_path):
     """As after a plain `pip install .`: the package of the extra cannot be imported."""
-    probe = (f"import sys; sys.modules[{package!r}] = None\n"      # what a missing package looks like to import
-             "from fireflyp.cli import main; sys.exit(main(sys.argv[1:]))")
-    done = subprocess.run([sys.executable, "-c", probe, *[a.format(tmp=tmp_path) for a in argv]],
-                          capture_output=True, text=True, timeout=120)
+    probe = (
+        f"import sys; sys.modules[{package!r}] = None\n"  # what a missing package looks like to import
+        "from fireflyp.cli import main; sys.exit(main(sys.argv[1:]))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", probe, *[a.format(tmp=tmp_path) for a in argv]],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 7, done.stderr
     assert f"needs the [{extra}] extra" in done.stderr and f"pip install 'fireflyp[{extra}]'" in done.stderr
     assert "Traceback" not in done.stderr

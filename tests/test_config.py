@@ -4,7 +4,7 @@ import pytest
 
 from fireflyp.config import HardwareConfig, NetworkConfig
 
-pytestmark = pytest.mark.smoke   # part of `make smoke`
+pytestmark = pytest.mark.smoke  # part of `make smoke`
 
 
 def test_defaults_and_round_trip():
@@ -26,36 +26,44 @@ def test_json_file_round_trip(tmp_path):
     assert NetworkConfig.from_json(path) == net
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(sizes=[]), "sizes=.*needs an input width"),
-    (dict(sizes=[4]), "sizes=.*needs an input width"),
-    (dict(sizes=[4, 0]), r"sizes\[1\]=0: must be >= 1"),
-    (dict(sizes=[4, 2.5]), r"sizes\[1\]=2.5: must be an integer"),
-    (dict(sizes="4,2"), "sizes='4,2': must be a list"),
-    (dict(sizes=[4, 2], neurons=["relu"]), r"neurons\[0\]='relu': unknown neuron kind"),
-    (dict(sizes=[4, 2, 2], neurons=["lif"]), "neurons=.*one neuron kind per layer"),
-    (dict(sizes=[4, 2], lam=float("nan")), "lam=nan: must be finite"),
-    (dict(sizes=[4, 2], v_th=float("inf")), "v_th=inf: must be finite"),
-    (dict(sizes=[4, 2], lam=0.9),
-     "lam=0.9: is not exactly representable in float16; the nearest value is 0.89990234375"),
-    (dict(sizes=[4, 2], v_reset="0"), "v_reset='0': must be a number"),
-    (dict(sizes=[4, 2], w_max=-1.0), "w_max=-1.0: must be > 0"),
-    (dict(sizes=[4, 2], plastic=[True, True]), "plastic=.*one bool per layer"),
-    (dict(sizes=[4, 2], plastic=[1]), r"plastic\[0\]=1: must be true or false"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(sizes=[]), "sizes=.*needs an input width"),
+        (dict(sizes=[4]), "sizes=.*needs an input width"),
+        (dict(sizes=[4, 0]), r"sizes\[1\]=0: must be >= 1"),
+        (dict(sizes=[4, 2.5]), r"sizes\[1\]=2.5: must be an integer"),
+        (dict(sizes="4,2"), "sizes='4,2': must be a list"),
+        (dict(sizes=[4, 2], neurons=["relu"]), r"neurons\[0\]='relu': unknown neuron kind"),
+        (dict(sizes=[4, 2, 2], neurons=["lif"]), "neurons=.*one neuron kind per layer"),
+        (dict(sizes=[4, 2], lam=float("nan")), "lam=nan: must be finite"),
+        (dict(sizes=[4, 2], v_th=float("inf")), "v_th=inf: must be finite"),
+        (
+            dict(sizes=[4, 2], lam=0.9),
+            "lam=0.9: is not exactly representable in float16; the nearest value is 0.89990234375",
+        ),
+        (dict(sizes=[4, 2], v_reset="0"), "v_reset='0': must be a number"),
+        (dict(sizes=[4, 2], w_max=-1.0), "w_max=-1.0: must be > 0"),
+        (dict(sizes=[4, 2], plastic=[True, True]), "plastic=.*one bool per layer"),
+        (dict(sizes=[4, 2], plastic=[1]), r"plastic\[0\]=1: must be true or false"),
+    ],
+)
 def test_bad_network_config_names_the_field(kwargs, match):
     with pytest.raises(ValueError, match=match):
         NetworkConfig(**kwargs)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(lanes=0), "lanes=0: must be >= 1"),
-    (dict(lanes=True), "lanes=True: must be an integer"),
-    (dict(clock_mhz=-5), "clock_mhz=-5: must be a positive"),
-    (dict(clock_mhz=float("nan")), "clock_mhz=nan"),
-    (dict(part="artix"), "part='artix': must be a Xilinx part name"),
-    (dict(add_latency=0), "add_latency=0"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(lanes=0), "lanes=0: must be >= 1"),
+        (dict(lanes=True), "lanes=True: must be an integer"),
+        (dict(clock_mhz=-5), "clock_mhz=-5: must be a positive"),
+        (dict(clock_mhz=float("nan")), "clock_mhz=nan"),
+        (dict(part="artix"), "part='artix': must be a Xilinx part name"),
+        (dict(add_latency=0), "add_latency=0"),
+    ],
+)
 def test_bad_hardware_config_names_the_field(kwargs, match):
     with pytest.raises(ValueError, match=match):
         HardwareConfig(**kwargs)

@@ -9,8 +9,9 @@ from fireflyp.workloads.control.policy import SearchSpace, control_net, param_sc
 
 def test_ant_displacement_is_taken_at_the_last_live_step():
     # two episodes of 4 steps; the second terminates after its 2nd step (then drifts)
-    outcome = np.array([[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0]],
-                        [[0.0, 1.0], [0.0, 2.0], [9.0, 9.0], [9.0, 9.0]]])
+    outcome = np.array(
+        [[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0]], [[0.0, 1.0], [0.0, 2.0], [9.0, 9.0], [9.0, 9.0]]]
+    )
     start = np.array([[0.0, 0.0], [0.0, 0.5]])
     alive = np.array([[1, 1, 1, 1], [1, 1, 0, 0]])
     got = following.achieved("ant_dir", outcome, start, alive)
@@ -23,15 +24,16 @@ def test_ant_displacement_is_taken_at_the_last_live_step():
 def test_angular_error_wraps_around():
     assert following.angular_error_deg(np.radians(179), np.radians(-179)) == pytest.approx(2.0)
     assert following.angular_error_deg(0.0, np.pi) == pytest.approx(180.0)
-    summary = following.summarize("ant_dir", {"angle": np.radians([[10.0, 100.0]]), "distance": np.ones((1, 2))},
-                                  np.radians([[0.0], [0.0]]))
+    summary = following.summarize(
+        "ant_dir", {"angle": np.radians([[10.0, 100.0]]), "distance": np.ones((1, 2))}, np.radians([[0.0], [0.0]])
+    )
     assert summary["mean_angular_error_deg"] == pytest.approx(55.0)
     assert summary["fraction_within_45deg"] == 0.5
 
 
 def test_cheetah_velocity_following():
     v_star = np.array([[2.0], [4.0], [6.0]])
-    v = np.array([[1.0, 1.0, 3.0, 3.0], [2.0, 2.0, 6.0, 6.0], [3.0, 3.0, 9.0, 9.0]])[None]   # (E, K, T)
+    v = np.array([[1.0, 1.0, 3.0, 3.0], [2.0, 2.0, 6.0, 6.0], [3.0, 3.0, 9.0, 9.0]])[None]  # (E, K, T)
     got = following.achieved("halfcheetah_vel", v[..., None], np.zeros((1, 3, 1)), np.ones((1, 3, 4)))
     np.testing.assert_allclose(got["velocity"], [[2.0, 4.0, 6.0]])
     np.testing.assert_allclose(got["velocity_second_half"], [[3.0, 6.0, 9.0]])
@@ -52,7 +54,7 @@ def test_arm_goals_and_final_distance():
 
 
 def test_factored_space_builds_every_synapse_from_its_two_neurons():
-    net = control_net(5, 3, "plastic")      # 5 → 128 → 3
+    net = control_net(5, 3, "plastic")  # 5 → 128 → 3
     space = SearchSpace(net, "plastic", "factored")
     assert space.dim == 4 * (128 + 5) + 4 * (3 + 128)
     z = np.random.default_rng(0).standard_normal((2, space.dim))
@@ -61,7 +63,7 @@ def test_factored_space_builds_every_synapse_from_its_two_neurons():
     # alpha of layer 0 is the first block: post factors (128), then pre factors (5)
     post, pre = z[1, :128], z[1, 128:133]
     expected = 0.05 * (post[:, None] + pre[None, :]) / np.sqrt(2)
-    np.testing.assert_allclose(theta[1, :128 * 5].reshape(128, 5), expected, rtol=1e-6)
+    np.testing.assert_allclose(theta[1, : 128 * 5].reshape(128, 5), expected, rtol=1e-6)
     synapse = SearchSpace(net, "plastic")
     w = np.ones((1, synapse.dim))
     np.testing.assert_allclose(synapse.theta(w)[0], param_scale(net, "plastic"), rtol=1e-6)
@@ -86,8 +88,11 @@ def test_term_scale_multiplies_each_term_of_the_rule():
 def test_cli_refuses_a_bad_term_scale_and_budget(capsys):
     from fireflyp.cli import main
 
-    for bad, says in ((["--term-scale", "1,2"], "four comma-separated"), (["--max-env-steps", "2.5"], "whole number"),
-                      (["--sigma-init", "0"], "finite number > 0")):
+    for bad, says in (
+        (["--term-scale", "1,2"], "four comma-separated"),
+        (["--max-env-steps", "2.5"], "whole number"),
+        (["--sigma-init", "0"], "finite number > 0"),
+    ):
         with pytest.raises(SystemExit) as exit_:
             main(["control", "train", "--task", "ant_dir", "--out", "/tmp/never", *bad])
         assert exit_.value.code == 2 and says in capsys.readouterr().err
@@ -98,9 +103,9 @@ def test_readaptation_counts_the_steps_to_close_most_of_the_new_gap():
     steps = np.arange(T)
     before, after = np.asarray([1.0, 2.0, 1.0]), np.asarray([2.0, 1.0, 1.05])
     v = np.empty((3, T))
-    v[0] = np.where(steps < switch + 5, 1.0, 2.0)       # jumps to the new target 5 steps after the switch
-    v[1] = 2.0                                          # never moves: never re-adapts
-    v[2] = 1.0                                          # already within 0.1 m/s of the new target: no gap
+    v[0] = np.where(steps < switch + 5, 1.0, 2.0)  # jumps to the new target 5 steps after the switch
+    v[1] = 2.0  # never moves: never re-adapts
+    v[2] = 1.0  # already within 0.1 m/s of the new target: no gap
     got = following.readaptation(v, before, after, switch, window=10, closed=0.7)
     # the 10-step mean error falls to 0.3 of the gap once 7 of its 10 steps are at the new speed
     assert got[0] == 5 + 6

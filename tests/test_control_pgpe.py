@@ -16,13 +16,13 @@ def _optimize(pgpe, optimum, generations):
 def test_finds_the_optimum_of_a_quadratic_from_a_zero_mean():
     optimum = np.linspace(-2, 2, 20)
     pgpe = Pgpe(20, PgpeConfig(population=32, sigma_init=1.0, max_speed=0.05), seed=0)
-    assert not pgpe.mean.any()                                     # zero-initialized mean
+    assert not pgpe.mean.any()  # zero-initialized mean
     start = np.linalg.norm(pgpe.mean - optimum)
     _optimize(pgpe, optimum, 100)
     # ClipUp's step has a fixed length (0.11 here, the velocity up to 0.22), so the mean
     # settles within a few steps of the optimum: 0.26-0.59 over seeds 0-7, from 5.3
     assert np.linalg.norm(pgpe.mean - optimum) < 0.15 * start
-    assert pgpe.sigma.mean() < 1.0                                 # σ shrinks near the optimum
+    assert pgpe.sigma.mean() < 1.0  # σ shrinks near the optimum
 
 
 def test_sigma_change_per_generation_is_bounded():
@@ -31,9 +31,9 @@ def test_sigma_change_per_generation_is_bounded():
     for _ in range(5):
         before = pgpe.sigma.copy()
         x = pgpe.ask()
-        pgpe.tell(-(x ** 2).sum(axis=1))
+        pgpe.tell(-(x**2).sum(axis=1))
         ratio = pgpe.sigma / before
-        assert np.all(ratio >= 0.8 - 1e-6) and np.all(ratio <= 1.2 + 1e-6)   # float32 state
+        assert np.all(ratio >= 0.8 - 1e-6) and np.all(ratio <= 1.2 + 1e-6)  # float32 state
 
 
 def test_clipup_bounds_the_step():
@@ -49,7 +49,7 @@ def test_velocity_is_the_mean_step_toward_higher_fitness():
     for _ in range(3):
         before = pgpe.mean.copy()
         x = pgpe.ask()
-        pgpe.tell(x @ np.array([1.0, 0.0, 0.0, 0.0]))   # fitness rises with the first coordinate
+        pgpe.tell(x @ np.array([1.0, 0.0, 0.0, 0.0]))  # fitness rises with the first coordinate
         np.testing.assert_allclose(pgpe.mean - before, pgpe.velocity, atol=1e-6)
     assert pgpe.mean[0] > 0 and pgpe.generation == 3
 
@@ -79,7 +79,7 @@ def test_a_numpy_implementation_state_resumes_from_its_mean_sigma_and_velocity()
     assert pgpe.generation == 12
     before = pgpe.mean.copy()
     x = pgpe.ask()
-    pgpe.tell(-(x ** 2).sum(axis=1))
+    pgpe.tell(-(x**2).sum(axis=1))
     assert pgpe.generation == 13 and not np.array_equal(pgpe.mean, before)
     with pytest.raises(ValueError, match="mean has shape"):
         pgpe.load_state_dict(dict(old, mean=np.zeros(5)))

@@ -8,8 +8,9 @@ from fireflyp.config import NetworkConfig
 from fireflyp.golden import COEFF_NAMES, Golden, lif_neuron, plasticity_update, trace_update
 from fireflyp.workloads.control import snn
 
-NET = NetworkConfig(sizes=[5, 7, 3], neurons=["lif", "linear"], lam=0.5, v_th=0.5, v_reset=0.0, w_max=2.0,
-                    plastic=[True, True])
+NET = NetworkConfig(
+    sizes=[5, 7, 3], neurons=["lif", "linear"], lam=0.5, v_th=0.5, v_reset=0.0, w_max=2.0, plastic=[True, True]
+)
 
 
 def _jax_run(net, controller, theta, xs):
@@ -61,13 +62,18 @@ def _flat(coeffs, net):
 
 def test_plastic_controller_follows_the_golden_step_functions():
     rng = np.random.default_rng(3)
-    coeffs = [{name: rng.normal(0, s, NET.layer_shape(l)).astype(np.float32)
-               for name, s in zip(COEFF_NAMES, (0.3, 0.2, 0.2, 0.05))} for l in range(NET.n_layers)]
+    coeffs = [
+        {
+            name: rng.normal(0, s, NET.layer_shape(l)).astype(np.float32)
+            for name, s in zip(COEFF_NAMES, (0.3, 0.2, 0.2, 0.05))
+        }
+        for l in range(NET.n_layers)
+    ]
     xs = rng.normal(0, 1, (30, NET.sizes[0])).astype(np.float32)
-    xs[rng.random(xs.shape) < 0.3] = 0.0       # skipped inputs
+    xs[rng.random(xs.shape) < 0.3] = 0.0  # skipped inputs
     state, ys = _jax_run(NET, "plastic", _flat(coeffs, NET), xs)
     w, v, s, ref = _golden_float32(NET, coeffs, xs)
-    assert np.abs(ref).max() > 0.1                   # the network did something
+    assert np.abs(ref).max() > 0.1  # the network did something
     np.testing.assert_allclose(ys, ref, rtol=1e-5, atol=1e-6)
     for l in range(NET.n_layers):
         np.testing.assert_allclose(state.weights[l], w[l][0], rtol=1e-5, atol=1e-6)
@@ -80,8 +86,10 @@ def test_equal_to_fp16_golden_where_no_rounding_happens():
     """Dyadic coefficients and spike inputs: every float16 operation is exact, so the
     float32 controller must give the golden model's bits (spikes, resets, clip included)."""
     rng = np.random.default_rng(0)
-    coeffs16 = [{name: (rng.integers(-4, 5, NET.layer_shape(l)) / 8).astype(np.float16) for name in COEFF_NAMES}
-                for l in range(NET.n_layers)]
+    coeffs16 = [
+        {name: (rng.integers(-4, 5, NET.layer_shape(l)) / 8).astype(np.float16) for name in COEFF_NAMES}
+        for l in range(NET.n_layers)
+    ]
     xs = (rng.random((3, NET.sizes[0])) < 0.6).astype(np.float16)
     golden = Golden(NET, coeffs16)
     ref = golden.run(xs[:, None])[:, 0]

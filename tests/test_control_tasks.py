@@ -22,8 +22,13 @@ def test_ant_reward_is_velocity_along_the_target_plus_brax_terms(ant):
     action = jnp.full(ant.action_size, 0.5)
     nxt = jax.jit(ant.step)(state, action)
     m = nxt.metrics
-    expected = (math.cos(theta) * m["x_velocity"] + math.sin(theta) * m["y_velocity"] + m["reward_survive"]
-                + m["reward_ctrl"] + m["reward_contact"])
+    expected = (
+        math.cos(theta) * m["x_velocity"]
+        + math.sin(theta) * m["y_velocity"]
+        + m["reward_survive"]
+        + m["reward_ctrl"]
+        + m["reward_contact"]
+    )
     assert float(nxt.reward) == pytest.approx(float(expected), rel=1e-6)
     assert float(m["reward_ctrl"]) == pytest.approx(-0.005 * 8 * 0.25, rel=1e-5)
     plain = make_task("ant_dir", episode_length=5, encoding="plain")
@@ -41,7 +46,7 @@ def test_the_population_code_tells_a_direction_from_its_opposite():
     ant = make_task("ant_dir", episode_length=5)
     for theta in (0.0, 0.7, -2.0):
         here, opposite = _features(ant, theta), _features(ant, theta + math.pi)
-        assert (here >= 0).all() and here[-1] == 1.0 and opposite[-1] == 1.0   # the bias input
+        assert (here >= 0).all() and here[-1] == 1.0 and opposite[-1] == 1.0  # the bias input
         assert np.corrcoef(here[:-1], opposite[:-1])[0, 1] < -0.5
         plain = make_task("ant_dir", episode_length=5, encoding="plain")
         np.testing.assert_allclose(_features(plain, theta) ** 2, _features(plain, theta + math.pi) ** 2, atol=1e-6)
@@ -65,7 +70,7 @@ def test_sweeps_hold_8_training_and_64_novel_targets(ant):
         assert sweep.shape == (72, 1)
         train, novel = sweep[:8, 0], sweep[8:, 0]
         assert np.all((sweep >= low) & (sweep < high))
-        assert np.min(np.abs(novel[:, None] - train[None, :])) > 1e-3   # no novel target is a training one
+        assert np.min(np.abs(novel[:, None] - train[None, :])) > 1e-3  # no novel target is a training one
     np.testing.assert_allclose(ant.training_targets()[:, 0], -math.pi + 2 * math.pi * np.arange(8) / 8)
 
 
@@ -74,7 +79,7 @@ def test_cheetah_reward_tracks_the_target_velocity():
     state = jax.jit(task.reset)(jax.random.PRNGKey(1), [4.0])
     action = jnp.linspace(-1, 1, task.action_size)
     nxt = jax.jit(task.step)(state, action)
-    expected = -abs(float(nxt.metrics["x_velocity"]) - 4.0) - 0.01 * float(jnp.sum(action ** 2))
+    expected = -abs(float(nxt.metrics["x_velocity"]) - 4.0) - 0.01 * float(jnp.sum(action**2))
     assert float(nxt.reward) == pytest.approx(expected, rel=1e-6)
 
 
@@ -98,14 +103,14 @@ def test_ur5e_reach_rewards_progress_and_draws_a_new_goal_when_reached():
     state = reset(key, ee_after_one_step)
     nxt = step(state, jnp.zeros(6))
     assert float(nxt.metrics["reached"]) == 1.0
-    assert not np.allclose(nxt.info["target"], state.info["target"])         # a new goal was drawn
+    assert not np.allclose(nxt.info["target"], state.info["target"])  # a new goal was drawn
     assert float(nxt.reward) == pytest.approx(10 * float(state.info["distance"]) + 1.0, abs=1e-4)
     # away from the goal: reward = 10 x the progress, nothing reached
     assert float(first.metrics["reached"]) == 0.0
     goals = np.asarray(sample_goals(jax.random.PRNGKey(0), (500,)))
     radius = np.linalg.norm(goals - np.asarray(ur5e.SHOULDER), axis=1)
     assert radius.min() >= 0.3 - 1e-6 and radius.max() <= 0.7 + 1e-6
-    assert goals[:, 2].min() > 0.0                       # above the mounting plane
+    assert goals[:, 2].min() > 0.0  # above the mounting plane
 
 
 def test_unknown_names_are_rejected():
@@ -131,8 +136,13 @@ def test_importing_the_tasks_prints_nothing_on_stdout():
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-c", "import fireflyp.workloads.control.tasks"], capture_output=True,
-                         text=True, timeout=120, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", "import fireflyp.workloads.control.tasks"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
     assert out.stdout == ""
 
 
@@ -140,14 +150,15 @@ def test_the_adaptation_switch_sends_each_task_far_from_its_target():
     ant, cheetah, arm = (make_task(name, episode_length=4) for name in ("ant_dir", "halfcheetah_vel", "ur5e_reach"))
     np.testing.assert_allclose(ant.switched_target(jnp.asarray([0.5])), [0.5 - math.pi], atol=1e-6)
     np.testing.assert_allclose(ant.switched_target(jnp.asarray([-3.0])), [math.pi - 3.0], atol=1e-6)
-    np.testing.assert_allclose(cheetah.switched_target(jnp.asarray([0.5])), [2.5])      # mirrored in [0, 3]
+    np.testing.assert_allclose(cheetah.switched_target(jnp.asarray([0.5])), [2.5])  # mirrored in [0, 3]
     goal = np.asarray(ur5e.SHOULDER) + np.asarray([0.3, -0.2, 0.1])
-    np.testing.assert_allclose(arm.switched_target(jnp.asarray(goal)), np.asarray(ur5e.SHOULDER) + [-0.3, 0.2, 0.1],
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        arm.switched_target(jnp.asarray(goal)), np.asarray(ur5e.SHOULDER) + [-0.3, 0.2, 0.1], atol=1e-6
+    )
     state = cheetah.reset(jax.random.PRNGKey(0), jnp.asarray([0.5]))
     switched = cheetah.switch(state)
     np.testing.assert_allclose(switched.info["target"], [2.5])
-    assert not np.allclose(cheetah.features(switched), cheetah.features(state))   # the controller sees it
+    assert not np.allclose(cheetah.features(switched), cheetah.features(state))  # the controller sees it
     np.testing.assert_array_equal(switched.obs, state.obs)
     arm_state = arm.reset(jax.random.PRNGKey(0), jnp.asarray(goal, jnp.float32))
     moved = arm.switch(arm_state)

@@ -37,13 +37,13 @@ def test_resume_gives_the_uninterrupted_run(runs):
     lines = [json.loads(line) for line in (root / "resumed" / "log.jsonl").read_text().splitlines()]
     assert [line["generation"] for line in lines] == [0, 1, 2]
     assert "partial" not in lines[-1]
-    assert whole.meta["env_steps"] == 3 * 5 * 8 * 4       # (population + mean) x 8 targets x 4 steps
-    assert np.abs(whole.theta).max() > 0                    # PGPE moved the mean
+    assert whole.meta["env_steps"] == 3 * 5 * 8 * 4  # (population + mean) x 8 targets x 4 steps
+    assert np.abs(whole.theta).max() > 0  # PGPE moved the mean
     # the drift diagnostics: the null walk is replayed on resume, the rank check ran at generation 0
     uninterrupted = [json.loads(line) for line in (root / "whole" / "log.jsonl").read_text().splitlines()]
     for name in ("mean_rms", "null_mean_rms"):
         assert [line[name] for line in lines] == [line[name] for line in uninterrupted]
-    rho = lines[0]["rank_rho"]   # None where every candidate scored the same (W = 0 for these 4 steps)
+    rho = lines[0]["rank_rho"]  # None where every candidate scored the same (W = 0 for these 4 steps)
     assert (rho is None or -1 <= rho <= 1) and lines[0]["check_env_steps"] == 4 * 8 * 4 and "rank_rho" not in lines[1]
     assert set(lines[0]["sigma_by_term"]) == {f"{n}{l}" for n in ("alpha", "beta", "gamma", "delta") for l in (1, 2)}
 
@@ -64,7 +64,7 @@ def test_an_environment_step_budget_stops_the_run_and_a_larger_one_goes_on(tmp_p
     assert further.meta["generations_done"] == 3
     # the deployed rule is one coefficient per synapse, built from the pre/post factors
     alpha = snn.unflatten(further.net, "plastic", further.theta)[0]["alpha"]
-    additive = alpha[:1] + alpha[:, :1] - alpha[0, 0]             # a_i + b_j: rows and columns shift alike
+    additive = alpha[:1] + alpha[:, :1] - alpha[0, 0]  # a_i + b_j: rows and columns shift alike
     np.testing.assert_allclose(alpha, additive, atol=1e-7)
     assert np.abs(alpha).max() > 1e-4
 
@@ -81,7 +81,7 @@ def test_a_checkpoint_from_before_the_newer_settings_resumes(runs, tmp_path):
         config.pop(newer)
     arrays["config"] = np.array(json.dumps(config))
     np.savez(old / "checkpoint.npz", **arrays)
-    resumed = train(old, TrainConfig(generations=3, **TINY), progress=False)   # nothing left to do
+    resumed = train(old, TrainConfig(generations=3, **TINY), progress=False)  # nothing left to do
     np.testing.assert_array_equal(resumed.theta, whole.theta)
 
 
@@ -101,7 +101,7 @@ def test_a_checkpoint_from_before_task_versions_is_read_as_version_1(tmp_path):
     np.savez(run / "checkpoint.npz", **arrays)
     with pytest.raises(ValueError, match="task_version.*readout_scale.*fitness"):
         train(run, TrainConfig(generations=1, **TINY), progress=False)
-    np.testing.assert_array_equal(train(run, first, progress=False).theta, done.theta)   # nothing left to do
+    np.testing.assert_array_equal(train(run, first, progress=False).theta, done.theta)  # nothing left to do
     assert load_policy(run / "policy.npz").task_version == 1
 
 
@@ -111,8 +111,9 @@ def test_fitness_shaping_and_rank_correlation():
     returns = np.array([[-100.0, 1.0], [-300.0, 3.0], [-200.0, 2.0], [-200.0, 0.0]])
     np.testing.assert_array_equal(shaped_fitness(returns, "sum"), returns.sum(axis=1))
     # per target: ranks 0..3 scaled to [-0.5, 0.5]; the two -200 share rank 1.5
-    np.testing.assert_allclose(shaped_fitness(returns, "per_target"),
-                               [0.5 + (1 / 3 - 0.5), -0.5 + 0.5, 0.0 + (2 / 3 - 0.5), 0.0 - 0.5])
+    np.testing.assert_allclose(
+        shaped_fitness(returns, "per_target"), [0.5 + (1 / 3 - 0.5), -0.5 + 0.5, 0.0 + (2 / 3 - 0.5), 0.0 - 0.5]
+    )
     assert spearman([1, 2, 3, 4], [10, 20, 30, 40]) == pytest.approx(1.0)
     assert spearman([1, 2, 3, 4], [4, 3, 2, 1]) == pytest.approx(-1.0)
     assert np.isnan(spearman([1, 1, 1], [1, 2, 3]))
@@ -143,7 +144,7 @@ def test_policy_file_round_trip_and_bad_files(runs, tmp_path):
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="bad.npz: not a .npz archive .9 bytes.: damaged, truncated, or not a policy"):
         load_policy(tmp_path / "bad.npz")
-    np.savez(tmp_path / "other.npz", theta=np.zeros(3))          # an archive, but not ours
+    np.savez(tmp_path / "other.npz", theta=np.zeros(3))  # an archive, but not ours
     with pytest.raises(ValueError, match="other.npz: not a fireflyp control policy .KeyError"):
         load_policy(tmp_path / "other.npz")
     with pytest.raises(ValueError, match="policy file not found"):
@@ -176,16 +177,21 @@ def test_perturbations_change_the_episode_from_their_step_on(controller):
     policy = _random_policy("halfcheetah_vel", 8, controller=controller)
     targets = [[5.0]]
     clean = np.asarray(evaluate(policy, targets=targets, record=True, progress=False)["reward"])
-    for perturbation in (Perturbation(fail_step=4, fail_actuator=0), Perturbation(injury_step=4),
-                         Perturbation(switch_step=4)):
-        hit = np.asarray(evaluate(policy, targets=targets, record=True, progress=False,
-                                  perturbation=perturbation)["reward"])
+    for perturbation in (
+        Perturbation(fail_step=4, fail_actuator=0),
+        Perturbation(injury_step=4),
+        Perturbation(switch_step=4),
+    ):
+        hit = np.asarray(
+            evaluate(policy, targets=targets, record=True, progress=False, perturbation=perturbation)["reward"]
+        )
         np.testing.assert_array_equal(hit[..., :4], clean[..., :4])
         assert not np.array_equal(hit[..., 4:], clean[..., 4:])
     # the FP16 host loop switches the target at the same step
-    clean16, switched16 = (np.asarray(evaluate(policy, targets=targets, numerics="fp16", progress=False,
-                                               perturbation=p)["reward"])
-                           for p in (Perturbation(), Perturbation(switch_step=4)))
+    clean16, switched16 = (
+        np.asarray(evaluate(policy, targets=targets, numerics="fp16", progress=False, perturbation=p)["reward"])
+        for p in (Perturbation(), Perturbation(switch_step=4))
+    )
     np.testing.assert_array_equal(switched16[..., :4], clean16[..., :4])
     assert not np.array_equal(switched16[..., 4:], clean16[..., 4:])
     with pytest.raises(ValueError, match="switch_step=8: must be in 0..7"):
@@ -218,8 +224,26 @@ def test_cli_eval_and_plot(runs, tmp_path, capsys):
     root, _, _ = runs
     policy = str(root / "whole" / "policy.npz")
     out = tmp_path / "eval.json"
-    assert main(["control", "eval", "--task", "halfcheetah_vel", "--policy", policy, "--targets", "2", "5",
-                 "--episode-length", "4", "--json", str(out)]) == 0
+    assert (
+        main(
+            [
+                "control",
+                "eval",
+                "--task",
+                "halfcheetah_vel",
+                "--policy",
+                policy,
+                "--targets",
+                "2",
+                "5",
+                "--episode-length",
+                "4",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     result = json.loads(out.read_text())
     assert result["targets"] == [[2.0], [5.0]] and np.shape(result["returns"]) == (1, 2)
     from fireflyp.provenance import FIELDS, file_digest
@@ -227,8 +251,20 @@ def test_cli_eval_and_plot(runs, tmp_path, capsys):
     assert set(FIELDS) <= set(result["provenance"])
     assert result["provenance"]["inputs"] == {"policy": file_digest(policy)}
     assert "mean return" in capsys.readouterr().out
-    assert main(["control", "plot", "--runs", str(root / "whole"), str(root / "resumed"),
-                 "--out", str(tmp_path / "curves.png")]) == 0
+    assert (
+        main(
+            [
+                "control",
+                "plot",
+                "--runs",
+                str(root / "whole"),
+                str(root / "resumed"),
+                "--out",
+                str(tmp_path / "curves.png"),
+            ]
+        )
+        == 0
+    )
     assert (tmp_path / "curves.png").stat().st_size > 1000
     # a policy of another task is refused by name
     assert main(["control", "eval", "--task", "ant_dir", "--policy", policy]) == 2
@@ -246,13 +282,13 @@ def test_suite_writes_results_figures_and_a_table(runs, tmp_path):
     (trained / "halfcheetah_vel_plastic.npz").write_bytes((root / "whole" / "policy.npz").read_bytes())
     (trained / "halfcheetah_vel_plastic.log.jsonl").write_text((root / "whole" / "log.jsonl").read_text())
     out = tmp_path / "results"
-    summary = run_suite(out, tasks=("halfcheetah_vel",), trained_dir=trained, episodes=1, rtl_steps=0,
-                        progress=False)
+    summary = run_suite(out, tasks=("halfcheetah_vel",), trained_dir=trained, episodes=1, rtl_steps=0, progress=False)
     rows = summary["tasks"]["halfcheetah_vel"]
     assert set(rows) == {"plastic", "weights"}
     for row in rows.values():
-        assert np.isfinite([row["float32"]["novel_mean"], row["fp16"]["novel_mean"],
-                            row["leg_failure"]["reward_per_step_after"]]).all()
+        assert np.isfinite(
+            [row["float32"]["novel_mean"], row["fp16"]["novel_mean"], row["leg_failure"]["reward_per_step_after"]]
+        ).all()
     figures = ("sweep", "following", "leg_failure", "neural_injury", "learning")
     assert set(summary["files"]["halfcheetah_vel"]) == set(figures)
     sweep = json.loads((out / "sweep_halfcheetah_vel_plastic_fp16.json").read_text())
@@ -277,9 +313,10 @@ def test_shipped_ant_rule_on_the_rtl_reproduces_the_recorded_episode():
     recorded = json.loads((Path(__file__).parent.parent / "docs/results/control/rtl_episode_ant_dir.json").read_text())
     from fireflyp.config import HardwareConfig
 
-    hw = HardwareConfig.from_dict(recorded["hardware"])    # the configuration it was recorded on
-    result = rtl_episode(shipped_policy("ant_dir", "plastic"), recorded["target"], steps=recorded["steps"],
-                         hw=hw, progress=False)
+    hw = HardwareConfig.from_dict(recorded["hardware"])  # the configuration it was recorded on
+    result = rtl_episode(
+        shipped_policy("ant_dir", "plastic"), recorded["target"], steps=recorded["steps"], hw=hw, progress=False
+    )
     assert result.bit_identical, result.mismatches
     assert result.cycles_equal_model
     assert result.cycles_per_step == recorded["cycles_per_step"]
@@ -288,7 +325,8 @@ def test_shipped_ant_rule_on_the_rtl_reproduces_the_recorded_episode():
     from fireflyp.provenance import cpu
 
     assert result.rtl_return == pytest.approx(recorded["rtl_return"], rel=1e-6), (
-        f"recorded on {recorded['provenance'].get('cpu')}, re-run on {cpu()}")
+        f"recorded on {recorded['provenance'].get('cpu')}, re-run on {cpu()}"
+    )
 
 
 def test_a_policy_with_nan_is_refused_and_a_diverged_episode_fails(tmp_path):
@@ -300,7 +338,7 @@ def test_a_policy_with_nan_is_refused_and_a_diverged_episode_fails(tmp_path):
         load_policy(tmp_path / "nan.npz")
     fixed = _random_policy("halfcheetah_vel", 4, controller="weights")
     readout = fixed.theta.copy()
-    readout[-1] = np.nan      # a NaN readout weight: NaN actions, a NaN simulation (held in memory, never saved)
+    readout[-1] = np.nan  # a NaN readout weight: NaN actions, a NaN simulation (held in memory, never saved)
     with pytest.raises(ValueError, match="episode returns are NaN or infinite .float32.: the episode diverged"):
         evaluate(dataclasses.replace(fixed, theta=readout), targets=[[2.0]], progress=False)
 

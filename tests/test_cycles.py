@@ -41,7 +41,7 @@ def test_update_is_dense():
 
 def test_two_layer_schedule_overlaps_update_with_next_forward():
     net = NetworkConfig(sizes=[6, 10, 3], neurons=["lif", "linear"])
-    f1, f2 = IN6 + (2 * 2 * 6 + 6) + (10 + 5), (2 * 10 + 6) + (3 + 5)     # worst case: every input active
+    f1, f2 = IN6 + (2 * 2 * 6 + 6) + (10 + 5), (2 * 10 + 6) + (3 + 5)  # worst case: every input active
     u1, u2 = 3 * 6 + 11, 1 * 10 + 11
     first = cycles.timestep_phases(net, HW, first=True)
     assert [(p.forward_layer, p.update_layer) for p in first] == [(0, None), (1, 0)]
@@ -72,13 +72,14 @@ def test_registered_reads_and_start_lines_by_hand():
     assert cycles.update_latency(registered) == cycles.update_latency(HW) + 1
     net = NetworkConfig(sizes=[6, 10, 3], neurons=["lif", "linear"])
     plain_reads = dataclasses.replace(registered, mem_latency=1)
-    assert cycles.timestep_cycles(net, plain_reads) == cycles.timestep_cycles(net, HW) + 2   # two phases
+    assert cycles.timestep_cycles(net, plain_reads) == cycles.timestep_cycles(net, HW) + 2  # two phases
     assert cycles.epilogue_cycles(net, plain_reads) == cycles.epilogue_cycles(net, HW) + 1
-    assert cycles.epilogue_cycles(net, plain_reads, plasticity=False) == 0                  # no drain to run
+    assert cycles.epilogue_cycles(net, plain_reads, plasticity=False) == 0  # no drain to run
     single = NetworkConfig(sizes=[6, 10], neurons=["lif"])
     assert cycles.timestep_cycles(single, plain_reads) == cycles.timestep_cycles(single, HW) + 2
     assert cycles.timestep_cycles(single, plain_reads, plasticity=False) == (
-        cycles.timestep_cycles(single, HW, plasticity=False) + 1)                           # no update phase
+        cycles.timestep_cycles(single, HW, plasticity=False) + 1
+    )  # no update phase
     later_mul = dataclasses.replace(HW, mul_latency=3)
     assert cycles.neuron_cycles(7, later_mul, "lif") == 7 + 4 + 2 == cycles.neuron_cycles(7, later_mul, "linear")
 

@@ -7,7 +7,7 @@ import pytest
 
 from fireflyp.cosim import exhaustive
 
-pytestmark = pytest.mark.smoke   # part of `make smoke`
+pytestmark = pytest.mark.smoke  # part of `make smoke`
 
 
 @pytest.fixture
@@ -34,10 +34,11 @@ def test_editing_a_comment_in_fp16_changes_the_key(sources):
 def test_a_checkpoint_of_another_design_is_discarded(sources, tmp_path, capsys):
     state_path = tmp_path / "state.json"
     old = exhaustive.design_key()
-    state_path.write_text(json.dumps({**old, "add": {"done": list(range(256)), "mismatches": 0, "first": []},
-                                      "wall_seconds": 300.0}))
+    state_path.write_text(
+        json.dumps({**old, "add": {"done": list(range(256)), "mismatches": 0, "first": []}, "wall_seconds": 300.0})
+    )
     resumed = exhaustive._load(state_path, ["add"], old)
-    assert len(resumed["add"]["done"]) == 256 and resumed["wall_seconds"] == 300.0   # same design: resume
+    assert len(resumed["add"]["done"]) == 256 and resumed["wall_seconds"] == 300.0  # same design: resume
     sources["hdl/fp16.py"].write_text(sources["hdl/fp16.py"].read_text() + "\n# edited\n")
     fresh = exhaustive._load(state_path, ["add"], exhaustive.design_key())
     assert fresh["add"]["done"] == [] and fresh["wall_seconds"] == 0.0

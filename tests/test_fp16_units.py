@@ -12,11 +12,26 @@ from fireflyp.hdl.units import unexpected_warnings, unit_design
 
 F16 = np.float16
 SPECIAL_VALUES = [
-    0x0000, 0x0001, 0x0002, 0x01FF, 0x0200, 0x03FF,  # zero, subnormal edges
-    0x0400, 0x0401, 0x07FF, 0x0800,                  # smallest normals
-    0x3BFF, 0x3C00, 0x3C01, 0x4000,                  # around one
-    0x7BFE, 0x7BFF,                                  # largest normals
-    0x7C00, 0x7C01, 0x7E00, 0x7FFF,                  # inf, NaNs
+    0x0000,
+    0x0001,
+    0x0002,
+    0x01FF,
+    0x0200,
+    0x03FF,  # zero, subnormal edges
+    0x0400,
+    0x0401,
+    0x07FF,
+    0x0800,  # smallest normals
+    0x3BFF,
+    0x3C00,
+    0x3C01,
+    0x4000,  # around one
+    0x7BFE,
+    0x7BFF,  # largest normals
+    0x7C00,
+    0x7C01,
+    0x7E00,
+    0x7FFF,  # inf, NaNs
 ]
 SPECIALS = np.array(SPECIAL_VALUES + [v | 0x8000 for v in SPECIAL_VALUES], np.uint16)
 RANDOM_COUNT = {"myhdl": 10_000, "icarus": 10_000}
@@ -28,7 +43,7 @@ def special_pairs():
 
 
 SOFTFLOAT_OPS = {"add": sf.f16_add, "mul": sf.f16_mul}
-SOFTFLOAT_SAMPLE = 200_000   # pairs per check held to SoftFloat too (about 0.2 s)
+SOFTFLOAT_SAMPLE = 200_000  # pairs per check held to SoftFloat too (about 0.2 s)
 
 
 def softfloat(op, a, b):
@@ -38,8 +53,10 @@ def softfloat(op, a, b):
     if op == "half":
         op, b = "mul", np.full_like(a, 0x3800)
     fn, f16 = SOFTFLOAT_OPS[op], sf.Float16.from_bytes
-    out = [fn(f16(int(x).to_bytes(2, "big")), f16(int(y).to_bytes(2, "big"))).to_bytes()
-           for x, y in zip(a.tolist(), b.tolist())]
+    out = [
+        fn(f16(int(x).to_bytes(2, "big")), f16(int(y).to_bytes(2, "big"))).to_bytes()
+        for x, y in zip(a.tolist(), b.tolist())
+    ]
     return np.frombuffer(b"".join(out), ">u2").astype(np.uint16)
 
 
@@ -47,12 +64,17 @@ def assert_numpy_is_softfloat(op, a, b, expected):
     """numpy.float16's results equal SoftFloat's on (a sample of) the vectors."""
     if op not in ("add", "mul", "half"):
         return
-    pick = np.arange(len(a)) if len(a) <= SOFTFLOAT_SAMPLE else \
-        np.random.default_rng(len(a)).choice(len(a), SOFTFLOAT_SAMPLE, replace=False)
+    pick = (
+        np.arange(len(a))
+        if len(a) <= SOFTFLOAT_SAMPLE
+        else np.random.default_rng(len(a)).choice(len(a), SOFTFLOAT_SAMPLE, replace=False)
+    )
     oracle = softfloat(op, a[pick], b[pick])
     bad = mismatches(oracle, expected[pick], op)
-    detail = [f"{op}({a[pick][i]:#06x}, {b[pick][i]:#06x}): numpy {expected[pick][i]:#06x}, "
-              f"SoftFloat {oracle[i]:#06x}" for i in bad[:5]]
+    detail = [
+        f"{op}({a[pick][i]:#06x}, {b[pick][i]:#06x}): numpy {expected[pick][i]:#06x}, SoftFloat {oracle[i]:#06x}"
+        for i in bad[:5]
+    ]
     assert len(bad) == 0, f"numpy and SoftFloat disagree on {len(bad)} of {len(pick)}: " + "; ".join(detail)
 
 
@@ -86,6 +108,7 @@ def test_helper_units_on_specials(op, backend):
 
 def hard_cases(rng, n):
     """Near-cancellation, overflow and underflow sets, n pairs each, and uniform bits."""
+
     def bits(sign, exp, man):
         return ((sign << 15) | (exp << 10) | man).astype(np.uint16)
 
@@ -95,6 +118,7 @@ def hard_cases(rng, n):
     near_a = rng.integers(0, 1 << 16, n, dtype=np.uint32).astype(np.uint16)
     offset = rng.integers(-8, 9, n)
     near_b = ((near_a.astype(np.int64) ^ 0x8000) + offset).clip(0, 0xFFFF).astype(np.uint16)
+
     # large exponents: sums and products that overflow, or round up into infinity
     def big():
         return bits(rng.integers(0, 2, n), rng.integers(15, 31, n), rng.integers(0, 1024, n))
@@ -102,6 +126,7 @@ def hard_cases(rng, n):
     # small exponents and subnormals: products that underflow and round near 2^-24
     def small():
         return bits(rng.integers(0, 2, n), rng.integers(0, 16, n), rng.integers(0, 1024, n))
+
     a = np.concatenate([uniform_a, near_a, big(), small(), small()])
     b = np.concatenate([uniform_b, near_b, big(), small(), big()])
     return a, b
@@ -111,7 +136,7 @@ def hard_cases(rng, n):
 def test_random_vectors(op, backend):
     rng = np.random.default_rng({"add": 1, "mul": 2}[op])
     if backend == "verilator":
-        a, b = hard_cases(rng, 2_000_000)   # 10 M pairs
+        a, b = hard_cases(rng, 2_000_000)  # 10 M pairs
     else:
         a, b = hard_cases(rng, RANDOM_COUNT[backend] // 5)
     assert len(a) >= (10_000_000 if backend == "verilator" else 10_000)
@@ -169,11 +194,19 @@ def test_results_arrive_after_exactly_latency_cycles():
     a = np.array([one, two] + [0] * 8, np.uint16)
     for latency in (0, 1, 2, 3, 4, 5, 6):
         y = get_backend("myhdl").stream(unit_design("add", latency), {"a": a, "b": a})["y"]
-        assert y[latency] == 0x4000 and y[latency + 1] == 0x4400   # 1+1, then 2+2
+        assert y[latency] == 0x4000 and y[latency + 1] == 0x4400  # 1+1, then 2+2
 
 
-@pytest.mark.parametrize("op, latencies", [("add", [0, 1, 2, 3, 4, 5, 6, 7]), ("mul", [0, 1, 2, 3, 4, 5, 6, 7]),
-                                           ("ge", [0, 1]), ("half", [0, 1]), ("clip", [0, 1])])
+@pytest.mark.parametrize(
+    "op, latencies",
+    [
+        ("add", [0, 1, 2, 3, 4, 5, 6, 7]),
+        ("mul", [0, 1, 2, 3, 4, 5, 6, 7]),
+        ("ge", [0, 1]),
+        ("half", [0, 1]),
+        ("clip", [0, 1]),
+    ],
+)
 def test_converted_verilog_passes_verilator_lint(op, latencies, tmp_path):
     for latency in latencies:
         # ports the uniform harness keeps but the unit ignores are expected

@@ -6,7 +6,7 @@ import pytest
 from fireflyp.config import NetworkConfig
 from fireflyp.golden import COEFF_NAMES, Golden, bits_equal, random_coeffs
 
-pytestmark = pytest.mark.smoke   # part of `make smoke`
+pytestmark = pytest.mark.smoke  # part of `make smoke`
 
 F16 = np.float16
 NAN, INF = float("nan"), float("inf")
@@ -18,8 +18,7 @@ def f16(*values):
 
 def coeffs_for(net, **values):
     """Uniform coefficients per layer, e.g. ``alpha=1.0``; missing terms are 0."""
-    return [{n: np.full(net.layer_shape(l), values.get(n, 0.0), F16) for n in COEFF_NAMES}
-            for l in range(net.n_layers)]
+    return [{n: np.full(net.layer_shape(l), values.get(n, 0.0), F16) for n in COEFF_NAMES} for l in range(net.n_layers)]
 
 
 def single(sizes, neurons, **kw):
@@ -53,9 +52,9 @@ def test_all_inputs_zero_gives_positive_zero_current():
 def test_lif_halving_threshold_and_reset():
     net, g = single([1, 1], ["lif"], v_th=0.5, v_reset=0.125)
     g.weights[0][0, 0, 0] = 1.0
-    assert g.step(f16(1.5)[None]).tolist() == [[1.0]]   # V = 0.75 >= 0.5: spike
-    assert g.v[0].tolist() == [[0.125]]                    # reset to v_reset
-    assert g.step(f16(0.5)[None]).tolist() == [[0.0]]   # V = (0.125 + 0.5) * 0.5
+    assert g.step(f16(1.5)[None]).tolist() == [[1.0]]  # V = 0.75 >= 0.5: spike
+    assert g.v[0].tolist() == [[0.125]]  # reset to v_reset
+    assert g.step(f16(0.5)[None]).tolist() == [[0.0]]  # V = (0.125 + 0.5) * 0.5
     assert g.v[0].tolist() == [[0.3125]]
     assert g.step(f16(0.6875)[None]).tolist() == [[1.0]]  # exactly v_th spikes: (0.3125 + 0.6875) / 2
 
@@ -75,10 +74,10 @@ def test_traces_decay_through_subnormals_to_zero():
     for _ in range(25):
         g.step(f16(0.0)[None])
         seen.append(float(g.traces[0][0, 0]))
-    assert seen[14] == 2.0 ** -14              # smallest normal
-    assert seen[15] == 2.0 ** -15              # subnormal, kept (no flush to zero)
-    assert seen[24] == 2.0 ** -24              # smallest subnormal
-    assert seen[25] == 0.0                     # 2^-25 ties to even: 0
+    assert seen[14] == 2.0**-14  # smallest normal
+    assert seen[15] == 2.0**-15  # subnormal, kept (no flush to zero)
+    assert seen[24] == 2.0**-24  # smallest subnormal
+    assert seen[25] == 0.0  # 2^-25 ties to even: 0
 
 
 def test_linear_layer_outputs_psum_and_keeps_v_zero():
@@ -156,15 +155,18 @@ def test_batch_entries_are_independent():
     together = g.run(xs)
     for b in range(3):
         alone = Golden(net, coeffs)
-        np.testing.assert_array_equal(alone.run(xs[:, b:b + 1]), together[:, b:b + 1])
+        np.testing.assert_array_equal(alone.run(xs[:, b : b + 1]), together[:, b : b + 1])
         np.testing.assert_array_equal(alone.weights[1][0], g.weights[1][b])
 
 
-@pytest.mark.parametrize("field, bad, match", [
-    ("x", np.zeros((1, 3), np.float32), "dtype is float32"),
-    ("x", np.zeros((2, 3), F16), r"shape is \(2, 3\), expected \(1, 3\)"),
-    ("x", [[0.0, 0.0, 0.0]], "expected a numpy.float16 array"),
-])
+@pytest.mark.parametrize(
+    "field, bad, match",
+    [
+        ("x", np.zeros((1, 3), np.float32), "dtype is float32"),
+        ("x", np.zeros((2, 3), F16), r"shape is \(2, 3\), expected \(1, 3\)"),
+        ("x", [[0.0, 0.0, 0.0]], "expected a numpy.float16 array"),
+    ],
+)
 def test_bad_step_input_names_the_field(field, bad, match):
     net, g = single([3, 1], ["linear"])
     with pytest.raises(ValueError, match=f"^{field}: .*{match}"):
@@ -194,6 +196,6 @@ def test_one_bitwise_comparison_for_float16_and_bit_patterns():
 
     a = np.float16([1.0, -0.0, np.nan, 2.0])
     b = np.float16([1.0, 0.0, -np.nan, 3.0])
-    assert bit_differences(a, b).tolist() == [False, True, False, True]   # -0 is not +0; NaN is NaN
+    assert bit_differences(a, b).tolist() == [False, True, False, True]  # -0 is not +0; NaN is NaN
     assert bit_differences(a.view(np.uint16), b.view(np.uint16)).tolist() == [False, True, False, True]
     assert not bits_equal(a, b) and bits_equal(a, a.copy()) and not bits_equal(a, a[:2])

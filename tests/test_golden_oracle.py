@@ -86,9 +86,15 @@ def test_golden_equals_scalar_oracle_on_random_networks(seed):
     n_layers = int(rng.integers(1, 4))
     sizes = [int(n) for n in rng.integers(1, 7, n_layers + 1)]
     neurons = [str(k) for k in rng.choice(["lif", "linear"], n_layers)]
-    net = NetworkConfig(sizes=sizes, neurons=neurons, lam=[0.5, 0.75, 0.875][seed % 3],
-                        v_th=0.5, v_reset=[0.0, -0.25][seed % 2], w_max=[None, 1.5][seed % 2],
-                        plastic=[bool(p) for p in rng.integers(0, 2, n_layers)] if seed % 4 == 3 else None)
+    net = NetworkConfig(
+        sizes=sizes,
+        neurons=neurons,
+        lam=[0.5, 0.75, 0.875][seed % 3],
+        v_th=0.5,
+        v_reset=[0.0, -0.25][seed % 2],
+        w_max=[None, 1.5][seed % 2],
+        plastic=[bool(p) for p in rng.integers(0, 2, n_layers)] if seed % 4 == 3 else None,
+    )
     coeffs = random_coeffs(net, rng, scale=(0.5, 0.3, 0.3, 0.1))
     batch, steps = 2, 6
     xs = random_inputs(rng, steps, batch, sizes[0])

@@ -26,8 +26,12 @@ def test_random_networks(seed):
     rng = np.random.default_rng(100 + seed)
     n_layers = int(rng.integers(1, 4))
     sizes = [int(n) for n in rng.integers(1, 9, n_layers + 1)]
-    net = NetworkConfig(sizes=sizes, neurons=[str(k) for k in rng.choice(["lif", "linear"], n_layers)],
-                        lam=0.75, w_max=[None, 2.0][seed % 2])
+    net = NetworkConfig(
+        sizes=sizes,
+        neurons=[str(k) for k in rng.choice(["lif", "linear"], n_layers)],
+        lam=0.75,
+        w_max=[None, 2.0][seed % 2],
+    )
     coeffs = random_coeffs(net, rng, scale=(0.5, 0.3, 0.3, 0.1))
     ref, fast = Golden(net, coeffs), TorchGolden(net, coeffs)
     ref.reset(batch=3)

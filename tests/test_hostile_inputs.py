@@ -127,74 +127,151 @@ def _fifo(tmp: Path) -> Path:
 # (id, set-up returning the value of {arg}, argv, what stderr must say)
 CASES = [
     # code execution
-    ("planted torch checkpoint", _planted_torch_checkpoint, ["mnist", "train", "--out", "{arg}", "--limit", "64"],
-     "checkpoint.pt: not a fireflyp MNIST checkpoint, or damaged; refused without running anything"),
-    ("planted pickle checkpoint", _planted_pickle_checkpoint, ["mnist", "train", "--out", "{arg}", "--limit", "64"],
-     "refused without running anything"),
-    ("planted npz checkpoint", _planted_npz_checkpoint,
-     ["control", "train", "--task", "ant_dir", "--out", "{arg}", "--generations", "1"],
-     "holds Python objects (a pickle), which are never loaded"),
+    (
+        "planted torch checkpoint",
+        _planted_torch_checkpoint,
+        ["mnist", "train", "--out", "{arg}", "--limit", "64"],
+        "checkpoint.pt: not a fireflyp MNIST checkpoint, or damaged; refused without running anything",
+    ),
+    (
+        "planted pickle checkpoint",
+        _planted_pickle_checkpoint,
+        ["mnist", "train", "--out", "{arg}", "--limit", "64"],
+        "refused without running anything",
+    ),
+    (
+        "planted npz checkpoint",
+        _planted_npz_checkpoint,
+        ["control", "train", "--task", "ant_dir", "--out", "{arg}", "--generations", "1"],
+        "holds Python objects (a pickle), which are never loaded",
+    ),
     # outputs over inputs
-    ("json over coeffs", _shipped_coeffs, ["mnist", "eval", "--coeffs", "{arg}", "--json", "{arg}", "--limit", "1"],
-     "given as --coeffs and as --json"),
-    ("json over junit", lambda tmp: tmp / "X", ["cosim", "--json", "{arg}", "--junit", "{arg}"],
-     "given as --json and as --junit"),
-    ("warm start inside out", lambda tmp: _shipped_coeffs(tmp).parent,
-     ["mnist", "train", "--out", "{arg}", "--warm-start", "{arg}/V.npz"],
-     "lies inside the output folder --out"),
-    ("json over policy", lambda tmp: _policy(tmp),
-     ["control", "eval", "--task", "ant_dir", "--policy", "{arg}", "--json", "{arg}"],
-     "given as --policy and as --json"),
+    (
+        "json over coeffs",
+        _shipped_coeffs,
+        ["mnist", "eval", "--coeffs", "{arg}", "--json", "{arg}", "--limit", "1"],
+        "given as --coeffs and as --json",
+    ),
+    (
+        "json over junit",
+        lambda tmp: tmp / "X",
+        ["cosim", "--json", "{arg}", "--junit", "{arg}"],
+        "given as --json and as --junit",
+    ),
+    (
+        "warm start inside out",
+        lambda tmp: _shipped_coeffs(tmp).parent,
+        ["mnist", "train", "--out", "{arg}", "--warm-start", "{arg}/V.npz"],
+        "lies inside the output folder --out",
+    ),
+    (
+        "json over policy",
+        lambda tmp: _policy(tmp),
+        ["control", "eval", "--task", "ant_dir", "--policy", "{arg}", "--json", "{arg}"],
+        "given as --policy and as --json",
+    ),
     # silently wrong, now refused
-    ("lr inf", lambda tmp: tmp / "D", ["mnist", "train", "--out", "{arg}", "--lr", "inf"],
-     "argument --lr: inf: must be a finite number > 0"),
-    ("NaN observation statistics", lambda tmp: _policy(tmp, norm_total=np.full(27, np.nan)),
-     ["control", "eval", "--task", "ant_dir", "--policy", "{arg}", "--targets", "0"], "norm_total: holds NaN"),
-    ("negative count", lambda tmp: _policy(tmp, norm_count=np.array(-5.0)),
-     ["control", "eval", "--task", "ant_dir", "--policy", "{arg}", "--targets", "0"], "norm_count=-5.0: must be one"),
-    ("complex theta", lambda tmp: _policy(tmp, theta=np.zeros(1, np.complex64)),
-     ["control", "eval", "--task", "ant_dir", "--policy", "{arg}", "--targets", "0"], "theta: dtype complex64"),
-    ("part with newline", lambda tmp: None, ["cosim", "--hw", '{"part": "xc7a35tcpg236-1\\n"}'],
-     "part='xc7a35tcpg236-1\\n': must be a Xilinx part name"),
-    ("coefficient NaN", lambda tmp: _rewrite_npz(_shipped_coeffs(tmp), tmp / "N.npz",
-                                                 l1_delta=np.full((10, 1024), np.nan, np.float16)),
-     ["mnist", "eval", "--coeffs", "{arg}", "--limit", "1"], "l1_delta holds 10240 NaN or infinite value(s)"),
+    (
+        "lr inf",
+        lambda tmp: tmp / "D",
+        ["mnist", "train", "--out", "{arg}", "--lr", "inf"],
+        "argument --lr: inf: must be a finite number > 0",
+    ),
+    (
+        "NaN observation statistics",
+        lambda tmp: _policy(tmp, norm_total=np.full(27, np.nan)),
+        ["control", "eval", "--task", "ant_dir", "--policy", "{arg}", "--targets", "0"],
+        "norm_total: holds NaN",
+    ),
+    (
+        "negative count",
+        lambda tmp: _policy(tmp, norm_count=np.array(-5.0)),
+        ["control", "eval", "--task", "ant_dir", "--policy", "{arg}", "--targets", "0"],
+        "norm_count=-5.0: must be one",
+    ),
+    (
+        "complex theta",
+        lambda tmp: _policy(tmp, theta=np.zeros(1, np.complex64)),
+        ["control", "eval", "--task", "ant_dir", "--policy", "{arg}", "--targets", "0"],
+        "theta: dtype complex64",
+    ),
+    (
+        "part with newline",
+        lambda tmp: None,
+        ["cosim", "--hw", '{"part": "xc7a35tcpg236-1\\n"}'],
+        "part='xc7a35tcpg236-1\\n': must be a Xilinx part name",
+    ),
+    (
+        "coefficient NaN",
+        lambda tmp: _rewrite_npz(_shipped_coeffs(tmp), tmp / "N.npz", l1_delta=np.full((10, 1024), np.nan, np.float16)),
+        ["mnist", "eval", "--coeffs", "{arg}", "--limit", "1"],
+        "l1_delta holds 10240 NaN or infinite value(s)",
+    ),
     # hangs and exhaustion
     ("net is a fifo", _fifo, ["cosim", "--net", "{arg}"], "not a regular file (a pipe, device or socket)"),
     ("net is /dev/zero", lambda tmp: "/dev/zero", ["cosim", "--net", "{arg}"], "/dev/zero: not a regular file"),
-    ("add latency 10^6", lambda tmp: None, ["cosim", "--hw", '{"add_latency": 1000000}'],
-     "add_latency=1000000: must be <= 32"),
+    (
+        "add latency 10^6",
+        lambda tmp: None,
+        ["cosim", "--hw", '{"add_latency": 1000000}'],
+        "add_latency=1000000: must be <= 32",
+    ),
     ("lanes 10^9", lambda tmp: None, ["cosim", "--hw", '{"lanes": 1000000000}'], "lanes=1000000000: must be <= 1024"),
-    ("convert latency 10^8", lambda tmp: None, ["convert", "add", "--latency", "100000000", "--out", "x"],
-     "argument --latency: 100000000: must be from 0 to 32"),
-    ("timesteps 10^9", lambda tmp: _coeffs_with_meta(tmp, lambda m: m["train"].update(timesteps=10**9)),
-     ["mnist", "eval", "--coeffs", "{arg}", "--limit", "1"], "meta.train.timesteps=1000000000: must be an integer"),
-    ("timesteps a string", lambda tmp: _coeffs_with_meta(tmp, lambda m: m["train"].update(timesteps="4")),
-     ["mnist", "eval", "--coeffs", "{arg}", "--limit", "1"], "meta.train.timesteps='4'"),
-    ("npz header claims 128 GiB", _huge_header_npz,
-     ["control", "eval", "--task", "ant_dir", "--policy", "{arg}", "--targets", "0"], "member theta.npy: claims"),
+    (
+        "convert latency 10^8",
+        lambda tmp: None,
+        ["convert", "add", "--latency", "100000000", "--out", "x"],
+        "argument --latency: 100000000: must be from 0 to 32",
+    ),
+    (
+        "timesteps 10^9",
+        lambda tmp: _coeffs_with_meta(tmp, lambda m: m["train"].update(timesteps=10**9)),
+        ["mnist", "eval", "--coeffs", "{arg}", "--limit", "1"],
+        "meta.train.timesteps=1000000000: must be an integer",
+    ),
+    (
+        "timesteps a string",
+        lambda tmp: _coeffs_with_meta(tmp, lambda m: m["train"].update(timesteps="4")),
+        ["mnist", "eval", "--coeffs", "{arg}", "--limit", "1"],
+        "meta.train.timesteps='4'",
+    ),
+    (
+        "npz header claims 128 GiB",
+        _huge_header_npz,
+        ["control", "eval", "--task", "ant_dir", "--policy", "{arg}", "--targets", "0"],
+        "member theta.npy: claims",
+    ),
     # tracebacks before
     ("deep --net", lambda tmp: "[" * 100_000 + "]" * 100_000, ["cosim", "--net", "{arg}"], "JSON nested more than 64"),
     ("deep results", _deep_results, ["report", "--results", "{arg}"], "JSON nested more than 64 deep"),
-    ("wrongly typed result", _typed_wrong_results, ["report", "--results", "{arg}"],
-     "correct='all of them' is not of type <class 'int'>"),
+    (
+        "wrongly typed result",
+        _typed_wrong_results,
+        ["report", "--results", "{arg}"],
+        "correct='all of them' is not of type <class 'int'>",
+    ),
     ("duplicate keys", lambda tmp: None, ["cosim", "--hw", '{"lanes": 8, "lanes": 4}'], "'lanes' given twice"),
-    ("non-UTF-8 net", lambda tmp: (tmp / "n.json").write_bytes(b"\xff{") and tmp / "n.json",
-     ["cosim", "--net", "{arg}"], "n.json: not a text file (not UTF-8 at byte 0)"),
+    (
+        "non-UTF-8 net",
+        lambda tmp: (tmp / "n.json").write_bytes(b"\xff{") and tmp / "n.json",
+        ["cosim", "--net", "{arg}"],
+        "n.json: not a text file (not UTF-8 at byte 0)",
+    ),
 ]
 
 
-@pytest.mark.filterwarnings("ignore:Detected pickle protocol:UserWarning")   # torch, on the planted pickle
+@pytest.mark.filterwarnings("ignore:Detected pickle protocol:UserWarning")  # torch, on the planted pickle
 @pytest.mark.parametrize("setup, argv, message", [case[1:] for case in CASES], ids=[case[0] for case in CASES])
-def test_a_hostile_input_is_refused_in_one_line_and_changes_nothing(setup, argv, message, tmp_path, capsys,
-                                                                     monkeypatch):
-    monkeypatch.chdir(Path(__file__).parents[1])      # docs/results and the shipped files, as a user has them
+def test_a_hostile_input_is_refused_in_one_line_and_changes_nothing(
+    setup, argv, message, tmp_path, capsys, monkeypatch
+):
+    monkeypatch.chdir(Path(__file__).parents[1])  # docs/results and the shipped files, as a user has them
     arg = setup(tmp_path)
     before = _snapshot(tmp_path)
     began = time.monotonic()
     try:
         status = main([a.replace("{arg}", str(arg)) for a in argv])
-    except SystemExit as exit_:                       # argparse's refusals
+    except SystemExit as exit_:  # argparse's refusals
         status = exit_.code
     assert time.monotonic() - began < 30
     err = capsys.readouterr().err
@@ -206,17 +283,27 @@ def test_a_hostile_input_is_refused_in_one_line_and_changes_nothing(setup, argv,
 
 def _hold(folder: Path) -> subprocess.Popen:
     """Another process holding ``folder``'s run lock until killed."""
-    holder = subprocess.Popen([sys.executable, "-c",
-                               "import sys, time; from fireflyp.paths import run_lock\n"
-                               "with run_lock(sys.argv[1], 'a long training'):\n"
-                               "    print('held', flush=True); time.sleep(600)\n", str(folder)],
-                              stdout=subprocess.PIPE, text=True)
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, time; from fireflyp.paths import run_lock\n"
+            "with run_lock(sys.argv[1], 'a long training'):\n"
+            "    print('held', flush=True); time.sleep(600)\n",
+            str(folder),
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     assert holder.stdout.readline().strip() == "held"
     return holder
 
 
-@pytest.mark.parametrize("argv", [["control", "train", "--task", "ant_dir", "--generations", "1"],
-                                  ["mnist", "train", "--limit", "64"]], ids=["control", "mnist"])
+@pytest.mark.parametrize(
+    "argv",
+    [["control", "train", "--task", "ant_dir", "--generations", "1"], ["mnist", "train", "--limit", "64"]],
+    ids=["control", "mnist"],
+)
 def test_a_second_run_on_a_folder_is_refused_naming_the_first(argv, tmp_path, capsys):
     run = tmp_path / "D"
     holder = _hold(run)
@@ -224,7 +311,7 @@ def test_a_second_run_on_a_folder_is_refused_naming_the_first(argv, tmp_path, ca
         assert main([*argv, "--out", str(run)]) == EXIT_BAD_INPUT
         err = capsys.readouterr().err
         assert f"in use by another run (PID {holder.pid}" in err and "a long training" in err
-        assert sorted(p.name for p in run.iterdir()) == [".fireflyp-run.lock"]   # nothing written
+        assert sorted(p.name for p in run.iterdir()) == [".fireflyp-run.lock"]  # nothing written
     finally:
         holder.kill()
         holder.wait()
@@ -234,7 +321,7 @@ def test_a_lock_left_by_a_killed_run_is_taken_over(tmp_path, capsys):
     from fireflyp.paths import LOCK_NAME, run_lock
 
     holder = _hold(tmp_path)
-    holder.kill()                                   # SIGKILL: the lock file stays, its flock does not
+    holder.kill()  # SIGKILL: the lock file stays, its flock does not
     holder.wait()
     assert (tmp_path / LOCK_NAME).exists()
     with run_lock(tmp_path, "the next run"):
@@ -249,7 +336,7 @@ def test_a_resumed_log_drops_what_the_checkpoint_does_not_cover_and_a_torn_tail(
 
     control, mnist = tmp_path / "control.jsonl", tmp_path / "mnist.jsonl"
     control.write_text("".join(json.dumps({"generation": g}) + "\n" for g in range(4)) + '{"generation": 4, "fit')
-    mnist.write_text("".join(json.dumps({"epoch": e}) + "\n" for e in (1, 2, 3)))   # epoch 3: log, no checkpoint
+    mnist.write_text("".join(json.dumps({"epoch": e}) + "\n" for e in (1, 2, 3)))  # epoch 3: log, no checkpoint
     trim_control(control, 3)
     trim_mnist(mnist, 2)
     assert [json.loads(line)["generation"] for line in control.read_text().splitlines()] == [0, 1, 2]
@@ -267,24 +354,37 @@ def test_a_torn_line_before_the_last_is_still_an_error(tmp_path):
 
 
 def _fake_shard(piece: dict):
-    records = [{"image": i, "label": i % 10, "prediction": i % 10, "golden_prediction": i % 10, "cycles": 100,
-                "model_cycles": 100, "mismatch": None, "state_checked": True}
-               for i in range(piece["first"], piece["stop"])]
+    records = [
+        {
+            "image": i,
+            "label": i % 10,
+            "prediction": i % 10,
+            "golden_prediction": i % 10,
+            "cycles": 100,
+            "model_cycles": 100,
+            "mismatch": None,
+            "state_checked": True,
+        }
+        for i in range(piece["first"], piece["stop"])
+    ]
     return records, 0.01, {"host": "test", "cpu": "test"}
 
 
-@pytest.mark.parametrize("tamper, message", [
-    (lambda shard: shard["records"][0].update(prediction=3), "do not match its digest"),
-    (lambda shard: shard.pop("digest"), "a shard without a digest"),
-    (lambda shard: shard["run"].update(seconds="fast"), "do not match its digest"),
-])
+@pytest.mark.parametrize(
+    "tamper, message",
+    [
+        (lambda shard: shard["records"][0].update(prediction=3), "do not match its digest"),
+        (lambda shard: shard.pop("digest"), "a shard without a digest"),
+        (lambda shard: shard["run"].update(seconds="fast"), "do not match its digest"),
+    ],
+)
 def test_a_shard_edited_on_disk_is_refused_on_resume(tamper, message, tmp_path, monkeypatch):
     from fireflyp.workloads.mnist import evaluate
 
     monkeypatch.setattr(evaluate, "_timed_shard", _fake_shard)
     job = {"coeffs": None, "backend": "verilator", "first": 0, "stop": 25, "timesteps": 4, "seed": 0}
     first, _ = evaluate._sharded(job, tmp_path, 1, progress=False)
-    again, _ = evaluate._sharded(job, tmp_path, 1, progress=False)     # untouched: taken as kept
+    again, _ = evaluate._sharded(job, tmp_path, 1, progress=False)  # untouched: taken as kept
     assert again == first
     path = tmp_path / "images_00000-00020.json"
     shard = json.loads(path.read_text())
@@ -337,9 +437,12 @@ def _read_log(path):
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(reader=st.sampled_from([_read_net, _read_result, _read_policy, _read_log]),
-       data=st.binary(max_size=200) | st.text(max_size=200).map(str.encode)
-       | st.sampled_from([b"[" * 5000, b'{"a": 1, "a": 2}', b"PK\x03\x04" + b"\0" * 40]))
+@given(
+    reader=st.sampled_from([_read_net, _read_result, _read_policy, _read_log]),
+    data=st.binary(max_size=200)
+    | st.text(max_size=200).map(str.encode)
+    | st.sampled_from([b"[" * 5000, b'{"a": 1, "a": 2}', b"PK\x03\x04" + b"\0" * 40]),
+)
 def test_random_bytes_never_give_a_traceback(reader, data, tmp_path):
     path = tmp_path / "input"
     path.write_bytes(data)

@@ -13,16 +13,31 @@ from pathlib import Path
 import pytest
 from package_layout import ROOT, package_folders
 
-SOURCES = package_folders()   # where each installed package's sources are
+SOURCES = package_folders()  # where each installed package's sources are
 
 # The floors, lowest first. A module may import its own unit, any unit of a lower floor,
 # and (on a floor that is not `independent`) the other units of its floor.
 FLOORS = (
-    ("infrastructure", False, ("fireflyp", "fireflyp.readers", "fireflyp.paths", "fireflyp.tools",
-                               "fireflyp.provenance", "fireflyp.lock", "fireflyp.executors", "fireflyp.plotting",
-                               "fireflyp.verilog_equivalence")),
-    ("specification", False, ("fireflyp.config", "fireflyp.golden", "fireflyp.golden_torch", "fireflyp.cycles",
-                              "fireflyp.rule_schedule")),
+    (
+        "infrastructure",
+        False,
+        (
+            "fireflyp",
+            "fireflyp.readers",
+            "fireflyp.paths",
+            "fireflyp.tools",
+            "fireflyp.provenance",
+            "fireflyp.lock",
+            "fireflyp.executors",
+            "fireflyp.plotting",
+            "fireflyp.verilog_equivalence",
+        ),
+    ),
+    (
+        "specification",
+        False,
+        ("fireflyp.config", "fireflyp.golden", "fireflyp.golden_torch", "fireflyp.cycles", "fireflyp.rule_schedule"),
+    ),
     ("hardware", False, ("fireflyp.hdl",)),
     # the simulators and the synthesis flow both take the HDL; neither needs the other
     ("simulation and synthesis", True, ("fireflyp.cosim", "fireflyp.bitstream")),
@@ -36,15 +51,15 @@ PRIVATE_EXCEPTIONS: dict[tuple[str, str, str], str] = {}
 
 @dataclasses.dataclass(frozen=True)
 class Import:
-    module: str      # the importing module
-    target: str      # the module (or package) it imports
+    module: str  # the importing module
+    target: str  # the module (or package) it imports
     name: str | None  # the name taken from it (``from target import name``), else None
     line: int
     path: str
 
 
 def module_name(root: Path, sources: dict, path: Path) -> str:
-    for package, folder in sources.items():   # each package's folder is a top-level one of its own
+    for package, folder in sources.items():  # each package's folder is a top-level one of its own
         base = root / folder
         if path.is_relative_to(base):
             parts = list(path.relative_to(base).with_suffix("").parts)
@@ -61,14 +76,20 @@ def imports(root: Path, sources: dict) -> list[Import]:
             module = module_name(root, sources, path)
             package = module if path.name == "__init__.py" else module.rsplit(".", 1)[0]
             for node in ast.walk(ast.parse(path.read_text(), str(path))):
-                where = dict(module=module, line=node.lineno, path=str(path.relative_to(root))) \
-                    if isinstance(node, (ast.Import, ast.ImportFrom)) else None
+                where = (
+                    dict(module=module, line=node.lineno, path=str(path.relative_to(root)))
+                    if isinstance(node, (ast.Import, ast.ImportFrom))
+                    else None
+                )
                 if isinstance(node, ast.Import):
-                    found += [Import(target=a.name, name=None, **where) for a in node.names
-                              if a.name.split(".")[0] == "fireflyp"]
+                    found += [
+                        Import(target=a.name, name=None, **where)
+                        for a in node.names
+                        if a.name.split(".")[0] == "fireflyp"
+                    ]
                 elif isinstance(node, ast.ImportFrom):
                     if node.level:
-                        base = package.split(".")[:len(package.split(".")) - node.level + 1]
+                        base = package.split(".")[: len(package.split(".")) - node.level + 1]
                         target = ".".join(base + ([node.module] if node.module else []))
                     else:
                         target = node.module or ""
@@ -88,8 +109,14 @@ def package_of(module: str) -> str:
     return unit if module != unit or unit in PACKAGE_UNITS else "fireflyp"
 
 
-PACKAGE_UNITS = {"fireflyp.hdl", "fireflyp.cosim", "fireflyp.bitstream", "fireflyp.workloads", "fireflyp.app",
-                 "fireflyp.cli"}
+PACKAGE_UNITS = {
+    "fireflyp.hdl",
+    "fireflyp.cosim",
+    "fireflyp.bitstream",
+    "fireflyp.workloads",
+    "fireflyp.app",
+    "fireflyp.cli",
+}
 
 
 def floor_of(unit: str) -> int:
@@ -110,9 +137,13 @@ def violations(found: list[Import], modules: set[str]) -> list[str]:
             broken.append(f"{where}: {FLOORS[mine_floor][0]} may not import {FLOORS[their_floor][0]}")
         elif their_floor == mine_floor and FLOORS[mine_floor][1]:
             broken.append(f"{where}: {mine} and {theirs} stand side by side on one floor and import neither")
-        if imp.name and imp.name.startswith("_") and not imp.name.startswith("__") and \
-                package_of(imp.module) != package_of(target) and \
-                (imp.module, imp.target, imp.name) not in PRIVATE_EXCEPTIONS:
+        if (
+            imp.name
+            and imp.name.startswith("_")
+            and not imp.name.startswith("__")
+            and package_of(imp.module) != package_of(target)
+            and (imp.module, imp.target, imp.name) not in PRIVATE_EXCEPTIONS
+        ):
             broken.append(f"{where}: the private name {imp.name} across packages")
     return broken
 
@@ -125,7 +156,7 @@ def _graph(root: Path, sources: dict):
 
 def test_the_package_keeps_its_floors():
     found, modules = _graph(ROOT, SOURCES)
-    assert len(found) > 200                      # the graph is really read
+    assert len(found) > 200  # the graph is really read
     assert {unit_of(m) for m in modules} == {u for _, _, floor in FLOORS for u in floor}, "a unit with no module"
     broken = violations(found, modules)
     assert broken == [], "\n".join(broken)
@@ -152,11 +183,14 @@ def test_no_import_circle_between_units():
     assert circles == [], f"units on an import circle: {circles}"
 
 
-@pytest.mark.parametrize("source, expected", [
-    ("from fireflyp.cosim.backends import get_backend\n", "hardware may not import simulation and synthesis"),
-    ("from ..app import report\n", "hardware may not import application"),
-    ("from fireflyp.golden import _hidden\n", "the private name _hidden across packages"),
-])
+@pytest.mark.parametrize(
+    "source, expected",
+    [
+        ("from fireflyp.cosim.backends import get_backend\n", "hardware may not import simulation and synthesis"),
+        ("from ..app import report\n", "hardware may not import application"),
+        ("from fireflyp.golden import _hidden\n", "the private name _hidden across packages"),
+    ],
+)
 def test_a_forbidden_import_is_named(tmp_path, source, expected):
     """The checker on a copy of two units' sources with one forbidden import planted."""
     sources = {"fireflyp": "fireflyp", "fireflyp.hdl": "hdl", "fireflyp.cosim": "cosim"}
@@ -166,7 +200,7 @@ def test_a_forbidden_import_is_named(tmp_path, source, expected):
     (tmp_path / "fireflyp" / "__init__.py").write_text("")
     (tmp_path / "fireflyp" / "golden.py").write_text("_hidden = 1\n")
     (tmp_path / "fireflyp" / "app" / "report.py").write_text("")
-    (tmp_path / "cosim" / "backends.py").write_text("from fireflyp.hdl import design\n")   # allowed: down
+    (tmp_path / "cosim" / "backends.py").write_text("from fireflyp.hdl import design\n")  # allowed: down
     (tmp_path / "hdl" / "design.py").write_text("from fireflyp import config\n" + source)
     found, modules = _graph(tmp_path, sources)
     broken = violations(found, modules)

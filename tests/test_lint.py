@@ -12,15 +12,29 @@ from package_layout import linked_tree
 
 def test_ruff_finds_nothing():
     root = Path(__file__).parents[1]
-    done = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", str(root)], capture_output=True,
-                          text=True, cwd=root)
+    done = subprocess.run(
+        [sys.executable, "-m", "ruff", "check", "--no-cache", str(root)], capture_output=True, text=True, cwd=root
+    )
     assert done.returncode == 0, done.stdout + done.stderr
 
 
 def test_mypy_finds_nothing(tmp_path):
     root = Path(__file__).parents[1]
     linked_tree(tmp_path)
-    done = subprocess.run([sys.executable, "-m", "mypy", "--config-file", str(root / "pyproject.toml"),
-                           "--cache-dir", str(tmp_path / ".mypy_cache"), "-p", "fireflyp"], capture_output=True,
-                          text=True, cwd=tmp_path)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mypy",
+            "--config-file",
+            str(root / "pyproject.toml"),
+            "--cache-dir",
+            str(tmp_path / ".mypy_cache"),
+            "-p",
+            "fireflyp",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     assert done.returncode == 0, done.stdout + done.stderr

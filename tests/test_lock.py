@@ -7,7 +7,7 @@ import pytest
 
 from fireflyp import lock
 
-pytestmark = pytest.mark.smoke   # part of `make smoke`
+pytestmark = pytest.mark.smoke  # part of `make smoke`
 
 
 def test_this_venv_is_the_lock():
@@ -26,9 +26,11 @@ def test_differences_name_each_package_and_both_versions():
     locked = {"mujoco": "4.0.1", "numpy": "2.4.6", "jax": "0.10.2"}
     present = {"mujoco": "4.1.0", "numpy": "2.4.6", "scipy": "1.16.0", "pip": "23.2.1", "fireflyp": "0.1.0"}
     diffs = lock.differences(locked, present)
-    assert [str(d) for d in diffs] == ["jax: locked 0.10.2, not installed",
-                                       "mujoco: locked 4.0.1, installed 4.1.0",
-                                       "scipy: installed 1.16.0, not in the lock"]
+    assert [str(d) for d in diffs] == [
+        "jax: locked 0.10.2, not installed",
+        "mujoco: locked 4.0.1, installed 4.1.0",
+        "scipy: installed 1.16.0, not in the lock",
+    ]
 
 
 def test_check_command_fails_naming_a_hand_upgrade(tmp_path):
@@ -46,8 +48,14 @@ def test_names_are_compared_normalized():
     assert lock.canonical("Mujoco_MJX") == lock.canonical("mujoco.mjx") == "mujoco-mjx"
 
 
-@pytest.mark.parametrize("line, message", [("numpy>=2", "not an exact pin"), ("-e .", "not an exact pin"),
-                                           ("numpy==2.4.6\nNumPy==2.4.5", "NumPy pinned twice")])
+@pytest.mark.parametrize(
+    "line, message",
+    [
+        ("numpy>=2", "not an exact pin"),
+        ("-e .", "not an exact pin"),
+        ("numpy==2.4.6\nNumPy==2.4.5", "NumPy pinned twice"),
+    ],
+)
 def test_a_lock_that_does_not_pin_is_rejected_with_its_line(tmp_path, line, message):
     bad = tmp_path / "requirements.lock"
     bad.write_text("# header\n" + line + "\n")

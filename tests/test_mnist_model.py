@@ -62,11 +62,11 @@ def test_tiny_training_reduces_the_loss_and_resumes(tmp_path, capsys):
     log = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
     assert [r["epoch"] for r in log] == [1, 2]
     assert log[1]["loss"] < log[0]["loss"] < np.log(10) + 0.5
-    assert meta["validation_accuracy_float32"] > 0.5   # 512 images, 2 epochs: well above chance
+    assert meta["validation_accuracy_float32"] > 0.5  # 512 images, 2 epochs: well above chance
     coeffs, saved = load_coeffs(tmp_path / "coeffs.npz")
     assert coeffs[0]["alpha"].shape == (1024, 784) and coeffs[0]["alpha"].dtype == np.float16
     assert saved["train"]["timesteps"] == 2
-    train(tmp_path, config, progress=False)   # already finished: resumes after epoch 2, trains nothing more
+    train(tmp_path, config, progress=False)  # already finished: resumes after epoch 2, trains nothing more
     assert "resuming" in capsys.readouterr().out
     assert len((tmp_path / "log.jsonl").read_text().splitlines()) == 2
     with pytest.raises(ValueError, match="checkpoint was made with"):
@@ -79,7 +79,7 @@ def test_coefficient_files_are_validated(tmp_path):
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="junk.npz: not a .npz archive"):
         load_coeffs(tmp_path / "junk.npz")
-    np.savez(tmp_path / "other.npz", x=np.zeros(3))               # an archive, but not ours
+    np.savez(tmp_path / "other.npz", x=np.zeros(3))  # an archive, but not ours
     with pytest.raises(ValueError, match="other.npz: not a fireflyp coefficient file .KeyError"):
         load_coeffs(tmp_path / "other.npz")
     coeffs = [{n: np.zeros(MNIST_NET.layer_shape(l), np.float32) for n in COEFF_NAMES} for l in range(2)]
@@ -88,15 +88,46 @@ def test_coefficient_files_are_validated(tmp_path):
 
 
 ABLATION_ROWS = [
-    {"run": "full_T4", "variant": "full", "timesteps": 4, "gate": "on", "float32_validation_accuracy": 0.9812,
-     "fp16_validation_accuracy": 0.975, "fp16_images": 2000, "train_seconds": 214.0},
-    {"run": "full_T4_gate_off", "variant": "full", "timesteps": 4, "gate": "off",
-     "float32_validation_accuracy": None, "fp16_validation_accuracy": 0.0875, "fp16_images": 2000,
-     "train_seconds": 0.0},
-    {"run": "delta_only_T4", "variant": "delta_only", "timesteps": 4, "gate": "on",
-     "float32_validation_accuracy": 0.99, "fp16_validation_accuracy": 0.99, "fp16_images": 2000, "train_seconds": 20.0},
-    {"run": "full_T8", "variant": "full", "timesteps": 8, "gate": "on", "float32_validation_accuracy": 0.97,
-     "fp16_validation_accuracy": 0.97, "fp16_images": 2000, "train_seconds": 400.0},
+    {
+        "run": "full_T4",
+        "variant": "full",
+        "timesteps": 4,
+        "gate": "on",
+        "float32_validation_accuracy": 0.9812,
+        "fp16_validation_accuracy": 0.975,
+        "fp16_images": 2000,
+        "train_seconds": 214.0,
+    },
+    {
+        "run": "full_T4_gate_off",
+        "variant": "full",
+        "timesteps": 4,
+        "gate": "off",
+        "float32_validation_accuracy": None,
+        "fp16_validation_accuracy": 0.0875,
+        "fp16_images": 2000,
+        "train_seconds": 0.0,
+    },
+    {
+        "run": "delta_only_T4",
+        "variant": "delta_only",
+        "timesteps": 4,
+        "gate": "on",
+        "float32_validation_accuracy": 0.99,
+        "fp16_validation_accuracy": 0.99,
+        "fp16_images": 2000,
+        "train_seconds": 20.0,
+    },
+    {
+        "run": "full_T8",
+        "variant": "full",
+        "timesteps": 8,
+        "gate": "on",
+        "float32_validation_accuracy": 0.97,
+        "fp16_validation_accuracy": 0.97,
+        "fp16_images": 2000,
+        "train_seconds": 400.0,
+    },
 ]
 
 
@@ -111,4 +142,4 @@ def test_ablation_table_lists_every_run():
 def test_the_shipped_run_is_the_best_full_rule_on_validation():
     from fireflyp.workloads.mnist.ablations import chosen
 
-    assert chosen(ABLATION_ROWS)["run"] == "full_T4"   # not delta_only (an ablation), not gate off
+    assert chosen(ABLATION_ROWS)["run"] == "full_T4"  # not delta_only (an ablation), not gate off

@@ -14,16 +14,38 @@ RESULTS = Path(__file__).parent.parent / "docs" / "results"
 
 
 def golden_evaluation(correct=9, count=10, **changes):
-    fields = dict(backend="golden", engine="torch", coeffs="shipped", split="test", start=0, count=count,
-                  correct=correct, timesteps=4, plasticity=True, encoding="direct", wall_seconds=1.5,
-                  clock_mhz=200.0, lanes=8, cycles_per_image=869_000.0, fps=230.1,
-                  cycles_source="fireflyp.cycles model", predictions=list(range(count)))
+    fields = dict(
+        backend="golden",
+        engine="torch",
+        coeffs="shipped",
+        split="test",
+        start=0,
+        count=count,
+        correct=correct,
+        timesteps=4,
+        plasticity=True,
+        encoding="direct",
+        wall_seconds=1.5,
+        clock_mhz=200.0,
+        lanes=8,
+        cycles_per_image=869_000.0,
+        fps=230.1,
+        cycles_source="fireflyp.cycles model",
+        predictions=list(range(count)),
+    )
     return MnistEvaluation(**{**fields, **changes})
 
 
 def rtl_evaluation():
-    return golden_evaluation(backend="verilator", engine="rtl", workers=2, hardware={"lanes": 8},
-                             predictions_match_golden=True, model_cycles_match=True, state_mismatches=[])
+    return golden_evaluation(
+        backend="verilator",
+        engine="rtl",
+        workers=2,
+        hardware={"lanes": 8},
+        predictions_match_golden=True,
+        model_cycles_match=True,
+        state_mismatches=[],
+    )
 
 
 @pytest.mark.parametrize("make", [golden_evaluation, rtl_evaluation])
@@ -37,7 +59,7 @@ def test_the_json_form_reads_back_as_the_same_record(make):
 def test_cycle_figures_keep_names_that_say_where_they_come_from():
     assert {"predicted_cycles_per_image", "predicted_fps"} <= set(golden_evaluation().to_dict())
     assert {"rtl_cycles_per_image", "rtl_fps"} <= set(rtl_evaluation().to_dict())
-    assert "workers" not in golden_evaluation().to_dict()            # RTL-only fields are left out, not null
+    assert "workers" not in golden_evaluation().to_dict()  # RTL-only fields are left out, not null
 
 
 def test_exact_is_every_check_of_an_rtl_run():

@@ -30,16 +30,38 @@ def test_the_first_test_images_on_the_board_rtl_reproduce_the_recorded_run():
 def _stub_images(calls):
     def run(job):
         calls.append((job["first"], job["stop"]))
-        return [{"image": i, "label": 0, "prediction": i % 10, "golden_prediction": i % 10, "cycles": 100 + i,
-                 "model_cycles": 100 + i, "mismatch": None, "state_checked": False}
-                for i in range(job["first"], job["stop"])]
+        return [
+            {
+                "image": i,
+                "label": 0,
+                "prediction": i % 10,
+                "golden_prediction": i % 10,
+                "cycles": 100 + i,
+                "model_cycles": 100 + i,
+                "mismatch": None,
+                "state_checked": False,
+            }
+            for i in range(job["first"], job["stop"])
+        ]
+
     return run
 
 
 def _job(**changes):
-    return {"coeffs": None, "verilog": "sha256:0", "backend": "verilator", "split": "test", "first": 0, "stop": 7,
-            "timesteps": 4,
-            "plasticity": True, "encoding": "direct", "seed": 0, "hw": {"lanes": 8}, **changes}
+    return {
+        "coeffs": None,
+        "verilog": "sha256:0",
+        "backend": "verilator",
+        "split": "test",
+        "first": 0,
+        "stop": 7,
+        "timesteps": 4,
+        "plasticity": True,
+        "encoding": "direct",
+        "seed": 0,
+        "hw": {"lanes": 8},
+        **changes,
+    }
 
 
 def test_a_sharded_run_keeps_its_shards_and_resumes_from_them(tmp_path, monkeypatch):
@@ -51,15 +73,18 @@ def test_a_sharded_run_keeps_its_shards_and_resumes_from_them(tmp_path, monkeypa
     records, runs = evaluate._sharded(_job(), tmp_path, workers=1, progress=False)
     assert [r["image"] for r in records] == list(range(7)) and calls == [(0, 3), (3, 6), (6, 7)]
     assert runs["shards"] == runs["timed"] == 3
-    (tmp_path / "images_00003-00006.json").unlink()            # as if stopped before that shard was written
+    (tmp_path / "images_00003-00006.json").unlink()  # as if stopped before that shard was written
     calls.clear()
     again, _ = evaluate._sharded(_job(), tmp_path, workers=1, progress=False)
     assert again == records and calls == [(3, 6)]
-    with pytest.raises(ValueError, match=r"images_00000-00003\.json: a shard of a run with other settings "
-                                         r"\(they differ in: timesteps\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"images_00000-00003\.json: a shard of a run with other settings "
+        r"\(they differ in: timesteps\)",
+    ):
         evaluate._sharded(_job(timesteps=2), tmp_path, workers=1, progress=False)
     with pytest.raises(ValueError, match=r"differ in: verilog\) \(the RTL changed: .*verilog_equivalence"):
-        evaluate._sharded(_job(verilog="sha256:1"), tmp_path, workers=1, progress=False)   # another RTL
+        evaluate._sharded(_job(verilog="sha256:1"), tmp_path, workers=1, progress=False)  # another RTL
 
 
 def test_a_resumed_run_sums_the_time_of_every_session_that_ran_its_shards(tmp_path, monkeypatch):
@@ -74,7 +99,7 @@ def test_a_resumed_run_sums_the_time_of_every_session_that_ran_its_shards(tmp_pa
     first = tmp_path / "images_00000-00003.json"
     kept = json.loads(first.read_text())
     assert kept["run"]["commit"] == git_state()["commit"] and kept["run"]["seconds"] >= 0
-    kept["run"]["seconds"] = 1000.0                   # as if a long session had run it (its digest with it)
+    kept["run"]["seconds"] = 1000.0  # as if a long session had run it (its digest with it)
     kept["digest"] = evaluate.shard_digest(kept["settings"], kept["records"], kept["run"])
     first.write_text(json.dumps(kept))
     older = tmp_path / "images_00003-00006.json"
@@ -93,12 +118,12 @@ def test_a_resumed_run_refuses_shards_of_another_rule_kept_under_the_same_file(t
     from fireflyp.workloads.mnist.shipped import load_coeffs, save_coeffs
 
     monkeypatch.setattr(evaluate, "_rtl_images", _stub_images([]))
-    monkeypatch.setattr(evaluate, "verilog_digest", lambda net, hw: "sha256:0")   # the MNIST top's: ~30 s
+    monkeypatch.setattr(evaluate, "verilog_digest", lambda net, hw: "sha256:0")  # the MNIST top's: ~30 s
     coeffs, meta = load_coeffs()
     rule = save_coeffs(tmp_path / "rule.npz", coeffs, meta)
     first = evaluate.evaluate(rule, backend="verilator", limit=3, shards=tmp_path / "shards", progress=False)
     assert first.count == 3 and first.shard_runs["timed"] == 1
-    coeffs[0]["alpha"] = coeffs[0]["alpha"] * 2           # the same file name, another rule
+    coeffs[0]["alpha"] = coeffs[0]["alpha"] * 2  # the same file name, another rule
     save_coeffs(rule, coeffs, meta)
     with pytest.raises(ValueError, match=r"images_00000-00003\.json: a shard of a run with other settings"):
         evaluate.evaluate(rule, backend="verilator", limit=3, shards=tmp_path / "shards", progress=False)
@@ -123,10 +148,11 @@ def test_two_workers_give_what_one_process_gives(tmp_path, monkeypatch):
     from fireflyp.config import board_hardware
     from fireflyp.workloads.mnist import evaluate
 
-    monkeypatch.setattr(evaluate, "SHARD_IMAGES", 2)              # 4 images: two shards, one per worker
+    monkeypatch.setattr(evaluate, "SHARD_IMAGES", 2)  # 4 images: two shards, one per worker
     one = evaluate.evaluate(backend="verilator", limit=4, hw=board_hardware(), progress=False)
-    two = evaluate.evaluate(backend="verilator", limit=4, hw=board_hardware(), progress=False, workers=2,
-                            shards=tmp_path, state_every=2)
+    two = evaluate.evaluate(
+        backend="verilator", limit=4, hw=board_hardware(), progress=False, workers=2, shards=tmp_path, state_every=2
+    )
     for key in ("predictions", "cycles_per_image", "state_mismatches", "model_cycles_match"):
         assert getattr(one, key) == getattr(two, key), key
     assert sorted(p.name for p in tmp_path.iterdir()) == ["images_00000-00002.json", "images_00002-00004.json"]
@@ -144,15 +170,29 @@ def test_ray_tasks_give_what_the_process_pool_gives(tmp_path, monkeypatch):
     from fireflyp.readers import read_json
     from fireflyp.workloads.mnist import evaluate
 
-    monkeypatch.setattr(evaluate, "SHARD_IMAGES", 2)              # 4 images: two shards
+    monkeypatch.setattr(evaluate, "SHARD_IMAGES", 2)  # 4 images: two shards
     runs = {}
     for executor in ("process", "ray"):
         folder = tmp_path / executor
-        runs[executor] = evaluate.evaluate(backend="verilator", limit=4, hw=board_hardware(), progress=False,
-                                           workers=2, shards=folder, state_every=2, executor=executor)
+        runs[executor] = evaluate.evaluate(
+            backend="verilator",
+            limit=4,
+            hw=board_hardware(),
+            progress=False,
+            workers=2,
+            shards=folder,
+            state_every=2,
+            executor=executor,
+        )
     pool, ray = runs["process"], runs["ray"]
-    for key in ("predictions", "cycles_per_image", "state_mismatches", "model_cycles_match", "states_checked",
-                "predictions_match_golden"):
+    for key in (
+        "predictions",
+        "cycles_per_image",
+        "state_mismatches",
+        "model_cycles_match",
+        "states_checked",
+        "predictions_match_golden",
+    ):
         assert getattr(pool, key) == getattr(ray, key), key
     for name in ("images_00000-00002.json", "images_00002-00004.json"):
         a, b = (read_json(tmp_path / executor / name, "shard") for executor in ("process", "ray"))

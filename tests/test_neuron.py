@@ -26,8 +26,9 @@ def check(geo, rng, backend, **constants):
     assert [(i, b) for i, b in run.events] == run.expected_events or _nan_events_equal(run)
     if geo.kind == "lif":
         assert same(run.v, run.expected_v), f"V: {run.v} != {run.expected_v}"
-    hw = HardwareConfig(lanes=geo.lanes, add_latency=geo.add_latency, mul_latency=geo.mul_latency,
-                        mem_latency=geo.mem_latency)
+    hw = HardwareConfig(
+        lanes=geo.lanes, add_latency=geo.add_latency, mul_latency=geo.mul_latency, mem_latency=geo.mem_latency
+    )
     assert run.cycles == cycles.neuron_cycles(n, hw, geo.kind)
 
 
@@ -39,17 +40,27 @@ def _nan_events_equal(run):
     return all(i == j and (a == b or (nan(a) and nan(b))) for (i, a), (j, b) in zip(run.events, run.expected_events))
 
 
-@pytest.mark.parametrize("geo", [NeuronGeometry(5, 2, "lif"), NeuronGeometry(6, 3, "linear", 1, 0),
-                                 NeuronGeometry(7, 2, "lif", 2, 3),              # a registered output
-                                 NeuronGeometry(6, 4, "lif", 2, 3, mem_latency=2),   # memories read through DO_REG
-                                 NeuronGeometry(5, 2, "linear", 2, 2, mem_latency=2)], ids=str)
+@pytest.mark.parametrize(
+    "geo",
+    [
+        NeuronGeometry(5, 2, "lif"),
+        NeuronGeometry(6, 3, "linear", 1, 0),
+        NeuronGeometry(7, 2, "lif", 2, 3),  # a registered output
+        NeuronGeometry(6, 4, "lif", 2, 3, mem_latency=2),  # memories read through DO_REG
+        NeuronGeometry(5, 2, "linear", 2, 2, mem_latency=2),
+    ],
+    ids=str,
+)
 def test_small_units_on_every_backend(geo, backend):
     check(geo, np.random.default_rng(geo.n_out), backend)
 
 
 @pytest.mark.parametrize("backend", ["verilator"], indirect=True)
-@pytest.mark.parametrize("geo", [NeuronGeometry(5, 2, "lif", trace_halving=True),
-                                 NeuronGeometry(9, 4, "linear", 1, 3, trace_halving=True)], ids=str)
+@pytest.mark.parametrize(
+    "geo",
+    [NeuronGeometry(5, 2, "lif", trace_halving=True), NeuronGeometry(9, 4, "linear", 1, 3, trace_halving=True)],
+    ids=str,
+)
 def test_trace_halving_units_match_the_multiplier(geo, backend):
     # λ = 0.5 built in: the halving has the multiplier's latency, so the cycles are the same
     rng = np.random.default_rng(geo.n_out + 100)
@@ -59,8 +70,15 @@ def test_trace_halving_units_match_the_multiplier(geo, backend):
         run_neuron(geo, *(np.zeros(geo.n_out, F16) for _ in range(3)), lam=0.75, backend=backend)
 
 
-@pytest.mark.parametrize("geo", [NeuronGeometry(37, 4, "lif", 3, 2), NeuronGeometry(10, 4, "linear", 2, 3),
-                                 pytest.param(NeuronGeometry(16, 1, "lif", 1, 4), marks=pytest.mark.slow)], ids=str)
+@pytest.mark.parametrize(
+    "geo",
+    [
+        NeuronGeometry(37, 4, "lif", 3, 2),
+        NeuronGeometry(10, 4, "linear", 2, 3),
+        pytest.param(NeuronGeometry(16, 1, "lif", 1, 4), marks=pytest.mark.slow),
+    ],
+    ids=str,
+)
 def test_seeded_sweep_on_verilator(geo, backend):
     rng = np.random.default_rng(geo.n_out)
     for v_th, v_reset in ((0.5, 0.0), (0.25, -0.125), (1.0, 0.5)):
@@ -101,7 +119,7 @@ def _fire_thresholds(backend: str, workdir) -> np.ndarray:
     def bench():
         @instance
         def sweep():
-            for bits in [*range(1, 1 << 16), 0]:    # 0 last: a first value equal to the reset fires no event
+            for bits in [*range(1, 1 << 16), 0]:  # 0 last: a first value equal to the reset fires no event
                 v_th.next = bits
                 yield delay(1)
                 got[bits] = int(t)
@@ -109,8 +127,9 @@ def _fire_thresholds(backend: str, workdir) -> np.ndarray:
 
         return sweep
 
-    simulate(bench(), unit_under_test(backend, workdir, "fire_threshold", fire_threshold, {"v_th": v_th, "t": t},
-                                      {"t"}))
+    simulate(
+        bench(), unit_under_test(backend, workdir, "fire_threshold", fire_threshold, {"v_th": v_th, "t": t}, {"t"})
+    )
     return got
 
 
@@ -121,16 +140,18 @@ def test_the_lif_compares_v_plus_i_with_a_threshold_that_fires_exactly_like_the_
     thresholds = _fire_thresholds(backend, tmp_path)
     x = np.arange(1 << 16, dtype=np.uint32).astype(np.uint16)
     with np.errstate(invalid="ignore"):
-        halved = (x.view(F16) * F16(0.5)).astype(np.float32)   # numpy rounds to nearest even, as fp16_half
-    as_float = lambda bits: np.asarray(bits, np.uint16).view(F16).astype(np.float32)   # noqa: E731  (exact)
+        halved = (x.view(F16) * F16(0.5)).astype(np.float32)  # numpy rounds to nearest even, as fp16_half
+    as_float = lambda bits: np.asarray(bits, np.uint16).view(F16).astype(np.float32)  # noqa: E731  (exact)
     x_values, chunk = as_float(x), 512
     for first in range(0, 1 << 16, chunk):
         v_th = as_float(np.arange(first, first + chunk, dtype=np.uint32).astype(np.uint16))[:, None]
         expected = halved[None, :] >= v_th
-        got = x_values[None, :] >= as_float(thresholds[first:first + chunk])[:, None]
+        got = x_values[None, :] >= as_float(thresholds[first : first + chunk])[:, None]
         wrong = np.argwhere(expected != got)
-        assert not len(wrong), (f"v_th=0x{first + wrong[0][0]:04x}, x=0x{wrong[0][1]:04x}: fires "
-                                f"{bool(got[tuple(wrong[0])])}, the halved V {bool(expected[tuple(wrong[0])])}")
+        assert not len(wrong), (
+            f"v_th=0x{first + wrong[0][0]:04x}, x=0x{wrong[0][1]:04x}: fires "
+            f"{bool(got[tuple(wrong[0])])}, the halved V {bool(expected[tuple(wrong[0])])}"
+        )
 
 
 @pytest.mark.parametrize("backend", ["verilator"], indirect=True)
@@ -142,20 +163,40 @@ def test_the_lif_threshold_key_compares_like_the_binary16_values(backend):
     from fireflyp.hdl.design import Design, Port
     from fireflyp.hdl.neuron import at_least, order_key
 
-    thresholds = np.asarray([0x0001, 0x8001, 0x0002, 0x03FF, 0x0400, 0x07FF, 0x3C00, 0xBC00, 0x7BFF, 0xFBFF,
-                             0x7C00, 0xFC00, 0x7E00, 0xFE01, 0x1234, 0x9234], np.uint16)
+    thresholds = np.asarray(
+        [
+            0x0001,
+            0x8001,
+            0x0002,
+            0x03FF,
+            0x0400,
+            0x07FF,
+            0x3C00,
+            0xBC00,
+            0x7BFF,
+            0xFBFF,
+            0x7C00,
+            0xFC00,
+            0x7E00,
+            0xFE01,
+            0x1234,
+            0x9234,
+        ],
+        np.uint16,
+    )
 
     @block
-    def chain(clk, x, t, y):   # order_key feeding at_least, as the LIF has them (less the register)
+    def chain(clk, x, t, y):  # order_key feeding at_least, as the LIF has them (less the register)
         key, never = Signal(intbv(0)[16:]), Signal(bool(0))
         return order_key(t, key, never), at_least(x, key, never, y)
 
-    design = Design("lif_compare", chain, (Port("clk", 1, "in"), Port("x", 16, "in"), Port("t", 16, "in"),
-                                           Port("y", 1, "out")))
+    design = Design(
+        "lif_compare", chain, (Port("clk", 1, "in"), Port("x", 16, "in"), Port("t", 16, "in"), Port("y", 1, "out"))
+    )
     x = np.tile(np.arange(1 << 16, dtype=np.uint64), len(thresholds))
     t = np.repeat(thresholds.astype(np.uint64), 1 << 16)
     got = get_backend(backend).stream(design, {"x": x, "t": t})["y"].astype(bool)
-    as_float = lambda bits: np.asarray(bits, np.uint16).view(F16).astype(np.float32)   # noqa: E731
+    as_float = lambda bits: np.asarray(bits, np.uint16).view(F16).astype(np.float32)  # noqa: E731
     expected = as_float(x) >= as_float(t)
     wrong = np.flatnonzero(expected != got)
     assert not len(wrong), f"t=0x{int(t[wrong[0]]):04x}, x=0x{int(x[wrong[0]]):04x}: {got[wrong[0]]}"

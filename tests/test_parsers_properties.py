@@ -16,9 +16,11 @@ from vivado_reports import utilization_text
 pytestmark = pytest.mark.smoke
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
-json_values = st.recursive(st.none() | st.booleans() | st.integers(-10**6, 10**6) | st.floats(allow_nan=True)
-                           | st.text(max_size=8), lambda inner: st.lists(inner, max_size=4)
-                           | st.dictionaries(st.text(max_size=8), inner, max_size=4), max_leaves=12)
+json_values = st.recursive(
+    st.none() | st.booleans() | st.integers(-(10**6), 10**6) | st.floats(allow_nan=True) | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4),
+    max_leaves=12,
+)
 NET_FIELDS = [f.name for f in dataclasses.fields(NetworkConfig)]
 HW_FIELDS = [f.name for f in dataclasses.fields(HardwareConfig)]
 
@@ -37,7 +39,7 @@ def test_network_config_from_any_json_is_a_config_or_a_named_error(d):
     except ValueError as err:
         assert str(err).startswith("net.json")
     else:
-        assert NetworkConfig.from_dict(net.to_dict()) == net     # what loads, round-trips
+        assert NetworkConfig.from_dict(net.to_dict()) == net  # what loads, round-trips
 
 
 @SETTINGS
@@ -61,11 +63,27 @@ def test_config_text_that_is_not_json_names_line_and_column(text):
             NetworkConfig.from_json("{" + text)
 
 
-REPORT_LINES = st.lists(st.sampled_from(["Table of Contents", "-----------------", "1. Slice Logic", "2. Memory",
-                                         "--------------", "+------+----+", "| Site Type | Used | Available |",
-                                         "| Slice LUTs | 12 | 20800 |", "| Slice LUTs | x | 20800 |", "",
-                                         "| Tool Version : Vivado v.2023.2", "Design Timing Summary", "| a |"])
-                        | st.text(max_size=30), max_size=30)
+REPORT_LINES = st.lists(
+    st.sampled_from(
+        [
+            "Table of Contents",
+            "-----------------",
+            "1. Slice Logic",
+            "2. Memory",
+            "--------------",
+            "+------+----+",
+            "| Site Type | Used | Available |",
+            "| Slice LUTs | 12 | 20800 |",
+            "| Slice LUTs | x | 20800 |",
+            "",
+            "| Tool Version : Vivado v.2023.2",
+            "Design Timing Summary",
+            "| a |",
+        ]
+    )
+    | st.text(max_size=30),
+    max_size=30,
+)
 
 
 @SETTINGS
@@ -87,9 +105,9 @@ def test_utilization_numbers_come_back_as_written_or_not_at_all(tmp_path, lut, c
     path = tmp_path / "util.rpt"
     path.write_text(text)
     assert parse_utilization(path).lut.used == lut
-    path.write_text(text[:max(len(text) - cut, 0)])
+    path.write_text(text[: max(len(text) - cut, 0)])
     try:
         report = parse_utilization(path)
     except ReportParseError:
         return
-    assert report.lut.used == lut and report.dsp is not None      # a prefix that parses lost nothing
+    assert report.lut.used == lut and report.dsp is not None  # a prefix that parses lost nothing

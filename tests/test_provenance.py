@@ -14,9 +14,12 @@ RESULTS = Path(__file__).resolve().parent.parent / "docs" / "results"
 
 
 def assert_provenance(record: dict, where: str) -> None:
-    written = record.get("date") or ""      # ISO 8601 UTC: compares as text
-    missing = [field for field in provenance.FIELDS if field not in record
-               and written >= provenance.RECORDED_SINCE.get(field, "")]
+    written = record.get("date") or ""  # ISO 8601 UTC: compares as text
+    missing = [
+        field
+        for field in provenance.FIELDS
+        if field not in record and written >= provenance.RECORDED_SINCE.get(field, "")
+    ]
     assert not missing, f"{where}: provenance lacks {missing}"
     for name in ("numpy", "torch", "jax", "brax", "mujoco", "myhdl"):
         assert name in record["packages"], f"{where}: no {name} version"
@@ -26,8 +29,24 @@ def assert_provenance(record: dict, where: str) -> None:
 
 def test_mnist_eval_json_names_commit_versions_and_the_coefficients(tmp_path):
     out = tmp_path / "eval.json"
-    done = subprocess.run([sys.executable, "-m", "fireflyp.cli", "mnist", "eval", "--limit", "2",
-                           "--split", "validation", "--json", str(out)], capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fireflyp.cli",
+            "mnist",
+            "eval",
+            "--limit",
+            "2",
+            "--split",
+            "validation",
+            "--json",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     result = json.loads(out.read_text())
     record = result["provenance"]
@@ -50,10 +69,18 @@ def test_a_list_result_is_wrapped_and_the_digest_follows_the_bytes(tmp_path):
 
 
 def test_dirty_ignores_rewritten_results_and_docs_but_not_code(monkeypatch):
-    monkeypatch.setattr(provenance, "_git", lambda *args: {
-        ("rev-parse", "HEAD"): "abc\n",
-        ("status", "--porcelain", "--untracked-files=no"):
-            " M docs/results/latency.json\n M docs/mnist.md\n M README.md\n M hdl/fp16.py\n"}[args])
+    monkeypatch.setattr(
+        provenance,
+        "_git",
+        lambda *args: {
+            ("rev-parse", "HEAD"): "abc\n",
+            (
+                "status",
+                "--porcelain",
+                "--untracked-files=no",
+            ): " M docs/results/latency.json\n M docs/mnist.md\n M README.md\n M hdl/fp16.py\n",
+        }[args],
+    )
     provenance.git_state.cache_clear()
     state = provenance.git_state()
     provenance.git_state.cache_clear()
@@ -68,11 +95,13 @@ def test_every_committed_result_carries_its_provenance(path):
 
 def test_the_cpu_record_names_the_model_and_the_widest_simd_extension(tmp_path):
     info = tmp_path / "cpuinfo"
-    core = ("processor\t: {n}\nmodel name\t: Intel(R) Xeon(R) Platinum 8375C\n"
-            "flags\t\t: fpu sse4_2 avx avx2 fma avx512f\n\n")
+    core = (
+        "processor\t: {n}\nmodel name\t: Intel(R) Xeon(R) Platinum 8375C\n"
+        "flags\t\t: fpu sse4_2 avx avx2 fma avx512f\n\n"
+    )
     info.write_text(core.format(n=0) + core.format(n=1))
     assert provenance.cpu(info) == {"model": "Intel(R) Xeon(R) Platinum 8375C", "simd": "avx512f"}
-    old = tmp_path / "cpuinfo_old"       # another file: cpu() keeps what it read (the host does not change)
+    old = tmp_path / "cpuinfo_old"  # another file: cpu() keeps what it read (the host does not change)
     old.write_text("processor\t: 0\nflags\t\t: fpu sse2\n")
     assert provenance.cpu(old) == {"model": None, "simd": None}
     assert provenance.cpu(tmp_path / "absent") == {"model": None, "simd": None}

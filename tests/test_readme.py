@@ -12,6 +12,6 @@ def test_every_python_example_of_the_readme_runs(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert len(tutorials.blocks(README)) >= 2
     namespace = tutorials.run(README)
-    assert namespace["same"] is True                       # what the first co-simulation prints
+    assert namespace["same"] is True  # what the first co-simulation prints
     assert namespace["rtl"].cycles > 0
     assert namespace["y"].shape == (1, 8) and namespace["g"].weights[0].shape == (4, 128, 29)

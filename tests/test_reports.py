@@ -8,12 +8,21 @@ import re
 
 import pytest
 
-from fireflyp.bitstream.reports import (HierarchicalUtilization, PowerReport, ReportParseError, TimingReport,
-                                        UtilizationReport, parse, parse_number,
-                                        parse_power, parse_timing, parse_utilization)
+from fireflyp.bitstream.reports import (
+    HierarchicalUtilization,
+    PowerReport,
+    ReportParseError,
+    TimingReport,
+    UtilizationReport,
+    parse,
+    parse_number,
+    parse_power,
+    parse_timing,
+    parse_utilization,
+)
 from vivado_reports import hierarchical_text, power_text, timing_text, utilization_text
 
-pytestmark = pytest.mark.smoke   # part of `make smoke`
+pytestmark = pytest.mark.smoke  # part of `make smoke`
 
 
 def test_utilization_routed_2023(tmp_path):
@@ -29,11 +38,14 @@ def test_utilization_routed_2023(tmp_path):
 
 def test_utilization_synthesis_2018_crlf_no_prohibited_no_xc(tmp_path):
     path = tmp_path / "synth_util.rpt"
-    path.write_bytes(utilization_text(prohibited=False, synthesis=True, version="2018.3",
-                                      device="7a35tcpg236-1").replace("\n", "\r\n").encode())
+    path.write_bytes(
+        utilization_text(prohibited=False, synthesis=True, version="2018.3", device="7a35tcpg236-1")
+        .replace("\n", "\r\n")
+        .encode()
+    )
     r = parse(path)
     assert isinstance(r, UtilizationReport)
-    assert r.lut.used == 10893 and r.bram_tile.used == 20.5 and r.dsp.used == 47   # "Slice LUTs*" found
+    assert r.lut.used == 10893 and r.bram_tile.used == 20.5 and r.dsp.used == 47  # "Slice LUTs*" found
     assert r.header.device == "7a35tcpg236-1" and r.header.part == "xc7a35tcpg236-1"
     assert r.header.tool_version == "2018.3" and r.header.design_state == "Synthesized"
 
@@ -47,7 +59,7 @@ def test_hierarchical_utilization(tmp_path, dsp_column):
     top, core, plast = r.rows[0], r.by_instance("core"), r.by_instance("plasticity_unit0")
     assert (top.depth, core.depth, plast.depth) == (0, 1, 2)
     assert (core.lut, core.ff, core.ramb36, core.ramb18, core.dsp) == (10773, 16320, 18, 5, 47)
-    assert plast.ramb36 is None and plast.dsp == 32      # blank cells stay missing, never 0
+    assert plast.ramb36 is None and plast.dsp == 32  # blank cells stay missing, never 0
     with pytest.raises(KeyError, match="nowhere"):
         r.by_instance("nowhere")
 
@@ -71,7 +83,9 @@ def test_timing_met_and_not_met(tmp_path):
     assert (r.wns, r.tns, r.tns_failing_endpoints, r.whs, r.ths) == (0.123, -2.5, 12, 0.045, 0.0)
     assert r.constraints_met is True
     assert [(c.name, c.period_ns, c.frequency_mhz, c.depth) for c in r.clocks] == [
-        ("sys_clk_pin", 83.333, 12.0, 0), ("clk_core", 5.0, 200.0, 1)]
+        ("sys_clk_pin", 83.333, 12.0, 0),
+        ("clk_core", 5.0, 200.0, 1),
+    ]
     assert r.fmax_mhz == pytest.approx(1000 / (5.0 - 0.123))
     path.write_text(timing_text(wns="-0.420", met=False))
     assert parse_timing(path).constraints_met is False and parse_timing(path).wns == -0.42
@@ -142,7 +156,7 @@ def test_a_report_cut_short_is_an_error_not_a_partial_result(tmp_path, cut_at):
     """Cut inside a table (no closing border) or before a section its contents list: no figures."""
     text = utilization_text(synthesis=True)
     path = tmp_path / "cut.rpt"
-    path.write_text(text[:text.index(cut_at, text.index("1. Slice Logic\n---"))])
+    path.write_text(text[: text.index(cut_at, text.index("1. Slice Logic\n---"))])
     with pytest.raises(ReportParseError, match=r"cut\.rpt(:\d+)?: .*(cut short)"):
         parse_utilization(path)
 
@@ -150,7 +164,7 @@ def test_a_report_cut_short_is_an_error_not_a_partial_result(tmp_path, cut_at):
 def test_a_power_report_cut_short_is_refused(tmp_path):
     text = power_text()
     path = tmp_path / "power_cut.rpt"
-    path.write_text(text.rstrip("\n").rsplit("\n", 1)[0] + "\n")    # the last table's closing border gone
+    path.write_text(text.rstrip("\n").rsplit("\n", 1)[0] + "\n")  # the last table's closing border gone
     with pytest.raises(ReportParseError, match="power_cut.rpt.*cut short"):
         parse_power(path)
 
@@ -163,8 +177,7 @@ def test_table_ii_sets_the_paper_row_beside_ours_and_says_what_is_missing(tmp_pa
     from fireflyp.app import mnist_comparison
     from fireflyp.app.result_files import MNIST_GOLDEN, MNIST_RTL
 
-    (tmp_path / MNIST_GOLDEN).write_text(json.dumps(golden_evaluation(correct=9801, count=10000)
-                                                                    .to_dict()))
+    (tmp_path / MNIST_GOLDEN).write_text(json.dumps(golden_evaluation(correct=9801, count=10000).to_dict()))
     (tmp_path / MNIST_RTL).write_text(json.dumps(rtl_evaluation().to_dict()))
     rows = mnist_comparison.rows(tmp_path)
     prior = len(mnist_comparison.PRIOR_ROWS)
@@ -175,10 +188,10 @@ def test_table_ii_sets_the_paper_row_beside_ours_and_says_what_is_missing(tmp_pa
     assert rows[prior + 1].accuracy_pct == pytest.approx(98.01) and rows[prior + 2].accuracy_pct == pytest.approx(90.0)
     assert all("as printed in the paper's Table II" in r.source and '"' in r.source for r in rows[:prior])
     text = mnist_comparison.markdown(rows)
-    assert "| fireflyp, RTL |" in text and "at an assumed" in text      # no timing record beside these results
+    assert "| fireflyp, RTL |" in text and "at an assumed" in text  # no timing record beside these results
     # the paper's "forward / learning" pairs, with — where it gives none
     assert "| 317 / 61 |" in text and "| 1.89 / — |" in text and "| — / — |" in text and "| 32 |" in text
-    assert [r.work for r in mnist_comparison.rows(tmp_path / "nothing")][prior:] == ["FireFly-P"]   # nothing else
+    assert [r.work for r in mnist_comparison.rows(tmp_path / "nothing")][prior:] == ["FireFly-P"]  # nothing else
 
 
 def test_the_report_gives_the_board_default_at_its_estimated_clock(tmp_path):
@@ -191,20 +204,28 @@ def test_the_report_gives_the_board_default_at_its_estimated_clock(tmp_path):
     from fireflyp.app.report import gather
 
     shipped = Path(__file__).parents[1] / "docs" / "results"
-    for name in ("timing.json", "rtl_episode_ant_board.json", "timing_two_stage.json",
-                 "rtl_episode_ant_two_stage.json", "mnist_rtl_board_full.json"):
+    for name in (
+        "timing.json",
+        "rtl_episode_ant_board.json",
+        "timing_two_stage.json",
+        "rtl_episode_ant_two_stage.json",
+        "mnist_rtl_board_full.json",
+    ):
         shutil.copy(shipped / name, tmp_path / name)
     figures = {f.name: f for f in gather(tmp_path)}
-    for timing, episode, label in (("timing.json", "rtl_episode_ant_board.json", "board default"),
-                                   ("timing_two_stage.json", "rtl_episode_ant_two_stage.json",
-                                    "two-stage configuration")):
+    for timing, episode, label in (
+        ("timing.json", "rtl_episode_ant_board.json", "board default"),
+        ("timing_two_stage.json", "rtl_episode_ant_two_stage.json", "two-stage configuration"),
+    ):
         fmax = json.loads((shipped / timing).read_text())["rows"][-1]["estimates"][1]["fmax_mhz"]
         record = json.loads((shipped / episode).read_text())
         assert figures[f"estimated Fmax, {label} (MHz)"].ours == fmax
-        assert figures[f"control step, {label}, at the estimated Fmax (µs)"].ours == \
-            pytest.approx(record["cycles_per_step_mean"] / fmax)
-        assert figures[f"control step to the answer, {label}, at the estimated Fmax (µs)"].ours == \
-            pytest.approx(record["answer_cycles_mean"] / fmax)
+        assert figures[f"control step, {label}, at the estimated Fmax (µs)"].ours == pytest.approx(
+            record["cycles_per_step_mean"] / fmax
+        )
+        assert figures[f"control step to the answer, {label}, at the estimated Fmax (µs)"].ours == pytest.approx(
+            record["answer_cycles_mean"] / fmax
+        )
     # the MNIST run's frames/s at the estimate of the configuration it ran on, and no other
     from fireflyp.config import HardwareConfig
 
@@ -220,7 +241,7 @@ def test_the_report_gives_the_board_default_at_its_estimated_clock(tmp_path):
     rtl_row = next(r for r in mnist_comparison.our_rows(tmp_path) if r.work == "fireflyp, RTL")
     assert rtl_row.fps == pytest.approx(figures[at[0]].ours) and rtl_row.clock_mhz < 200
     assert "at the estimated Fmax of its configuration" in rtl_row.source
-    for timing in ("timing.json", "timing_two_stage.json"):   # no estimate: no such rows, nothing invented
+    for timing in ("timing.json", "timing_two_stage.json"):  # no estimate: no such rows, nothing invented
         (tmp_path / timing).unlink()
     assert not any("estimated" in name for name in (f.name for f in gather(tmp_path)))
 

@@ -11,7 +11,7 @@ from fireflyp import cycles
 from fireflyp.config import HardwareConfig
 from fireflyp.rule_schedule import COEFFICIENTS, INPUTS, RULE, WEIGHT, coefficient_beats, rule_schedule
 
-LATENCIES = list(itertools.product([1, 2, 3, 5], [0, 1, 2, 4]))   # (add, mul)
+LATENCIES = list(itertools.product([1, 2, 3, 5], [0, 1, 2, 4]))  # (add, mul)
 
 
 @pytest.mark.parametrize("pairs", [1, 2, 4])
@@ -19,7 +19,7 @@ LATENCIES = list(itertools.product([1, 2, 3, 5], [0, 1, 2, 4]))   # (add, mul)
 def test_every_operation_waits_for_its_operands_and_owns_its_slot(pairs, add, mul):
     s = rule_schedule(pairs, add, mul)
     assert s.interval == 4 // pairs
-    assert [slot.operation for slot in s.slots] == list(RULE)      # the contract's operations and operand orders
+    assert [slot.operation for slot in s.slots] == list(RULE)  # the contract's operations and operand orders
     slots = set()
     for slot in s.slots:
         assert 0 <= slot.unit < pairs
@@ -37,7 +37,7 @@ def test_every_operation_waits_for_its_operands_and_owns_its_slot(pairs, add, mu
 def test_four_pairs_is_the_fully_parallel_lane(add, mul):
     s = rule_schedule(4, add, mul)
     assert (s.weight_read, s.write) == (2 * mul + 2 * add, 2 * mul + 3 * add)
-    assert len({(slot.operation.kind, slot.unit) for slot in s.slots}) == 8   # one operator per operation
+    assert len({(slot.operation.kind, slot.unit) for slot in s.slots}) == 8  # one operator per operation
 
 
 def test_one_pair_takes_four_cycles_per_word():
@@ -79,7 +79,7 @@ def test_coefficients_in_beats_are_read_no_earlier_than_they_arrive(pairs, beats
         for operand in slot.operation.operands:
             if operand in COEFFICIENTS:
                 assert s.ready(operand) <= slot.t, (slot, operand)
-    assert s.interval == rule_schedule(pairs, add, mul).interval       # throughput never changes
+    assert s.interval == rule_schedule(pairs, add, mul).interval  # throughput never changes
     assert s.write >= rule_schedule(pairs, add, mul).write
 
 

@@ -12,7 +12,7 @@ from fireflyp.hdl.protocol import COUNT_BITS
 from fireflyp.cosim.test_tops import scheduler_test_top
 from myhdl_benches import free_clock, simulate, unit_under_test
 
-pytestmark = pytest.mark.parametrize("backend", ["myhdl", "icarus"], indirect=True)   # a MyHDL bench: not Verilator
+pytestmark = pytest.mark.parametrize("backend", ["myhdl", "icarus"], indirect=True)  # a MyHDL bench: not Verilator
 
 
 def _engine_lengths(net, hw):
@@ -21,8 +21,10 @@ def _engine_lengths(net, hw):
     forward, update = [], []
     for l in range(net.n_layers):
         n_out, n_in = net.layer_shape(l)
-        forward.append(cycles.forward_cycles(n_in, n_out, n_in, hw, net.neurons[l])
-                       + (cycles.input_cycles(net.sizes[0], hw) if l == 0 else 0))
+        forward.append(
+            cycles.forward_cycles(n_in, n_out, n_in, hw, net.neurons[l])
+            + (cycles.input_cycles(net.sizes[0], hw) if l == 0 else 0)
+        )
         update.append(cycles.update_cycles(n_in, n_out, hw))
     return forward, update
 
@@ -50,11 +52,26 @@ def _stub_engine(clk, start, done, length: int):
 def _signals(net) -> dict:
     """The flat ports of :func:`~fireflyp.cosim.test_tops.scheduler_test_top`."""
     flag, vector = (lambda: Signal(bool(0))), (lambda bits=16: Signal(intbv(0)[bits:]))  # noqa: E731
-    return dict(clk=flag(), reset_req=flag(), run_req=flag(), drain_req=flag(), run_steps=vector(COUNT_BITS),
-                fwd_done=vector(), upd_done=vector(),
-                upd_en=Signal(intbv(sum(1 << l for l in range(net.n_layers) if net.plastic[l]))[16:]),
-                input_start=flag(), psum_starts=vector(), upd_starts=vector(), done=flag(), busy=flag(), pending=flag(),
-                par=flag(), first=flag(), fresh=vector(), cycles=vector(32))
+    return dict(
+        clk=flag(),
+        reset_req=flag(),
+        run_req=flag(),
+        drain_req=flag(),
+        run_steps=vector(COUNT_BITS),
+        fwd_done=vector(),
+        upd_done=vector(),
+        upd_en=Signal(intbv(sum(1 << l for l in range(net.n_layers) if net.plastic[l]))[16:]),
+        input_start=flag(),
+        psum_starts=vector(),
+        upd_starts=vector(),
+        done=flag(),
+        busy=flag(),
+        pending=flag(),
+        par=flag(),
+        first=flag(),
+        fresh=vector(),
+        cycles=vector(32),
+    )
 
 
 OUTPUTS = {"input_start", "psum_starts", "upd_starts", "done", "busy", "pending", "par", "first", "fresh", "cycles"}
@@ -68,8 +85,13 @@ def _bench(s, net, hw, script, log):
     once the engines are done, and ``pending`` then."""
     L = net.n_layers
     forward, update = _engine_lengths(net, hw)
-    clk, reset_req, run_req, drain_req, run_steps = s["clk"], s["reset_req"], s["run_req"], s["drain_req"], \
-        s["run_steps"]
+    clk, reset_req, run_req, drain_req, run_steps = (
+        s["clk"],
+        s["reset_req"],
+        s["run_req"],
+        s["drain_req"],
+        s["run_steps"],
+    )
     done, busy, pending, counter = s["done"], s["busy"], s["pending"], s["cycles"]
     fwd_bits, upd_bits = [Signal(bool(0)) for _ in range(16)], [Signal(bool(0)) for _ in range(16)]
     starts = [Signal(bool(0)) for _ in range(L)]
@@ -108,7 +130,7 @@ def _bench(s, net, hw, script, log):
                 continue
             if command[0] == "run":
                 run_req.next, run_steps.next = 1, command[1]
-            elif pending:                 # as the host port does: a drain only when an update is pending
+            elif pending:  # as the host port does: a drain only when an update is pending
                 drain_req.next = 1
             else:
                 log.append((command, int(counter), int(counter), bool(pending)))
@@ -118,7 +140,7 @@ def _bench(s, net, hw, script, log):
             while not done:
                 yield clk.negedge
             yield clk.negedge
-            answered = int(counter)           # what the host port latches for the response
+            answered = int(counter)  # what the host port latches for the response
             while busy:
                 yield clk.negedge
             log.append((command, answered, int(counter), bool(pending)))
@@ -131,19 +153,29 @@ def _bench(s, net, hw, script, log):
 def run(backend, tmp_path):
     """``run(net, hw, script)``: the log of the scheduler on ``backend`` (the MyHDL
     source, or its converted Verilog on Icarus) running ``script``."""
+
     def run(net, hw, script):
         log, signals = [], _signals(net)
-        unit = unit_under_test(backend, tmp_path / f"build{len(list(tmp_path.iterdir()))}",
-                               f"scheduler_l{net.n_layers}", scheduler_test_top, signals, OUTPUTS,
-                               layers=net.n_layers)
+        unit = unit_under_test(
+            backend,
+            tmp_path / f"build{len(list(tmp_path.iterdir()))}",
+            f"scheduler_l{net.n_layers}",
+            scheduler_test_top,
+            signals,
+            OUTPUTS,
+            layers=net.n_layers,
+        )
         simulate(_bench(signals, net, hw, script, log), unit)
         return log
+
     return run
 
 
-NETS = [NetworkConfig(sizes=[3, 5, 2], neurons=["lif", "linear"]),
-        NetworkConfig(sizes=[4, 3], neurons=["lif"]),                       # L = 1: the update has its own phase
-        NetworkConfig(sizes=[4, 7, 5, 3], neurons=["lif", "lif", "linear"])]
+NETS = [
+    NetworkConfig(sizes=[3, 5, 2], neurons=["lif", "linear"]),
+    NetworkConfig(sizes=[4, 3], neurons=["lif"]),  # L = 1: the update has its own phase
+    NetworkConfig(sizes=[4, 7, 5, 3], neurons=["lif", "lif", "linear"]),
+]
 
 
 @pytest.mark.parametrize("net", NETS, ids=lambda n: "-".join(map(str, n.sizes)))
@@ -178,4 +210,4 @@ def test_a_layer_that_does_not_learn_is_never_updated(run):
     net = NetworkConfig(sizes=[4, 6, 2], neurons=["lif", "linear"], plastic=[True, False])
     hw = HardwareConfig(lanes=2)
     log = run(net, hw, [("reset",), ("run", 2), ("drain",)])
-    assert log[-1][2] == cycles.run_cycles(net, hw, 2) and not log[0][3]   # nothing left pending
+    assert log[-1][2] == cycles.run_cycles(net, hw, 2) and not log[0][3]  # nothing left pending

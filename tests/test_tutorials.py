@@ -17,6 +17,7 @@ def test_tutorial_code_runs(tutorial, tmp_path, monkeypatch):
     assert tutorials.blocks(tutorial), f"{tutorial.name} has no python blocks"
     tutorials.run(tutorial)
 
+
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)#\s]+)(?:#[^)]*)?\)")
 
 

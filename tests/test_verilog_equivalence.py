@@ -40,19 +40,23 @@ def test_renamed_signals_reordered_declarations_and_labels_are_equivalent():
     new = renamed(MODULE, ("unit0_x", "unit0_port_x"), ("unit0_z", "other_z"), ("top_comb", "another_label"))
     lines = new.splitlines()
     i, j = lines.index("reg [3:0] unit0_port_x;"), lines.index("reg unit0_busy;")
-    lines[i], lines[j] = lines[j], lines[i]                       # declarations in another order
-    new = "\n".join(lines).replace("@(a, other_z)", "@(other_z, a)")   # and the sensitivity list
+    lines[i], lines[j] = lines[j], lines[i]  # declarations in another order
+    new = "\n".join(lines).replace("@(a, other_z)", "@(other_z, a)")  # and the sensitivity list
     result = compare(MODULE, new)
     assert result.equivalent
     assert result.renamed == {"unit0_x": "unit0_port_x", "unit0_z": "other_z"}
 
 
-@pytest.mark.parametrize("change", [
-    ("    unit0_busy <= 1;\n    y <= unit0_x;", "    y <= unit0_x;\n    unit0_busy <= 1;"),   # statement order
-    ("unit0_z ^ a", "unit0_z | a"),                                                     # an operator
-    ("a + 1", "a + 2"),                                                                 # a constant
-    ("y <= unit0_x;", "y <= unit0_z;"),                                                 # another signal
-], ids=["order", "operator", "constant", "source"])
+@pytest.mark.parametrize(
+    "change",
+    [
+        ("    unit0_busy <= 1;\n    y <= unit0_x;", "    y <= unit0_x;\n    unit0_busy <= 1;"),  # statement order
+        ("unit0_z ^ a", "unit0_z | a"),  # an operator
+        ("a + 1", "a + 2"),  # a constant
+        ("y <= unit0_x;", "y <= unit0_z;"),  # another signal
+    ],
+    ids=["order", "operator", "constant", "source"],
+)
 def test_a_change_of_logic_is_not_equivalent(change):
     result = compare(MODULE, MODULE.replace(*change))
     assert not result.equivalent and result.only_old and result.only_new

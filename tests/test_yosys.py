@@ -3,8 +3,14 @@ dataclass, and the fit check against the part's capacity."""
 
 import pytest
 
-from fireflyp.bitstream.yosys import (Utilization, capacity, estimate_composed, estimate_design, fit_check,
-                                      utilization_from_cells)
+from fireflyp.bitstream.yosys import (
+    Utilization,
+    capacity,
+    estimate_composed,
+    estimate_design,
+    fit_check,
+    utilization_from_cells,
+)
 from fireflyp.config import HardwareConfig, NetworkConfig
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
 from fireflyp.hdl.memory import memories_of, memory_design
@@ -48,7 +54,7 @@ def test_every_memory_of_the_top_is_recorded_with_its_shape():
     assert len(shapes) == len(memories), "two memories share a name"
     assert shapes["coefficients"] == (geo.plasticity.coeff_words, 64 * 4)
     assert [shapes[f"weights {l}"] for l in range(2)] == [(geo.words(l), 16 * 4) for l in range(2)]
-    assert shapes["V 0"] == (9, 16) and "V 1" not in shapes      # a linear layer keeps no V
+    assert shapes["V 0"] == (9, 16) and "V 1" not in shapes  # a linear layer keeps no V
     assert {"input", "outputs", "traces 0", "packed traces 2", "events 1", "psums 1"} <= set(shapes)
 
 

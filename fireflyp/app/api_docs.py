@@ -28,7 +28,7 @@ def build(out: str | Path) -> tuple[Path, list[str]]:
         warnings.simplefilter("always")
         try:
             pdoc.pdoc(*PACKAGES, output_directory=out)
-        except RuntimeError as err:     # a package itself would not import
+        except RuntimeError as err:  # a package itself would not import
             problems.append(f"{err}: {err.__cause__!r}")
     # pdoc warns (and leaves the page out) where a submodule would not import or a docstring link is broken
     problems += [str(w.message).splitlines()[0] for w in caught if "pdoc" in (w.filename or "")]

@@ -33,13 +33,13 @@ def demo_coeffs(net: NetworkConfig, seed: int) -> list[dict]:
 
 @dataclasses.dataclass
 class DemoResult:
-    labels: np.ndarray            # (B,)
-    outputs: np.ndarray           # (T, B, 10) layer-2 psums per timestep
-    hidden_spikes: np.ndarray     # (T, B) spikes of layer 1 per timestep
-    mean_abs_w: np.ndarray        # (T, L) mean |W| over the batch after each timestep
-    max_abs_w: np.ndarray         # (T, L)
-    step_cycles: np.ndarray       # (T, B) predicted cycles of each timestep per image
-    image_cycles: np.ndarray      # (B,) predicted cycles per image, epilogue included
+    labels: np.ndarray  # (B,)
+    outputs: np.ndarray  # (T, B, 10) layer-2 psums per timestep
+    hidden_spikes: np.ndarray  # (T, B) spikes of layer 1 per timestep
+    mean_abs_w: np.ndarray  # (T, L) mean |W| over the batch after each timestep
+    max_abs_w: np.ndarray  # (T, L)
+    step_cycles: np.ndarray  # (T, B) predicted cycles of each timestep per image
+    image_cycles: np.ndarray  # (B,) predicted cycles per image, epilogue included
     hw: HardwareConfig
     net: NetworkConfig
     trained: bool = True
@@ -53,8 +53,14 @@ class DemoResult:
         return cycles.frames_per_second(float(self.image_cycles.mean()), self.hw)
 
 
-def run_demo(n_images: int = 4, timesteps: int = 4, seed: int = 0, hw: HardwareConfig | None = None,
-             progress: bool = True, trained: bool = True) -> DemoResult:
+def run_demo(
+    n_images: int = 4,
+    timesteps: int = 4,
+    seed: int = 0,
+    hw: HardwareConfig | None = None,
+    progress: bool = True,
+    trained: bool = True,
+) -> DemoResult:
     from fireflyp.workloads.mnist import mnist_arrays, pixels_fp16
     from fireflyp.workloads.mnist.shipped import load_coeffs
 
@@ -78,11 +84,25 @@ def run_demo(n_images: int = 4, timesteps: int = 4, seed: int = 0, hw: HardwareC
         max_w.append([float(np.abs(w.astype(np.float32)).max()) for w in golden.weights])
         active_per_step.append(np.stack(golden.active_inputs, axis=1))  # (B, L)
     activity = np.stack(active_per_step)  # (T, B, L)
-    step_cycles = np.array([[cycles.timestep_cycles(net, hw, activity[t, b], first=(t == 0))
-                             for b in range(n_images)] for t in range(timesteps)])
+    step_cycles = np.array(
+        [
+            [cycles.timestep_cycles(net, hw, activity[t, b], first=(t == 0)) for b in range(n_images)]
+            for t in range(timesteps)
+        ]
+    )
     image_cycles = np.array([cycles.run_cycles(net, hw, list(activity[:, b])) for b in range(n_images)])
-    return DemoResult(labels[:n_images].copy(), np.stack(outputs), np.stack(spikes), np.array(mean_w),
-                      np.array(max_w), step_cycles, image_cycles, hw, net, trained)
+    return DemoResult(
+        labels[:n_images].copy(),
+        np.stack(outputs),
+        np.stack(spikes),
+        np.array(mean_w),
+        np.array(max_w),
+        step_cycles,
+        image_cycles,
+        hw,
+        net,
+        trained,
+    )
 
 
 def print_report(result: DemoResult, console=None) -> None:
@@ -92,18 +112,23 @@ def print_report(result: DemoResult, console=None) -> None:
     console = console or Console()
     net, hw = result.net, result.hw
     T, B, _ = result.outputs.shape
-    console.print(f"[bold]FireFly-P golden model[/bold]: {'-'.join(map(str, net.sizes))} "
-                  f"({', '.join(net.neurons)}), λ={net.lam}, v_th={net.v_th}, "
-                  f"{'the shipped trained' if result.trained else 'random'} plasticity coefficients, "
-                  f"weights start at 0, {B} MNIST test digits, T={T}")
+    console.print(
+        f"[bold]FireFly-P golden model[/bold]: {'-'.join(map(str, net.sizes))} "
+        f"({', '.join(net.neurons)}), λ={net.lam}, v_th={net.v_th}, "
+        f"{'the shipped trained' if result.trained else 'random'} plasticity coefficients, "
+        f"weights start at 0, {B} MNIST test digits, T={T}"
+    )
 
     steps = Table(title="Per timestep (all digits)")
     for col in ("t", "hidden spikes / digit", "mean |W1|", "max |W1|", "mean |W2|", "max |W2|", "cycles / digit"):
         steps.add_column(col, justify="right")
     for t in range(T):
-        steps.add_row(str(t + 1), f"{result.hidden_spikes[t].mean():.1f}",
-                      *(f"{v:.4g}" for pair in zip(result.mean_abs_w[t], result.max_abs_w[t]) for v in pair),
-                      f"{result.step_cycles[t].mean():,.0f}")
+        steps.add_row(
+            str(t + 1),
+            f"{result.hidden_spikes[t].mean():.1f}",
+            *(f"{v:.4g}" for pair in zip(result.mean_abs_w[t], result.max_abs_w[t]) for v in pair),
+            f"{result.step_cycles[t].mean():,.0f}",
+        )
     console.print(steps)
 
     outs = Table(title="Layer-2 outputs (linear readout) per timestep")
@@ -121,11 +146,15 @@ def print_report(result: DemoResult, console=None) -> None:
     console.print(
         f"Cycle model at P={hw.lanes}, {hw.clock_mhz:g} MHz: {result.image_cycles.mean():,.0f} cycles per image "
         f"({cycles.microseconds(result.image_cycles.mean(), hw):,.1f} µs) → [bold]{result.fps:,.0f} frames/s[/bold] "
-        f"(paper: {PAPER_MNIST_FPS:g} FPS); lower bound synapses/P = {lower:,} cycles per timestep.")
+        f"(paper: {PAPER_MNIST_FPS:g} FPS); lower bound synapses/P = {lower:,} cycles per timestep."
+    )
     correct = int((result.predictions == result.labels).sum())
     if result.trained:
-        console.print(f"{correct}/{B} digits classified correctly by the learned rule alone "
-                      f"(the whole test set: `fireflyp mnist eval`, docs/mnist.md).")
+        console.print(
+            f"{correct}/{B} digits classified correctly by the learned rule alone "
+            f"(the whole test set: `fireflyp mnist eval`, docs/mnist.md)."
+        )
     else:
-        console.print("[dim]Random coefficients: the predictions mean nothing; "
-                      "drop --random for the trained rule.[/dim]")
+        console.print(
+            "[dim]Random coefficients: the predictions mean nothing; drop --random for the trained rule.[/dim]"
+        )

@@ -16,6 +16,7 @@ from ..plotting import pyplot
 
 # --- the phase timeline ------------------------------------------------------------------
 
+
 def draw_phase_timeline(net, hw, path, *, steps: int = 2, active=None):
     """Two lanes (forward engine, plasticity engine) over ``steps`` steady-state
     timesteps, every bar's length the cycle model's; a phase ends when its longer
@@ -57,6 +58,7 @@ def draw_phase_timeline(net, hw, path, *, steps: int = 2, active=None):
 
 
 # --- waveforms from a VCD ----------------------------------------------------------------
+
 
 @dataclasses.dataclass
 class Trace:
@@ -135,24 +137,33 @@ def rising_edges(clock: Trace) -> list[int]:
     return edges
 
 
-def draw_waveform(traces: dict[str, Trace], clock: str, path, *, first: int, last: int,
-                  labels: dict | None = None, formats: dict | None = None, title: str = ""):
+def draw_waveform(
+    traces: dict[str, Trace],
+    clock: str,
+    path,
+    *,
+    first: int,
+    last: int,
+    labels: dict | None = None,
+    formats: dict | None = None,
+    title: str = "",
+):
     """Signals sampled at the rising edges ``first``..``last`` of ``clock`` (cycle
     numbers on the x axis): one-bit signals as lines, buses as boxes with their value
     (``formats[name]`` turns a value into its label). Returns the figure's path."""
     plt = pyplot()
-    edges = rising_edges(traces[clock])[first:last + 2]
+    edges = rising_edges(traces[clock])[first : last + 2]
     shown = [n for n in traces if n != clock]
     labels, formats = labels or {}, formats or {}
     fig, ax = plt.subplots(figsize=(11, 0.55 * len(shown) + 0.9))
-    chars_per_cycle = 9.0 * 72 / 4.0 / max(len(edges) - 1, 1)    # 9 inches of axis, 6-pt text ~4 pt a character
+    chars_per_cycle = 9.0 * 72 / 4.0 / max(len(edges) - 1, 1)  # 9 inches of axis, 6-pt text ~4 pt a character
     for row, name in enumerate(reversed(shown)):
         trace, y = traces[name], row * 1.2
         # cycle i's value: the one just before edge i + 1, which that edge's registers see
         # (the host drives its signals between edges)
         values = [trace.at(t - 1) for t in edges[1:]]
         if trace.width == 1:
-            ax.axhline(y, color="#dddddd", lw=0.6, zorder=0)    # the 0 level, so a steady 1 reads as high
+            ax.axhline(y, color="#dddddd", lw=0.6, zorder=0)  # the 0 level, so a steady 1 reads as high
             xs, ys = [], []
             for i, v in enumerate(values):
                 xs += [first + i, first + i + 1]
@@ -224,14 +235,15 @@ class _Sketch:
             ax.text(x + w / 2, y + h - self.first - self.spacing * i, line, ha="center", va="top", fontsize=7)
 
     def arrow(self, a, b, label="", both=False):
-        self.ax.add_patch(self._arrow(a, b, arrowstyle="<|-|>" if both else "-|>", mutation_scale=10,
-                                      color="#444444", lw=1))
+        self.ax.add_patch(
+            self._arrow(a, b, arrowstyle="<|-|>" if both else "-|>", mutation_scale=10, color="#444444", lw=1)
+        )
         if label:
-            self.ax.text((a[0] + b[0]) / 2, (a[1] + b[1]) / 2 + 0.8, label, ha="center", fontsize=7,
-                         color="#444444")
+            self.ax.text((a[0] + b[0]) / 2, (a[1] + b[1]) / 2 + 0.8, label, ha="center", fontsize=7, color="#444444")
 
 
 # --- the block diagram -------------------------------------------------------------------
+
 
 def draw_block_diagram(geo, memories, path):
     """The accelerator as boxes and arrows: the host port, the scheduler, the input
@@ -246,26 +258,67 @@ def draw_block_diagram(geo, memories, path):
     box, arrow = sketch.box, sketch.arrow
 
     box(2, 56, 30, 11, "host stream port", ["32-bit cmd / rsp, valid/ready", "docs/protocol.md"], "#e8e8e8")
-    box(40, 56, 38, 11, "scheduler", ["phases of fireflyp.cycles, trace-bank parity,",
-                                       "pending last-layer update, cycle counter"], "#e8e8e8")
+    box(
+        40,
+        56,
+        38,
+        11,
+        "scheduler",
+        ["phases of fireflyp.cycles, trace-bank parity,", "pending last-layer update, cycle counter"],
+        "#e8e8e8",
+    )
     box(2, 34, 30, 16, "input stage", ["linear neuron walk over x:", "input trace S0, event list E0"])
-    box(40, 34, 38, 16, "forward engine: psum unit", [f"{P} lanes, each 1 FP16 mul + 1 add",
-                                                      "event-driven (zero inputs skipped),",
-                                                      "psum-stationary over output tiles"])
-    box(40, 8, 38, 18, f"neuron units ({geo.layers})", ["one per layer: LIF (halving, reset)",
-                                                        "or linear; trace λS + a into",
-                                                        "the other bank; the next layer's",
-                                                        "event list"])
-    box(86, 34, 32, 16, "plasticity engine", [f"{P} lanes x {pairs} FP16 mul/add pair(s)",
-                                              "αp + βS_j + γS_i + δ, W + Δ, clip;",
-                                              f"one weight word every {4 // pairs} cycles"], "#fbe3cf")
+    box(
+        40,
+        34,
+        38,
+        16,
+        "forward engine: psum unit",
+        [
+            f"{P} lanes, each 1 FP16 mul + 1 add",
+            "event-driven (zero inputs skipped),",
+            "psum-stationary over output tiles",
+        ],
+    )
+    box(
+        40,
+        8,
+        38,
+        18,
+        f"neuron units ({geo.layers})",
+        [
+            "one per layer: LIF (halving, reset)",
+            "or linear; trace λS + a into",
+            "the other bank; the next layer's",
+            "event list",
+        ],
+    )
+    box(
+        86,
+        34,
+        32,
+        16,
+        "plasticity engine",
+        [
+            f"{P} lanes x {pairs} FP16 mul/add pair(s)",
+            "αp + βS_j + γS_i + δ, W + Δ, clip;",
+            f"one weight word every {4 // pairs} cycles",
+        ],
+        "#fbe3cf",
+    )
     shapes = {}
-    for m in memories:              # "weights 0", "weights 1" -> one line per kind
+    for m in memories:  # "weights 0", "weights 1" -> one line per kind
         shapes.setdefault(m.name.rstrip("0123456789 "), []).append(f"{m.depth}x{m.width}")
-    box(2, 1, 34, 29, "memories (words x bits)", [f"{kind}: {', '.join(s)}" for kind, s in shapes.items()],
-        "#f4f4f4")
-    box(86, 8, 32, 18, "host access", ["writes coefficients, input,", "config registers;",
-                                       "reads W, V, traces, outputs,", "the cycle counter"], "#e8e8e8")
+    box(2, 1, 34, 29, "memories (words x bits)", [f"{kind}: {', '.join(s)}" for kind, s in shapes.items()], "#f4f4f4")
+    box(
+        86,
+        8,
+        32,
+        18,
+        "host access",
+        ["writes coefficients, input,", "config registers;", "reads W, V, traces, outputs,", "the cycle counter"],
+        "#e8e8e8",
+    )
     arrow((32, 61), (40, 61), "run / drain / done", both=True)
     arrow((17, 56), (17, 50), "x")
     arrow((32, 42), (40, 42), "E0")
@@ -286,6 +339,7 @@ def draw_block_diagram(geo, memories, path):
 
 # --- the board's clock and UART paths ----------------------------------------------------
 
+
 def draw_board_paths(built: dict, hw, path):
     """The Cmod A7 board top's clock path (oscillator pin, MMCM with its
     multiplier and dividers, a free-running BUFG, LOCKED synchronised into the reset of
@@ -303,16 +357,44 @@ def draw_board_paths(built: dict, hw, path):
     box, arrow = sketch.box, sketch.arrow
 
     box(1, 27, 16, 11, "oscillator", [f"{mmcm.f_in_mhz:g} MHz", "pin L17 (sysclk)"], "#e8e8e8")
-    box(23, 27, 22, 11, "MMCME2", [f"x {mmcm.mult:g} / {mmcm.divclk} -> VCO {vco:g} MHz",
-                                   f"/ {mmcm.out_div:g} -> {core:g} MHz", "LOCKED"])
+    box(
+        23,
+        27,
+        22,
+        11,
+        "MMCME2",
+        [f"x {mmcm.mult:g} / {mmcm.divclk} -> VCO {vco:g} MHz", f"/ {mmcm.out_div:g} -> {core:g} MHz", "LOCKED"],
+    )
     box(51, 27, 16, 11, "BUFG", ["core clock,", "free-running"])
-    box(74, 18, 34, 20, "accelerator", [f"P = {hw.lanes}, {hw.plasticity_pairs} operator pair(s)",
-                                         f"core clock {core:g} MHz (a target:", "no timing closure yet)",
-                                         "host stream port"], "#fbe3cf")
+    box(
+        74,
+        18,
+        34,
+        20,
+        "accelerator",
+        [
+            f"P = {hw.lanes}, {hw.plasticity_pairs} operator pair(s)",
+            f"core clock {core:g} MHz (a target:",
+            "no timing closure yet)",
+            "host stream port",
+        ],
+        "#fbe3cf",
+    )
     box(1, 12, 16, 9, "UART in", ["pin J17 (uart_txd_in)"], "#e8e8e8")
     box(1, 1, 16, 9, "UART out", ["pin J18 (uart_rxd_out)"], "#e8e8e8")
-    box(23, 3, 22, 16, "UART bridge", [f"{built['clks_per_bit']} clocks per bit", f"= {baud:,.0f} baud",
-                                        "4 bytes <-> 1 word, little-endian;", "a BREAK restarts the link"])
+    box(
+        23,
+        3,
+        22,
+        16,
+        "UART bridge",
+        [
+            f"{built['clks_per_bit']} clocks per bit",
+            f"= {baud:,.0f} baud",
+            "4 bytes <-> 1 word, little-endian;",
+            "a BREAK restarts the link",
+        ],
+    )
     box(84, 1, 24, 11, "LEDs", ["A17: heartbeat", "C16: overrun or unlocked"], "#e8e8e8")
     arrow((17, 32.5), (23, 32.5), "12 MHz")
     arrow((45, 32.5), (51, 32.5))

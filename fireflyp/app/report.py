@@ -39,8 +39,14 @@ from .result_files import MNIST_GOLDEN, MNIST_RTL, load_episode, load_mnist, loa
 
 TIME_CONDITIONS = "cycles at an assumed clock, no timing closure, host transfers excluded"
 PAPER = {  # FireFly-P, docs/design.md §6
-    "MNIST accuracy (%)": 97.5, "MNIST frames/s": 32.0, "control step (µs)": 8.0, "LUT": 10_900,
-    "FF": 16_600, "BRAM tiles": 20.5, "DSP": 47, "power (W)": 0.713,
+    "MNIST accuracy (%)": 97.5,
+    "MNIST frames/s": 32.0,
+    "control step (µs)": 8.0,
+    "LUT": 10_900,
+    "FF": 16_600,
+    "BRAM tiles": 20.5,
+    "DSP": 47,
+    "power (W)": 0.713,
     # the latency the host waits for per step, the paper's control step beside it
     "control step to the answer, board default, at the estimated Fmax (µs)": 8.0,
     "control step to the answer, two-stage configuration, at the estimated Fmax (µs)": 8.0,
@@ -50,8 +56,8 @@ PAPER = {  # FireFly-P, docs/design.md §6
 @dataclasses.dataclass(frozen=True)
 class Figure:
     name: str
-    ours: float | str | None   # a number, a verdict ("met"), or None when nobody measured it
-    source: str                # where ours comes from ("missing" when it is not measured)
+    ours: float | str | None  # a number, a verdict ("met"), or None when nobody measured it
+    source: str  # where ours comes from ("missing" when it is not measured)
     paper: float | None
 
     def row(self) -> list[str]:
@@ -72,48 +78,82 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
     golden, rtl = load_mnist(results / MNIST_GOLDEN), load_mnist(results / MNIST_RTL)
     latency = load_result(results / "latency.json")
     add = lambda name, value, source: figures.append(  # noqa: E731
-        Figure(name, value, source if value is not None else "missing", PAPER.get(name)))
+        Figure(name, value, source if value is not None else "missing", PAPER.get(name))
+    )
 
-    add("MNIST accuracy (%)", None if golden is None else 100 * golden.accuracy,
-        f"FP16 golden model, {golden.images}" if golden else "")
+    add(
+        "MNIST accuracy (%)",
+        None if golden is None else 100 * golden.accuracy,
+        f"FP16 golden model, {golden.images}" if golden else "",
+    )
     if rtl is not None:
-        add("MNIST accuracy on the RTL (%)", 100 * rtl.accuracy,
-            f"Verilator RTL, {rtl.images} (predictions == golden: {rtl.predictions_match_golden})")
-        add("MNIST frames/s", rtl.fps, f"RTL cycle counter, {rtl.images}, T={rtl.timesteps}, "
-            f"P={rtl.lanes}, {_unit_latencies(rtl.hardware)}, {rtl.clock_mhz:g} MHz ({TIME_CONDITIONS})")
+        add(
+            "MNIST accuracy on the RTL (%)",
+            100 * rtl.accuracy,
+            f"Verilator RTL, {rtl.images} (predictions == golden: {rtl.predictions_match_golden})",
+        )
+        add(
+            "MNIST frames/s",
+            rtl.fps,
+            f"RTL cycle counter, {rtl.images}, T={rtl.timesteps}, "
+            f"P={rtl.lanes}, {_unit_latencies(rtl.hardware)}, {rtl.clock_mhz:g} MHz ({TIME_CONDITIONS})",
+        )
     else:
         add("MNIST frames/s", None, "")
     episode = load_episode(results / "control" / "rtl_episode_ant_dir.json")
-    add("control step (µs)", None if episode is None else episode.us_per_step_mean,
+    add(
+        "control step (µs)",
+        None if episode is None else episode.us_per_step_mean,
         f"RTL cycle counter, shipped ant rule, {episode.steps}-step episode, P={episode.lanes}, "
-        f"{_unit_latencies(episode.hardware)}, {episode.clock_mhz:g} MHz, mean ({TIME_CONDITIONS})" if episode else "")
-    board = load_episode(results / "rtl_episode_ant_board.json")   # the configuration the resources below are of
+        f"{_unit_latencies(episode.hardware)}, {episode.clock_mhz:g} MHz, mean ({TIME_CONDITIONS})"
+        if episode
+        else "",
+    )
+    board = load_episode(results / "rtl_episode_ant_board.json")  # the configuration the resources below are of
     # when the suite's episode already ran on the board default, that one row says it (the newer rule's)
     if episode is None or board is None or board.hardware != episode.hardware:
-        add("control step, board default (µs)", None if board is None else board.us_per_step_mean,
+        add(
+            "control step, board default (µs)",
+            None if board is None else board.us_per_step_mean,
             f"RTL cycle counter, shipped ant rule, {board.steps}-step episode, board default "
             f"(P={board.lanes}, {board.hardware['plasticity_pairs']} operator pairs, "
-            f"{_unit_latencies(board.hardware)}), {board.clock_mhz:g} MHz, mean ({TIME_CONDITIONS})" if board else "")
+            f"{_unit_latencies(board.hardware)}), {board.clock_mhz:g} MHz, mean ({TIME_CONDITIONS})"
+            if board
+            else "",
+        )
     if board is not None and board.answer_cycles_mean is not None:
-        add("control step to the answer, board default (µs)", board.answer_us_mean,
+        add(
+            "control step to the answer, board default (µs)",
+            board.answer_us_mean,
             f"RTL cycle counter in the RUN response, shipped ant rule, {board.steps}-step episode, board default, "
             f"{board.clock_mhz:g} MHz, mean: the outputs exist, the update beside the last forward pass runs on "
-            f"({TIME_CONDITIONS})")
+            f"({TIME_CONDITIONS})",
+        )
     _at_estimated_clock(add, results, board, rtl)
     # the first board default (two-stage units), on which the earlier records ran
-    _at_estimated_clock(add, results, load_episode(results / "rtl_episode_ant_two_stage.json"), rtl,
-                        timing_file="timing_two_stage.json", label="two-stage configuration")
+    _at_estimated_clock(
+        add,
+        results,
+        load_episode(results / "rtl_episode_ant_two_stage.json"),
+        rtl,
+        timing_file="timing_two_stage.json",
+        label="two-stage configuration",
+    )
     ant = {r["config"]: r for r in (latency or {}).get("rows", [])}.get("ant")
     if ant is not None:
         measured = "= RTL, measured on a fully active step" if ant.get("worst_equals_rtl") else "model only"
-        add("control step, worst case (µs)", ant["worst_us"],
+        add(
+            "control step, worst case (µs)",
+            ant["worst_us"],
             f"cycle model ({measured}), ant {'-'.join(map(str, ant['sizes']))}, P={latency['lanes']}, "
             "every input active "
-            f"({TIME_CONDITIONS})")
+            f"({TIME_CONDITIONS})",
+        )
 
     run = vivado if isinstance(vivado, VivadoRun) or vivado is None else discover(vivado, top)
     parsed = parse_chosen(run) if run is not None else {}
-    def source(kind: str, what: str) -> str:   # only asked for a report that was parsed, so run is not None
+
+    def source(kind: str, what: str) -> str:  # only asked for a report that was parsed, so run is not None
         assert run is not None
         chosen = run.chosen[kind]
         return f"Vivado {chosen.tool_version} {what} ({chosen.state}), {relative(chosen.path, run.root)}"
@@ -125,27 +165,44 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
     else:
         yosys = load_result(results / "resources.json")
         flat = (yosys or {}).get("board_flat")
-        src = (f"{yosys['yosys']} synth_xilinx, board default {flat['design']} (flat), "
-               f"docs/results/resources.json" if flat else "")
+        src = (
+            f"{yosys['yosys']} synth_xilinx, board default {flat['design']} (flat), docs/results/resources.json"
+            if flat
+            else ""
+        )
         f = (flat or {}).get("resources", {})
         for name, key in (("LUT", "LUT"), ("FF", "FF"), ("BRAM tiles", "BRAM tiles"), ("DSP", "DSP48E1")):
             add(name, f.get(key), src)
     hier = parsed.get("hierarchical")
-    if hier is not None:   # the paper's Table I: resources by component
+    if hier is not None:  # the paper's Table I: resources by component
         for row in hier.rows:
             if 1 <= row.depth <= 2:
                 for name, value in (("LUT", row.lut), ("FF", row.ff), ("DSP", row.dsp)):
-                    figures.append(Figure(f"{name}: {row.instance}", value,
-                                          source("hierarchical", "report_utilization -hierarchical")
-                                          if value is not None else "missing", None))
+                    figures.append(
+                        Figure(
+                            f"{name}: {row.instance}",
+                            value,
+                            source("hierarchical", "report_utilization -hierarchical")
+                            if value is not None
+                            else "missing",
+                            None,
+                        )
+                    )
     power = parsed.get("power")
-    add("power (W)", None if power is None else power.total_w,
-        source("power", f"report_power, confidence {power.confidence}") if power else "")
+    add(
+        "power (W)",
+        None if power is None else power.total_w,
+        source("power", f"report_power, confidence {power.confidence}") if power else "",
+    )
     timing = parsed.get("timing")
     if timing is not None:
         src = source("timing", "report_timing_summary")
-        for name, value in (("WNS (ns)", timing.wns), ("TNS (ns)", timing.tns), ("WHS (ns)", timing.whs),
-                            ("THS (ns)", timing.ths)):
+        for name, value in (
+            ("WNS (ns)", timing.wns),
+            ("TNS (ns)", timing.tns),
+            ("WHS (ns)", timing.whs),
+            ("THS (ns)", timing.ths),
+        ):
             add(name, value, src)
         met = {True: "met", False: "NOT met", None: "not stated"}[timing.constraints_met]
         figures.append(Figure("timing constraints", met, src, None))
@@ -161,8 +218,9 @@ def _unit_latencies(hardware: dict | None) -> str:
     return f"FP16 add/mul latency {hw.add_latency}/{hw.mul_latency}"
 
 
-def _at_estimated_clock(add, results: Path, board, rtl, timing_file: str = "timing.json",
-                        label: str = "board default") -> None:
+def _at_estimated_clock(
+    add, results: Path, board, rtl, timing_file: str = "timing.json", label: str = "board default"
+) -> None:
     """A configuration's estimated Fmax (``make bench-timing`` for the board default,
     ``timing_file`` for another) and its µs and frames/s at that clock: the figures the
     assumed 200 MHz overstates until timing closes. ``board``: that configuration's RTL
@@ -173,18 +231,27 @@ def _at_estimated_clock(add, results: Path, board, rtl, timing_file: str = "timi
     fmax = estimate.fmax_mhz
     add(f"estimated Fmax, {label} (MHz)", fmax, estimate.source())
     if board is not None and estimate.is_of(board.hardware):
-        add(f"control step, {label}, at the estimated Fmax (µs)", board.cycles_per_step_mean / fmax,
+        add(
+            f"control step, {label}, at the estimated Fmax (µs)",
+            board.cycles_per_step_mean / fmax,
             f"RTL cycle counter ({board.cycles_per_step_mean:.0f} cycles per step, shipped ant rule) at {fmax:g} MHz, "
-            "the estimated clock")
+            "the estimated clock",
+        )
         if board.answer_cycles_mean is not None:
-            add(f"control step to the answer, {label}, at the estimated Fmax (µs)", board.answer_cycles_mean / fmax,
+            add(
+                f"control step to the answer, {label}, at the estimated Fmax (µs)",
+                board.answer_cycles_mean / fmax,
                 f"RTL cycle counter in the RUN response ({board.answer_cycles_mean:.0f} cycles per step to the "
                 f"answer, shipped ant rule) at {fmax:g} MHz, the estimated clock; the step's rest (the update "
-                f"beside the last forward pass) overlaps the host's transfers")
+                f"beside the last forward pass) overlaps the host's transfers",
+            )
     if rtl is not None and estimate.is_of(rtl.hardware):
-        add(f"MNIST frames/s, {label}, at the estimated Fmax", fmax * 1e6 / rtl.cycles_per_image,
+        add(
+            f"MNIST frames/s, {label}, at the estimated Fmax",
+            fmax * 1e6 / rtl.cycles_per_image,
             f"RTL cycle counter ({rtl.cycles_per_image:.0f} cycles per image, {rtl.images}) at {fmax:g} MHz, "
-            "the estimated clock of the configuration it ran on")
+            "the estimated clock of the configuration it ran on",
+        )
 
 
 def markdown(figures: list[Figure]) -> str:

@@ -7,7 +7,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from fireflyp.bitstream.timing import QUOTED_HOP_NS   # the routing figure the report quotes
+from fireflyp.bitstream.timing import QUOTED_HOP_NS  # the routing figure the report quotes
 from fireflyp.readers import read_json
 
 # the MNIST result files: the FP16 golden model and the board default's RTL, all 10 000 test images
@@ -42,14 +42,16 @@ TIMING_FILES = ("timing.json", "timing_two_stage.json")
 
 @dataclasses.dataclass(frozen=True)
 class TimingEstimate:
-    hardware: object          # the HardwareConfig the record's netlist was built from
-    fmax_mhz: float           # at QUOTED_HOP_NS
-    spread: str               # every routing figure's Fmax, for the source column
+    hardware: object  # the HardwareConfig the record's netlist was built from
+    fmax_mhz: float  # at QUOTED_HOP_NS
+    spread: str  # every routing figure's Fmax, for the source column
     file: str
 
     def source(self) -> str:
-        return (f"static timing estimate of the flat Yosys netlist, Artix-7 -1 cell delays, {QUOTED_HOP_NS:.2f} "
-                f"ns per hop (MHz: {self.spread}), docs/results/{self.file}; an estimate until Vivado closes timing")
+        return (
+            f"static timing estimate of the flat Yosys netlist, Artix-7 -1 cell delays, {QUOTED_HOP_NS:.2f} "
+            f"ns per hop (MHz: {self.spread}), docs/results/{self.file}; an estimate until Vivado closes timing"
+        )
 
     def is_of(self, hardware: dict | None) -> bool:
         """Whether a result's ``hardware`` is this configuration (compared as configs: a record
@@ -69,8 +71,9 @@ def load_timing(path: Path) -> TimingEstimate | None:
         return None
     quoted = next(e for e in row["estimates"] if e["per_hop_ns"] == QUOTED_HOP_NS)
     spread = ", ".join(f"{e['fmax_mhz']:g} at {e['per_hop_ns']:.2f}" for e in row["estimates"])
-    return TimingEstimate(HardwareConfig.from_dict(row["hardware"], where=f"{path}: hardware"), quoted["fmax_mhz"],
-                          spread, path.name)
+    return TimingEstimate(
+        HardwareConfig.from_dict(row["hardware"], where=f"{path}: hardware"), quoted["fmax_mhz"], spread, path.name
+    )
 
 
 def estimate_for(results: Path, hardware: dict | None) -> TimingEstimate | None:

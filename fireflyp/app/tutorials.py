@@ -40,7 +40,7 @@ def claims(tutorial: str | Path) -> list[list[str]]:
         if not fence.group(0).startswith("```python\n"):
             continue
         following = fences[k + 1] if k + 1 < len(fences) else None
-        prose = text[fence.end():following.start() if following else len(text)]
+        prose = text[fence.end() : following.start() if following else len(text)]
         prose = prose.strip("\n").split("\n\n")[0]
         found = [span for listed in CLAIM.findall(prose) for span in SPAN.findall(listed)]
         if prose.startswith("Expected output") and following and following.group(0).startswith("```\n"):
@@ -84,6 +84,5 @@ def run(tutorial: str | Path, namespace: dict | None = None, *, check_claims: bo
         output = " ".join(printed.getvalue().split())
         for claim in claimed[number - 1] if check_claims else ():
             if not _pattern(claim).search(output):
-                raise AssertionError(f"{name}: the prose says it prints `{claim}`, it printed:\n"
-                                     f"{printed.getvalue()}")
+                raise AssertionError(f"{name}: the prose says it prints `{claim}`, it printed:\n{printed.getvalue()}")
     return namespace

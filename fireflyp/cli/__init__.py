@@ -10,18 +10,43 @@ import sys
 from .. import __version__
 from . import control, hardware, mnist
 from .arguments import refuse_overlapping_paths
-from .errors import (EXIT_BAD_INPUT, EXIT_FILESYSTEM, EXIT_INTERRUPTED, EXIT_MISSING_EXTRA,  # noqa: F401
-                     EXIT_NO_DATA, EXIT_NO_SIMULATOR, EXIT_NO_VIVADO, EXIT_STATUS, describe, expected_failures,
-                     missing_extra)
+from .errors import (
+    EXIT_BAD_INPUT,
+    EXIT_FILESYSTEM,
+    EXIT_INTERRUPTED,
+    EXIT_MISSING_EXTRA,
+    EXIT_NO_DATA,
+    EXIT_NO_SIMULATOR,
+    EXIT_NO_VIVADO,
+    EXIT_STATUS,
+    describe,
+    expected_failures,
+    missing_extra,
+)
+
+# the exit statuses are part of the command line's interface (tests and scripts import them from here)
+__all__ = [
+    "main",
+    "build_parser",
+    "EXIT_BAD_INPUT",
+    "EXIT_FILESYSTEM",
+    "EXIT_INTERRUPTED",
+    "EXIT_MISSING_EXTRA",
+    "EXIT_NO_DATA",
+    "EXIT_NO_SIMULATOR",
+    "EXIT_NO_VIVADO",
+]
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="fireflyp",
         description="FireFly-P: spiking networks with learned on-chip plasticity, from the FP16 golden model to RTL.",
-        epilog="exit status: " + "; ".join(f"{code} {what}" for code, what in EXIT_STATUS.items())
-               + ". --debug (or FIREFLYP_DEBUG=1) shows the traceback of an error, for bug reports.",
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+        epilog="exit status: "
+        + "; ".join(f"{code} {what}" for code, what in EXIT_STATUS.items())
+        + ". --debug (or FIREFLYP_DEBUG=1) shows the traceback of an error, for bug reports.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--version", action="version", version=f"fireflyp {__version__}")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -40,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = build_parser()
     args = parser.parse_args(argv)
-    git_state()          # the commit this run starts from, for the provenance of what it writes
+    git_state()  # the commit this run starts from, for the provenance of what it writes
     debug = args.debug or os.environ.get("FIREFLYP_DEBUG") == "1"
     try:
         refuse_overlapping_paths(parser, args)

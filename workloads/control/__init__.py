@@ -18,7 +18,7 @@ if "xla_cpu_max_isa" not in os.environ.get("XLA_FLAGS", ""):
 TASKS = ("ant_dir", "halfcheetah_vel", "ur5e_reach")
 BACKENDS = ("spring", "generalized", "positional", "mjx")
 CONTROLLERS = ("plastic", "weights")
-COEFFICIENT_FORMS = ("synapse", "factored")   # how PGPE searches the rule: policy.SearchSpace
+COEFFICIENT_FORMS = ("synapse", "factored")  # how PGPE searches the rule: policy.SearchSpace
 # Task versions (tasks.py says what each holds): 1, what the first campaigns trained on
 # (cheetah v* in [1, 10) m/s, the target as plain numbers); 2, the cheetah's reachable
 # [0, 3] m/s and the target as a population code. The encoding can be chosen apart from
@@ -27,9 +27,11 @@ TASK_VERSIONS = (1, 2)
 LATEST_TASK_VERSION = 2
 ENCODINGS = ("plain", "population")
 VERSION_ENCODING = {1: "plain", 2: "population"}
-TARGET_UNITS = 8   # population code: tuning curves per target (von Mises for a direction, Gaussian for a speed)
-FEATURE_SIZE = {"plain": {"ant_dir": 2, "halfcheetah_vel": 1, "ur5e_reach": 3},
-                "population": {"ant_dir": TARGET_UNITS + 1, "halfcheetah_vel": TARGET_UNITS + 1, "ur5e_reach": 3 + 1}}
+TARGET_UNITS = 8  # population code: tuning curves per target (von Mises for a direction, Gaussian for a speed)
+FEATURE_SIZE = {
+    "plain": {"ant_dir": 2, "halfcheetah_vel": 1, "ur5e_reach": 3},
+    "population": {"ant_dir": TARGET_UNITS + 1, "halfcheetah_vel": TARGET_UNITS + 1, "ur5e_reach": 3 + 1},
+}
 
 
 def feature_size(task: str, encoding: str) -> int:
@@ -39,6 +41,7 @@ def feature_size(task: str, encoding: str) -> int:
     if task not in FEATURE_SIZE[encoding]:
         raise ValueError(f"task={task!r}: expected one of {TASKS}")
     return FEATURE_SIZE[encoding][task]
+
 
 # The search's defaults, here so the command line shows them without importing JAX: at the
 # first campaigns' population 32 and ClipUp step 0.15 the PGPE mean walked as far as noise

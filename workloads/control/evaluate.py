@@ -34,14 +34,27 @@ NUMERICS = ("float32", "fp16")
 
 def task_of(policy: Policy, episode_length: int | None = None, backend: str | None = None):
     training = policy.meta.get("training", {})
-    return make_task(policy.task, backend or training.get("backend"),
-                     episode_length or training.get("episode_length", 200), version=policy.task_version,
-                     encoding=policy.encoding)
+    return make_task(
+        policy.task,
+        backend or training.get("backend"),
+        episode_length or training.get("episode_length", 200),
+        version=policy.task_version,
+        encoding=policy.encoding,
+    )
 
 
-def evaluate(policy: Policy | str | Path, *, targets=None, episodes: int = 1, numerics: str = "float32",
-             perturbation: Perturbation = NO_PERTURBATION, seed: int = 0, record: bool = False,
-             episode_length: int | None = None, progress: bool = True) -> dict:
+def evaluate(
+    policy: Policy | str | Path,
+    *,
+    targets=None,
+    episodes: int = 1,
+    numerics: str = "float32",
+    perturbation: Perturbation = NO_PERTURBATION,
+    seed: int = 0,
+    record: bool = False,
+    episode_length: int | None = None,
+    progress: bool = True,
+) -> dict:
     """Returns of ``policy`` on ``targets`` (default: the 72-target sweep), ``episodes`` each.
 
     The result's ``returns`` is ``(episodes, targets)``; ``train_mean`` and
@@ -62,30 +75,46 @@ def evaluate(policy: Policy | str | Path, *, targets=None, episodes: int = 1, nu
     if numerics == "float32":
         run = _float32_runner(task, policy, targets, perturbation, record)
     else:
-        loop = HostLoop(task, policy)   # compiled once; a fresh golden model per episode (W from 0)
-        run = lambda key: host_episodes(loop, golden_controller(policy, len(targets)), targets, key,  # noqa: E731
-                                        perturbation)
+        loop = HostLoop(task, policy)  # compiled once; a fresh golden model per episode (W from 0)
+
+        def run(key):
+            return host_episodes(loop, golden_controller(policy, len(targets)), targets, key, perturbation)
+
     episodes_out = []
     for e in tqdm(range(episodes), desc=f"{policy.task} {policy.controller} {numerics}", disable=not progress):
         episodes_out.append(run(jax.random.fold_in(jax.random.PRNGKey(seed), e)))
     returns = np.stack([o["returns"] for o in episodes_out])
-    if not np.isfinite(returns).all():   # a diverged simulation is a failed evaluation, not a figure
-        raise ValueError(f"{policy.meta.get('path', 'policy')}: {int((~np.isfinite(returns)).sum())} of "
-                         f"{returns.size} episode returns are NaN or infinite ({numerics}): the episode diverged")
-    reached = following.achieved(policy.task, *(np.stack([o[name] for o in episodes_out])
-                                                 for name in ("outcome", "outcome_start", "alive")))
-    result = dict(task=policy.task, controller=policy.controller, numerics=numerics, episodes=episodes,
-                  episode_length=task.episode_length, seed=seed, perturbation=perturbation.__dict__,
-                  targets=np.asarray(targets).tolist(), returns=returns.tolist(),
-                  mean_return=float(returns.mean()), policy=policy.meta.get("path"),
-                  achieved={name: value.tolist() for name, value in reached.items()})
+    if not np.isfinite(returns).all():  # a diverged simulation is a failed evaluation, not a figure
+        raise ValueError(
+            f"{policy.meta.get('path', 'policy')}: {int((~np.isfinite(returns)).sum())} of "
+            f"{returns.size} episode returns are NaN or infinite ({numerics}): the episode diverged"
+        )
+    reached = following.achieved(
+        policy.task, *(np.stack([o[name] for o in episodes_out]) for name in ("outcome", "outcome_start", "alive"))
+    )
+    result = dict(
+        task=policy.task,
+        controller=policy.controller,
+        numerics=numerics,
+        episodes=episodes,
+        episode_length=task.episode_length,
+        seed=seed,
+        perturbation=perturbation.__dict__,
+        targets=np.asarray(targets).tolist(),
+        returns=returns.tolist(),
+        mean_return=float(returns.mean()),
+        policy=policy.meta.get("path"),
+        achieved={name: value.tolist() for name, value in reached.items()},
+    )
     if sweep:
         result.update(train_mean=float(returns[:, :N_TRAIN].mean()), novel_mean=float(returns[:, N_TRAIN:].mean()))
         parts = {"training": slice(None, N_TRAIN), "novel": slice(N_TRAIN, None)}
     else:
         parts = {"all": slice(None)}
-    result["following"] = {part: following.summarize(policy.task, {k: v[:, cut] for k, v in reached.items()},
-                                                     np.asarray(targets)[cut]) for part, cut in parts.items()}
+    result["following"] = {
+        part: following.summarize(policy.task, {k: v[:, cut] for k, v in reached.items()}, np.asarray(targets)[cut])
+        for part, cut in parts.items()
+    }
     if record or numerics == "fp16":
         for name in ("reward", "progress"):
             if name in episodes_out[0]:
@@ -98,8 +127,9 @@ def _check_targets(task, targets) -> np.ndarray:
     if targets.ndim == 1 and targets.size % task.target_size == 0:  # a flat list, as the command line gives
         targets = targets.reshape(-1, task.target_size)
     if targets.ndim != 2 or targets.shape[1] != task.target_size or len(targets) < 1:
-        raise ValueError(f"targets: {task.name} takes {task.target_size} number(s) per target, "
-                         f"got an array of shape {targets.shape}")
+        raise ValueError(
+            f"targets: {task.name} takes {task.target_size} number(s) per target, got an array of shape {targets.shape}"
+        )
     if not np.isfinite(targets).all():
         raise ValueError("targets: contains NaN or infinity")
     return targets
@@ -117,6 +147,7 @@ def _float32_runner(task, policy: Policy, targets, perturbation: Perturbation, r
 
 # --- FP16: the golden model in the loop ----------------------------------------------------
 
+
 def golden_controller(policy: Policy, batch: int) -> Golden:
     """A :class:`Golden` holding the policy in float16, reset to ``batch`` episodes: plastic
     W starts at 0; the weight-trained controller gets its fixed W (plasticity off)."""
@@ -125,8 +156,9 @@ def golden_controller(policy: Policy, batch: int) -> Golden:
         golden = Golden(policy.net, layers)
         golden.reset(batch=batch)
         return golden
-    zeros = [{name: np.zeros(policy.net.layer_shape(l), F16) for name in COEFF_NAMES}
-             for l in range(policy.net.n_layers)]
+    zeros = [
+        {name: np.zeros(policy.net.layer_shape(l), F16) for name in COEFF_NAMES} for l in range(policy.net.n_layers)
+    ]
     golden = Golden(policy.net, zeros, plasticity=False)
     golden.reset(batch=batch)
     for l, layer in enumerate(layers):
@@ -161,8 +193,15 @@ class HostLoop:
         return action
 
 
-def host_episodes(loop: HostLoop, controller, targets, key, perturbation: Perturbation = NO_PERTURBATION, *,
-                  progress: str | None = None) -> dict:
+def host_episodes(
+    loop: HostLoop,
+    controller,
+    targets,
+    key,
+    perturbation: Perturbation = NO_PERTURBATION,
+    *,
+    progress: str | None = None,
+) -> dict:
     """One episode per target with ``controller`` (a fresh :func:`golden_controller`, or
     anything with its ``step``) in the loop; an injury cuts ``controller.weights``.
     ``progress``: a label for a progress bar over the steps."""
@@ -170,7 +209,7 @@ def host_episodes(loop: HostLoop, controller, targets, key, perturbation: Pertur
     state = loop.reset(keys[:, 0], jnp.asarray(targets, jnp.float32))
     alive = np.ones(len(targets))
     start = np.asarray(loop.outcome(state))
-    rewards, progressed, outcome, alives = [], [], [], []   # not `progress`: that is the bar's label
+    rewards, progressed, outcome, alives = [], [], [], []  # not `progress`: that is the bar's label
     for t in tqdm(range(loop.task.episode_length), desc=progress, disable=progress is None):
         if t == perturbation.injury_step:
             masks = jax.vmap(lambda k: injury_masks(controller.net, k, perturbation.injury_fraction))(keys[:, 1])
@@ -186,8 +225,14 @@ def host_episodes(loop: HostLoop, controller, targets, key, perturbation: Pertur
         alives.append(alive)
         alive = alive * (1.0 - np.asarray(state.done))
     reward = np.stack(rewards, axis=1)
-    return dict(returns=reward.sum(axis=1), reward=reward, progress=np.stack(progressed, axis=1),
-                outcome=np.stack(outcome, axis=1), outcome_start=start, alive=np.stack(alives, axis=1))
+    return dict(
+        returns=reward.sum(axis=1),
+        reward=reward,
+        progress=np.stack(progressed, axis=1),
+        outcome=np.stack(outcome, axis=1),
+        outcome_start=start,
+        alive=np.stack(alives, axis=1),
+    )
 
 
 def fp16_episodes(task, policy: Policy, targets, key, perturbation: Perturbation = NO_PERTURBATION) -> dict:
@@ -197,8 +242,17 @@ def fp16_episodes(task, policy: Policy, targets, key, perturbation: Perturbation
 
 # --- one episode through the RTL --------------------------------------------------------------
 
-def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, seed: int = 0, hw=None,
-                backend: str = "verilator", progress: bool = True) -> RtlEpisode:
+
+def rtl_episode(
+    policy: Policy | str | Path,
+    target=None,
+    *,
+    steps: int = 100,
+    seed: int = 0,
+    hw=None,
+    backend: str = "verilator",
+    progress: bool = True,
+) -> RtlEpisode:
     """One episode with the Verilator RTL as the controller and the FP16 golden model beside it.
 
     Every step's outputs must be bit-identical; W, V and traces are compared at the
@@ -214,7 +268,7 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
         policy = load_policy(policy)
     if policy.controller != "plastic":
         raise ValueError("rtl_episode: the accelerator runs the plastic controller (W starts at zero)")
-    hw = hw or board_hardware()       # the controller as deployed on the board
+    hw = hw or board_hardware()  # the controller as deployed on the board
     task = task_of(policy, steps)
     targets = task.training_targets()[:1] if target is None else _check_targets(task, [target])
     if len(targets) != 1:
@@ -223,37 +277,56 @@ def rtl_episode(policy: Policy | str | Path, target=None, *, steps: int = 100, s
     with Accelerator(policy.net, policy.layers16(), hw, backend) as acc:
         lockstep = Lockstep(acc, golden_controller(policy, 1), hw)
         lockstep.reset()
-        episode = host_episodes(HostLoop(task, policy), lockstep, targets, jax.random.PRNGKey(seed),
-                                progress="RTL episode" if progress else None)
-        steps_run = list(lockstep.steps)              # the counts before the state read's drain
-        lockstep.check_state()                        # W, V and traces at the end
+        episode = host_episodes(
+            HostLoop(task, policy),
+            lockstep,
+            targets,
+            jax.random.PRNGKey(seed),
+            progress="RTL episode" if progress else None,
+        )
+        steps_run = list(lockstep.steps)  # the counts before the state read's drain
+        lockstep.check_state()  # W, V and traces at the end
         mismatches = [str(d) for d in lockstep.bit_divergences]
     # per step: the device's cycles and its answer (counted from the step's start), beside the model's
     counts = [s.cycles for s in steps_run]
     per_step = np.diff([0, *counts])
     predicted = np.diff([0, *(s.model_cycles for s in steps_run)])
     answers = np.array([s.answer - before for s, before in zip(steps_run, [0, *counts])])
-    predicted_answers = np.array([s.model_answer - before
-                                  for s, before in zip(steps_run, [0, *(s.model_cycles for s in steps_run)])])
+    predicted_answers = np.array(
+        [s.model_answer - before for s, before in zip(steps_run, [0, *(s.model_cycles for s in steps_run)])]
+    )
     # the same episode with the FP16 golden model alone as the controller: the trajectory the
     # RTL-driven one must reproduce (same controller bits -> same actions -> same physics)
     alone = fp16_episodes(task, policy, targets, jax.random.PRNGKey(seed))
     steady = per_step[1:] if steps > 1 else per_step
     steady_answers = answers[1:] if steps > 1 else answers
-    return RtlEpisode(task=policy.task, policy=policy.meta.get("path"), target=targets[0].tolist(), steps=steps,
-                backend=backend, lanes=hw.lanes, clock_mhz=hw.clock_mhz, hardware=hw.to_dict(),
-                bit_identical=not mismatches, mismatches=mismatches[:20],
-                cycles_per_step=per_step.tolist(),
-                cycles_equal_model=bool(np.array_equal(per_step, predicted)),
-                cycles_per_step_mean=float(steady.mean()), cycles_per_step_max=int(steady.max()),
-                us_per_step_mean=cycles.microseconds(float(steady.mean()), hw),
-                rtl_return=float(episode["returns"][0]), golden_return=float(alone["returns"][0]),
-                trajectory_rtl=episode["outcome"][0].tolist(), trajectory_golden=alone["outcome"][0].tolist(),
-                trajectories_equal=bool(np.array_equal(episode["outcome"], alone["outcome"])),
-                answer_cycles_per_step=answers.tolist(), answer_cycles_mean=float(steady_answers.mean()),
-                answer_us_mean=cycles.microseconds(float(steady_answers.mean()), hw),
-                answers_equal_model=bool(np.array_equal(answers, predicted_answers)),
-                wall_s=time.perf_counter() - started)
+    return RtlEpisode(
+        task=policy.task,
+        policy=policy.meta.get("path"),
+        target=targets[0].tolist(),
+        steps=steps,
+        backend=backend,
+        lanes=hw.lanes,
+        clock_mhz=hw.clock_mhz,
+        hardware=hw.to_dict(),
+        bit_identical=not mismatches,
+        mismatches=mismatches[:20],
+        cycles_per_step=per_step.tolist(),
+        cycles_equal_model=bool(np.array_equal(per_step, predicted)),
+        cycles_per_step_mean=float(steady.mean()),
+        cycles_per_step_max=int(steady.max()),
+        us_per_step_mean=cycles.microseconds(float(steady.mean()), hw),
+        rtl_return=float(episode["returns"][0]),
+        golden_return=float(alone["returns"][0]),
+        trajectory_rtl=episode["outcome"][0].tolist(),
+        trajectory_golden=alone["outcome"][0].tolist(),
+        trajectories_equal=bool(np.array_equal(episode["outcome"], alone["outcome"])),
+        answer_cycles_per_step=answers.tolist(),
+        answer_cycles_mean=float(steady_answers.mean()),
+        answer_us_mean=cycles.microseconds(float(steady_answers.mean()), hw),
+        answers_equal_model=bool(np.array_equal(answers, predicted_answers)),
+        wall_s=time.perf_counter() - started,
+    )
 
 
 def write_json(result: "dict | RtlEpisode", path, inputs: dict | None = None) -> Path:

@@ -28,12 +28,16 @@ WITHIN_DEG = 45.0
 def achieved(task: str, outcome, start, alive) -> dict[str, np.ndarray]:
     """Per episode: ``outcome (..., T, m)``, ``start (..., m)``, ``alive (..., T)`` → arrays ``(...)``."""
     outcome, start, alive = np.asarray(outcome, np.float64), np.asarray(start, np.float64), np.asarray(alive)
-    steps = alive.sum(axis=-1).astype(int)                   # alive is 1 up to termination, then 0
+    steps = alive.sum(axis=-1).astype(int)  # alive is 1 up to termination, then 0
     last = np.take_along_axis(outcome, np.maximum(steps - 1, 0)[..., None, None], axis=-2)[..., 0, :]
     if task == "ant_dir":
         d = last - start
-        return {"dx": d[..., 0], "dy": d[..., 1], "angle": np.arctan2(d[..., 1], d[..., 0]),
-                "distance": np.hypot(d[..., 0], d[..., 1])}
+        return {
+            "dx": d[..., 0],
+            "dy": d[..., 1],
+            "angle": np.arctan2(d[..., 1], d[..., 0]),
+            "distance": np.hypot(d[..., 0], d[..., 1]),
+        }
     if task == "halfcheetah_vel":
         v = outcome[..., 0]
         half = v.shape[-1] // 2
@@ -54,20 +58,28 @@ def summarize(task: str, per_episode: dict, targets) -> dict:
     targets = np.asarray(targets, np.float64)
     if task == "ant_dir":
         error = angular_error_deg(np.asarray(per_episode["angle"]), targets[None, :, 0])
-        return {"mean_angular_error_deg": float(error.mean()),
-                "fraction_within_45deg": float((error <= WITHIN_DEG).mean()),
-                "mean_distance": float(np.mean(per_episode["distance"]))}
+        return {
+            "mean_angular_error_deg": float(error.mean()),
+            "fraction_within_45deg": float((error <= WITHIN_DEG).mean()),
+            "mean_distance": float(np.mean(per_episode["distance"])),
+        }
     if task == "halfcheetah_vel":
-        v = np.asarray(per_episode["velocity"]).mean(axis=0)          # per target, over episodes
+        v = np.asarray(per_episode["velocity"]).mean(axis=0)  # per target, over episodes
         v_star = targets[:, 0]
         corr = float(np.corrcoef(v, v_star)[0, 1]) if len(v) > 1 and v.std() > 0 else float("nan")
-        return {"velocity_correlation": corr, "mean_abs_velocity_error": float(np.abs(v - v_star).mean()),
-                "mean_abs_velocity_error_second_half":
-                    float(np.abs(np.asarray(per_episode["velocity_second_half"]).mean(axis=0) - v_star).mean()),
-                "velocity_range": [float(v.min()), float(v.max())]}
+        return {
+            "velocity_correlation": corr,
+            "mean_abs_velocity_error": float(np.abs(v - v_star).mean()),
+            "mean_abs_velocity_error_second_half": float(
+                np.abs(np.asarray(per_episode["velocity_second_half"]).mean(axis=0) - v_star).mean()
+            ),
+            "velocity_range": [float(v.min()), float(v.max())],
+        }
     if task == "ur5e_reach":
-        return {"goals_per_episode": float(np.mean(per_episode["goals_reached"])),
-                "mean_final_distance": float(np.mean(per_episode["final_distance"]))}
+        return {
+            "goals_per_episode": float(np.mean(per_episode["goals_reached"])),
+            "mean_final_distance": float(np.mean(per_episode["final_distance"])),
+        }
     raise ValueError(f"task={task!r}: no target-following metrics")
 
 
@@ -82,26 +94,28 @@ def readaptation(velocity, before, after, switch_step: int, *, window: int = 10,
     if not window <= switch_step <= velocity.shape[1] - window:
         raise ValueError(f"switch_step={switch_step}: needs {window} steps on each side in {velocity.shape[1]}")
     error = np.abs(velocity - after)
-    gap = error[:, switch_step - window:switch_step].mean(axis=1)
+    gap = error[:, switch_step - window : switch_step].mean(axis=1)
     kernel = np.ones(window) / window
     steps = np.full(len(velocity), np.nan)
     for k in range(len(velocity)):
         if gap[k] < 0.1:
             continue
-        smoothed = np.convolve(error[k, switch_step:], kernel, mode="valid")   # mean of steps s .. s+window-1
+        smoothed = np.convolve(error[k, switch_step:], kernel, mode="valid")  # mean of steps s .. s+window-1
         hit = np.flatnonzero(smoothed <= (1.0 - closed) * gap[k])
         if hit.size:
-            steps[k] = hit[0] + window - 1        # the window's last step: when the mean is known
+            steps[k] = hit[0] + window - 1  # the window's last step: when the mean is known
     return steps
 
 
 def headline(task: str, summary: dict) -> str:
     """One table cell: the aim's figure of the task."""
     if task == "ant_dir":
-        return (f"{summary['mean_angular_error_deg']:.0f}° error, "
-                f"{100 * summary['fraction_within_45deg']:.0f} % within 45°")
+        return (
+            f"{summary['mean_angular_error_deg']:.0f}° error, {100 * summary['fraction_within_45deg']:.0f} % within 45°"
+        )
     if task == "halfcheetah_vel":
         # no "|" here: the headline sits in a Markdown table cell
-        return (f"r = {summary['velocity_correlation']:.2f}, "
-                f"mean speed error {summary['mean_abs_velocity_error']:.1f} m/s")
+        return (
+            f"r = {summary['velocity_correlation']:.2f}, mean speed error {summary['mean_abs_velocity_error']:.1f} m/s"
+        )
     return f"{summary['goals_per_episode']:.2f} goals, {summary['mean_final_distance']:.2f} m left"

@@ -36,11 +36,11 @@ import numpy as np
 
 @dataclasses.dataclass(frozen=True)
 class PgpeConfig:
-    population: int = 32          # candidates per generation (even: antithetic pairs)
-    sigma_init: float = 1.0       # in the scaled space
+    population: int = 32  # candidates per generation (even: antithetic pairs)
+    sigma_init: float = 1.0  # in the scaled space
     sigma_lr: float = 0.1
     max_sigma_change: float = 0.2
-    max_speed: float = 0.15       # ClipUp: velocity norm bound, per √dimension
+    max_speed: float = 0.15  # ClipUp: velocity norm bound, per √dimension
     momentum: float = 0.9
 
     def __post_init__(self):
@@ -62,11 +62,12 @@ class Pgpe:
 
     def __init__(self, dim: int, config: PgpeConfig = PgpeConfig(), seed: int = 0):
         self.dim, self.config, self.seed = int(dim), config, int(seed)
-        speed = config.max_speed * np.sqrt(self.dim) * config.sigma_init   # evosax takes it absolute
+        speed = config.max_speed * np.sqrt(self.dim) * config.sigma_init  # evosax takes it absolute
         self._learning_rate = speed / 2
         self._es = _evosax_pgpe(config.population, self.dim, self._learning_rate, speed, config.momentum)
-        self._params = self._es.default_params.replace(std_init=config.sigma_init, std_lr=config.sigma_lr,
-                                                       std_max_change=config.max_sigma_change)
+        self._params = self._es.default_params.replace(
+            std_init=config.sigma_init, std_lr=config.sigma_lr, std_max_change=config.max_sigma_change
+        )
         self._key, init_key = jax.random.split(jax.random.key(self.seed))
         # evosax's initial state has weakly typed leaves that tell() returns strongly typed:
         # fix the types now, or ask() and tell() compile twice (seconds each on the CPU)
@@ -108,17 +109,23 @@ class Pgpe:
         if not np.isfinite(fitness).all():
             raise ValueError("fitness: contains NaN or infinity")
         self._key, tell_key = jax.random.split(self._key)
-        self._state, _ = self._es.tell(tell_key, self._asked, jnp.asarray(-fitness, jnp.float32),
-                                       self._state, self._params)   # evosax minimizes
+        self._state, _ = self._es.tell(
+            tell_key, self._asked, jnp.asarray(-fitness, jnp.float32), self._state, self._params
+        )  # evosax minimizes
         self._asked = None
 
     # --- checkpointing ---------------------------------------------------------------
     def state_dict(self) -> dict:
         # velocity (the mean's step) for readers; clipup_velocity, evosax's own, to resume
         # exactly (float32: velocity → clipup_velocity is not an exact round trip)
-        return dict(mean=self.mean, sigma=self.sigma, velocity=self.velocity, generation=self.generation,
-                    clipup_velocity=np.asarray(self._clipup_state().velocity),
-                    key=np.asarray(jax.random.key_data(self._key)))
+        return dict(
+            mean=self.mean,
+            sigma=self.sigma,
+            velocity=self.velocity,
+            generation=self.generation,
+            clipup_velocity=np.asarray(self._clipup_state().velocity),
+            key=np.asarray(jax.random.key_data(self._key)),
+        )
 
     def load_state_dict(self, state: dict) -> None:
         """Resume from :meth:`state_dict`, exactly. A state without ``key`` and
@@ -149,8 +156,12 @@ class Pgpe:
             raise ValueError(f"checkpoint: clipup_velocity has shape {velocity.shape}, expected ({self.dim},)")
         clipup = self._clipup_state()._replace(velocity=velocity, count=jnp.asarray(generation, jnp.int32))
         opt_state = tuple(clipup if type(part) is type(clipup) else part for part in self._state.opt_state)
-        self._state = self._state.replace(mean=arrays["mean"], std=arrays["sigma"], opt_state=opt_state,
-                                          generation_counter=_strongly_typed(generation))
+        self._state = self._state.replace(
+            mean=arrays["mean"],
+            std=arrays["sigma"],
+            opt_state=opt_state,
+            generation_counter=_strongly_typed(generation),
+        )
         self._key, self._asked = key, None
 
     def _clipup_state(self):
@@ -167,10 +178,13 @@ def _evosax_pgpe(population: int, dim: int, learning_rate: float, max_velocity: 
     from evosax.algorithms import PGPE
     from evosax.core.optimizer import clipup
 
-    return PGPE(population, jnp.zeros(dim),
-                optimizer=clipup(learning_rate=learning_rate, max_velocity=max_velocity, momentum=momentum))
+    return PGPE(
+        population,
+        jnp.zeros(dim),
+        optimizer=clipup(learning_rate=learning_rate, max_velocity=max_velocity, momentum=momentum),
+    )
 
 
 def _strongly_typed(leaf):
     value = jnp.asarray(leaf)
-    return jnp.asarray(value, dtype=value.dtype)   # an explicit dtype drops JAX's weak type
+    return jnp.asarray(value, dtype=value.dtype)  # an explicit dtype drops JAX's weak type

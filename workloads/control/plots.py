@@ -29,8 +29,7 @@ def learning_curves(logs: dict, out, title: str) -> Path:
         steps = np.array([r["env_steps"] for r in rows]) / 1e6
         style = dict(color=COLORS[controller], ls=("-", "--", ":")[number // 2 % 3])
         ax.plot(steps, [r["mean_policy_return"] for r in rows], label=label, **style)
-        ax.plot(steps, [r["fitness_max"] / len(r["mean_policy_returns"]) for r in rows], alpha=0.3, lw=0.8,
-                **style)
+        ax.plot(steps, [r["fitness_max"] / len(r["mean_policy_returns"]) for r in rows], alpha=0.3, lw=0.8, **style)
     ax.set_xlabel("environment steps (millions)")
     ax.set_ylabel("return per training target")
     ax.set_title(f"{title}: mean policy (line), best candidate (faint)", fontsize=9)
@@ -48,16 +47,16 @@ def search_diagnostics(logs: dict, out, title: str) -> Path:
     for number, (label, path) in enumerate(logs.items()):
         rows = read_log(path)
         style = dict(color=f"C{number}", label=label)
-        drift = [(r["env_steps"] / 1e6, r["mean_rms"] / r["null_mean_rms"]) for r in rows
-                 if r.get("null_mean_rms")]
+        drift = [(r["env_steps"] / 1e6, r["mean_rms"] / r["null_mean_rms"]) for r in rows if r.get("null_mean_rms")]
         ranks = [(r["env_steps"] / 1e6, r["rank_rho"]) for r in rows if r.get("rank_rho") is not None]
         clipped = [(r["env_steps"] / 1e6, r["mean_policy_clipped"]) for r in rows if "mean_policy_clipped" in r]
         for ax, points in zip(axes, (drift, ranks, clipped)):
             if points:
                 ax.plot(*np.array(points).T, marker="." if points is ranks else None, **style)
     axes[0].axhline(1.0, color="k", ls=":", lw=0.8)
-    for ax, ylabel in zip(axes, ("mean RMS / null walk's", "rank correlation ρ (two key sets)",
-                                 "mean policy: actions clipped")):
+    for ax, ylabel in zip(
+        axes, ("mean RMS / null walk's", "rank correlation ρ (two key sets)", "mean policy: actions clipped")
+    ):
         ax.set_xlabel("environment steps (millions)")
         ax.set_ylabel(ylabel, fontsize=8)
     axes[1].axhline(0.0, color="k", ls=":", lw=0.8)
@@ -108,8 +107,9 @@ def following(results: dict, out) -> Path:
         got = {k: np.asarray(v).mean(axis=0) for k, v in result["achieved"].items()}
         train = np.arange(len(targets)) < 8
         if task == "ant_dir":
-            angle = np.degrees(np.arctan2(np.asarray(result["achieved"]["dy"]).mean(0),
-                                          np.asarray(result["achieved"]["dx"]).mean(0)))
+            angle = np.degrees(
+                np.arctan2(np.asarray(result["achieved"]["dy"]).mean(0), np.asarray(result["achieved"]["dx"]).mean(0))
+            )
             x, y = np.degrees(targets), angle
         elif task == "halfcheetah_vel":
             x, y = targets, got["velocity"]
@@ -126,7 +126,7 @@ def following(results: dict, out) -> Path:
         diagonal = [1, 10]
         ax.set_xlabel("commanded velocity v* (m/s)")
         ax.set_ylabel("mean velocity achieved (m/s)")
-    else:   # the arm's goals have no "achieved = commanded" line
+    else:  # the arm's goals have no "achieved = commanded" line
         diagonal = None
         ax.set_xlabel("episode (first goal; first 8: training)")
         ax.set_ylabel("goals reached")
@@ -147,8 +147,12 @@ def rtl_trajectory(result, out) -> Path:
     ax.plot(rtl[:, 0], rtl[:, 1], color=COLORS["plastic"], lw=1.2, label="Verilator RTL in the loop")
     theta = result.target[0]
     reach = max(np.abs(rtl).max(), 0.5)
-    ax.annotate("", xy=(reach * np.cos(theta), reach * np.sin(theta)), xytext=(0, 0),
-                arrowprops=dict(arrowstyle="->", color="k", lw=0.8))
+    ax.annotate(
+        "",
+        xy=(reach * np.cos(theta), reach * np.sin(theta)),
+        xytext=(0, 0),
+        arrowprops=dict(arrowstyle="->", color="k", lw=0.8),
+    )
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -192,5 +196,3 @@ def _save(fig, out) -> Path:
     fig.savefig(out, dpi=120)
     pyplot().close(fig)
     return out
-
-

@@ -17,7 +17,7 @@ CLIP_OBS = 5.0
 # θ = scale ⊙ z: PGPE searches z with one σ; these put each term where an episode of a
 # few hundred steps keeps W well inside ±W_MAX (W grows like δ·t: docs/design.md §7)
 PLASTIC_SCALE = dict(alpha=0.05, beta=0.01, gamma=0.01, delta=0.001)
-WEIGHT_SCALE = (0.3, 0.1)   # input → hidden, hidden → readout
+WEIGHT_SCALE = (0.3, 0.1)  # input → hidden, hidden → readout
 # The readout is linear, so its post-synaptic trace is the unclipped action (|y| up to
 # hundreds) where the hidden layer's is a spike trace ≤ 2: at the hidden layer's scales a
 # fresh candidate clipped ~75 % of its actions and drove half of W2 to ±W_MAX within 50
@@ -28,12 +28,20 @@ WEIGHT_SCALE = (0.3, 0.1)   # input → hidden, hidden → readout
 def control_net(input_size: int, action_size: int, controller: str) -> NetworkConfig:
     """obs → 128 LIF → actions (linear readout), docs/design.md §3; plastic only for ``plastic``."""
     plastic = controller == "plastic"
-    return NetworkConfig(sizes=[input_size, HIDDEN, action_size], neurons=["lif", "linear"], lam=0.5, v_th=0.5,
-                         v_reset=0.0, w_max=W_MAX if plastic else None, plastic=[plastic, plastic])
+    return NetworkConfig(
+        sizes=[input_size, HIDDEN, action_size],
+        neurons=["lif", "linear"],
+        lam=0.5,
+        v_th=0.5,
+        v_reset=0.0,
+        w_max=W_MAX if plastic else None,
+        plastic=[plastic, plastic],
+    )
 
 
-def _block_scale(name: str, layer: int, n_layers: int, controller: str, term_scale=None,
-                 readout_scale: float = 1.0) -> float:
+def _block_scale(
+    name: str, layer: int, n_layers: int, controller: str, term_scale=None, readout_scale: float = 1.0
+) -> float:
     if controller != "plastic":
         return WEIGHT_SCALE[layer]
     scale = PLASTIC_SCALE[name] * (1.0 if term_scale is None else term_scale[COEFF_NAMES.index(name)])
@@ -44,9 +52,12 @@ def param_scale(net: NetworkConfig, controller: str, term_scale=None, readout_sc
     """Per-parameter scale of the search space, in :func:`snn.param_shapes` order;
     ``term_scale``: multipliers of α, β, γ, δ's built-in scales; ``readout_scale``: a
     further multiplier of the last layer's (both plastic only)."""
-    return np.concatenate([np.full(rows * cols, _block_scale(name, layer, net.n_layers, controller, term_scale,
-                                                             readout_scale))
-                           for name, layer, (rows, cols) in snn.param_shapes(net, controller)])
+    return np.concatenate(
+        [
+            np.full(rows * cols, _block_scale(name, layer, net.n_layers, controller, term_scale, readout_scale))
+            for name, layer, (rows, cols) in snn.param_shapes(net, controller)
+        ]
+    )
 
 
 class SearchSpace:
@@ -62,15 +73,23 @@ class SearchSpace:
       a synapse's spread under σ equal to the ``synapse`` form's.
     """
 
-    def __init__(self, net: NetworkConfig, controller: str, coefficients: str = "synapse", term_scale=None,
-                 readout_scale: float = 1.0):
+    def __init__(
+        self,
+        net: NetworkConfig,
+        controller: str,
+        coefficients: str = "synapse",
+        term_scale=None,
+        readout_scale: float = 1.0,
+    ):
         if term_scale is not None and (len(term_scale) != len(COEFF_NAMES) or min(term_scale) <= 0):
             raise ValueError(f"term_scale={term_scale}: four positive multipliers, of {', '.join(COEFF_NAMES)}")
         if coefficients not in COEFFICIENT_FORMS:
             raise ValueError(f"coefficients={coefficients!r}: expected one of {COEFFICIENT_FORMS}")
         if coefficients == "factored" and controller != "plastic":
-            raise ValueError("coefficients='factored' factors the plastic rule's coefficients; "
-                             f"the {controller!r} controller has none")
+            raise ValueError(
+                "coefficients='factored' factors the plastic rule's coefficients; "
+                f"the {controller!r} controller has none"
+            )
         self.net, self.controller, self.coefficients = net, controller, coefficients
         self.term_scale = term_scale if controller == "plastic" else None
         if not 0 < readout_scale < np.inf:
@@ -88,22 +107,26 @@ class SearchSpace:
             return (z * param_scale(self.net, self.controller, self.term_scale, self.readout_scale)).astype(np.float32)
         blocks = []
         for (name, layer, (rows, cols)), start in zip(self.blocks, self._offsets):
-            post, pre = z[:, start:start + rows], z[:, start + rows:start + rows + cols]
-            scale = _block_scale(name, layer, self.net.n_layers, self.controller, self.term_scale,
-                                 self.readout_scale) / np.sqrt(2)
+            post, pre = z[:, start : start + rows], z[:, start + rows : start + rows + cols]
+            scale = _block_scale(
+                name, layer, self.net.n_layers, self.controller, self.term_scale, self.readout_scale
+            ) / np.sqrt(2)
             full = (post[:, :, None] + pre[:, None, :]) * scale
             blocks.append(full.reshape(len(z), rows * cols))
         return np.concatenate(blocks, axis=1).astype(np.float32)
 
     def block_slices(self) -> list[tuple[str, int, slice]]:
         """``(name, layer, slice of z)`` per block: what the training log's σ per term reads."""
-        return [(name, layer, slice(int(start), int(stop)))
-                for (name, layer, _), start, stop in zip(self.blocks, self._offsets[:-1], self._offsets[1:])]
+        return [
+            (name, layer, slice(int(start), int(stop)))
+            for (name, layer, _), start, stop in zip(self.blocks, self._offsets[:-1], self._offsets[1:])
+        ]
 
 
 @dataclasses.dataclass
 class RunningNorm:
     """Running mean/variance of raw observations (summed moments, merged per generation)."""
+
     count: float
     total: np.ndarray
     total_sq: np.ndarray
@@ -125,12 +148,15 @@ class RunningNorm:
     def std(self) -> np.ndarray:
         if self.count < 2:
             return np.ones_like(self.total)
-        var = self.total_sq / self.count - self.mean ** 2
+        var = self.total_sq / self.count - self.mean**2
         return np.sqrt(np.maximum(var, 1e-4))
 
     def to_arrays(self, prefix="norm_") -> dict:
-        return {f"{prefix}count": np.array(self.count), f"{prefix}total": self.total,
-                f"{prefix}total_sq": self.total_sq}
+        return {
+            f"{prefix}count": np.array(self.count),
+            f"{prefix}total": self.total,
+            f"{prefix}total_sq": self.total_sq,
+        }
 
     @classmethod
     def from_arrays(cls, data, prefix="norm_") -> "RunningNorm":
@@ -149,9 +175,10 @@ class RunningNorm:
         if count.shape != () or count < 0:
             raise ValueError(f"{prefix}count={count.tolist()}: must be one number >= 0")
         if total.ndim != 1 or total_sq.shape != total.shape:
-            raise ValueError(f"{prefix}total {total.shape} and {prefix}total_sq {total_sq.shape}: "
-                             "expected two vectors of one length")
-        if (total_sq < 0).any() or (count > 0 and (total_sq * count < total ** 2 * (1 - 1e-9) - 1e-9).any()):
+            raise ValueError(
+                f"{prefix}total {total.shape} and {prefix}total_sq {total_sq.shape}: expected two vectors of one length"
+            )
+        if (total_sq < 0).any() or (count > 0 and (total_sq * count < total**2 * (1 - 1e-9) - 1e-9).any()):
             raise ValueError(f"{prefix}total_sq: below what {prefix}total allows (a negative variance)")
         return cls(float(count), total, total_sq)
 

@@ -26,7 +26,7 @@ class Policy:
     task: str
     controller: str
     net: NetworkConfig
-    theta: np.ndarray          # float32, snn.param_shapes order (θ = scale ⊙ z, already scaled)
+    theta: np.ndarray  # float32, snn.param_shapes order (θ = scale ⊙ z, already scaled)
     norm: RunningNorm
     meta: dict
 
@@ -52,13 +52,18 @@ class Policy:
 
 def save_policy(path, policy: Policy) -> Path:
     meta = {**policy.meta, "task": policy.task, "controller": policy.controller, "net": policy.net.to_dict()}
-    return save_npz_atomically(path, compressed=True, theta=policy.theta.astype(np.float32),
-                               meta=np.array(json.dumps(meta)), **policy.norm.to_arrays())
+    return save_npz_atomically(
+        path,
+        compressed=True,
+        theta=policy.theta.astype(np.float32),
+        meta=np.array(json.dumps(meta)),
+        **policy.norm.to_arrays(),
+    )
 
 
 def load_policy(path) -> Policy:
     path = Path(path)
-    with open_npz(path, "policy file") as data:   # names the file when it is missing or damaged
+    with open_npz(path, "policy file") as data:  # names the file when it is missing or damaged
         try:
             meta = loads(str(data["meta"]), f"{path}: meta", "policy's metadata")
             theta = np.asarray(data["theta"])
@@ -74,8 +79,9 @@ def load_policy(path) -> Policy:
         raise ValueError(f"{path}: controller={controller!r}, expected one of {CONTROLLERS}")
     expected = snn.n_params(net, controller)
     if theta.shape != (expected,):
-        raise ValueError(f"{path}: theta has shape {theta.shape}, the {controller} controller of "
-                         f"{net.sizes} needs ({expected},)")
+        raise ValueError(
+            f"{path}: theta has shape {theta.shape}, the {controller} controller of {net.sizes} needs ({expected},)"
+        )
     if not np.isfinite(theta).all():
         raise ValueError(f"{path}: theta holds {int((~np.isfinite(theta)).sum())} NaN or infinite value(s)")
     if not isinstance(task, str) or task not in TASKS:
@@ -91,8 +97,10 @@ def load_policy(path) -> Policy:
         raise ValueError(f"{path}: meta.training.target_encoding={encoding!r}, expected one of {ENCODINGS}")
     features = feature_size(task, policy.encoding)
     if norm.total.shape != (net.sizes[0] - features,):
-        raise ValueError(f"{path}: observation statistics of size {norm.total.shape} do not fit the net "
-                         f"({net.sizes[0]} inputs, {features} of them the target's {policy.encoding} code)")
+        raise ValueError(
+            f"{path}: observation statistics of size {norm.total.shape} do not fit the net "
+            f"({net.sizes[0]} inputs, {features} of them the target's {policy.encoding} code)"
+        )
     return policy
 
 

@@ -18,19 +18,19 @@ PER_STEP = ("cycles_per_step", "answer_cycles_per_step", "trajectory_rtl", "traj
 @dataclass(frozen=True)
 class RtlEpisode:
     task: str
-    policy: str | None            # the policy file
+    policy: str | None  # the policy file
     target: list[float]
     steps: int
     backend: str
     lanes: int
     clock_mhz: float
     hardware: dict
-    bit_identical: bool           # every step's outputs and the final W, V and traces equal the golden model's
-    mismatches: list[str]         # the first 20 differences, if any
-    cycles_equal_model: bool      # the device counter equals fireflyp.cycles at every step
-    cycles_per_step_mean: float   # steady state (from the second step)
+    bit_identical: bool  # every step's outputs and the final W, V and traces equal the golden model's
+    mismatches: list[str]  # the first 20 differences, if any
+    cycles_equal_model: bool  # the device counter equals fireflyp.cycles at every step
+    cycles_per_step_mean: float  # steady state (from the second step)
     cycles_per_step_max: int
-    us_per_step_mean: float       # at clock_mhz
+    us_per_step_mean: float  # at clock_mhz
     rtl_return: float
     wall_s: float
     cycles_per_step: list[int] = field(repr=False)
@@ -44,17 +44,22 @@ class RtlEpisode:
     # forward pass may run on), from the RUN response against the counter before the step,
     # and whether it equals fireflyp.cycles.answer_cycles (files from before the early answer lack these)
     answer_cycles_per_step: list[int] | None = field(default=None, repr=False)
-    answer_cycles_mean: float | None = None      # steady state (from the second step)
-    answer_us_mean: float | None = None          # at clock_mhz
+    answer_cycles_mean: float | None = None  # steady state (from the second step)
+    answer_us_mean: float | None = None  # at clock_mhz
     answers_equal_model: bool | None = None
 
     def summary(self) -> str:
         """The line ``fireflyp control eval --rtl`` prints."""
-        answer = "" if self.answer_cycles_mean is None else \
-            f"; answered after {self.answer_cycles_mean:.0f} cycles = {self.answer_us_mean:.2f} µs"
-        return (f"RTL episode ({self.steps} steps): bit-identical {self.bit_identical}, cycles == model "
-                f"{self.cycles_equal_model}, {self.cycles_per_step_mean:.0f} cycles = {self.us_per_step_mean:.2f} µs "
-                f"per control step at {self.clock_mhz:g} MHz{answer}")
+        answer = (
+            ""
+            if self.answer_cycles_mean is None
+            else f"; answered after {self.answer_cycles_mean:.0f} cycles = {self.answer_us_mean:.2f} µs"
+        )
+        return (
+            f"RTL episode ({self.steps} steps): bit-identical {self.bit_identical}, cycles == model "
+            f"{self.cycles_equal_model}, {self.cycles_per_step_mean:.0f} cycles = {self.us_per_step_mean:.2f} µs "
+            f"per control step at {self.clock_mhz:g} MHz{answer}"
+        )
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)

@@ -26,11 +26,11 @@ from .policy import normalize
 
 @dataclasses.dataclass(frozen=True)
 class Perturbation:
-    fail_step: int = -1          # -1: off
+    fail_step: int = -1  # -1: off
     fail_actuator: int = 0
-    injury_step: int = -1        # -1: off
+    injury_step: int = -1  # -1: off
     injury_fraction: float = 0.5
-    switch_step: int = -1        # -1: off
+    switch_step: int = -1  # -1: off
 
     def check(self, n_actuators: int, episode_length: int) -> "Perturbation":
         """Refuse what a traced rollout would silently ignore (an out-of-range actuator
@@ -38,8 +38,10 @@ class Perturbation:
         for name in ("fail_step", "injury_step", "switch_step"):
             step = getattr(self, name)
             if step != -1 and not 0 <= step < episode_length:
-                raise ValueError(f"{name}={step}: must be in 0..{episode_length - 1} (the episode has "
-                                 f"{episode_length} steps), or -1 for none")
+                raise ValueError(
+                    f"{name}={step}: must be in 0..{episode_length - 1} (the episode has "
+                    f"{episode_length} steps), or -1 for none"
+                )
         if self.fail_step != -1 and not 0 <= self.fail_actuator < n_actuators:
             raise ValueError(f"fail_actuator={self.fail_actuator}: this task has actuators 0..{n_actuators - 1}")
         if self.injury_step != -1 and not 0.0 <= self.injury_fraction <= 1.0:
@@ -47,8 +49,9 @@ class Perturbation:
         return self
 
     def as_array(self):
-        return jnp.asarray([self.fail_step, self.fail_actuator, self.injury_step, self.injury_fraction,
-                            self.switch_step], jnp.float32)
+        return jnp.asarray(
+            [self.fail_step, self.fail_actuator, self.injury_step, self.injury_fraction, self.switch_step], jnp.float32
+        )
 
 
 NO_PERTURBATION = Perturbation()
@@ -62,8 +65,9 @@ def episode_keys(key, n_targets: int):
 
 def injury_masks(net, key, fraction):
     """Per layer, 1 where a synapse survives the injury (``fraction`` of them are cut)."""
-    return tuple(jax.random.uniform(jax.random.fold_in(key, l), net.layer_shape(l)) >= fraction
-                 for l in range(net.n_layers))
+    return tuple(
+        jax.random.uniform(jax.random.fold_in(key, l), net.layer_shape(l)) >= fraction for l in range(net.n_layers)
+    )
 
 
 def make_rollout(task, net, controller: str, *, record: bool = False, devices: int = 1):
@@ -103,22 +107,34 @@ def make_rollout(task, net, controller: str, *, record: bool = False, devices: i
             action = jnp.where((perturb[0] >= 0) & (t >= perturb[0]), action * fail_mask, action)
             env_state = task.step(env_state, action)
             hidden = jnp.mean(snn_state.traces[1] - net.lam * carry[1].traces[1])  # this step's spikes
-            clipped = jnp.mean(jnp.abs(y) > 1.0)   # the fraction of the action the range cut
-            out = dict(reward=env_state.reward * alive, obs=obs, alive=alive, hidden=hidden * alive,
-                       clipped=clipped * alive,
-                       progress=task.progress(env_state), outcome=task.outcome(env_state))
+            clipped = jnp.mean(jnp.abs(y) > 1.0)  # the fraction of the action the range cut
+            out = dict(
+                reward=env_state.reward * alive,
+                obs=obs,
+                alive=alive,
+                hidden=hidden * alive,
+                clipped=clipped * alive,
+                progress=task.progress(env_state),
+                outcome=task.outcome(env_state),
+            )
             alive = alive * (1.0 - env_state.done)
             return (env_state, snn_state, alive), out
 
         start = task.outcome(env_state)
         _, out = jax.lax.scan(body, (env_state, snn_state, jnp.ones(())), jnp.arange(length))
         alive = out["alive"]
-        result = dict(returns=out["reward"].sum(), length=alive.sum(),
-                      obs_count=alive.sum(), obs_sum=(out["obs"] * alive[:, None]).sum(0),
-                      obs_sq=(out["obs"] ** 2 * alive[:, None]).sum(0),
-                      hidden_rate=out["hidden"].sum() / jnp.maximum(alive.sum(), 1.0),
-                      clipped_rate=out["clipped"].sum() / jnp.maximum(alive.sum(), 1.0),
-                      outcome=out["outcome"], outcome_start=start, alive=alive)
+        result = dict(
+            returns=out["reward"].sum(),
+            length=alive.sum(),
+            obs_count=alive.sum(),
+            obs_sum=(out["obs"] * alive[:, None]).sum(0),
+            obs_sq=(out["obs"] ** 2 * alive[:, None]).sum(0),
+            hidden_rate=out["hidden"].sum() / jnp.maximum(alive.sum(), 1.0),
+            clipped_rate=out["clipped"].sum() / jnp.maximum(alive.sum(), 1.0),
+            outcome=out["outcome"],
+            outcome_start=start,
+            alive=alive,
+        )
         if record:
             result.update(reward=out["reward"], progress=out["progress"])
         return result
@@ -128,9 +144,8 @@ def make_rollout(task, net, controller: str, *, record: bool = False, devices: i
     @jax.jit
     def run(thetas, real, targets, mean, std, key, perturb):
         keys = episode_keys(key, targets.shape[0])
-        out = jax.vmap(per_target, in_axes=(0, None, None, None, None, None))(thetas, targets, mean, std, keys,
-                                                                              perturb)
-        for name in ("obs_count", "obs_sum", "obs_sq"):   # padding rows (real = 0) count for nothing
+        out = jax.vmap(per_target, in_axes=(0, None, None, None, None, None))(thetas, targets, mean, std, keys, perturb)
+        for name in ("obs_count", "obs_sum", "obs_sq"):  # padding rows (real = 0) count for nothing
             weight = real.reshape(real.shape + (1,) * (out[name].ndim - 1))
             out[name] = (out[name] * weight).sum(axis=(0, 1))
         return out
@@ -141,15 +156,22 @@ def make_rollout(task, net, controller: str, *, record: bool = False, devices: i
         thetas = np.asarray(thetas, np.float32)
         count = len(thetas)
         real = np.ones(count, np.float32)
-        if spread is not None and count % devices:   # pad to a multiple of the devices, rows that count nothing
+        if spread is not None and count % devices:  # pad to a multiple of the devices, rows that count nothing
             pad = devices - count % devices
             thetas = np.concatenate([thetas, np.repeat(thetas[-1:], pad, axis=0)])
             real = np.concatenate([real, np.zeros(pad, np.float32)])
         thetas, real = jnp.asarray(thetas), jnp.asarray(real)
         if spread is not None:
             thetas, real = jax.device_put(thetas, spread), jax.device_put(real, spread)
-        out = run(thetas, real, jnp.asarray(targets, jnp.float32), jnp.asarray(mean, jnp.float32),
-                  jnp.asarray(std, jnp.float32), key, perturbation.as_array())
+        out = run(
+            thetas,
+            real,
+            jnp.asarray(targets, jnp.float32),
+            jnp.asarray(mean, jnp.float32),
+            jnp.asarray(std, jnp.float32),
+            key,
+            perturbation.as_array(),
+        )
         out = jax.tree_util.tree_map(np.asarray, out)
         return {name: value if name.startswith("obs_") else value[:count] for name, value in out.items()}
 
@@ -164,8 +186,10 @@ def _candidate_sharding(devices: int):
         return None
     available = jax.local_devices()
     if devices > len(available):
-        raise ValueError(f"devices={devices}: JAX sees {len(available)} local device(s) ({available[0].platform}); "
-                         "on a CPU, XLA_FLAGS=--xla_force_host_platform_device_count=N makes N of them")
+        raise ValueError(
+            f"devices={devices}: JAX sees {len(available)} local device(s) ({available[0].platform}); "
+            "on a CPU, XLA_FLAGS=--xla_force_host_platform_device_count=N makes N of them"
+        )
     from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
     return NamedSharding(Mesh(np.array(available[:devices]), ("candidates",)), PartitionSpec("candidates"))

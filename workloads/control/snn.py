@@ -30,9 +30,9 @@ from . import CONTROLLERS
 
 
 class SnnState(NamedTuple):
-    weights: tuple   # per layer (n_out, n_in)
-    v: tuple         # per layer (n_out,)
-    traces: tuple    # L + 1 entries; traces[0] is the input trace
+    weights: tuple  # per layer (n_out, n_in)
+    v: tuple  # per layer (n_out,)
+    traces: tuple  # L + 1 entries; traces[0] is the input trace
 
 
 def param_shapes(net: NetworkConfig, controller: str) -> list[tuple[str, int, tuple[int, int]]]:
@@ -52,7 +52,7 @@ def unflatten(net: NetworkConfig, controller: str, flat):
     layers: list[dict[str, Any]] = [dict() for _ in range(net.n_layers)]
     offset = 0
     for name, l, (r, c) in param_shapes(net, controller):
-        layers[l][name] = flat[offset:offset + r * c].reshape(r, c)
+        layers[l][name] = flat[offset : offset + r * c].reshape(r, c)
         offset += r * c
     return layers
 
@@ -63,9 +63,11 @@ def initial_state(net: NetworkConfig, controller: str, params) -> SnnState:
         weights = tuple(jnp.zeros(net.layer_shape(l), jnp.float32) for l in range(net.n_layers))
     else:
         weights = tuple(params[l]["weight"] for l in range(net.n_layers))
-    return SnnState(weights=weights,
-                    v=tuple(jnp.zeros(n, jnp.float32) for n in net.sizes[1:]),
-                    traces=tuple(jnp.zeros(n, jnp.float32) for n in net.sizes))
+    return SnnState(
+        weights=weights,
+        v=tuple(jnp.zeros(n, jnp.float32) for n in net.sizes[1:]),
+        traces=tuple(jnp.zeros(n, jnp.float32) for n in net.sizes),
+    )
 
 
 def step(net: NetworkConfig, controller: str, params, state: SnnState, x):
@@ -102,4 +104,3 @@ def step(net: NetworkConfig, controller: str, params, state: SnnState, x):
 def injure(state: SnnState, masks) -> SnnState:
     """Zero the synapses where ``masks[l]`` is 0 (the neural-injury perturbation)."""
     return state._replace(weights=tuple(w * m for w, m in zip(state.weights, masks)))
-

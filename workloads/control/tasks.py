@@ -48,8 +48,17 @@ import numpy as np
 
 from fireflyp.paths import cache_dir
 
-from . import (BACKENDS, ENCODINGS, LATEST_TASK_VERSION, TARGET_UNITS, TASK_VERSIONS, TASKS,  # noqa: F401
-               VERSION_ENCODING, feature_size, ur5e)
+from . import (
+    BACKENDS,
+    ENCODINGS,
+    LATEST_TASK_VERSION,
+    TARGET_UNITS,
+    TASK_VERSIONS,
+    TASKS,  # noqa: F401
+    VERSION_ENCODING,
+    feature_size,
+    ur5e,
+)
 
 warnings.filterwarnings("ignore", message="Brax System, piplines and environments")
 # compiled rollouts are reused across runs (compiling a Brax episode takes 20-60 s on 2 cores)
@@ -85,10 +94,11 @@ class Task:
 
     name: str
     target_size: int
-    env: Any            # the Brax environment, made by each task's __init__
+    env: Any  # the Brax environment, made by each task's __init__
 
-    def __init__(self, backend: str, episode_length: int, version: int = LATEST_TASK_VERSION,
-                 encoding: str | None = None):
+    def __init__(
+        self, backend: str, episode_length: int, version: int = LATEST_TASK_VERSION, encoding: str | None = None
+    ):
         if backend not in BACKENDS:
             raise ValueError(f"backend={backend!r}: expected one of {BACKENDS}")
         if episode_length < 1:
@@ -153,24 +163,37 @@ class Task:
 
 class AntDir(Task):
     name, target_size = "ant_dir", 1
-    KAPPA = 2.0   # version 2: von Mises concentration, a tuning curve ~1 rad wide at half height
+    KAPPA = 2.0  # version 2: von Mises concentration, a tuning curve ~1 rad wide at half height
 
     # the ant-direction task of the meta-RL literature (Finn et al. 2017, rllab's AntDir):
     # a control cost of 0.005‖a‖² and a survival bonus of 0.05, so that standing still
     # is not the best a policy can do (docs/design.md §7: with Brax's 0.5 and 1.0 it was)
-    def __init__(self, backend="spring", episode_length=200, version=LATEST_TASK_VERSION, encoding=None,
-                 healthy_reward=0.05, ctrl_cost_weight=0.005):
+    def __init__(
+        self,
+        backend="spring",
+        episode_length=200,
+        version=LATEST_TASK_VERSION,
+        encoding=None,
+        healthy_reward=0.05,
+        ctrl_cost_weight=0.005,
+    ):
         super().__init__(backend, episode_length, version, encoding)
-        self.env = envs.get_environment("ant", backend=backend, healthy_reward=healthy_reward,
-                                        ctrl_cost_weight=ctrl_cost_weight)
+        self.env = envs.get_environment(
+            "ant", backend=backend, healthy_reward=healthy_reward, ctrl_cost_weight=ctrl_cost_weight
+        )
 
     def step(self, state, action):
         nxt = self.env.step(state, action)
         theta = state.info["target"][0]
         m = nxt.metrics
-        reward = (jnp.cos(theta) * m["x_velocity"] + jnp.sin(theta) * m["y_velocity"]
-                  + m["reward_survive"] + m["reward_ctrl"] + m["reward_contact"])
-        return nxt.replace(reward=reward)   # Brax's step keeps state.info, the target with it
+        reward = (
+            jnp.cos(theta) * m["x_velocity"]
+            + jnp.sin(theta) * m["y_velocity"]
+            + m["reward_survive"]
+            + m["reward_ctrl"]
+            + m["reward_contact"]
+        )
+        return nxt.replace(reward=reward)  # Brax's step keeps state.info, the target with it
 
     def switched_target(self, target):
         """The opposite direction."""
@@ -186,7 +209,7 @@ class AntDir(Task):
         if self.encoding == "plain":
             return jnp.stack([jnp.cos(theta), jnp.sin(theta)])
         preferred = -math.pi + 2 * math.pi * jnp.arange(TARGET_UNITS) / TARGET_UNITS
-        tuning = jnp.exp(self.KAPPA * (jnp.cos(theta - preferred) - 1.0))   # 1 at the preferred angle
+        tuning = jnp.exp(self.KAPPA * (jnp.cos(theta - preferred) - 1.0))  # 1 at the preferred angle
         return jnp.concatenate([tuning, jnp.ones(1)])
 
     def outcome(self, state):
@@ -202,7 +225,7 @@ class AntDir(Task):
 
 class HalfCheetahVel(Task):
     name, target_size = "halfcheetah_vel", 1
-    V_RANGE = {1: (1.0, 10.0), 2: (0.0, 3.0)}   # m/s, per task version
+    V_RANGE = {1: (1.0, 10.0), 2: (0.0, 3.0)}  # m/s, per task version
 
     def __init__(self, backend="spring", episode_length=200, version=LATEST_TASK_VERSION, encoding=None):
         super().__init__(backend, episode_length, version, encoding)
@@ -212,8 +235,8 @@ class HalfCheetahVel(Task):
     def step(self, state, action):
         nxt = self.env.step(state, action)
         v_target = state.info["target"][0]
-        reward = -jnp.abs(nxt.metrics["x_velocity"] - v_target) - 0.01 * jnp.sum(action ** 2)
-        return nxt.replace(reward=reward)   # Brax's step keeps state.info, the target with it
+        reward = -jnp.abs(nxt.metrics["x_velocity"] - v_target) - 0.01 * jnp.sum(action**2)
+        return nxt.replace(reward=reward)  # Brax's step keeps state.info, the target with it
 
     def switched_target(self, target):
         """The velocity mirrored in the task's range: slow becomes fast, fast slow."""
@@ -229,7 +252,7 @@ class HalfCheetahVel(Task):
             return ((v - mid) / half)[None]
         spacing = (self.v_high - self.v_low) / TARGET_UNITS
         preferred = self.v_low + spacing * (jnp.arange(TARGET_UNITS) + 0.5)
-        tuning = jnp.exp(-0.5 * ((v - preferred) / spacing) ** 2)   # neighbours cross at 0.61
+        tuning = jnp.exp(-0.5 * ((v - preferred) / spacing) ** 2)  # neighbours cross at 0.61
         return jnp.concatenate([tuning, jnp.ones(1)])
 
     def outcome(self, state):
@@ -248,7 +271,7 @@ class HalfCheetahVel(Task):
 
 class Ur5eReach(Task):
     name, target_size = "ur5e_reach", 3
-    REACHED = 0.05          # m
+    REACHED = 0.05  # m
     BONUS = 1.0
     PROGRESS_GAIN = 10.0
 
@@ -260,8 +283,14 @@ class Ur5eReach(Task):
         key_env, key_goals = jax.random.split(key)
         state = self.env.reset(key_env)
         goal = jnp.asarray(target, jnp.float32)
-        return state.replace(info={**state.info, "target": goal, "goal_key": key_goals,
-                                   "distance": jnp.linalg.norm(self.env.ee(state.pipeline_state) - goal)})
+        return state.replace(
+            info={
+                **state.info,
+                "target": goal,
+                "goal_key": key_goals,
+                "distance": jnp.linalg.norm(self.env.ee(state.pipeline_state) - goal),
+            }
+        )
 
     def step(self, state, action):
         nxt = self.env.step(state, action)
@@ -270,12 +299,16 @@ class Ur5eReach(Task):
         reached = distance < self.REACHED
         key, sub = jax.random.split(state.info["goal_key"])
         new_goal = jnp.where(reached, sample_goals(sub, ()), goal)
-        reward = (self.PROGRESS_GAIN * (state.info["distance"] - distance) + self.BONUS * reached
-                  - 0.01 * jnp.sum(action ** 2))
+        reward = (
+            self.PROGRESS_GAIN * (state.info["distance"] - distance) + self.BONUS * reached - 0.01 * jnp.sum(action**2)
+        )
         new_distance = jnp.where(reached, jnp.linalg.norm(self.env.ee(nxt.pipeline_state) - new_goal), distance)
         metrics = {**nxt.metrics, "reached": nxt.metrics["reached"] + reached}
-        return nxt.replace(reward=reward, metrics=metrics,
-                           info={**nxt.info, "target": new_goal, "goal_key": key, "distance": new_distance})
+        return nxt.replace(
+            reward=reward,
+            metrics=metrics,
+            info={**nxt.info, "target": new_goal, "goal_key": key, "distance": new_distance},
+        )
 
     def switched_target(self, target):
         """The goal turned half a circle about the shoulder's vertical axis."""
@@ -360,12 +393,18 @@ def _rotate(quat, vec):
 DEFAULT_BACKEND = {"ant_dir": "spring", "halfcheetah_vel": "spring", "ur5e_reach": "generalized"}
 
 
-def make_task(name: str, backend: str | None = None, episode_length: int = 200,
-              version: int = LATEST_TASK_VERSION, encoding: str | None = None) -> Task:
+def make_task(
+    name: str,
+    backend: str | None = None,
+    episode_length: int = 200,
+    version: int = LATEST_TASK_VERSION,
+    encoding: str | None = None,
+) -> Task:
     """``backend=None``: the task's default (spring; generalized for the arm, see :mod:`.ur5e`);
     ``version``, ``encoding``: the targets and how the controller sees them (the module's docstring)."""
     classes = {"ant_dir": AntDir, "halfcheetah_vel": HalfCheetahVel, "ur5e_reach": Ur5eReach}
     if name not in classes:
         raise ValueError(f"task={name!r}: expected one of {TASKS}")
-    return classes[name](backend=backend or DEFAULT_BACKEND[name], episode_length=episode_length, version=version,
-                         encoding=encoding)
+    return classes[name](
+        backend=backend or DEFAULT_BACKEND[name], episode_length=episode_length, version=version, encoding=encoding
+    )

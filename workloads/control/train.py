@@ -54,22 +54,22 @@ class TrainConfig:
     task: str = "ant_dir"
     controller: str = "plastic"
     generations: int = 100
-    population: int = POPULATION    # this and max_speed: the package's __init__ says why
+    population: int = POPULATION  # this and max_speed: the package's __init__ says why
     episode_length: int = 200
-    backend: str | None = None      # None: the task's default
+    backend: str | None = None  # None: the task's default
     seed: int = 0
     sigma_init: float = 1.0
     max_speed: float = MAX_SPEED
-    coefficients: str = "synapse"   # policy.SearchSpace: per synapse, or pre/post factors
-    max_env_steps: int | None = None   # stop once this many environment steps are spent (equal budgets)
-    term_scale: tuple = (1.0, 1.0, 1.0, 1.0)   # multipliers of policy.PLASTIC_SCALE (α, β, γ, δ)
-    task_version: int = LATEST_TASK_VERSION     # tasks.py: the targets (the cheetah's range)
-    target_encoding: str | None = None          # tasks.ENCODINGS; None: the version's own
-    readout_scale: float = READOUT_SCALE        # policy.READOUT_SCALE: the readout's rule terms
-    fitness: str = "per_target"                 # FITNESS: how returns on the targets become one number
-    envs_per_call: int = ENVS_PER_CALL          # episodes per compiled call (speed only)
-    devices: int = 1                            # JAX devices sharing each call's candidates (rollout.py)
-    rank_check_every: int = 10                  # generations between rank checks; 0: none
+    coefficients: str = "synapse"  # policy.SearchSpace: per synapse, or pre/post factors
+    max_env_steps: int | None = None  # stop once this many environment steps are spent (equal budgets)
+    term_scale: tuple = (1.0, 1.0, 1.0, 1.0)  # multipliers of policy.PLASTIC_SCALE (α, β, γ, δ)
+    task_version: int = LATEST_TASK_VERSION  # tasks.py: the targets (the cheetah's range)
+    target_encoding: str | None = None  # tasks.ENCODINGS; None: the version's own
+    readout_scale: float = READOUT_SCALE  # policy.READOUT_SCALE: the readout's rule terms
+    fitness: str = "per_target"  # FITNESS: how returns on the targets become one number
+    envs_per_call: int = ENVS_PER_CALL  # episodes per compiled call (speed only)
+    devices: int = 1  # JAX devices sharing each call's candidates (rollout.py)
+    rank_check_every: int = 10  # generations between rank checks; 0: none
 
     def __post_init__(self):
         import math
@@ -97,10 +97,17 @@ class TrainConfig:
 
 
 FITNESS = ("per_target", "sum")
-DEFAULTS = json.loads(json.dumps(dataclasses.asdict(TrainConfig())))   # as a checkpoint holds them
+DEFAULTS = json.loads(json.dumps(dataclasses.asdict(TrainConfig())))  # as a checkpoint holds them
 # a checkpoint written before these fields existed ran with these values, not today's defaults
-BEFORE_FIELDS = dict(task_version=1, target_encoding=None, readout_scale=1.0, fitness="sum", envs_per_call=128,
-                     rank_check_every=0, devices=1)
+BEFORE_FIELDS = dict(
+    task_version=1,
+    target_encoding=None,
+    readout_scale=1.0,
+    fitness="sum",
+    envs_per_call=128,
+    rank_check_every=0,
+    devices=1,
+)
 # may change between a run and its resume: the budget, and how the work is cut (not what it computes)
 BUDGET = ("generations", "max_env_steps", "envs_per_call", "rank_check_every", "devices")
 
@@ -135,12 +142,14 @@ def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int
     with open_npz(path, "PGPE checkpoint") as data:
         try:
             saved = saved_config(data)
-            asked = json.loads(json.dumps(dataclasses.asdict(config)))   # tuples compare as the saved lists
+            asked = json.loads(json.dumps(dataclasses.asdict(config)))  # tuples compare as the saved lists
             diff = {k: (saved[k], v) for k, v in asked.items() if k not in BUDGET and saved[k] != v}
             if diff:  # a larger budget than before is a resume that goes further
-                raise ValueError(f"{path}: checkpoint of a different run (saved vs asked: {diff}); "
-                                 "use another --out or the same settings")
-            pgpe.load_state_dict(data)   # takes its own fields; it knows the numpy PGPE's checkpoints
+                raise ValueError(
+                    f"{path}: checkpoint of a different run (saved vs asked: {diff}); "
+                    "use another --out or the same settings"
+                )
+            pgpe.load_state_dict(data)  # takes its own fields; it knows the numpy PGPE's checkpoints
             try:
                 norm = RunningNorm.from_arrays(data)
             except ValueError as err:
@@ -154,8 +163,13 @@ def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int
 
 
 def _save_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm: RunningNorm, env_steps: int) -> None:
-    save_npz_atomically(path, config=np.array(json.dumps(dataclasses.asdict(config))), **pgpe.state_dict(),
-                        env_steps=np.array(env_steps), **norm.to_arrays())
+    save_npz_atomically(
+        path,
+        config=np.array(json.dumps(dataclasses.asdict(config))),
+        **pgpe.state_dict(),
+        env_steps=np.array(env_steps),
+        **norm.to_arrays(),
+    )
 
 
 def _trim_log(log: Path, generations: int) -> None:
@@ -167,7 +181,7 @@ def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Pol
     """Train (or resume) into ``out``, holding the folder for the run
     (:func:`fireflyp.paths.run_lock`: a second run on it is refused by name)."""
     out = Path(out)
-    with run_lock(out, " ".join(_command(config, out))):   # also clears a SIGKILLed checkpoint's temporary
+    with run_lock(out, " ".join(_command(config, out))):  # also clears a SIGKILLed checkpoint's temporary
         return _train(out, config, progress)
 
 
@@ -184,69 +198,92 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> Policy:
     null = NullWalk(space.dim, config, pgpe.generation)
     rollout = make_rollout(task, net, config.controller, devices=config.devices)
     targets = task.training_targets()
-    chunk = max(1, config.envs_per_call // len(targets))   # candidates per compiled call
+    chunk = max(1, config.envs_per_call // len(targets))  # candidates per compiled call
     base_key = jax.random.PRNGKey(config.seed)
     started = time.time()
     # the bar counts what bounds the run: environment steps under a step budget, else generations
     by_steps = config.max_env_steps is not None
-    bar = tqdm(total=config.max_env_steps if by_steps else config.generations,
-               initial=env_steps if by_steps else pgpe.generation, unit="step" if by_steps else "gen",
-               unit_scale=by_steps, desc=f"{config.task} {config.controller}", disable=not progress, file=sys.stderr)
+    bar = tqdm(
+        total=config.max_env_steps if by_steps else config.generations,
+        initial=env_steps if by_steps else pgpe.generation,
+        unit="step" if by_steps else "gen",
+        unit_scale=by_steps,
+        desc=f"{config.task} {config.controller}",
+        disable=not progress,
+        file=sys.stderr,
+    )
     for generation in range(pgpe.generation, config.generations):
         if config.max_env_steps is not None and env_steps >= config.max_env_steps:
             break
         z = pgpe.ask()
-        thetas = space.theta(np.concatenate([z, pgpe.mean[None]]))   # the last row: the current mean
+        thetas = space.theta(np.concatenate([z, pgpe.mean[None]]))  # the last row: the current mean
         key = jax.random.fold_in(base_key, generation)
         result = _episodes(rollout, thetas, targets, norm, key, chunk)
         returns = result["returns"]
         if not np.isfinite(returns).all():
-            raise ValueError(f"generation {generation}: {int((~np.isfinite(returns).all(axis=1)).sum())} "
-                             "candidate(s) with a non-finite return (the simulation diverged); "
-                             "the last checkpoint is kept")
+            raise ValueError(
+                f"generation {generation}: {int((~np.isfinite(returns).all(axis=1)).sum())} "
+                "candidate(s) with a non-finite return (the simulation diverged); "
+                "the last checkpoint is kept"
+            )
         fitness = shaped_fitness(returns[:-1], config.fitness)
         entry: dict[str, Any] = {"generation": generation}
         if config.rank_check_every and generation % config.rank_check_every == 0:
             again = _episodes(rollout, thetas[:-1], targets, norm, jax.random.fold_in(key, RANK_CHECK_KEY), chunk)
             rho = spearman(fitness, shaped_fitness(again["returns"], config.fitness))
-            entry.update(rank_rho=rho if np.isfinite(rho) else None,   # None: a constant fitness, no ranks
-                         check_env_steps=int(again["length"].sum()))
+            entry.update(
+                rank_rho=rho if np.isfinite(rho) else None,  # None: a constant fitness, no ranks
+                check_env_steps=int(again["length"].sum()),
+            )
         pgpe.tell(fitness)
         null.step()
         norm.update(result["obs_count"], result["obs_sum"], result["obs_sq"])
         env_steps += int(result["length"].sum())
         mean_returns = returns[-1]
         raw = returns[:-1].sum(axis=1)
-        entry.update(fitness_mean=float(raw.mean()), fitness_max=float(raw.max()),
-                     mean_policy_return=float(mean_returns.mean()), mean_policy_returns=mean_returns.tolist(),
-                     sigma_mean=float(pgpe.sigma.mean()), sigma_by_term=_sigma_by_term(space, pgpe.sigma),
-                     mean_rms=rms(pgpe.mean), null_mean_rms=rms(null.mean),
-                     mean_policy_clipped=float(result["clipped_rate"][-1].mean()),
-                     hidden_rate=float(result["hidden_rate"].mean()),
-                     episode_length=float(result["length"].mean()), env_steps=env_steps,
-                     seconds=round(time.time() - started, 1))
+        entry.update(
+            fitness_mean=float(raw.mean()),
+            fitness_max=float(raw.max()),
+            mean_policy_return=float(mean_returns.mean()),
+            mean_policy_returns=mean_returns.tolist(),
+            sigma_mean=float(pgpe.sigma.mean()),
+            sigma_by_term=_sigma_by_term(space, pgpe.sigma),
+            mean_rms=rms(pgpe.mean),
+            null_mean_rms=rms(null.mean),
+            mean_policy_clipped=float(result["clipped_rate"][-1].mean()),
+            hidden_rate=float(result["hidden_rate"].mean()),
+            episode_length=float(result["length"].mean()),
+            env_steps=env_steps,
+            seconds=round(time.time() - started, 1),
+        )
         with log.open("a") as f:
             f.write(json.dumps(entry) + "\n")
         _save_checkpoint(checkpoint, config, pgpe, norm, env_steps)
         bar.update(int(result["length"].sum()) if by_steps else 1)
-        bar.set_postfix(mean_return=f"{entry['mean_policy_return']:.1f}",
-                        drift=f"{entry['mean_rms'] / max(entry['null_mean_rms'], 1e-12):.2f}x noise")
+        bar.set_postfix(
+            mean_return=f"{entry['mean_policy_return']:.1f}",
+            drift=f"{entry['mean_rms'] / max(entry['null_mean_rms'], 1e-12):.2f}x noise",
+        )
     bar.close()
-    meta = dict(training=dataclasses.asdict(config), generations_done=pgpe.generation, env_steps=env_steps,
-                command=" ".join(_command(config, out)))
+    meta = dict(
+        training=dataclasses.asdict(config),
+        generations_done=pgpe.generation,
+        env_steps=env_steps,
+        command=" ".join(_command(config, out)),
+    )
     policy = Policy(config.task, config.controller, net, space.theta(pgpe.mean[None])[0], norm, meta)
     save_policy(out / "policy.npz", policy)
     return policy
 
 
-RANK_CHECK_KEY = 1 << 30   # folded into a generation's key: the rank check's second set of episodes
+RANK_CHECK_KEY = 1 << 30  # folded into a generation's key: the rank check's second set of episodes
 
 
 def _episodes(rollout, thetas, targets, norm: RunningNorm, key, chunk: int) -> dict:
     """The rollout over ``thetas`` ``chunk`` candidates per call (every call shares ``key``, so
     a candidate's episodes do not depend on how the rows are cut): per-episode arrays
     concatenated, the observation moments summed."""
-    parts = [rollout(thetas[i:i + chunk], targets, norm.mean, norm.std, key) for i in range(0, len(thetas), chunk)]
+    parts = [rollout(thetas[i : i + chunk], targets, norm.mean, norm.std, key) for i in range(0, len(thetas), chunk)]
     merged = {}
     for name in parts[0]:
         values = [part[name] for part in parts]
@@ -277,7 +314,7 @@ def spearman(a, b) -> float:
     """Spearman's rank correlation (NaN when either side is constant)."""
     ra, rb = _ranks(np.asarray(a, np.float64)), _ranks(np.asarray(b, np.float64))
     ra, rb = ra - ra.mean(), rb - rb.mean()
-    denominator = np.sqrt((ra ** 2).sum() * (rb ** 2).sum())
+    denominator = np.sqrt((ra**2).sum() * (rb**2).sum())
     return float((ra * rb).sum() / denominator) if denominator > 0 else float("nan")
 
 
@@ -294,7 +331,7 @@ class NullWalk:
     """The run's PGPE fed random fitness: how far noise alone moves the mean. Deterministic in
     the seed and the settings, so a resumed run replays it to where its checkpoint is."""
 
-    SEED_OFFSET = 7919   # its own stream of samples, apart from the run's
+    SEED_OFFSET = 7919  # its own stream of samples, apart from the run's
 
     def __init__(self, dim: int, config: TrainConfig, generations_done: int = 0):
         self._pgpe = Pgpe(dim, config.pgpe(), seed=config.seed + self.SEED_OFFSET)
@@ -313,19 +350,47 @@ class NullWalk:
 
 
 def _command(config: TrainConfig, out: Path) -> list[str]:
-    return ["fireflyp", "control", "train", "--task", config.task, "--controller", config.controller,
-            "--generations", str(config.generations), "--population", str(config.population),
-            "--episode-length", str(config.episode_length), "--seed", str(config.seed),
-            "--coefficients", config.coefficients, "--max-speed", f"{config.max_speed:g}",
-            "--sigma-init", f"{config.sigma_init:g}", "--term-scale", ",".join(f"{v:g}" for v in config.term_scale),
-            "--task-version", str(config.task_version),
-            *(["--target-encoding", config.target_encoding] if config.target_encoding else []),
-            "--readout-scale", f"{config.readout_scale:g}",
-            "--fitness", config.fitness, "--envs-per-call", str(config.envs_per_call),
-            "--rank-check-every", str(config.rank_check_every),
-            *(["--devices", str(config.devices)] if config.devices > 1 else []), "--out", str(out),
-            *(["--max-env-steps", str(config.max_env_steps)] if config.max_env_steps else []),
-            *(["--backend", config.backend] if config.backend else [])]
+    return [
+        "fireflyp",
+        "control",
+        "train",
+        "--task",
+        config.task,
+        "--controller",
+        config.controller,
+        "--generations",
+        str(config.generations),
+        "--population",
+        str(config.population),
+        "--episode-length",
+        str(config.episode_length),
+        "--seed",
+        str(config.seed),
+        "--coefficients",
+        config.coefficients,
+        "--max-speed",
+        f"{config.max_speed:g}",
+        "--sigma-init",
+        f"{config.sigma_init:g}",
+        "--term-scale",
+        ",".join(f"{v:g}" for v in config.term_scale),
+        "--task-version",
+        str(config.task_version),
+        *(["--target-encoding", config.target_encoding] if config.target_encoding else []),
+        "--readout-scale",
+        f"{config.readout_scale:g}",
+        "--fitness",
+        config.fitness,
+        "--envs-per-call",
+        str(config.envs_per_call),
+        "--rank-check-every",
+        str(config.rank_check_every),
+        *(["--devices", str(config.devices)] if config.devices > 1 else []),
+        "--out",
+        str(out),
+        *(["--max-env-steps", str(config.max_env_steps)] if config.max_env_steps else []),
+        *(["--backend", config.backend] if config.backend else []),
+    ]
 
 
 def run_label(run) -> tuple[str, Path]:

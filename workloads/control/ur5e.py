@@ -40,7 +40,7 @@ def _fmt(values) -> str:
     return " ".join(f"{v:.9g}" for v in values)
 
 
-RATED_SPEED = math.pi   # rad/s
+RATED_SPEED = math.pi  # rad/s
 # reflected rotor inertia of the harmonic drives (kg·m²): also what keeps the stiff joint
 # damping stable at a 25 ms physics step (damping·dt/armature < 1)
 ARMATURE = (2.0, 2.0, 2.0, 0.5, 0.5, 0.5)
@@ -51,23 +51,29 @@ def mjcf(timestep: float = 0.025) -> str:
     bodies, closing = [], []
     indent = "    "
     for i in range(6):
-        offset = (DH_A[i], 0.0, DH_D[i])             # from joint i's frame to joint i+1's
+        offset = (DH_A[i], 0.0, DH_D[i])  # from joint i's frame to joint i+1's
         length = math.hypot(offset[0], offset[2])
         pos = "0 0 0" if i == 0 else _fmt((DH_A[i - 1], 0.0, DH_D[i - 1]))
         euler = "0 0 0" if i == 0 else _fmt((DH_ALPHA[i - 1], 0.0, 0.0))
         pad = indent * (i + 2)
         bodies.append(f'{pad}<body name="link{i + 1}" pos="{pos}" euler="{euler}">')
-        bodies.append(f'{pad}  <joint name="{JOINT_NAMES[i]}" type="hinge" axis="0 0 1" range="-3.1416 3.1416" '
-                      f'damping="{TORQUE_LIMIT[i] / RATED_SPEED:.4g}" armature="{ARMATURE[i]}"/>')
+        bodies.append(
+            f'{pad}  <joint name="{JOINT_NAMES[i]}" type="hinge" axis="0 0 1" range="-3.1416 3.1416" '
+            f'damping="{TORQUE_LIMIT[i] / RATED_SPEED:.4g}" armature="{ARMATURE[i]}"/>'
+        )
         if length > 0:
-            bodies.append(f'{pad}  <geom type="capsule" fromto="0 0 0 {_fmt(offset)}" size="{LINK_RADIUS[i]}" '
-                          f'mass="{LINK_MASS[i]}"/>')
+            bodies.append(
+                f'{pad}  <geom type="capsule" fromto="0 0 0 {_fmt(offset)}" size="{LINK_RADIUS[i]}" '
+                f'mass="{LINK_MASS[i]}"/>'
+            )
         else:
             bodies.append(f'{pad}  <geom type="sphere" size="{LINK_RADIUS[i]}" mass="{LINK_MASS[i]}"/>')
         closing.append(f"{pad}</body>")
     site = indent * 8 + f'<site name="ee" pos="{_fmt((DH_A[5], 0.0, DH_D[5]))}" size="0.01"/>'
-    motors = "\n".join(f'    <motor joint="{name}" gear="{limit:g}" ctrlrange="-1 1" ctrllimited="true"/>'
-                       for name, limit in zip(JOINT_NAMES, TORQUE_LIMIT))
+    motors = "\n".join(
+        f'    <motor joint="{name}" gear="{limit:g}" ctrlrange="-1 1" ctrllimited="true"/>'
+        for name, limit in zip(JOINT_NAMES, TORQUE_LIMIT)
+    )
     return f"""<mujoco model="ur5e">
   <compiler angle="radian" inertiafromgeom="true"/>
   <option timestep="{timestep}" gravity="0 0 0"/>
@@ -92,8 +98,7 @@ def forward_kinematics(q) -> np.ndarray:
     t = np.eye(4)
     for theta, d, a, alpha in zip(q, DH_D, DH_A, DH_ALPHA):
         ct, st, ca, sa = math.cos(theta), math.sin(theta), math.cos(alpha), math.sin(alpha)
-        t = t @ np.array([[ct, -st * ca, st * sa, a * ct],
-                          [st, ct * ca, -ct * sa, a * st],
-                          [0.0, sa, ca, d],
-                          [0.0, 0.0, 0.0, 1.0]])
+        t = t @ np.array(
+            [[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st], [0.0, sa, ca, d], [0.0, 0.0, 0.0, 1.0]]
+        )
     return t[:3, 3]

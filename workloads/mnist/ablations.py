@@ -42,15 +42,36 @@ def run_ablations(out: str | Path, epochs: int = 5, eval_limit: int | None = 200
         folder = out / name
         meta = train(folder, TrainConfig(epochs=epochs, timesteps=timesteps, variant=variant, seed=seed))
         fp16 = evaluate(folder / "coeffs.npz", split="validation", limit=eval_limit)
-        rows.append({"run": name, "variant": variant, "timesteps": timesteps, "epochs": epochs,
-                     "float32_validation_accuracy": meta["validation_accuracy_float32"],
-                     "fp16_validation_accuracy": fp16.accuracy, "fp16_images": fp16.count,
-                     "train_seconds": meta["wall_seconds"], "gate": "on", "coeffs": str(folder / "coeffs.npz")})
+        rows.append(
+            {
+                "run": name,
+                "variant": variant,
+                "timesteps": timesteps,
+                "epochs": epochs,
+                "float32_validation_accuracy": meta["validation_accuracy_float32"],
+                "fp16_validation_accuracy": fp16.accuracy,
+                "fp16_images": fp16.count,
+                "train_seconds": meta["wall_seconds"],
+                "gate": "on",
+                "coeffs": str(folder / "coeffs.npz"),
+            }
+        )
         if name == "full_T4":
             gated = evaluate(folder / "coeffs.npz", split="validation", limit=eval_limit, plasticity=False)
-            rows.append({"run": "full_T4_gate_off", "variant": variant, "timesteps": timesteps, "epochs": epochs,
-                         "float32_validation_accuracy": None, "fp16_validation_accuracy": gated.accuracy,
-                         "fp16_images": gated.count, "train_seconds": 0.0, "gate": "off", "coeffs": None})
+            rows.append(
+                {
+                    "run": "full_T4_gate_off",
+                    "variant": variant,
+                    "timesteps": timesteps,
+                    "epochs": epochs,
+                    "float32_validation_accuracy": None,
+                    "fp16_validation_accuracy": gated.accuracy,
+                    "fp16_images": gated.count,
+                    "train_seconds": 0.0,
+                    "gate": "off",
+                    "coeffs": None,
+                }
+            )
         write_result(out / "ablations.json", rows)
     plot(rows, out / "ablations.png")
     return rows
@@ -69,8 +90,12 @@ def plot(rows: list[dict], path: Path) -> None:
     plt = pyplot()
     names = [r["run"] for r in rows]
     fig, ax = plt.subplots(figsize=(8, 3.6))
-    ax.bar(range(len(rows)), [100 * r["fp16_validation_accuracy"] for r in rows], color="tab:blue",
-           label=f"FP16 golden (first {rows[0]['fp16_images']} validation)")
+    ax.bar(
+        range(len(rows)),
+        [100 * r["fp16_validation_accuracy"] for r in rows],
+        color="tab:blue",
+        label=f"FP16 golden (first {rows[0]['fp16_images']} validation)",
+    )
     f32 = [(i, 100 * r["float32_validation_accuracy"]) for i, r in enumerate(rows) if r["float32_validation_accuracy"]]
     ax.plot([i for i, _ in f32], [v for _, v in f32], "o", color="tab:orange", label="float32 (10k validation)")
     ax.axhline(97.5, color="gray", ls="--", lw=1, label="paper 97.5 %")
@@ -86,10 +111,14 @@ def plot(rows: list[dict], path: Path) -> None:
 
 def markdown_table(rows: list[dict]) -> str:
     """The ablation rows as the Markdown table of docs/mnist.md."""
-    lines = ["| run | variant | T | gate | float32, 10 k validation | FP16 golden, validation | train wall (s) |",
-             "|---|---|---:|---|---:|---:|---:|"]
+    lines = [
+        "| run | variant | T | gate | float32, 10 k validation | FP16 golden, validation | train wall (s) |",
+        "|---|---|---:|---|---:|---:|---:|",
+    ]
     for r in rows:
         f32 = "—" if r["float32_validation_accuracy"] is None else f"{100 * r['float32_validation_accuracy']:.2f} %"
-        lines.append(f"| {r['run']} | {r['variant']} | {r['timesteps']} | {r['gate']} | {f32} | "
-                     f"{100 * r['fp16_validation_accuracy']:.2f} % ({r['fp16_images']}) | {r['train_seconds']:.0f} |")
+        lines.append(
+            f"| {r['run']} | {r['variant']} | {r['timesteps']} | {r['gate']} | {f32} | "
+            f"{100 * r['fp16_validation_accuracy']:.2f} % ({r['fp16_images']}) | {r['train_seconds']:.0f} |"
+        )
     return "\n".join(lines)

@@ -27,19 +27,34 @@ from .data import pixels_fp16, split_arrays
 from .results import MnistEvaluation
 from .shipped import SHIPPED, coeffs_file, load_coeffs
 
-if TYPE_CHECKING:   # torch only when the torch engine runs
+if TYPE_CHECKING:  # torch only when the torch engine runs
     from fireflyp.golden_torch import TorchGolden
 
 # the golden model, or an RTL simulator of the registry (MyHDL's own: hours per image at this size)
 BACKENDS = ("golden", *(name for name in SIMULATORS if name != "myhdl"))
 
 
-def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", start: int = 0,
-             limit: int | None = None,
-             timesteps: int | None = None, batch: int = 32, plasticity: bool = True, engine: str = "torch",
-             encoding: str = "direct", seed: int = 0, hw: HardwareConfig | None = None,
-             progress: bool = True, workers: int = 1, shards: str | Path | None = None,
-             state_every: int = 1, executor: str = "process", ray_address: str | None = None) -> MnistEvaluation:
+def evaluate(
+    coeffs_path=None,
+    *,
+    backend: str = "golden",
+    split: str = "test",
+    start: int = 0,
+    limit: int | None = None,
+    timesteps: int | None = None,
+    batch: int = 32,
+    plasticity: bool = True,
+    engine: str = "torch",
+    encoding: str = "direct",
+    seed: int = 0,
+    hw: HardwareConfig | None = None,
+    progress: bool = True,
+    workers: int = 1,
+    shards: str | Path | None = None,
+    state_every: int = 1,
+    executor: str = "process",
+    ray_address: str | None = None,
+) -> MnistEvaluation:
     """Accuracy on images ``start .. start+limit`` of ``split`` (``test``, or
     ``validation`` to compare choices), with per-image predictions and the cycle
     model's frames/s for the activity actually seen. On an RTL backend, ``workers``
@@ -75,13 +90,24 @@ def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", 
 
         # the digest, not only the path, among a shard's settings: a shard of another
         # rule kept under the same name (the shipped one, retrained) is refused on resume
-        job = {"coeffs": None if coeffs_path is None else str(coeffs_path),
-               "coeffs_digest": file_digest(coeffs_file(coeffs_path)), "verilog": verilog_digest(net, hw),
-               "backend": backend, "split": split, "first": start, "stop": stop, "timesteps": timesteps,
-               "plasticity": plasticity, "encoding": encoding, "seed": seed, "hw": hw.to_dict(),
-               "state_every": state_every}
-        return _evaluate_rtl(job, hw, shards=shards, workers=workers, progress=progress,
-                             executor=(executor, ray_address))
+        job = {
+            "coeffs": None if coeffs_path is None else str(coeffs_path),
+            "coeffs_digest": file_digest(coeffs_file(coeffs_path)),
+            "verilog": verilog_digest(net, hw),
+            "backend": backend,
+            "split": split,
+            "first": start,
+            "stop": stop,
+            "timesteps": timesteps,
+            "plasticity": plasticity,
+            "encoding": encoding,
+            "seed": seed,
+            "hw": hw.to_dict(),
+            "state_every": state_every,
+        }
+        return _evaluate_rtl(
+            job, hw, shards=shards, workers=workers, progress=progress, executor=(executor, ray_address)
+        )
     model: Golden | TorchGolden
     if engine == "torch":
         from fireflyp.golden_torch import TorchGolden
@@ -111,20 +137,33 @@ def evaluate(coeffs_path=None, *, backend: str = "golden", split: str = "test", 
     hits = int((np.array(predictions) == labels[start:stop]).sum())
     mean_cycles = float(np.mean(image_cycles))
     return MnistEvaluation(
-        backend=backend, engine=engine, coeffs=str(coeffs_path or "shipped"), split=split, start=start,
-        count=stop - start, correct=hits, timesteps=timesteps, plasticity=plasticity, encoding=encoding,
-        wall_seconds=time.time() - began, clock_mhz=hw.clock_mhz, lanes=hw.lanes, cycles_per_image=mean_cycles,
+        backend=backend,
+        engine=engine,
+        coeffs=str(coeffs_path or "shipped"),
+        split=split,
+        start=start,
+        count=stop - start,
+        correct=hits,
+        timesteps=timesteps,
+        plasticity=plasticity,
+        encoding=encoding,
+        wall_seconds=time.time() - began,
+        clock_mhz=hw.clock_mhz,
+        lanes=hw.lanes,
+        cycles_per_image=mean_cycles,
         fps=cycles.frames_per_second(mean_cycles, hw),
         cycles_source="fireflyp.cycles model on the golden model's activity (not RTL)",
-        predictions=predictions)
+        predictions=predictions,
+    )
 
 
 def _image_cycles(net, hw, activity, plasticity) -> int:
-    return (cycles.run_cycles(net, hw, list(activity), plasticity=plasticity)
-            - cycles.epilogue_cycles(net, hw, plasticity=plasticity))
+    return cycles.run_cycles(net, hw, list(activity), plasticity=plasticity) - cycles.epilogue_cycles(
+        net, hw, plasticity=plasticity
+    )
 
 
-SHARD_IMAGES = 20        # images per shard file of a sharded RTL run
+SHARD_IMAGES = 20  # images per shard file of a sharded RTL run
 
 
 def verilog_digest(net: NetworkConfig, hw: HardwareConfig) -> str:
@@ -158,23 +197,31 @@ def _rtl_images(job: dict) -> list[dict]:
     with Accelerator(net, coeffs, hw, job["backend"], plasticity=job["plasticity"]) as acc:
         lockstep = Lockstep(acc, golden, hw, plasticity=job["plasticity"])
         for i in range(job["first"], job["stop"]):
-            x = pixels_fp16(images[i:i + 1])
-            rng = np.random.default_rng([job["seed"], i])      # one stream per image: any sharding, same spikes
+            x = pixels_fp16(images[i : i + 1])
+            rng = np.random.default_rng([job["seed"], i])  # one stream per image: any sharding, same spikes
             lockstep.reset()
             total, total_golden = np.zeros(net.sizes[-1]), np.zeros(net.sizes[-1])
             for _ in range(job["timesteps"]):
                 step_x = x if job["encoding"] == "direct" else (rng.random(x.shape) < x).astype(np.float16)
                 total += lockstep.step(step_x)[0]
                 total_golden += lockstep.golden_outputs[0]
-            last = lockstep.steps[-1]        # the counts before the state is read: no drain counted
+            last = lockstep.steps[-1]  # the counts before the state is read: no drain counted
             check_state = (i - job["first"] + 1) % job["state_every"] == 0 or i == job["stop"] - 1
             if not lockstep.bit_divergences and check_state:
                 lockstep.check_state()
             diverged = lockstep.bit_divergences[0] if lockstep.bit_divergences else None
-            records.append({"image": i, "label": int(labels[i]), "prediction": int(total.argmax()),
-                            "golden_prediction": int(total_golden.argmax()), "cycles": last.cycles,
-                            "model_cycles": last.model_cycles,
-                            "mismatch": None if diverged is None else str(diverged), "state_checked": check_state})
+            records.append(
+                {
+                    "image": i,
+                    "label": int(labels[i]),
+                    "prediction": int(total.argmax()),
+                    "golden_prediction": int(total_golden.argmax()),
+                    "cycles": last.cycles,
+                    "model_cycles": last.model_cycles,
+                    "mismatch": None if diverged is None else str(diverged),
+                    "state_checked": check_state,
+                }
+            )
     return records
 
 
@@ -190,8 +237,9 @@ def _timed_shard(piece: dict) -> tuple[list[dict], float, dict]:
     return records, time.perf_counter() - began, {"host": socket.gethostname(), "cpu": cpu()["model"]}
 
 
-def _sharded(job: dict, shards: Path | None, workers: int, progress: bool,
-             executor: tuple = ("process", None)) -> tuple[list[dict], dict]:
+def _sharded(
+    job: dict, shards: Path | None, workers: int, progress: bool, executor: tuple = ("process", None)
+) -> tuple[list[dict], dict]:
     """Every image of ``job``'s range, in shards of :data:`SHARD_IMAGES` run by
     ``workers`` processes; with ``shards`` (a folder) each finished shard is kept
     there and a rerun with the same settings takes it instead of running it again.
@@ -207,8 +255,10 @@ def _sharded(job: dict, shards: Path | None, workers: int, progress: bool,
     from fireflyp.provenance import git_state
 
     settings = {k: v for k, v in job.items() if k not in ("first", "stop")}
-    pieces = [dict(job, first=a, stop=min(a + SHARD_IMAGES, job["stop"]))
-              for a in range(job["first"], job["stop"], SHARD_IMAGES)]
+    pieces = [
+        dict(job, first=a, stop=min(a + SHARD_IMAGES, job["stop"]))
+        for a in range(job["first"], job["stop"], SHARD_IMAGES)
+    ]
     done, runs, todo = {}, {}, []
     if shards is not None:
         shards.mkdir(parents=True, exist_ok=True)
@@ -220,41 +270,71 @@ def _sharded(job: dict, shards: Path | None, workers: int, progress: bool,
             runs[piece["first"]] = kept.get("run") if isinstance(kept.get("run"), dict) else None
         else:
             todo.append((piece, path))
-    bar = tqdm(total=job["stop"] - job["first"], initial=sum(len(r) for r in done.values()),
-               desc=f"RTL ({job['backend']}), T={job['timesteps']}, {workers} worker(s)", unit="image",
-               disable=not progress)
+    bar = tqdm(
+        total=job["stop"] - job["first"],
+        initial=sum(len(r) for r in done.values()),
+        desc=f"RTL ({job['backend']}), T={job['timesteps']}, {workers} worker(s)",
+        unit="image",
+        disable=not progress,
+    )
 
-    code = {key: git_state().get(key) for key in ("commit", "dirty")}   # the code this run started with
+    code = {key: git_state().get(key) for key in ("commit", "dirty")}  # the code this run started with
 
     def keep(piece, path, shard):
         records, seconds, where = shard
         done[piece["first"]] = records
-        runs[piece["first"]] = {"seconds": round(seconds, 1), "workers": workers, **code, **where,
-                                "executor": executor[0],
-                                "date": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")}
-        if path is not None:   # written whole or not at all: a run killed mid-write leaves no torn shard
-            write_atomically(path, json.dumps({"settings": settings, "records": records, "run": runs[piece["first"]],
-                                               "digest": shard_digest(settings, records, runs[piece["first"]])}))
+        runs[piece["first"]] = {
+            "seconds": round(seconds, 1),
+            "workers": workers,
+            **code,
+            **where,
+            "executor": executor[0],
+            "date": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        }
+        if path is not None:  # written whole or not at all: a run killed mid-write leaves no torn shard
+            write_atomically(
+                path,
+                json.dumps(
+                    {
+                        "settings": settings,
+                        "records": records,
+                        "run": runs[piece["first"]],
+                        "digest": shard_digest(settings, records, runs[piece["first"]]),
+                    }
+                ),
+            )
         bar.update(len(records))
 
     paths = {piece["first"]: path for piece, path in todo}
-    for piece, shard in unordered(_timed_shard, [piece for piece, _ in todo], workers=workers,
-                                  executor=executor[0], address=executor[1]):
+    for piece, shard in unordered(
+        _timed_shard, [piece for piece, _ in todo], workers=workers, executor=executor[0], address=executor[1]
+    ):
         keep(piece, paths[piece["first"]], shard)
     bar.close()
     return [record for first in sorted(done) for record in done[first]], _shard_runs(list(runs.values()))
 
 
-RECORD_FIELDS = {"image": int, "label": int, "prediction": int, "golden_prediction": int, "cycles": int,
-                 "model_cycles": int, "mismatch": str | None, "state_checked": bool}
+RECORD_FIELDS = {
+    "image": int,
+    "label": int,
+    "prediction": int,
+    "golden_prediction": int,
+    "cycles": int,
+    "model_cycles": int,
+    "mismatch": str | None,
+    "state_checked": bool,
+}
 
 
 def shard_digest(settings: dict, records: list, run) -> str:
     """sha256 of a shard's settings, records and run in canonical JSON: what a resume re-checks."""
     import hashlib
 
-    return hashlib.sha256(json.dumps({"settings": settings, "records": records, "run": run}, sort_keys=True,
-                                     separators=(",", ":")).encode()).hexdigest()
+    return hashlib.sha256(
+        json.dumps(
+            {"settings": settings, "records": records, "run": run}, sort_keys=True, separators=(",", ":")
+        ).encode()
+    ).hexdigest()
 
 
 def _kept_records(path: Path, kept, settings: dict, piece: dict) -> list[dict]:
@@ -266,17 +346,27 @@ def _kept_records(path: Path, kept, settings: dict, piece: dict) -> list[dict]:
         given = kept.get("settings")
         theirs = given if isinstance(given, dict) else {}
         differ = sorted(k for k in {*settings, *theirs} if settings.get(k) != theirs.get(k))
-        hint = (" (the RTL changed: if only signal names did, python -m fireflyp.verilog_equivalence "
-                "on the two conversions says so)" if differ == ["verilog"] else "")
-        raise ValueError(f"{path}: a shard of a run with other settings (they differ in: {', '.join(differ)})"
-                         f"{hint}; use another --shards folder or remove it")
+        hint = (
+            " (the RTL changed: if only signal names did, python -m fireflyp.verilog_equivalence "
+            "on the two conversions says so)"
+            if differ == ["verilog"]
+            else ""
+        )
+        raise ValueError(
+            f"{path}: a shard of a run with other settings (they differ in: {', '.join(differ)})"
+            f"{hint}; use another --shards folder or remove it"
+        )
     records = kept.get("records")
     if "digest" not in kept:
-        raise ValueError(f"{path}: a shard without a digest (written before shards carried one), so it cannot be "
-                         "checked; remove it and it is run again")
+        raise ValueError(
+            f"{path}: a shard without a digest (written before shards carried one), so it cannot be "
+            "checked; remove it and it is run again"
+        )
     if not isinstance(records, list) or kept["digest"] != shard_digest(settings, records, kept.get("run")):
-        raise ValueError(f"{path}: the shard's records do not match its digest (edited or damaged on disk); "
-                         "remove it and it is run again")
+        raise ValueError(
+            f"{path}: the shard's records do not match its digest (edited or damaged on disk); "
+            "remove it and it is run again"
+        )
     from fireflyp.readers import conforms
 
     images = list(range(piece["first"], piece["stop"]))
@@ -295,15 +385,19 @@ def _shard_runs(runs: list[dict | None]) -> dict:
     from collections import Counter
 
     timed = [run for run in runs if run is not None]
-    return {"shards": len(runs), "timed": len(timed),
-            "worker_seconds": round(sum(run["seconds"] for run in timed), 1),
-            "commits": dict(Counter(run["commit"] for run in timed)),
-            "cpus": dict(Counter(run["cpu"] for run in timed)),
-            "hosts": dict(Counter(run.get("host", "not recorded") for run in timed))}
+    return {
+        "shards": len(runs),
+        "timed": len(timed),
+        "worker_seconds": round(sum(run["seconds"] for run in timed), 1),
+        "commits": dict(Counter(run["commit"] for run in timed)),
+        "cpus": dict(Counter(run["cpu"] for run in timed)),
+        "hosts": dict(Counter(run.get("host", "not recorded") for run in timed)),
+    }
 
 
-def _evaluate_rtl(job: dict, hw: HardwareConfig, *, shards, workers, progress,
-                  executor: tuple = ("process", None)) -> MnistEvaluation:
+def _evaluate_rtl(
+    job: dict, hw: HardwareConfig, *, shards, workers, progress, executor: tuple = ("process", None)
+) -> MnistEvaluation:
     """The RTL beside the golden model, image by image (see :func:`_rtl_images`)."""
     began = time.time()
     if shards is None:
@@ -311,22 +405,36 @@ def _evaluate_rtl(job: dict, hw: HardwareConfig, *, shards, workers, progress,
     else:
         from fireflyp.paths import run_lock
 
-        with run_lock(shards, f"mnist eval --shards {shards}"):   # two runs never write one shard folder
+        with run_lock(shards, f"mnist eval --shards {shards}"):  # two runs never write one shard folder
             records, shard_runs = _sharded(job, Path(shards), workers, progress, executor)
     hits = sum(r["prediction"] == r["label"] for r in records)
     mean_cycles = float(np.mean([r["cycles"] for r in records]))
     return MnistEvaluation(
-        backend=job["backend"], engine="rtl", coeffs=str(job["coeffs"] or "shipped"), split=job["split"],
-        start=job["first"], count=len(records), correct=hits, timesteps=job["timesteps"],
-        plasticity=job["plasticity"], encoding=job["encoding"], wall_seconds=time.time() - began,
-        clock_mhz=hw.clock_mhz, lanes=hw.lanes, cycles_per_image=mean_cycles,
+        backend=job["backend"],
+        engine="rtl",
+        coeffs=str(job["coeffs"] or "shipped"),
+        split=job["split"],
+        start=job["first"],
+        count=len(records),
+        correct=hits,
+        timesteps=job["timesteps"],
+        plasticity=job["plasticity"],
+        encoding=job["encoding"],
+        wall_seconds=time.time() - began,
+        clock_mhz=hw.clock_mhz,
+        lanes=hw.lanes,
+        cycles_per_image=mean_cycles,
         fps=cycles.frames_per_second(mean_cycles, hw),
         cycles_source=f"the RTL's cycle counter ({job['backend']} simulation)",
-        predictions=[r["prediction"] for r in records], workers=workers, hardware=hw.to_dict(),
+        predictions=[r["prediction"] for r in records],
+        workers=workers,
+        hardware=hw.to_dict(),
         predictions_match_golden=all(r["prediction"] == r["golden_prediction"] for r in records),
         model_cycles_match=all(r["cycles"] == r["model_cycles"] for r in records),
         state_mismatches=[{"image": r["image"], "where": r["mismatch"]} for r in records if r["mismatch"]],
-        states_checked=sum(r["state_checked"] for r in records), shard_runs=shard_runs)
+        states_checked=sum(r["state_checked"] for r in records),
+        shard_runs=shard_runs,
+    )
 
 
 def write_json(result: MnistEvaluation, path: str | Path) -> Path:

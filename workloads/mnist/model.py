@@ -100,7 +100,7 @@ class PlasticMnist(nn.Module):
         out = x.new_zeros(batch, 10)
         c_t = 0.0
         for t in range(1, timesteps + 1):
-            c_t = 1.0 + lam * c_t if t > 1 else 1.0          # S0(t) = c_t · x
+            c_t = 1.0 + lam * c_t if t > 1 else 1.0  # S0(t) = c_t · x
             current = proj_a * sum_cs + proj_b * sum_c + proj_g * sum_s + (t - 1) * proj_d
             v1 = (v1 + current) * 0.5
             fired = spike(v1 - v_th)
@@ -119,6 +119,5 @@ class PlasticMnist(nn.Module):
         result = []
         for l in range(2):
             shape = self.net.layer_shape(l)
-            result.append({n: self.coeff(l, n).detach().expand(shape).numpy().astype(np.float16)
-                           for n in COEFF_NAMES})
+            result.append({n: self.coeff(l, n).detach().expand(shape).numpy().astype(np.float16) for n in COEFF_NAMES})
         return result

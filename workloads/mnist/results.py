@@ -18,10 +18,10 @@ from fireflyp.readers import typed_fields
 
 @dataclass(frozen=True)
 class MnistEvaluation:
-    backend: str                 # "golden" or an RTL simulator
-    engine: str                  # golden: "torch" | "numpy"; RTL: "rtl"
-    coeffs: str                  # the coefficient file, or "shipped"
-    split: str                   # "test" | "validation"
+    backend: str  # "golden" or an RTL simulator
+    engine: str  # golden: "torch" | "numpy"; RTL: "rtl"
+    coeffs: str  # the coefficient file, or "shipped"
+    split: str  # "test" | "validation"
     start: int
     count: int
     correct: int
@@ -31,8 +31,8 @@ class MnistEvaluation:
     wall_seconds: float
     clock_mhz: float
     lanes: int
-    cycles_per_image: float      # mean over the images
-    fps: float                   # frames/s at clock_mhz from cycles_per_image
+    cycles_per_image: float  # mean over the images
+    fps: float  # frames/s at clock_mhz from cycles_per_image
     cycles_source: str
     predictions: list[int] = field(repr=False)
     # the RTL's checks (None for the golden model)
@@ -41,7 +41,7 @@ class MnistEvaluation:
     predictions_match_golden: bool | None = None
     model_cycles_match: bool | None = None
     state_mismatches: list[dict] | None = None
-    states_checked: int | None = None    # images whose final W, V and traces were read back and compared
+    states_checked: int | None = None  # images whose final W, V and traces were read back and compared
     # how the shards were run (evaluate._shard_runs): worker seconds summed over sessions, commits, CPUs
     shard_runs: dict | None = None
 
@@ -77,16 +77,23 @@ class MnistEvaluation:
     def summary(self) -> str:
         """The line ``fireflyp mnist eval`` prints."""
         if self.on_rtl:
-            timing = (f"RTL: {self.cycles_per_image:,.0f} cycles/image, {self.fps:,.0f} frames/s; "
-                      f"predictions == golden: {self.predictions_match_golden}, cycles == cycle model: "
-                      f"{self.model_cycles_match}, state mismatches: {len(self.state_mismatches or [])}"
-                      + ("" if self.states_checked in (None, self.count) else
-                         f" (state read back for {self.states_checked} of the {self.count} images)"))
+            timing = (
+                f"RTL: {self.cycles_per_image:,.0f} cycles/image, {self.fps:,.0f} frames/s; "
+                f"predictions == golden: {self.predictions_match_golden}, cycles == cycle model: "
+                f"{self.model_cycles_match}, state mismatches: {len(self.state_mismatches or [])}"
+                + (
+                    ""
+                    if self.states_checked in (None, self.count)
+                    else f" (state read back for {self.states_checked} of the {self.count} images)"
+                )
+            )
         else:
             timing = f"cycle model: {self.cycles_per_image:,.0f} cycles/image, {self.fps:,.0f} frames/s"
         gate = "on" if self.plasticity else "off"
-        return (f"{self.correct}/{self.count} {self.split} images correct: accuracy {self.accuracy:.4f} "
-                f"(FP16 {self.backend}, T={self.timesteps}, plasticity {gate}); {timing} at {self.clock_mhz:g} MHz")
+        return (
+            f"{self.correct}/{self.count} {self.split} images correct: accuracy {self.accuracy:.4f} "
+            f"(FP16 {self.backend}, T={self.timesteps}, plasticity {gate}); {timing} at {self.clock_mhz:g} MHz"
+        )
 
     def to_dict(self) -> dict:
         out = dataclasses.asdict(self)
@@ -107,10 +114,14 @@ class MnistEvaluation:
             if f"{prefix}_{name}" in data:
                 data[name] = data.pop(f"{prefix}_{name}")
         names = {f.name for f in dataclasses.fields(cls)}
-        required = [f.name for f in dataclasses.fields(cls)
-                    if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+        required = [
+            f.name
+            for f in dataclasses.fields(cls)
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        ]
         missing = [name for name in required if name not in data]
         if missing:
             raise ValueError(f"{source}: not an MNIST evaluation: missing {', '.join(missing)}")
-        return cls(**typed_fields(cls, {key: value for key, value in data.items() if key in names}, source,
-                                  "MNIST evaluation"))
+        return cls(
+            **typed_fields(cls, {key: value for key, value in data.items() if key in names}, source, "MNIST evaluation")
+        )

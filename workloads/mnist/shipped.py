@@ -14,7 +14,7 @@ from fireflyp.paths import save_npz_atomically
 from fireflyp.readers import open_npz
 
 SHIPPED_DIR = Path(__file__).parent / "trained"
-MAX_TIMESTEPS = 1024     # what a coefficient file may say it was trained for: the paper runs 4
+MAX_TIMESTEPS = 1024  # what a coefficient file may say it was trained for: the paper runs 4
 SHIPPED = SHIPPED_DIR / "coeffs_T4.npz"
 
 
@@ -34,7 +34,7 @@ def load_coeffs(path: str | Path | None = None) -> tuple[list[dict], dict]:
     from fireflyp.readers import loads
 
     path = coeffs_file(path)
-    with open_npz(path, "coefficient file") as data:   # names the file when it is missing or damaged
+    with open_npz(path, "coefficient file") as data:  # names the file when it is missing or damaged
         try:
             meta = loads(str(data["meta"]), f"{path}: meta", "coefficient file's metadata")
             if not isinstance(meta, dict):
@@ -47,8 +47,9 @@ def load_coeffs(path: str | Path | None = None) -> tuple[list[dict], dict]:
     if train is not None and not isinstance(train, dict):
         raise ValueError(f"{path}: meta.train is a JSON {type(train).__name__}, not an object")
     timesteps = (train or {}).get("timesteps")
-    if timesteps is not None and (isinstance(timesteps, bool) or not isinstance(timesteps, int)
-                                  or not 1 <= timesteps <= MAX_TIMESTEPS):
+    if timesteps is not None and (
+        isinstance(timesteps, bool) or not isinstance(timesteps, int) or not 1 <= timesteps <= MAX_TIMESTEPS
+    ):
         raise ValueError(f"{path}: meta.train.timesteps={timesteps!r}: must be an integer from 1 to {MAX_TIMESTEPS}")
     for l, c in enumerate(coeffs):
         for name, array in c.items():
@@ -57,6 +58,8 @@ def load_coeffs(path: str | Path | None = None) -> tuple[list[dict], dict]:
             if array.shape != net.layer_shape(l):
                 raise ValueError(f"{path}: l{l}_{name} has shape {array.shape}, the net needs {net.layer_shape(l)}")
             if not np.isfinite(array).all():
-                raise ValueError(f"{path}: l{l}_{name} holds {int((~np.isfinite(array)).sum())} NaN or infinite "
-                                 "value(s); a rule is finite")
+                raise ValueError(
+                    f"{path}: l{l}_{name} holds {int((~np.isfinite(array)).sum())} NaN or infinite "
+                    "value(s); a rule is finite"
+                )
     return coeffs, meta

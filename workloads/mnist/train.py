@@ -40,11 +40,11 @@ class TrainConfig:
     lr: float = 1e-3
     clip: float = 1.0
     fp16_finetune: int = 1
-    limit: int | None = None              # first N training images only (tests, quick runs)
-    validation_limit: int | None = None   # first N validation images for the per-epoch float32 accuracy
-    shift: int = 0                        # augmentation: random translations by up to ±shift pixels
-    warm_start: str | None = None         # a coeffs.npz whose α, β, γ, δ are the starting point
-    plastic_lr_scale: float = 1.0         # α, β, γ learn at lr × this (δ at lr): a gentler start from δ only
+    limit: int | None = None  # first N training images only (tests, quick runs)
+    validation_limit: int | None = None  # first N validation images for the per-epoch float32 accuracy
+    shift: int = 0  # augmentation: random translations by up to ±shift pixels
+    warm_start: str | None = None  # a coeffs.npz whose α, β, γ, δ are the starting point
+    plastic_lr_scale: float = 1.0  # α, β, γ learn at lr × this (δ at lr): a gentler start from δ only
 
     def __post_init__(self):
         for name in ("epochs", "timesteps", "batch"):
@@ -66,8 +66,10 @@ class TrainConfig:
         if not (isinstance(self.plastic_lr_scale, (int, float)) and 0 < self.plastic_lr_scale <= 1):
             raise ValueError(f"plastic_lr_scale={self.plastic_lr_scale!r}: must be in (0, 1]")
         if self.warm_start is not None and self.variant == "shared":
-            raise ValueError("warm_start: the shared variant has one coefficient per term and layer; "
-                             "a per-synapse rule cannot start it")
+            raise ValueError(
+                "warm_start: the shared variant has one coefficient per term and layer; "
+                "a per-synapse rule cannot start it"
+            )
 
 
 def images_as_float(images: np.ndarray) -> torch.Tensor:
@@ -84,8 +86,8 @@ def shifted(x: torch.Tensor, shift: int) -> torch.Tensor:
     side = 28
     images = nn.functional.pad(x.view(-1, side, side), (shift,) * 4)
     offsets = torch.randint(0, 2 * shift + 1, (len(x), 2))
-    rows = (offsets[:, :1] + torch.arange(side))[:, :, None]          # (B, 28, 1)
-    cols = (offsets[:, 1:] + torch.arange(side))[:, None, :]          # (B, 1, 28)
+    rows = (offsets[:, :1] + torch.arange(side))[:, :, None]  # (B, 28, 1)
+    cols = (offsets[:, 1:] + torch.arange(side))[:, None, :]  # (B, 1, 28)
     return images[torch.arange(len(x))[:, None, None], rows, cols].reshape(len(x), -1)
 
 
@@ -98,20 +100,26 @@ def warm_started(model: PlasticMnist, path: str | Path) -> dict:
 
     coeffs, meta = load_coeffs(path)
     if meta.get("net") != model.net.to_dict():
-        raise ValueError(f"{path}: coefficients of another network ({meta.get('net', {}).get('sizes')}), "
-                         f"not {model.net.sizes}")
+        raise ValueError(
+            f"{path}: coefficients of another network ({meta.get('net', {}).get('sizes')}), not {model.net.sizes}"
+        )
     with torch.no_grad():
         for l, layer in enumerate(coeffs):
             for name, values in layer.items():
                 model.coeff(l, name).copy_(torch.from_numpy(values.astype(np.float32)))
-    return {"path": str(path), "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest(),
-            "train": meta.get("train")}
+    return {
+        "path": str(path),
+        "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest(),
+        "train": meta.get("train"),
+    }
 
 
 def accuracy(model: PlasticMnist, x: torch.Tensor, y: torch.Tensor, timesteps: int, batch: int = 1000) -> float:
     with torch.no_grad():
-        hits = sum(int((model(x[i:i + batch], timesteps).argmax(1) == y[i:i + batch]).sum())
-                   for i in range(0, len(x), batch))
+        hits = sum(
+            int((model(x[i : i + batch], timesteps).argmax(1) == y[i : i + batch]).sum())
+            for i in range(0, len(x), batch)
+        )
     return hits / len(x)
 
 
@@ -127,14 +135,17 @@ def _load_checkpoint(path: Path, config: TrainConfig) -> dict:
         state = torch.load(path, weights_only=True)
     except (pickle.UnpicklingError, RuntimeError, EOFError, OSError, AttributeError, ValueError) as err:
         first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ValueError(f"{path}: not a fireflyp MNIST checkpoint, or damaged; refused without running "
-                         f"anything in it ({first})") from None
+        raise ValueError(
+            f"{path}: not a fireflyp MNIST checkpoint, or damaged; refused without running anything in it ({first})"
+        ) from None
     if not isinstance(state, dict) or not {"config", "epoch", "model"} <= set(state):
         raise ValueError(f"{path}: not a fireflyp MNIST checkpoint (no config/epoch/model)")
     # a checkpoint from before a field existed ran with that field's default
     if {**dataclasses.asdict(TrainConfig()), **state["config"]} != dataclasses.asdict(config):
-        raise ValueError(f"{path}: checkpoint was made with {state['config']}, not {dataclasses.asdict(config)};"
-                         f" use another --out folder or delete the checkpoint")
+        raise ValueError(
+            f"{path}: checkpoint was made with {state['config']}, not {dataclasses.asdict(config)};"
+            f" use another --out folder or delete the checkpoint"
+        )
     return state
 
 
@@ -148,13 +159,17 @@ def _trim_log(log: Path, epochs_done: int) -> None:
 def _check_finite(model: PlasticMnist, loss: torch.Tensor, epoch: int, step: int) -> None:
     """Stop with a named error the moment training diverges, instead of writing NaN coefficients."""
     if not torch.isfinite(loss):
-        raise ValueError(f"training diverged: the loss is {float(loss.detach())} at epoch {epoch + 1}, "
-                         f"batch {step + 1}; "
-                         "lower --lr (the last checkpoint is kept)")
+        raise ValueError(
+            f"training diverged: the loss is {float(loss.detach())} at epoch {epoch + 1}, "
+            f"batch {step + 1}; "
+            "lower --lr (the last checkpoint is kept)"
+        )
     for name, param in model.named_parameters():
         if not torch.isfinite(param).all():
-            raise ValueError(f"training diverged: coefficient {name} holds non-finite values at epoch "
-                             f"{epoch + 1}, batch {step + 1}; lower --lr (the last checkpoint is kept)")
+            raise ValueError(
+                f"training diverged: coefficient {name} holds non-finite values at epoch "
+                f"{epoch + 1}, batch {step + 1}; lower --lr (the last checkpoint is kept)"
+            )
 
 
 def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bool = True) -> dict:
@@ -163,7 +178,7 @@ def train(out_dir: str | Path, config: TrainConfig = TrainConfig(), progress: bo
     from fireflyp.paths import run_lock
 
     out = Path(out_dir)
-    with run_lock(out, f"mnist train {config}"):   # also clears a SIGKILLed save's temporary
+    with run_lock(out, f"mnist train {config}"):  # also clears a SIGKILLed save's temporary
         return _train(out, config, progress)
 
 
@@ -173,14 +188,14 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> dict:
     from fireflyp.paths import replaced_atomically
 
     ckpt_path, log_path = out / CHECKPOINT, out / LOG
-    state = _load_checkpoint(ckpt_path, config) if ckpt_path.is_file() else None   # refused before any work
+    state = _load_checkpoint(ckpt_path, config) if ckpt_path.is_file() else None  # refused before any work
     torch.manual_seed(config.seed)
     images, labels = split_arrays("train")
     if config.limit:
-        images, labels = images[:config.limit], labels[:config.limit]
+        images, labels = images[: config.limit], labels[: config.limit]
     x_train, y_train = images_as_float(images), torch.from_numpy(labels.astype(np.int64))
     val_images, val_labels = split_arrays("validation")
-    val_images, val_labels = val_images[:config.validation_limit], val_labels[:config.validation_limit]
+    val_images, val_labels = val_images[: config.validation_limit], val_labels[: config.validation_limit]
     x_val, y_val = images_as_float(val_images), torch.from_numpy(val_labels.astype(np.int64))
 
     net = MNIST_NET
@@ -189,14 +204,17 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> dict:
     params = [p for p in model.parameters() if p.requires_grad]
     if config.plastic_lr_scale == 1.0:
         optimizer = torch.optim.Adam(params, lr=config.lr)
-    else:                          # δ at lr, the plasticity terms slower (one group each)
+    else:  # δ at lr, the plasticity terms slower (one group each)
         deltas = {id(model.coeff(l, "delta")) for l in range(2)}
-        groups = [{"params": [p for p in params if id(p) in deltas], "lr": config.lr},
-                  {"params": [p for p in params if id(p) not in deltas], "lr": config.lr * config.plastic_lr_scale}]
+        groups = [
+            {"params": [p for p in params if id(p) in deltas], "lr": config.lr},
+            {"params": [p for p in params if id(p) not in deltas], "lr": config.lr * config.plastic_lr_scale},
+        ]
         optimizer = torch.optim.Adam([g for g in groups if g["params"]])
     steps_per_epoch = math.ceil(len(x_train) / config.batch)
     schedule = torch.optim.lr_scheduler.LambdaLR(
-        optimizer, lambda s: 0.5 * (1 + math.cos(math.pi * min(s / (config.epochs * steps_per_epoch), 1.0))))
+        optimizer, lambda s: 0.5 * (1 + math.cos(math.pi * min(s / (config.epochs * steps_per_epoch), 1.0)))
+    )
     start_epoch, wall = 0, 0.0
     if state is not None:
         model.load_state_dict(state["model"])
@@ -208,7 +226,7 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> dict:
         if start_epoch == config.epochs and (out / "coeffs.npz").is_file():
             from .shipped import load_coeffs
 
-            return load_coeffs(out / "coeffs.npz")[1]    # finished: the rule as it was written, unchanged
+            return load_coeffs(out / "coeffs.npz")[1]  # finished: the rule as it was written, unchanged
     _trim_log(log_path, start_epoch)
 
     loss_fn = nn.CrossEntropyLoss()
@@ -217,10 +235,14 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> dict:
         fp16 = epoch >= config.epochs - config.fp16_finetune
         order = torch.randperm(len(x_train))
         total, seen = 0.0, 0
-        bar = tqdm(range(0, len(x_train), config.batch), desc=f"epoch {epoch + 1}/{config.epochs}"
-                   + (" (fp16 coefficients)" if fp16 else ""), disable=not progress, leave=False)
+        bar = tqdm(
+            range(0, len(x_train), config.batch),
+            desc=f"epoch {epoch + 1}/{config.epochs}" + (" (fp16 coefficients)" if fp16 else ""),
+            disable=not progress,
+            leave=False,
+        )
         for step, i in enumerate(bar):
-            idx = order[i:i + config.batch]
+            idx = order[i : i + config.batch]
             batch = shifted(x_train[idx], config.shift)
             loss = loss_fn(model(batch, config.timesteps, fp16_coeffs=fp16), y_train[idx])
             optimizer.zero_grad()
@@ -233,21 +255,38 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> dict:
             seen += len(idx)
             bar.set_postfix(loss=f"{total / seen:.4f}")
         wall += time.time() - began
-        record = {"epoch": epoch + 1, "loss": total / seen, "fp16_coeffs": fp16,
-                  "validation_accuracy_float32": accuracy(model, x_val, y_val, config.timesteps),
-                  "epoch_seconds": time.time() - began}
+        record = {
+            "epoch": epoch + 1,
+            "loss": total / seen,
+            "fp16_coeffs": fp16,
+            "validation_accuracy_float32": accuracy(model, x_val, y_val, config.timesteps),
+            "epoch_seconds": time.time() - began,
+        }
         with open(log_path, "a") as f:
             f.write(json.dumps(record) + "\n")
         print(json.dumps(record))
-        with replaced_atomically(ckpt_path) as part:   # a kill never leaves half a checkpoint
-            torch.save({"model": model.state_dict(), "optimizer": optimizer.state_dict(),
-                        "schedule": schedule.state_dict(), "rng": torch.get_rng_state(), "epoch": epoch + 1,
-                        "wall_seconds": wall, "config": dataclasses.asdict(config)}, part)
+        with replaced_atomically(ckpt_path) as part:  # a kill never leaves half a checkpoint
+            torch.save(
+                {
+                    "model": model.state_dict(),
+                    "optimizer": optimizer.state_dict(),
+                    "schedule": schedule.state_dict(),
+                    "rng": torch.get_rng_state(),
+                    "epoch": epoch + 1,
+                    "wall_seconds": wall,
+                    "config": dataclasses.asdict(config),
+                },
+                part,
+            )
 
-    meta = {"net": net.to_dict(), "train": dataclasses.asdict(config), "wall_seconds": wall,
-            "warm_start": start_point,
-            "validation_accuracy_float32": accuracy(model, x_val, y_val, config.timesteps),
-            "data": "trained on MNIST training images 0-49999; validation = training images 50000-59999",
-            "input": "pixels k/256 held for every timestep; class = argmax of summed layer-2 outputs"}
+    meta = {
+        "net": net.to_dict(),
+        "train": dataclasses.asdict(config),
+        "wall_seconds": wall,
+        "warm_start": start_point,
+        "validation_accuracy_float32": accuracy(model, x_val, y_val, config.timesteps),
+        "data": "trained on MNIST training images 0-49999; validation = training images 50000-59999",
+        "input": "pixels k/256 held for every timestep; class = argmax of summed layer-2 outputs",
+    }
     save_coeffs(out / "coeffs.npz", model.fp16_coeffs(), meta)
     return meta

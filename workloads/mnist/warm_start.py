@@ -45,28 +45,42 @@ class StudyConfig:
     arms: tuple[str, ...] = ARMS
     base_epochs: int = 12
     tune_epochs: int = 6
-    tune_lr: float = 3e-4        # fixed before any run (a third of the base's), not tuned
+    tune_lr: float = 3e-4  # fixed before any run (a third of the base's), not tuned
     shift: int = 2
     eval_limit: int | None = 2000
     workers: int = 1
-    limit: int | None = None              # first N training images only (tests, quick runs)
-    validation_limit: int | None = None   # first N validation images for the float32 accuracy
+    limit: int | None = None  # first N training images only (tests, quick runs)
+    validation_limit: int | None = None  # first N validation images for the float32 accuracy
 
-    def __post_init__(self):       # refused before any training, not after the bases
+    def __post_init__(self):  # refused before any training, not after the bases
         if set(self.arms) - set(ARMS) or "delta_only" not in self.arms:
-            raise ValueError(f"arms={list(self.arms)}: choose from {list(ARMS)}, delta_only among them "
-                             f"(the reference)")
+            raise ValueError(f"arms={list(self.arms)}: choose from {list(ARMS)}, delta_only among them (the reference)")
 
     def base(self, seed: int) -> tuple[str, TrainConfig]:
-        return (f"delta_only_shift{self.shift}_s{seed}",
-                TrainConfig(epochs=self.base_epochs, variant="delta_only", seed=seed, shift=self.shift,
-                            limit=self.limit, validation_limit=self.validation_limit))
+        return (
+            f"delta_only_shift{self.shift}_s{seed}",
+            TrainConfig(
+                epochs=self.base_epochs,
+                variant="delta_only",
+                seed=seed,
+                shift=self.shift,
+                limit=self.limit,
+                validation_limit=self.validation_limit,
+            ),
+        )
 
     def arm(self, out: Path, seed: int, arm: str) -> tuple[str, TrainConfig]:
         name, base = self.base(seed)
-        return (f"{name}_then_{arm}",
-                dataclasses.replace(base, epochs=self.tune_epochs, lr=self.tune_lr,
-                                    warm_start=str(out / name / "coeffs.npz"), **ARM_SETTINGS[arm]))
+        return (
+            f"{name}_then_{arm}",
+            dataclasses.replace(
+                base,
+                epochs=self.tune_epochs,
+                lr=self.tune_lr,
+                warm_start=str(out / name / "coeffs.npz"),
+                **ARM_SETTINGS[arm],
+            ),
+        )
 
 
 def _train_one(job: tuple[str, TrainConfig]) -> dict:
@@ -120,19 +134,31 @@ def run_study(out: str | Path, study: StudyConfig = StudyConfig()) -> dict:
     base_meta = _run_all(_train_one, [(str(out / name), config) for name, config in bases], study.workers)
     arms = [(seed, arm, *study.arm(out, seed, arm)) for seed in study.seeds for arm in study.arms]
     arm_meta = _run_all(_train_one, [(str(out / name), config) for _, _, name, config in arms], study.workers)
-    fp16 = _run_all(_fp16_one, [(str(out / name / "coeffs.npz"), study.eval_limit) for _, _, name, _ in arms],
-                    study.workers)
+    fp16 = _run_all(
+        _fp16_one, [(str(out / name / "coeffs.npz"), study.eval_limit) for _, _, name, _ in arms], study.workers
+    )
     rows = []
     for (seed, arm, name, _), meta, accuracy in zip(arms, arm_meta, fp16):
         base = base_meta[study.seeds.index(seed)]
-        rows.append({"seed": seed, "arm": arm, "run": name, "coeffs": str(out / name / "coeffs.npz"),
-                     "epochs": study.base_epochs + study.tune_epochs,
-                     "base_float32_validation_accuracy": base["validation_accuracy_float32"],
-                     "float32_validation_accuracy": meta["validation_accuracy_float32"],
-                     "fp16_validation_accuracy": accuracy,
-                     "train_seconds": base["wall_seconds"] + meta["wall_seconds"]})
-    result = {"study": dataclasses.asdict(study), "fp16_images": study.eval_limit or VALIDATION_SIZE,
-              "rows": rows, "gain": gains(rows)}
+        rows.append(
+            {
+                "seed": seed,
+                "arm": arm,
+                "run": name,
+                "coeffs": str(out / name / "coeffs.npz"),
+                "epochs": study.base_epochs + study.tune_epochs,
+                "base_float32_validation_accuracy": base["validation_accuracy_float32"],
+                "float32_validation_accuracy": meta["validation_accuracy_float32"],
+                "fp16_validation_accuracy": accuracy,
+                "train_seconds": base["wall_seconds"] + meta["wall_seconds"],
+            }
+        )
+    result = {
+        "study": dataclasses.asdict(study),
+        "fp16_images": study.eval_limit or VALIDATION_SIZE,
+        "rows": rows,
+        "gain": gains(rows),
+    }
     write_result(out / "study.json", result)
     plot(result, out / "study.png")
     return result
@@ -148,10 +174,16 @@ def gains(rows: list[dict]) -> dict:
     for arm in sorted({r["arm"] for r in rows} - {"delta_only"}):
         summary[arm] = {}
         for key in ("float32_validation_accuracy", "fp16_validation_accuracy"):
-            diffs = [pair[arm][key] - pair["delta_only"][key] for pair in by_seed.values()
-                     if arm in pair and "delta_only" in pair]
-            summary[arm][key] = {"per_seed": diffs, "mean": float(np.mean(diffs)),
-                                 "std": float(np.std(diffs, ddof=1)) if len(diffs) > 1 else None}
+            diffs = [
+                pair[arm][key] - pair["delta_only"][key]
+                for pair in by_seed.values()
+                if arm in pair and "delta_only" in pair
+            ]
+            summary[arm][key] = {
+                "per_seed": diffs,
+                "mean": float(np.mean(diffs)),
+                "std": float(np.std(diffs, ddof=1)) if len(diffs) > 1 else None,
+            }
     return summary
 
 
@@ -160,8 +192,7 @@ def best_full(result: dict) -> dict:
     10 000 validation images (the product is a plastic rule; the δ-only arms are the
     ablation). Not the FP16 score: on the 2 000 images it is measured on, its
     standard error (~0.27 points) is larger than the differences between arms."""
-    return max((r for r in result["rows"] if r["arm"] != "delta_only"),
-               key=lambda r: r["float32_validation_accuracy"])
+    return max((r for r in result["rows"] if r["arm"] != "delta_only"), key=lambda r: r["float32_validation_accuracy"])
 
 
 def ship(result: dict, into: str | Path | None = None) -> Path:
@@ -194,9 +225,10 @@ def plot(result: dict, path: Path) -> None:
     seeds = sorted({r["seed"] for r in rows})
     arms = [a for a in ARMS if any(r["arm"] == a for r in rows)]
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=False)
-    for ax, key, title in ((axes[0], "float32_validation_accuracy", "float32, 10 000 validation images"),
-                           (axes[1], "fp16_validation_accuracy",
-                            f"FP16 golden, {result['fp16_images']} validation images")):
+    for ax, key, title in (
+        (axes[0], "float32_validation_accuracy", "float32, 10 000 validation images"),
+        (axes[1], "fp16_validation_accuracy", f"FP16 golden, {result['fp16_images']} validation images"),
+    ):
         for seed in seeds:
             pair = {r["arm"]: 100 * r[key] for r in rows if r["seed"] == seed}
             ax.plot(range(len(arms)), [pair.get(a, np.nan) for a in arms], "o-", color="tab:gray", alpha=0.7)
@@ -206,18 +238,25 @@ def plot(result: dict, path: Path) -> None:
         ax.set_title(title, fontsize=9)
         ax.set_ylabel("validation accuracy (%)")
     study = result["study"]
-    fig.suptitle(f"MNIST: {study['base_epochs']} epochs δ only, then {study['tune_epochs']} more "
-                 f"per arm (shift ±{study['shift']} px)", fontsize=10)
+    fig.suptitle(
+        f"MNIST: {study['base_epochs']} epochs δ only, then {study['tune_epochs']} more "
+        f"per arm (shift ±{study['shift']} px)",
+        fontsize=10,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
 def markdown_table(result: dict) -> str:
-    lines = ["| seed | arm | float32, 10 k validation | FP16 golden, validation | train wall (s) |",
-             "|---:|---|---:|---:|---:|"]
+    lines = [
+        "| seed | arm | float32, 10 k validation | FP16 golden, validation | train wall (s) |",
+        "|---:|---|---:|---:|---:|",
+    ]
     for r in result["rows"]:
-        lines.append(f"| {r['seed']} | {r['arm']} | {100 * r['float32_validation_accuracy']:.2f} % | "
-                     f"{100 * r['fp16_validation_accuracy']:.2f} % ({result['fp16_images']}) | "
-                     f"{r['train_seconds']:.0f} |")
+        lines.append(
+            f"| {r['seed']} | {r['arm']} | {100 * r['float32_validation_accuracy']:.2f} % | "
+            f"{100 * r['fp16_validation_accuracy']:.2f} % ({result['fp16_images']}) | "
+            f"{r['train_seconds']:.0f} |"
+        )
     return "\n".join(lines)
