@@ -9,6 +9,11 @@ repos:
         entry: .venv/bin/ruff check --force-exclude
         language: system
         types: [python]
+      - id: ruff-format
+        name: ruff format (ruff.toml)
+        entry: .venv/bin/ruff format --force-exclude
+        language: system
+        types: [python]
       - id: mypy
         name: mypy (pyproject.toml [tool.mypy])
         entry: make typecheck

@@ -88,9 +88,10 @@ JUNIT := build/junit
 smoke: check-lock
 	$(PYTEST) -q -m "smoke and not slow" --junitxml=$(JUNIT)/smoke.xml
 
-# ruff.toml's rules over the whole tree (tests/test_lint.py runs the same in `make test`)
+# ruff.toml's rules and its formatter's layout over the whole tree (tests/test_lint.py runs the same in `make test`)
 lint: check-lock
 	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
 
 # the API reference from the docstrings (numpy style), one HTML page per module -> build/api/
 # (tests/test_api_docs.py builds it too)
