@@ -62,6 +62,12 @@ def host_port(
     pulses to the scheduler, which answers ``done``; ``coeff_beats``: a coefficient
     item is ``ceil(2*lanes / coeff_beats)`` stream words; ``link_reset`` (in, synchronous;
     None: never) restarts the port with a ``RESET``."""
+    # the side of each interface this unit drives (no locals: MyHDL names signals after the block's locals)
+    cmd.take("sink", "host_port")
+    rsp.take("source", "host_port")
+    h.take("host", "host_port")
+    cfg.take("writer", "host_port")
+    ctl.take("host", "host_port")
     if link_reset is None:
         link_reset = Signal(bool(0))  # undriven: a constant
     slots = 2 * lanes

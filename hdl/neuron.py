@@ -117,6 +117,12 @@ def neuron_unit(
     the new); ``s``: the traces (read the previous timestep's bank, write this
     one's); ``ev``, ``act``: the next layer's event list and the activation memory
     (written); ``n_events`` (out: events written so far since ``start``)."""
+    # the side of each interface this unit drives (no locals: MyHDL names signals after the block's locals)
+    p.take("reader", "neuron_unit")
+    v.take("user", "neuron_unit")
+    s.take("user", "neuron_unit")
+    ev.take("writer", "neuron_unit")
+    act.take("writer", "neuron_unit")
     N, P, K, M, R = geo.n_out, geo.lanes, geo.add_latency, geo.mul_latency, geo.mem_latency
     nb, lb, tbits = geo.neuron_bits, address_bits(P), address_bits(geo.tiles)
     A, D = geo.a_ready, geo.trace_start

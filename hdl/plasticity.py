@@ -144,6 +144,11 @@ def plasticity_unit(
     layer's, layer after layer from :meth:`PlasticityGeometry.coeff_base`) and of the
     current layer's pre-trace and post-trace memories ``pre``, ``post``; its weight
     memory ``w`` (read the old word, write the new)."""
+    # the side of each interface this unit drives (no locals: MyHDL names signals after the block's locals)
+    c.take("reader", "plasticity_unit")
+    pre.take("reader", "plasticity_unit")
+    post.take("reader", "plasticity_unit")
+    w.take("user", "plasticity_unit")
     P, R = geo.lanes, geo.mem_latency
     II = geo.schedule.interval
     ab, jb = geo.word_bits, geo.bits(lambda l: geo.shapes[l][0])

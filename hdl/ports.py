@@ -9,9 +9,13 @@ the instance that holds it, so ``v: RamPort`` in a unit appears in the Verilog a
 ``..._v_wdata``: the names of :func:`~fireflyp.hdl.memory.sdp_ram`'s own ports.
 Every block takes its clock first.
 
-Attribute directions are the user's view: a unit drives a read port's ``raddr``
-and reads its ``rdata`` (one cycle later for a block RAM); it drives every
-attribute of a write port.
+Each interface names its sides and the fields each side drives (``DRIVES``): a read
+port's reader drives ``raddr`` and the memory ``rdata`` (one cycle later for a block
+RAM); a stream's source drives ``valid`` and ``data``, its sink ``ready``. A unit
+takes its side when it is elaborated (:meth:`_Interface.take`), so two units that would
+drive the same fields — two sinks on one stream, two schedulers on one run control —
+are refused there, naming both, before MyHDL's converter or a simulation meets two
+drivers of one signal.
 """
 
 from __future__ import annotations
@@ -23,8 +27,26 @@ def _sig(bits: int):
     return Signal(intbv(0)[bits:])
 
 
+class PortConflict(ValueError):
+    """Two units took the same side of one interface: both would drive its fields."""
+
+
 class _Interface:
     FIELDS: tuple[str, ...] = ()
+    DRIVES: dict[str, tuple[str, ...]] = {}  # side -> the fields that side drives (the other sides read them)
+
+    def take(self, side: str, unit: str) -> None:
+        """``unit`` (a unit's name, for the message) drives the fields of ``side``; a second
+        unit taking the same side is a :class:`PortConflict`."""
+        if side not in self.DRIVES:
+            raise ValueError(f"{type(self).__name__}: no side {side!r}; its sides are {list(self.DRIVES)}")
+        taken = self.__dict__.setdefault("_taken", {})
+        if side in taken:
+            raise PortConflict(
+                f"{type(self).__name__}: {taken[side]} and {unit} both take its {side} side, so both would "
+                f"drive {', '.join(self.DRIVES[side])}"
+            )
+        taken[side] = unit
 
     @classmethod
     def of(cls, **signals):
@@ -41,6 +63,7 @@ class ReadPort(_Interface):
     """``raddr`` (driven by the reader) and ``rdata`` (the memory's answer)."""
 
     FIELDS = ("raddr", "rdata")
+    DRIVES = {"reader": ("raddr",), "memory": ("rdata",)}
 
     def __init__(self, addr_bits: int, data_bits: int):
         self.raddr, self.rdata = _sig(addr_bits), _sig(data_bits)
@@ -50,6 +73,7 @@ class WritePort(_Interface):
     """``we``, ``waddr``, ``wdata``, all driven by the writer."""
 
     FIELDS = ("we", "waddr", "wdata")
+    DRIVES = {"writer": ("we", "waddr", "wdata")}
 
     def __init__(self, addr_bits: int, data_bits: int):
         self.we, self.waddr, self.wdata = Signal(bool(0)), _sig(addr_bits), _sig(data_bits)
@@ -59,6 +83,7 @@ class RamPort(_Interface):
     """Both sides of one memory, for a unit that reads and writes it."""
 
     FIELDS = ReadPort.FIELDS + WritePort.FIELDS
+    DRIVES = {"user": ("raddr", "we", "waddr", "wdata"), "memory": ("rdata",)}
 
     def __init__(self, addr_bits: int, data_bits: int):
         self.raddr, self.rdata = _sig(addr_bits), _sig(data_bits)
@@ -70,6 +95,7 @@ class Stream(_Interface):
     moves on a cycle where ``valid`` and ``ready`` are both high."""
 
     FIELDS = ("valid", "ready", "data")
+    DRIVES = {"source": ("valid", "data"), "sink": ("ready",)}
     valid: Signal
     ready: Signal
     data: Signal
@@ -82,6 +108,7 @@ class HostMemory(_Interface):
     and ``rdata`` answers a cycle later."""
 
     FIELDS = ("we", "wkind", "layer", "waddr", "wdata", "reading", "rkind", "raddr", "rdata")
+    DRIVES = {"host": ("we", "wkind", "layer", "waddr", "wdata", "reading", "rkind", "raddr"), "memories": ("rdata",)}
 
     def __init__(self, *, field_bits: int, addr_bits: int, wdata_bits: int, rdata_bits: int):
         # wkind: one bit (two write kinds reach the memories); layer, rkind: header fields
@@ -96,6 +123,7 @@ class ConfigWrite(_Interface):
     (not ``val``: MyHDL reads that attribute name as a signal's value)."""
 
     FIELDS = ("we", "reg", "value")
+    DRIVES = {"writer": ("we", "reg", "value")}
 
     def __init__(self, reg_bits: int, value_bits: int):
         self.we, self.reg, self.value = Signal(bool(0)), _sig(reg_bits), _sig(value_bits)
@@ -109,6 +137,10 @@ class RunControl(_Interface):
     update still to drain) and ``cycles`` (the device's cycle counter) back."""
 
     FIELDS = ("reset_req", "run_req", "drain_req", "run_steps", "done", "busy", "pending", "cycles")
+    DRIVES = {
+        "host": ("reset_req", "run_req", "drain_req", "run_steps"),
+        "scheduler": ("done", "busy", "pending", "cycles"),
+    }
 
     def __init__(self, count_bits: int, cycle_bits: int):
         self.reset_req, self.run_req, self.drain_req = (Signal(bool(0)) for _ in range(3))

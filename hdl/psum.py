@@ -119,6 +119,10 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
     (``rdata`` = ``{j, a}``); ``w``: the weights' read port (one ``16*P``-bit word);
     ``res``: the results' write port (one tile's sums); ``done`` (out, pulse with
     the last result)."""
+    # the side of each interface this unit drives (no locals: MyHDL names signals after the block's locals)
+    ev.take("reader", "psum_unit")
+    w.take("reader", "psum_unit")
+    res.take("writer", "psum_unit")
     K, P, R = geo.add_latency, geo.lanes, geo.mem_latency
     tb, eb, cb = geo.tile_bits, geo.event_bits, geo.count_bits
     rb, gb = geo.row_bits, geo.group_bits

@@ -64,6 +64,7 @@ def scheduler(
     (whether it ends the timestep, whether it is the drain, whether the run is in its
     last timestep) is latched with it, and any done line counts, as only the engines
     the phase started are running."""
+    ctl.take("scheduler", "scheduler")
     L = layers
     DRAIN = L  # the update-only phase
     running, kick = Signal(bool(0)), Signal(bool(0))

@@ -133,6 +133,8 @@ def uart_bridge(clk, rx, tx, cmd: Stream, rsp: Stream, overrun, reset, link_rese
     is high while ``reset`` is or the line is in a break: the bridge drops the partial word,
     the waiting word and the rest of a response being sent (a byte on the wire finishes),
     clears ``overrun``, and the host port restarts with a protocol ``RESET``."""
+    cmd.take("source", "uart_bridge")
+    rsp.take("sink", "uart_bridge")
     byte, byte_valid, line_break = Signal(intbv(0)[8:]), Signal(bool(0)), Signal(bool(0))
     gathered = Signal(intbv(0)[24:])
     received = Signal(intbv(0)[2:])

@@ -3,7 +3,16 @@
 import pytest
 from myhdl import Signal, intbv
 
-from fireflyp.hdl.ports import RamPort, ReadPort, RunControl
+from fireflyp.hdl.ports import (
+    ConfigWrite,
+    HostMemory,
+    PortConflict,
+    RamPort,
+    ReadPort,
+    RunControl,
+    Stream,
+    WritePort,
+)
 
 
 def test_of_wraps_the_signals_it_is_given():
@@ -36,3 +45,47 @@ def test_a_new_interface_has_its_fields_at_their_widths():
         "pending": 1,
         "cycles": 32,
     }
+
+
+INTERFACES = [ReadPort, WritePort, RamPort, Stream, HostMemory, ConfigWrite, RunControl]
+
+
+@pytest.mark.parametrize("kind", INTERFACES, ids=lambda k: k.__name__)
+def test_every_field_is_driven_by_exactly_one_side(kind):
+    driven = [field for fields in kind.DRIVES.values() for field in fields]
+    assert sorted(driven) == sorted(kind.FIELDS)
+
+
+def _stream() -> Stream:
+    return Stream.of(valid=Signal(bool(0)), ready=Signal(bool(0)), data=Signal(intbv(0)[32:]))
+
+
+def _host_port_ports(cmd: Stream):
+    memory = HostMemory(field_bits=4, addr_bits=20, wdata_bits=128, rdata_bits=32)
+    return cmd, _stream(), memory, ConfigWrite(4, 16), RunControl(20, 32)
+
+
+def test_two_sinks_on_one_stream_are_refused_at_elaboration():
+    """Two host ports on one command stream would both drive its ready: the second is refused
+    while the design is built, naming both units, not as two drivers in the converter."""
+    from myhdl import block
+
+    from fireflyp.hdl.host_port import host_port
+
+    clk, cmd = Signal(bool(0)), _stream()
+
+    @block
+    def two_ports():
+        first = host_port(clk, *_host_port_ports(cmd), 2)
+        second = host_port(clk, *_host_port_ports(cmd), 2)  # the same command stream again
+        return first, second
+
+    with pytest.raises(
+        PortConflict, match="Stream: host_port and host_port both take its sink side, so both would drive ready"
+    ):
+        two_ports()
+
+
+def test_a_side_an_interface_does_not_have_is_named():
+    with pytest.raises(ValueError, match="no side 'reader'; its sides are \\['source', 'sink'\\]"):
+        _stream().take("reader", "a test")
