@@ -164,7 +164,7 @@ def make_rollout(task, net, controller: str, *, record: bool = False, devices: i
             thetas, real = _placed(thetas, spread), _placed(real, spread)
         else:
             thetas, real = jnp.asarray(thetas), jnp.asarray(real)
-        args = (
+        out = run(
             thetas,
             real,
             jnp.asarray(targets, jnp.float32),
@@ -173,7 +173,7 @@ def make_rollout(task, net, controller: str, *, record: bool = False, devices: i
             key,
             perturbation.as_array(),
         )
-        out = _to_host(_run_everywhere(run, args) if jax.process_count() > 1 else run(*args))
+        out = _to_host(out)
         return {name: value if name.startswith("obs_") else value[:count] for name, value in out.items()}
 
     return call
@@ -202,17 +202,6 @@ def _candidate_sharding(devices: int):
     return NamedSharding(Mesh(np.array(available[:devices]), ("candidates",)), PartitionSpec("candidates"))
 
 
-def _run_everywhere(run, args):
-    """``run(*args)`` under jax.distributed: compiled first, then every process waits for the
-    others, so none sits in a collective while another is still compiling (Gloo gives up
-    after 30 s)."""
-    from jax.experimental import multihost_utils
-
-    compiled = run.lower(*args).compile()
-    multihost_utils.sync_global_devices("fireflyp rollout compiled")
-    return compiled(*args)
-
-
 def _placed(rows: np.ndarray, sharding):
     """``rows`` (the same on every process) as one array split over ``sharding``'s devices."""
     return jax.make_array_from_callback(rows.shape, sharding, lambda index: rows[index])
@@ -236,8 +225,5 @@ def join_processes(coordinator: str, processes: int, process_id: int) -> None:
     process 0 alone writes the run folder. CPU devices talk over Gloo."""
     if processes < 2 or not 0 <= process_id < processes:
         raise ValueError(f"processes={processes}, process_id={process_id}: need 2 or more, and 0 <= id < processes")
-    from jax.experimental import multihost_utils
-
     jax.config.update("jax_cpu_collectives_implementation", "gloo")
     jax.distributed.initialize(coordinator_address=coordinator, num_processes=processes, process_id=process_id)
-    multihost_utils.sync_global_devices("fireflyp joined")  # the processes' collectives set up while all are here
