@@ -8,16 +8,20 @@ A module pdoc cannot import is a failure here, named, not a page left out in sil
 
 from __future__ import annotations
 
+import os
 import sys
 import warnings
 from pathlib import Path
 
-# the installed packages: fireflyp's own folder, and the four mapped beside it (setup.cfg's package_dir)
-PACKAGES = ("fireflyp", "fireflyp.hdl", "fireflyp.cosim", "fireflyp.workloads", "fireflyp.bitstream")
+# the package: pdoc walks every subpackage from it, the four setup.cfg maps from other folders included
+PACKAGES = ("fireflyp",)
 
 
 def build(out: str | Path) -> tuple[Path, list[str]]:
     """Write the reference to ``out``; return its index page and pdoc's warnings."""
+    # pdoc refuses subprocesses while it imports (a safety for code it does not know); ours are
+    # the package's own imports (MuJoCo's GLFW loader asks a subprocess for the library version)
+    os.environ.setdefault("PDOC_ALLOW_EXEC", "1")
     import pdoc
     import pdoc.render
 
