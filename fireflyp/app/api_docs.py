@@ -13,8 +13,9 @@ import sys
 import warnings
 from pathlib import Path
 
-# the package: pdoc walks every subpackage from it, the four setup.cfg maps from other folders included
-PACKAGES = ("fireflyp",)
+# the installed packages: fireflyp's own folder, and the four setup.cfg maps from folders beside it
+# (an editable install's walk of fireflyp may list those too: pdoc then warns it has them already)
+PACKAGES = ("fireflyp", "fireflyp.hdl", "fireflyp.cosim", "fireflyp.workloads", "fireflyp.bitstream")
 
 
 def build(out: str | Path) -> tuple[Path, list[str]]:
@@ -35,7 +36,11 @@ def build(out: str | Path) -> tuple[Path, list[str]]:
         except RuntimeError as err:  # a package itself would not import
             problems.append(f"{err}: {err.__cause__!r}")
     # pdoc warns (and leaves the page out) where a submodule would not import or a docstring link is broken
-    problems += [str(w.message).splitlines()[0] for w in caught if "pdoc" in (w.filename or "")]
+    problems += [
+        str(w.message).splitlines()[0]
+        for w in caught
+        if "pdoc" in (w.filename or "") and "a module with this name has already been added" not in str(w.message)
+    ]
     return out / "index.html", problems
 
 
