@@ -18,6 +18,20 @@ from pathlib import Path
 PACKAGES = ("fireflyp", "fireflyp.hdl", "fireflyp.cosim", "fireflyp.workloads", "fireflyp.bitstream")
 
 
+def modules() -> list[str]:
+    """Every module of the packages, by their files: a package's ``__all__`` (which pdoc
+    follows) names what it exports, not which of its modules get a page."""
+    import importlib
+    import pkgutil
+
+    names = []
+    for package in PACKAGES:
+        names.append(package)
+        path = importlib.import_module(package).__path__
+        names += [info.name for info in pkgutil.walk_packages(path, package + ".") if info.name not in PACKAGES]
+    return sorted(set(names))
+
+
 def build(out: str | Path) -> tuple[Path, list[str]]:
     """Write the reference to ``out``; return its index page and pdoc's warnings."""
     # pdoc refuses subprocesses while it imports (a safety for code it does not know); ours are
@@ -32,7 +46,7 @@ def build(out: str | Path) -> tuple[Path, list[str]]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            pdoc.pdoc(*PACKAGES, output_directory=out)
+            pdoc.pdoc(*modules(), output_directory=out)
         except RuntimeError as err:  # a package itself would not import
             problems.append(f"{err}: {err.__cause__!r}")
     # pdoc warns (and leaves the page out) where a submodule would not import or a docstring link is broken
