@@ -28,7 +28,9 @@ def modules() -> list[str]:
     for package in PACKAGES:
         names.append(package)
         path = importlib.import_module(package).__path__
-        names += [info.name for info in pkgutil.walk_packages(path, package + ".") if info.name not in PACKAGES]
+        found = pkgutil.walk_packages(path, package + ".")
+        # a __main__ runs the command line when imported: an entry point, not a page
+        names += [i.name for i in found if i.name not in PACKAGES and not i.name.endswith(".__main__")]
     return sorted(set(names))
 
 
