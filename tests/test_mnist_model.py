@@ -1,4 +1,5 @@
-"""The closed-form training model equals a literal per-image simulation, and training learns."""
+"""The closed-form training model equals the golden model's step run literally per image
+(its step functions, in float64), and training learns."""
 
 import json
 
@@ -7,7 +8,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from fireflyp.golden import COEFF_NAMES  # noqa: E402
+from fireflyp.golden import COEFF_NAMES, lif_neuron, plasticity_update, trace_update  # noqa: E402
 from fireflyp.workloads.mnist.data import mnist_arrays  # noqa: E402
 from fireflyp.workloads.mnist.model import MNIST_NET, PlasticMnist  # noqa: E402
 from fireflyp.workloads.mnist.shipped import load_coeffs, save_coeffs  # noqa: E402
@@ -15,23 +16,25 @@ from fireflyp.workloads.mnist.train import TrainConfig, images_as_float, train  
 
 
 def literal(coeffs, x, timesteps, lam=0.5, v_th=0.5, v_reset=0.0):
-    """docs/design.md §3 in float64 with explicit per-image weight matrices."""
+    """The golden model's timestep (``Golden._step``'s order) in float64 with its own step
+    functions — ``trace_update``, ``lif_neuron``, ``plasticity_update`` (the rule's adder
+    tree) — and explicit per-image weight matrices; the psum is a float64 product (the
+    golden model's accumulates in float16, the numeric contract, which the float training
+    model does not follow)."""
     c = [{n: coeffs[l][n].astype(np.float64) for n in COEFF_NAMES} for l in range(2)]
-    w = [np.zeros((1024, 784)), np.zeros((10, 1024))]
-    v1, s = np.zeros(1024), [np.zeros(784), np.zeros(1024), np.zeros(10)]
+    lam, v_th, v_reset = np.float64(lam), np.float64(v_th), np.float64(v_reset)
+    w = [np.zeros((1, 1024, 784)), np.zeros((1, 10, 1024))]
+    v1, s = np.zeros((1, 1024)), [np.zeros((1, 784)), np.zeros((1, 1024)), np.zeros((1, 10))]
     out = np.zeros(10)
     for _ in range(timesteps):
-        s[0] = lam * s[0] + x
-        v1 = (v1 + w[0] @ x) * 0.5
-        a1 = (v1 >= v_th).astype(float)
-        v1 = np.where(a1 > 0, v_reset, v1)
-        s[1] = lam * s[1] + a1
-        a2 = w[1] @ a1
-        s[2] = lam * s[2] + a2
-        out += a2
+        a = x[None]
+        s[0] = trace_update(s[0], a, lam)
         for l in range(2):
-            pre, post = s[l][None, :], s[l + 1][:, None]
-            w[l] = w[l] + (c[l]["alpha"] * pre * post + c[l]["beta"] * pre + c[l]["gamma"] * post + c[l]["delta"])
+            current = np.einsum("bij,bj->bi", w[l], a)
+            a, v1 = lif_neuron(v1, current, v_th, v_reset) if l == 0 else (current, v1)
+            s[l + 1] = trace_update(s[l + 1], a, lam)
+            plasticity_update(w[l], s[l], s[l + 1], c[l], None)
+        out += a[0]
     return out
 
 
