@@ -14,7 +14,8 @@ from pathlib import Path
 from fireflyp.app import tutorials
 
 HERE = Path(__file__).parent
-DRAWN_BY = ("00-snn-primer", "02-accelerator", "05-vivado")  # the tutorials whose blocks draw linked figures
+# the tutorials whose blocks draw linked figures
+DRAWN_BY = ("00-snn-primer", "01-fp16-in-myhdl", "02-accelerator", "05-vivado")
 LINKED = re.compile(r"\]\(figures/([^)#\s]+)\)")
 
 
