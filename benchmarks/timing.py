@@ -20,6 +20,7 @@ import time
 
 from fireflyp.bitstream.timing import (
     HOP_COSTS_NS,
+    QUOTED_HOP_NS,
     ecp5_fmax,
     estimate_design_timing,
     estimate_unit_timing,
@@ -32,7 +33,7 @@ from fireflyp.provenance import write_result
 
 
 def _row(name: str, estimates, seconds: float, ecp5: dict | None = None) -> dict:
-    quoted = estimates[HOP_COSTS_NS.index(0.30)]
+    quoted = estimates[HOP_COSTS_NS.index(QUOTED_HOP_NS)]
     routed = f"   ECP5 routed {ecp5['fmax_mhz']:.1f} MHz" if ecp5 else ""
     print(
         f"{name:<24} "

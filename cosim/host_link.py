@@ -252,15 +252,20 @@ class SimulatedBoard:
         return len(data)
 
     def _exchange(self, n_rx: int) -> bytes:
+        rx = self._uart(self._pending, n_rx, self.clks_per_bit)
+        self._pending = b""
+        return rx
+
+    def _uart(self, data: bytes, n_rx: int, clks_per_bit: int) -> bytes:
+        """``data`` sent at ``clks_per_bit`` core cycles per bit, ``n_rx`` bytes received."""
         # after the last byte, a few bit times for the bridge to hand the word on
         rx, cycles, sent, errors = self._model.uart(
-            self._pending, n_rx, self.clks_per_bit, self.max_cycles, idle_after=4 * self.clks_per_bit
+            data, n_rx, clks_per_bit, self.max_cycles, idle_after=4 * self.clks_per_bit
         )
         self.cycles_run += cycles
         self.framing_errors += errors
-        if sent < len(self._pending):
-            raise DeviceTimeout(f"simulated UART: sent {sent} of {len(self._pending)} bytes in {cycles} cycles")
-        self._pending = b""
+        if sent < len(data):
+            raise DeviceTimeout(f"simulated UART: sent {sent} of {len(data)} bytes in {cycles} cycles")
         return rx
 
     def flush(self) -> None:
@@ -271,10 +276,7 @@ class SimulatedBoard:
         third of the baud rate, the way a UART without a break control makes one; then
         three bit times high, its stop bit."""
         self.flush()
-        cpb = self.clks_per_bit
-        _, cycles, _, errors = self._model.uart(b"\0", 0, 3 * cpb, self.max_cycles, idle_after=4 * cpb)
-        self.cycles_run += cycles
-        self.framing_errors += errors
+        self._uart(b"\0", 0, 3 * self.clks_per_bit)
 
     def reset_input_buffer(self) -> None:
         """Nothing is buffered: each exchange returns only the bytes asked for."""

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ast
 import dataclasses
+import functools
 from pathlib import Path
 
 import pytest
@@ -44,9 +45,6 @@ FLOORS = (
     ("workloads", False, ("fireflyp.workloads",)),
     ("application", False, ("fireflyp.app", "fireflyp.cli")),
 )
-
-# private names imported across packages, each with why it is still so
-PRIVATE_EXCEPTIONS: dict[tuple[str, str, str], str] = {}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -123,11 +121,15 @@ def floor_of(unit: str) -> int:
     return next(i for i, (_, _, units) in enumerate(FLOORS) if unit in units)
 
 
+def imported(imp: Import, modules: set[str]) -> str:
+    """The module an import takes: ``from package import module`` imports the module."""
+    return f"{imp.target}.{imp.name}" if imp.name and f"{imp.target}.{imp.name}" in modules else imp.target
+
+
 def violations(found: list[Import], modules: set[str]) -> list[str]:
     broken = []
     for imp in found:
-        # `from package import module` imports the module
-        target = f"{imp.target}.{imp.name}" if imp.name and f"{imp.target}.{imp.name}" in modules else imp.target
+        target = imported(imp, modules)
         mine, theirs = unit_of(imp.module), unit_of(target)
         if mine == theirs:
             continue
@@ -142,7 +144,6 @@ def violations(found: list[Import], modules: set[str]) -> list[str]:
             and imp.name.startswith("_")
             and not imp.name.startswith("__")
             and package_of(imp.module) != package_of(target)
-            and (imp.module, imp.target, imp.name) not in PRIVATE_EXCEPTIONS
         ):
             broken.append(f"{where}: the private name {imp.name} across packages")
     return broken
@@ -154,25 +155,25 @@ def _graph(root: Path, sources: dict):
     return found, modules
 
 
+@functools.cache
+def _package_graph():
+    """The repository's own import graph, read once for the tests that look at it."""
+    return _graph(ROOT, SOURCES)
+
+
 def test_the_package_keeps_its_floors():
-    found, modules = _graph(ROOT, SOURCES)
+    found, modules = _package_graph()
     assert len(found) > 200  # the graph is really read
     assert {unit_of(m) for m in modules} == {u for _, _, floor in FLOORS for u in floor}, "a unit with no module"
     broken = violations(found, modules)
     assert broken == [], "\n".join(broken)
 
 
-def test_every_listed_exception_is_still_needed():
-    found, _ = _graph(ROOT, SOURCES)
-    taken = {(i.module, i.target, i.name) for i in found}
-    assert set(PRIVATE_EXCEPTIONS) <= taken, set(PRIVATE_EXCEPTIONS) - taken
-
-
 def test_no_import_circle_between_units():
-    found, modules = _graph(ROOT, SOURCES)
+    found, modules = _package_graph()
     edges = {}
     for imp in found:
-        target = f"{imp.target}.{imp.name}" if imp.name and f"{imp.target}.{imp.name}" in modules else imp.target
+        target = imported(imp, modules)
         if unit_of(imp.module) != unit_of(target):
             edges.setdefault(unit_of(imp.module), set()).add(unit_of(target))
 

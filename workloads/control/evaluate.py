@@ -287,14 +287,12 @@ def rtl_episode(
         steps_run = list(lockstep.steps)  # the counts before the state read's drain
         lockstep.check_state()  # W, V and traces at the end
         mismatches = [str(d) for d in lockstep.bit_divergences]
-    # per step: the device's cycles and its answer (counted from the step's start), beside the model's
-    counts = [s.cycles for s in steps_run]
-    per_step = np.diff([0, *counts])
-    predicted = np.diff([0, *(s.model_cycles for s in steps_run)])
-    answers = np.array([s.answer - before for s, before in zip(steps_run, [0, *counts])])
-    predicted_answers = np.array(
-        [s.model_answer - before for s, before in zip(steps_run, [0, *(s.model_cycles for s in steps_run)])]
-    )
+    # per step, counted from the step's start: the device's cycles and its answer, beside the model's
+    counted, modelled = (np.array([getattr(s, name) for s in steps_run]) for name in ("cycles", "model_cycles"))
+    started, model_started = np.r_[0, counted[:-1]], np.r_[0, modelled[:-1]]
+    per_step, predicted = counted - started, modelled - model_started
+    answers = np.array([s.answer for s in steps_run]) - started
+    predicted_answers = np.array([s.model_answer for s in steps_run]) - model_started
     # the same episode with the FP16 golden model alone as the controller: the trajectory the
     # RTL-driven one must reproduce (same controller bits -> same actions -> same physics)
     alone = fp16_episodes(task, policy, targets, jax.random.PRNGKey(seed))
