@@ -19,7 +19,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps lock check-lock lint typecheck docs smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-timing control-train control-campaign control-paired control-suite docs-figures verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps lock check-lock lint typecheck docs smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-components bench-timing control-train control-campaign control-paired control-suite docs-figures verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 	@$(VENV)/bin/fireflyp mnist fetch >/dev/null
@@ -133,6 +133,10 @@ bench-latency: setup
 # Yosys synth_xilinx: the Pareto grid by parts and the board default flat (~12 min)
 bench-resources: setup
 	$(PY) benchmarks/resources.py --flat --json docs/results/resources.json
+
+# Yosys synth_xilinx of the hierarchical top: the board default by module and in Table I's rows (~5 min)
+bench-components: setup
+	$(PY) benchmarks/components.py --json docs/results/components.json
 
 # static timing estimate (docs/timing.md): the FP16 units at each latency and the board default flat (~6 min)
 bench-timing: setup

@@ -16,7 +16,7 @@ from pathlib import Path
 from fireflyp.config import HardwareConfig, NetworkConfig
 from fireflyp.hdl.accelerator import AcceleratorGeometry
 from fireflyp.hdl.board import BoardConfig, Mmcm, board_design
-from fireflyp.hdl.design import convert
+from fireflyp.hdl.hierarchy import convert_hierarchical
 
 PART = "xc7a35tcpg236-1"
 REPORTS = ("utilization.rpt", "utilization_hierarchical.rpt", "power.rpt", "timing_summary.rpt")
@@ -44,7 +44,9 @@ def write_build(net: NetworkConfig, hw: HardwareConfig, out, board: BoardConfig 
     design = board_design(AcceleratorGeometry.from_configs(net, hw), board.clks_per_bit, mmcm)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    verilog = convert(design, out)
+    # the hierarchical Verilog: synth_design's default (-flatten_hierarchy rebuilt) optimises
+    # across the modules and keeps them for report_utilization -hierarchical (Table I's rows)
+    verilog, _ = convert_hierarchical(design, out)
     period = 1000.0 / board.clock_in_mhz
     (out / "board.xdc").write_text(
         _template("board.xdc.in", part=PART, period=f"{period:.3f}", half=f"{period / 2:.3f}")

@@ -264,3 +264,98 @@ def estimate_memories(design, *, timeout: float = 1800) -> list[tuple]:
         if key not in units:
             units[key] = estimate_design(memory_design(*key), timeout=timeout)
     return [(memory, units[(memory.depth, memory.width)]) for memory in shapes]
+
+
+@dataclasses.dataclass(frozen=True)
+class ModuleEstimate:
+    """One module of a hierarchical synthesis: its own cells (submodules excluded),
+    how many instances the design has, and the Table I group it counts in."""
+
+    name: str
+    function: str
+    group: str
+    instances: int
+    own: Utilization
+
+
+@dataclasses.dataclass(frozen=True)
+class ComponentEstimate:
+    """A design synthesised with its hierarchy kept (``synth_xilinx`` without
+    ``-flatten``): every component module and the top's own logic (the glue between
+    them, counted in "others")."""
+
+    modules: tuple[ModuleEstimate, ...]
+    top: Utilization
+    source: str
+    seconds: float
+
+    def group(self, group: str) -> Utilization:
+        """The sum over ``group``'s modules (each times its instances); "others" also
+        holds the top's own logic."""
+        parts = [(m.own, m.instances) for m in self.modules if m.group == group]
+        if group == "others":
+            parts.append((self.top, 1))
+        return _summed(parts, f"{self.source}, {group}")
+
+    @property
+    def total(self) -> Utilization:
+        return _summed([(m.own, m.instances) for m in self.modules] + [(self.top, 1)], f"{self.source}, hierarchical")
+
+    def table(self) -> str:
+        """Each module, then the groups and the total, as a fixed-width table."""
+        from fireflyp.hdl.hierarchy import GROUPS
+
+        head = f"{'module':<40}{'group':<9}{'n':>3}{'LUT':>8}{'FF':>8}{'DSP':>5}{'BRAM':>6}"
+
+        def line(name, group, n, u):
+            return f"{name:<40}{group:<9}{n:>3}{u.lut:>8,}{u.ff:>8,}{u.dsp:>5}{u.bram_tile:>6g}"
+
+        rows = [head] + [line(m.function, m.group, m.instances, m.own) for m in self.modules]
+        rows.append(line("(the top's own logic)", "others", 1, self.top))
+        rows += [line(f"= {g}", "", "", self.group(g)) for g in GROUPS]
+        rows.append(line("= total", "", "", self.total))
+        return "\n".join(rows)
+
+
+def _summed(parts: list, source: str) -> Utilization:
+    fields = ("lut", "ff", "carry4", "dsp", "ramb18", "ramb36", "lutram")
+    return Utilization(**{f: sum(n * getattr(u, f) for u, n in parts) for f in fields}, source=source)
+
+
+def estimate_components(design, *, timeout: float = 3600) -> ComponentEstimate:
+    """Convert ``design`` with its components as modules of their own
+    (:func:`fireflyp.hdl.hierarchy.convert_hierarchical`), synthesise it keeping the
+    hierarchy, and read each module's own cells from ``stat -json``. Yosys optimises
+    inside each module only (a constant input is not propagated into the module), so
+    the total can exceed a flat synthesis's: both are in docs/resources.md."""
+    import time
+
+    from fireflyp.hdl.hierarchy import convert_hierarchical
+
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="fireflyp-convert-") as tmp:
+        path, modules = convert_hierarchical(design, tmp)
+        text = path.read_text()
+    with tempfile.TemporaryDirectory(prefix="fireflyp-yosys-") as tmp:
+        Path(tmp, path.name).write_text(text)
+        script = f"read_verilog {path.name}; synth_xilinx -family xc7 -top {design.name}; "
+        script += "tee -q -o stat.json stat -json"
+        stat = run_tool([*yosys_command(), "-q", "-p", script], tmp, design.name, timeout, produces="stat.json")
+        per_module = json.loads(stat.read_text())["modules"].items()
+        cells = {name.lstrip("\\"): m["num_cells_by_type"] for name, m in per_module}
+    version = yosys_version()
+    names = {m.name for m in modules}
+    own = lambda by_type: utilization_from_cells(  # noqa: E731
+        {k: v for k, v in by_type.items() if k.lstrip("\\") not in names}, source=f"{version} synth_xilinx"
+    )
+    top_cells = cells[design.name]
+    found = tuple(
+        ModuleEstimate(m.name, m.function, m.group, _instances(cells, m.name), own(cells[m.name])) for m in modules
+    )
+    return ComponentEstimate(found, own(top_cells), f"{version} synth_xilinx", time.perf_counter() - start)
+
+
+def _instances(cells: dict, module: str) -> int:
+    """How many times ``module`` is instantiated, over the whole hierarchy (each module's
+    count of it times that module's own instances; components do not nest here)."""
+    return sum(by_type.get(module, 0) + by_type.get(f"\\{module}", 0) for by_type in cells.values())

@@ -154,16 +154,18 @@ def accelerator_design(geo: AcceleratorGeometry) -> Design:
 
 
 def lint_waived(warning: str) -> bool:
-    """Verilator ``-Wall`` warnings the converted top is allowed to raise, both
-    consequences of building it from general units, neither a logic problem:
+    """Verilator ``-Wall`` warnings the converted top is allowed to raise, each a
+    consequence of building it from general units or of its layout, none a logic problem:
 
     * ``UNUSEDSIGNAL``: outputs a unit drives that this top does not consume (the
       input stage's V and activation ports, the last layer's event list), address
       bits above a memory's depth on shared address buses, carry bits.
     * ``CASEINCOMPLETE``: MyHDL writes the host port's state machine (the only
       ``case`` in the top) without a ``default``; every state is covered.
+    * ``DECLFILENAME``: the hierarchical Verilog (:mod:`.hierarchy`) keeps the modules
+      its top instantiates in the top's file, after it.
     """
-    return warning.startswith(("%Warning-UNUSEDSIGNAL", "%Warning-CASEINCOMPLETE"))
+    return warning.startswith(("%Warning-UNUSEDSIGNAL", "%Warning-CASEINCOMPLETE", "%Warning-DECLFILENAME"))
 
 
 def _sig(bits: int):

@@ -22,6 +22,7 @@ from myhdl import Signal, always, always_comb, block, concat, enum, intbv
 
 from .ports import ConfigWrite, HostMemory, RunControl, Stream
 from .protocol import COUNT_BITS, KIND_FIELD, LAYER_FIELD, OP_FIELD, VALUE_BITS, Op, ReadKind, WriteKind, words_per_item
+from .hierarchy import component
 
 STATE = enum(
     "IDLE",
@@ -40,7 +41,7 @@ STATE = enum(
 )
 
 
-@block
+@component("others")
 def host_port(
     clk,
     cmd: Stream,

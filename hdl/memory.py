@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import re
 
 from myhdl import Signal, always, block, intbv
+
+from .hierarchy import component
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,7 +56,12 @@ def memories_of(design) -> list:
 READ_LATENCIES = (1, 2)
 
 
-@block
+def _memory_instance(arguments: dict) -> str:
+    """A memory's Verilog instance is named after what it holds (``ram_weights_0``)."""
+    return "ram_" + re.sub(r"\W+", "_", arguments["contents"]).strip("_")
+
+
+@component("others", instance_name=_memory_instance)
 def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ram", latency: int = 1, read_ok=None):
     """Simple dual-port RAM: one write port, one read port with ``latency`` cycles of
     latency (the Xilinx simple-dual-port template; ``latency = 2`` adds the output

@@ -44,6 +44,7 @@ from .lanes import lane_select
 from .memory import address_bits
 from .ports import RamPort, ReadPort, WritePort
 from .tags import tag_line
+from .hierarchy import component
 
 ONE = 0x3C00
 MOST_NEGATIVE_FINITE = 0xFBFF
@@ -95,7 +96,7 @@ class NeuronGeometry:
         return max(self.a_ready, self.mem_latency + self.mul_latency)
 
 
-@block
+@component("forward")
 def neuron_unit(
     clk,
     start,

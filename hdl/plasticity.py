@@ -52,6 +52,7 @@ from .lanes import connect, lane_select, lane_slice, select_by
 from .memory import address_bits
 from .ports import RamPort, ReadPort
 from .tags import tag_line
+from .hierarchy import component
 
 
 @dataclasses.dataclass(frozen=True)
@@ -122,7 +123,7 @@ class PlasticityGeometry(EngineGeometry):
         return self.mem_latency + self.schedule.write
 
 
-@block
+@component("update")
 def plasticity_unit(
     clk,
     start,

@@ -41,6 +41,7 @@ from .lanes import lane_slice
 from .geometry import EngineGeometry
 from .memory import address_bits
 from .ports import ReadPort, WritePort
+from .hierarchy import component
 
 ONE = 0x3C00
 
@@ -111,7 +112,7 @@ class PsumGeometry(EngineGeometry):
         return self.tiles * self.n_in
 
 
-@block
+@component("forward")
 def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, res: WritePort, done, geo: PsumGeometry):
     """Ports: ``clk``; ``start`` (in, pulse) with ``layer`` (in: which layer),
     ``current`` (out: the layer of the run in progress, held until the next start),

@@ -33,9 +33,10 @@ from myhdl import Signal, always, always_comb, block, concat, intbv
 from .fp16 import stage  # a start line: a wire, or with start_register a register
 from .ports import RunControl
 from .protocol import COUNT_BITS
+from .hierarchy import component
 
 
-@block
+@component("others")
 def scheduler(
     clk,
     ctl: RunControl,

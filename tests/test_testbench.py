@@ -156,4 +156,4 @@ def test_the_same_testbench_passes_on_a_post_synthesis_netlist(bench, tmp_path):
     netlist = gate_netlist(verilog, tmp_path / "netlist" / verilog.name)
     assert "always" in netlist.read_text() and netlist.read_text() != verilog.read_text()
     assert "PASS: " in _icarus(tb, netlist)
-    assert "FAIL: response 2 of " in _icarus(_broken_copy(tb, tmp_path), netlist)
+    assert "FAIL: response 2 of " in _icarus(_broken_copy(tb, tmp_path), netlist, passes=False)

@@ -260,15 +260,21 @@ def markdown(figures: list[Figure]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write(figures: list[Figure], out: Path, table_ii: list | None = None) -> tuple[Path, Path]:
-    """``report.md`` (the figures, then the MNIST comparison of the paper's Table II when
-    given, :mod:`.mnist_comparison`) and ``report.json`` (the figures)."""
+def write(
+    figures: list[Figure], out: Path, table_ii: list | None = None, table_1: list | None = None
+) -> tuple[Path, Path]:
+    """``report.md`` (the figures, then the resources by component against the paper's
+    Table I, :mod:`.table_i`, and the MNIST comparison of its Table II,
+    :mod:`.mnist_comparison`, each when given) and ``report.json`` (the figures)."""
     from .mnist_comparison import markdown as table_ii_markdown
+    from .table_i import markdown as table_i_markdown
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     md, js = out / "report.md", out / "report.json"
     text = "# fireflyp against the paper\n\n" + markdown(figures)
+    if table_1 is not None:
+        text += "\n## Resources by component against the paper's Table I\n\n" + table_i_markdown(table_1)
     if table_ii is not None:
         text += "\n## MNIST against the paper's Table II\n\n" + table_ii_markdown(table_ii)
     md.write_text(text)

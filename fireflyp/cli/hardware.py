@@ -125,8 +125,16 @@ def _cmd_convert(args) -> int:
         )
         return 2
     design = _unit_design(args)
-    path = convert(design, args.out)
-    print(f"wrote {path}")
+    if args.unit in ("accelerator", "board") and not args.flat:
+        from ..hdl.hierarchy import convert_hierarchical
+
+        path, modules = convert_hierarchical(design, args.out)
+        print(f"wrote {path}: {design.name} and the {len(modules)} modules it instantiates")
+        for module in modules:
+            print(f"  {module.group:<8} {module.name}")
+    else:
+        path = convert(design, args.out)
+        print(f"wrote {path}")
     if args.testbench:
         from ..cosim.testbench import accelerator_testbench
 
@@ -180,6 +188,8 @@ def _cmd_estimate(args) -> int:
     from ..bitstream.yosys import estimate_design
 
     design = _unit_design(args)
+    if args.by_component:
+        return _print_components(args, design)
     try:
         util = estimate_design(design)
     except (FileNotFoundError, RuntimeError) as err:
@@ -195,6 +205,24 @@ def _cmd_estimate(args) -> int:
             print(f"  xc7a35t {name}: {used:g} of {avail:g} -> {'fits' if fits else 'DOES NOT FIT'}")
     if args.timing:
         _print_timing(args, design)
+    return 0
+
+
+def _print_components(args, design) -> int:
+    """``estimate --by-component``: the hierarchical synthesis, module by module, summed
+    into the paper's Table I rows."""
+    from ..bitstream.yosys import estimate_components
+
+    if args.unit not in ("accelerator", "board"):
+        print("fireflyp estimate: --by-component splits the accelerator or the board top", file=sys.stderr)
+        return 2
+    try:
+        estimate = estimate_components(design)
+    except (FileNotFoundError, RuntimeError) as err:
+        print(f"fireflyp estimate: {err}", file=sys.stderr)
+        return 2
+    print(f"{design.name}: {estimate.source}, family xc7, hierarchy kept ({estimate.seconds:.0f} s)")
+    print(estimate.table())
     return 0
 
 
@@ -303,7 +331,7 @@ def _cmd_report(args) -> int:
 def _report(results, *, vivado=None, top=None, out=None) -> int:
     """Our figures beside the paper's (``fireflyp report``, and after a Vivado run)."""
     from ..app.report import gather, markdown, write
-    from ..bitstream.discover import discover, relative
+    from ..bitstream.discover import discover, parse_chosen, relative
 
     # a bad report or folder is a ValueError: main() reports it (exit 2)
     if not Path(results).is_dir():
@@ -325,13 +353,16 @@ def _report(results, *, vivado=None, top=None, out=None) -> int:
         if missing:
             print(f"  no {', '.join(missing)} report found")
         print()
-    from ..app import mnist_comparison
+    from ..app import mnist_comparison, table_i
 
     print(markdown(figures), end="")
+    hierarchical = parse_chosen(run).get("hierarchical") if run is not None else None
+    table_1 = table_i.rows(Path(results), hierarchical)
+    print("\nResources by component against the paper's Table I:\n" + table_i.markdown(table_1), end="")
     table_ii = mnist_comparison.rows(Path(results))
     print("\nMNIST against the paper's Table II:\n" + mnist_comparison.markdown(table_ii), end="")
     if out:
-        md, js = write(figures, Path(out), table_ii)
+        md, js = write(figures, Path(out), table_ii, table_1)
         print(f"wrote {md} and {js}")
     return 0
 
@@ -425,9 +456,21 @@ def add_parsers(sub) -> None:
                 action="store_true",
                 help="also estimate the worst register-to-register path and Fmax (flat synthesis)",
             )
+            cmd.add_argument(
+                "--by-component",
+                action="store_true",
+                help="accelerator/board: synthesise the hierarchical Verilog and give each module's "
+                "resources and the paper's Table I rows (forward, update, others)",
+            )
         if verb == "convert":
             cmd.add_argument("--out", required=True, help="output folder", type=output_folder)
             cmd.add_argument("--no-lint", action="store_true", help="skip verilator --lint-only -Wall")
+            cmd.add_argument(
+                "--flat",
+                action="store_true",
+                help="accelerator/board: one flat module (what the co-simulations run) instead of a "
+                "top instantiating its engines, neuron units, scheduler, host port and memories",
+            )
             cmd.add_argument(
                 "--testbench",
                 type=output_folder,
