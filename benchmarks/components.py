@@ -39,7 +39,7 @@ def main() -> None:
         "board_default": board.to_dict(),
         "net": ant_net().sizes,
         "modules": [
-            {"module": m.name, "function": m.function, "group": m.group, "instances": m.instances}
+            {"module": m.name, "component": m.function, "label": m.label, "group": m.group, "instances": m.instances}
             | {"resources": figures(m.own)}
             for m in estimate.modules
         ],

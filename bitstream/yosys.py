@@ -269,10 +269,12 @@ def estimate_memories(design, *, timeout: float = 1800) -> list[tuple]:
 @dataclasses.dataclass(frozen=True)
 class ModuleEstimate:
     """One module of a hierarchical synthesis: its own cells (submodules excluded),
-    how many instances the design has, and the Table I group it counts in."""
+    how many instances the design has, and the Table I group it counts in; ``label``:
+    what the top calls its instance (``ram_weights_0``) or its component's name."""
 
     name: str
     function: str
+    label: str
     group: str
     instances: int
     own: Utilization
@@ -310,7 +312,7 @@ class ComponentEstimate:
         def line(name, group, n, u):
             return f"{name:<40}{group:<9}{n:>3}{u.lut:>8,}{u.ff:>8,}{u.dsp:>5}{u.bram_tile:>6g}"
 
-        rows = [head] + [line(m.function, m.group, m.instances, m.own) for m in self.modules]
+        rows = [head] + [line(m.label, m.group, m.instances, m.own) for m in self.modules]
         rows.append(line("(the top's own logic)", "others", 1, self.top))
         rows += [line(f"= {g}", "", "", self.group(g)) for g in GROUPS]
         rows.append(line("= total", "", "", self.total))
@@ -350,7 +352,8 @@ def estimate_components(design, *, timeout: float = 3600) -> ComponentEstimate:
     )
     top_cells = cells[design.name]
     found = tuple(
-        ModuleEstimate(m.name, m.function, m.group, _instances(cells, m.name), own(cells[m.name])) for m in modules
+        ModuleEstimate(m.name, m.function, m.label, m.group, _instances(cells, m.name), own(cells[m.name]))
+        for m in modules
     )
     return ComponentEstimate(found, own(top_cells), f"{version} synth_xilinx", time.perf_counter() - start)
 

@@ -14,7 +14,7 @@ from fireflyp.hdl.memory import address_bits, sdp_ram
 from fireflyp.hdl.host_port import host_port
 from fireflyp.hdl.neuron import NeuronGeometry, neuron_unit
 from fireflyp.hdl.plasticity import PlasticityGeometry, plasticity_unit
-from fireflyp.hdl.ports import ConfigWrite, HostMemory, RamPort, ReadPort, RunControl, Stream, WritePort
+from fireflyp.hdl.ports import ConfigWrite, EngineControl, HostMemory, RamPort, ReadPort, RunControl, Stream, WritePort
 from fireflyp.hdl.psum import PsumGeometry, psum_unit
 from fireflyp.hdl.scheduler import scheduler
 
@@ -223,8 +223,13 @@ def scheduler_test_top(
     """The scheduler with its per-layer start lines as 16-bit vectors (bit l: layer
     l), so that it converts alone (a list of signals cannot be a port): the other
     ports are the scheduler's own."""
-    psum_start = [Signal(bool(0)) for _ in range(layers)]
-    upd_start = [Signal(bool(0)) for _ in range(layers)]
+    engines = EngineControl.of(
+        input_start=input_start,
+        psum_start=[Signal(bool(0)) for _ in range(layers)],
+        upd_start=[Signal(bool(0)) for _ in range(layers)],
+        fwd_done=fwd_done,
+        upd_done=upd_done,
+    )
     ctl = RunControl.of(
         reset_req=reset_req,
         run_req=run_req,
@@ -235,12 +240,10 @@ def scheduler_test_top(
         pending=pending,
         cycles=cycles,
     )
-    core = scheduler(
-        clk, ctl, fwd_done, upd_done, upd_en, input_start, psum_start, upd_start, par, first, fresh, layers
-    )
+    core = scheduler(clk, ctl, engines, upd_en, par, first, fresh, layers)
     padding = 16 - layers
-    psum_bits = ConcatSignal(intbv(0)[padding:], *reversed(psum_start))
-    upd_bits = ConcatSignal(intbv(0)[padding:], *reversed(upd_start))
+    psum_bits = ConcatSignal(intbv(0)[padding:], *reversed(engines.psum_start))
+    upd_bits = ConcatSignal(intbv(0)[padding:], *reversed(engines.upd_start))
 
     @always_comb
     def flatten():

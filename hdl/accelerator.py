@@ -36,7 +36,7 @@ from .lanes import connect, select_by
 from .memory import READ_LATENCIES, address_bits, sdp_ram
 from .neuron import NeuronGeometry, neuron_unit
 from .plasticity import PlasticityGeometry, plasticity_unit
-from .ports import ConfigWrite, HostMemory, RamPort, ReadPort, RunControl, Stream, WritePort
+from .ports import ConfigWrite, EngineControl, HostMemory, RamPort, ReadPort, RunControl, Stream, WritePort
 from .protocol import COUNT_BITS, MAX_LAYERS, ReadKind, Reg, WriteKind
 from .psum import PsumGeometry, psum_unit
 from .scheduler import scheduler
@@ -237,31 +237,15 @@ def accelerator(
     parts += [config_registers, enables]
 
     # --- scheduler ------------------------------------------------------------------
-    psum_start, upd_start = [_flag() for _ in range(L)], [_flag() for _ in range(L)]
     fresh = Signal(intbv(0)[VECTOR_BITS:])
-    input_start, input_done, par, first = _flag(), _flag(), _flag(), _flag()
+    input_done, par, first = _flag(), _flag(), _flag()
     neuron_done = [_flag() for _ in range(L)]
     plast_done = [_flag() for _ in range(L)]
-    fwd_done, upd_done = _vector(neuron_done), _vector(plast_done)
+    engines = EngineControl(L, fwd_done=_vector(neuron_done), upd_done=_vector(plast_done))
+    input_start, psum_start, upd_start = engines.input_start, engines.psum_start, engines.upd_start
     npar = _flag()
     parts.append(_invert(par, npar))
-    parts.append(
-        scheduler(
-            clk,
-            ctl,
-            fwd_done,
-            upd_done,
-            upd_en,
-            input_start,
-            psum_start,
-            upd_start,
-            par,
-            first,
-            fresh,
-            L,
-            geo.start_register,
-        )
-    )
+    parts.append(scheduler(clk, ctl, engines, upd_en, par, first, fresh, L, geo.start_register))
 
     # --- neuron groups: producers' ports and the trace memories ------------------------
     sizes = geo.sizes

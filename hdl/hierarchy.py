@@ -53,11 +53,14 @@ COMPONENTS: dict[str, str] = {}
 
 @dataclasses.dataclass(frozen=True)
 class Module:
-    """One component converted on its own: its module name, the Table I group it
-    counts in, and its ports in order, each ``(name, width, direction)``."""
+    """One component converted on its own: its module name, its component's name and
+    what the top calls its (first) instance (``ram_weights_0``; the component's name
+    where it has no naming rule), the Table I group it counts in, and its ports in
+    order, each ``(name, width, direction)``."""
 
     name: str
     function: str
+    label: str
     group: str
     ports: tuple[tuple[str, int, str], ...]
     verilog: str
@@ -68,6 +71,7 @@ class _Call:
     """A component call seen while the top was elaborated."""
 
     function: "_Component"  # the decorated block function
+    label: str  # the instance's name where the component names its instances, else the function's
     group: str
     arguments: dict  # the bound arguments, as given
     signals: dict  # port name -> the top's signal
@@ -103,7 +107,8 @@ class _Component(block_decorator):
         if _collecting is not None and _depth == 0:
             arguments = self._arguments(args, kwargs)
             signals, constants = _take_apart(arguments)
-            _collecting.append(_Call(self, self.group, arguments, signals, _key(self.func, constants, signals)))
+            label = self.instance_name(arguments) if self.instance_name else self.func.__name__
+            _collecting.append(_Call(self, label, self.group, arguments, signals, _key(self.func, constants, signals)))
         _depth += _collecting is not None
         try:
             return _Block(self.func, self, name, self.srcfile, self.srcline, False, *args, **kwargs)
@@ -141,16 +146,14 @@ def _key(function, constants: dict, signals: dict) -> str:
 
 def _take_apart(arguments: dict) -> tuple[dict, dict]:
     """(port name -> signal, argument -> constant) of a component call."""
-    signals, constants = {}, {}
+    signals: dict = {}
+    constants = {}
     for name, value in arguments.items():
-        if isinstance(value, _Signal):
-            signals[name] = value
-        elif isinstance(value, _Interface):
+        if isinstance(value, _Interface):
             for field in value.FIELDS:
-                signals[f"{name}_{field}"] = getattr(value, field)
-        elif _is_signal_list(value):
-            for k, v in enumerate(value):
-                signals[f"{name}_{k}"] = v
+                _add_ports(signals, f"{name}_{field}", getattr(value, field))
+        elif isinstance(value, _Signal) or _is_signal_list(value):
+            _add_ports(signals, name, value)
         else:
             constants[name] = value
     seen: dict[int, str] = {}
@@ -162,6 +165,24 @@ def _take_apart(arguments: dict) -> tuple[dict, dict]:
             )
         seen[id(signal)] = name
     return signals, constants
+
+
+def _add_ports(signals: dict, name: str, value) -> None:
+    """A signal is the port ``name``; a list of signals the ports ``name_0``, ``name_1``, ..."""
+    if isinstance(value, _Signal):
+        signals[name] = value
+    elif _is_signal_list(value):
+        for k, v in enumerate(value):
+            signals[f"{name}_{k}"] = v
+    else:
+        raise TypeError(f"{name}: a component's port must be a signal or a list of signals, not {type(value).__name__}")
+
+
+def _ports_of(ports: dict, name: str, like):
+    """The value :func:`_add_ports` took apart as ``name``, rebuilt from ``ports``."""
+    if isinstance(like, _Signal):
+        return ports[name]
+    return [ports[f"{name}_{k}"] for k in range(len(like))]
 
 
 def _fresh(signal) -> Signal:
@@ -176,12 +197,11 @@ def _rebuild(call: _Call, ports: dict) -> dict:
     """The call's arguments with its signals replaced by ``ports`` (name -> signal)."""
     arguments = {}
     for name, value in call.arguments.items():
-        if isinstance(value, _Signal):
-            arguments[name] = ports[name]
-        elif isinstance(value, _Interface):
-            arguments[name] = type(value).of(**{f: ports[f"{name}_{f}"] for f in value.FIELDS})
-        elif _is_signal_list(value):
-            arguments[name] = [ports[f"{name}_{k}"] for k in range(len(value))]
+        if isinstance(value, _Interface):
+            fields = {f: _ports_of(ports, f"{name}_{f}", getattr(value, f)) for f in value.FIELDS}
+            arguments[name] = type(value).of(**fields)
+        elif isinstance(value, _Signal) or _is_signal_list(value):
+            arguments[name] = _ports_of(ports, name, value)
         else:
             arguments[name] = value
     return arguments
@@ -233,7 +253,7 @@ def _convert_standalone(call: _Call, name: str, out_dir: Path) -> Module:
     outputs = set(_OUTPUT.findall(text))
     text = _initialised_outputs(text, {port: fresh[port] for port in outputs})
     ports = tuple((port, len(s), "out" if port in outputs else "in") for port, s in fresh.items())
-    return Module(name, call.function.func.__name__, call.group, ports, text)
+    return Module(name, call.function.func.__name__, call.label, call.group, ports, text)
 
 
 _OUTPUT = re.compile(r"^output (?:\[[^\]]*\] )?(\w+);$", re.MULTILINE)

@@ -151,3 +151,24 @@ class RunControl(_Interface):
             Signal(bool(0)),
             _sig(cycle_bits),
         )
+
+
+class EngineControl(_Interface):
+    """Between the scheduler and the engines it runs. The scheduler drives the start
+    lines, a one-cycle pulse each: ``input_start`` (the input stage), ``psum_start`` and
+    ``upd_start`` (lists, one line per layer: its forward pass and its update;
+    ``psum_start[0]`` stays low, the input stage's done starts layer 0's psum). The
+    engines drive the done lines back, one bit per layer in 16-bit vectors:
+    ``fwd_done`` (layer ``l``'s neuron unit ended its pass), ``upd_done`` (its update
+    ended)."""
+
+    FIELDS = ("input_start", "psum_start", "upd_start", "fwd_done", "upd_done")
+    DRIVES = {"scheduler": ("input_start", "psum_start", "upd_start"), "engines": ("fwd_done", "upd_done")}
+
+    def __init__(self, layers: int, fwd_done, upd_done):
+        """Fresh start lines for ``layers`` layers; the done vectors are the engines'
+        (built from their per-layer done flags)."""
+        self.input_start = Signal(bool(0))
+        self.psum_start = [Signal(bool(0)) for _ in range(layers)]
+        self.upd_start = [Signal(bool(0)) for _ in range(layers)]
+        self.fwd_done, self.upd_done = fwd_done, upd_done

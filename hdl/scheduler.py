@@ -31,7 +31,7 @@ from __future__ import annotations
 from myhdl import Signal, always, always_comb, block, concat, intbv
 
 from .fp16 import stage  # a start line: a wire, or with start_register a register
-from .ports import RunControl
+from .ports import EngineControl, RunControl
 from .protocol import COUNT_BITS
 from .hierarchy import component
 
@@ -40,12 +40,8 @@ from .hierarchy import component
 def scheduler(
     clk,
     ctl: RunControl,
-    fwd_done,
-    upd_done,
+    engines: EngineControl,
     upd_en,
-    input_start,
-    psum_start,
-    upd_start,
     par,
     first,
     fresh,
@@ -53,10 +49,9 @@ def scheduler(
     start_register: bool = False,
 ):
     """``ctl``: the host port's requests, answered with ``done``, ``pending`` and
-    ``cycles``; ``fwd_done``, ``upd_done``, ``upd_en`` (in) and ``fresh`` (out) hold one bit
-    per layer (16-bit vectors); ``psum_start`` and ``upd_start`` are lists of one start
-    line per layer (``psum_start[0]`` stays low: the input stage's ``done`` starts layer
-    0's psum).
+    ``cycles``; ``engines``: the engines' start lines (driven here) and done lines;
+    ``upd_en`` (in: which layers learn) and ``fresh`` (out) hold one bit per layer
+    (16-bit vectors).
 
     The next phase is one of three: the phase a request set (``kick``), 0 (a timestep
     ends) or ``phase + 1``. Each candidate is decoded from registers alone
@@ -66,6 +61,9 @@ def scheduler(
     last timestep) is latched with it, and any done line counts, as only the engines
     the phase started are running."""
     ctl.take("scheduler", "scheduler")
+    engines.take("scheduler", "scheduler")
+    fwd_done, upd_done = engines.fwd_done, engines.upd_done
+    input_start, psum_start, upd_start = engines.input_start, engines.psum_start, engines.upd_start
     L = layers
     DRAIN = L  # the update-only phase
     running, kick = Signal(bool(0)), Signal(bool(0))

@@ -5,6 +5,7 @@ from myhdl import Signal, intbv
 
 from fireflyp.hdl.ports import (
     ConfigWrite,
+    EngineControl,
     HostMemory,
     PortConflict,
     RamPort,
@@ -47,7 +48,7 @@ def test_a_new_interface_has_its_fields_at_their_widths():
     }
 
 
-INTERFACES = [ReadPort, WritePort, RamPort, Stream, HostMemory, ConfigWrite, RunControl]
+INTERFACES = [ReadPort, WritePort, RamPort, Stream, HostMemory, ConfigWrite, RunControl, EngineControl]
 
 
 @pytest.mark.parametrize("kind", INTERFACES, ids=lambda k: k.__name__)
@@ -89,3 +90,25 @@ def test_two_sinks_on_one_stream_are_refused_at_elaboration():
 def test_a_side_an_interface_does_not_have_is_named():
     with pytest.raises(ValueError, match="no side 'reader'; its sides are \\['source', 'sink'\\]"):
         _stream().take("reader", "a test")
+
+
+def test_two_schedulers_on_one_set_of_engines_are_refused_at_elaboration():
+    """Both would drive the engines' start lines (EngineControl's scheduler side)."""
+    from myhdl import block
+
+    from fireflyp.hdl.scheduler import scheduler
+
+    clk, layers = Signal(bool(0)), 2
+    vector = lambda: Signal(intbv(0)[16:])  # noqa: E731
+    engines = EngineControl(layers, fwd_done=vector(), upd_done=vector())
+    assert [len(engines.psum_start), len(engines.upd_start)] == [layers, layers]
+
+    def one(ctl):
+        return scheduler(clk, ctl, engines, vector(), Signal(bool(0)), Signal(bool(0)), vector(), layers)
+
+    @block
+    def two_schedulers():
+        return one(RunControl(12, 32)), one(RunControl(12, 32))
+
+    with pytest.raises(PortConflict, match="EngineControl: scheduler and scheduler both take its scheduler side"):
+        two_schedulers()

@@ -131,7 +131,7 @@ def _cmd_convert(args) -> int:
         path, modules = convert_hierarchical(design, args.out)
         print(f"wrote {path}: {design.name} and the {len(modules)} modules it instantiates")
         for module in modules:
-            print(f"  {module.group:<8} {module.name}")
+            print(f"  {module.group:<8} {module.name} ({module.label})")
     else:
         path = convert(design, args.out)
         print(f"wrote {path}")
@@ -315,13 +315,17 @@ def _cmd_bitstream(args) -> int:
 
 
 def results_folder(asked) -> Path:
-    """``--results``, else ``docs/results`` here, else the checkout's this package runs from
-    (so ``report`` works outside the repository's folder; an installed wheel has none)."""
+    """``--results``, else ``docs/results`` here, else the results this package was
+    installed with (a checkout's ``docs/results``, a wheel's ``fireflyp/results``: the
+    files ``report`` reads), so ``report`` works outside the repository's folder."""
     if asked is not None:
         return Path(asked)
     here = Path("docs/results")
+    if here.is_dir():
+        return here
+    installed = Path(__file__).resolve().parents[1] / "results"  # the wheel's package data
     checkout = Path(__file__).resolve().parents[2] / "docs" / "results"
-    return here if here.is_dir() or not checkout.is_dir() else checkout
+    return installed if installed.is_dir() else checkout
 
 
 def _cmd_report(args) -> int:
