@@ -1,6 +1,7 @@
 """Brax control with PGPE-optimized plasticity: ant directions, half-cheetah velocities,
 UR5e reaching (docs/tutorials/04-control.md)."""
 
+import dataclasses
 import os
 
 # XLA compiles the physics for the widest vector unit of the host, and float32 sums
@@ -14,8 +15,6 @@ XLA_CPU_MAX_ISA = "AVX2"
 if "xla_cpu_max_isa" not in os.environ.get("XLA_FLAGS", ""):
     os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} --xla_cpu_max_isa={XLA_CPU_MAX_ISA}".strip()
 
-# names the command line needs without importing JAX or Brax
-TASKS = ("ant_dir", "halfcheetah_vel", "ur5e_reach")
 BACKENDS = ("spring", "generalized", "positional", "mjx")
 CONTROLLERS = ("plastic", "weights")
 COEFFICIENT_FORMS = ("synapse", "factored")  # how PGPE searches the rule: policy.SearchSpace
@@ -28,19 +27,45 @@ LATEST_TASK_VERSION = 2
 ENCODINGS = ("plain", "population")
 VERSION_ENCODING = {1: "plain", 2: "population"}
 TARGET_UNITS = 8  # population code: tuning curves per target (von Mises for a direction, Gaussian for a speed)
-FEATURE_SIZE = {
-    "plain": {"ant_dir": 2, "halfcheetah_vel": 1, "ur5e_reach": 3},
-    "population": {"ant_dir": TARGET_UNITS + 1, "halfcheetah_vel": TARGET_UNITS + 1, "ur5e_reach": 3 + 1},
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskInfo:
+    """What the command line and the policy files need of a task without importing JAX
+    or Brax: its Brax backend by default and how many target features it appends to the
+    observation under each encoding. ``tasks.py`` holds the task itself, registered under
+    the same name."""
+
+    name: str
+    default_backend: str
+    features: dict  # encoding -> target features
+
+
+TASK_INFO = {
+    info.name: info
+    for info in (
+        # the direction as (cos θ, sin θ), or a population code of it and its norm
+        TaskInfo("ant_dir", "spring", {"plain": 2, "population": TARGET_UNITS + 1}),
+        TaskInfo("halfcheetah_vel", "spring", {"plain": 1, "population": TARGET_UNITS + 1}),
+        # the goal's position, and its distance (the arm: see ur5e.py for the backend)
+        TaskInfo("ur5e_reach", "generalized", {"plain": 3, "population": 3 + 1}),
+    )
 }
+TASKS = tuple(TASK_INFO)
+
+
+def task_info(task: str) -> TaskInfo:
+    """The registry's entry of ``task``; an unknown name is a ValueError naming the known ones."""
+    if task not in TASK_INFO:
+        raise ValueError(f"task={task!r}: expected one of {TASKS}")
+    return TASK_INFO[task]
 
 
 def feature_size(task: str, encoding: str) -> int:
     """How many target features ``task`` appends to the observation under ``encoding``."""
     if encoding not in ENCODINGS:
         raise ValueError(f"encoding={encoding!r}: expected one of {ENCODINGS}")
-    if task not in FEATURE_SIZE[encoding]:
-        raise ValueError(f"task={task!r}: expected one of {TASKS}")
-    return FEATURE_SIZE[encoding][task]
+    return task_info(task).features[encoding]
 
 
 # The search's defaults, here so the command line shows them without importing JAX: at the

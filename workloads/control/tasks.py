@@ -54,9 +54,10 @@ from . import (
     LATEST_TASK_VERSION,
     TARGET_UNITS,
     TASK_VERSIONS,
-    TASKS,  # noqa: F401
+    TASKS,
     VERSION_ENCODING,
     feature_size,
+    task_info,
     ur5e,
 )
 
@@ -161,6 +162,17 @@ class Task:
         return np.concatenate([self.training_targets(), self.novel_targets(seed)])
 
 
+_TASK_CLASSES: dict[str, type[Task]] = {}
+
+
+def _registered(cls: type[Task]) -> type[Task]:
+    """A task class, under the name the JAX-free registry (``TASK_INFO``) knows it by."""
+    task_info(cls.name)  # a name the registry lacks is refused here, at import
+    _TASK_CLASSES[cls.name] = cls
+    return cls
+
+
+@_registered
 class AntDir(Task):
     name, target_size = "ant_dir", 1
     KAPPA = 2.0  # version 2: von Mises concentration, a tuning curve ~1 rad wide at half height
@@ -223,6 +235,7 @@ class AntDir(Task):
         return (-math.pi + 2 * math.pi * (np.arange(N_NOVEL) + 0.5) / N_NOVEL)[:, None]
 
 
+@_registered
 class HalfCheetahVel(Task):
     name, target_size = "halfcheetah_vel", 1
     V_RANGE = {1: (1.0, 10.0), 2: (0.0, 3.0)}  # m/s, per task version
@@ -269,6 +282,7 @@ class HalfCheetahVel(Task):
         return self._grid(N_NOVEL)
 
 
+@_registered
 class Ur5eReach(Task):
     name, target_size = "ur5e_reach", 3
     REACHED = 0.05  # m
@@ -390,9 +404,6 @@ def _rotate(quat, vec):
     return vec + 2 * jnp.cross(u, jnp.cross(u, vec) + w * vec)
 
 
-DEFAULT_BACKEND = {"ant_dir": "spring", "halfcheetah_vel": "spring", "ur5e_reach": "generalized"}
-
-
 def make_task(
     name: str,
     backend: str | None = None,
@@ -400,11 +411,14 @@ def make_task(
     version: int = LATEST_TASK_VERSION,
     encoding: str | None = None,
 ) -> Task:
-    """``backend=None``: the task's default (spring; generalized for the arm, see :mod:`.ur5e`);
-    ``version``, ``encoding``: the targets and how the controller sees them (the module's docstring)."""
-    classes = {"ant_dir": AntDir, "halfcheetah_vel": HalfCheetahVel, "ur5e_reach": Ur5eReach}
-    if name not in classes:
-        raise ValueError(f"task={name!r}: expected one of {TASKS}")
-    return classes[name](
-        backend=backend or DEFAULT_BACKEND[name], episode_length=episode_length, version=version, encoding=encoding
+    """``backend=None``: the task's default (:data:`~fireflyp.workloads.control.TASK_INFO`: spring;
+    generalized for the arm, see :mod:`.ur5e`); ``version``, ``encoding``: the targets and how the
+    controller sees them (the module's docstring)."""
+    info = task_info(name)
+    return _TASK_CLASSES[name](
+        backend=backend or info.default_backend, episode_length=episode_length, version=version, encoding=encoding
     )
+
+
+if set(_TASK_CLASSES) != set(TASKS):  # every registered name has its task, and no more
+    raise ImportError(f"tasks.py builds {sorted(_TASK_CLASSES)}, the registry names {sorted(TASKS)}")
