@@ -32,7 +32,7 @@ layers (``weights[0]`` is the design's ``W[1]``); ``traces`` has ``L + 1`` entri
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -212,21 +212,49 @@ class Golden:
         net = self.net
         a = check_array("x", x, (self.batch, net.sizes[0]))
         with np.errstate(all="ignore"):  # overflow to inf and NaN are IEEE results, not errors
-            return self._step(a)
+            out: np.ndarray = self._step(a)
+        return out
 
-    def _step(self, a: np.ndarray) -> np.ndarray:
+    # The step functions a timestep applies, in the order of _step: the one writing of
+    # that order, which a model on another array library shares by giving its own
+    # functions, state and constants (fireflyp.golden_torch.TorchGolden)
+    _trace_update = staticmethod(trace_update)
+    _psum = staticmethod(psum)
+    _lif_neuron = staticmethod(lif_neuron)
+    _plasticity_update = staticmethod(plasticity_update)
+
+    def _state(self) -> tuple[list[Any], list[Any], list[Any]]:
+        """The lists ``_step`` reads and writes: weights, V and traces."""
+        return self.weights, self.v, self.traces
+
+    def _constants(self) -> tuple[Any, Any, Any, Any]:
+        """λ, v_th, v_reset and w_max as the step functions take them."""
+        return self._lam, self._v_th, self._v_reset, self._w_max
+
+    def _layer_coeffs(self, layer: int) -> Mapping[str, Any]:
+        return self.coeffs[layer]
+
+    @staticmethod
+    def _count_active(a: Any) -> np.ndarray:
+        """Per episode, the non-zero inputs a psum consumes (``(B,)`` ints)."""
+        return np.asarray(np.count_nonzero(a, axis=1))
+
+    def _step(self, a: Any) -> Any:
+        """One timestep on the state of :meth:`_state` (arrays of the model's library)."""
         net = self.net
-        self.traces[0] = trace_update(self.traces[0], a, self._lam)
+        weights, v, traces = self._state()
+        lam, v_th, v_reset, w_max = self._constants()
+        traces[0] = self._trace_update(traces[0], a, lam)
         for l in range(net.n_layers):
-            self.active_inputs[l] = np.count_nonzero(a, axis=1)
-            current = psum(self.weights[l], a)
+            self.active_inputs[l] = self._count_active(a)
+            current = self._psum(weights[l], a)
             if net.neurons[l] == "lif":
-                a, self.v[l] = lif_neuron(self.v[l], current, self._v_th, self._v_reset)
+                a, v[l] = self._lif_neuron(v[l], current, v_th, v_reset)
             else:
                 a = current
-            self.traces[l + 1] = trace_update(self.traces[l + 1], a, self._lam)
+            traces[l + 1] = self._trace_update(traces[l + 1], a, lam)
             if self.plasticity and net.plastic[l]:
-                plasticity_update(self.weights[l], self.traces[l], self.traces[l + 1], self.coeffs[l], self._w_max)
+                self._plasticity_update(weights[l], traces[l], traces[l + 1], self._layer_coeffs(l), w_max)
         return a
 
     def run(self, xs: np.ndarray) -> np.ndarray:

@@ -37,8 +37,35 @@ def _psum(w: torch.Tensor, a: torch.Tensor) -> torch.Tensor:
     return acc
 
 
+def _lif_neuron(v: torch.Tensor, current: torch.Tensor, v_th, v_reset) -> tuple[torch.Tensor, torch.Tensor]:
+    """:func:`fireflyp.golden.lif_neuron` on tensors."""
+    v = (v + current) * torch.tensor(0.5, dtype=HALF)
+    fired = v >= v_th
+    return fired.to(HALF), torch.where(fired, v_reset, v)
+
+
+def _plasticity_update(w: torch.Tensor, pre: torch.Tensor, post: torch.Tensor, coeffs, w_max) -> torch.Tensor:
+    """:func:`fireflyp.golden.plasticity_update` on tensors: the same adder tree, in place."""
+    pre, post = pre[:, None, :], post[:, :, None]
+    left = post * pre  # p = S_j · S_i
+    left = coeffs["alpha"] * left
+    left += coeffs["beta"] * pre  # (α·p) + (β·S_j)
+    right = coeffs["gamma"] * post + coeffs["delta"]  # (γ·S_i) + δ
+    left += right
+    w += left
+    if w_max is not None:
+        torch.clamp_(w, -w_max, w_max)
+    return w
+
+
 class TorchGolden(Golden):
-    """:class:`Golden` on torch float16 tensors (CPU); identical results."""
+    """:class:`Golden` on torch float16 tensors (CPU); identical results. It shares
+    Golden's timestep (``_step``) and gives its own step functions (the trace update,
+    operators only, is Golden's own), state and constants."""
+
+    _psum = staticmethod(_psum)
+    _lif_neuron = staticmethod(_lif_neuron)
+    _plasticity_update = staticmethod(_plasticity_update)
 
     def __init__(self, net, coeffs, *, plasticity: bool = True):
         super().__init__(net, coeffs, plasticity=plasticity)
@@ -53,6 +80,19 @@ class TorchGolden(Golden):
         self._v = [torch.from_numpy(v) for v in self.v]
         self._s = [torch.from_numpy(s) for s in self.traces]
 
+    def _state(self) -> tuple[list, list, list]:
+        return self._w, self._v, self._s
+
+    def _constants(self) -> tuple:
+        return self._t_lam, self._t_v_th, self._t_v_reset, self._t_w_max
+
+    def _layer_coeffs(self, layer: int):
+        return self._coeffs[layer]
+
+    @staticmethod
+    def _count_active(a) -> np.ndarray:
+        return (a != 0).sum(dim=1).numpy().astype(np.int64)
+
     def _publish(self) -> None:
         self.weights = [w.numpy() for w in self._w]
         self.v = [v.numpy() for v in self._v]
@@ -60,32 +100,6 @@ class TorchGolden(Golden):
 
     def step(self, x: np.ndarray) -> np.ndarray:
         a = torch.from_numpy(check_array("x", x, (self.batch, self.net.sizes[0])))
-        net = self.net
-        self._s[0] = self._t_lam * self._s[0] + a
-        for l in range(net.n_layers):
-            self.active_inputs[l] = (a != 0).sum(dim=1).numpy().astype(np.int64)
-            current = _psum(self._w[l], a)
-            if net.neurons[l] == "lif":
-                v = (self._v[l] + current) * torch.tensor(0.5, dtype=HALF)
-                fired = v >= self._t_v_th
-                a = fired.to(HALF)
-                self._v[l] = torch.where(fired, self._t_v_reset, v)
-            else:
-                a = current
-            self._s[l + 1] = self._t_lam * self._s[l + 1] + a
-            if self.plasticity and net.plastic[l]:
-                self._plasticity(l)
+        out = self._step(a)
         self._publish()
-        return a.numpy()
-
-    def _plasticity(self, l: int) -> None:
-        c, w = self._coeffs[l], self._w[l]
-        pre, post = self._s[l][:, None, :], self._s[l + 1][:, :, None]
-        left = post * pre  # p = S_j · S_i
-        left = c["alpha"] * left
-        left += c["beta"] * pre  # (α·p) + (β·S_j)
-        right = c["gamma"] * post + c["delta"]  # (γ·S_i) + δ
-        left += right
-        w += left
-        if self._t_w_max is not None:
-            torch.clamp_(w, -self._t_w_max, self._t_w_max)
+        return out.numpy()
