@@ -19,7 +19,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps lock check-lock lint typecheck docs smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-components bench-timing control-train control-campaign control-paired control-suite docs-figures verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps lock check-lock lint typecheck docs smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-components bench-timing control-train control-campaign control-paired control-suite docs-figures notebooks verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 	@$(VENV)/bin/fireflyp mnist fetch >/dev/null
@@ -201,6 +201,10 @@ control-paired: setup
 # the tutorials' figures, drawn by the tutorials' own code blocks
 docs-figures: setup
 	$(PY) docs/tutorials/build_figures.py
+
+# every tutorial as a notebook beside it, run and with its outputs (fireflyp/app/notebooks.py)
+notebooks: setup
+	$(PY) -m fireflyp.app.notebooks docs/tutorials/*.md
 
 # sweeps (float32, FP16), perturbations, learning curves, one ant episode on the RTL
 control-suite: setup

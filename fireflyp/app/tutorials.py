@@ -49,7 +49,8 @@ def claims(tutorial: str | Path) -> list[list[str]]:
     return out
 
 
-def _pattern(claim: str) -> re.Pattern:
+def claim_pattern(claim: str) -> re.Pattern:
+    """The text a ``prints `…` `` claim matches: whitespace runs as one space, ``...`` as any text."""
     parts = re.split(r"\.\.\.|…", " ".join(claim.split()))
     return re.compile(".*?".join(re.escape(part) for part in parts), re.DOTALL)
 
@@ -66,13 +67,22 @@ class _Tee(io.StringIO):
         return super().write(text)
 
 
-def run(tutorial: str | Path, namespace: dict | None = None, *, check_claims: bool = True) -> dict:
+def run(
+    tutorial: str | Path,
+    namespace: dict | None = None,
+    *,
+    check_claims: bool = True,
+    outputs: list | None = None,
+    code_blocks: list | None = None,
+) -> dict:
     """Execute every block of ``tutorial``; a failing block raises with its name and code, and
-    (``check_claims``) a ``prints `…` `` claim its output does not hold raises with both."""
+    (``check_claims``) a ``prints `…` `` claim its output does not hold raises with both.
+    ``outputs``: a list that receives what each block printed, in order; ``code_blocks``: run
+    these instead of the tutorial's own (a notebook's cells, :mod:`.notebooks`)."""
     tutorial = Path(tutorial)
     namespace = {} if namespace is None else namespace
     claimed = claims(tutorial)
-    for number, code in enumerate(blocks(tutorial), 1):
+    for number, code in enumerate(blocks(tutorial) if code_blocks is None else code_blocks, 1):
         name = f"{tutorial.name}, block {number}"
         linecache.cache[name] = (len(code), None, code.splitlines(keepends=True), name)
         printed = _Tee(sys.stdout)
@@ -81,8 +91,10 @@ def run(tutorial: str | Path, namespace: dict | None = None, *, check_claims: bo
                 exec(compile(code, name, "exec"), namespace)
         except Exception as err:
             raise AssertionError(f"{name} failed: {err!r}\n{code}") from err
+        if outputs is not None:
+            outputs.append(printed.getvalue())
         output = " ".join(printed.getvalue().split())
         for claim in claimed[number - 1] if check_claims else ():
-            if not _pattern(claim).search(output):
+            if not claim_pattern(claim).search(output):
                 raise AssertionError(f"{name}: the prose says it prints `{claim}`, it printed:\n{printed.getvalue()}")
     return namespace
