@@ -24,6 +24,7 @@ import re
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 from . import tutorials
 
@@ -59,7 +60,7 @@ def notebook(tutorial: str | Path, printed: list[str]) -> dict:
     outputs = iter(printed)
     nb_cells, count = [], 0
     for k, (kind, text) in enumerate(found):
-        cell = {"cell_type": kind, "id": f"cell-{k}", "metadata": {}, "source": _lines(text)}
+        cell: dict[str, Any] = {"cell_type": kind, "id": f"cell-{k}", "metadata": {}, "source": _lines(text)}
         if kind == "code":
             count += 1
             shown = next(outputs)
