@@ -20,8 +20,9 @@ top that instantiates its components:
    drives declared as wires it does not drive itself.
 
 The modules are the same MyHDL code converted with the same options, so the
-hierarchy changes no logic; ``tests/test_hierarchy.py`` runs the travelling
-testbench's recorded vectors on both writings of the board default.
+hierarchy changes no logic; ``tests/test_hierarchy.py`` replays the flat top's
+golden-checked vectors (the travelling testbench) on the hierarchical top of a small
+net and, in the slow tier, of the board default.
 """
 
 from __future__ import annotations

@@ -6,7 +6,6 @@ a wrong connection fails them."""
 
 import json
 import re
-import shutil
 import subprocess
 
 import pytest
@@ -17,6 +16,7 @@ from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design, li
 from fireflyp.hdl.design import lint
 from fireflyp.hdl.memory import memories_of
 from fireflyp.tools import simulators_required, verilator
+from test_testbench import _needs
 
 NET = NetworkConfig(sizes=[3, 5, 2], neurons=["lif", "linear"], w_max=1.0)
 HW = HardwareConfig(lanes=2)
@@ -29,12 +29,6 @@ def _convert(folder, *options):
     args = ["convert", "accelerator", "--net", str(folder / "net.json"), "--hw", str(folder / "hw.json")]
     assert main([*args, "--no-lint", *options]) == 0
     return folder
-
-
-def _needs(*tools):
-    missing = [t for t in tools if shutil.which(t) is None]
-    if missing:
-        (pytest.fail if simulators_required() else pytest.skip)(f"not installed: {' '.join(missing)}")
 
 
 @pytest.fixture(scope="module")

@@ -190,10 +190,8 @@ def _cmd_estimate(args) -> int:
     design = _unit_design(args)
     if args.by_component:
         return _print_components(args, design)
-    try:
-        util = estimate_design(design)
-    except (FileNotFoundError, RuntimeError) as err:
-        print(f"fireflyp estimate: {err}", file=sys.stderr)
+    util = _synthesised(estimate_design, design)
+    if util is None:
         return 2
     print(f"{design.name}: {util.source}, family xc7")
     for name, value in util.rows():
@@ -208,6 +206,15 @@ def _cmd_estimate(args) -> int:
     return 0
 
 
+def _synthesised(estimate, design):
+    """``estimate(design)`` (a Yosys run), or None once the reason it could not run is printed."""
+    try:
+        return estimate(design)
+    except (FileNotFoundError, RuntimeError) as err:
+        print(f"fireflyp estimate: {err}", file=sys.stderr)
+        return None
+
+
 def _print_components(args, design) -> int:
     """``estimate --by-component``: the hierarchical synthesis, module by module, summed
     into the paper's Table I rows."""
@@ -216,10 +223,8 @@ def _print_components(args, design) -> int:
     if args.unit not in ("accelerator", "board"):
         print("fireflyp estimate: --by-component splits the accelerator or the board top", file=sys.stderr)
         return 2
-    try:
-        estimate = estimate_components(design)
-    except (FileNotFoundError, RuntimeError) as err:
-        print(f"fireflyp estimate: {err}", file=sys.stderr)
+    estimate = _synthesised(estimate_components, design)
+    if estimate is None:
         return 2
     print(f"{design.name}: {estimate.source}, family xc7, hierarchy kept ({estimate.seconds:.0f} s)")
     print(estimate.table())
