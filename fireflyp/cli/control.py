@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from .arguments import (
@@ -21,6 +22,13 @@ from .arguments import (
 
 
 def _cmd_control_train(args) -> int:
+    if args.processes > 1:  # before anything else touches JAX
+        from ..workloads.control.rollout import join_processes
+
+        if args.coordinator is None or args.process_id is None:
+            print("fireflyp control train: --processes needs --coordinator HOST:PORT and --process-id", file=sys.stderr)
+            return 2
+        join_processes(args.coordinator, args.processes, args.process_id)
     from ..workloads.control.train import TrainConfig, train
 
     config = TrainConfig(
@@ -234,8 +242,16 @@ def add_parsers(sub) -> None:
         type=positive,
         default=1,
         help="JAX devices that share each rollout's candidates (GPUs, or CPU cores split with "
-        "XLA_FLAGS=--xla_force_host_platform_device_count=N; docs/scaling.md)",
+        "XLA_FLAGS=--xla_force_host_platform_device_count=N; with --processes: every process's; docs/scaling.md)",
     )
+    tr.add_argument(
+        "--processes",
+        type=positive,
+        default=1,
+        help="cooperating processes (jax.distributed: one per host, the same command on each); process 0 writes --out",
+    )
+    tr.add_argument("--coordinator", default=None, help="--processes: process 0's HOST:PORT, the same for all")
+    tr.add_argument("--process-id", type=int, default=None, help="--processes: this process's number, 0 .. N-1")
     tr.add_argument(
         "--rank-check-every",
         type=non_negative,

@@ -160,10 +160,11 @@ def make_rollout(task, net, controller: str, *, record: bool = False, devices: i
             pad = devices - count % devices
             thetas = np.concatenate([thetas, np.repeat(thetas[-1:], pad, axis=0)])
             real = np.concatenate([real, np.zeros(pad, np.float32)])
-        thetas, real = jnp.asarray(thetas), jnp.asarray(real)
-        if spread is not None:
-            thetas, real = jax.device_put(thetas, spread), jax.device_put(real, spread)
-        out = run(
+        if spread is not None:  # each device (of every process, under jax.distributed) takes its rows
+            thetas, real = _placed(thetas, spread), _placed(real, spread)
+        else:
+            thetas, real = jnp.asarray(thetas), jnp.asarray(real)
+        args = (
             thetas,
             real,
             jnp.asarray(targets, jnp.float32),
@@ -172,24 +173,71 @@ def make_rollout(task, net, controller: str, *, record: bool = False, devices: i
             key,
             perturbation.as_array(),
         )
-        out = jax.tree_util.tree_map(np.asarray, out)
+        out = _to_host(_run_everywhere(run, args) if jax.process_count() > 1 else run(*args))
         return {name: value if name.startswith("obs_") else value[:count] for name, value in out.items()}
 
     return call
 
 
 def _candidate_sharding(devices: int):
-    """The population axis over the first ``devices`` local devices (``None`` for one)."""
+    """The population axis over the first ``devices`` of JAX's devices (``None`` for one): the
+    local ones, or under :func:`join_processes` every process's, process 0's first."""
     if isinstance(devices, bool) or not isinstance(devices, int) or devices < 1:
         raise ValueError(f"devices={devices!r}: must be an integer >= 1")
-    if devices == 1:
+    if devices == 1 and jax.process_count() == 1:
         return None
-    available = jax.local_devices()
+    available = jax.devices()
+    if jax.process_count() > 1 and devices != len(available):
+        raise ValueError(
+            f"devices={devices}: under jax.distributed every process's devices share the candidates "
+            f"({len(available)} in all, over {jax.process_count()} processes)"
+        )
     if devices > len(available):
         raise ValueError(
-            f"devices={devices}: JAX sees {len(available)} local device(s) ({available[0].platform}); "
+            f"devices={devices}: JAX sees {len(available)} device(s) ({available[0].platform}); "
             "on a CPU, XLA_FLAGS=--xla_force_host_platform_device_count=N makes N of them"
         )
     from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
     return NamedSharding(Mesh(np.array(available[:devices]), ("candidates",)), PartitionSpec("candidates"))
+
+
+def _run_everywhere(run, args):
+    """``run(*args)`` under jax.distributed: compiled first, then every process waits for the
+    others, so none sits in a collective while another is still compiling (Gloo gives up
+    after 30 s)."""
+    from jax.experimental import multihost_utils
+
+    compiled = run.lower(*args).compile()
+    multihost_utils.sync_global_devices("fireflyp rollout compiled")
+    return compiled(*args)
+
+
+def _placed(rows: np.ndarray, sharding):
+    """``rows`` (the same on every process) as one array split over ``sharding``'s devices."""
+    return jax.make_array_from_callback(rows.shape, sharding, lambda index: rows[index])
+
+
+def _to_host(out: dict) -> dict:
+    """The call's results as numpy on this process: gathered from every process under
+    jax.distributed (each holds the rows of its own devices)."""
+    if jax.process_count() > 1:
+        from jax.experimental import multihost_utils
+
+        return {name: np.asarray(multihost_utils.process_allgather(value, tiled=True)) for name, value in out.items()}
+    return jax.tree_util.tree_map(np.asarray, out)
+
+
+def join_processes(coordinator: str, processes: int, process_id: int) -> None:
+    """Join a run of ``processes`` cooperating processes (one per host, or several on one:
+    ``jax.distributed``), before anything else touches JAX. Every process runs the same
+    training with the same seed; each call's candidates are split over all their devices
+    and the results gathered back to each, so every process takes the same PGPE step and
+    process 0 alone writes the run folder. CPU devices talk over Gloo."""
+    if processes < 2 or not 0 <= process_id < processes:
+        raise ValueError(f"processes={processes}, process_id={process_id}: need 2 or more, and 0 <= id < processes")
+    from jax.experimental import multihost_utils
+
+    jax.config.update("jax_cpu_collectives_implementation", "gloo")
+    jax.distributed.initialize(coordinator_address=coordinator, num_processes=processes, process_id=process_id)
+    multihost_utils.sync_global_devices("fireflyp joined")  # the processes' collectives set up while all are here

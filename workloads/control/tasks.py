@@ -37,6 +37,8 @@ encodings (``encoding``; by default the version's own):
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import math
 import os
 import warnings
@@ -415,9 +417,29 @@ def make_task(
     generalized for the arm, see :mod:`.ur5e`); ``version``, ``encoding``: the targets and how the
     controller sees them (the module's docstring)."""
     info = task_info(name)
-    return _TASK_CLASSES[name](
-        backend=backend or info.default_backend, episode_length=episode_length, version=version, encoding=encoding
-    )
+    with _physics_on_this_process():
+        return _TASK_CLASSES[name](
+            backend=backend or info.default_backend, episode_length=episode_length, version=version, encoding=encoding
+        )
+
+
+@contextlib.contextmanager
+def _physics_on_this_process():
+    """Under jax.distributed, build the physics model on this process's device. MJX's
+    ``put_model``, which Brax's MJCF loader calls without a device, picks
+    ``jax.devices()[0]``: in every process but the first that is another process's
+    device, whose arrays this one can neither read nor compile a rollout over."""
+    if jax.process_count() == 1:
+        yield
+        return
+    from mujoco import mjx
+
+    put_model = mjx.put_model
+    mjx.put_model = functools.partial(put_model, device=jax.local_devices()[0])
+    try:
+        yield
+    finally:
+        mjx.put_model = put_model
 
 
 if set(_TASK_CLASSES) != set(TASKS):  # every registered name has its task, and no more

@@ -179,13 +179,24 @@ def _trim_log(log: Path, generations: int) -> None:
 
 def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Policy:
     """Train (or resume) into ``out``, holding the folder for the run
-    (:func:`fireflyp.paths.run_lock`: a second run on it is refused by name)."""
+    (:func:`fireflyp.paths.run_lock`: a second run on it is refused by name). Under
+    ``jax.distributed`` (:func:`~fireflyp.workloads.control.rollout.join_processes`) every
+    process trains the same search and process 0 alone holds and writes the folder; the
+    others read its checkpoint to resume (a folder every host sees)."""
     out = Path(out)
-    with run_lock(out, " ".join(_command(config, out))):  # also clears a SIGKILLed checkpoint's temporary
-        return _train(out, config, progress)
+    if jax.process_index() != 0:
+        policy = _train(out, config, progress=False, writes=False)
+    else:
+        with run_lock(out, " ".join(_command(config, out))):  # also clears a SIGKILLed checkpoint's temporary
+            policy = _train(out, config, progress, writes=True)
+    if jax.process_count() > 1:  # the writer finishes later; meet it here, so all reach JAX's shutdown together
+        from jax.experimental import multihost_utils
+
+        multihost_utils.sync_global_devices("fireflyp training done")
+    return policy
 
 
-def _train(out: Path, config: TrainConfig, progress: bool) -> Policy:
+def _train(out: Path, config: TrainConfig, progress: bool, writes: bool) -> Policy:
     task = make_task(config.task, config.backend, config.episode_length, config.task_version, config.target_encoding)
     net = control_net(task.input_size, task.action_size, config.controller)
     space = SearchSpace(net, config.controller, config.coefficients, config.term_scale, config.readout_scale)
@@ -194,7 +205,8 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> Policy:
     checkpoint, log = out / "checkpoint.npz", out / "log.jsonl"
     if checkpoint.exists():
         norm, env_steps = _load_checkpoint(checkpoint, config, pgpe, task.obs_size)
-    _trim_log(log, pgpe.generation)
+    if writes:
+        _trim_log(log, pgpe.generation)
     null = NullWalk(space.dim, config, pgpe.generation)
     rollout = make_rollout(task, net, config.controller, devices=config.devices)
     targets = task.training_targets()
@@ -256,9 +268,10 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> Policy:
             env_steps=env_steps,
             seconds=round(time.time() - started, 1),
         )
-        with log.open("a") as f:
-            f.write(json.dumps(entry) + "\n")
-        _save_checkpoint(checkpoint, config, pgpe, norm, env_steps)
+        if writes:
+            with log.open("a") as f:
+                f.write(json.dumps(entry) + "\n")
+            _save_checkpoint(checkpoint, config, pgpe, norm, env_steps)
         bar.update(int(result["length"].sum()) if by_steps else 1)
         bar.set_postfix(
             mean_return=f"{entry['mean_policy_return']:.1f}",
@@ -272,7 +285,8 @@ def _train(out: Path, config: TrainConfig, progress: bool) -> Policy:
         command=" ".join(_command(config, out)),
     )
     policy = Policy(config.task, config.controller, net, space.theta(pgpe.mean[None])[0], norm, meta)
-    save_policy(out / "policy.npz", policy)
+    if writes:
+        save_policy(out / "policy.npz", policy)
     return policy
 
 
