@@ -77,6 +77,10 @@ def evaluate(
         raise ValueError(f"state_every={state_every}: must be >= 1")
     if encoding not in ("direct", "bernoulli"):
         raise ValueError(f"encoding {encoding!r}: choose 'direct' or 'bernoulli'")
+    if engine not in ("torch", "numpy"):
+        raise ValueError(f"engine {engine!r}: choose 'torch' or 'numpy'")
+    if backend == "golden" and engine == "torch":  # torch (the [mnist] extra) missing: said before any data is read
+        from fireflyp.golden_torch import TorchGolden
     coeffs, meta = load_coeffs(coeffs_path)
     net = NetworkConfig.from_dict(meta["net"])
     timesteps = timesteps or meta["train"]["timesteps"]
@@ -110,13 +114,9 @@ def evaluate(
         )
     model: Golden | TorchGolden
     if engine == "torch":
-        from fireflyp.golden_torch import TorchGolden
-
         model = TorchGolden(net, coeffs, plasticity=plasticity)
-    elif engine == "numpy":
-        model = Golden(net, coeffs, plasticity=plasticity)
     else:
-        raise ValueError(f"engine {engine!r}: choose 'torch' or 'numpy'")
+        model = Golden(net, coeffs, plasticity=plasticity)
     rng = np.random.default_rng(seed)
     predictions: list[int] = []
     image_cycles: list[int] = []
