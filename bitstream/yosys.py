@@ -198,12 +198,8 @@ class ComposedEstimate:
 
     @property
     def total(self) -> Utilization:
-        fields = ("lut", "ff", "carry4", "dsp", "ramb18", "ramb36", "lutram")
-        sums = {
-            f: getattr(self.rest, f) + sum(n * getattr(self.units[key], f) for key, n in self.counts.items())
-            for f in fields
-        }
-        return Utilization(**sums, source=f"{self.rest.source}, composed")
+        parts = [(self.rest, 1)] + [(self.units[key], n) for key, n in self.counts.items()]
+        return _summed(parts, f"{self.rest.source}, composed")
 
 
 def estimate_composed(design, *, timeout: float = 1800) -> ComposedEstimate:
@@ -320,6 +316,7 @@ class ComponentEstimate:
 
 
 def _summed(parts: list, source: str) -> Utilization:
+    """The sum of ``(utilization, count)`` parts, each counted ``count`` times."""
     fields = ("lut", "ff", "carry4", "dsp", "ramb18", "ramb36", "lutram")
     return Utilization(**{f: sum(n * getattr(u, f) for u, n in parts) for f in fields}, source=source)
 

@@ -71,9 +71,8 @@ class Module:
 class _Call:
     """A component call seen while the top was elaborated."""
 
-    function: "_Component"  # the decorated block function
+    function: "_Component"  # the decorated block function (its ``group`` is the call's)
     label: str  # the instance's name where the component names its instances, else the function's
-    group: str
     arguments: dict  # the bound arguments, as given
     signals: dict  # port name -> the top's signal
     key: str  # what determines the module's Verilog: the function and its constants
@@ -97,19 +96,18 @@ class _Component(block_decorator):
         global _depth
         name = _uniqueify_name(self.func.__name__ + str(self.calls))
         self.calls += 1
-        if _modules is not None:
+        if _modules is not None or (_collecting is not None and _depth == 0):
             arguments = self._arguments(args, kwargs)
             signals, constants = _take_apart(arguments)
-            module = _modules[_key(self.func, constants, signals)]
+            key = _key(self.func, constants, signals)
+        if _modules is not None:
             instance = self.instance_name(arguments) if self.instance_name else name
             shell = _Block(_no_logic, _ShellDecorator, name, self.srcfile, self.srcline, False)
-            _wire(shell, module, signals, instance)
+            _wire(shell, _modules[key], signals, instance)
             return shell
         if _collecting is not None and _depth == 0:
-            arguments = self._arguments(args, kwargs)
-            signals, constants = _take_apart(arguments)
             label = self.instance_name(arguments) if self.instance_name else self.func.__name__
-            _collecting.append(_Call(self, label, self.group, arguments, signals, _key(self.func, constants, signals)))
+            _collecting.append(_Call(self, label, arguments, signals, key))
         _depth += _collecting is not None
         try:
             return _Block(self.func, self, name, self.srcfile, self.srcline, False, *args, **kwargs)
@@ -254,7 +252,7 @@ def _convert_standalone(call: _Call, name: str, out_dir: Path) -> Module:
     outputs = set(_OUTPUT.findall(text))
     text = _initialised_outputs(text, {port: fresh[port] for port in outputs})
     ports = tuple((port, len(s), "out" if port in outputs else "in") for port, s in fresh.items())
-    return Module(name, call.function.func.__name__, call.label, call.group, ports, text)
+    return Module(name, call.function.func.__name__, call.label, call.function.group, ports, text)
 
 
 _OUTPUT = re.compile(r"^output (?:\[[^\]]*\] )?(\w+);$", re.MULTILINE)

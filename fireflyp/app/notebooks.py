@@ -19,16 +19,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import os
-import re
 import sys
 import tempfile
 from pathlib import Path
 from typing import Any
 
 from . import tutorials
-
-_PYTHON_BLOCK = re.compile(r"^```python\n(.*?)^```\n?", re.MULTILINE | re.DOTALL)
 
 
 def cells(tutorial: str | Path) -> list[tuple[str, str]]:
@@ -37,7 +33,7 @@ def cells(tutorial: str | Path) -> list[tuple[str, str]]:
     for each python block."""
     text = Path(tutorial).read_text()
     out, at = [], 0
-    for block in _PYTHON_BLOCK.finditer(text):
+    for block in tutorials.BLOCK.finditer(text):
         prose = text[at : block.start()].strip("\n")
         if prose:
             out.append(("markdown", prose))
@@ -82,13 +78,8 @@ def notebook(tutorial: str | Path, printed: list[str]) -> dict:
 @contextlib.contextmanager
 def _scratch_folder():
     """Run in a folder of its own: the tutorials write their files where they run."""
-    here = os.getcwd()
-    with tempfile.TemporaryDirectory(prefix="fireflyp-notebook-") as folder:
-        os.chdir(folder)
-        try:
-            yield Path(folder)
-        finally:
-            os.chdir(here)
+    with tempfile.TemporaryDirectory(prefix="fireflyp-notebook-") as folder, contextlib.chdir(folder):
+        yield Path(folder)
 
 
 def write(tutorial: str | Path) -> Path:

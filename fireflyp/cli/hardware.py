@@ -340,7 +340,8 @@ def _cmd_report(args) -> int:
 def _report(results, *, vivado=None, top=None, out=None) -> int:
     """Our figures beside the paper's (``fireflyp report``, and after a Vivado run)."""
     from ..app.report import gather, markdown, write
-    from ..bitstream.discover import discover, parse_chosen, relative
+    from ..bitstream.discover import discover, relative
+    from ..bitstream.reports import parse_hierarchical_utilization
 
     # a bad report or folder is a ValueError: main() reports it (exit 2)
     if not Path(results).is_dir():
@@ -365,7 +366,8 @@ def _report(results, *, vivado=None, top=None, out=None) -> int:
     from ..app import mnist_comparison, table_i
 
     print(markdown(figures), end="")
-    hierarchical = parse_chosen(run).get("hierarchical") if run is not None else None
+    chosen = run.chosen.get("hierarchical") if run is not None else None
+    hierarchical = parse_hierarchical_utilization(chosen.path) if chosen is not None else None
     table_1 = table_i.rows(Path(results), hierarchical)
     print("\nResources by component against the paper's Table I:\n" + table_i.markdown(table_1), end="")
     table_ii = mnist_comparison.rows(Path(results))

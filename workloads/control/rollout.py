@@ -151,6 +151,7 @@ def make_rollout(task, net, controller: str, *, record: bool = False, devices: i
         return out
 
     spread = _candidate_sharding(devices)
+    compiled: dict = {}  # under jax.distributed: the rollout compiled per argument shapes
 
     def call(thetas, targets, mean, std, key, perturbation: Perturbation = NO_PERTURBATION):
         thetas = np.asarray(thetas, np.float32)
@@ -173,7 +174,7 @@ def make_rollout(task, net, controller: str, *, record: bool = False, devices: i
             key,
             perturbation.as_array(),
         )
-        out = _to_host(_run_everywhere(run, args) if jax.process_count() > 1 else run(*args))
+        out = _to_host(_run_everywhere(run, args, compiled) if jax.process_count() > 1 else run(*args))
         return {name: value if name.startswith("obs_") else value[:count] for name, value in out.items()}
 
     return call
@@ -202,15 +203,18 @@ def _candidate_sharding(devices: int):
     return NamedSharding(Mesh(np.array(available[:devices]), ("candidates",)), PartitionSpec("candidates"))
 
 
-def _run_everywhere(run, args):
+def _run_everywhere(run, args, compiled: dict):
     """``run(*args)`` under jax.distributed: compiled first, then every process waits for the
     others, so none sits in a collective while another is still compiling (Gloo gives up
-    after 30 s)."""
-    from jax.experimental import multihost_utils
+    after 30 s). Compiled once per argument shapes, kept in ``compiled``: every process
+    meets the same new shapes at the same call, as all run the same search."""
+    shapes = tuple((leaf.shape, leaf.dtype) for leaf in jax.tree_util.tree_leaves(args))
+    if shapes not in compiled:
+        from jax.experimental import multihost_utils
 
-    compiled = run.lower(*args).compile()
-    multihost_utils.sync_global_devices("fireflyp rollout compiled")
-    return compiled(*args)
+        compiled[shapes] = run.lower(*args).compile()
+        multihost_utils.sync_global_devices("fireflyp rollout compiled")
+    return compiled[shapes](*args)
 
 
 def _placed(rows: np.ndarray, sharding):
