@@ -511,15 +511,26 @@ def synthesize_netlist(verilog: str | Path, top: str, *, timeout: float = 1800) 
         return json.loads(run_tool([*yosys_command(), "-q", "-p", script], tmp, top, timeout, "net.json").read_text())
 
 
-def estimate_design_timing(design, hop_costs=HOP_COSTS_NS, *, timeout: float = 1800) -> list[TimingEstimate]:
-    """Convert a :class:`fireflyp.hdl.design.Design`, synthesise it flat, estimate its timing at each hop cost."""
+def design_netlist(design, *, timeout: float = 1800) -> dict:
+    """Convert a :class:`fireflyp.hdl.design.Design` and synthesise it flat (``write_json``'s netlist)."""
     import tempfile
 
     from fireflyp.hdl.design import convert
 
     with tempfile.TemporaryDirectory(prefix="fireflyp-convert-") as tmp:
-        netlist = synthesize_netlist(convert(design, tmp), design.name, timeout=timeout)
+        return synthesize_netlist(convert(design, tmp), design.name, timeout=timeout)
+
+
+def estimate_design_timing(design, hop_costs=HOP_COSTS_NS, *, timeout: float = 1800) -> list[TimingEstimate]:
+    """Convert a :class:`fireflyp.hdl.design.Design`, synthesise it flat, estimate its timing at each hop cost."""
+    netlist = design_netlist(design, timeout=timeout)
     return [estimate_timing(netlist, hop) for hop in hop_costs]
+
+
+def netlist_cells(netlist: dict, top: str) -> dict[str, int]:
+    """Cells of the flat top of a ``write_json`` netlist by type (what ``stat`` counts):
+    resources and timing from one synthesis."""
+    return dict(Counter(cell["type"] for cell in netlist["modules"][top]["cells"].values()))
 
 
 ECP5_DEVICE = ("--85k", "--speed", "8", "--package", "CABGA381")  # LFE5U-85F, speed grade 8

@@ -1,0 +1,170 @@
+"""The Pareto grid at the board default's registers: each shape (lanes P × plasticity
+operator pairs) synthesised flat once, its resources and its estimated clock from that one
+netlist, its cycles from the cycle model, and the µs and frames/s at the clock it reaches.
+
+    python benchmarks/pareto.py [--lanes 4 8 16] [--pairs 1 2 4] [--json docs/results/pareto.json]
+
+Every shape runs the ant controller (29-128-8) with the board default's latencies (FP16
+adder 6, multiplier 7, registered block-RAM reads and start lines: ``board_hardware()``
+with only P and the pairs changed). Per shape: ``synth_xilinx -family xc7 -flatten`` of the
+converted top (the locked Yosys, one run: its cells are the resources, its ``write_json``
+netlist the input of :mod:`fireflyp.bitstream.timing`, at the three routing costs per
+hop); the cycle model's ant step with every input active (its RUN answer, and the
+timestep's whole), the isolated step, and an MNIST image (784-1024-10, T = 4, every input
+active). µs and frames/s are given at the estimated Fmax at 0.30 ns per hop, the range at
+0.20 / 0.45 beside: estimates until Vivado closes timing.
+
+A flat synthesis takes 4 to 20 minutes a shape here; the JSON is written after each, and a
+re-run with the same code and ``--json`` keeps the shapes already done (so a stopped run
+resumes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+from pathlib import Path
+
+from fireflyp import cycles
+from fireflyp.bitstream.timing import HOP_COSTS_NS, QUOTED_HOP_NS, design_netlist, estimate_timing, netlist_cells
+from fireflyp.bitstream.yosys import fit_check, utilization_from_cells
+from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware
+from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
+from fireflyp.provenance import git_state, provenance, write_result
+from fireflyp.readers import read_json
+from fireflyp.tools import yosys_version
+
+MNIST = NetworkConfig(sizes=[784, 1024, 10], neurons=["lif", "linear"])
+MNIST_STEPS = 4
+TIMING_FIELDS = ("per_hop_ns", "worst_ns", "fmax_mhz", "worst", "missing_5ns", "endpoints")
+
+
+def shape(lanes: int, pairs: int) -> HardwareConfig:
+    """The board default with another shape: its latencies and registers kept."""
+    return dataclasses.replace(board_hardware(), lanes=lanes, plasticity_pairs=pairs)
+
+
+def model_cycles(hw: HardwareConfig) -> dict:
+    """The cycle model's figures for ``hw`` (equal to the RTL's counter on every configuration tested)."""
+    net = ant_net()
+    return {
+        "ant_answer_cycles": cycles.answer_cycles(net, hw),
+        "ant_step_cycles": cycles.timestep_cycles(net, hw),
+        "ant_isolated_step_cycles": cycles.control_step_cycles(net, hw),
+        "mnist_image_cycles": cycles.run_cycles(MNIST, hw, MNIST_STEPS),
+    }
+
+
+def at_clock(counts: dict, fmax_mhz: float) -> dict:
+    """µs per ant step and MNIST frames/s at ``fmax_mhz``."""
+    us = {name.replace("_cycles", "_us"): n / fmax_mhz for name, n in counts.items() if name.startswith("ant")}
+    return {**us, "mnist_fps": fmax_mhz * 1e6 / counts["mnist_image_cycles"]}
+
+
+def measure(hw: HardwareConfig) -> dict:
+    began = time.perf_counter()
+    design = accelerator_design(AcceleratorGeometry.from_configs(ant_net(), hw))
+    netlist = design_netlist(design, timeout=3 * 3600)
+    util = utilization_from_cells(netlist_cells(netlist, design.name), source=f"{yosys_version()} synth_xilinx")
+    estimates = [estimate_timing(netlist, hop, top=design.name) for hop in HOP_COSTS_NS]
+    counts = model_cycles(hw)
+    fmax = {f"{e.per_hop_ns:.2f}": round(e.fmax_mhz, 1) for e in estimates}
+    quoted = fmax[f"{QUOTED_HOP_NS:.2f}"]
+    return {
+        "lanes": hw.lanes,
+        "plasticity_pairs": hw.plasticity_pairs,
+        "hardware": hw.to_dict(),
+        "design": design.name,
+        "resources": {
+            "LUT": util.lut,
+            "LUT as memory": util.lutram,
+            "FF": util.ff,
+            "DSP48E1": util.dsp,
+            "BRAM tiles": util.bram_tile,
+        },
+        "fits_xc7a35t": all(ok for *_, ok in fit_check(util, "xc7a35t")),
+        "fmax_mhz": fmax,
+        "timing": [{key: e.to_dict()[key] for key in TIMING_FIELDS} for e in estimates],
+        **counts,
+        "at_estimated_clock": at_clock(counts, quoted),
+        "at_clock_range": {hop: at_clock(counts, mhz) for hop, mhz in fmax.items()},
+        "seconds": round(time.perf_counter() - began, 1),
+    }
+
+
+def table(rows: list[dict]) -> str:
+    board = board_hardware()
+    lines = [
+        "| P | pairs | LUT | FF | DSP | BRAM tiles | fits 35T | Fmax MHz (0.20 / **0.30** / 0.45 ns per hop) "
+        "| ant answer µs | ant step µs (isolated) | MNIST frames/s |",
+        "|---:|---:|---:|---:|---:|---:|:---:|---|---:|---:|---:|",
+    ]
+    for r in rows:
+        res, f, at = r["resources"], r["fmax_mhz"], r["at_estimated_clock"]
+        mark = " **(board)**" if (r["lanes"], r["plasticity_pairs"]) == (board.lanes, board.plasticity_pairs) else ""
+        hops = [f"{f[f'{h:.2f}']:.1f}" for h in HOP_COSTS_NS]
+        hops[HOP_COSTS_NS.index(QUOTED_HOP_NS)] = f"**{hops[HOP_COSTS_NS.index(QUOTED_HOP_NS)]}**"
+        lines.append(
+            f"| {r['lanes']}{mark} | {r['plasticity_pairs']} | {res['LUT']:,} | {res['FF']:,} | {res['DSP48E1']} "
+            f"| {res['BRAM tiles']:g} | {'yes' if r['fits_xc7a35t'] else 'no'} | {' / '.join(hops)} "
+            f"| {at['ant_answer_us']:.2f} | {at['ant_step_us']:.2f} ({at['ant_isolated_step_us']:.2f}) "
+            f"| {at['mnist_fps']:.0f} |"
+        )
+    return "\n".join(lines)
+
+
+def resumable(path: str | None) -> tuple[dict | None, dict]:
+    """The provenance and rows of an earlier run of the same code at ``path``, else (None, {})."""
+    if not path or not Path(path).is_file():
+        return None, {}
+    earlier = read_json(path, "Pareto results")
+    record = earlier.get("provenance", {})
+    state = git_state()
+    if (
+        state["commit"] is None
+        or state["dirty"]
+        or (record.get("commit"), record.get("dirty"))
+        != (
+            state["commit"],
+            False,
+        )
+    ):
+        return None, {}  # other code: start afresh
+    return record, {(r["lanes"], r["plasticity_pairs"]): r for r in earlier.get("configs", [])}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--lanes", type=int, nargs="+", default=[4, 8, 16])
+    parser.add_argument("--pairs", type=int, nargs="+", default=[1, 2, 4])
+    parser.add_argument("--json", help="write the figures here (after each shape; a re-run resumes)")
+    args = parser.parse_args()
+    record, done = resumable(args.json)
+    record = record or provenance()
+    grid = [(lanes, pairs) for lanes in args.lanes for pairs in args.pairs]
+    version = yosys_version()
+    print(f"{version} synth_xilinx -flatten, ant 29-128-8 at the board default's latencies; {len(done)} shapes kept")
+    for n, (lanes, pairs) in enumerate(grid, 1):
+        if (lanes, pairs) not in done:
+            done[(lanes, pairs)] = measure(shape(lanes, pairs))
+        r = done[(lanes, pairs)]
+        print(
+            f"[{n}/{len(grid)}] P={lanes:<3} pairs={pairs}: {r['resources']['LUT']:>7,} LUT "
+            f"{r['resources']['DSP48E1']:>3} DSP, "
+            + " / ".join(f"{v:.1f}" for v in r["fmax_mhz"].values())
+            + f" MHz, ant answer {r['at_estimated_clock']['ant_answer_us']:.2f} µs ({r['seconds']:.0f} s)",
+            flush=True,
+        )
+        if args.json:
+            rows = [done[c] for c in grid if c in done]
+            write_result(
+                args.json,
+                {"yosys": version, "net": ant_net().sizes, "configs": rows, "table_md": table(rows)},
+                record=record,
+            )
+    print(table([done[c] for c in grid]))
+
+
+if __name__ == "__main__":
+    main()
