@@ -5,8 +5,8 @@ netlist, its cycles from the cycle model, and the µs and frames/s at the clock 
     python benchmarks/pareto.py [--lanes 4 8 16] [--pairs 1 2 4] [--json docs/results/pareto.json]
 
 Every shape runs the ant controller (29-128-8) with the board default's latencies (FP16
-adder 6, multiplier 7, registered block-RAM reads and start lines: ``board_hardware()``
-with only P and the pairs changed). Per shape: ``synth_xilinx -family xc7 -flatten`` of the
+adder 6, multiplier 7, registered block-RAM reads and start lines:
+``fireflyp.config.board_shape``). Per shape: ``synth_xilinx -family xc7 -flatten`` of the
 converted top (the locked Yosys, one run: its cells are the resources, its ``write_json``
 netlist the input of :mod:`fireflyp.bitstream.timing`, at the three routing costs per
 hop); the cycle model's ant step with every input active (its RUN answer, and the
@@ -22,14 +22,13 @@ resumes).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 from pathlib import Path
 
 from fireflyp import cycles
 from fireflyp.bitstream.timing import HOP_COSTS_NS, QUOTED_HOP_NS, design_netlist, estimate_timing, netlist_cells
 from fireflyp.bitstream.yosys import fit_check, utilization_from_cells
-from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware
+from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware, board_shape
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design
 from fireflyp.provenance import git_state, provenance, write_result
 from fireflyp.readers import read_json
@@ -38,11 +37,6 @@ from fireflyp.tools import yosys_version
 MNIST = NetworkConfig(sizes=[784, 1024, 10], neurons=["lif", "linear"])
 MNIST_STEPS = 4
 TIMING_FIELDS = ("per_hop_ns", "worst_ns", "fmax_mhz", "worst", "missing_5ns", "endpoints")
-
-
-def shape(lanes: int, pairs: int) -> HardwareConfig:
-    """The board default with another shape: its latencies and registers kept."""
-    return dataclasses.replace(board_hardware(), lanes=lanes, plasticity_pairs=pairs)
 
 
 def model_cycles(hw: HardwareConfig) -> dict:
@@ -147,7 +141,7 @@ def main() -> None:
     print(f"{version} synth_xilinx -flatten, ant 29-128-8 at the board default's latencies; {len(done)} shapes kept")
     for n, (lanes, pairs) in enumerate(grid, 1):
         if (lanes, pairs) not in done:
-            done[(lanes, pairs)] = measure(shape(lanes, pairs))
+            done[(lanes, pairs)] = measure(board_shape(lanes, pairs))
         r = done[(lanes, pairs)]
         print(
             f"[{n}/{len(grid)}] P={lanes:<3} pairs={pairs}: {r['resources']['LUT']:>7,} LUT "

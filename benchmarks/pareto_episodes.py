@@ -1,6 +1,8 @@
 """The shipped ant rule's episode on the Verilator RTL for every configuration of
-the Pareto grid (docs/resources.md): cycles per control step as the device counts
-them, checked bit-identical to the FP16 golden model and equal to the cycle model.
+the Pareto grid (docs/resources.md), each shape at the board default's latencies and
+registers (``fireflyp.config.board_shape``): cycles per control step and the cycle of
+the RUN's answer as the device counts them, checked bit-identical to the FP16 golden
+model and equal to the cycle model.
 
     python benchmarks/pareto_episodes.py [--lanes 4 8 16] [--pairs 1 2 4] [--json OUT]
                                          [--workers N] [--executor process|ray] [--ray-address ADDR]
@@ -16,7 +18,7 @@ from __future__ import annotations
 import argparse
 import socket
 
-from fireflyp.config import HardwareConfig
+from fireflyp.config import board_shape
 from fireflyp.executors import EXECUTORS, unordered
 from fireflyp.provenance import write_result
 from fireflyp.workloads.control.evaluate import rtl_episode
@@ -28,6 +30,8 @@ FIELDS = (
     "cycles_per_step_mean",
     "cycles_per_step_max",
     "us_per_step_mean",
+    "answer_cycles_mean",
+    "answers_equal_model",
     "steps",
     "wall_s",
 )
@@ -36,10 +40,12 @@ FIELDS = (
 def episode(config: tuple[int, int]) -> dict:
     """One grid point's RTL episode (a task: module level, one picklable argument)."""
     lanes, pairs = config
-    r = rtl_episode(POLICY, hw=HardwareConfig(lanes=lanes, plasticity_pairs=pairs, trace_halving=True), progress=False)
+    hw = board_shape(lanes, pairs)
+    r = rtl_episode(POLICY, hw=hw, progress=False)
     return {
         "lanes": lanes,
         "plasticity_pairs": pairs,
+        "hardware": hw.to_dict(),
         **{k: getattr(r, k) for k in FIELDS},
         "host": socket.gethostname(),
     }
@@ -59,9 +65,9 @@ def main() -> None:
     for config, row in unordered(episode, grid, workers=args.workers, executor=args.executor, address=args.ray_address):
         done[config] = row
         print(
-            f"P={row['lanes']:<3} pairs={row['plasticity_pairs']}: {row['cycles_per_step_mean']:.0f} cycles = "
-            f"{row['us_per_step_mean']:.2f} µs per step, bit-identical {row['bit_identical']}, = model "
-            f"{row['cycles_equal_model']} ({row['host']}, {row['wall_s']:.0f} s)",
+            f"P={row['lanes']:<3} pairs={row['plasticity_pairs']}: {row['cycles_per_step_mean']:.0f} cycles per "
+            f"step, answered after {row['answer_cycles_mean']:.0f}, bit-identical {row['bit_identical']}, = model "
+            f"{row['cycles_equal_model'] and row['answers_equal_model']} ({row['host']}, {row['wall_s']:.0f} s)",
             flush=True,
         )
     rows = [done[config] for config in grid]

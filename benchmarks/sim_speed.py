@@ -97,8 +97,8 @@ def main() -> None:
                     )
                 for _ in range(args.repeats):  # the configurations in turn, builds cached
                     for hw_name in args.configs:
-                        r = runs[net_name][hw_name]
-                        r.setdefault("repeats_cycles_per_s", []).append(rate(net, CONFIGS[hw_name], steps)["cycles_per_s"])
+                        again = rate(net, CONFIGS[hw_name], steps)["cycles_per_s"]
+                        runs[net_name][hw_name].setdefault("repeats_cycles_per_s", []).append(again)
                 for hw_name in args.configs if args.repeats else ():
                     r = runs[net_name][hw_name]
                     r["median_cycles_per_s"] = float(np.median([r["cycles_per_s"], *r["repeats_cycles_per_s"]]))

@@ -421,3 +421,9 @@ def board_hardware() -> HardwareConfig:
         mem_latency=2,
         start_register=True,
     )
+
+
+def board_shape(lanes: int, plasticity_pairs: int) -> HardwareConfig:
+    """The board default with another shape (``lanes`` P, operator pairs per plasticity
+    lane), its latencies and registers kept: a point of the Pareto grid (docs/resources.md)."""
+    return dataclasses.replace(board_hardware(), lanes=lanes, plasticity_pairs=plasticity_pairs)
