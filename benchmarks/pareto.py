@@ -16,7 +16,9 @@ active). µs and frames/s are given at the estimated Fmax at 0.30 ns per hop, th
 
 A flat synthesis takes 4 to 20 minutes a shape here; the JSON is written after each, and a
 re-run with the same code and ``--json`` keeps the shapes already done (so a stopped run
-resumes).
+resumes). ``--table JSON [--episodes EPISODES_JSON]`` prints the table of a finished run,
+with the shipped ant rule's RTL episode (``benchmarks/pareto_episodes.py``) answered at
+each shape's estimated clock.
 """
 
 from __future__ import annotations
@@ -87,25 +89,47 @@ def measure(hw: HardwareConfig) -> dict:
     }
 
 
-def table(rows: list[dict]) -> str:
+def table(rows: list[dict], episodes: dict | None = None) -> str:
+    """The Pareto table in Markdown; ``episodes``: (P, pairs) -> the shipped ant rule's RTL
+    episode at that shape (``benchmarks/pareto_episodes.py``), for its mean answer at the
+    shape's estimated clock."""
     board = board_hardware()
+    episode_head = " | episode answer µs (RTL)" if episodes else ""
     lines = [
         "| P | pairs | LUT | FF | DSP | BRAM tiles | fits 35T | Fmax MHz (0.20 / **0.30** / 0.45 ns per hop) "
-        "| ant answer µs | ant step µs (isolated) | MNIST frames/s |",
-        "|---:|---:|---:|---:|---:|---:|:---:|---|---:|---:|---:|",
+        f"| ant answer µs | ant step µs (isolated){episode_head} | MNIST frames/s |",
+        "|---:|---:|---:|---:|---:|---:|:---:|---|---:|---:|" + ("---:|" if episodes else "") + "---:|",
     ]
+    quoted = HOP_COSTS_NS.index(QUOTED_HOP_NS)
     for r in rows:
         res, f, at = r["resources"], r["fmax_mhz"], r["at_estimated_clock"]
-        mark = " **(board)**" if (r["lanes"], r["plasticity_pairs"]) == (board.lanes, board.plasticity_pairs) else ""
+        shape = (r["lanes"], r["plasticity_pairs"])
+        mark = " **(board)**" if shape == (board.lanes, board.plasticity_pairs) else ""
         hops = [f"{f[f'{h:.2f}']:.1f}" for h in HOP_COSTS_NS]
-        hops[HOP_COSTS_NS.index(QUOTED_HOP_NS)] = f"**{hops[HOP_COSTS_NS.index(QUOTED_HOP_NS)]}**"
+        hops[quoted] = f"**{hops[quoted]}**"
+        episode = ""
+        if episodes:
+            e = episodes.get(shape)
+            episode = f" | {e['answer_cycles_mean'] / f[f'{QUOTED_HOP_NS:.2f}']:.2f}" if e else " | —"
         lines.append(
             f"| {r['lanes']}{mark} | {r['plasticity_pairs']} | {res['LUT']:,} | {res['FF']:,} | {res['DSP48E1']} "
             f"| {res['BRAM tiles']:g} | {'yes' if r['fits_xc7a35t'] else 'no'} | {' / '.join(hops)} "
-            f"| {at['ant_answer_us']:.2f} | {at['ant_step_us']:.2f} ({at['ant_isolated_step_us']:.2f}) "
+            f"| {at['ant_answer_us']:.2f} | {at['ant_step_us']:.2f} ({at['ant_isolated_step_us']:.2f}){episode} "
             f"| {at['mnist_fps']:.0f} |"
         )
     return "\n".join(lines)
+
+
+def episodes_by_shape(path: str) -> dict:
+    """(P, pairs) -> row of a ``pareto_episodes.py`` JSON; only rows run at the board's
+    latencies (the shapes this table times) and bit-identical to the golden model."""
+    rows = read_json(path, "Pareto RTL episodes")["configs"]
+    kept = {}
+    for row in rows:
+        hw = row.get("hardware")
+        if hw and hw == board_shape(row["lanes"], row["plasticity_pairs"]).to_dict() and row["bit_identical"]:
+            kept[(row["lanes"], row["plasticity_pairs"])] = row
+    return kept
 
 
 def resumable(path: str | None) -> tuple[dict | None, dict]:
@@ -115,15 +139,8 @@ def resumable(path: str | None) -> tuple[dict | None, dict]:
     earlier = read_json(path, "Pareto results")
     record = earlier.get("provenance", {})
     state = git_state()
-    if (
-        state["commit"] is None
-        or state["dirty"]
-        or (record.get("commit"), record.get("dirty"))
-        != (
-            state["commit"],
-            False,
-        )
-    ):
+    same_code = state["commit"] is not None and not state["dirty"] and record.get("commit") == state["commit"]
+    if not same_code or record.get("dirty"):
         return None, {}  # other code: start afresh
     return record, {(r["lanes"], r["plasticity_pairs"]): r for r in earlier.get("configs", [])}
 
@@ -133,7 +150,13 @@ def main() -> None:
     parser.add_argument("--lanes", type=int, nargs="+", default=[4, 8, 16])
     parser.add_argument("--pairs", type=int, nargs="+", default=[1, 2, 4])
     parser.add_argument("--json", help="write the figures here (after each shape; a re-run resumes)")
+    parser.add_argument("--table", metavar="JSON", help="print the table of an earlier run's JSON; measure nothing")
+    parser.add_argument("--episodes", metavar="JSON", help="with --table: pareto_episodes.py's JSON, for a column")
     args = parser.parse_args()
+    if args.table:
+        rows = read_json(args.table, "Pareto results")["configs"]
+        print(table(rows, episodes_by_shape(args.episodes) if args.episodes else None))
+        return
     record, done = resumable(args.json)
     record = record or provenance()
     grid = [(lanes, pairs) for lanes in args.lanes for pairs in args.pairs]
