@@ -207,6 +207,7 @@ def test_ant_episode_on_the_rtl_is_bit_identical_and_cycle_exact(tmp_path):
     assert result.bit_identical, result.mismatches
     assert result.cycles_equal_model and result.answers_equal_model
     assert len(result.cycles_per_step) == 6 and min(result.cycles_per_step) > 0
+    assert isinstance(result.wall_s, float) and result.wall_s > 0  # one number, not one per step
     # the answer does not wait for the update beside the last forward pass (layer 0's, the long one)
     assert all(0 < a < c for a, c in zip(result.answer_cycles_per_step, result.cycles_per_step))
     # and the same controller drove the same environment in the golden-only FP16 path

@@ -289,10 +289,10 @@ def rtl_episode(
         mismatches = [str(d) for d in lockstep.bit_divergences]
     # per step, counted from the step's start: the device's cycles and its answer, beside the model's
     counted, modelled = (np.array([getattr(s, name) for s in steps_run]) for name in ("cycles", "model_cycles"))
-    started, model_started = np.r_[0, counted[:-1]], np.r_[0, modelled[:-1]]
-    per_step, predicted = counted - started, modelled - model_started
-    answers = np.array([s.answer for s in steps_run]) - started
-    predicted_answers = np.array([s.model_answer for s in steps_run]) - model_started
+    step_start, model_step_start = np.r_[0, counted[:-1]], np.r_[0, modelled[:-1]]
+    per_step, predicted = counted - step_start, modelled - model_step_start
+    answers = np.array([s.answer for s in steps_run]) - step_start
+    predicted_answers = np.array([s.model_answer for s in steps_run]) - model_step_start
     # the same episode with the FP16 golden model alone as the controller: the trajectory the
     # RTL-driven one must reproduce (same controller bits -> same actions -> same physics)
     alone = fp16_episodes(task, policy, targets, jax.random.PRNGKey(seed))
