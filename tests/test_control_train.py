@@ -359,3 +359,19 @@ def test_the_committed_rtl_episodes_read_as_records():
         assert "µs per control step" in episode.summary() and "trajectory_rtl" not in episode.headline()
     with pytest.raises(ValueError, match=r"x\.json: not an RTL episode: missing task"):
         RtlEpisode.from_dict({"steps": 3}, "x.json")
+
+
+def test_cli_export_writes_the_checkpoint_policy_with_the_command_that_continues_it(runs, tmp_path, capsys):
+    from fireflyp.cli import main
+    from fireflyp.workloads.control.policy_file import load_policy
+
+    root, whole, _ = runs
+    out = tmp_path / "shipped" / "halfcheetah_vel_plastic.npz"
+    assert main(["control", "export", str(root / "whole"), "--out", str(out)]) == 0
+    assert "3 generations" in capsys.readouterr().out
+    exported = load_policy(out)
+    np.testing.assert_array_equal(exported.theta, whole.theta)  # the checkpoint's mean is the run's policy
+    assert f"--out {(root / 'whole').as_posix()}" in exported.meta["command"]
+    assert out.with_suffix(".log.jsonl").read_text() == (root / "whole" / "log.jsonl").read_text()
+    assert main(["control", "export", str(tmp_path), "--out", str(tmp_path / "p.npz")]) == 2  # not a run folder
+    assert "not a `fireflyp control train` run folder" in capsys.readouterr().err

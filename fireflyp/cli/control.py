@@ -1,4 +1,4 @@
-"""The Brax control verbs: train, eval, plot, suite."""
+"""The Brax control verbs: train, eval, plot, export, suite."""
 
 from __future__ import annotations
 
@@ -134,6 +134,17 @@ def _cmd_control_plot(args) -> int:
     else:
         for name in suite.replot(args.results):
             print(f"wrote {args.results}/{name}")
+    return 0
+
+
+def _cmd_control_export(args) -> int:
+    from ..workloads.control.train import export_policy
+
+    policy = export_policy(args.run, args.out)
+    print(
+        f"{args.out}: the {policy.task} {policy.controller} policy of {args.run}'s last checkpoint "
+        f"({policy.meta['generations_done']} generations, {policy.meta['env_steps']:,} environment steps)"
+    )
     return 0
 
 
@@ -321,6 +332,15 @@ def add_parsers(sub) -> None:
     pl.add_argument("--out", default="learning.png", type=output_file)
     pl.add_argument("--results", default="docs/results/control", help="a `control suite` folder to redraw")
     pl.set_defaults(func=_cmd_control_plot)
+    ex = control_sub.add_parser(
+        "export",
+        help="the policy of a run folder's last checkpoint (a run still going or stopped), to evaluate or ship",
+    )
+    ex.add_argument("run", type=input_file, help="a `control train` run folder (checkpoint.npz, log.jsonl)")
+    ex.add_argument(
+        "--out", required=True, type=output_file, help="policy file (.npz); the run's log is copied beside it"
+    )
+    ex.set_defaults(func=_cmd_control_export)
     su = control_sub.add_parser(
         "suite",
         help="every task and controller: sweeps (float32, FP16), perturbations, learning curves, one ant RTL episode",

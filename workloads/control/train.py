@@ -138,6 +138,27 @@ def checkpoint_policy(run: str | Path) -> tuple[Policy, TrainConfig]:
         return train(copy, config, progress=False), config
 
 
+def export_policy(run: str | Path, out: str | Path) -> Policy:
+    """Write the policy of a run folder's last checkpoint to ``out`` (a policy file to
+    evaluate or ship), with the run's log beside it (``out`` with ``.log.jsonl``) and, as
+    its command, the one that continues the run (not the zero-generation resume that wrote it)."""
+    import shutil
+
+    run = Path(run)
+    run_label(run)  # a run folder, or an error that says it is not one
+    policy, _ = checkpoint_policy(run)
+    with open_npz(run / "checkpoint.npz", "PGPE checkpoint") as data:
+        saved = saved_config(data)
+    saved["term_scale"] = tuple(saved["term_scale"])
+    meta = {**policy.meta, "command": " ".join(_command(TrainConfig(**saved), run)), "run": run.as_posix()}
+    policy = dataclasses.replace(policy, meta=meta)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    save_policy(out, policy)
+    shutil.copyfile(run / "log.jsonl", out.with_suffix(".log.jsonl"))
+    return policy
+
+
 def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int):
     with open_npz(path, "PGPE checkpoint") as data:
         try:
