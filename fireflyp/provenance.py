@@ -189,3 +189,9 @@ def backfill(path: str | Path, commit: str, note: str) -> Path:
         "backfilled": f"recorded after the fact: committed in {commit[:12]}; {note}",
     }
     return write_result(path, body if isinstance(body, Mapping) else list(body), record=record)
+
+
+# A result names the code its run started from: the state is read when this module is first
+# imported (a run imports before it works), not when the result is written, which may be
+# hours and commits later (the CLI reads it again at start-up; the cache makes that free).
+git_state()
