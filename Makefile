@@ -19,7 +19,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps lock check-lock lint typecheck docs smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-components bench-timing control-train control-campaign control-paired control-suite docs-figures notebooks verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps lock check-lock lint typecheck docs smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-components bench-timing bench-pareto control-train control-campaign control-paired control-suite docs-figures notebooks verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 	@$(VENV)/bin/fireflyp mnist fetch >/dev/null
@@ -133,6 +133,12 @@ bench-latency: setup
 # Yosys synth_xilinx: the Pareto grid by parts and the board default flat (~12 min)
 bench-resources: setup
 	$(PY) benchmarks/resources.py --flat --json docs/results/resources.json
+
+# the Pareto grid at the board default's registers: each shape synthesised flat with its
+# timing estimate, then the shipped ant episode on each shape's RTL (~50 min)
+bench-pareto: setup
+	$(PY) benchmarks/pareto.py --json docs/results/pareto.json
+	$(PY) benchmarks/pareto_episodes.py --json docs/results/rtl_episodes_pareto.json
 
 # Yosys synth_xilinx of the hierarchical top: the board default by module and in Table I's rows (~5 min)
 bench-components: setup
