@@ -3,6 +3,7 @@ FP16 on the golden model, and on the RTL (bit-identical, cycle-exact)."""
 
 import dataclasses
 import json
+import shutil
 
 import jax
 import numpy as np
@@ -373,5 +374,12 @@ def test_cli_export_writes_the_checkpoint_policy_with_the_command_that_continues
     np.testing.assert_array_equal(exported.theta, whole.theta)  # the checkpoint's mean is the run's policy
     assert f"--out {(root / 'whole').as_posix()}" in exported.meta["command"]
     assert out.with_suffix(".log.jsonl").read_text() == (root / "whole" / "log.jsonl").read_text()
+    # a run still going has logged a generation its checkpoint does not hold yet: left out
+    going = tmp_path / "going"
+    shutil.copytree(root / "whole", going)
+    with (going / "log.jsonl").open("a") as log:
+        log.write(json.dumps({"generation": 3, "partial": True}) + "\n")
+    assert main(["control", "export", str(going), "--out", str(tmp_path / "going.npz")]) == 0
+    assert (tmp_path / "going.log.jsonl").read_text() == (root / "whole" / "log.jsonl").read_text()
     assert main(["control", "export", str(tmp_path), "--out", str(tmp_path / "p.npz")]) == 2  # not a run folder
     assert "not a `fireflyp control train` run folder" in capsys.readouterr().err

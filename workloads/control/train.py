@@ -39,7 +39,7 @@ import numpy as np
 from tqdm import tqdm
 
 from fireflyp.paths import run_lock, save_npz_atomically, trim_json_lines
-from fireflyp.readers import open_npz
+from fireflyp.readers import open_npz, read_json_lines
 
 from . import ENCODINGS, ENVS_PER_CALL, LATEST_TASK_VERSION, MAX_SPEED, POPULATION, READOUT_SCALE, TASK_VERSIONS
 from .pgpe import Pgpe, PgpeConfig
@@ -140,22 +140,31 @@ def checkpoint_policy(run: str | Path) -> tuple[Policy, TrainConfig]:
 
 def export_policy(run: str | Path, out: str | Path) -> Policy:
     """Write the policy of a run folder's last checkpoint to ``out`` (a policy file to
-    evaluate or ship), with the run's log beside it (``out`` with ``.log.jsonl``) and, as
-    its command, the one that continues the run (not the zero-generation resume that wrote it)."""
+    evaluate or ship), with the run's log up to that checkpoint beside it (``out`` with
+    ``.log.jsonl``) and, as its command, the one that continues the run (not the
+    zero-generation resume that wrote it). A run still going is read from one copy of its
+    folder, so the policy, its settings and its log are of the same checkpoint."""
     import shutil
+    import tempfile
 
     run = Path(run)
     run_label(run)  # a run folder, or an error that says it is not one
-    policy, _ = checkpoint_policy(run)
-    with open_npz(run / "checkpoint.npz", "PGPE checkpoint") as data:
-        saved = saved_config(data)
+    with tempfile.TemporaryDirectory() as tmp:
+        snapshot = Path(tmp) / run.name
+        shutil.copytree(run, snapshot, ignore=shutil.ignore_patterns(".fireflyp-run.lock"))
+        policy, _ = checkpoint_policy(snapshot)
+        with open_npz(snapshot / "checkpoint.npz", "PGPE checkpoint") as data:
+            saved = saved_config(data)
+        entries = read_json_lines(snapshot / "log.jsonl", "training log", torn_tail="drop")
+    done = policy.meta["generations_done"]
+    log = "".join(json.dumps(entry) + "\n" for entry in entries if entry["generation"] < done)
     saved["term_scale"] = tuple(saved["term_scale"])
     meta = {**policy.meta, "command": " ".join(_command(TrainConfig(**saved), run)), "run": run.as_posix()}
     policy = dataclasses.replace(policy, meta=meta)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     save_policy(out, policy)
-    shutil.copyfile(run / "log.jsonl", out.with_suffix(".log.jsonl"))
+    out.with_suffix(".log.jsonl").write_text(log)
     return policy
 
 
