@@ -304,6 +304,28 @@ def test_suite_writes_results_figures_and_a_table(runs, tmp_path):
     assert sorted(replot(out)) == sorted(f"{k}_halfcheetah_vel.png" for k in figures)
 
 
+def test_the_suite_table_gives_the_rtl_episode_its_answer():
+    from fireflyp.workloads.control.suite import markdown
+
+    rtl = dict(
+        steps=100,
+        lanes=8,
+        bit_identical=True,
+        cycles_equal_model=True,
+        cycles_per_step_mean=1690.0,
+        us_per_step_mean=8.45,
+        clock_mhz=200.0,
+        cycles_per_step_max=1690,
+        trajectories_equal=True,
+    )
+    before = markdown({"tasks": {}, "rtl_episode": rtl})  # a record from before the early answer
+    assert "1690 cycles = 8.45 µs per control step at 200 MHz (max 1690); torso path" in before
+    answered = {**rtl, "answer_cycles_mean": 955.76, "answer_us_mean": 4.7788, "answers_equal_model": True}
+    assert "answered after 956 cycles = 4.78 µs (answers == model: True)" in markdown(
+        {"tasks": {}, "rtl_episode": answered}
+    )
+
+
 @pytest.mark.slow
 def test_shipped_ant_rule_on_the_rtl_reproduces_the_recorded_episode():
     """docs/results/control/rtl_episode_ant_dir.json, re-run: the same 100 steps, bit-identical

@@ -199,7 +199,13 @@ def markdown(summary: dict) -> str:
             f"RTL ant episode ({rtl['steps']} steps, P = {rtl['lanes']}): bit-identical to the golden "
             f"model: {rtl['bit_identical']}; cycles == model: {rtl['cycles_equal_model']}; "
             f"{rtl['cycles_per_step_mean']:.0f} cycles = {rtl['us_per_step_mean']:.2f} µs per control step "
-            f"at {rtl['clock_mhz']:g} MHz (max {rtl['cycles_per_step_max']}); torso path identical to "
-            f"the golden model alone: {rtl.get('trajectories_equal')}"
+            f"at {rtl['clock_mhz']:g} MHz (max {rtl['cycles_per_step_max']})"
+            + (
+                f", answered after {rtl['answer_cycles_mean']:.0f} cycles = {rtl['answer_us_mean']:.2f} µs "
+                f"(answers == model: {rtl['answers_equal_model']})"
+                if rtl.get("answer_cycles_mean") is not None
+                else ""
+            )
+            + f"; torso path identical to the golden model alone: {rtl.get('trajectories_equal')}"
         )
     return "\n".join(lines) + "\n"
