@@ -123,7 +123,8 @@ def following(results: dict, out) -> Path:
         ax.set_xlabel("commanded direction (°)")
         ax.set_ylabel("direction travelled (°)")
     elif task == "halfcheetah_vel":
-        diagonal = [1, 10]
+        commanded = np.asarray(first["targets"])[:, 0]  # the task version's range: [1, 10) or [0, 3]
+        diagonal = [float(commanded.min()), float(commanded.max())]
         ax.set_xlabel("commanded velocity v* (m/s)")
         ax.set_ylabel("mean velocity achieved (m/s)")
     else:  # the arm's goals have no "achieved = commanded" line
@@ -132,7 +133,7 @@ def following(results: dict, out) -> Path:
         ax.set_ylabel("goals reached")
     if diagonal:
         ax.plot(diagonal, diagonal, "k:", lw=0.8)
-    ax.set_title(f"{task}: achieved vs commanded (★ training{', dotted: perfect' if diagonal else ''})", fontsize=9)
+    ax.set_title(f"{task}: achieved vs commanded\n(★ training{', dotted: perfect' if diagonal else ''})", fontsize=9)
     ax.legend(fontsize=7)
     return _save(fig, out)
 
