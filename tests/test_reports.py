@@ -231,7 +231,9 @@ def test_the_report_gives_the_board_default_at_its_estimated_clock(tmp_path):
 
     mnist = HardwareConfig.from_dict(json.loads((shipped / "mnist_rtl_board_full.json").read_text())["hardware"])
     at = [name for name in figures if name.startswith("MNIST frames/s,") and "estimated" in name]
-    assert len(at) == 1 and figures[at[0]].ours < figures["MNIST frames/s"].ours
+    # the headline figure too: the configured 200 MHz only where the estimate reaches it
+    assert len(at) == 1 and figures[at[0]].ours == pytest.approx(figures["MNIST frames/s"].ours)
+    assert "not the configured 200 MHz" in figures["MNIST frames/s"].source
     two_stage = json.loads((shipped / "timing_two_stage.json").read_text())["rows"][-1]["hardware"]
     two_stage = HardwareConfig.from_dict(two_stage)
     assert ("two-stage" in at[0]) == (mnist == two_stage)
@@ -243,7 +245,10 @@ def test_the_report_gives_the_board_default_at_its_estimated_clock(tmp_path):
     assert "at the estimated Fmax of its configuration" in rtl_row.source
     for timing in ("timing.json", "timing_two_stage.json"):  # no estimate: no such rows, nothing invented
         (tmp_path / timing).unlink()
-    assert not any("estimated" in name for name in (f.name for f in gather(tmp_path)))
+    without = {f.name: f for f in gather(tmp_path)}
+    assert not any("estimated" in name for name in without)
+    assert "assumed clock" in without["MNIST frames/s"].source  # the configured clock, said to be assumed
+    assert without["MNIST frames/s"].ours > figures["MNIST frames/s"].ours
 
 
 def test_report_outside_the_checkout_finds_its_results(tmp_path, monkeypatch):

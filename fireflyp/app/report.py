@@ -20,11 +20,13 @@ Sources, in the order they are looked for:
   power only from Vivado (no open-source
   estimate exists).
 
-Every time figure is a cycle count converted at the configured clock (200 MHz):
-no timing closure exists for it (no Vivado run here), and host transfers are not
-included. :data:`TIME_CONDITIONS` says so beside each such figure. Where
-``docs/results/timing.json`` (``make bench-timing``) holds the board default's
-estimated Fmax, the control step and MNIST frames/s are also given at that clock.
+Every time figure is a cycle count at a clock; host transfers are not included. The
+headline MNIST frames/s and control step are given at the configured clock (200 MHz) where
+the timing estimate of the configuration they ran on reaches it, at that estimate where it
+does not (the records of :data:`.result_files.TIMING_FILES`), and at the
+configured clock, said to be assumed (:data:`TIME_CONDITIONS`), where no estimate of it
+exists. The board default and the two-stage configuration also get their own rows at
+their estimated Fmax. No timing closure exists (no Vivado run here).
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from pathlib import Path
 from fireflyp.provenance import write_result
 
 from fireflyp.bitstream.discover import VivadoRun, discover, parse_chosen, relative
-from .result_files import MNIST_GOLDEN, MNIST_RTL, load_episode, load_mnist, load_result, load_timing
+from .result_files import MNIST_GOLDEN, MNIST_RTL, estimate_for, load_episode, load_mnist, load_result, load_timing
 
 TIME_CONDITIONS = "cycles at an assumed clock, no timing closure, host transfers excluded"
 PAPER = {  # FireFly-P, docs/design.md §6
@@ -92,42 +94,44 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
             100 * rtl.accuracy,
             f"Verilator RTL, {rtl.images} (predictions == golden: {rtl.predictions_match_golden})",
         )
+        mhz, at = _clock(results, rtl.hardware, rtl.clock_mhz)
         add(
             "MNIST frames/s",
-            rtl.fps,
-            f"RTL cycle counter, {rtl.images}, T={rtl.timesteps}, "
-            f"P={rtl.lanes}, {_unit_latencies(rtl.hardware)}, {rtl.clock_mhz:g} MHz ({TIME_CONDITIONS})",
+            mhz * 1e6 / rtl.cycles_per_image,
+            f"RTL cycle counter, {rtl.images}, T={rtl.timesteps}, P={rtl.lanes}, {_unit_latencies(rtl.hardware)}, {at}",
         )
     else:
         add("MNIST frames/s", None, "")
     episode = load_episode(results / "control" / "rtl_episode_ant_dir.json")
+    mhz, at = _clock(results, episode.hardware, episode.clock_mhz) if episode else (0.0, "")
     add(
         "control step (µs)",
-        None if episode is None else episode.us_per_step_mean,
+        None if episode is None else episode.cycles_per_step_mean / mhz,
         f"RTL cycle counter, shipped ant rule, {episode.steps}-step episode, P={episode.lanes}, "
-        f"{_unit_latencies(episode.hardware)}, {episode.clock_mhz:g} MHz, mean ({TIME_CONDITIONS})"
+        f"{_unit_latencies(episode.hardware)}, mean, {at}"
         if episode
         else "",
     )
     board = load_episode(results / "rtl_episode_ant_board.json")  # the configuration the resources below are of
     # when the suite's episode already ran on the board default, that one row says it (the newer rule's)
     if episode is None or board is None or board.hardware != episode.hardware:
+        mhz, at = _clock(results, board.hardware, board.clock_mhz) if board else (0.0, "")
         add(
             "control step, board default (µs)",
-            None if board is None else board.us_per_step_mean,
+            None if board is None else board.cycles_per_step_mean / mhz,
             f"RTL cycle counter, shipped ant rule, {board.steps}-step episode, board default "
             f"(P={board.lanes}, {board.hardware['plasticity_pairs']} operator pairs, "
-            f"{_unit_latencies(board.hardware)}), {board.clock_mhz:g} MHz, mean ({TIME_CONDITIONS})"
+            f"{_unit_latencies(board.hardware)}), mean, {at}"
             if board
             else "",
         )
     if board is not None and board.answer_cycles_mean is not None:
+        mhz, at = _clock(results, board.hardware, board.clock_mhz)
         add(
             "control step to the answer, board default (µs)",
-            board.answer_us_mean,
+            board.answer_cycles_mean / mhz,
             f"RTL cycle counter in the RUN response, shipped ant rule, {board.steps}-step episode, board default, "
-            f"{board.clock_mhz:g} MHz, mean: the outputs exist, the update beside the last forward pass runs on "
-            f"({TIME_CONDITIONS})",
+            f"mean: the outputs exist, the update beside the last forward pass runs on; {at}",
         )
     _at_estimated_clock(add, results, board, rtl)
     # the first board default (two-stage units), on which the earlier records ran
@@ -207,6 +211,25 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
         met = {True: "met", False: "NOT met", None: "not stated"}[timing.constraints_met]
         figures.append(Figure("timing constraints", met, src, None))
     return figures
+
+
+def _clock(results: Path, hardware: dict | None, clock_mhz: float) -> tuple[float, str]:
+    """The clock a record's time figure is given at, and how the source column says it: the
+    configured clock where its configuration's timing estimate reaches it, the estimate where
+    it does not (the configured clock would overstate the figure), the configured clock named
+    as assumed where no estimate of that configuration exists."""
+    estimate = estimate_for(results, hardware)
+    if estimate is None:
+        return clock_mhz, f"{clock_mhz:g} MHz ({TIME_CONDITIONS})"
+    if estimate.fmax_mhz >= clock_mhz:
+        return clock_mhz, (
+            f"{clock_mhz:g} MHz, which its configuration's timing estimate reaches ({estimate.fmax_mhz:g} MHz, "
+            f"docs/results/{estimate.file}; an estimate until Vivado closes timing, host transfers excluded)"
+        )
+    return estimate.fmax_mhz, (
+        f"{estimate.fmax_mhz:g} MHz, its configuration's timing estimate (docs/results/{estimate.file}), not the "
+        f"configured {clock_mhz:g} MHz (an estimate until Vivado closes timing, host transfers excluded)"
+    )
 
 
 def _unit_latencies(hardware: dict | None) -> str:
