@@ -118,8 +118,9 @@ def following(results: dict, out) -> Path:
         style = dict(color=COLORS[controller])
         ax.scatter(x[~train], y[~train], s=12, label=LABELS[controller], **style)
         ax.scatter(x[train], y[train], marker="*", s=60, **style)
+    diagonal: list[float] | None
     if task == "ant_dir":
-        diagonal = [-180, 180]
+        diagonal = [-180.0, 180.0]
         ax.set_xlabel("commanded direction (°)")
         ax.set_ylabel("direction travelled (°)")
     elif task == "halfcheetah_vel":
