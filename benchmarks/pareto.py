@@ -27,6 +27,8 @@ import argparse
 import time
 from pathlib import Path
 
+from resources import figures
+
 from fireflyp import cycles
 from fireflyp.bitstream.timing import HOP_COSTS_NS, QUOTED_HOP_NS, design_netlist, estimate_timing, netlist_cells
 from fireflyp.bitstream.yosys import fit_check, utilization_from_cells
@@ -72,13 +74,7 @@ def measure(hw: HardwareConfig) -> dict:
         "plasticity_pairs": hw.plasticity_pairs,
         "hardware": hw.to_dict(),
         "design": design.name,
-        "resources": {
-            "LUT": util.lut,
-            "LUT as memory": util.lutram,
-            "FF": util.ff,
-            "DSP48E1": util.dsp,
-            "BRAM tiles": util.bram_tile,
-        },
+        "resources": figures(util),
         "fits_xc7a35t": all(ok for *_, ok in fit_check(util, "xc7a35t")),
         "fmax_mhz": fmax,
         "timing": [{key: e.to_dict()[key] for key in TIMING_FIELDS} for e in estimates],

@@ -39,16 +39,8 @@ MNIST = NetworkConfig(sizes=[784, 1024, 10], neurons=["lif", "linear"])
 
 
 def figures(util) -> dict:
-    return {
-        "LUT": util.lut,
-        "LUT as memory": util.lutram,
-        "FF": util.ff,
-        "DSP48E1": util.dsp,
-        "BRAM tiles": util.bram_tile,
-        "RAMB18": util.ramb18,
-        "RAMB36": util.ramb36,
-        "CARRY4": util.carry4,
-    }
+    """A utilisation's figures by name (``Utilization.rows``), as the result files hold them."""
+    return dict(util.rows())
 
 
 def components(hw: HardwareConfig, composed, memories) -> dict:
