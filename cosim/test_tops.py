@@ -217,6 +217,7 @@ def scheduler_test_top(
     par,
     first,
     fresh,
+    fresh_soon,
     cycles,
     layers: int,
 ):
@@ -240,7 +241,7 @@ def scheduler_test_top(
         pending=pending,
         cycles=cycles,
     )
-    core = scheduler(clk, ctl, engines, upd_en, par, first, fresh, layers)
+    core = scheduler(clk, ctl, engines, upd_en, par, first, fresh, fresh_soon, layers)
     padding = 16 - layers
     psum_bits = ConcatSignal(intbv(0)[padding:], *reversed(engines.psum_start))
     upd_bits = ConcatSignal(intbv(0)[padding:], *reversed(engines.upd_start))

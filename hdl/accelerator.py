@@ -250,7 +250,7 @@ def accelerator(
     parts += [config_registers, enables]
 
     # --- scheduler ------------------------------------------------------------------
-    fresh = Signal(intbv(0)[VECTOR_BITS:])
+    fresh, fresh_soon = Signal(intbv(0)[VECTOR_BITS:]), Signal(intbv(0)[VECTOR_BITS:])
     input_done, par, first = _flag(), _flag(), _flag()
     neuron_done = [_flag() for _ in range(L)]
     plast_done = [_flag() for _ in range(L)]
@@ -258,7 +258,7 @@ def accelerator(
     input_start, psum_start, upd_start = engines.input_start, engines.psum_start, engines.upd_start
     npar = _flag()
     parts.append(_invert(par, npar))
-    parts.append(scheduler(clk, ctl, engines, upd_en, par, first, fresh, L, geo.start_register))
+    parts.append(scheduler(clk, ctl, engines, upd_en, par, first, fresh, fresh_soon, L, geo.start_register))
 
     # --- neuron groups: producers' ports and the trace memories ------------------------
     sizes = geo.sizes
@@ -397,9 +397,13 @@ def accelerator(
         event_counts.append(_widened(src.n_events, len(p_events)))
 
         # weights: one reader at a time (host, plasticity engine or psum unit)
-        w_ra, w_raw, w_eff = _sig(ab), _sig(WIDE), _sig(WIDE)
+        w_ra, w_raw = _sig(ab), _sig(WIDE)
         w_ok = _flag() if (1 << ab) > words else None  # an address that cannot pass the words needs no guard
         w_we, w_wa = _flag(), _sig(ab)
+        # a fresh layer reads +0: behind an output register that register loads it (no
+        # gate between the memory and the readers' selects), else a mask behind the read
+        registered = geo.mem_latency == 2
+        w_eff = w_raw if registered else _sig(WIDE)
         parts += [
             _layer_done(u_done, u_current, l, plast_done[l]),
             _busy(clk, upd_start[l], plast_done[l], upd_busy[l]),
@@ -416,9 +420,11 @@ def accelerator(
                 contents=f"weights {l}",
                 latency=geo.mem_latency,
                 read_ok=w_ok,
+                clear=fresh_soon(l) if registered else None,
             ),
-            _mask(fresh(l), w_raw, w_eff),
         ]
+        if not registered:
+            parts.append(_mask(fresh(l), w_raw, w_eff))
         host_weights.append(w_eff)
 
         # the forward engine: the shared psum unit's results, then this layer's neuron unit

@@ -10,8 +10,9 @@ register, filled in a fixed order (:data:`ADD_SLOTS`, :data:`MUL_SLOTS`): 0 is f
 combinational, 1 registers the output, 2 adds the register after normalisation, 3 the
 one after alignment (add) or after the significand product (mul); higher latencies cut
 the remaining long sub-blocks (the adder's sum, ordering and leading-zero count; the
-multiplier's operands, in front of its DSP48E1, and its leading-zero count), and
-latencies beyond the slots add output registers. Every latency computes the same
+multiplier's operands, in front of its DSP48E1, its leading-zero count, and a second
+register behind its product, the DSP48E1's PREG), and latencies beyond the slots add
+output registers. Every latency computes the same
 function. Results appear ``latency`` rising edges after the operands; a new pair may
 enter every cycle. Where the registers go and what each buys in the timing estimate:
 docs/timing.md.
@@ -485,14 +486,17 @@ def _round_and_output(clk, code, sign, exp, sig11, guard, sticky, y, registers: 
     return slots, round_pack(*held, packed), _delay_line(clk, packed, y, int(reg3) + extra)
 
 
-MUL_SLOTS = ("output", "normalised", "product", "unpacked", "counted", "zeros")  # the order latency fills them
+MUL_SLOTS = ("output", "normalised", "product", "unpacked", "counted", "zeros", "held")  # the order latency fills them
 
 
 def _mul_slots(latency: int) -> tuple[dict, int]:
     """The multiplier's register slots for ``latency``, as :func:`_add_slots`: latencies
     1 to 3 place the registers of the earlier three-stage multiplier (3: the product
     register, the DSP48E1's MREG); 4 adds the operand registers in front of the
-    product (AREG/BREG) and 5 splits the normaliser's leading-zero count from its shift."""
+    product (AREG/BREG), 5 splits the normaliser's leading-zero count from its shift, 6
+    the count from the plan behind it, and 7 holds the product once more (the DSP48E1's
+    PREG: the count then starts from the DSP's fast clock-to-out, not from MREG
+    through its adder)."""
     _check_latency(latency)
     used = {name: i < latency for i, name in enumerate(MUL_SLOTS)}
     return used, max(latency - len(MUL_SLOTS), 0)
@@ -564,19 +568,22 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
         s1.next = s0q
         esum1.next = ea0q + eb0q
 
+    # -> slot "held": the product once more (PREG), beside what travels with it
+    c1h, s1h, prod1h, esum1h = map(_like, (c1q, s1q, prod1q, esum1q))
+
     # leading -> slot "zeros": the product's leading zeros (the sticky bit of a right
     # shift is found in plan, straight from the bits the shift drops)
     c5, s5, prod5, esum5 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[22:]), Signal(intbv(0)[6:])
     lz5 = Signal(intbv(0)[6:])
     c5q, s5q, prod5q, esum5q, lz5q = map(_like, (c5, s5, prod5, esum5, lz5))
-    counter = leading_zeros(prod1q, lz5)
+    counter = leading_zeros(prod1h, lz5)
 
     @always_comb
     def leading():
-        c5.next = c1q
-        s5.next = s1q
-        prod5.next = prod1q
-        esum5.next = esum1q
+        c5.next = c1h
+        s5.next = s1h
+        prod5.next = prod1h
+        esum5.next = esum1h
 
     # plan -> slot "counted": the shift (left, or right below 2^-14), the exponent, sticky
     c4, s4, prod4, e4 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[22:]), Signal(intbv(0)[6:])
@@ -652,6 +659,7 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
         clk, list(zip((s0, ea0, eb0, sig_a, sig_b), (s0q, ea0q, eb0q, sig_aq, sig_bq))), used["unpacked"]
     )
     product = _slot_group(clk, list(zip((c1, s1, prod1, esum1), (c1q, s1q, prod1q, esum1q))), used["product"])
+    held = _slot_group(clk, list(zip((c1q, s1q, prod1q, esum1q), (c1h, s1h, prod1h, esum1h))), used["held"])
     zeros = _slot_group(clk, list(zip((c5, s5, prod5, esum5, lz5), (c5q, s5q, prod5q, esum5q, lz5q))), used["zeros"])
     counted = _slot_group(
         clk,
@@ -661,7 +669,7 @@ def fp16_mul(clk, a, b, y, latency: int = 2):
     rest = _round_and_output(
         clk, c2, s2, e2, sig2, g2, st2, y, int(used["normalised"]) + 2 * int(used["output"]), extra
     )
-    return unpack, multiply, counter, leading, plan, normalise, unpacked, product, zeros, counted, rest
+    return unpack, multiply, counter, leading, plan, normalise, unpacked, product, held, zeros, counted, rest
 
 
 @block

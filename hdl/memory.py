@@ -62,7 +62,9 @@ def _memory_instance(arguments: dict) -> str:
 
 
 @component("others", instance_name=_memory_instance)
-def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ram", latency: int = 1, read_ok=None):
+def sdp_ram(
+    clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ram", latency: int = 1, read_ok=None, clear=None
+):
     """Simple dual-port RAM: one write port, one read port with ``latency`` cycles of
     latency (the Xilinx simple-dual-port template; ``latency = 2`` adds the output
     register a block RAM has inside, DO_REG, which takes the RAM's 2.5 ns clock-to-out
@@ -78,9 +80,16 @@ def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ra
     would sit behind the caller's address select, is left out. ``contents`` names what
     it holds (for :func:`recorded_memories`; not ``name``, which MyHDL's ``@block`` takes
     for itself).
+
+    ``clear`` (in, optional, ``latency = 2`` only): while it is high the output
+    register loads +0 instead of the word read (the block RAM's synchronous
+    output-register reset, RSTREG), so a caller that would mask ``rdata`` to +0 in the
+    next cycle needs no gate of its own behind the memory.
     """
     if latency not in READ_LATENCIES:
         raise ValueError(f"latency={latency}: a block RAM reads in one of {READ_LATENCIES} cycles")
+    if clear is not None and latency != 2:
+        raise ValueError(f"clear needs the output register of latency=2, not latency={latency}")
     if _recorded is not None:
         _recorded.append(MemoryShape(contents, depth, len(wdata)))
     mem = [Signal(intbv(0)[len(wdata) :]) for _ in range(depth)]
@@ -114,7 +123,17 @@ def sdp_ram(clk, we, waddr, wdata, raddr, rdata, depth: int, contents: str = "ra
             word.next = mem[raddr]
 
         reads = [read]
-    if latency == 2:
+    if latency == 2 and clear is not None:
+
+        @always(clk.posedge)
+        def cleared_output_register():
+            if clear:
+                rdata.next = 0
+            else:
+                rdata.next = word
+
+        reads.append(cleared_output_register)
+    elif latency == 2:
 
         @always(clk.posedge)
         def output_register():

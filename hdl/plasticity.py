@@ -45,7 +45,7 @@ from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intb
 from fireflyp import config
 
 from ..rule_schedule import COEFFICIENTS, RuleSchedule, coefficient_beats, rule_schedule
-from .fp16 import _delay_line, fp16_clip, stage
+from .fp16 import INF, _delay_line, fp16_clip, stage
 from .operators import fp_add, fp_mul
 from .geometry import EngineGeometry
 from .lanes import connect, lane_select, lane_slice, select_by
@@ -254,6 +254,18 @@ def plasticity_unit(
     ROWS = coefficient_beats(geo.beats)
     PER_ROW = len(ROWS[0])
     PLACE = {name: i for row in ROWS for i, name in enumerate(row)}
+    # clipping off is a clip to +inf: every FP16 value but NaN lies inside it, and the
+    # sum's NaN is already the canonical one the clip passes, so no lane needs a bypass
+    limit = Signal(intbv(0)[16:])
+
+    @always_comb
+    def clip_limit():
+        if clip_en:
+            limit.next = w_max
+        else:
+            limit.next = INF
+
+    parts.append(clip_limit)
     lanes = []
     for p in range(P):  # plain loops: MyHDL wants sub-blocks created in the block's own frame
         s_post, w_old, w_new = (Signal(intbv(0)[16:]) for _ in range(3))
@@ -264,9 +276,7 @@ def plasticity_unit(
             parts.append(lane_slice(c.rdata, PER_ROW * p + i, row[i]))
         parts.append(lane_slice(w.rdata, p, w_old))
         parts.append(
-            plasticity_lane(
-                clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old, clip_en, w_max, w_new, geo.schedule
-            )
+            plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old, limit, w_new, geo.schedule)
         )
         lanes.append(w_new)
     gathered = ConcatSignal(*reversed(lanes)) if P > 1 else lanes[0]
@@ -282,9 +292,7 @@ def plasticity_unit(
 
 
 @block
-def plasticity_lane(
-    clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old, clip_en, w_max, w_new, schedule: RuleSchedule
-):
+def plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old, limit, w_new, schedule: RuleSchedule):
     """One synapse per ``schedule.interval`` cycles on ``schedule.pairs``
     multipliers and adders. ``phase`` counts ``0 .. interval-1`` and is 0 in the
     cycle the operands of a word arrive (``t = 0``); ``w_old`` must arrive at
@@ -335,16 +343,7 @@ def plasticity_lane(
     for source, chain_taps in by_source.values():
         parts.append(_delay_taps(clk, source, chain_taps))
 
-    summed, clipped = producers["w_new"], sig()
-
-    @always_comb
-    def choose():
-        if clip_en:
-            w_new.next = clipped
-        else:
-            w_new.next = summed
-
-    parts += [fp16_clip(summed, w_max, clipped), choose]
+    parts.append(fp16_clip(producers["w_new"], limit, w_new))
     return parts
 
 

@@ -19,7 +19,9 @@ their state until it ends. The cycle counter counts it, so a run's total is the 
 its phases either way.
 
 Episode reset costs no pass over the memories: ``fresh[l]`` makes layer ``l``'s
-weights read as +0 until its first update has rewritten every word, and
+weights read as +0 until its first update has rewritten every word (``fresh_soon``
+is the value ``fresh`` takes at the next edge, so that a memory's output register
+can load the +0 itself, in the same cycle ``fresh`` would mask it), and
 ``first`` makes V and the old traces read as +0 during the first timestep.
 Traces live in two banks chosen by the timestep parity ``par``: a forward engine
 writes bank ``par`` while the pending update of the previous timestep still
@@ -45,13 +47,14 @@ def scheduler(
     par,
     first,
     fresh,
+    fresh_soon,
     layers: int,
     start_register: bool = False,
 ):
     """``ctl``: the host port's requests, answered with ``done``, ``pending`` and
     ``cycles``; ``engines``: the engines' start lines (driven here) and done lines;
-    ``upd_en`` (in: which layers learn) and ``fresh`` (out) hold one bit per layer
-    (16-bit vectors).
+    ``upd_en`` (in: which layers learn), ``fresh`` and ``fresh_soon`` (out) hold one
+    bit per layer (16-bit vectors).
 
     The next phase is one of three: the phase a request set (``kick``), 0 (a timestep
     ends) or ``phase + 1``. Each candidate is decoded from registers alone
@@ -118,6 +121,18 @@ def scheduler(
             ctl.done.next = run_end
         ctl.busy.next = running
 
+    @always_comb
+    def fresh_ahead():
+        soon = intbv(0)[len(fresh) :]
+        soon[:] = fresh
+        if ctl.reset_req:
+            soon[:] = (1 << L) - 1
+        else:
+            for l in range(L):
+                if upd_done[l]:
+                    soon[l] = 0
+        fresh_soon.next = soon
+
     input_now = Signal(bool(0))
 
     @always_comb
@@ -141,11 +156,11 @@ def scheduler(
     @always(clk.posedge)
     def control():
         kick.next = 0
+        fresh.next = fresh_soon
         if ctl.reset_req:
             par.next = 0
             first.next = 1
             ctl.pending.next = 0
-            fresh.next = (1 << L) - 1
             ctl.cycles.next = 0
         else:
             if ctl.run_req:
@@ -197,11 +212,8 @@ def scheduler(
                 first.next = 0
                 steps.next = steps - 1
                 final_step.next = steps == 2
-            for l in range(L):
-                if upd_done[l]:
-                    fresh.next[l] = 0
 
-    return progress, next_phase, finished, starts, control, parts
+    return progress, next_phase, finished, fresh_ahead, starts, control, parts
 
 
 # the bits of _phase_lines: whether it updates, the update's layer, ends the timestep, is the drain

@@ -180,7 +180,7 @@ def test_softfloat_oracle_sees_a_wrong_result():
 
 
 @pytest.mark.parametrize("op", ["add", "mul"])
-@pytest.mark.parametrize("latency", [0, 1, 3, 4, 5, 6, 7])
+@pytest.mark.parametrize("latency", [0, 1, 3, 4, 5, 6, 7, 8])
 def test_every_latency_gives_the_same_results(op, latency):
     rng = np.random.default_rng(latency)
     a, b = hard_cases(rng, 200)
@@ -191,17 +191,19 @@ def test_results_arrive_after_exactly_latency_cycles():
     from fireflyp.cosim.backends import get_backend
 
     one, two = np.uint16(0x3C00), np.uint16(0x4000)
-    a = np.array([one, two] + [0] * 8, np.uint16)
-    for latency in (0, 1, 2, 3, 4, 5, 6):
+    a = np.array([one, two] + [0] * 10, np.uint16)
+    for latency in range(9):  # every slot of both units filled, then one output register more
         y = get_backend("myhdl").stream(unit_design("add", latency), {"a": a, "b": a})["y"]
-        assert y[latency] == 0x4000 and y[latency + 1] == 0x4400  # 1+1, then 2+2
+        assert y[latency] == 0x4000 and y[latency + 1] == 0x4400, f"add {latency}"  # 1+1, then 2+2
+        y = get_backend("myhdl").stream(unit_design("mul", latency), {"a": a, "b": a})["y"]
+        assert y[latency] == 0x3C00 and y[latency + 1] == 0x4400, f"mul {latency}"  # 1*1, then 2*2
 
 
 @pytest.mark.parametrize(
     "op, latencies",
     [
         ("add", [0, 1, 2, 3, 4, 5, 6, 7]),
-        ("mul", [0, 1, 2, 3, 4, 5, 6, 7]),
+        ("mul", [0, 1, 2, 3, 4, 5, 6, 7, 8]),
         ("ge", [0, 1]),
         ("half", [0, 1]),
         ("clip", [0, 1]),

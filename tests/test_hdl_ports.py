@@ -104,7 +104,7 @@ def test_two_schedulers_on_one_set_of_engines_are_refused_at_elaboration():
     assert [len(engines.psum_start), len(engines.upd_start)] == [layers, layers]
 
     def one(ctl):
-        return scheduler(clk, ctl, engines, vector(), Signal(bool(0)), Signal(bool(0)), vector(), layers)
+        return scheduler(clk, ctl, engines, vector(), Signal(bool(0)), Signal(bool(0)), vector(), vector(), layers)
 
     @block
     def two_schedulers():

@@ -70,19 +70,33 @@ def _signals(net) -> dict:
         par=flag(),
         first=flag(),
         fresh=vector(),
+        fresh_soon=vector(),
         cycles=vector(32),
     )
 
 
-OUTPUTS = {"input_start", "psum_starts", "upd_starts", "done", "busy", "pending", "par", "first", "fresh", "cycles"}
+OUTPUTS = {
+    "input_start",
+    "psum_starts",
+    "upd_starts",
+    "done",
+    "busy",
+    "pending",
+    "par",
+    "first",
+    "fresh",
+    "fresh_soon",
+    "cycles",
+}
 
 
 @block
-def _bench(s, net, hw, script, log):
+def _bench(s, net, hw, script, log, fresh_trace):
     """``script``: ("reset",), ("run", steps) or ("drain",), each waited on until the
     scheduler on the signals ``s`` is done and no longer busy, as the host port waits;
     ``log`` gets, for each run or drain, the cycle counter at its answer, the counter
-    once the engines are done, and ``pending`` then."""
+    once the engines are done, and ``pending`` then; ``fresh_trace`` gets, every clock,
+    ``(fresh_soon, fresh)`` as they stand before the edge."""
     L = net.n_layers
     forward, update = _engine_lengths(net, hw)
     clk, reset_req, run_req, drain_req, run_steps = (
@@ -116,6 +130,10 @@ def _bench(s, net, hw, script, log):
             starts[l].next = input_start if l == 0 else psum_vector[l]
             upd_starts[l].next = upd_vector[l]
 
+    @always(clk.posedge)
+    def watch_fresh():
+        fresh_trace.append((int(s["fresh_soon"]), int(s["fresh"])))
+
     engines = [_stub_engine(clk, starts[l], fwd_bits[l], forward[l]) for l in range(L)]
     engines += [_stub_engine(clk, upd_starts[l], upd_bits[l], update[l]) for l in range(L)]
 
@@ -146,16 +164,18 @@ def _bench(s, net, hw, script, log):
             log.append((command, answered, int(counter), bool(pending)))
         raise StopSimulation
 
-    return lines, start_lines, engines, host, free_clock(clk)
+    return lines, start_lines, watch_fresh, engines, host, free_clock(clk)
 
 
 @pytest.fixture
 def run(backend, tmp_path):
     """``run(net, hw, script)``: the log of the scheduler on ``backend`` (the MyHDL
-    source, or its converted Verilog on Icarus) running ``script``."""
+    source, or its converted Verilog on Icarus) running ``script``; with
+    ``fresh_trace=[]`` that list gets ``(fresh_soon, fresh)`` every clock."""
 
-    def run(net, hw, script):
+    def run(net, hw, script, fresh_trace=None):
         log, signals = [], _signals(net)
+        fresh_trace = [] if fresh_trace is None else fresh_trace
         unit = unit_under_test(
             backend,
             tmp_path / f"build{len(list(tmp_path.iterdir()))}",
@@ -165,7 +185,7 @@ def run(backend, tmp_path):
             OUTPUTS,
             layers=net.n_layers,
         )
-        simulate(_bench(signals, net, hw, script, log), unit)
+        simulate(_bench(signals, net, hw, script, log, fresh_trace), unit)
         return log
 
     return run
@@ -211,3 +231,16 @@ def test_a_layer_that_does_not_learn_is_never_updated(run):
     hw = HardwareConfig(lanes=2)
     log = run(net, hw, [("reset",), ("run", 2), ("drain",)])
     assert log[-1][2] == cycles.run_cycles(net, hw, 2) and not log[0][3]  # nothing left pending
+
+
+def test_fresh_soon_is_the_value_fresh_takes_at_the_next_edge(run):
+    # what lets a weight memory's output register load the +0 of a fresh layer itself
+    net = NETS[2]
+    trace: list = []
+    run(net, HardwareConfig(lanes=2), [("reset",), ("run", 2), ("drain",), ("reset",), ("run", 1)], trace)
+    soon, now = zip(*trace)
+    assert list(now[1:]) == list(soon[:-1])
+    everything = (1 << net.n_layers) - 1
+    # a reset makes every layer fresh; each layer's first update clears its bit, one by one
+    assert now.count(everything) > 1 and now[-1] != everything
+    assert len(set(now)) > net.n_layers
