@@ -1,6 +1,7 @@
 """Latency of the accelerator: cycles per timestep, µs per control step, MNIST
-frames/s, beside the paper and the lower bound ``synapses / P``; and the
-Verilator model's simulation speed.
+frames/s, beside the paper and the lower bound (``fireflyp.cycles.lower_bound_cycles``:
+the update of every plastic synapse, ``4·S / (P·pairs)`` cycles, or the serial forward
+passes, whichever is longer); and the Verilator model's simulation speed.
 
     python benchmarks/latency.py [--hardware board|fast] [--steps 20] [--json docs/results/latency.json]
 

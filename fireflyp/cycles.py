@@ -247,9 +247,38 @@ def control_step_cycles(
     return run_cycles(net, hw, [active], plasticity=plasticity)
 
 
+def update_bound_cycles(net: NetworkConfig, hw: HardwareConfig) -> int:
+    """The plasticity engine's issue cycles for every plastic layer, back to back: one
+    weight word of ``P`` synapses every ``interval`` cycles (``4 / pairs``: a synapse's
+    update is four multiplies and four adds, a lane has ``pairs`` of each), i.e.
+    ``4 * S / (P * pairs)`` for ``S`` plastic synapses."""
+    interval = _rule_schedule(hw).interval
+    words = 0
+    for l in range(net.n_layers):
+        if net.plastic[l]:
+            n_out, n_in = net.layer_shape(l)
+            words += config.tiles(n_out, hw.lanes) * n_in
+    return words * interval
+
+
+def forward_bound_cycles(net: NetworkConfig, hw: HardwareConfig, active: Active = None) -> int:
+    """The forward passes one after another, the input stage first (each layer's input
+    is the last one's output, so no schedule overlaps them), at ``active`` events per
+    layer (``None``: every input, the worst case)."""
+    counts = _active_list(net, active)
+    total = input_cycles(net.sizes[0], hw)
+    for l in range(net.n_layers):
+        n_out, n_in = net.layer_shape(l)
+        total += forward_cycles(n_in, n_out, counts[l], hw, net.neurons[l])
+    return total
+
+
 def lower_bound_cycles(net: NetworkConfig, hw: HardwareConfig) -> int:
-    """``synapses / P``: every synapse must be updated once per timestep."""
-    return config.tiles(net.synapses, hw.lanes)
+    """What no input and no schedule of these engines beats in a steady timestep: the
+    update of every plastic synapse (:func:`update_bound_cycles`) or the serial forward
+    passes with no events at all (:func:`forward_bound_cycles`), whichever is longer;
+    the two could at best overlap completely."""
+    return max(update_bound_cycles(net, hw), forward_bound_cycles(net, hw, [0] * net.n_layers))
 
 
 def microseconds(cycles: float, hw: HardwareConfig) -> float:

@@ -2,7 +2,7 @@
 
 import pytest
 
-from fireflyp import cycles
+from fireflyp import config, cycles
 from fireflyp.config import HardwareConfig, NetworkConfig
 
 HW = HardwareConfig(lanes=4, add_latency=2, mul_latency=2, mem_latency=1)
@@ -104,6 +104,22 @@ def test_activity_only_shrinks_the_forward_pass():
     assert quiet >= cycles.lower_bound_cycles(net, hw)  # the dense update dominates
     with pytest.raises(ValueError, match="expected 2 counts"):
         cycles.timestep_cycles(net, hw, [1, 2, 3])
+
+
+def test_the_lower_bound_is_the_update_or_the_serial_forward_passes():
+    ant, hw = NetworkConfig(sizes=[29, 128, 8]), config.board_hardware()
+    # 4 multiply-adds per synapse on 2 pairs a lane: 2 cycles per word of 8 synapses
+    assert cycles.update_bound_cycles(ant, hw) == (16 * 29 + 1 * 128) * 2 == 4 * ant.synapses // (8 * 2)
+    assert cycles.lower_bound_cycles(ant, hw) == cycles.update_bound_cycles(ant, hw)
+    frozen = NetworkConfig(sizes=[29, 128, 8], plastic=[True, False])  # a layer that does not learn costs no update
+    assert cycles.update_bound_cycles(frozen, hw) == 16 * 29 * 2
+    # a net too small to keep the engine busy is bound by its forward passes, no input beats it
+    tiny = NetworkConfig(sizes=[3, 5, 2], neurons=["lif", "linear"])
+    quietest = cycles.forward_bound_cycles(tiny, hw, [0, 0])
+    assert cycles.lower_bound_cycles(tiny, hw) == quietest > cycles.update_bound_cycles(tiny, hw)
+    for net in (ant, frozen, tiny):
+        for active in (None, [0, 0], [1, 3]):
+            assert cycles.timestep_cycles(net, hw, active) >= cycles.lower_bound_cycles(net, hw)
 
 
 def test_time_and_rate_conversions():
