@@ -123,15 +123,11 @@ def scheduler(
 
     @always_comb
     def fresh_ahead():
-        soon = intbv(0)[len(fresh) :]
-        soon[:] = fresh
+        # (no loop: its index would be a variable assigned on one branch only, a latch)
         if ctl.reset_req:
-            soon[:] = (1 << L) - 1
+            fresh_soon.next = (1 << L) - 1
         else:
-            for l in range(L):
-                if upd_done[l]:
-                    soon[l] = 0
-        fresh_soon.next = soon
+            fresh_soon.next = fresh & ~upd_done
 
     input_now = Signal(bool(0))
 

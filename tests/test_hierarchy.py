@@ -97,3 +97,16 @@ def test_the_board_defaults_hierarchical_top_passes_its_vectors(tmp_path):
     assert main([*args, "--out", str(tmp_path / "hier")]) == 0
     run = _replay(tmp_path / "tb", next((tmp_path / "hier").glob("*.v")), tmp_path)
     assert run.returncode == 0 and "PASS: " in run.stdout, run.stdout[-800:]
+
+
+def test_no_process_of_either_top_infers_a_latch(built, tmp_path):
+    """A combinational block that assigns a signal (or a loop index) on one branch only
+    is a latch: Vivado warns, the ECP5 flow refuses. Yosys's ``proc`` finds every one."""
+    from fireflyp.tools import yosys_command
+
+    tb, flat, hier = built
+    for verilog in (flat, hier):
+        (tmp_path / verilog.name).write_text(verilog.read_text())
+        script = f"read_verilog {verilog.name}; proc; select -assert-none t:$dlatch t:$adlatch"
+        run = subprocess.run([*yosys_command(), "-q", "-p", script], cwd=tmp_path, capture_output=True, text=True)
+        assert run.returncode == 0, run.stdout[-1500:] + run.stderr[-1500:]
