@@ -146,7 +146,8 @@ def print_report(result: DemoResult, console=None) -> None:
     console.print(
         f"Cycle model at P={hw.lanes}, {hw.clock_mhz:g} MHz: {result.image_cycles.mean():,.0f} cycles per image "
         f"({cycles.microseconds(result.image_cycles.mean(), hw):,.1f} µs) → [bold]{result.fps:,.0f} frames/s[/bold] "
-        f"(paper: {PAPER_MNIST_FPS:g} FPS); lower bound (the update, or the forward passes) = {lower:,} cycles per timestep."
+        f"(paper: {PAPER_MNIST_FPS:g} FPS); lower bound (the update or the forward passes): "
+        f"{lower:,} cycles per timestep."
     )
     correct = int((result.predictions == result.labels).sum())
     if result.trained:
