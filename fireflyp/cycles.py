@@ -117,10 +117,16 @@ def forward_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, neuro
     return psum_cycles(n_in, n_out, active, hw) + neuron_cycles(n_out, hw, neuron)
 
 
+def _update_issue(n_in: int, n_out: int, hw: HardwareConfig) -> int:
+    """The plasticity engine's issue cycles for one layer: one weight word of ``P``
+    synapses every ``4 / plasticity_pairs`` cycles."""
+    return config.tiles(n_out, hw.lanes) * n_in * _rule_schedule(hw).interval
+
+
 def update_cycles(n_in: int, n_out: int, hw: HardwareConfig) -> int:
     """Cycles of one layer's plasticity engine (dense: every synapse, every step):
-    one weight word of ``P`` synapses every ``4 / plasticity_pairs`` cycles."""
-    return config.tiles(n_out, hw.lanes) * n_in * _rule_schedule(hw).interval + update_latency(hw)
+    its issue cycles, then the drain."""
+    return _update_issue(n_in, n_out, hw) + update_latency(hw)
 
 
 # --- the schedule ----------------------------------------------------------------------
@@ -252,25 +258,15 @@ def update_bound_cycles(net: NetworkConfig, hw: HardwareConfig) -> int:
     weight word of ``P`` synapses every ``interval`` cycles (``4 / pairs``: a synapse's
     update is four multiplies and four adds, a lane has ``pairs`` of each), i.e.
     ``4 * S / (P * pairs)`` for ``S`` plastic synapses."""
-    interval = _rule_schedule(hw).interval
-    words = 0
-    for l in range(net.n_layers):
-        if net.plastic[l]:
-            n_out, n_in = net.layer_shape(l)
-            words += config.tiles(n_out, hw.lanes) * n_in
-    return words * interval
+    shapes = [net.layer_shape(l) for l in range(net.n_layers) if net.plastic[l]]  # (n_out, n_in)
+    return sum(_update_issue(n_in, n_out, hw) for n_out, n_in in shapes)
 
 
 def forward_bound_cycles(net: NetworkConfig, hw: HardwareConfig, active: Active = None) -> int:
     """The forward passes one after another, the input stage first (each layer's input
     is the last one's output, so no schedule overlaps them), at ``active`` events per
     layer (``None``: every input, the worst case)."""
-    counts = _active_list(net, active)
-    total = input_cycles(net.sizes[0], hw)
-    for l in range(net.n_layers):
-        n_out, n_in = net.layer_shape(l)
-        total += forward_cycles(n_in, n_out, counts[l], hw, net.neurons[l])
-    return total
+    return sum(p.forward for p in timestep_phases(net, hw, active))
 
 
 def lower_bound_cycles(net: NetworkConfig, hw: HardwareConfig) -> int:
