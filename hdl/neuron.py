@@ -40,7 +40,8 @@ from fireflyp import config
 
 from .fp16 import CANONICAL_NAN, EXP_MAX, INF, _delay_line, fp16_half, stage
 from .operators import fp_add, fp_mul
-from .lanes import lane_select
+from .delays import flop_ended_line, kept_stage
+from .lanes import connect, lane_select
 from .memory import address_bits
 from .ports import RamPort, ReadPort, WritePort
 from .tags import tag_line
@@ -236,20 +237,35 @@ def neuron_unit(
 
         parts.append(passthrough)
 
-    # trace: λ*S issued at cycle R, added to a at cycle D, written K cycles later
-    decayed, decayed_d, a_d, s_new = (Signal(intbv(0)[16:]) for _ in range(4))
+    # trace: λ*S issued at cycle R, added to a at cycle D, written K cycles later.
+    # The adder's operands that wait in a delay line reach it from a flip-flop of their
+    # own (hdl/delays.py), loaded only for an issued neuron (+0, a don't-care, else).
+    decayed_d, a_d, a_add, s_new = (Signal(intbv(0)[16:]) for _ in range(4))
     tag_d = Signal(intbv(0)[2 + nb :])  # issued, last, i
     tag_s = Signal(intbv(0)[1 + nb :])  # issued, i
+    issued_soon = Signal(bool(0))  # a neuron was issued D - 1 cycles ago: its operands come next cycle
+    decayed_wait = D - R if geo.trace_halving else D - R - M  # from the halving, or from the multiplier
+    if D > A or decayed_wait > 0:
+        parts.append(_delay_line(clk, busy, issued_soon, D - 1))
     if geo.trace_halving:  # S * 0.5, with the multiplier's latency (the same schedule)
         s_half = Signal(intbv(0)[16:])  # (a name of its own: MyHDL names signals by their variable)
-        parts += [fp16_half(s.rdata, s_half), _delay_line(clk, s_half, decayed, M)]
+        parts += [fp16_half(s.rdata, s_half), _waiting_operand(clk, s_half, issued_soon, decayed_d, decayed_wait)]
     else:
+        decayed = Signal(intbv(0)[16:])
         parts.append(fp_mul(clk, lam, s.rdata, decayed, latency=M))
+        parts.append(_waiting_operand(clk, decayed, issued_soon, decayed_d, decayed_wait))
+    if D > A:
+        a_before = Signal(intbv(0)[16:])  # a, a cycle before the add
+        parts += [
+            _delay_line(clk, a_out, a_before, D - A - 1),
+            stage(clk, a_before, a_d, True),
+            kept_stage(clk, a_before, issued_soon, a_add),
+        ]
+    else:
+        parts += [connect(a_out, a_d), connect(a_out, a_add)]
     parts += [
-        _delay_line(clk, decayed, decayed_d, D - R - M),
-        _delay_line(clk, a_out, a_d, D - A),
         _delay_line(clk, tag_a, tag_d, D - A),
-        fp_add(clk, decayed_d, a_d, s_new, latency=K),
+        fp_add(clk, decayed_d, a_add, s_new, latency=K),
     ]
     done_s = Signal(bool(0))  # a flip-flop of its own: the scheduler decides behind it
     parts.append(tag_line(clk, tag_d, tag_s, done_s, K))
@@ -366,3 +382,12 @@ def at_least(x, key, never, y):
         y.next = not never and not x_nan and mine >= key
 
     return order_key(x, mine, x_nan), compare
+
+
+@block
+def _waiting_operand(clk, d, keep_soon, q, cycles: int):
+    """``q`` is ``d`` delayed ``cycles``, its last register a flip-flop
+    (:func:`~hdl.delays.flop_ended_line`); no delay is a wire."""
+    if cycles == 0:
+        return connect(d, q)
+    return flop_ended_line(clk, d, keep_soon, q, cycles)

@@ -48,6 +48,7 @@ from ..rule_schedule import COEFFICIENTS, RuleSchedule, coefficient_beats, rule_
 from .fp16 import INF, _delay_line, fp16_clip, stage
 from .operators import fp_add, fp_mul
 from .geometry import EngineGeometry
+from .delays import kept_stage
 from .lanes import connect, lane_select, lane_slice, select_by
 from .memory import address_bits
 from .ports import RamPort, ReadPort
@@ -166,6 +167,7 @@ def plasticity_unit(
     addr, j = Signal(intbv(0)[ab:]), Signal(intbv(0)[jb:])
     tile, jt, jl = Signal(intbv(0)[tb:]), Signal(intbv(0)[pb:]), Signal(intbv(0)[lb:])
     sub, phase = Signal(intbv(0)[address_bits(II) :]), Signal(intbv(0)[address_bits(II) :])
+    phase_soon = Signal(intbv(0)[address_bits(II) :])  # the value phase takes at the next edge
     last_word, last_j, base = Signal(intbv(0)[ab:]), Signal(intbv(0)[jb:]), Signal(intbv(0)[ab:])
 
     @always(clk.posedge)
@@ -239,7 +241,8 @@ def plasticity_unit(
         issue,
         narrow,
         _delay_line(clk, tag0, tag1, R),
-        _delay_line(clk, sub, phase, R),
+        _delay_line(clk, sub, phase_soon, R - 1),
+        stage(clk, phase_soon, phase, True),
         lane_select(pre.rdata, tag1, s_pre, P),
         _delay_line(clk, tag1(lb + ab, lb), tag_w, geo.weight_delay - R),  # weight read issued here
         tag_line(clk, wide_tag, tag_out, done, geo.schedule.write),
@@ -275,9 +278,8 @@ def plasticity_unit(
         for i in range(PER_ROW):
             parts.append(lane_slice(c.rdata, PER_ROW * p + i, row[i]))
         parts.append(lane_slice(w.rdata, p, w_old))
-        parts.append(
-            plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old, limit, w_new, geo.schedule)
-        )
+        operands = (s_pre, s_post, alpha, beta, gamma, delta, w_old, limit)
+        parts.append(plasticity_lane(clk, phase, phase_soon, *operands, w_new, geo.schedule))
         lanes.append(w_new)
     gathered = ConcatSignal(*reversed(lanes)) if P > 1 else lanes[0]
 
@@ -292,15 +294,19 @@ def plasticity_unit(
 
 
 @block
-def plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old, limit, w_new, schedule: RuleSchedule):
+def plasticity_lane(
+    clk, phase, phase_soon, s_pre, s_post, alpha, beta, gamma, delta, w_old, limit, w_new, schedule: RuleSchedule
+):
     """One synapse per ``schedule.interval`` cycles on ``schedule.pairs``
     multipliers and adders. ``phase`` counts ``0 .. interval-1`` and is 0 in the
-    cycle the operands of a word arrive (``t = 0``); ``w_old`` must arrive at
+    cycle the operands of a word arrive (``t = 0``); ``phase_soon`` is the value
+    ``phase`` takes at the next edge; ``w_old`` must arrive at
     ``schedule.weight_read``, and ``w_new`` leaves at ``schedule.write``.
 
     Every operand reaches its operator through a tap of a delay line on the value's
     producer (an input or an operator's output), ``t - ready`` cycles long; an
-    operator with several operations picks its operands by ``phase``."""
+    operator with several operations picks its operands by ``phase``
+    (:func:`_phase_operand`)."""
     sig = lambda: Signal(intbv(0)[16:])  # noqa: E731
     interval = schedule.interval
     producers = dict(s_pre=s_pre, s_post=s_post, alpha=alpha, beta=beta, gamma=gamma, delta=delta, w=w_old)
@@ -311,6 +317,7 @@ def plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old,
         producers[slot.operation.result] = outputs[key]
 
     taps = {}  # (producer signal's id, delay) -> the delayed signal
+    ready = schedule.ready
 
     def tap(value: str, t: int):
         source, delay = producers[value], t - schedule.ready(value)
@@ -327,12 +334,12 @@ def plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old,
         per_phase = [by_phase.get(ph, on_unit[0]) for ph in range(interval)]
         operands = []
         for side in range(2):
-            chosen = [tap(slot.operation.operands[side], slot.t) for slot in per_phase]
+            uses = [(slot.operation.operands[side], slot.t) for slot in per_phase]
             operand = sig()
             if len(on_unit) == 1:
-                parts.append(connect(chosen[0], operand))
+                parts.append(connect(tap(*uses[0]), operand))
             else:
-                parts.append(select_by(phase, chosen, operand))
+                parts.append(_phase_operand(clk, phase, phase_soon, uses, tap, ready, operand))
             operands.append(operand)
         unit = fp_mul if kind == "mul" else fp_add
         parts.append(unit(clk, operands[0], operands[1], y, latency=schedule.latency(kind)))
@@ -344,6 +351,41 @@ def plasticity_lane(clk, phase, s_pre, s_post, alpha, beta, gamma, delta, w_old,
         parts.append(_delay_taps(clk, source, chain_taps))
 
     parts.append(fp16_clip(producers["w_new"], limit, w_new))
+    return parts
+
+
+@block
+def _phase_operand(clk, phase, phase_soon, uses: list, tap, ready, operand):
+    """``operand`` = the tap ``uses[phase]`` names, ``(value, t)``: ``value``
+    delayed ``t - ready(value)``.
+
+    The delayed ones are picked a cycle early, by ``phase_soon`` from taps a cycle
+    shorter, into a register (:func:`~hdl.delays.kept_stage`, +0 in the phases that
+    take a producer itself): fed by a mux, it stays a flip-flop, so the operator's
+    first stage starts from a flip-flop's clock-to-out, not a shift register's. A
+    phase whose operand is a producer itself (an operator's output register or an
+    input) takes it straight."""
+    delays = [t - ready(value) for value, t in uses]
+    if max(delays) == 0:
+        return select_by(phase, [tap(value, t) for value, t in uses], operand)
+    sig = lambda: Signal(intbv(0)[16:])  # noqa: E731
+    picked_early, held, keep = sig(), sig(), Signal(bool(0))
+    # a phase that takes a producer straight repeats a delayed phase's early tap (loaded as +0)
+    delayed_use = next(use for use, d in zip(uses, delays) if d > 0)
+    early_uses = [use if d > 0 else delayed_use for use, d in zip(uses, delays)]
+    early_taps = [tap(value, t - 1) for value, t in early_uses]
+    KEEP = tuple(int(d > 0) for d in delays)
+
+    @always_comb
+    def keep_delayed():
+        keep.next = KEEP[phase_soon]
+
+    parts = [select_by(phase_soon, early_taps, picked_early), keep_delayed, kept_stage(clk, picked_early, keep, held)]
+    if min(delays) > 0:
+        parts.append(connect(held, operand))
+    else:
+        straight_or_held = [held if d > 0 else tap(value, t) for (value, t), d in zip(uses, delays)]
+        parts.append(select_by(phase, straight_or_held, operand))
     return parts
 
 
