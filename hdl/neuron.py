@@ -93,6 +93,14 @@ class NeuronGeometry:
         return config.NEURON_KINDS[self.kind].output_registered(self.add_latency, self.mul_latency)
 
     @property
+    def shifted_lanes(self) -> bool:
+        """Above 8 lanes the psum word's lanes reach the adder through a shift register
+        instead of a ``P``-way select (:func:`_lane_walk`): a 16-way select is four LUT
+        levels in front of the adder's first stage, past a 200 MHz cycle's budget; up to
+        8 the select is cheaper than the shift register's flip-flops."""
+        return self.lanes > 8
+
+    @property
     def trace_start(self) -> int:
         return max(self.a_ready, self.mem_latency + self.mul_latency)
 
@@ -157,25 +165,40 @@ def neuron_unit(
         s.raddr.next = i
 
     # cycle R after issue: the memories answer; pick this neuron's lane
-    tag0 = Signal(intbv(0)[2 + nb + lb :])  # issued, last, i, lane
-    tag1 = Signal(intbv(0)[2 + nb + lb :])
+    tag_lane = 0 if geo.shifted_lanes else lb  # the shifted walk needs no lane number
+    tag0 = Signal(intbv(0)[2 + nb + tag_lane :])  # issued, last, i[, lane]
+    tag1 = Signal(intbv(0)[2 + nb + tag_lane :])
     current = Signal(intbv(0)[16:])
+    if geo.shifted_lanes:
 
-    @always_comb
-    def make_tag():
-        last = bool(0)
-        last = busy and i == N - 1
-        tag0.next = concat(busy, last, i, lane)
+        @always_comb
+        def make_tag():
+            last = bool(0)
+            last = busy and i == N - 1
+            tag0.next = concat(busy, last, i)
 
-    picked = Signal(intbv(0)[16:])
-    parts = [
-        walk,
-        issue,
-        make_tag,
-        _delay_line(clk, tag0, tag1, R),
-        lane_select(p.rdata, tag1, picked, P),  # this neuron's lane of the psum word
-        stage(clk, picked, current, False),
-    ]
+    else:
+
+        @always_comb
+        def make_tag():
+            last = bool(0)
+            last = busy and i == N - 1
+            tag0.next = concat(busy, last, i, lane)
+
+    parts = [walk, issue, make_tag, _delay_line(clk, tag0, tag1, R)]
+    if geo.shifted_lanes:
+        lane_zero, first_lane = Signal(bool(0)), Signal(bool(0))  # the neuron issued (R cycles ago) takes lane 0
+
+        @always_comb
+        def at_lane_zero():
+            lane_zero.next = lane == 0
+
+        parts += [at_lane_zero, _delay_line(clk, lane_zero, first_lane, R)]
+        parts.append(_lane_walk(clk, p.rdata, first_lane, current, P))
+    else:
+        picked = Signal(intbv(0)[16:])
+        parts.append(lane_select(p.rdata, tag1, picked, P))  # this neuron's lane of the psum word
+        parts.append(stage(clk, picked, current, False))
 
     # the neuron's output a, A cycles after issue
     a_out = Signal(intbv(0)[16:])
@@ -184,7 +207,7 @@ def neuron_unit(
 
     @always_comb
     def narrow_tag():
-        tag_i.next = tag1[len(tag1) : lb]
+        tag_i.next = tag1[len(tag1) : tag_lane]
 
     parts.append(narrow_tag)
     if geo.kind == "lif":
@@ -391,3 +414,32 @@ def _waiting_operand(clk, d, keep_soon, q, cycles: int):
     if cycles == 0:
         return connect(d, q)
     return flop_ended_line(clk, d, keep_soon, q, cycles)
+
+
+@block
+def _lane_walk(clk, word, first, out, lanes: int):
+    """``out`` = lane ``k`` of the word that came ``k`` cycles ago with ``first`` high:
+    the neurons of a tile are issued one a cycle, lane after lane, and the word stays
+    on the memory's output while they are. Lane 0 comes straight from ``word``, the
+    others from a register of lanes ``1 .. P-1`` shifted down a lane a cycle, so the
+    adder behind sees a 2-way select of flip-flops. Exact: every lane ``k > 0`` is read
+    ``k`` cycles after its word's lane 0.
+
+    Ports: ``clk`` (in), ``word`` (in, ``16*lanes`` bits), ``first`` (in), ``out`` (out, 16 bits)."""
+    rest = Signal(intbv(0)[16 * (lanes - 1) :])  # lanes 1 .. P-1, the next at the bottom
+
+    @always(clk.posedge)
+    def shift():
+        if first:
+            rest.next = word[16 * lanes : 16]
+        else:
+            rest.next = rest >> 16
+
+    @always_comb
+    def pick():
+        if first:
+            out.next = word[16:0]
+        else:
+            out.next = rest[16:0]
+
+    return shift, pick

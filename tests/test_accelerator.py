@@ -5,7 +5,7 @@ against fireflyp.cycles), on the three backends, through the host stream port.""
 import numpy as np
 import pytest
 
-from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware
+from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware, board_shape
 from fireflyp.cosim.accelerator import Accelerator
 from fireflyp.cosim.accelerator_check import compare, random_inputs
 from fireflyp.cosim.lockstep import first_difference
@@ -201,6 +201,15 @@ def test_ant_on_the_board_default(backend):
     net, coeffs, rng = _net(ant_net().sizes, seed=24)
     _check(net, coeffs, rng, board_hardware(), backend, steps=3, kind="spikes")
     _check(net, coeffs, rng, board_hardware(), backend, steps=4, kind="values", state_every_step=False)
+
+
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_ant_at_sixteen_lanes_with_the_board_registers(backend):
+    # above 8 lanes the neuron units walk the psum word's lanes with a shift register
+    net, coeffs, rng = _net(ant_net().sizes, seed=25)
+    hw = board_shape(16, 2)
+    _check(net, coeffs, rng, hw, backend, steps=3, kind="spikes")
+    _check(net, coeffs, rng, hw, backend, steps=3, kind="values", state_every_step=False)
 
 
 @pytest.mark.slow

@@ -94,8 +94,15 @@ def test_the_lif_output_register_costs_no_cycle():
     assert cycles.neuron_cycles(7, hw) == 7 + 4 + 2
 
 
-def test_lif_converts_lint_clean(tmp_path):
-    assert lint(convert(neuron_design(NeuronGeometry(7, 2, "lif")), tmp_path)) == []
+@pytest.mark.parametrize("lanes", [2, 16])
+def test_lif_converts_lint_clean(tmp_path, lanes):
+    assert lint(convert(neuron_design(NeuronGeometry(7, lanes, "lif")), tmp_path)) == []
+
+
+def test_the_lanes_are_shifted_only_above_eight():
+    # (the shifted walk is held exact at P = 16 by tests/test_accelerator.py: this bench's
+    # host port carries at most 64 bits, four lanes)
+    assert [NeuronGeometry(4, p).shifted_lanes for p in (1, 8, 9, 16)] == [False, False, True, True]
 
 
 def test_bad_geometry_is_rejected():
