@@ -419,11 +419,11 @@ def _waiting_operand(clk, d, keep_soon, q, cycles: int):
 @block
 def _lane_walk(clk, word, first, out, lanes: int):
     """``out`` = lane ``k`` of the word that came ``k`` cycles ago with ``first`` high:
-    the neurons of a tile are issued one a cycle, lane after lane, and the word stays
-    on the memory's output while they are. Lane 0 comes straight from ``word``, the
-    others from a register of lanes ``1 .. P-1`` shifted down a lane a cycle, so the
-    adder behind sees a 2-way select of flip-flops. Exact: every lane ``k > 0`` is read
-    ``k`` cycles after its word's lane 0.
+    the neurons of a tile are issued one a cycle, lane after lane, so lane ``k`` is
+    needed ``k`` cycles after the word arrives for lane 0. Lane 0 comes straight from
+    ``word``; lanes ``1 .. P-1`` are caught in a register then, shifted down a lane a
+    cycle, so the adder behind sees a 2-way select of flip-flops instead of a
+    ``P``-way select of the word.
 
     Ports: ``clk`` (in), ``word`` (in, ``16*lanes`` bits), ``first`` (in), ``out`` (out, 16 bits)."""
     rest = Signal(intbv(0)[16 * (lanes - 1) :])  # lanes 1 .. P-1, the next at the bottom
