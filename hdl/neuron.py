@@ -170,6 +170,7 @@ def neuron_unit(
     tag1 = Signal(intbv(0)[2 + nb + tag_lane :])
     current = Signal(intbv(0)[16:])
     if geo.shifted_lanes:
+        lane_zero, first_lane = Signal(bool(0)), Signal(bool(0))  # the neuron issued (R cycles ago) takes lane 0
 
         @always_comb
         def make_tag():
@@ -177,6 +178,12 @@ def neuron_unit(
             last = busy and i == N - 1
             tag0.next = concat(busy, last, i)
 
+        @always_comb
+        def at_lane_zero():
+            lane_zero.next = lane == 0
+
+        parts = [walk, issue, make_tag, _delay_line(clk, tag0, tag1, R), at_lane_zero]
+        parts += [_delay_line(clk, lane_zero, first_lane, R), _lane_walk(clk, p.rdata, first_lane, current, P)]
     else:
 
         @always_comb
@@ -185,18 +192,8 @@ def neuron_unit(
             last = busy and i == N - 1
             tag0.next = concat(busy, last, i, lane)
 
-    parts = [walk, issue, make_tag, _delay_line(clk, tag0, tag1, R)]
-    if geo.shifted_lanes:
-        lane_zero, first_lane = Signal(bool(0)), Signal(bool(0))  # the neuron issued (R cycles ago) takes lane 0
-
-        @always_comb
-        def at_lane_zero():
-            lane_zero.next = lane == 0
-
-        parts += [at_lane_zero, _delay_line(clk, lane_zero, first_lane, R)]
-        parts.append(_lane_walk(clk, p.rdata, first_lane, current, P))
-    else:
         picked = Signal(intbv(0)[16:])
+        parts = [walk, issue, make_tag, _delay_line(clk, tag0, tag1, R)]
         parts.append(lane_select(p.rdata, tag1, picked, P))  # this neuron's lane of the psum word
         parts.append(stage(clk, picked, current, False))
 
