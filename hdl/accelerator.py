@@ -16,7 +16,7 @@ Per weight layer ``l`` (``n_in -> n_out``, ``tiles = ceil(n_out / P)``):
 Per neuron group ``g`` (0 = the input, then each layer's outputs), two trace
 memories, each in two banks chosen by timestep parity: one fp16 per word (the
 producer's old/new traces and host reads) and the lane-packed copy (one ``16*P``
-word per tile, written by a packer as the traces stream out) that the plasticity
+word per tile, one memory per lane written as the traces stream out) that the plasticity
 engines read, ``P`` post-synaptic traces at once or the word holding ``S_pre[j]``.
 
 The input vector passes through an input stage, a ``linear`` neuron unit over the
@@ -280,16 +280,9 @@ def accelerator(
             _mask(first, s_raw, pr.s.rdata),
         ]
         host_trace.append(pr.s.rdata)
-        q_we, q_waddr, q_wdata = _flag(), _sig(tb), _sig(WIDE)
-        q_wa, q_ra, q_rdata = _sig(tb + 1), _sig(tb + 1), _sig(WIDE)
+        q_ra, q_rdata = _sig(tb + 1), _sig(WIDE)
         produced = input_done if g == 0 else neuron_done[g - 1]  # with the producer's last trace write
-        parts += [
-            _packer(clk, pr.s.we, produced, pr.s.wdata, q_we, q_waddr, q_wdata, n, P),
-            _concat2(par, q_waddr, q_wa),
-            sdp_ram(
-                clk, q_we, q_wa, q_wdata, q_ra, q_rdata, 2 << tb, contents=f"packed traces {g}", latency=geo.mem_latency
-            ),
-        ]
+        parts.append(_packed_traces(clk, pr.s.we, produced, pr.s.wdata, par, q_ra, q_rdata, g, tb, P, geo.mem_latency))
         packed.append((q_ra, q_rdata))
 
     # the input stage: a linear neuron unit over the inputs
@@ -641,21 +634,23 @@ def _packed_read(par, npar, readers, q):
 
 
 @block
-def _packer(clk, we, last, wdata, q_we, q_waddr, q_wdata, n: int, lanes: int):
-    """Streams of ascending traces (one per cycle, from index 0; ``last`` with the
-    stream's last write, the producer's ``done``) -> lane-packed words, written in the
-    cycle of each tile's last trace. The lane and tile come from counters the last
-    write resets, not from the write address, so no address compare sits between
-    the producer's delay line and the packed memory's write enable."""
+def _packed_traces(clk, we, last, wdata, par, raddr, rdata, group: int, tile_bits: int, lanes: int, latency: int):
+    """The lane-packed copy of group ``group``'s traces, written as they stream out
+    (one per cycle, ascending from index 0; ``last`` with the stream's last write, the
+    producer's ``done``) into bank ``par``: one memory per lane, each written in the
+    cycle its lane's trace comes (a lane-granular write enable), read together as one
+    ``16*P``-bit word (``raddr`` = bank, tile). No word is assembled in holding
+    registers first, and a lane past the group's last neuron keeps +0. The lane and
+    tile come from counters the last write resets, not from the write address, so no
+    address compare sits between the producer's delay line and the write enables."""
     P, lb = lanes, address_bits(lanes)
-    lane, tile = Signal(intbv(0)[lb:]), Signal(intbv(0)[len(q_waddr) :])
-    held = [Signal(intbv(0)[16:]) for _ in range(P)]
-    merged = [Signal(intbv(0)[16:]) for _ in range(P)]
+    lane, tile = Signal(intbv(0)[lb:]), Signal(intbv(0)[tile_bits:])
+    waddr = Signal(intbv(0)[tile_bits + 1 :])
+    words = [Signal(intbv(0)[16:]) for _ in range(P)]
 
     @always_comb
-    def write():
-        q_we.next = we and (lane == P - 1 or last)
-        q_waddr.next = tile
+    def address():
+        waddr.next = concat(par, tile)
 
     @always(clk.posedge)
     def advance():
@@ -669,28 +664,34 @@ def _packer(clk, we, last, wdata, q_we, q_waddr, q_wdata, n: int, lanes: int):
             else:
                 lane.next = lane + 1
 
-    parts = [write, advance]
+    parts = [address, advance]
     for p in range(P):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
-        parts.append(_packer_lane(clk, we, lane, wdata, held[p], merged[p], p))
-    parts.append(connect(ConcatSignal(*reversed(merged)), q_wdata) if P > 1 else connect(merged[0], q_wdata))
+        lane_we = Signal(bool(0))
+        parts += [
+            _lane_write(we, lane, lane_we, p),
+            sdp_ram(
+                clk,
+                lane_we,
+                waddr,
+                wdata,
+                raddr,
+                words[p],
+                2 << tile_bits,
+                contents=f"packed traces {group} lane {p}",
+                latency=latency,
+            ),
+        ]
+    parts.append(connect(ConcatSignal(*reversed(words)), rdata) if P > 1 else connect(words[0], rdata))
     return parts
 
 
 @block
-def _packer_lane(clk, we, lane, wdata, held, merged, p: int):
+def _lane_write(we, lane, lane_we, p: int):
     @always_comb
-    def merge():
-        if we and lane == p:
-            merged.next = wdata
-        else:
-            merged.next = held
+    def enable():
+        lane_we.next = we and lane == p
 
-    @always(clk.posedge)
-    def hold():
-        if we and lane == p:
-            held.next = wdata
-
-    return merge, hold
+    return enable
 
 
 @block

@@ -55,7 +55,10 @@ def test_every_memory_of_the_top_is_recorded_with_its_shape():
     assert shapes["coefficients"] == (geo.plasticity.coeff_words, 64 * 4)
     assert [shapes[f"weights {l}"] for l in range(2)] == [(geo.words(l), 16 * 4) for l in range(2)]
     assert shapes["V 0"] == (9, 16) and "V 1" not in shapes  # a linear layer keeps no V
-    assert {"input", "outputs", "traces 0", "packed traces 2", "events 1", "psums 1"} <= set(shapes)
+    assert {"input", "outputs", "traces 0", "events 1", "psums 1"} <= set(shapes)
+    # the packed traces: one 16-bit memory per lane, two banks of 2^address_bits(tiles) words
+    assert [shapes[f"packed traces 2 lane {p}"] for p in range(4)] == [(2 * 2, 16)] * 4  # 1 tile
+    assert [shapes[f"packed traces 1 lane {p}"] for p in range(4)] == [(2 * 4, 16)] * 4  # 3 tiles
 
 
 def _operator_boxes(net, hw, tmp_path):
