@@ -2,7 +2,8 @@
 for each FP16 unit at the latencies the knob offers, and (``--flat``) the board
 default's whole accelerator synthesised flat.
 
-    python benchmarks/timing.py [--add 2 3 4 5 6] [--mul 2 3 4 5 6] [--flat [--hw JSON] [--ecp5-flat]]
+    python benchmarks/timing.py [--add 2 3 4 5 6] [--mul 2 3 4 5 6] [--add-dsp 2 6]
+                                [--flat [--hw JSON] [--ecp5-flat]]
                                 [--no-ecp5] [--json docs/results/timing.json]
 
 Each unit is timed between registers on its inputs and output (as it sits in the
@@ -70,6 +71,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--add", type=int, nargs="*", default=[2, 3, 4, 5, 6], help="adder latencies")
     parser.add_argument("--mul", type=int, nargs="*", default=[2, 3, 4, 5, 6], help="multiplier latencies")
+    parser.add_argument(
+        "--add-dsp", type=int, nargs="*", default=[], help="latencies of the adder on a DSP48E1 (add_on_dsp)"
+    )
     parser.add_argument("--flat", action="store_true", help="also the accelerator, flat (~5 min)")
     parser.add_argument("--hw", default=None, help="the flat top's HardwareConfig JSON (default: the board default)")
     parser.add_argument(
@@ -84,7 +88,7 @@ def main() -> None:
         + " ns per hop"
     )
     rows = []
-    for op, latencies in (("add", args.add), ("mul", args.mul)):
+    for op, latencies in (("add", args.add), ("add_dsp", args.add_dsp), ("mul", args.mul)):
         for latency in latencies:
             rows.append(_unit_row(op, latency, not args.no_ecp5))
     if args.flat:

@@ -1,6 +1,6 @@
 """All 2^32 operand pairs of an FP16 unit on Verilator, against numpy.float16.
 
-    python -m fireflyp.cosim.exhaustive [--ops add mul] [--latency add=6 mul=7] [--workers 2]
+    python -m fireflyp.cosim.exhaustive [--ops add add_dsp mul] [--latency add=6 mul=7] [--workers 2]
                                         [--state FILE] [--json FILE]
 
 The pairs are split into 65 536 blocks (one per value of ``a``, all ``b``); workers
@@ -74,6 +74,12 @@ def _source_file(relative: str) -> Path:
     return path
 
 
+# the units checked: the adder in LUTs, the adder on a DSP48E1 (checked at the adder's
+# latency: HardwareConfig.add_on_dsp builds it in the adder's place), the multiplier
+OPS = ("add", "add_dsp", "mul")
+LATENCY_OF = {"add": "add", "add_dsp": "add", "mul": "mul"}  # which --latency a unit takes
+
+
 def latencies(given: dict | None = None) -> dict:
     """Each unit's pipeline latency: ``given``'s, else the unit's default."""
     from .fp16_units import DEFAULT_LATENCY
@@ -125,7 +131,7 @@ def _save(path: Path, state: dict) -> None:
 
 
 def verify(
-    ops=("add", "mul"),
+    ops=OPS,
     workers: int = 2,
     state_path: Path | None = None,
     progress: bool = True,
@@ -147,9 +153,9 @@ def verify(
     state_path = Path(state_path or default_state_path(chosen))
     state = _load(state_path, ops, design_key(chosen))
     for op in ops:  # build once, before the workers load the cached library
-        verilator_model(op, chosen[op])
+        verilator_model(op, chosen[LATENCY_OF[op]])
     done = {op: set(state[op]["done"]) for op in ops}
-    todo = [(op, chosen[op], t) for op in ops for t in range(TASKS) if t not in done[op]]
+    todo = [(op, chosen[LATENCY_OF[op]], t) for op in ops for t in range(TASKS) if t not in done[op]]
     bars = {
         op: tqdm(total=TASKS, initial=len(state[op]["done"]), desc=f"{op} blocks of 2^24 pairs", disable=not progress)
         for op in ops
@@ -177,7 +183,7 @@ def verify(
 
 def main() -> None:
     parser = argparse.ArgumentParser(description="exhaustive FP16 unit check on Verilator")
-    parser.add_argument("--ops", nargs="+", default=["add", "mul"], choices=["add", "mul"])
+    parser.add_argument("--ops", nargs="+", default=list(OPS), choices=list(OPS))
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 2)
     parser.add_argument(
         "--executor",
@@ -201,7 +207,7 @@ def main() -> None:
     for item in args.latency:
         op, _, value = item.partition("=")
         if op not in ("add", "mul") or not value.isdigit():
-            parser.error(f"--latency {item}: expected add=N or mul=N with N a whole number")
+            parser.error(f"--latency {item}: expected add=N or mul=N with N a whole number (add_dsp takes add's)")
         latency[op] = int(value)
     chosen = latencies(latency)
     state_path = args.state or default_state_path(chosen)

@@ -63,7 +63,7 @@ def reference(op: str, a_bits: np.ndarray, b_bits: np.ndarray) -> np.ndarray:
     """What numpy.float16 computes, as uint16 bit patterns."""
     a, b = a_bits.view(F16), b_bits.view(F16)
     with np.errstate(all="ignore"):
-        if op == "add":
+        if op in ("add", "add_dsp"):  # the adder in LUTs, or with its alignment on a DSP48E1
             return (a + b).view(np.uint16)
         if op == "mul":
             return (a * b).view(np.uint16)

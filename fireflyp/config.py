@@ -316,6 +316,11 @@ class HardwareConfig(_JsonMixin):
         A register on the scheduler's start lines: every phase takes one cycle more,
         and the scheduler's decode of the phase and the engines' done lines no longer
         shares a clock cycle with the engines' counters (docs/timing.md).
+    add_on_dsp : bool
+        Every FP16 adder's alignment and add/subtract on a DSP48E1 (the smaller
+        significand times a signed power of two, the larger added by the post-adder)
+        instead of a shifter and a carry chain in LUTs: the same function and cycles,
+        fewer LUTs and flip-flops, one DSP48E1 more per adder (docs/timing.md).
     """
 
     lanes: int = 16
@@ -328,6 +333,7 @@ class HardwareConfig(_JsonMixin):
     trace_halving: bool = False
     coeff_beats: int = 1
     start_register: bool = False
+    add_on_dsp: bool = False
 
     def __post_init__(self) -> None:
         bounds = {
@@ -344,7 +350,7 @@ class HardwareConfig(_JsonMixin):
         if isinstance(mul, bool) or not isinstance(mul, (int, np.integer)) or not 0 <= mul <= MAX_OPERATOR_LATENCY:
             _fail("mul_latency", mul, f"must be an integer from 0 to {MAX_OPERATOR_LATENCY}")
         object.__setattr__(self, "mul_latency", int(mul))
-        for name in ("trace_halving", "start_register"):
+        for name in ("trace_halving", "start_register", "add_on_dsp"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 _fail(name, getattr(self, name), "must be true or false")
             object.__setattr__(self, name, bool(getattr(self, name)))

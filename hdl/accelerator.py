@@ -70,6 +70,7 @@ class AcceleratorGeometry:
     coeff_beats: int = 1
     mem_latency: int = 1  # the memories the engines read (weights, coefficients, events, traces, psums, V, inputs)
     start_register: bool = False  # the scheduler's start lines from a register (one cycle more per phase)
+    add_on_dsp: bool = False  # every FP16 adder's alignment and sum on a DSP48E1
 
     @classmethod
     def from_configs(cls, net, hw) -> "AcceleratorGeometry":
@@ -91,6 +92,7 @@ class AcceleratorGeometry:
             hw.coeff_beats,
             hw.mem_latency,
             hw.start_register,
+            hw.add_on_dsp,
         )
 
     def __post_init__(self):
@@ -122,7 +124,9 @@ class AcceleratorGeometry:
     @property
     def psum(self) -> PsumGeometry:
         """The one psum unit, for every layer."""
-        return PsumGeometry(self.shapes, self.lanes, self.add_latency, self.mul_latency, self.mem_latency)
+        return PsumGeometry(
+            self.shapes, self.lanes, self.add_latency, self.mul_latency, self.mem_latency, add_on_dsp=self.add_on_dsp
+        )
 
     @property
     def plasticity(self) -> PlasticityGeometry:
@@ -133,8 +137,9 @@ class AcceleratorGeometry:
             self.add_latency,
             self.mul_latency,
             self.mem_latency,
-            self.plasticity_pairs,
-            self.coeff_beats,
+            pairs=self.plasticity_pairs,
+            beats=self.coeff_beats,
+            add_on_dsp=self.add_on_dsp,
         )
 
     @property
@@ -145,6 +150,7 @@ class AcceleratorGeometry:
             f"_a{self.add_latency}_m{self.mul_latency}_r{self.plasticity_pairs}{'_h' if self.trace_halving else ''}"
             f"{f'_c{self.coeff_beats}' if self.coeff_beats > 1 else ''}"
             f"{f'_d{self.mem_latency}' if self.mem_latency > 1 else ''}{'_s' if self.start_register else ''}"
+            f"{'_dspadd' if self.add_on_dsp else ''}"
         )
 
 
@@ -313,7 +319,7 @@ def accelerator(
             v_th,
             v_reset,
             pr,
-            NeuronGeometry(n0, P, "linear", K, M, geo.trace_halving, geo.mem_latency),
+            NeuronGeometry(n0, P, "linear", K, M, geo.trace_halving, geo.mem_latency, geo.add_on_dsp),
         )
     )
 
@@ -365,7 +371,7 @@ def accelerator(
     host_weights, host_v = [], []
     for l in range(L):
         n_in, n_out = sizes[l], sizes[l + 1]
-        ng = NeuronGeometry(n_out, P, geo.neurons[l], K, M, geo.trace_halving, geo.mem_latency)
+        ng = NeuronGeometry(n_out, P, geo.neurons[l], K, M, geo.trace_halving, geo.mem_latency, geo.add_on_dsp)
         src, out = prod[l], prod[l + 1]
         words, ab = geo.words(l), address_bits(geo.words(l))
         tiles, tbits = geo.tiles(n_out), address_bits(geo.tiles(n_out))

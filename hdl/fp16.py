@@ -62,6 +62,8 @@ def stage(clk, d, q, registered: bool):
 
 
 def _like(sig):
+    if len(sig) > 1 and sig.min is not None and sig.min < 0:  # a signed value keeps its range
+        return Signal(intbv(0, min=sig.min, max=sig.max))
     return Signal(intbv(0)[len(sig) :]) if len(sig) > 1 else Signal(bool(0))
 
 
@@ -245,21 +247,9 @@ def _slot_group(clk, pairs, registered: bool):
 
 
 @block
-def fp16_add(clk, a, b, y, latency: int = 2):
-    """``y = a + b`` in binary16, ``latency`` cycles later.
-
-    Six combinational sub-blocks, each followed by a register slot that
-    :func:`_add_slots` fills or leaves a wire: order (classify, compare magnitudes,
-    swap, the exponents' difference) -> align (unpack, shift the smaller significand
-    right with its sticky bit)
-    -> sum (add or subtract as one carry chain) -> count (the leading zeros and the
-    shift they allow, bounded by the exponent) -> normalise (the shift) -> round to
-    nearest even and pack.
-
-    Ports: ``clk`` (in), ``a``, ``b`` (in, 16 bits), ``y`` (out, 16 bits).
-    """
-    used, extra = _add_slots(latency)
-
+def _lut_front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used):
+    """The adder's order, align and sum sub-blocks in LUTs, with their slots: the
+    smaller significand shifted right (its sticky bit kept), then one carry chain."""
     # order -> slot "ordered": special cases, the operand of larger magnitude first, and
     # the alignment shift (the exponents' difference, taken beside the magnitude compare)
     c0, s0, z0, sub0 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(bool(0)), Signal(bool(0))
@@ -364,7 +354,6 @@ def fp16_add(clk, a, b, y, latency: int = 2):
         Signal(intbv(0)[5:]),
         Signal(intbv(0)[15:]),
     )
-    c3q, s3q, z3q, e3q, total3q = map(_like, (c3, s3, z3, e3, total3))
 
     @always_comb
     def add_or_subtract():
@@ -388,6 +377,254 @@ def fp16_add(clk, a, b, y, latency: int = 2):
         s3.next = s1q
         z3.next = z1q
         e3.next = e1q
+
+    ordered = _slot_group(
+        clk,
+        list(zip((c0, s0, z0, sub0, hi0, lo0, shift0), (c0q, s0q, z0q, sub0q, hi0q, lo0q, shift0q))),
+        used["ordered"],
+    )
+    aligned = _slot_group(
+        clk, list(zip((c1, s1, z1, sub1, e1, hi1, lo1), (c1q, s1q, z1q, sub1q, e1q, hi1q, lo1q))), used["aligned"]
+    )
+    summed = _slot_group(clk, list(zip((c3, s3, z3, e3, total3), (c3q, s3q, z3q, e3q, total3q))), used["summed"])
+    return order, align, add_or_subtract, ordered, aligned, summed
+
+
+def _alignment_step(d: int, subtract: bool) -> int:
+    """The DSP adder's alignment factor for an exponent difference ``d``:
+    2^(17 - min(d, 14)), negated for a subtraction, as a 19-bit two's-complement pattern."""
+    value = 1 << (17 - min(d, 14))
+    return (-value) & ((1 << 19) - 1) if subtract else value
+
+
+# indexed by {32 + d, subtract} (7 bits) and by 32 + d (6 bits), d taken mod 32 (32 + d
+# is the difference as computed, never negative): LUTs, where an arithmetic decode of
+# 17 - d and its negation would be carry chains
+_STEPS = tuple(_alignment_step((key >> 1) % 32, bool(key & 1)) for key in range(128))
+_SHIFTS = tuple(min(d % 32, 14) for d in range(64))
+
+
+@block
+def _rom(key, out, table: tuple):
+    @always_comb
+    def look_up():
+        out.next = table[int(key)]
+
+    return look_up
+
+
+@block
+def _dsp_front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used):
+    """The adder's order, align and sum sub-blocks on a DSP48E1, with their slots.
+
+    The smaller significand ``lo`` is aligned by a multiply instead of a shifter:
+    ``lo * 2^(17 - d)`` is ``lo << 3`` (the three guard bits) shifted right by ``d`` and
+    scaled by 2^14, so its bits from 2^14 up are what the shifter keeps and the bits
+    below are what it drops. The post-adder adds the larger significand ``hi * 2^17``;
+    a subtraction multiplies by -2^(17 - d) instead (no operand is inverted). Bits 28..14
+    of ``P`` are the sum the LUT form computes with the sticky bit ORed in after the
+    chain instead of before it: for a sum, ``(hi + t) | s`` = ``hi + (t | s)`` and for a
+    difference ``(hi - t - s) | s`` = ``hi - (t | s)``, as ``hi`` has its guard bits 0
+    (``t`` the kept bits, ``s`` the sticky bit, the borrow of the dropped bits). The
+    sticky bit is found beside the multiply, from ``lo`` and ``d``.
+
+    Slots: "ordered" holds the DSP48E1's operands (AREG / BREG), "aligned" its product
+    (MREG) and the larger significand (its C operand), "summed" its post-adder's sum
+    (PREG); Yosys absorbs all four registers at latency 6. The
+    exponents' difference is decoded both ways beside the magnitude compare, which then
+    only picks one."""
+    # the exponents' difference both ways (as 32 + d) and its decodes
+    d_ab, d_ba = Signal(intbv(0)[6:]), Signal(intbv(0)[6:])  # 32 + the difference
+    key_ab, key_ba = Signal(intbv(0)[7:]), Signal(intbv(0)[7:])
+    step_ab, step_ba = Signal(intbv(0)[19:]), Signal(intbv(0)[19:])
+    shift_ab, shift_ba = Signal(intbv(0)[4:]), Signal(intbv(0)[4:])
+
+    @always_comb
+    def differences():
+        e_a = intbv(0)[5:]
+        e_b = intbv(0)[5:]
+        e_a[:] = a[15:10]  # subnormals: effective exponent 1
+        if a[15:10] == 0:
+            e_a[:] = 1
+        e_b[:] = b[15:10]
+        if b[15:10] == 0:
+            e_b[:] = 1
+        d_ab.next = concat(intbv(1)[1:], e_a) - e_b  # 32 + the difference: never negative
+        d_ba.next = concat(intbv(1)[1:], e_b) - e_a
+
+    @always_comb
+    def keys():
+        key_ab.next = concat(d_ab, a[15] != b[15])
+        key_ba.next = concat(d_ba, a[15] != b[15])
+
+    decodes = [
+        _rom(key_ab, step_ab, _STEPS),
+        _rom(key_ba, step_ba, _STEPS),
+        _rom(d_ab, shift_ab, _SHIFTS),
+        _rom(d_ba, shift_ba, _SHIFTS),
+    ]
+
+    # order -> slot "ordered": special cases, the larger magnitude (unpacked behind the
+    # slot), the smaller significand, the alignment factor and the shift for the sticky bit
+    c0, s0, z0 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(bool(0))
+    hi0, lo0 = Signal(intbv(0)[15:]), Signal(intbv(0)[11:])
+    step0, shift0 = Signal(intbv(0)[19:]), Signal(intbv(0)[4:])  # step0: a signed 19-bit value
+    c0q, s0q, z0q, hi0q, lo0q, step0q, shift0q = map(_like, (c0, s0, z0, hi0, lo0, step0, shift0))
+
+    @always_comb
+    def order():
+        mag_a = intbv(0)[15:]
+        mag_b = intbv(0)[15:]
+        sig_a = intbv(0)[11:]
+        sig_b = intbv(0)[11:]
+        mag_a[:] = a[15:0]
+        mag_b[:] = b[15:0]
+        sig_a[:] = concat(intbv(1)[1:], a[10:0])  # subnormals: no hidden bit
+        if a[15:10] == 0:
+            sig_a[:] = concat(intbv(0)[1:], a[10:0])
+        sig_b[:] = concat(intbv(1)[1:], b[10:0])
+        if b[15:10] == 0:
+            sig_b[:] = concat(intbv(0)[1:], b[10:0])
+        a_nan = a[15:10] == EXP_MAX and a[10:0] != 0
+        b_nan = b[15:10] == EXP_MAX and b[10:0] != 0
+        a_inf = mag_a == INF
+        b_inf = mag_b == INF
+        if a_nan or b_nan or (a_inf and b_inf and a[15] != b[15]):
+            c0.next = IS_NAN
+        elif a_inf or b_inf:
+            c0.next = IS_INF
+        else:
+            c0.next = NORMAL
+        if mag_b > mag_a:  # ('big' and 'small' are Verilog keywords: hi and lo)
+            hi0.next = mag_b
+            lo0.next = sig_a
+            s0.next = b[15]
+            step0.next = step_ba
+            shift0.next = shift_ba
+        else:
+            hi0.next = mag_a
+            lo0.next = sig_b
+            s0.next = a[15]
+            step0.next = step_ab
+            shift0.next = shift_ab
+        z0.next = a[15] and b[15]  # the sign of an exact zero sum
+
+    # align -> slot "aligned": the product lo * step, the larger operand unpacked, the sticky bit
+    c1, s1, z1, e1, st1 = (
+        Signal(intbv(0)[2:]),
+        Signal(bool(0)),
+        Signal(bool(0)),
+        Signal(intbv(0)[5:]),
+        Signal(bool(0)),
+    )
+    hi1 = Signal(intbv(0)[11:])
+    m1 = Signal(intbv(0, min=-(1 << 30), max=1 << 30))
+    c1q, s1q, z1q, e1q, st1q, hi1q, m1q = map(_like, (c1, s1, z1, e1, st1, hi1, m1))
+
+    @always_comb
+    def align():
+        m1.next = concat(intbv(0)[1:], lo0q).signed() * step0q.signed()
+        # a set bit among those the shift drops: bit k of lo sits at 2^(k + 3) behind the
+        # three guard bits, dropped once the shift passes k + 3 (written out as in the LUT form)
+        st1.next = (
+            (lo0q[0] and shift0q > 3)
+            or (lo0q[1] and shift0q > 4)
+            or (lo0q[2] and shift0q > 5)
+            or (lo0q[3] and shift0q > 6)
+            or (lo0q[4] and shift0q > 7)
+            or (lo0q[5] and shift0q > 8)
+            or (lo0q[6] and shift0q > 9)
+            or (lo0q[7] and shift0q > 10)
+            or (lo0q[8] and shift0q > 11)
+            or (lo0q[9] and shift0q > 12)
+            or (lo0q[10] and shift0q > 13)
+        )
+        # the larger operand unpacked behind the register (logic, so its delay line
+        # does not become a shift register); subnormal: exponent 1, no hidden bit
+        if hi0q[15:10] == 0:
+            e1.next = 1
+            hi1.next = concat(intbv(0)[1:], hi0q[10:0])
+        else:
+            e1.next = hi0q[15:10]
+            hi1.next = concat(intbv(1)[1:], hi0q[10:0])
+        c1.next = c0q
+        s1.next = s0q
+        z1.next = z0q
+
+    # sum -> slot "summed": the post-adder, hi * 2^17 + lo * step; bits 28..14 with the
+    # sticky bit ORed into bit 0 are the sum with three guard bits
+    c3, s3, z3, e3 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(bool(0)), Signal(intbv(0)[5:])
+    st3, st3q = Signal(bool(0)), Signal(bool(0))
+    # the post-adder's whole P, so that its register is the DSP48E1's PREG (a slice in
+    # front of it would leave the register in the fabric); only bits 28..14 are used
+    dsp_p = Signal(intbv(0, min=-(1 << 30), max=1 << 30))
+    dsp_pq = _like(dsp_p)
+    c_port = Signal(intbv(0, min=-(1 << 30), max=1 << 30))  # signed, so the sum extends m1q's sign
+
+    @always_comb
+    def widen():
+        c_port.next = concat(intbv(0)[3:], hi1q, intbv(0)[17:]).signed()
+
+    @always_comb
+    def add_or_subtract():
+        dsp_p.next = c_port + m1q
+        c3.next = c1q
+        s3.next = s1q
+        z3.next = z1q
+        e3.next = e1q
+        st3.next = st1q
+
+    @always_comb
+    def jam():
+        t = intbv(0)[15:]
+        # (the bits below 2^14 are the ones the alignment drops, the sticky bit is found
+        # from the operands instead; the sign bits are 0, a sum of magnitudes)
+        t[:] = dsp_pq[29:14]
+        if st3q:
+            t[0] = 1
+        total3q.next = t
+
+    ordered = _slot_group(
+        clk,
+        list(zip((c0, s0, z0, hi0, lo0, step0, shift0), (c0q, s0q, z0q, hi0q, lo0q, step0q, shift0q))),
+        used["ordered"],
+    )
+    aligned = _slot_group(
+        clk, list(zip((c1, s1, z1, e1, st1, hi1, m1), (c1q, s1q, z1q, e1q, st1q, hi1q, m1q))), used["aligned"]
+    )
+    summed = _slot_group(
+        clk, list(zip((c3, s3, z3, e3, st3, dsp_p), (c3q, s3q, z3q, e3q, st3q, dsp_pq))), used["summed"]
+    )
+    return differences, keys, decodes, order, align, widen, add_or_subtract, jam, ordered, aligned, summed
+
+
+@block
+def fp16_add(clk, a, b, y, latency: int = 2, dsp: bool = False):
+    """``y = a + b`` in binary16, ``latency`` cycles later.
+
+    Six combinational sub-blocks, each followed by a register slot that
+    :func:`_add_slots` fills or leaves a wire: order (classify, compare magnitudes,
+    swap, the exponents' difference) -> align (unpack, shift the smaller significand
+    right with its sticky bit)
+    -> sum (add or subtract as one carry chain) -> count (the leading zeros and the
+    shift they allow, bounded by the exponent) -> normalise (the shift) -> round to
+    nearest even and pack.
+
+    ``dsp``: order, align and sum on a DSP48E1 instead of a shifter and a carry chain
+    (:func:`_dsp_front`): the same function, the same slots and latency.
+
+    Ports: ``clk`` (in), ``a``, ``b`` (in, 16 bits), ``y`` (out, 16 bits).
+    """
+    used, extra = _add_slots(latency)
+    front = _dsp_front if dsp else _lut_front
+    c3q, s3q, z3q, e3q, total3q = (
+        Signal(intbv(0)[2:]),
+        Signal(bool(0)),
+        Signal(bool(0)),
+        Signal(intbv(0)[5:]),
+        Signal(intbv(0)[15:]),
+    )
+    summed = front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used)
 
     # count -> slot "counted": how far to shift, and the exponent after it
     c4, s4, total4 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(intbv(0)[15:])
@@ -442,22 +679,13 @@ def fp16_add(clk, a, b, y, latency: int = 2):
         g2.next = norm[2]
         st2.next = norm[1] or norm[0]
 
-    ordered = _slot_group(
-        clk,
-        list(zip((c0, s0, z0, sub0, hi0, lo0, shift0), (c0q, s0q, z0q, sub0q, hi0q, lo0q, shift0q))),
-        used["ordered"],
-    )
-    aligned = _slot_group(
-        clk, list(zip((c1, s1, z1, sub1, e1, hi1, lo1), (c1q, s1q, z1q, sub1q, e1q, hi1q, lo1q))), used["aligned"]
-    )
-    summed = _slot_group(clk, list(zip((c3, s3, z3, e3, total3), (c3q, s3q, z3q, e3q, total3q))), used["summed"])
     counted = _slot_group(
         clk, list(zip((c4, s4, total4, shift4, e4), (c4q, s4q, total4q, shift4q, e4q))), used["counted"]
     )
     rest = _round_and_output(
         clk, c2, s2, e2, sig2, g2, st2, y, int(used["normalised"]) + 2 * int(used["output"]), extra
     )
-    return order, align, add_or_subtract, counter, count, normalise, ordered, aligned, summed, counted, rest
+    return summed, counter, count, normalise, counted, rest
 
 
 def _normalised_signals():

@@ -22,6 +22,7 @@ class EngineGeometry:
     add_latency: int = 2
     mul_latency: int = 2
     mem_latency: int = 1  # read latency of the memories the engine reads (memory.READ_LATENCIES)
+    add_on_dsp: bool = False  # the adders' alignment and sum on DSP48E1s (HardwareConfig.add_on_dsp)
 
     def __post_init__(self):
         from .memory import READ_LATENCIES

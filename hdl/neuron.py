@@ -61,6 +61,7 @@ class NeuronGeometry:
     mul_latency: int = 2
     trace_halving: bool = False  # λ = 0.5 only: λ*S is an exact halving, no multiplier
     mem_latency: int = 1  # read latency of the memories it reads (psum words, V, old traces)
+    add_on_dsp: bool = False  # the adders' alignment and sum on DSP48E1s (HardwareConfig.add_on_dsp)
 
     def __post_init__(self):
         if self.kind not in config.NEURON_KINDS:
@@ -220,7 +221,7 @@ def neuron_unit(
             order_key(fire_now, key_now, never_now),
             stage(clk, key_now, key_at, True),
             stage(clk, never_now, never, True),
-            fp_add(clk, v.rdata, current, total, latency=K),
+            fp_add(clk, v.rdata, current, total, latency=K, dsp=geo.add_on_dsp),
             fp16_half(total, halved),
             at_least(total, key_at, never, fired),
             _delay_line(clk, tag_i, tag_a, K + extra),
@@ -285,7 +286,7 @@ def neuron_unit(
         parts += [connect(a_out, a_d), connect(a_out, a_add)]
     parts += [
         _delay_line(clk, tag_a, tag_d, D - A),
-        fp_add(clk, decayed_d, a_add, s_new, latency=K),
+        fp_add(clk, decayed_d, a_add, s_new, latency=K, dsp=geo.add_on_dsp),
     ]
     done_s = Signal(bool(0))  # a flip-flop of its own: the scheduler decides behind it
     parts.append(tag_line(clk, tag_d, tag_s, done_s, K))

@@ -17,7 +17,7 @@ from myhdl import always_comb, block
 
 from .fp16 import fp16_add, fp16_mul
 
-BOX_MODULES = {"add": "fp16_add_box", "mul": "fp16_mul_box"}
+BOX_MODULES = {"add": "fp16_add_box", "add_dsp": "fp16_add_dsp_box", "mul": "fp16_mul_box"}
 
 
 def _black_box(module: str):
@@ -38,13 +38,21 @@ def _black_box(module: str):
 
 
 _BOXES = {kind: _black_box(module) for kind, module in BOX_MODULES.items()}
-_chosen = {"add": fp16_add, "mul": fp16_mul}
 
 
 @block
-def fp_add(clk, a, b, y, latency: int = 2):
-    """``y = a + b`` (binary16), ``latency`` cycles later: :func:`~fireflyp.hdl.fp16.fp16_add`."""
-    return _chosen["add"](clk, a, b, y, latency=latency)
+def _fp16_add_on_dsp(clk, a, b, y, latency: int):
+    return fp16_add(clk, a, b, y, latency=latency, dsp=True)
+
+
+_chosen = {"add": fp16_add, "add_dsp": _fp16_add_on_dsp, "mul": fp16_mul}
+
+
+@block
+def fp_add(clk, a, b, y, latency: int = 2, dsp: bool = False):
+    """``y = a + b`` (binary16), ``latency`` cycles later: :func:`~fireflyp.hdl.fp16.fp16_add`
+    (``dsp``: its alignment and sum on a DSP48E1, operator kind ``add_dsp``)."""
+    return _chosen["add_dsp" if dsp else "add"](clk, a, b, y, latency=latency)
 
 
 @block

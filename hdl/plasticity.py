@@ -279,7 +279,7 @@ def plasticity_unit(
             parts.append(lane_slice(c.rdata, PER_ROW * p + i, row[i]))
         parts.append(lane_slice(w.rdata, p, w_old))
         operands = (s_pre, s_post, alpha, beta, gamma, delta, w_old, limit)
-        parts.append(plasticity_lane(clk, phase, phase_soon, *operands, w_new, geo.schedule))
+        parts.append(plasticity_lane(clk, phase, phase_soon, *operands, w_new, geo.schedule, geo.add_on_dsp))
         lanes.append(w_new)
     gathered = ConcatSignal(*reversed(lanes)) if P > 1 else lanes[0]
 
@@ -295,12 +295,26 @@ def plasticity_unit(
 
 @block
 def plasticity_lane(
-    clk, phase, phase_soon, s_pre, s_post, alpha, beta, gamma, delta, w_old, limit, w_new, schedule: RuleSchedule
+    clk,
+    phase,
+    phase_soon,
+    s_pre,
+    s_post,
+    alpha,
+    beta,
+    gamma,
+    delta,
+    w_old,
+    limit,
+    w_new,
+    schedule: RuleSchedule,
+    add_on_dsp: bool = False,
 ):
     """One synapse per ``schedule.interval`` cycles on ``schedule.pairs``
-    multipliers and adders. ``phase`` counts ``0 .. interval-1`` and is 0 in the
-    cycle the operands of a word arrive (``t = 0``); ``phase_soon`` is the value
-    ``phase`` takes at the next edge; ``w_old`` must arrive at
+    multipliers and adders (``add_on_dsp``: the adders' alignment and sum on
+    DSP48E1s). ``phase`` counts ``0 .. interval-1`` and is 0 in the cycle the operands
+    of a word arrive (``t = 0``); ``phase_soon`` is the value ``phase`` takes at the
+    next edge; ``w_old`` must arrive at
     ``schedule.weight_read``, and ``w_new`` leaves at ``schedule.write``.
 
     Every operand reaches its operator through a tap of a delay line on the value's
@@ -341,8 +355,10 @@ def plasticity_lane(
             else:
                 parts.append(_phase_operand(clk, phase, phase_soon, uses, tap, ready, operand))
             operands.append(operand)
-        unit = fp_mul if kind == "mul" else fp_add
-        parts.append(unit(clk, operands[0], operands[1], y, latency=schedule.latency(kind)))
+        if kind == "mul":
+            parts.append(fp_mul(clk, operands[0], operands[1], y, latency=schedule.latency(kind)))
+        else:
+            parts.append(fp_add(clk, operands[0], operands[1], y, latency=schedule.latency(kind), dsp=add_on_dsp))
 
     by_source: dict = {}
     for source, delay, delayed in taps.values():

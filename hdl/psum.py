@@ -287,7 +287,7 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
         parts.append(_spike_term(weight_before_d, spike_before_d, spike_term))
         parts.append(stage(clk, spike_term, weight_d, bool(late)))
         parts.append(_lane_accumulate(product, weight_d, take_product, take_acc, acc, term, acc_in))
-        parts.append(fp_add(clk, term, acc_in, acc, latency=K))
+        parts.append(fp_add(clk, term, acc_in, acc, latency=K, dsp=geo.add_on_dsp))
         sums.append(acc)
     TILE_BITS = len(res.waddr)
     gathered = ConcatSignal(*reversed(sums)) if P > 1 else sums[0]

@@ -24,6 +24,11 @@ def _add_harness(clk, a, b, y, latency):
 
 
 @block
+def _add_dsp_harness(clk, a, b, y, latency):
+    return fp16_add(clk, a, b, y, latency=latency, dsp=True)
+
+
+@block
 def _mul_harness(clk, a, b, y, latency):
     return fp16_mul(clk, a, b, y, latency=latency)
 
@@ -52,8 +57,15 @@ def _clip_harness(clk, a, b, y, latency):
     return fp16_clip(a, b, clipped), _delay_line(clk, clipped, y, latency)
 
 
-HARNESSES = {"add": _add_harness, "mul": _mul_harness, "ge": _ge_harness, "half": _half_harness, "clip": _clip_harness}
-DEFAULT_LATENCY = {"add": 2, "mul": 2, "ge": 0, "half": 0, "clip": 0}
+HARNESSES = {
+    "add": _add_harness,
+    "add_dsp": _add_dsp_harness,
+    "mul": _mul_harness,
+    "ge": _ge_harness,
+    "half": _half_harness,
+    "clip": _clip_harness,
+}
+DEFAULT_LATENCY = {"add": 2, "add_dsp": 2, "mul": 2, "ge": 0, "half": 0, "clip": 0}
 UNITS = tuple(HARNESSES)
 
 
@@ -65,10 +77,21 @@ def harness_only_ports(op: str, latency: int) -> set[str]:
     return unused | ({"clk"} if latency == 0 else set())
 
 
+# the DSP adder's sum below 2^14 (the bits its alignment drops: the sticky bit is found
+# from the operands instead) and its sign bits, which a sum of magnitudes never sets
+DROPPED_SUM_BITS = "_dsp_p"
+
+
 def unexpected_warnings(warnings: list[str], op: str, latency: int) -> list[str]:
-    """The lint warnings of unit ``op`` other than its :func:`harness_only_ports`."""
+    """The lint warnings of unit ``op`` other than its :func:`harness_only_ports` (and,
+    for ``add_dsp``, :data:`DROPPED_SUM_BITS`)."""
     unused = harness_only_ports(op, latency)
-    return [w for w in warnings if not ("UNUSEDSIGNAL" in w and any(f"'{p}'" in w for p in unused))]
+    return [
+        w
+        for w in warnings
+        if not ("UNUSEDSIGNAL" in w and any(f"'{p}'" in w for p in unused))
+        and not (op == "add_dsp" and "Bits of signal are not used" in w and DROPPED_SUM_BITS in w)
+    ]
 
 
 def unit_design(op: str, latency: int | None = None) -> Design:

@@ -2,6 +2,8 @@
 V, traces after every timestep) and cycle for cycle (the device's own counter
 against fireflyp.cycles), on the three backends, through the host stream port."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -204,6 +206,21 @@ def test_ant_on_the_board_default(backend):
 
 
 @pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_ant_on_the_board_default_with_its_adders_on_dsps(backend):
+    # every FP16 adder's alignment and sum on a DSP48E1: the same numbers, the same cycles
+    net, coeffs, rng = _net(ant_net().sizes, seed=26)
+    hw = dataclasses.replace(board_hardware(), add_on_dsp=True)
+    _check(net, coeffs, rng, hw, backend, steps=3, kind="spikes")
+    _check(net, coeffs, rng, hw, backend, steps=3, kind="values", state_every_step=False)
+
+
+@pytest.mark.parametrize("backend", ["myhdl"], indirect=True)
+def test_dsp_adders_at_the_default_latencies(backend):
+    net, coeffs, rng = _net([7, 9, 3], seed=27)
+    _check(net, coeffs, rng, HardwareConfig(lanes=4, plasticity_pairs=2, add_on_dsp=True), backend, steps=3)
+
+
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
 def test_ant_at_sixteen_lanes_with_the_board_registers(backend):
     # above 8 lanes the neuron units walk the psum word's lanes with a shift register
     net, coeffs, rng = _net(ant_net().sizes, seed=25)
@@ -275,12 +292,17 @@ def test_driver_rejects_bad_input():
 
 
 @pytest.mark.parametrize(
-    "sizes, neurons, lanes",
-    [([6, 10, 3], ["lif", "linear"], 4), ([5, 3], ["lif"], 1), ([4, 8, 6, 2], ["linear", "lif", "lif"], 3)],
+    "sizes, neurons, lanes, dsp",
+    [
+        ([6, 10, 3], ["lif", "linear"], 4, False),
+        ([5, 3], ["lif"], 1, False),
+        ([4, 8, 6, 2], ["linear", "lif", "lif"], 3, False),
+        ([6, 10, 3], ["lif", "linear"], 4, True),
+    ],
 )
-def test_top_lints_clean(tmp_path, sizes, neurons, lanes):
+def test_top_lints_clean(tmp_path, sizes, neurons, lanes, dsp):
     net = NetworkConfig(sizes=sizes, neurons=neurons)
-    design = accelerator_design(AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=lanes)))
+    design = accelerator_design(AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=lanes, add_on_dsp=dsp)))
     warnings = lint(convert(design, tmp_path))
     serious = [w for w in warnings if not lint_waived(w)]
     assert sum("CASEINCOMPLETE" in w for w in warnings) <= 1  # the host port's FSM only

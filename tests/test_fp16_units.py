@@ -92,7 +92,7 @@ def positive_limits(b):
 
 
 @pytest.mark.smoke
-@pytest.mark.parametrize("op", ["add", "mul"])
+@pytest.mark.parametrize("op", ["add", "add_dsp", "mul"])
 def test_special_pairs(op, backend):
     a, b = special_pairs()
     assert_exact(op, a, b, run(op, a, b, backend=backend))
@@ -132,9 +132,9 @@ def hard_cases(rng, n):
     return a, b
 
 
-@pytest.mark.parametrize("op", ["add", "mul"])
+@pytest.mark.parametrize("op", ["add", "add_dsp", "mul"])
 def test_random_vectors(op, backend):
-    rng = np.random.default_rng({"add": 1, "mul": 2}[op])
+    rng = np.random.default_rng({"add": 1, "add_dsp": 1, "mul": 2}[op])
     if backend == "verilator":
         a, b = hard_cases(rng, 2_000_000)  # 10 M pairs
     else:
@@ -179,7 +179,7 @@ def test_softfloat_oracle_sees_a_wrong_result():
         assert_numpy_is_softfloat("add", a, b, wrong)
 
 
-@pytest.mark.parametrize("op", ["add", "mul"])
+@pytest.mark.parametrize("op", ["add", "add_dsp", "mul"])
 @pytest.mark.parametrize("latency", [0, 1, 3, 4, 5, 6, 7, 8])
 def test_every_latency_gives_the_same_results(op, latency):
     rng = np.random.default_rng(latency)
@@ -193,8 +193,9 @@ def test_results_arrive_after_exactly_latency_cycles():
     one, two = np.uint16(0x3C00), np.uint16(0x4000)
     a = np.array([one, two] + [0] * 10, np.uint16)
     for latency in range(9):  # every slot of both units filled, then one output register more
-        y = get_backend("myhdl").stream(unit_design("add", latency), {"a": a, "b": a})["y"]
-        assert y[latency] == 0x4000 and y[latency + 1] == 0x4400, f"add {latency}"  # 1+1, then 2+2
+        for add in ("add", "add_dsp"):
+            y = get_backend("myhdl").stream(unit_design(add, latency), {"a": a, "b": a})["y"]
+            assert y[latency] == 0x4000 and y[latency + 1] == 0x4400, f"{add} {latency}"  # 1+1, then 2+2
         y = get_backend("myhdl").stream(unit_design("mul", latency), {"a": a, "b": a})["y"]
         assert y[latency] == 0x3C00 and y[latency + 1] == 0x4400, f"mul {latency}"  # 1*1, then 2*2
 
@@ -203,6 +204,7 @@ def test_results_arrive_after_exactly_latency_cycles():
     "op, latencies",
     [
         ("add", [0, 1, 2, 3, 4, 5, 6, 7]),
+        ("add_dsp", [0, 1, 2, 3, 4, 5, 6, 7]),
         ("mul", [0, 1, 2, 3, 4, 5, 6, 7, 8]),
         ("ge", [0, 1]),
         ("half", [0, 1]),
@@ -244,7 +246,7 @@ def test_bad_vectors_are_rejected_clearly():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("backend", ["verilator"], indirect=True)
-@pytest.mark.parametrize("op", ["add", "mul"])
+@pytest.mark.parametrize("op", ["add", "add_dsp", "mul"])
 def test_every_pair_with_a_subnormal_or_zero_operand(op, backend):
     """2 x 1024 subnormal/zero values of a against all 65 536 b: 134 M pairs per op."""
     every_b = np.arange(1 << 16, dtype=np.uint32).astype(np.uint16)
