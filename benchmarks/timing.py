@@ -22,9 +22,11 @@ import time
 from fireflyp.bitstream.timing import (
     HOP_COSTS_NS,
     QUOTED_HOP_NS,
+    design_netlist,
     ecp5_fmax,
-    estimate_design_timing,
+    estimate_timing,
     estimate_unit_timing,
+    netlist_cells,
     unit_verilog,
 )
 from fireflyp.tools import yosys_version
@@ -96,10 +98,11 @@ def main() -> None:
         name = "board default (flat)" if hw == board_hardware() else f"{hw.to_dict()} (flat)"
         began = time.perf_counter()
         design = accelerator_design(AcceleratorGeometry.from_configs(ant_net(), hw))
+        netlist = design_netlist(design)  # one synthesis: its cells and its timing
+        estimates = [estimate_timing(netlist, hop) for hop in HOP_COSTS_NS]
         ecp5 = _ecp5_of_design(design) if args.ecp5_flat else None
-        rows.append(
-            {**_row(name, estimate_design_timing(design), time.perf_counter() - began, ecp5), "hardware": hw.to_dict()}
-        )
+        row = _row(name, estimates, time.perf_counter() - began, ecp5)
+        rows.append({**row, "hardware": hw.to_dict(), "cells": netlist_cells(netlist, design.name)})
     if args.json:
         write_result(
             args.json,

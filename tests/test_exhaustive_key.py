@@ -53,7 +53,7 @@ def test_the_committed_result_is_of_the_design_in_this_checkout():
     result = json.loads((Path(__file__).parent.parent / "docs/results/fp16_exhaustive.json").read_text())
     key = exhaustive.design_key()
     assert result["passed"] and all(op["complete"] and op["mismatches"] == 0 for op in result["ops"].values())
-    assert result["ops"]["add"]["pairs_checked"] == result["ops"]["mul"]["pairs_checked"] == 1 << 32
+    assert all(result["ops"][op]["pairs_checked"] == 1 << 32 for op in exhaustive.OPS)
     if result["verilator"] == key["verilator"] and result["numpy"] == key["numpy"]:
         assert result["design_key"] == key["design_key"], "the units changed since the exhaustive run"
 
@@ -67,7 +67,7 @@ def test_the_latencies_checked_are_part_of_the_key(sources):
 
 def test_the_pipelined_units_result_if_kept_is_of_this_checkout():
     """docs/results/fp16_exhaustive_pipelined.json: the units at the `pipelined` preset's
-    latencies (add 6, mul 7), all 2^32 pairs of each."""
+    latencies (add 6, mul 7; the DSP adder at the adder's), all 2^32 pairs of each."""
     from pathlib import Path
 
     path = Path(__file__).parent.parent / "docs/results/fp16_exhaustive_pipelined.json"
@@ -75,7 +75,7 @@ def test_the_pipelined_units_result_if_kept_is_of_this_checkout():
         pytest.skip("no exhaustive run of the pipelined units kept")
     result = json.loads(path.read_text())
     key = exhaustive.design_key({"add": 6, "mul": 7})
-    assert result["passed"] and result["latency"] == {"add": 6, "mul": 7}
-    assert result["ops"]["add"]["pairs_checked"] == result["ops"]["mul"]["pairs_checked"] == 1 << 32
+    assert result["passed"] and result["latency"] == {"add": 6, "mul": 7}  # add_dsp at add's
+    assert all(result["ops"][op]["pairs_checked"] == 1 << 32 for op in exhaustive.OPS)
     if result["verilator"] == key["verilator"] and result["numpy"] == key["numpy"]:
         assert result["design_key"] == key["design_key"], "the units changed since the exhaustive run"
