@@ -123,7 +123,9 @@ def episodes_by_shape(path: str) -> dict:
     kept = {}
     for row in rows:
         hw = row.get("hardware")
-        if hw and hw == board_shape(row["lanes"], row["plasticity_pairs"]).to_dict() and row["bit_identical"]:
+        # (read as a config, so that a field added since, at its default, still matches)
+        shape = board_shape(row["lanes"], row["plasticity_pairs"])
+        if hw and HardwareConfig.from_dict(hw) == shape and row["bit_identical"]:
             kept[(row["lanes"], row["plasticity_pairs"])] = row
     return kept
 
