@@ -247,6 +247,57 @@ def _slot_group(clk, pairs, registered: bool):
 
 
 @block
+def _classify(a, b, code):
+    """The special case of the sum ``a + b`` (``code``: NaN, infinity or normal), for both
+    adder fronts."""
+
+    @always_comb
+    def classify():
+        mag_a = intbv(0)[15:]
+        mag_b = intbv(0)[15:]
+        mag_a[:] = a[15:0]
+        mag_b[:] = b[15:0]
+        a_nan = a[15:10] == EXP_MAX and a[10:0] != 0
+        b_nan = b[15:10] == EXP_MAX and b[10:0] != 0
+        a_inf = mag_a == INF
+        b_inf = mag_b == INF
+        if a_nan or b_nan or (a_inf and b_inf and a[15] != b[15]):
+            code.next = IS_NAN
+        elif a_inf or b_inf:
+            code.next = IS_INF
+        else:
+            code.next = NORMAL
+
+    return classify
+
+
+@block
+def _dropped(lo, shift, sticky):
+    """``sticky``: whether a right shift of the 11-bit significand ``lo``, behind its three
+    guard bits, by ``shift`` drops a set bit (bit k of ``lo`` sits at 2^(k + 3) and is
+    dropped once the shift passes k + 3; written out: a loop's index would compare as a
+    signed integer)."""
+
+    @always_comb
+    def drop():
+        sticky.next = (
+            (lo[0] and shift > 3)
+            or (lo[1] and shift > 4)
+            or (lo[2] and shift > 5)
+            or (lo[3] and shift > 6)
+            or (lo[4] and shift > 7)
+            or (lo[5] and shift > 8)
+            or (lo[6] and shift > 9)
+            or (lo[7] and shift > 10)
+            or (lo[8] and shift > 11)
+            or (lo[9] and shift > 12)
+            or (lo[10] and shift > 13)
+        )
+
+    return drop
+
+
+@block
 def _lut_front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used):
     """The adder's order, align and sum sub-blocks in LUTs, with their slots: the
     smaller significand shifted right (its sticky bit kept), then one carry chain."""
@@ -255,9 +306,13 @@ def _lut_front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used):
     c0, s0, z0, sub0 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(bool(0)), Signal(bool(0))
     hi0, lo0, shift0 = Signal(intbv(0)[15:]), Signal(intbv(0)[15:]), Signal(intbv(0)[5:])
     c0q, s0q, z0q, sub0q, hi0q, lo0q, shift0q = map(_like, (c0, s0, z0, sub0, hi0, lo0, shift0))
+    classified = _classify(a, b, c0)
 
     @always_comb
     def order():
+        # (the effective exponents are variables here: signals of their own would reach
+        # this block a delta cycle after the operands, and the difference taken for the
+        # larger operand could go negative in simulation before the compare settles)
         mag_a = intbv(0)[15:]
         mag_b = intbv(0)[15:]
         e_a = intbv(0)[5:]
@@ -270,16 +325,6 @@ def _lut_front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used):
         e_b[:] = b[15:10]
         if b[15:10] == 0:
             e_b[:] = 1
-        a_nan = a[15:10] == EXP_MAX and a[10:0] != 0
-        b_nan = b[15:10] == EXP_MAX and b[10:0] != 0
-        a_inf = mag_a == INF
-        b_inf = mag_b == INF
-        if a_nan or b_nan or (a_inf and b_inf and a[15] != b[15]):
-            c0.next = IS_NAN
-        elif a_inf or b_inf:
-            c0.next = IS_INF
-        else:
-            c0.next = NORMAL
         if mag_b > mag_a:  # ('big' and 'small' are Verilog keywords: hi and lo)
             hi0.next = mag_b
             lo0.next = mag_a
@@ -303,6 +348,15 @@ def _lut_front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used):
     )
     hi1, lo1 = Signal(intbv(0)[14:]), Signal(intbv(0)[14:])
     c1q, s1q, z1q, sub1q, e1q, hi1q, lo1q = map(_like, (c1, s1, z1, sub1, e1, hi1, lo1))
+    lo_sig, lo_dropped = Signal(intbv(0)[11:]), Signal(bool(0))  # the smaller significand, its sticky bit
+
+    @always_comb
+    def unpack_lo():
+        lo_sig.next = concat(intbv(1)[1:], lo0q[10:0])  # subnormal: no hidden bit
+        if lo0q[15:10] == 0:
+            lo_sig.next = concat(intbv(0)[1:], lo0q[10:0])
+
+    dropped = _dropped(lo_sig, shift0q, lo_dropped)
 
     @always_comb
     def align():
@@ -322,21 +376,7 @@ def _lut_front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used):
         else:
             sig_lo[:] = concat(intbv(1)[1:], lo0q[10:0], intbv(0)[3:])
         aligned[:] = sig_lo >> shift0q  # 0 once the shift reaches 14
-        # sticky: a set bit among those the shift drops, i.e. bit i with shift > i (bits 0..2
-        # are the guard bits, always 0; written out: a loop's index compares as a signed integer)
-        if (
-            (sig_lo[3] and shift0q > 3)
-            or (sig_lo[4] and shift0q > 4)
-            or (sig_lo[5] and shift0q > 5)
-            or (sig_lo[6] and shift0q > 6)
-            or (sig_lo[7] and shift0q > 7)
-            or (sig_lo[8] and shift0q > 8)
-            or (sig_lo[9] and shift0q > 9)
-            or (sig_lo[10] and shift0q > 10)
-            or (sig_lo[11] and shift0q > 11)
-            or (sig_lo[12] and shift0q > 12)
-            or (sig_lo[13] and shift0q > 13)
-        ):
+        if lo_dropped:  # the sticky bit
             aligned[0] = 1
         c1.next = c0q
         s1.next = s0q
@@ -387,7 +427,7 @@ def _lut_front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used):
         clk, list(zip((c1, s1, z1, sub1, e1, hi1, lo1), (c1q, s1q, z1q, sub1q, e1q, hi1q, lo1q))), used["aligned"]
     )
     summed = _slot_group(clk, list(zip((c3, s3, z3, e3, total3), (c3q, s3q, z3q, e3q, total3q))), used["summed"])
-    return order, align, add_or_subtract, ordered, aligned, summed
+    return classified, order, unpack_lo, dropped, align, add_or_subtract, ordered, aligned, summed
 
 
 def _alignment_step(d: int, subtract: bool) -> int:
@@ -439,6 +479,9 @@ def _dsp_front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used):
     step_ab, step_ba = Signal(intbv(0)[19:]), Signal(intbv(0)[19:])
     shift_ab, shift_ba = Signal(intbv(0)[4:]), Signal(intbv(0)[4:])
 
+    c0 = Signal(intbv(0)[2:])
+    classified = _classify(a, b, c0)
+
     @always_comb
     def differences():
         e_a = intbv(0)[5:]
@@ -466,7 +509,7 @@ def _dsp_front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used):
 
     # order -> slot "ordered": special cases, the larger magnitude (unpacked behind the
     # slot), the smaller significand, the alignment factor and the shift for the sticky bit
-    c0, s0, z0 = Signal(intbv(0)[2:]), Signal(bool(0)), Signal(bool(0))
+    s0, z0 = Signal(bool(0)), Signal(bool(0))
     hi0, lo0 = Signal(intbv(0)[15:]), Signal(intbv(0)[11:])
     step0, shift0 = Signal(intbv(0)[19:]), Signal(intbv(0)[4:])  # step0: a signed 19-bit value
     c0q, s0q, z0q, hi0q, lo0q, step0q, shift0q = map(_like, (c0, s0, z0, hi0, lo0, step0, shift0))
@@ -485,16 +528,6 @@ def _dsp_front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used):
         sig_b[:] = concat(intbv(1)[1:], b[10:0])
         if b[15:10] == 0:
             sig_b[:] = concat(intbv(0)[1:], b[10:0])
-        a_nan = a[15:10] == EXP_MAX and a[10:0] != 0
-        b_nan = b[15:10] == EXP_MAX and b[10:0] != 0
-        a_inf = mag_a == INF
-        b_inf = mag_b == INF
-        if a_nan or b_nan or (a_inf and b_inf and a[15] != b[15]):
-            c0.next = IS_NAN
-        elif a_inf or b_inf:
-            c0.next = IS_INF
-        else:
-            c0.next = NORMAL
         if mag_b > mag_a:  # ('big' and 'small' are Verilog keywords: hi and lo)
             hi0.next = mag_b
             lo0.next = sig_a
@@ -524,21 +557,6 @@ def _dsp_front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used):
     @always_comb
     def align():
         m1.next = concat(intbv(0)[1:], lo0q).signed() * step0q.signed()
-        # a set bit among those the shift drops: bit k of lo sits at 2^(k + 3) behind the
-        # three guard bits, dropped once the shift passes k + 3 (written out as in the LUT form)
-        st1.next = (
-            (lo0q[0] and shift0q > 3)
-            or (lo0q[1] and shift0q > 4)
-            or (lo0q[2] and shift0q > 5)
-            or (lo0q[3] and shift0q > 6)
-            or (lo0q[4] and shift0q > 7)
-            or (lo0q[5] and shift0q > 8)
-            or (lo0q[6] and shift0q > 9)
-            or (lo0q[7] and shift0q > 10)
-            or (lo0q[8] and shift0q > 11)
-            or (lo0q[9] and shift0q > 12)
-            or (lo0q[10] and shift0q > 13)
-        )
         # the larger operand unpacked behind the register (logic, so its delay line
         # does not become a shift register); subnormal: exponent 1, no hidden bit
         if hi0q[15:10] == 0:
@@ -595,7 +613,22 @@ def _dsp_front(clk, a, b, c3q, s3q, z3q, e3q, total3q, used):
     summed = _slot_group(
         clk, list(zip((c3, s3, z3, e3, st3, dsp_p), (c3q, s3q, z3q, e3q, st3q, dsp_pq))), used["summed"]
     )
-    return differences, keys, decodes, order, align, widen, add_or_subtract, jam, ordered, aligned, summed
+    dropped = _dropped(lo0q, shift0q, st1)  # the sticky bit, beside the multiply
+    return (
+        classified,
+        differences,
+        keys,
+        decodes,
+        order,
+        align,
+        dropped,
+        widen,
+        add_or_subtract,
+        jam,
+        ordered,
+        aligned,
+        summed,
+    )
 
 
 @block
