@@ -7,6 +7,8 @@ call these; ``make docs-figures`` redraws what they show.
 
 from __future__ import annotations
 
+import re
+
 import dataclasses
 from pathlib import Path
 
@@ -306,10 +308,18 @@ def draw_block_diagram(geo, memories, path):
         ],
         "#fbe3cf",
     )
-    shapes = {}
-    for m in memories:  # "weights 0", "weights 1" -> one line per kind
-        shapes.setdefault(m.name.rstrip("0123456789 "), []).append(f"{m.depth}x{m.width}")
-    box(2, 1, 34, 29, "memories (words x bits)", [f"{kind}: {', '.join(s)}" for kind, s in shapes.items()], "#f4f4f4")
+    # "weights 0", "weights 1" -> one line per kind; a group's lane memories
+    # ("packed traces 1 lane 0" ...) -> one entry, "8 x 32x16"
+    shapes: dict[str, dict[str, list]] = {}
+    for m in memories:
+        memory = re.sub(r" lane \d+$", "", m.name)
+        entry = shapes.setdefault(memory.rstrip("0123456789 "), {}).setdefault(memory, [f"{m.depth}x{m.width}", 0])
+        entry[1] += 1
+    lines = [
+        f"{kind}: " + ", ".join(shape if n == 1 else f"{n} x {shape}" for shape, n in entries.values())
+        for kind, entries in shapes.items()
+    ]
+    box(2, 1, 34, 29, "memories (words x bits)", lines, "#f4f4f4")
     box(
         86,
         8,
