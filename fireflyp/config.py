@@ -320,7 +320,9 @@ class HardwareConfig(_JsonMixin):
         Every FP16 adder's alignment and add/subtract on a DSP48E1 (the smaller
         significand times a signed power of two, the larger added by the post-adder)
         instead of a shifter and a carry chain in LUTs: the same function and cycles,
-        fewer LUTs and flip-flops, one DSP48E1 more per adder (docs/timing.md).
+        one DSP48E1 more per adder for a few LUTs and flip-flops fewer; on the board
+        default 1 % of its LUTs and a lower estimated clock (176 against 202 MHz), so
+        off by default (docs/timing.md).
     """
 
     lanes: int = 16
