@@ -654,10 +654,6 @@ def _packed_traces(clk, we, last, wdata, par, raddr, rdata, group: int, tile_bit
     waddr = Signal(intbv(0)[tile_bits + 1 :])
     words = [Signal(intbv(0)[16:]) for _ in range(P)]
 
-    @always_comb
-    def address():
-        waddr.next = concat(par, tile)
-
     @always(clk.posedge)
     def advance():
         if we:
@@ -670,7 +666,7 @@ def _packed_traces(clk, we, last, wdata, par, raddr, rdata, group: int, tile_bit
             else:
                 lane.next = lane + 1
 
-    parts = [address, advance]
+    parts = [_concat2(par, tile, waddr), advance]
     for p in range(P):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
         lane_we = Signal(bool(0))
         parts += [
