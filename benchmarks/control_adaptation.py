@@ -1,14 +1,16 @@
 """Re-adaptation after a target switch (issue 32's adaptation test): each policy runs the
 cheetah's 64 novel targets with the target mirrored in its range (v* -> v_low + v_high - v*)
-at mid-episode; the steps until it has closed 70 % of the new gap, plastic beside weights.
+at mid-episode; the steps until it has closed 70 % of the new gap, plastic beside weights,
+and how far each layer's W moves per step around the switch.
 
     python benchmarks/control_adaptation.py RUN_OR_POLICY [...] [--switch-step 100]
                                             [--json docs/results/control/adaptation.json]
 
 A run folder is read at its last checkpoint (as benchmarks/control_paired.py does); a
 policy.npz as it is. float32 (what training ran), one episode per target, seed 0; the
-figure (JSON's name with .png) shows the median velocity error around the switch and a
-few episodes' velocities.
+figure (JSON's name with .png) shows the median velocity error around the switch, a few
+episodes' velocities, and the median RMS change of each layer's W per step (the plastic
+rule's weights are built in the episode; the weight-trained controller's never move).
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ def adaptation(source: Path, switch_step: int | None) -> dict:
         policy, targets=targets, perturbation=Perturbation(switch_step=switch), record=True, progress=False
     )
     velocity = np.asarray(result["progress"])[0]  # (targets, T): x velocity per step
+    weight_change = np.median(np.asarray(result["weight_change"])[0], axis=0)  # (T, layers) over the targets
     after = np.asarray([task.switched_target(t) for t in targets])[:, 0]
     steps = readaptation(velocity, targets[:, 0], after, switch)
     done = np.isfinite(steps)
@@ -55,6 +58,7 @@ def adaptation(source: Path, switch_step: int | None) -> dict:
         "median_readaptation_steps": float(np.median(steps[done])) if done.any() else None,
         "mean_return": result["mean_return"],
         "velocity": velocity.round(4).tolist(),
+        "median_weight_change": weight_change.tolist(),
     }
 
 
@@ -64,7 +68,7 @@ def _figure(rows: list, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax_err, ax_v) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (ax_err, ax_v, ax_w) = plt.subplots(1, 3, figsize=(16, 4))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for colour, row in zip(colours, rows):
         v = np.asarray(row["velocity"])
@@ -74,13 +78,20 @@ def _figure(rows: list, out: Path) -> None:
         ax_err.plot(np.median(np.abs(v - target), axis=0), color=colour, label=label)
         for k, style in ((8, "-"), (56, "--")):  # slow -> fast, and fast -> slow
             ax_v.plot(v[k], color=colour, lw=1, ls=style, label=label if k == 8 else None)
+        change = np.asarray(row["median_weight_change"])
+        if change.any():  # the weight-trained controller's W never moves: nothing to draw
+            for layer, style in zip(range(change.shape[1]), ("-", "--", ":")):
+                ax_w.plot(change[:, layer], color=colour, lw=1, ls=style, label=f"{label}, W{layer + 1}")
     for k, style in ((8, "-"), (56, "--")):
         ax_v.plot(target[k], color="k", lw=1, ls=style)
-    for ax in (ax_err, ax_v):
+    for ax in (ax_err, ax_v, ax_w):
         ax.axvline(rows[0]["switch_step"], color="k", lw=0.8)
         ax.set_xlabel("step")
     ax_err.set_ylabel("median |v - v*| over the 64 novel targets (m/s)")
     ax_v.set_ylabel("forward velocity (m/s); black: v* (two targets)")
+    ax_w.set_ylabel("median RMS change of W per step")
+    ax_w.set_yscale("log")
+    ax_w.legend(fontsize=8)
     ax_err.legend(fontsize=8)
     ax_v.legend(fontsize=8)
     fig.suptitle("halfcheetah_vel: the target mirrored in [0, 3] m/s at the vertical line")

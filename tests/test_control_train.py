@@ -201,6 +201,30 @@ def test_perturbations_change_the_episode_from_their_step_on(controller):
         evaluate(policy, targets=[[1.0, 2.0]], progress=False)
 
 
+def test_recorded_weight_change_is_the_rule_s_update_and_an_injury_s_cut():
+    targets = [[1.0], [2.0]]
+    injury = Perturbation(injury_step=3)
+    fixed = np.asarray(
+        evaluate(
+            _random_policy("halfcheetah_vel", 6, controller="weights"),
+            targets=targets,
+            record=True,
+            perturbation=injury,
+            progress=False,
+        )["weight_change"]
+    )
+    assert fixed.shape == (1, 2, 6, 2)  # (episodes, targets, steps, layers)
+    assert not fixed[:, :, [0, 1, 2, 4, 5]].any()  # fixed weights move only where the injury cuts them
+    assert (fixed[:, :, 3] > 0).all()
+    plastic = evaluate(_random_policy("halfcheetah_vel", 6), targets=targets, record=True, progress=False)
+    change = np.asarray(plastic["weight_change"])
+    assert (change[..., 0] > 0).all()  # the hidden layer's rule runs every step from W = 0
+    # the FP16 host loop does not record it
+    assert "weight_change" not in evaluate(
+        _random_policy("halfcheetah_vel", 6), targets=targets, numerics="fp16", progress=False
+    )
+
+
 def test_ant_episode_on_the_rtl_is_bit_identical_and_cycle_exact(tmp_path):
     policy = _random_policy("ant_dir", 6)
     save_policy(tmp_path / "ant.npz", policy)

@@ -60,7 +60,8 @@ def evaluate(
     The result's ``returns`` is ``(episodes, targets)``; ``train_mean`` and
     ``novel_mean`` split the default sweep into its 8 training and 64 novel
     targets. With ``record``: per-step ``reward`` and ``progress`` ``(episodes,
-    targets, T)``.
+    targets, T)``, and in float32 ``weight_change`` ``(episodes, targets, T, layers)``
+    (:func:`.rollout.make_rollout`; the FP16 host loop does not record it).
     """
     if not isinstance(policy, Policy):
         policy = load_policy(policy)
@@ -116,7 +117,7 @@ def evaluate(
         for part, cut in parts.items()
     }
     if record or numerics == "fp16":
-        for name in ("reward", "progress"):
+        for name in ("reward", "progress", "weight_change"):
             if name in episodes_out[0]:
                 result[name] = np.stack([o[name] for o in episodes_out]).tolist()
     return result

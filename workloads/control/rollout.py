@@ -85,7 +85,9 @@ def make_rollout(task, net, controller: str, *, record: bool = False, devices: i
     components outside [-1, 1] before the clip ``clipped_rate (C, K)``, what each episode achieved
     (``outcome (C, K, T, m)`` after every step, ``outcome_start (C, K, m)`` at reset,
     ``alive (C, K, T)``: :mod:`.following` reads them), and with ``record`` per-step
-    ``reward`` and ``progress`` ``(C, K, T)``.
+    ``reward`` and ``progress`` ``(C, K, T)`` and ``weight_change (C, K, T, L)``, the RMS
+    of each layer's ``W(t) - W(t - 1)`` over its synapses (the plastic rule's update, an
+    injury's cut; 0 for fixed weights otherwise).
     """
     length = task.episode_length
 
@@ -117,6 +119,9 @@ def make_rollout(task, net, controller: str, *, record: bool = False, devices: i
                 progress=task.progress(env_state),
                 outcome=task.outcome(env_state),
             )
+            if record:  # each layer's W moved by the step: the rule's update, an injury's cut
+                moved = zip(snn_state.weights, carry[1].weights)
+                out["weight_change"] = jnp.stack([jnp.sqrt(jnp.mean((new - old) ** 2)) for new, old in moved])
             alive = alive * (1.0 - env_state.done)
             return (env_state, snn_state, alive), out
 
@@ -136,7 +141,7 @@ def make_rollout(task, net, controller: str, *, record: bool = False, devices: i
             alive=alive,
         )
         if record:
-            result.update(reward=out["reward"], progress=out["progress"])
+            result.update(reward=out["reward"], progress=out["progress"], weight_change=out["weight_change"])
         return result
 
     per_target = jax.vmap(episode, in_axes=(None, 0, None, None, 0, None))
