@@ -292,7 +292,7 @@ def accelerator(
         packed.append((q_ra, q_rdata))
 
     # the input stage: a linear neuron unit over the inputs
-    n0, t0 = sizes[0], geo.tiles(sizes[0])
+    t0 = geo.tiles(sizes[0])
     in_we = _flag()
     in_waddr = _sig(address_bits(t0))
     pr = prod[0]  # the input stage has no V: pr.v.rdata stays an undriven +0
@@ -310,18 +310,8 @@ def accelerator(
             latency=geo.mem_latency,
         ),
     ]
-    parts.append(
-        _neuron(
-            clk,
-            input_start,
-            input_done,
-            lam,
-            v_th,
-            v_reset,
-            pr,
-            NeuronGeometry(n0, P, "linear", K, M, geo.trace_halving, geo.mem_latency, geo.add_on_dsp),
-        )
-    )
+    # every producer's neuron walk: (start, done, ports, kind); one unit per kind walks them
+    walks = [(input_start, input_done, pr, "linear")]
 
     # --- the plasticity engine, shared by the layers (the schedule runs one update at a time)
     ug = geo.plasticity
@@ -462,7 +452,7 @@ def accelerator(
             ]
         # a linear layer has no V memory: out.v.rdata stays an undriven +0 (a constant wire)
         host_v.append(out.v.rdata)
-        parts.append(_neuron(clk, psum_done, neuron_done[l], lam, v_th, v_reset, out, ng))
+        walks.append((psum_done, neuron_done[l], out, ng.kind))
 
         # the plasticity engine reads this layer's traces while it updates it;
         # U_{L-1} (L >= 2) runs in the next timestep: old bank
@@ -470,6 +460,8 @@ def accelerator(
         packed_readers[l].append((pre.raddr, upd_busy[l], old_bank))
         packed_readers[l + 1].append((post.raddr, upd_busy[l], old_bank))
 
+    for ng, producers in neuron_units(geo):
+        parts.append(_neuron_walks(clk, [walks[g] for g in producers], lam, v_th, v_reset, ng))
     parts += [
         select_by(u_current, host_weights, u_w.rdata),
         select_by(p_current, host_weights, p_w.rdata),
@@ -503,6 +495,7 @@ class _NeuronPorts:
     """The memories one neuron unit (the producer of a neuron group) reads and writes."""
 
     def __init__(self, n: int, tiles: int, lanes: int):
+        self.n = n
         self.nb = nb = address_bits(n)
         self.p = ReadPort(address_bits(tiles), 16 * lanes)
         self.v, self.s = RamPort(nb, 16), RamPort(nb, 16)
@@ -513,6 +506,135 @@ class _NeuronPorts:
 @block
 def _neuron(clk, start, done, lam, v_th, v_reset, pr: _NeuronPorts, geo: NeuronGeometry):
     return neuron_unit(clk, start, done, lam, v_th, v_reset, pr.p, pr.v, pr.s, pr.ev, pr.act, pr.n_events, geo)
+
+
+def neuron_units(geo: AcceleratorGeometry) -> list[tuple[NeuronGeometry, tuple[int, ...]]]:
+    """The neuron units the accelerator builds: each one's geometry and the producers it
+    walks (0: the input stage, a linear walk over the inputs; ``g``: layer ``g - 1``'s
+    neurons). The producers walk one at a time (a producer starts when the psum pass
+    before it is done, and one forward pass runs at a time), so one unit walks them all
+    where a LIF unit's trace add starts in the cycle a linear one's would — its output
+    then comes no later than the trace's λ·S, as on the board default — and every cycle
+    count stays the cycle model's; else one unit per kind."""
+    R, K, M, P = geo.mem_latency, geo.add_latency, geo.mul_latency, geo.lanes
+    kinds = ("linear", *geo.neurons)
+
+    def unit(kind, producers, walks_linear=False):
+        n = max(geo.sizes[g] for g in producers)
+        return NeuronGeometry(n, P, kind, K, M, geo.trace_halving, R, geo.add_on_dsp, walks_linear), producers
+
+    every = tuple(range(len(kinds)))
+    lif = NeuronGeometry(1, P, "lif", K, M, geo.trace_halving, R, geo.add_on_dsp)
+    if set(kinds) == {"lif", "linear"} and lif.same_trace_start_as("linear"):
+        return [unit("lif", every, walks_linear=True)]
+    by_kind = [(kind, tuple(g for g in every if kinds[g] == kind)) for kind in config.NEURON_KINDS]
+    return [unit(kind, producers) for kind, producers in by_kind if producers]
+
+
+@block
+def _neuron_walks(clk, served: list, lam, v_th, v_reset, geo: NeuronGeometry):
+    """One neuron unit for the producers ``served`` (``(start, done, ports, kind)``, see
+    :func:`neuron_units`): it latches, with a start, which producer the start came from,
+    that producer's last neuron and whether it is linear, reads that producer's
+    memories through a select by that index (its psum word, V and old trace), and
+    writes to every served producer's memories with only that one's write enables. A
+    unit with one producer sits on that producer's ports, as before the units were
+    shared."""
+    if len(served) == 1:
+        start, done, pr, _ = served[0]
+        return _neuron(clk, start, done, lam, v_th, v_reset, pr, geo)
+    P = geo.lanes
+    shared = _NeuronPorts(geo.n_out, geo.tiles, P)
+    start, finished = _flag(), _flag()
+    which_bits = [_flag() for _ in range(address_bits(len(served)))]
+    which, last, linear_now = _sig(len(which_bits)), _sig(geo.neuron_bits), _flag()
+    chosen = which_bits[0] if len(which_bits) == 1 else ConcatSignal(*reversed(which_bits))
+    lasts = tuple(pr.n - 1 for _, _, pr, _ in served)
+    linear = tuple(int(kind == "linear") for *_, kind in served)
+    parts = [
+        select_by(which, [pr.p.rdata for _, _, pr, _ in served], shared.p.rdata),
+        _first_start([line for line, *_ in served], start, which_bits),
+        _serving(clk, start, chosen, lasts, linear, which, last, linear_now),
+        neuron_unit(
+            clk,
+            start,
+            finished,
+            lam,
+            v_th,
+            v_reset,
+            shared.p,
+            shared.v,
+            shared.s,
+            shared.ev,
+            shared.act,
+            shared.n_events,
+            geo,
+            last,
+            linear_now if geo.walks_linear else None,
+        ),
+        select_by(which, [pr.s.rdata for _, _, pr, _ in served], shared.s.rdata),
+    ]
+    with_v = [pr.v.rdata for _, _, pr, kind in served if config.NEURON_KINDS[kind].thresholded]
+    if len(with_v) == 1:  # a linear producer has no V memory, and its walk ignores V
+        parts.append(connect(with_v[0], shared.v.rdata))
+    elif with_v:
+        parts.append(select_by(which, [pr.v.rdata for _, _, pr, _ in served], shared.v.rdata))
+    for k, (_, done, pr, kind) in enumerate(served):
+        parts += [_layer_done(finished, which, k, done), _routed(which, k, shared, pr, kind)]
+    return parts
+
+
+@block
+def _serving(clk, start, chosen, lasts: tuple, linear: tuple, which, last, linear_now):
+    """``which``: the producer a shared neuron unit's walk serves, latched with its start
+    (``chosen``: the index the start lines encode); ``last``: that producer's last neuron;
+    ``linear_now``: whether it is linear."""
+
+    @always(clk.posedge)
+    def latch():
+        if start:
+            which.next = chosen
+            last.next = lasts[chosen]
+            linear_now.next = linear[chosen]
+
+    return latch
+
+
+@block
+def _routed(which, k: int, shared: _NeuronPorts, pr: _NeuronPorts, kind: str):
+    """Producer ``k``'s memories as the shared unit drives them: the addresses and data
+    (the low bits, as the smaller memory sees them), each write enable only while the
+    unit serves ``k``, the event count."""
+    pb, sb, eb, cb = len(pr.p.raddr), pr.nb, pr.nb + 16, len(pr.n_events)
+    with_v = config.NEURON_KINDS[kind].thresholded
+
+    @always_comb
+    def route():
+        mine = which == k
+        pr.p.raddr.next = shared.p.raddr[pb:]
+        pr.s.raddr.next = shared.s.raddr[sb:]
+        pr.s.we.next = shared.s.we and mine
+        pr.s.waddr.next = shared.s.waddr[sb:]
+        pr.s.wdata.next = shared.s.wdata
+        pr.ev.we.next = shared.ev.we and mine
+        pr.ev.waddr.next = shared.ev.waddr[sb:]
+        pr.ev.wdata.next = shared.ev.wdata[eb:]
+        pr.act.we.next = shared.act.we and mine
+        pr.act.waddr.next = shared.act.waddr[sb:]
+        pr.act.wdata.next = shared.act.wdata
+        pr.n_events.next = shared.n_events[cb:]
+
+    if not with_v:
+        return route
+
+    @always_comb
+    def route_v():
+        pr.v.raddr.next = shared.v.raddr[sb:]
+        pr.v.we.next = shared.v.we and which == k
+        pr.v.waddr.next = shared.v.waddr[sb:]
+        pr.v.wdata.next = shared.v.wdata
+
+    return route, route_v
 
 
 @block

@@ -62,6 +62,7 @@ class NeuronGeometry:
     trace_halving: bool = False  # λ = 0.5 only: λ*S is an exact halving, no multiplier
     mem_latency: int = 1  # read latency of the memories it reads (psum words, V, old traces)
     add_on_dsp: bool = False  # the adders' alignment and sum on DSP48E1s (HardwareConfig.add_on_dsp)
+    walks_linear: bool = False  # a LIF unit that also walks linear groups (``linear_now`` says which)
 
     def __post_init__(self):
         if self.kind not in config.NEURON_KINDS:
@@ -70,6 +71,16 @@ class NeuronGeometry:
             raise ValueError(f"{self}: sizes and add_latency must be >= 1, mul_latency >= 0")
         if self.mem_latency < 1:
             raise ValueError(f"mem_latency={self.mem_latency}: a memory answers at least one cycle after its address")
+        if self.walks_linear and not (self.kind == "lif" and self.same_trace_start_as("linear")):
+            raise ValueError(
+                f"{self}: a unit walks linear groups too only as a LIF unit whose output comes no later "
+                "than the trace's λ·S (the trace add then starts at the same cycle for both kinds)"
+            )
+
+    def same_trace_start_as(self, kind: str) -> bool:
+        """Whether a ``kind`` unit of these latencies starts its trace add in the same
+        cycle, so one unit can walk both kinds with either's schedule."""
+        return dataclasses.replace(self, kind=kind, walks_linear=False).trace_start == self.trace_start
 
     @property
     def tiles(self) -> int:
@@ -98,8 +109,12 @@ class NeuronGeometry:
         """Above 8 lanes the psum word's lanes reach the adder through a shift register
         instead of a ``P``-way select (:func:`_lane_walk`): a 16-way select is four LUT
         levels in front of the adder's first stage, past a 200 MHz cycle's budget; up to
-        8 the select is cheaper than the shift register's flip-flops."""
-        return self.lanes > 8
+        8 the select is cheaper than the shift register's flip-flops. A unit that walks
+        every group (``walks_linear``) reads its psum word through a select by group
+        (the groups' words sit in memories of their own), and that select in front of an
+        8-way lane select measured past the budget too (5.51 ns on the board default), so
+        it walks the lanes (one lane needs no pick)."""
+        return self.lanes > 8 or (self.walks_linear and self.lanes > 1)
 
     @property
     def trace_start(self) -> int:
@@ -121,13 +136,19 @@ def neuron_unit(
     act: WritePort,
     n_events,
     geo: NeuronGeometry,
+    last_index=None,
+    linear_now=None,
 ):
     """Ports: ``clk``; ``start`` (in), ``done`` (out pulse); the constants ``lam``,
     ``v_th``, ``v_reset`` (in, 16 bits); ``p``: the psum results' read port (one
     ``16*P``-bit word per tile); ``v``: the membrane memory (read the old V, write
     the new); ``s``: the traces (read the previous timestep's bank, write this
     one's); ``ev``, ``act``: the next layer's event list and the activation memory
-    (written); ``n_events`` (out: events written so far since ``start``)."""
+    (written); ``n_events`` (out: events written so far since ``start``); ``last_index``
+    (in, optional): the index of the walk's last neuron, for a unit that serves
+    groups of several sizes (held from the cycle after ``start``); without it the
+    walk ends at ``geo.n_out - 1``; ``linear_now`` (in, with ``geo.walks_linear``): the
+    walked group is linear (``a = I``, no V written)."""
     # the side of each interface this unit drives (no locals: MyHDL names signals after the block's locals)
     p.take("reader", "neuron_unit")
     v.take("user", "neuron_unit")
@@ -137,6 +158,7 @@ def neuron_unit(
     N, P, K, M, R = geo.n_out, geo.lanes, geo.add_latency, geo.mul_latency, geo.mem_latency
     nb, lb, tbits = geo.neuron_bits, address_bits(P), address_bits(geo.tiles)
     A, D = geo.a_ready, geo.trace_start
+    end = N - 1 if last_index is None else last_index  # a constant, or the served group's last index
 
     busy = Signal(bool(0))
     i, tile, lane = Signal(intbv(0)[nb:]), Signal(intbv(0)[tbits:]), Signal(intbv(0)[lb:])
@@ -149,7 +171,7 @@ def neuron_unit(
                 i.next = 0
                 tile.next = 0
                 lane.next = 0
-        elif i == N - 1:
+        elif i == end:
             busy.next = 0
         else:
             i.next = i + 1
@@ -176,7 +198,7 @@ def neuron_unit(
         @always_comb
         def make_tag():
             last = bool(0)
-            last = busy and i == N - 1
+            last = busy and i == end
             tag0.next = concat(busy, last, i)
 
         @always_comb
@@ -190,7 +212,7 @@ def neuron_unit(
         @always_comb
         def make_tag():
             last = bool(0)
-            last = busy and i == N - 1
+            last = busy and i == end
             tag0.next = concat(busy, last, i, lane)
 
         picked = Signal(intbv(0)[16:])
@@ -230,22 +252,37 @@ def neuron_unit(
         v_new = Signal(intbv(0)[16:])
         parts.append(stage(clk, v_now, v_new, bool(extra)))
 
-        @always_comb
-        def dynamics():
-            if fired:
-                a_now.next = ONE
-                v_now.next = v_reset
-            else:
-                a_now.next = 0
-                v_now.next = halved
+        if geo.walks_linear:
+            parts.append(_lif_or_linear(clk, linear_now, current, fired, halved, v_reset, a_now, v_now, K))
+        else:
 
-        @always_comb
-        def write_v():
-            v.we.next = tag_a[len(tag_a) - 1]
-            v.waddr.next = tag_a[nb:]
-            v.wdata.next = v_new
+            @always_comb
+            def dynamics():
+                if fired:
+                    a_now.next = ONE
+                    v_now.next = v_reset
+                else:
+                    a_now.next = 0
+                    v_now.next = halved
 
-        parts += [dynamics, write_v]
+            parts.append(dynamics)
+        if geo.walks_linear:  # a linear group has no V memory: nothing is written
+
+            @always_comb
+            def write_v():
+                v.we.next = tag_a[len(tag_a) - 1] and not linear_now
+                v.waddr.next = tag_a[nb:]
+                v.wdata.next = v_new
+
+        else:
+
+            @always_comb
+            def write_v():
+                v.we.next = tag_a[len(tag_a) - 1]
+                v.waddr.next = tag_a[nb:]
+                v.wdata.next = v_new
+
+        parts.append(write_v)
     else:
 
         @always_comb
@@ -316,6 +353,27 @@ def neuron_unit(
 
     parts += [outputs, events]
     return parts
+
+
+@block
+def _lif_or_linear(clk, linear_now, current, fired, halved, v_reset, a_now, v_now, K: int):
+    """The LIF's output and new V, or for a linear group walked by the same unit its
+    current itself, delayed ``K`` cycles to arrive beside the LIF's (the ``V + I`` add)."""
+    late = Signal(intbv(0)[16:])
+
+    @always_comb
+    def dynamics():
+        if linear_now:
+            a_now.next = late
+            v_now.next = halved  # not written: a linear group has no V
+        elif fired:
+            a_now.next = ONE
+            v_now.next = v_reset
+        else:
+            a_now.next = 0
+            v_now.next = halved
+
+    return _delay_line(clk, current, late, K), dynamics
 
 
 @block

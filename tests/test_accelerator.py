@@ -14,6 +14,7 @@ from fireflyp.cosim.lockstep import first_difference
 from fireflyp import cycles
 from fireflyp.golden import F16, Golden, random_coeffs
 from fireflyp.hdl.accelerator import AcceleratorGeometry, accelerator_design, lint_waived
+from fireflyp.hdl.neuron import NeuronGeometry
 from fireflyp.hdl.design import convert, lint
 
 
@@ -307,6 +308,27 @@ def test_top_lints_clean(tmp_path, sizes, neurons, lanes, dsp):
     serious = [w for w in warnings if not lint_waived(w)]
     assert sum("CASEINCOMPLETE" in w for w in warnings) <= 1  # the host port's FSM only
     assert serious == [], "\n".join(serious[:20])
+
+
+def test_one_neuron_unit_walks_every_group_where_both_kinds_keep_their_schedule():
+    from fireflyp.hdl.accelerator import neuron_units
+
+    def plan(hw, neurons=("lif", "linear")):
+        geo = AcceleratorGeometry.from_configs(NetworkConfig(sizes=[6, 10, 3], neurons=list(neurons)), hw)
+        return [(ng.kind, ng.walks_linear, producers, ng.n_out) for ng, producers in neuron_units(geo)]
+
+    # the board default and the defaults: one unit, sized for the largest group
+    assert plan(board_hardware()) == [("lif", True, (0, 1, 2), 10)]
+    assert plan(HardwareConfig(lanes=4)) == [("lif", True, (0, 1, 2), 10)]
+    # add 3 / mul 1: the LIF output comes after λ·S, a linear one before: a unit per kind
+    assert plan(HardwareConfig(lanes=4, add_latency=3, mul_latency=1)) == [
+        ("lif", False, (1,), 10),
+        ("linear", False, (0, 2), 6),
+    ]
+    # only linear layers: the input stage and both layers on the linear unit
+    assert plan(HardwareConfig(lanes=4), ("linear", "linear")) == [("linear", False, (0, 1, 2), 10)]
+    with pytest.raises(ValueError, match="walks linear groups too only as a LIF unit"):
+        NeuronGeometry(4, 2, "lif", add_latency=3, mul_latency=1, walks_linear=True)
 
 
 def test_a_neuron_kind_without_a_design_letter_is_refused_by_name():

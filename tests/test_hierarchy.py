@@ -61,7 +61,7 @@ def test_a_wrong_connection_in_the_hierarchy_fails_them(built, tmp_path):
     tb, flat, hier = built
     text = hier.read_text()
     swapped, n = re.subn(r"\.v_th\((\w+)\),\n(\s*)\.v_reset\((\w+)\)", r".v_th(\3),\n\2.v_reset(\1)", text)
-    assert n >= 2  # the input stage and the two layers' units
+    assert n >= 1  # the one neuron unit's
     (tmp_path / hier.name).write_text(swapped)
     run = _replay(tb, tmp_path / hier.name, tmp_path)
     assert run.returncode != 0 and "FAIL: response" in run.stdout, run.stdout[-800:]
@@ -74,7 +74,7 @@ def test_every_component_is_a_module_of_its_own(built):
     assert top == design.name and MODULE.findall(flat.read_text()) == [design.name]
     kinds = [m.removeprefix(f"{design.name}_") for m in modules]
     assert {"host_port", "scheduler", "psum_unit", "plasticity_unit"} <= set(kinds)
-    assert sum(k.startswith("neuron_unit") for k in kinds) == 3  # the input stage and both layers
+    assert sum(k.startswith("neuron_unit") for k in kinds) == 1  # one walks the input stage and both layers
     assert sum(k.startswith("sdp_ram") for k in kinds) == len(memories_of(design))
     body = hier.read_text().split("\nmodule ")[1]  # the top's own text: instances and glue only
     for module in modules:

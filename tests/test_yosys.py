@@ -72,13 +72,23 @@ def _operator_boxes(net, hw, tmp_path):
 @pytest.mark.parametrize("pairs, halving", [(4, False), (2, False), (1, True)])
 def test_one_engine_pair_holds_every_operator(tmp_path, pairs, halving):
     # ant-like 2 layers at P = 4: ONE psum unit (4 mul + 4 add) and ONE plasticity
-    # engine (4 lanes x pairs), whatever the depth; neuron units: input stage, LIF
-    # (V + I and trace) and linear (trace): 4 adds, and 3 trace multipliers unless
-    # the decay is built as a halving
+    # engine (4 lanes x pairs), whatever the depth; ONE neuron unit, which walks the
+    # input stage, the LIF layer and the linear readout (V + I and the trace): 2 adds,
+    # and 1 trace multiplier unless the decay is built as a halving
     net = NetworkConfig(sizes=[7, 9, 3], neurons=["lif", "linear"])
     adds, muls = _operator_boxes(net, HardwareConfig(lanes=4, plasticity_pairs=pairs, trace_halving=halving), tmp_path)
-    assert adds == 4 + 4 * pairs + 4
-    assert muls == 4 + 4 * pairs + (0 if halving else 3)
+    assert adds == 4 + 4 * pairs + 2
+    assert muls == 4 + 4 * pairs + (0 if halving else 1)
+
+
+def test_one_neuron_unit_per_kind_where_the_kinds_trace_adds_would_start_apart(tmp_path):
+    # add 3, mul 1: a LIF output comes after the trace's λ·S, a linear one before it, so
+    # the two kinds' trace adds start in different cycles: a unit per kind (LIF: V + I and
+    # trace; linear: trace), each kind's schedule kept as the cycle model counts it
+    net = NetworkConfig(sizes=[7, 9, 3], neurons=["lif", "linear"])
+    adds, muls = _operator_boxes(net, HardwareConfig(lanes=4, add_latency=3, mul_latency=1), tmp_path)
+    assert adds == 4 + 4 * 4 + 3
+    assert muls == 4 + 4 * 4 + 2
 
 
 def test_trace_halving_needs_lambda_one_half():

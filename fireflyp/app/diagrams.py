@@ -250,7 +250,7 @@ class _Sketch:
 def draw_block_diagram(geo, memories, path):
     """The accelerator as boxes and arrows: the host port, the scheduler, the input
     stage, the shared psum unit and plasticity engine (their operator counts from the
-    geometry), one neuron unit per group, and every memory with its shape (the
+    geometry), the neuron unit(s) that walk the groups, and every memory with its shape (the
     inventory :func:`fireflyp.hdl.memory.memories_of` took while the top was
     built). SVG when ``path`` ends in ``.svg``. Returns the path."""
     plt = pyplot()
@@ -282,17 +282,20 @@ def draw_block_diagram(geo, memories, path):
             "psum-stationary over output tiles",
         ],
     )
+    from ..hdl.accelerator import neuron_units  # the grouping the top builds
+
+    units = len(neuron_units(geo))
     box(
         40,
         8,
         38,
         18,
-        f"neuron units ({geo.layers})",
+        f"neuron unit{'s' if units > 1 else ''} ({units})",
         [
-            "one per layer: LIF (halving, reset)",
-            "or linear; trace λS + a into",
-            "the other bank; the next layer's",
-            "event list",
+            "one walks the input stage and every layer" if units == 1 else "one per neuron kind, each walking",
+            "one neuron a cycle: LIF (halving, reset)" if units == 1 else "its groups: LIF (halving, reset)",
+            "or linear; trace λS + a into the other",
+            "bank; the next layer's event list",
         ],
     )
     box(
