@@ -57,3 +57,30 @@ def test_the_yosys_record_gives_the_rows_and_the_report_prints_them(tmp_path, ca
 def test_without_a_hierarchical_synthesis_the_table_says_so(tmp_path):
     assert table_i.rows(tmp_path) == []
     assert "no hierarchical synthesis recorded" in table_i.markdown([])
+
+
+def test_the_report_takes_the_board_default_flat_from_the_pareto_grid_then_resources(tmp_path):
+    import json
+
+    from fireflyp.app.result_files import load_board_flat
+    from fireflyp.config import board_hardware, board_shape
+
+    assert load_board_flat(tmp_path) == (None, "")
+    old = {"resources": {"LUT": 17120}, "design": "fireflyp_board"}
+    (tmp_path / "resources.json").write_text(json.dumps({"yosys": "Yosys 0.70", "board_flat": old}))
+    assert load_board_flat(tmp_path) == (
+        {"LUT": 17120},
+        "Yosys 0.70 synth_xilinx, board default fireflyp_board (flat), resources.json",
+    )
+    rows = [
+        {"hardware": board_shape(4, 1).to_dict(), "resources": {"LUT": 7960}, "design": "small", "commit": "f" * 40},
+        {
+            "hardware": board_hardware().to_dict(),
+            "resources": {"LUT": 16260},
+            "design": "fireflyp_board",
+            "commit": "abf2ad7" + "0" * 33,
+        },
+    ]
+    (tmp_path / "pareto.json").write_text(json.dumps({"yosys": "Yosys 0.70", "configs": rows}))
+    resources, source = load_board_flat(tmp_path)
+    assert resources == {"LUT": 16260} and source.endswith("(flat), pareto.json, at abf2ad7")

@@ -16,7 +16,8 @@ Sources, in the order they are looked for:
 * resources, power and timing: the Vivado reports found at ``--vivado`` (a report,
   a run folder or a project folder: :mod:`fireflyp.bitstream.discover` picks each
   kind by what the files contain), else the board default's flat Yosys synthesis
-  in ``docs/results/resources.json`` (``make bench-resources``) for resources, else missing;
+  (:func:`.result_files.load_board_flat`: the Pareto grid's board row, else
+  ``docs/results/resources.json``) for resources, else missing;
   power only from Vivado (no open-source
   estimate exists).
 
@@ -37,7 +38,16 @@ from pathlib import Path
 from fireflyp.provenance import write_result
 
 from fireflyp.bitstream.discover import VivadoRun, discover, parse_chosen, relative
-from .result_files import MNIST_GOLDEN, MNIST_RTL, estimate_for, load_episode, load_mnist, load_result, load_timing
+from .result_files import (
+    MNIST_GOLDEN,
+    MNIST_RTL,
+    estimate_for,
+    load_board_flat,
+    load_episode,
+    load_mnist,
+    load_result,
+    load_timing,
+)
 
 TIME_CONDITIONS = "cycles at an assumed clock, no timing closure, host transfers excluded"
 PAPER = {  # FireFly-P, docs/design.md §6
@@ -167,16 +177,9 @@ def gather(results: Path, vivado: "Path | VivadoRun | None" = None, top: str | N
         for name, res in (("LUT", util.lut), ("FF", util.ff), ("BRAM tiles", util.bram_tile), ("DSP", util.dsp)):
             add(name, None if res is None else res.used, source("utilization", "report_utilization"))
     else:
-        yosys = load_result(results / "resources.json")
-        flat = (yosys or {}).get("board_flat")
-        src = (
-            f"{yosys['yosys']} synth_xilinx, board default {flat['design']} (flat), docs/results/resources.json"
-            if flat
-            else ""
-        )
-        f = (flat or {}).get("resources", {})
+        flat, src = load_board_flat(results)
         for name, key in (("LUT", "LUT"), ("FF", "FF"), ("BRAM tiles", "BRAM tiles"), ("DSP", "DSP48E1")):
-            add(name, f.get(key), src)
+            add(name, (flat or {}).get(key), src)
     hier = parsed.get("hierarchical")
     if hier is not None:  # the paper's Table I: resources by component
         for row in hier.rows:

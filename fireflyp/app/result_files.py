@@ -83,3 +83,25 @@ def estimate_for(results: Path, hardware: dict | None) -> TimingEstimate | None:
         if estimate is not None and estimate.is_of(hardware):
             return estimate
     return None
+
+
+def load_board_flat(results: Path) -> tuple[dict | None, str]:
+    """The board default synthesised flat by Yosys: its resources and where they come from.
+    The Pareto grid's board row (``benchmarks/pareto.py``, re-run whenever the board's
+    Verilog changes; the row names its commit) where ``pareto.json`` has one of today's
+    board default, else ``resources.json``'s (``make bench-resources``); ``(None, "")``
+    when neither exists."""
+    from fireflyp.config import HardwareConfig, board_hardware
+
+    pareto = load_result(results / "pareto.json") or {}
+    for row in pareto.get("configs", []):
+        if HardwareConfig.from_dict(row["hardware"], where=f"{results / 'pareto.json'}: hardware") == board_hardware():
+            at = f", at {row['commit'][:7]}" if row.get("commit") else ""
+            return row[
+                "resources"
+            ], f"{pareto['yosys']} synth_xilinx, board default {row['design']} (flat), pareto.json{at}"
+    flat = (load_result(results / "resources.json") or {}).get("board_flat")
+    if not flat:
+        return None, ""
+    yosys = load_result(results / "resources.json")["yosys"]
+    return flat["resources"], f"{yosys} synth_xilinx, board default {flat['design']} (flat), resources.json"
