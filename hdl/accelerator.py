@@ -111,6 +111,12 @@ class AcceleratorGeometry:
     def layers(self) -> int:
         return len(self.sizes) - 1
 
+    @property
+    def producer_kinds(self) -> tuple:
+        """The neuron kind of each group's producer: the input stage's linear walk over
+        the inputs, then each layer's neurons."""
+        return ("linear", *self.neurons)
+
     def tiles(self, n: int) -> int:
         return config.tiles(n, self.lanes)
 
@@ -207,7 +213,7 @@ def _vector(bits: list):
 def accelerator(
     clk, cmd_valid, cmd_ready, cmd_data, rsp_valid, rsp_ready, rsp_data, geo: AcceleratorGeometry, link_reset=None
 ):
-    L, P, K, M = geo.layers, geo.lanes, geo.add_latency, geo.mul_latency
+    L, P = geo.layers, geo.lanes
     WIDE = 16 * P
     parts = []
 
@@ -291,7 +297,7 @@ def accelerator(
         parts.append(_packed_traces(clk, pr.s.we, produced, pr.s.wdata, par, q_ra, q_rdata, g, tb, P, geo.mem_latency))
         packed.append((q_ra, q_rdata))
 
-    # the input stage: a linear neuron unit over the inputs
+    # the input stage: the input memory; its linear walk over the inputs is a neuron unit's
     t0 = geo.tiles(sizes[0])
     in_we = _flag()
     in_waddr = _sig(address_bits(t0))
@@ -310,8 +316,8 @@ def accelerator(
             latency=geo.mem_latency,
         ),
     ]
-    # every producer's neuron walk: (start, done, ports, kind); one unit per kind walks them
-    walks = [(input_start, input_done, pr, "linear")]
+    # every producer's neuron walk, (start, done, ports), in producer order: neuron_units walks them
+    walks = [(input_start, input_done, pr)]
 
     # --- the plasticity engine, shared by the layers (the schedule runs one update at a time)
     ug = geo.plasticity
@@ -361,7 +367,6 @@ def accelerator(
     host_weights, host_v = [], []
     for l in range(L):
         n_in, n_out = sizes[l], sizes[l + 1]
-        ng = NeuronGeometry(n_out, P, geo.neurons[l], K, M, geo.trace_halving, geo.mem_latency, geo.add_on_dsp)
         src, out = prod[l], prod[l + 1]
         words, ab = geo.words(l), address_bits(geo.words(l))
         tiles, tbits = geo.tiles(n_out), address_bits(geo.tiles(n_out))
@@ -433,8 +438,8 @@ def accelerator(
                 latency=geo.mem_latency,
             ),
         ]
-        if ng.kind == "lif":
-            v_ra, v_raw = _sig(ng.neuron_bits), _sig(16)
+        if config.NEURON_KINDS[geo.neurons[l]].thresholded:
+            v_ra, v_raw = _sig(out.nb), _sig(16)
             parts += [
                 _host_or(h.reading, h.raddr, out.v.raddr, v_ra),
                 sdp_ram(
@@ -452,7 +457,7 @@ def accelerator(
             ]
         # a linear layer has no V memory: out.v.rdata stays an undriven +0 (a constant wire)
         host_v.append(out.v.rdata)
-        walks.append((psum_done, neuron_done[l], out, ng.kind))
+        walks.append((psum_done, neuron_done[l], out))
 
         # the plasticity engine reads this layer's traces while it updates it;
         # U_{L-1} (L >= 2) runs in the next timestep: old bank
@@ -461,7 +466,8 @@ def accelerator(
         packed_readers[l + 1].append((post.raddr, upd_busy[l], old_bank))
 
     for ng, producers in neuron_units(geo):
-        parts.append(_neuron_walks(clk, [walks[g] for g in producers], lam, v_th, v_reset, ng))
+        served = [(*walks[g], geo.producer_kinds[g]) for g in producers]
+        parts.append(_neuron_walks(clk, served, lam, v_th, v_reset, ng))
     parts += [
         select_by(u_current, host_weights, u_w.rdata),
         select_by(p_current, host_weights, p_w.rdata),
@@ -517,7 +523,7 @@ def neuron_units(geo: AcceleratorGeometry) -> list[tuple[NeuronGeometry, tuple[i
     then comes no later than the trace's λ·S, as on the board default — and every cycle
     count stays the cycle model's; else one unit per kind."""
     R, K, M, P = geo.mem_latency, geo.add_latency, geo.mul_latency, geo.lanes
-    kinds = ("linear", *geo.neurons)
+    kinds = geo.producer_kinds
 
     def unit(kind, producers, walks_linear=False):
         n = max(geo.sizes[g] for g in producers)

@@ -97,11 +97,12 @@ def load_board_flat(results: Path) -> tuple[dict | None, str]:
     for row in pareto.get("configs", []):
         if HardwareConfig.from_dict(row["hardware"], where=f"{results / 'pareto.json'}: hardware") == board_hardware():
             at = f", at {row['commit'][:7]}" if row.get("commit") else ""
-            return row[
-                "resources"
-            ], f"{pareto['yosys']} synth_xilinx, board default {row['design']} (flat), pareto.json{at}"
-    flat = (load_result(results / "resources.json") or {}).get("board_flat")
+            source = f"{pareto['yosys']} synth_xilinx, board default {row['design']} (flat), pareto.json{at}"
+            return row["resources"], source
+    resources = load_result(results / "resources.json") or {}
+    flat = resources.get("board_flat")
     if not flat:
         return None, ""
-    yosys = load_result(results / "resources.json")["yosys"]
-    return flat["resources"], f"{yosys} synth_xilinx, board default {flat['design']} (flat), resources.json"
+    return flat[
+        "resources"
+    ], f"{resources['yosys']} synth_xilinx, board default {flat['design']} (flat), resources.json"
