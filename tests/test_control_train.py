@@ -70,6 +70,48 @@ def test_an_environment_step_budget_stops_the_run_and_a_larger_one_goes_on(tmp_p
     assert np.abs(alpha).max() > 1e-4
 
 
+def test_key_sets_average_each_candidate_s_returns_and_count_every_step(tmp_path):
+    """--key-sets N: a candidate's returns are the mean of N draws of the starting states
+    (set 0 is the run without the option), every episode's steps are spent and counted,
+    the rank check draws N other sets, and the command that resumes the run says N."""
+    from fireflyp.workloads.control.rollout import make_rollout
+    from fireflyp.workloads.control.tasks import make_task
+    from fireflyp.workloads.control.train import _episodes, _episodes_over_key_sets, _key_sets
+
+    task = make_task("halfcheetah_vel", None, 4)
+    net = control_net(task.input_size, task.action_size, "weights")
+    rollout = make_rollout(task, net, "weights")
+    thetas = np.random.default_rng(0).normal(size=(3, snn.n_params(net, "weights"))).astype(np.float32)
+    norm, targets, key = RunningNorm.empty(task.obs_size), task.training_targets(), jax.random.PRNGKey(5)
+    keys = _key_sets(key, 2)
+    assert keys[0] is key
+    each = [_episodes(rollout, thetas, targets, norm, k, chunk=3) for k in keys]
+    both = _episodes_over_key_sets(rollout, thetas, targets, norm, keys, chunk=3)
+    assert not np.array_equal(each[0]["returns"], each[1]["returns"])  # two draws, two outcomes
+    np.testing.assert_allclose(both["returns"], (each[0]["returns"] + each[1]["returns"]) / 2, rtol=1e-6)
+    assert both["length"].shape == (3, 2 * len(targets)) and both["length"].sum() == sum(
+        e["length"].sum() for e in each
+    )
+    assert both["obs_count"] == each[0]["obs_count"] + each[1]["obs_count"]
+
+    one = train(tmp_path / "one", TrainConfig(generations=1, **TINY), progress=False)
+    two = train(tmp_path / "two", TrainConfig(generations=1, key_sets=2, **TINY), progress=False)
+    assert two.meta["env_steps"] == 2 * one.meta["env_steps"]
+    [line_one], [line_two] = (
+        [json.loads(x) for x in (tmp_path / r / "log.jsonl").read_text().splitlines()] for r in ("one", "two")
+    )
+    assert line_two["check_env_steps"] == 2 * line_one["check_env_steps"]
+    assert "--key-sets 2" in two.meta["command"] and "--key-sets" not in one.meta["command"]
+    assert (line_one["key_sets"], line_two["key_sets"]) == (1, 2)
+    # a run whose ranks are luck goes on with more key sets; each log line names its own
+    more = train(tmp_path / "one", TrainConfig(generations=2, key_sets=2, **TINY), progress=False)
+    assert more.meta["env_steps"] == one.meta["env_steps"] + two.meta["env_steps"]
+    lines = [json.loads(x) for x in (tmp_path / "one" / "log.jsonl").read_text().splitlines()]
+    assert [line["key_sets"] for line in lines] == [1, 2]
+    with pytest.raises(ValueError, match="key_sets"):
+        TrainConfig(key_sets=0)
+
+
 def test_a_checkpoint_from_before_the_newer_settings_resumes(runs, tmp_path):
     """Checkpoints written before ``coefficients``/``max_env_steps`` existed: read as the defaults."""
     root, whole, _ = runs

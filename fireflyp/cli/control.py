@@ -50,6 +50,7 @@ def _cmd_control_train(args) -> int:
         fitness=args.fitness,
         envs_per_call=args.envs_per_call,
         rank_check_every=args.rank_check_every,
+        key_sets=args.key_sets,
         devices=args.devices,
     )
     policy = train(args.out, config)
@@ -269,6 +270,13 @@ def add_parsers(sub) -> None:
         default=10,
         help="re-run the population on other environment keys every N generations and log the rank "
         "correlation (0: never)",
+    )
+    tr.add_argument(
+        "--key-sets",
+        type=positive,
+        default=1,
+        help="average each candidate's returns over N sets of environment keys (N times the steps a "
+        "generation; where one set's ranks do not reproduce on another: the log's rank_rho)",
     )
     tr.add_argument(
         "--max-env-steps",

@@ -13,7 +13,9 @@ alone; replayed on resume, it depends only on the seed and the settings), and ev
 ``rank_check_every`` generations ``rank_rho``: the Spearman correlation between the
 population's fitness and its fitness on a second set of environment keys (near 0: the
 ranks PGPE follows are luck). Those extra episodes are counted apart
-(``check_env_steps``), not in the budget. Episodes run ``envs_per_call`` at a time
+(``check_env_steps``), not in the budget. With ``key_sets`` N > 1 a candidate's
+returns are averaged over N sets of environment keys before the ranks (where one draw's
+ranks are luck; the rank check then draws N other sets). Episodes run ``envs_per_call`` at a time
 (one compiled call of ≤ 128 environments measured fastest on this CPU: docs/control.md).
 
 The run folder holds:
@@ -70,6 +72,7 @@ class TrainConfig:
     envs_per_call: int = ENVS_PER_CALL  # episodes per compiled call (speed only)
     devices: int = 1  # JAX devices sharing each call's candidates (rollout.py)
     rank_check_every: int = 10  # generations between rank checks; 0: none
+    key_sets: int = 1  # environment key sets a candidate's returns are averaged over
 
     def __post_init__(self):
         import math
@@ -80,7 +83,7 @@ class TrainConfig:
             raise ValueError(f"target_encoding={self.target_encoding!r}: expected one of {ENCODINGS} or None")
         if self.fitness not in FITNESS:
             raise ValueError(f"fitness={self.fitness!r}: expected one of {FITNESS}")
-        for name, least in (("envs_per_call", 1), ("rank_check_every", 0), ("devices", 1)):
+        for name, least in (("envs_per_call", 1), ("rank_check_every", 0), ("devices", 1), ("key_sets", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ValueError(f"{name}={value!r}: must be an integer >= {least}")
@@ -108,8 +111,11 @@ BEFORE_FIELDS = dict(
     rank_check_every=0,
     devices=1,
 )
-# may change between a run and its resume: the budget, and how the work is cut (not what it computes)
-BUDGET = ("generations", "max_env_steps", "envs_per_call", "rank_check_every", "devices")
+# may change between a run and its resume: the budget, how the work is cut (not what it
+# computes), and how many key sets a fitness averages (the estimate of each candidate's
+# fitness, not the search's state: a run whose ranks turn out to be luck can go on with more;
+# each log line names its own)
+BUDGET = ("generations", "max_env_steps", "envs_per_call", "rank_check_every", "devices", "key_sets")
 
 
 def saved_config(data) -> dict:
@@ -136,6 +142,23 @@ def checkpoint_policy(run: str | Path) -> tuple[Policy, TrainConfig]:
         copy = Path(tmp) / run.name
         shutil.copytree(run, copy, ignore=shutil.ignore_patterns(".fireflyp-run.lock"))
         return train(copy, config, progress=False), config
+
+
+def search_state(run: str | Path):
+    """A run folder's search as its last checkpoint left it, read and not resumed:
+    ``(config, task, space, pgpe, norm)`` — the settings, the task, the search space, the
+    PGPE state (mean, σ) and the observation statistics."""
+    run = Path(run)
+    with open_npz(run / "checkpoint.npz", "PGPE checkpoint") as data:
+        saved = saved_config(data)
+    saved["term_scale"] = tuple(saved["term_scale"])
+    config = TrainConfig(**saved)
+    task = make_task(config.task, config.backend, config.episode_length, config.task_version, config.target_encoding)
+    net = control_net(task.input_size, task.action_size, config.controller)
+    space = SearchSpace(net, config.controller, config.coefficients, config.term_scale, config.readout_scale)
+    pgpe = Pgpe(space.dim, config.pgpe(), seed=config.seed)
+    norm, _ = _load_checkpoint(run / "checkpoint.npz", config, pgpe, task.obs_size)
+    return config, task, space, pgpe, norm
 
 
 def export_policy(run: str | Path, out: str | Path) -> Policy:
@@ -260,7 +283,7 @@ def _train(out: Path, config: TrainConfig, progress: bool, writes: bool) -> Poli
         z = pgpe.ask()
         thetas = space.theta(np.concatenate([z, pgpe.mean[None]]))  # the last row: the current mean
         key = jax.random.fold_in(base_key, generation)
-        result = _episodes(rollout, thetas, targets, norm, key, chunk)
+        result = _episodes_over_key_sets(rollout, thetas, targets, norm, _key_sets(key, config.key_sets), chunk)
         returns = result["returns"]
         if not np.isfinite(returns).all():
             raise ValueError(
@@ -269,9 +292,10 @@ def _train(out: Path, config: TrainConfig, progress: bool, writes: bool) -> Poli
                 "the last checkpoint is kept"
             )
         fitness = shaped_fitness(returns[:-1], config.fitness)
-        entry: dict[str, Any] = {"generation": generation}
+        entry: dict[str, Any] = {"generation": generation, "key_sets": config.key_sets}
         if config.rank_check_every and generation % config.rank_check_every == 0:
-            again = _episodes(rollout, thetas[:-1], targets, norm, jax.random.fold_in(key, RANK_CHECK_KEY), chunk)
+            check_keys = _key_sets(jax.random.fold_in(key, RANK_CHECK_KEY), config.key_sets)
+            again = _episodes_over_key_sets(rollout, thetas[:-1], targets, norm, check_keys, chunk)
             rho = spearman(fitness, shaped_fitness(again["returns"], config.fitness))
             entry.update(
                 rank_rho=rho if np.isfinite(rho) else None,  # None: a constant fitness, no ranks
@@ -321,6 +345,30 @@ def _train(out: Path, config: TrainConfig, progress: bool, writes: bool) -> Poli
 
 
 RANK_CHECK_KEY = 1 << 30  # folded into a generation's key: the rank check's second set of episodes
+AVERAGED = ("returns", "hidden_rate", "clipped_rate")  # per candidate and target, over the key sets
+
+
+def _key_sets(key, count: int) -> list:
+    """``count`` environment key sets: ``key`` itself first (one set is the run without
+    the option, number for number), then ``key`` folded with 1, 2, … (far from
+    :data:`RANK_CHECK_KEY`)."""
+    return [key] + [jax.random.fold_in(key, s) for s in range(1, count)]
+
+
+def _episodes_over_key_sets(rollout, thetas, targets, norm: RunningNorm, keys: list, chunk: int) -> dict:
+    """The episodes of every key set: each candidate's returns on a target, its spike and
+    clip rates, averaged over the sets (a fitness less bound to one draw of the starting
+    states, where one draw's ranks do not reproduce on another); the episodes' lengths
+    kept one per episode (``length (C, K × sets)``: their sum is the steps spent), the
+    observation moments summed over all."""
+    runs = [_episodes(rollout, thetas, targets, norm, key, chunk) for key in keys]
+    if len(runs) == 1:
+        return runs[0]
+    merged = {name: np.mean([run[name] for run in runs], axis=0) for name in AVERAGED}
+    merged["length"] = np.concatenate([run["length"] for run in runs], axis=1)
+    for name in ("obs_count", "obs_sum", "obs_sq"):
+        merged[name] = sum(run[name] for run in runs)
+    return merged
 
 
 def _episodes(rollout, thetas, targets, norm: RunningNorm, key, chunk: int) -> dict:
@@ -429,6 +477,7 @@ def _command(config: TrainConfig, out: Path) -> list[str]:
         str(config.envs_per_call),
         "--rank-check-every",
         str(config.rank_check_every),
+        *(["--key-sets", str(config.key_sets)] if config.key_sets > 1 else []),
         *(["--devices", str(config.devices)] if config.devices > 1 else []),
         "--out",
         str(out),
