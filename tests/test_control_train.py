@@ -49,6 +49,18 @@ def test_resume_gives_the_uninterrupted_run(runs):
     assert set(lines[0]["sigma_by_term"]) == {f"{n}{l}" for n in ("alpha", "beta", "gamma", "delta") for l in (1, 2)}
 
 
+def test_search_state_reads_a_run_s_search_without_resuming_it(runs):
+    from fireflyp.workloads.control.train import search_state
+
+    root, whole, _ = runs
+    before = (root / "whole" / "log.jsonl").read_text()
+    config, task, space, pgpe, norm = search_state(root / "whole")
+    assert config == TrainConfig(generations=3, **TINY) and task.name == "halfcheetah_vel"
+    assert pgpe.generation == 3 and (root / "whole" / "log.jsonl").read_text() == before
+    np.testing.assert_array_equal(space.theta(pgpe.mean[None])[0], whole.theta)  # the policy is its mean
+    np.testing.assert_array_equal(norm.total, whole.norm.total)
+
+
 def test_checkpoint_of_other_settings_is_refused(runs):
     root, _, _ = runs
     with pytest.raises(ValueError, match="population"):
