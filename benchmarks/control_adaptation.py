@@ -1,7 +1,9 @@
-"""Re-adaptation after a target switch (issue 32's adaptation test): each policy runs the
-cheetah's 64 novel targets with the target mirrored in its range (v* -> v_low + v_high - v*)
-at mid-episode; the steps until it has closed 70 % of the new gap, plastic beside weights,
-and how far each layer's W moves per step around the switch.
+"""Re-adaptation after a target switch (issue 32's adaptation test): each policy runs its
+task's 64 novel targets with the target switched at mid-episode — the cheetah's mirrored in
+its range (v* -> v_low + v_high - v*), the ant's turned to the opposite direction — and the
+steps until it has re-adapted (the cheetah: closed 70 % of the new velocity gap; the ant:
+gone the new way at 70 % of the speed it went the old way), plastic beside weights, and how
+far each layer's W moves per step around the switch.
 
     python benchmarks/control_adaptation.py RUN_OR_POLICY [...] [--switch-step 100]
                                             [--json docs/results/control/adaptation.json]
@@ -22,10 +24,13 @@ import numpy as np
 
 from fireflyp.provenance import write_result
 from fireflyp.workloads.control.evaluate import evaluate, task_of
-from fireflyp.workloads.control.following import readaptation
+from fireflyp.workloads.control.following import readaptation, readaptation_along
 from fireflyp.workloads.control.policy_file import load_policy
 from fireflyp.workloads.control.rollout import Perturbation
 from fireflyp.workloads.control.train import checkpoint_policy
+
+
+SWITCH_TASKS = ("halfcheetah_vel", "ant_dir")
 
 
 def _policy(source: Path):
@@ -34,21 +39,26 @@ def _policy(source: Path):
 
 def adaptation(source: Path, switch_step: int | None) -> dict:
     policy = _policy(source)
-    if policy.task != "halfcheetah_vel":
-        raise ValueError(f"{source}: a {policy.task} policy; the switch test is measured on halfcheetah_vel")
+    if policy.task not in SWITCH_TASKS:
+        raise ValueError(f"{source}: a {policy.task} policy; the switch test is measured on {', '.join(SWITCH_TASKS)}")
     task = task_of(policy)  # the task evaluate runs: the policy's backend, length, version, encoding
     switch = task.episode_length // 2 if switch_step is None else switch_step
     targets = task.novel_targets()
     result = evaluate(
         policy, targets=targets, perturbation=Perturbation(switch_step=switch), record=True, progress=False
     )
-    velocity = np.asarray(result["progress"])[0]  # (targets, T): x velocity per step
+    # (targets, T): the cheetah's x velocity, the ant's displacement along the commanded direction
+    velocity = np.asarray(result["progress"])[0]
     weight_change = np.median(np.asarray(result["weight_change"])[0], axis=0)  # (T, layers) over the targets
     after = np.asarray([task.switched_target(t) for t in targets])[:, 0]
-    steps = readaptation(velocity, targets[:, 0], after, switch)
+    if policy.task == "ant_dir":
+        steps = readaptation_along(velocity, switch)
+    else:
+        steps = readaptation(velocity, targets[:, 0], after, switch)
     done = np.isfinite(steps)
     return {
         "source": str(source),
+        "task": policy.task,
         "controller": policy.controller,
         "switch_step": switch,
         "targets_before": targets[:, 0].tolist(),
@@ -68,6 +78,7 @@ def _figure(rows: list, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    ant = rows[0].get("task") == "ant_dir"
     fig, (ax_err, ax_v, ax_w) = plt.subplots(1, 3, figsize=(16, 4))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for colour, row in zip(colours, rows):
@@ -75,26 +86,40 @@ def _figure(rows: list, out: Path) -> None:
         before, after, switch = np.asarray(row["targets_before"]), np.asarray(row["targets_after"]), row["switch_step"]
         target = np.where(np.arange(v.shape[1])[None, :] < switch, before[:, None], after[:, None])
         label = f"{row['controller']} ({Path(row['source']).name})"
-        ax_err.plot(np.median(np.abs(v - target), axis=0), color=colour, label=label)
-        for k, style in ((8, "-"), (56, "--")):  # slow -> fast, and fast -> slow
+        if ant:  # the speed along the commanded direction (the step of the switch left out: its projection jumps)
+            median = np.median(np.diff(v, axis=1), axis=0)
+            median[switch - 1] = np.nan  # breaks the line there
+            ax_err.plot(np.arange(1, v.shape[1]), median, color=colour, label=label)
+        else:
+            ax_err.plot(np.median(np.abs(v - target), axis=0), color=colour, label=label)
+        for k, style in ((8, "-"), (56, "--")):  # two targets (the cheetah's: slow -> fast, fast -> slow)
             ax_v.plot(v[k], color=colour, lw=1, ls=style, label=label if k == 8 else None)
         change = np.asarray(row["median_weight_change"])
         if change.any():  # the weight-trained controller's W never moves: nothing to draw
             for layer, style in zip(range(change.shape[1]), ("-", "--", ":")):
                 ax_w.plot(change[:, layer], color=colour, lw=1, ls=style, label=f"{label}, W{layer + 1}")
-    for k, style in ((8, "-"), (56, "--")):
-        ax_v.plot(target[k], color="k", lw=1, ls=style)
+    if not ant:
+        for k, style in ((8, "-"), (56, "--")):
+            ax_v.plot(target[k], color="k", lw=1, ls=style)
     for ax in (ax_err, ax_v, ax_w):
         ax.axvline(rows[0]["switch_step"], color="k", lw=0.8)
         ax.set_xlabel("step")
-    ax_err.set_ylabel("median |v - v*| over the 64 novel targets (m/s)")
-    ax_v.set_ylabel("forward velocity (m/s); black: v* (two targets)")
+    if ant:
+        ax_err.set_ylabel("median speed along the commanded way (m/step)")
+        ax_v.set_ylabel("displacement along the commanded way (m)")
+    else:
+        ax_err.set_ylabel("median |v - v*| over the 64 novel targets (m/s)")
+        ax_v.set_ylabel("forward velocity (m/s); black: v* (two targets)")
     ax_w.set_ylabel("median RMS change of W per step")
     ax_w.set_yscale("log")
     ax_w.legend(fontsize=8)
     ax_err.legend(fontsize=8)
     ax_v.legend(fontsize=8)
-    fig.suptitle("halfcheetah_vel: the target mirrored in [0, 3] m/s at the vertical line")
+    fig.suptitle(
+        "ant_dir: the commanded direction turned to the opposite at the vertical line"
+        if ant
+        else "halfcheetah_vel: the target mirrored in [0, 3] m/s at the vertical line"
+    )
     fig.tight_layout()
     fig.savefig(out, dpi=120)
     plt.close(fig)

@@ -112,3 +112,21 @@ def test_readaptation_counts_the_steps_to_close_most_of_the_new_gap():
     assert np.isnan(got[1]) and np.isnan(got[2])
     with pytest.raises(ValueError, match="switch_step=55"):
         following.readaptation(v, before, after, 55)
+
+
+def test_the_ant_readapts_once_it_goes_the_new_way_at_most_of_its_old_speed():
+    T, switch = 60, 20
+    steps = np.arange(T)
+    progress = np.empty((3, T))
+    # 0.1 m a step along the old direction, then (the new direction, the opposite) a turn
+    # that takes 5 steps of standing before 0.1 m a step the new way; the projection jumps at the switch
+    along_new = np.where(steps > switch + 5, (steps - switch - 5) * 0.1, 0.0)
+    progress[0] = np.where(steps < switch, steps * 0.1, -switch * 0.1 + along_new)
+    progress[1] = np.where(steps < switch, steps * 0.1, -steps * 0.1)  # keeps going the old way
+    progress[2] = 0.0  # never moved: nothing to re-reach
+    got = following.readaptation_along(progress, switch, window=10, closed=0.7)
+    # the 10-step mean speed reaches 0.07 once 7 of its 10 steps go the new way at 0.1
+    assert got[0] == 5 + 7
+    assert np.isnan(got[1]) and np.isnan(got[2])
+    with pytest.raises(ValueError, match="switch_step=50"):
+        following.readaptation_along(progress, 50)

@@ -107,6 +107,34 @@ def readaptation(velocity, before, after, switch_step: int, *, window: int = 10,
     return steps
 
 
+def readaptation_along(progress, switch_step: int, *, window: int = 10, closed: float = 0.7) -> np.ndarray:
+    """``ant_dir`` after a target switch (to the opposite direction): per episode, the steps
+    from ``switch_step`` until the ``window``-step mean speed along the new direction has
+    reached ``closed`` of the mean speed along the old one over the ``window`` steps before
+    the switch; NaN where it never does, or where the ant was not going the old way
+    (mean speed ≤ 0). ``progress (K, T)``: the displacement along each step's commanded
+    direction (``Task.progress``), which jumps at the switch, so the speed of that step is
+    left out."""
+    progress = np.asarray(progress, np.float64)
+    if not window + 1 <= switch_step <= progress.shape[1] - window - 1:
+        raise ValueError(f"switch_step={switch_step}: needs {window + 1} steps on each side in {progress.shape[1]}")
+    speed = np.diff(progress, axis=1)  # speed[:, t - 1]: step t's, progress[t] - progress[t - 1]
+    before = speed[:, switch_step - 1 - window : switch_step - 1].mean(axis=1)  # steps switch - window .. switch - 1
+    after = speed[:, switch_step:]  # steps switch + 1 ..., along the new direction
+    kernel = np.ones(window) / window
+    steps = np.full(len(progress), np.nan)
+    for k in range(len(progress)):
+        if before[k] <= 0:
+            continue
+        smoothed = np.convolve(
+            after[k], kernel, mode="valid"
+        )  # the mean of steps switch + 1 + i .. switch + i + window
+        hit = np.flatnonzero(smoothed >= closed * before[k])
+        if hit.size:
+            steps[k] = hit[0] + window  # the window's last step, counted from the switch
+    return steps
+
+
 def headline(task: str, summary: dict) -> str:
     """One table cell: the aim's figure of the task."""
     if task == "ant_dir":
