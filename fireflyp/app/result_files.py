@@ -103,6 +103,5 @@ def load_board_flat(results: Path) -> tuple[dict | None, str]:
     flat = resources.get("board_flat")
     if not flat:
         return None, ""
-    return flat[
-        "resources"
-    ], f"{resources['yosys']} synth_xilinx, board default {flat['design']} (flat), resources.json"
+    source = f"{resources['yosys']} synth_xilinx, board default {flat['design']} (flat), resources.json"
+    return flat["resources"], source

@@ -95,15 +95,10 @@ def readaptation(velocity, before, after, switch_step: int, *, window: int = 10,
         raise ValueError(f"switch_step={switch_step}: needs {window} steps on each side in {velocity.shape[1]}")
     error = np.abs(velocity - after)
     gap = error[:, switch_step - window : switch_step].mean(axis=1)
-    kernel = np.ones(window) / window
     steps = np.full(len(velocity), np.nan)
     for k in range(len(velocity)):
-        if gap[k] < 0.1:
-            continue
-        smoothed = np.convolve(error[k, switch_step:], kernel, mode="valid")  # mean of steps s .. s+window-1
-        hit = np.flatnonzero(smoothed <= (1.0 - closed) * gap[k])
-        if hit.size:
-            steps[k] = hit[0] + window - 1  # the window's last step: when the mean is known
+        if gap[k] >= 0.1:  # re-adapted once a window's mean error is down to (1 - closed) of the gap
+            steps[k] = _first_window(error[k, switch_step:], window, lambda mean: mean <= (1.0 - closed) * gap[k])
     return steps
 
 
@@ -121,18 +116,19 @@ def readaptation_along(progress, switch_step: int, *, window: int = 10, closed: 
     speed = np.diff(progress, axis=1)  # speed[:, t - 1]: step t's, progress[t] - progress[t - 1]
     before = speed[:, switch_step - 1 - window : switch_step - 1].mean(axis=1)  # steps switch - window .. switch - 1
     after = speed[:, switch_step:]  # steps switch + 1 ..., along the new direction
-    kernel = np.ones(window) / window
     steps = np.full(len(progress), np.nan)
     for k in range(len(progress)):
-        if before[k] <= 0:
-            continue
-        smoothed = np.convolve(
-            after[k], kernel, mode="valid"
-        )  # the mean of steps switch + 1 + i .. switch + i + window
-        hit = np.flatnonzero(smoothed >= closed * before[k])
-        if hit.size:
-            steps[k] = hit[0] + window  # the window's last step, counted from the switch
+        if before[k] > 0:  # after[k] starts a step after the switch
+            steps[k] = 1 + _first_window(after[k], window, lambda mean: mean >= closed * before[k])
     return steps
+
+
+def _first_window(values, window: int, reached) -> float:
+    """Steps from ``values``' first to the last of the first ``window`` consecutive ones
+    whose mean is ``reached`` (a predicate); NaN where none is."""
+    means = np.convolve(values, np.ones(window) / window, mode="valid")  # means[i]: values i .. i + window - 1
+    hit = np.flatnonzero(reached(means))
+    return float(hit[0] + window - 1) if hit.size else np.nan
 
 
 def headline(task: str, summary: dict) -> str:

@@ -133,11 +133,8 @@ def checkpoint_policy(run: str | Path) -> tuple[Policy, TrainConfig]:
     import tempfile
 
     run = Path(run)
-    with open_npz(run / "checkpoint.npz", "PGPE checkpoint") as data:
-        saved = saved_config(data)
-        generation = int(data["generation"])
-    saved["term_scale"] = tuple(saved["term_scale"])
-    config = dataclasses.replace(TrainConfig(**saved), generations=generation, max_env_steps=None)
+    saved, generation = _saved_run(run)
+    config = dataclasses.replace(saved, generations=generation, max_env_steps=None)
     with tempfile.TemporaryDirectory() as tmp:
         copy = Path(tmp) / run.name
         shutil.copytree(run, copy, ignore=shutil.ignore_patterns(".fireflyp-run.lock"))
@@ -149,16 +146,28 @@ def search_state(run: str | Path):
     ``(config, task, space, pgpe, norm)`` — the settings, the task, the search space, the
     PGPE state (mean, σ) and the observation statistics."""
     run = Path(run)
+    config, _ = _saved_run(run)
+    task, space, pgpe = _search(config)
+    norm, _ = _load_checkpoint(run / "checkpoint.npz", config, pgpe, task.obs_size)
+    return config, task, space, pgpe, norm
+
+
+def _saved_run(run: Path) -> tuple[TrainConfig, int]:
+    """A run folder's settings (as :func:`saved_config` fills them) and its checkpoint's generation."""
     with open_npz(run / "checkpoint.npz", "PGPE checkpoint") as data:
         saved = saved_config(data)
-    saved["term_scale"] = tuple(saved["term_scale"])
-    config = TrainConfig(**saved)
+        generation = int(data["generation"])
+    saved["term_scale"] = tuple(saved["term_scale"])  # the checkpoint's JSON holds a list
+    return TrainConfig(**saved), generation
+
+
+def _search(config: TrainConfig):
+    """``(task, space, pgpe)`` for ``config``: the task, the search space over its
+    controller, and a fresh PGPE (a checkpoint's state is loaded into it after)."""
     task = make_task(config.task, config.backend, config.episode_length, config.task_version, config.target_encoding)
     net = control_net(task.input_size, task.action_size, config.controller)
     space = SearchSpace(net, config.controller, config.coefficients, config.term_scale, config.readout_scale)
-    pgpe = Pgpe(space.dim, config.pgpe(), seed=config.seed)
-    norm, _ = _load_checkpoint(run / "checkpoint.npz", config, pgpe, task.obs_size)
-    return config, task, space, pgpe, norm
+    return task, space, Pgpe(space.dim, config.pgpe(), seed=config.seed)
 
 
 def export_policy(run: str | Path, out: str | Path) -> Policy:
@@ -176,13 +185,11 @@ def export_policy(run: str | Path, out: str | Path) -> Policy:
         snapshot = Path(tmp) / run.name
         shutil.copytree(run, snapshot, ignore=shutil.ignore_patterns(".fireflyp-run.lock"))
         policy, _ = checkpoint_policy(snapshot)
-        with open_npz(snapshot / "checkpoint.npz", "PGPE checkpoint") as data:
-            saved = saved_config(data)
+        saved, _ = _saved_run(snapshot)
         entries = read_json_lines(snapshot / "log.jsonl", "training log", torn_tail="drop")
     done = policy.meta["generations_done"]
     log = "".join(json.dumps(entry) + "\n" for entry in entries if entry["generation"] < done)
-    saved["term_scale"] = tuple(saved["term_scale"])
-    meta = {**policy.meta, "command": " ".join(_command(TrainConfig(**saved), run)), "run": run.as_posix()}
+    meta = {**policy.meta, "command": " ".join(_command(saved, run)), "run": run.as_posix()}
     policy = dataclasses.replace(policy, meta=meta)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -250,10 +257,8 @@ def train(out: str | Path, config: TrainConfig, *, progress: bool = True) -> Pol
 
 
 def _train(out: Path, config: TrainConfig, progress: bool, writes: bool) -> Policy:
-    task = make_task(config.task, config.backend, config.episode_length, config.task_version, config.target_encoding)
-    net = control_net(task.input_size, task.action_size, config.controller)
-    space = SearchSpace(net, config.controller, config.coefficients, config.term_scale, config.readout_scale)
-    pgpe = Pgpe(space.dim, config.pgpe(), seed=config.seed)
+    task, space, pgpe = _search(config)
+    net = space.net
     norm, env_steps = RunningNorm.empty(task.obs_size), 0
     checkpoint, log = out / "checkpoint.npz", out / "log.jsonl"
     if checkpoint.exists():
