@@ -26,7 +26,13 @@ from tqdm import tqdm
 
 from fireflyp.provenance import write_result
 from fireflyp.workloads.control.rollout import make_rollout
-from fireflyp.workloads.control.train import _episodes, _key_sets, search_state, shaped_fitness, spearman
+from fireflyp.workloads.control.train import (
+    candidate_episodes,
+    environment_key_sets,
+    search_state,
+    shaped_fitness,
+    spearman,
+)
 
 KEY_BASE = 7 << 20  # the draws here, apart from any training run's generation keys
 
@@ -46,7 +52,8 @@ def rank_check(run: Path, key_sets: list[int], repeats: int) -> dict:
         groups = []
         for group in range(2):
             base = jax.random.PRNGKey(KEY_BASE + 2 * repeat + group)
-            runs = [_episodes(rollout, thetas, targets, norm, key, chunk) for key in _key_sets(base, most)]
+            keys = environment_key_sets(base, most)
+            runs = candidate_episodes(rollout, thetas, targets, norm, keys, chunk, config.perturbation())
             steps += int(sum(r["length"].sum() for r in runs))
             groups.append(np.stack([r["returns"] for r in runs]))  # (sets, C, K)
         for k in key_sets:

@@ -88,17 +88,17 @@ def test_key_sets_average_each_candidate_s_returns_and_count_every_step(tmp_path
     the rank check draws N other sets, and the command that resumes the run says N."""
     from fireflyp.workloads.control.rollout import make_rollout
     from fireflyp.workloads.control.tasks import make_task
-    from fireflyp.workloads.control.train import _episodes, _episodes_over_key_sets, _key_sets
+    from fireflyp.workloads.control.train import _averaged, candidate_episodes, environment_key_sets
 
     task = make_task("halfcheetah_vel", None, 4)
     net = control_net(task.input_size, task.action_size, "weights")
     rollout = make_rollout(task, net, "weights")
     thetas = np.random.default_rng(0).normal(size=(3, snn.n_params(net, "weights"))).astype(np.float32)
     norm, targets, key = RunningNorm.empty(task.obs_size), task.training_targets(), jax.random.PRNGKey(5)
-    keys = _key_sets(key, 2)
+    keys = environment_key_sets(key, 2)
     assert keys[0] is key
-    each = [_episodes(rollout, thetas, targets, norm, k, chunk=3) for k in keys]
-    both = _episodes_over_key_sets(rollout, thetas, targets, norm, keys, chunk=3)
+    each = candidate_episodes(rollout, thetas, targets, norm, keys, 3, Perturbation())
+    both = _averaged(each)
     assert not np.array_equal(each[0]["returns"], each[1]["returns"])  # two draws, two outcomes
     np.testing.assert_allclose(both["returns"], (each[0]["returns"] + each[1]["returns"]) / 2, rtol=1e-6)
     assert both["length"].shape == (3, 2 * len(targets)) and both["length"].sum() == sum(
@@ -122,6 +122,39 @@ def test_key_sets_average_each_candidate_s_returns_and_count_every_step(tmp_path
     assert [line["key_sets"] for line in lines] == [1, 2]
     with pytest.raises(ValueError, match="key_sets"):
         TrainConfig(key_sets=0)
+
+
+def test_switch_training_runs_every_episode_with_its_target_switched(tmp_path):
+    """--switch-step S: the training episodes are the adaptation test's (the target
+    switched at step S), so a candidate's fitness is its return across the switch; the
+    setting is the run's own (a resume with another is refused) and its command says it."""
+    from fireflyp.workloads.control.rollout import make_rollout
+    from fireflyp.workloads.control.train import candidate_episodes, search_state
+
+    config = TrainConfig(generations=1, switch_step=2, **TINY)
+    switched = train(tmp_path / "switched", config, progress=False)
+    plain = train(tmp_path / "plain", dataclasses.replace(config, switch_step=-1), progress=False)
+    assert "--switch-step 2" in switched.meta["command"] and "--switch-step" not in plain.meta["command"]
+    assert config.perturbation() == Perturbation(switch_step=2)
+    # generation 0's mean (W = 0, the same for both runs) scored on the targets it ran
+    [line_switched], [line_plain] = (
+        [json.loads(x) for x in (tmp_path / r / "log.jsonl").read_text().splitlines()] for r in ("switched", "plain")
+    )
+    _, task, space, pgpe, norm = search_state(tmp_path / "switched")
+    rollout = make_rollout(task, space.net, "plastic")
+    start = space.theta(np.zeros((1, space.dim)))
+    key = jax.random.fold_in(jax.random.PRNGKey(TINY["seed"]), 0)
+    fresh = RunningNorm.empty(task.obs_size)
+    for perturbation, line in ((Perturbation(switch_step=2), line_switched), (Perturbation(), line_plain)):
+        [run] = candidate_episodes(rollout, start, task.training_targets(), fresh, [key], 1, perturbation)
+        np.testing.assert_allclose(run["returns"][0], line["mean_policy_returns"], rtol=1e-6)
+    # the cheetah's reward is the distance to its target speed: a switch changes the returns
+    assert not np.allclose(line_switched["mean_policy_returns"], line_plain["mean_policy_returns"])
+    with pytest.raises(ValueError, match="switch_step"):
+        train(tmp_path / "switched", dataclasses.replace(config, generations=2, switch_step=3), progress=False)
+    for bad in (0, 4, 2.5, True):
+        with pytest.raises(ValueError, match="switch_step"):
+            TrainConfig(**{**TINY, "switch_step": bad})
 
 
 def test_a_checkpoint_from_before_the_newer_settings_resumes(runs, tmp_path):

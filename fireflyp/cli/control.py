@@ -51,6 +51,7 @@ def _cmd_control_train(args) -> int:
         envs_per_call=args.envs_per_call,
         rank_check_every=args.rank_check_every,
         key_sets=args.key_sets,
+        switch_step=args.switch_step,
         devices=args.devices,
     )
     policy = train(args.out, config)
@@ -277,6 +278,13 @@ def add_parsers(sub) -> None:
         default=1,
         help="average each candidate's returns over N sets of environment keys (N times the steps a "
         "generation; where one set's ranks do not reproduce on another: the log's rank_rho)",
+    )
+    tr.add_argument(
+        "--switch-step",
+        type=int,
+        default=-1,
+        help="train on episodes whose target switches at step S (the ant turns about, the cheetah's "
+        "velocity is mirrored), so the return rewards re-adapting; -1: none",
     )
     tr.add_argument(
         "--max-env-steps",

@@ -17,6 +17,10 @@ ranks PGPE follows are luck). Those extra episodes are counted apart
 returns are averaged over N sets of environment keys before the ranks (where one draw's
 ranks are luck; the rank check then draws N other sets). Episodes run ``envs_per_call`` at a time
 (one compiled call of ≤ 128 environments measured fastest on this CPU: docs/control.md).
+With ``switch_step`` S every training episode's target switches at step S to the task's
+:meth:`~.tasks.Task.switched_target` (the ant turns about, the cheetah's velocity is
+mirrored in its range), so the return rewards re-adapting as well as following: the
+adaptation test's switch, trained for.
 
 The run folder holds:
 
@@ -47,7 +51,7 @@ from . import ENCODINGS, ENVS_PER_CALL, LATEST_TASK_VERSION, MAX_SPEED, POPULATI
 from .pgpe import Pgpe, PgpeConfig
 from .policy import RunningNorm, SearchSpace, control_net
 from .policy_file import Policy, save_policy
-from .rollout import make_rollout
+from .rollout import Perturbation, make_rollout
 from .tasks import make_task
 
 
@@ -73,6 +77,7 @@ class TrainConfig:
     devices: int = 1  # JAX devices sharing each call's candidates (rollout.py)
     rank_check_every: int = 10  # generations between rank checks; 0: none
     key_sets: int = 1  # environment key sets a candidate's returns are averaged over
+    switch_step: int = -1  # train on episodes whose target switches at this step (-1: none)
 
     def __post_init__(self):
         import math
@@ -91,12 +96,23 @@ class TrainConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
                 raise ValueError(f"{name}={value!r}: must be a finite number > 0")
+        if isinstance(self.switch_step, bool) or not isinstance(self.switch_step, int):
+            raise ValueError(f"switch_step={self.switch_step!r}: must be an integer")
+        if self.switch_step != -1 and not 0 < self.switch_step < self.episode_length:
+            raise ValueError(
+                f"switch_step={self.switch_step}: must be in 1..{self.episode_length - 1} (a step of the "
+                f"{self.episode_length}-step episode after its first), or -1 for none"
+            )
         scales = self.term_scale
         if len(scales) != 4 or not all(isinstance(v, (int, float)) and 0 < v < math.inf for v in scales):
             raise ValueError(f"term_scale={scales!r}: four finite numbers > 0 (alpha, beta, gamma, delta)")
 
     def pgpe(self) -> PgpeConfig:
         return PgpeConfig(population=self.population, sigma_init=self.sigma_init, max_speed=self.max_speed)
+
+    def perturbation(self) -> Perturbation:
+        """What the training episodes run under: the target switch, or nothing."""
+        return Perturbation(switch_step=self.switch_step)
 
 
 FITNESS = ("per_target", "sum")
@@ -282,13 +298,18 @@ def _train(out: Path, config: TrainConfig, progress: bool, writes: bool) -> Poli
         disable=not progress,
         file=sys.stderr,
     )
+
+    def scored(rows, key) -> dict:  # the rows' episodes under each of the run's key sets, averaged
+        keys = environment_key_sets(key, config.key_sets)
+        return _averaged(candidate_episodes(rollout, rows, targets, norm, keys, chunk, config.perturbation()))
+
     for generation in range(pgpe.generation, config.generations):
         if config.max_env_steps is not None and env_steps >= config.max_env_steps:
             break
         z = pgpe.ask()
         thetas = space.theta(np.concatenate([z, pgpe.mean[None]]))  # the last row: the current mean
         key = jax.random.fold_in(base_key, generation)
-        result = _episodes_over_key_sets(rollout, thetas, targets, norm, _key_sets(key, config.key_sets), chunk)
+        result = scored(thetas, key)
         returns = result["returns"]
         if not np.isfinite(returns).all():
             raise ValueError(
@@ -299,8 +320,7 @@ def _train(out: Path, config: TrainConfig, progress: bool, writes: bool) -> Poli
         fitness = shaped_fitness(returns[:-1], config.fitness)
         entry: dict[str, Any] = {"generation": generation, "key_sets": config.key_sets}
         if config.rank_check_every and generation % config.rank_check_every == 0:
-            check_keys = _key_sets(jax.random.fold_in(key, RANK_CHECK_KEY), config.key_sets)
-            again = _episodes_over_key_sets(rollout, thetas[:-1], targets, norm, check_keys, chunk)
+            again = scored(thetas[:-1], jax.random.fold_in(key, RANK_CHECK_KEY))
             rho = spearman(fitness, shaped_fitness(again["returns"], config.fitness))
             entry.update(
                 rank_rho=rho if np.isfinite(rho) else None,  # None: a constant fitness, no ranks
@@ -353,20 +373,29 @@ RANK_CHECK_KEY = 1 << 30  # folded into a generation's key: the rank check's sec
 AVERAGED = ("returns", "hidden_rate", "clipped_rate")  # per candidate and target, over the key sets
 
 
-def _key_sets(key, count: int) -> list:
+def environment_key_sets(key, count: int) -> list:
     """``count`` environment key sets: ``key`` itself first (one set is the run without
     the option, number for number), then ``key`` folded with 1, 2, … (far from
     :data:`RANK_CHECK_KEY`)."""
     return [key] + [jax.random.fold_in(key, s) for s in range(1, count)]
 
 
-def _episodes_over_key_sets(rollout, thetas, targets, norm: RunningNorm, keys: list, chunk: int) -> dict:
-    """The episodes of every key set: each candidate's returns on a target, its spike and
-    clip rates, averaged over the sets (a fitness less bound to one draw of the starting
-    states, where one draw's ranks do not reproduce on another); the episodes' lengths
-    kept one per episode (``length (C, K × sets)``: their sum is the steps spent), the
-    observation moments summed over all."""
-    runs = [_episodes(rollout, thetas, targets, norm, key, chunk) for key in keys]
+def candidate_episodes(
+    rollout, thetas, targets, norm: RunningNorm, keys: list, chunk: int, perturbation: Perturbation
+) -> list[dict]:
+    """Each candidate's episodes on every target, one result per key set of ``keys``: the
+    rollout over ``thetas`` ``chunk`` candidates per call (every call of a set shares its
+    key, so a candidate's episodes do not depend on how the rows are cut), per-episode
+    arrays concatenated, the observation moments summed."""
+    return [_episodes(rollout, thetas, targets, norm, key, chunk, perturbation) for key in keys]
+
+
+def _averaged(runs: list[dict]) -> dict:
+    """The episodes of several key sets as one: each candidate's returns on a target, its
+    spike and clip rates, averaged over the sets (a fitness less bound to one draw of the
+    starting states, where one draw's ranks do not reproduce on another); the episodes'
+    lengths kept one per episode (``length (C, K × sets)``: their sum is the steps spent),
+    the observation moments summed over all."""
     if len(runs) == 1:
         return runs[0]
     merged = {name: np.mean([run[name] for run in runs], axis=0) for name in AVERAGED}
@@ -376,11 +405,11 @@ def _episodes_over_key_sets(rollout, thetas, targets, norm: RunningNorm, keys: l
     return merged
 
 
-def _episodes(rollout, thetas, targets, norm: RunningNorm, key, chunk: int) -> dict:
-    """The rollout over ``thetas`` ``chunk`` candidates per call (every call shares ``key``, so
-    a candidate's episodes do not depend on how the rows are cut): per-episode arrays
-    concatenated, the observation moments summed."""
-    parts = [rollout(thetas[i : i + chunk], targets, norm.mean, norm.std, key) for i in range(0, len(thetas), chunk)]
+def _episodes(rollout, thetas, targets, norm: RunningNorm, key, chunk: int, perturbation: Perturbation) -> dict:
+    parts = [
+        rollout(thetas[i : i + chunk], targets, norm.mean, norm.std, key, perturbation)
+        for i in range(0, len(thetas), chunk)
+    ]
     merged = {}
     for name in parts[0]:
         values = [part[name] for part in parts]
@@ -483,6 +512,7 @@ def _command(config: TrainConfig, out: Path) -> list[str]:
         "--rank-check-every",
         str(config.rank_check_every),
         *(["--key-sets", str(config.key_sets)] if config.key_sets > 1 else []),
+        *(["--switch-step", str(config.switch_step)] if config.switch_step != -1 else []),
         *(["--devices", str(config.devices)] if config.devices > 1 else []),
         "--out",
         str(out),
