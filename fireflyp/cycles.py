@@ -14,8 +14,11 @@ Engines, per weight layer with ``n_in`` inputs, ``n_out`` outputs and ``P`` lane
   ``k`` tiles, one tile per cycle, and visits only the non-zero inputs (events).
   Each group costs ``k`` cycles per event (bubbles where the last group has fewer
   than ``k`` tiles), and at least one event slot even when no input is active.
-  Then the neuron unit walks the neurons one per cycle (neuron dynamics, trace
-  update, the next layer's event list in ascending order) and drains.
+  The neuron unit starts with the psum unit and walks the neurons one per cycle
+  (neuron dynamics, trace update, the next layer's event list in ascending order),
+  each tile as soon as its sums are written, so it trails the pass: a group's tiles are
+  written together, after its last event, and the walk holds at a group's first tile
+  until then (:func:`walk_overlap`); then it drains.
 * **Plasticity engine**: every synapse updates every timestep (the δ term makes the
   update dense), ``P`` synapses every ``4 / plasticity_pairs`` cycles (the lanes'
   operators take turns on the rule's four products and four sums):
@@ -112,9 +115,27 @@ def psum_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
 
 
 def forward_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, neuron: str = "lif") -> int:
-    """Cycles of one layer's forward engine with ``active`` non-zero inputs: the
-    psum unit, then the neuron unit, started in the cycle the psum unit is done."""
-    return psum_cycles(n_in, n_out, active, hw) + neuron_cycles(n_out, hw, neuron)
+    """Cycles of one layer's forward engine with ``active`` non-zero inputs: the psum
+    unit and the neuron unit, started together, the walk trailing the pass
+    (:func:`walk_overlap`)."""
+    return psum_cycles(n_in, n_out, active, hw) + neuron_cycles(n_out, hw, neuron) - walk_overlap(n_out, active, hw)
+
+
+def walk_overlap(n_out: int, active: int, hw: HardwareConfig) -> int:
+    """How much of the neuron walk hides under its layer's psum pass. The pass writes
+    tile ``s`` of group ``g`` (of ``G``, ``k`` tiles each) ``(G - 1 - g) * k * E + (k - 1 - s)``
+    cycles before its last write (``E = max(active, 1)`` events, ``k`` slots each), and the
+    walk issues a neuron once its tile is written (the cycle after), ``P`` neurons per
+    tile; it waits only at a group's first tile. Its last neuron goes out ``max_g`` of
+    (group ``g``'s first write, plus the neurons from ``g``'s first on), which is earlier
+    than a walk started after the pass by ``k - 1 + (G - 1) * k * min(E, P)``: a group of
+    ``k * P`` neurons is walked while the next group's ``k * E`` slots issue, so the walk
+    keeps up with the pass (``E >= P``: it waits at every group and only the last
+    group's walk is left after the pass) or runs free once group 0 is written (``E < P``).
+    Pinned by the RTL (``hdl/neuron.py``'s ``ready``, ``hdl/psum.py``'s ``written``)."""
+    k = hw.add_latency
+    groups = config.tiles(config.tiles(n_out, hw.lanes), k)
+    return (k - 1) + (groups - 1) * k * min(max(active, 1), hw.lanes)
 
 
 def _update_issue(n_in: int, n_out: int, hw: HardwareConfig) -> int:

@@ -316,8 +316,9 @@ def accelerator(
             latency=geo.mem_latency,
         ),
     ]
-    # every producer's neuron walk, (start, done, ports), in producer order: neuron_units walks them
-    walks = [(input_start, input_done, pr)]
+    # every producer's neuron walk, (start, done, ports, ready tiles or None), in producer
+    # order: neuron_units walks them. The input stage reads the input memory, written before the run.
+    walks = [(input_start, input_done, pr, None)]
 
     # --- the plasticity engine, shared by the layers (the schedule runs one update at a time)
     ug = geo.plasticity
@@ -357,9 +358,11 @@ def accelerator(
     p_layer = ConcatSignal(*reversed(p_layer_bits))
     p_ev, p_events = ReadPort(pg.event_bits, pg.event_bits + 16), _sig(pg.count_bits)
     p_w, res = ReadPort(pg.row_bits, WIDE), WritePort(pg.tile_bits, WIDE)
+    p_written = _sig(pg.tile_bits)  # the pass's tiles written so far: the neuron walk trails them
+    forward_start = [input_done] + psum_start[1:]  # a layer's psum pass and its neuron walk start together
     parts += [
-        _first_start([input_done] + psum_start[1:], p_start, p_layer_bits),
-        psum_unit(clk, p_start, p_layer, p_current, p_events, p_ev, p_w, res, p_done, pg),
+        _first_start(forward_start, p_start, p_layer_bits),
+        psum_unit(clk, p_start, p_layer, p_current, p_events, p_ev, p_w, res, p_done, pg, p_written),
     ]
     ev_lists, event_counts = [], []  # per layer, widened to the unit's ports
 
@@ -421,10 +424,10 @@ def accelerator(
             parts.append(_mask(fresh(l), w_raw, w_eff))
         host_weights.append(w_eff)
 
-        # the forward engine: the shared psum unit's results, then this layer's neuron unit
-        r_we, r_wa, psum_done = _flag(), _sig(tbits), _flag()
+        # the forward engine: the shared psum unit's results, and this layer's neuron walk
+        # beside the pass, each tile walked once its sums are written
+        r_we, r_wa = _flag(), _sig(tbits)
         parts += [
-            _layer_done(p_done, p_current, l, psum_done),
             _layer_write(res.we, res.waddr, p_current, l, r_we, r_wa),
             sdp_ram(
                 clk,
@@ -457,7 +460,7 @@ def accelerator(
             ]
         # a linear layer has no V memory: out.v.rdata stays an undriven +0 (a constant wire)
         host_v.append(out.v.rdata)
-        walks.append((psum_done, neuron_done[l], out))
+        walks.append((forward_start[l], neuron_done[l], out, p_written))
 
         # the plasticity engine reads this layer's traces while it updates it;
         # U_{L-1} (L >= 2) runs in the next timestep: old bank
@@ -472,7 +475,7 @@ def accelerator(
         select_by(u_current, host_weights, u_w.rdata),
         select_by(p_current, host_weights, p_w.rdata),
         select_by(p_current, ev_lists, p_ev.rdata),
-        _pick_by_start([input_done] + psum_start[1:], event_counts, p_events),
+        _pick_by_start(forward_start, event_counts, p_events),
     ]  # sampled with the start
 
     # packed trace read ports: the layer the plasticity engine updates now
@@ -510,15 +513,17 @@ class _NeuronPorts:
 
 
 @block
-def _neuron(clk, start, done, lam, v_th, v_reset, pr: _NeuronPorts, geo: NeuronGeometry):
-    return neuron_unit(clk, start, done, lam, v_th, v_reset, pr.p, pr.v, pr.s, pr.ev, pr.act, pr.n_events, geo)
+def _neuron(clk, start, done, lam, v_th, v_reset, pr: _NeuronPorts, ready, geo: NeuronGeometry):
+    return neuron_unit(
+        clk, start, done, lam, v_th, v_reset, pr.p, pr.v, pr.s, pr.ev, pr.act, pr.n_events, geo, ready=ready
+    )
 
 
 def neuron_units(geo: AcceleratorGeometry) -> list[tuple[NeuronGeometry, tuple[int, ...]]]:
     """The neuron units the accelerator builds: each one's geometry and the producers it
     walks (0: the input stage, a linear walk over the inputs; ``g``: layer ``g - 1``'s
-    neurons). The producers walk one at a time (a producer starts when the psum pass
-    before it is done, and one forward pass runs at a time), so one unit walks them all
+    neurons). The producers walk one at a time (a layer's walk starts with its psum pass
+    and ends after it, and one forward pass runs at a time), so one unit walks them all
     where a LIF unit's trace add starts in the cycle a linear one's would — its output
     then comes no later than the trace's λ·S, as on the board default — and every cycle
     count stays the cycle model's; else one unit per kind."""
@@ -539,26 +544,30 @@ def neuron_units(geo: AcceleratorGeometry) -> list[tuple[NeuronGeometry, tuple[i
 
 @block
 def _neuron_walks(clk, served: list, lam, v_th, v_reset, geo: NeuronGeometry):
-    """One neuron unit for the producers ``served`` (``(start, done, ports, kind)``, see
-    :func:`neuron_units`): it latches, with a start, which producer the start came from,
+    """One neuron unit for the producers ``served`` (``(start, done, ports, ready, kind)``,
+    see :func:`neuron_units`; ``ready``: the psum unit's tiles written, or None where the
+    producer's psum words are all there at its start): it latches, with a start, which
+    producer the start came from,
     that producer's last neuron and whether it is linear, reads that producer's
     memories through a select by that index (its psum word, V and old trace), and
     writes to every served producer's memories with only that one's write enables. A
     unit with one producer sits on that producer's ports, as before the units were
     shared."""
     if len(served) == 1:
-        start, done, pr, _ = served[0]
-        return _neuron(clk, start, done, lam, v_th, v_reset, pr, geo)
+        start, done, pr, ready, _ = served[0]
+        return _neuron(clk, start, done, lam, v_th, v_reset, pr, ready, geo)
     P = geo.lanes
     shared = _NeuronPorts(geo.n_out, geo.tiles, P)
     start, finished = _flag(), _flag()
     which_bits = [_flag() for _ in range(address_bits(len(served)))]
     which, last, linear_now = _sig(len(which_bits)), _sig(geo.neuron_bits), _flag()
     chosen = which_bits[0] if len(which_bits) == 1 else ConcatSignal(*reversed(which_bits))
-    lasts = tuple(pr.n - 1 for _, _, pr, _ in served)
+    lasts = tuple(pr.n - 1 for _, _, pr, _, _ in served)
     linear = tuple(int(kind == "linear") for *_, kind in served)
+    readies = [ready for _, _, _, ready, _ in served]
+    ready = _sig(max(len(r) for r in readies if r is not None)) if any(r is not None for r in readies) else None
     parts = [
-        select_by(which, [pr.p.rdata for _, _, pr, _ in served], shared.p.rdata),
+        select_by(which, [pr.p.rdata for _, _, pr, _, _ in served], shared.p.rdata),
         _first_start([line for line, *_ in served], start, which_bits),
         _serving(clk, start, chosen, lasts, linear, which, last, linear_now),
         neuron_unit(
@@ -577,17 +586,42 @@ def _neuron_walks(clk, served: list, lam, v_th, v_reset, geo: NeuronGeometry):
             geo,
             last,
             linear_now if geo.walks_linear else None,
+            ready,
         ),
-        select_by(which, [pr.s.rdata for _, _, pr, _ in served], shared.s.rdata),
+        select_by(which, [pr.s.rdata for _, _, pr, _, _ in served], shared.s.rdata),
     ]
-    with_v = [pr.v.rdata for _, _, pr, kind in served if config.NEURON_KINDS[kind].thresholded]
+    if ready is not None:
+        parts.append(_ready_of(which, readies, ready))
+    with_v = [pr.v.rdata for _, _, pr, _, kind in served if config.NEURON_KINDS[kind].thresholded]
     if len(with_v) == 1:  # a linear producer has no V memory, and its walk ignores V
         parts.append(connect(with_v[0], shared.v.rdata))
     elif with_v:
-        parts.append(select_by(which, [pr.v.rdata for _, _, pr, _ in served], shared.v.rdata))
-    for k, (_, done, pr, kind) in enumerate(served):
+        parts.append(select_by(which, [pr.v.rdata for _, _, pr, _, _ in served], shared.v.rdata))
+    for k, (_, done, pr, _, kind) in enumerate(served):
         parts += [_layer_done(finished, which, k, done), _routed(which, k, shared, pr, kind)]
     return parts
+
+
+@block
+def _ready_of(which, readies: list, ready):
+    """The ready tiles of the producer a shared unit serves: the psum unit's tiles written
+    (every producer with a ``ready`` has that one), or all ones for the producer with none,
+    the input stage (its inputs are all there when it starts)."""
+    [written] = {id(r): r for r in readies if r is not None}.values()
+    free = [k for k, r in enumerate(readies) if r is None]
+    if not free:
+        return connect(written, ready)
+    [FREE] = free  # only the input stage reads no psum unit
+    ALL = (1 << len(ready)) - 1
+
+    @always_comb
+    def pick():
+        if which == FREE:
+            ready.next = ALL
+        else:
+            ready.next = written
+
+    return pick
 
 
 @block

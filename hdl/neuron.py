@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from myhdl import Signal, always, always_comb, block, concat, intbv
+from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
 
 from fireflyp import config
 
@@ -138,6 +138,7 @@ def neuron_unit(
     geo: NeuronGeometry,
     last_index=None,
     linear_now=None,
+    ready=None,
 ):
     """Ports: ``clk``; ``start`` (in), ``done`` (out pulse); the constants ``lam``,
     ``v_th``, ``v_reset`` (in, 16 bits); ``p``: the psum results' read port (one
@@ -148,7 +149,10 @@ def neuron_unit(
     (in, optional): the index of the walk's last neuron, for a unit that serves
     groups of several sizes (held from the cycle after ``start``); without it the
     walk ends at ``geo.n_out - 1``; ``linear_now`` (in, with ``geo.walks_linear``): the
-    walked group is linear (``a = I``, no V written)."""
+    walked group is linear (``a = I``, no V written); ``ready`` (in, optional): how many
+    of the walk's tiles have their psum word written (the psum unit's ``written``): the
+    walk holds, issuing nothing, while its next neuron's tile is not among them, so it
+    can start with the psum pass and trail it; without it every tile is ready."""
     # the side of each interface this unit drives (no locals: MyHDL names signals after the block's locals)
     p.take("reader", "neuron_unit")
     v.take("user", "neuron_unit")
@@ -161,7 +165,24 @@ def neuron_unit(
     end = N - 1 if last_index is None else last_index  # a constant, or the served group's last index
 
     busy = Signal(bool(0))
+    issuing = Signal(bool(0))  # busy, and the next neuron's tile is ready: it is issued this cycle
     i, tile, lane = Signal(intbv(0)[nb:]), Signal(intbv(0)[tbits:]), Signal(intbv(0)[lb:])
+
+    if ready is None:
+
+        @always_comb
+        def gate():
+            issuing.next = busy
+
+    else:
+        if len(ready) < tbits:
+            raise ValueError(f"ready: {len(ready)} bits cannot count this walk's {geo.tiles} tiles")
+        # the tile number at the count's width (Verilog compares widths alike without a warning)
+        tile_at = tile if len(ready) == tbits else ConcatSignal(intbv(0)[len(ready) - tbits :], tile)
+
+        @always_comb
+        def gate():
+            issuing.next = busy and tile_at < ready
 
     @always(clk.posedge)
     def walk():
@@ -171,6 +192,8 @@ def neuron_unit(
                 i.next = 0
                 tile.next = 0
                 lane.next = 0
+        elif not issuing:
+            pass  # the tile's psum word is not written yet: hold
         elif i == end:
             busy.next = 0
         else:
@@ -198,25 +221,25 @@ def neuron_unit(
         @always_comb
         def make_tag():
             last = bool(0)
-            last = busy and i == end
-            tag0.next = concat(busy, last, i)
+            last = issuing and i == end
+            tag0.next = concat(issuing, last, i)
 
         @always_comb
         def at_lane_zero():
             lane_zero.next = lane == 0
 
-        parts = [walk, issue, make_tag, _delay_line(clk, tag0, tag1, R), at_lane_zero]
+        parts = [gate, walk, issue, make_tag, _delay_line(clk, tag0, tag1, R), at_lane_zero]
         parts += [_delay_line(clk, lane_zero, first_lane, R), _lane_walk(clk, p.rdata, first_lane, current, P)]
     else:
 
         @always_comb
         def make_tag():
             last = bool(0)
-            last = busy and i == end
-            tag0.next = concat(busy, last, i, lane)
+            last = issuing and i == end
+            tag0.next = concat(issuing, last, i, lane)
 
         picked = Signal(intbv(0)[16:])
-        parts = [walk, issue, make_tag, _delay_line(clk, tag0, tag1, R)]
+        parts = [gate, walk, issue, make_tag, _delay_line(clk, tag0, tag1, R)]
         parts.append(lane_select(p.rdata, tag1, picked, P))  # this neuron's lane of the psum word
         parts.append(stage(clk, picked, current, False))
 
@@ -304,7 +327,7 @@ def neuron_unit(
     issued_soon = Signal(bool(0))  # a neuron was issued D - 1 cycles ago: its operands come next cycle
     decayed_wait = D - R if geo.trace_halving else D - R - M  # from the halving, or from the multiplier
     if D > A or decayed_wait > 0:
-        parts.append(_delay_line(clk, busy, issued_soon, D - 1))
+        parts.append(_delay_line(clk, issuing, issued_soon, D - 1))
     if geo.trace_halving:  # S * 0.5, with the multiplier's latency (the same schedule)
         s_half = Signal(intbv(0)[16:])  # (a name of its own: MyHDL names signals by their variable)
         parts += [fp16_half(s.rdata, s_half), _waiting_operand(clk, s_half, issued_soon, decayed_d, decayed_wait)]

@@ -113,13 +113,28 @@ class PsumGeometry(EngineGeometry):
 
 
 @component("forward")
-def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, res: WritePort, done, geo: PsumGeometry):
+def psum_unit(
+    clk,
+    start,
+    layer,
+    current,
+    n_events,
+    ev: ReadPort,
+    w: ReadPort,
+    res: WritePort,
+    done,
+    geo: PsumGeometry,
+    written=None,
+):
     """Ports: ``clk``; ``start`` (in, pulse) with ``layer`` (in: which layer),
     ``current`` (out: the layer of the run in progress, held until the next start),
     ``n_events`` (in: events in the list, sampled with ``start``); ``ev``: the event list's read port
     (``rdata`` = ``{j, a}``); ``w``: the weights' read port (one ``16*P``-bit word);
     ``res``: the results' write port (one tile's sums); ``done`` (out, pulse with
-    the last result)."""
+    the last result); ``written`` (out, optional): the tiles whose sums are written since
+    the last start, a register (the tiles are written in ascending order, each once, so
+    a reader may take tile ``t`` in any cycle where ``t < written``: the neuron walk
+    that trails the pass, ``hdl/neuron.py``)."""
     # the side of each interface this unit drives (no locals: MyHDL names signals after the block's locals)
     ev.take("reader", "psum_unit")
     w.take("reader", "psum_unit")
@@ -299,7 +314,17 @@ def psum_unit(clk, start, layer, current, n_events, ev: ReadPort, w: ReadPort, r
         res.wdata.next = gathered
         done.next = tag_e[top_e]
 
-    return (event_count, stage_a, sequencer, stage_b, to_c, narrow_tag, parts, stage_e)
+    if written is None:
+        return (event_count, stage_a, sequencer, stage_b, to_c, narrow_tag, parts, stage_e)
+
+    @always(clk.posedge)
+    def count_written():
+        if start and not busy:
+            written.next = 0
+        elif tag_e[top_e - 1] and tag_e[top_e - 2]:  # a tile's sums written (res.we)
+            written.next = written + 1
+
+    return (event_count, stage_a, sequencer, stage_b, to_c, narrow_tag, parts, stage_e, count_written)
 
 
 @block

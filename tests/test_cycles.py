@@ -25,12 +25,21 @@ def test_latencies_by_hand():
 
 
 def test_forward_interleaves_tiles_by_adder_latency():
-    # 10 outputs on 4 lanes: 3 tiles, groups of 2 -> 2 groups x 2 slots per event.
-    assert cycles.forward_cycles(n_in=6, n_out=10, active=5, hw=HW) == (2 * 2 * 5 + 6) + (10 + 5)
-    # one tile still waits the adder latency between events (bubbles).
-    assert cycles.forward_cycles(n_in=6, n_out=3, active=5, hw=HW) == (2 * 5 + 6) + (3 + 5)
+    # 10 outputs on 4 lanes: 3 tiles, groups of 2 -> 2 groups x 2 slots per event; the
+    # pass's last write at 2*2*5 + 6 = 26. Group 0's tiles are written after its last
+    # event, at 26 - 2*5 - 1 = 15 and 16, group 1's tile 2 at 25: the walk, started with
+    # the pass, issues neurons 0-7 at 16-23 and 8-9 at 26-27, done 5 later (trace add
+    # and its write): 32, where a walk after the pass ends at 26 + 15 = 41.
+    assert cycles.forward_cycles(n_in=6, n_out=10, active=5, hw=HW) == 32 == (2 * 2 * 5 + 6) + (10 + 5) - (1 + 2 * 4)
+    assert cycles.walk_overlap(10, 5, HW) == 9
+    # two events, fewer than the lanes: group 0 written at 9-10, the walk free after it
+    # (neurons at 10-19, group 1 written at 13 long before): done at 24 against 14 + 15.
+    assert cycles.forward_cycles(n_in=6, n_out=10, active=2, hw=HW) == 24 == (2 * 2 * 2 + 6) + (10 + 5) - (1 + 2 * 2)
+    # one tile still waits the adder latency between events (bubbles); the walk starts
+    # in the cycle after its write, k - 1 = 1 before the pass's last (empty) slot.
+    assert cycles.forward_cycles(n_in=6, n_out=3, active=5, hw=HW) == (2 * 5 + 6) + (3 + 5) - 1
     # no event: one slot per group to emit the zero currents.
-    assert cycles.forward_cycles(n_in=6, n_out=3, active=0, hw=HW) == (2 + 6) + (3 + 5)
+    assert cycles.forward_cycles(n_in=6, n_out=3, active=0, hw=HW) == (2 + 6) + (3 + 5) - 1
     with pytest.raises(ValueError, match="active=7"):
         cycles.forward_cycles(n_in=6, n_out=3, active=7, hw=HW)
 
@@ -41,7 +50,8 @@ def test_update_is_dense():
 
 def test_two_layer_schedule_overlaps_update_with_next_forward():
     net = NetworkConfig(sizes=[6, 10, 3], neurons=["lif", "linear"])
-    f1, f2 = IN6 + (2 * 2 * 6 + 6) + (10 + 5), (2 * 10 + 6) + (3 + 5)  # worst case: every input active
+    # worst case, every input active; each walk trails its pass (test above)
+    f1, f2 = IN6 + (2 * 2 * 6 + 6) + (10 + 5) - (1 + 2 * 4), (2 * 10 + 6) + (3 + 5) - 1
     u1, u2 = 3 * 6 + 11, 1 * 10 + 11
     first = cycles.timestep_phases(net, HW, first=True)
     assert [(p.forward_layer, p.update_layer) for p in first] == [(0, None), (1, 0)]
@@ -55,7 +65,7 @@ def test_two_layer_schedule_overlaps_update_with_next_forward():
 
 def test_single_layer_runs_update_after_forward():
     net = NetworkConfig(sizes=[6, 10], neurons=["lif"])
-    f1, u1 = IN6 + (2 * 2 * 6 + 6) + (10 + 5), 3 * 6 + 11
+    f1, u1 = IN6 + (2 * 2 * 6 + 6) + (10 + 5) - (1 + 2 * 4), 3 * 6 + 11
     assert cycles.timestep_cycles(net, HW) == f1 + u1
     assert cycles.epilogue_cycles(net, HW) == 0
     assert cycles.run_cycles(net, HW, 2) == 2 * (f1 + u1)
@@ -86,13 +96,13 @@ def test_registered_reads_and_start_lines_by_hand():
 
 def test_gates_remove_updates():
     net = NetworkConfig(sizes=[6, 10, 3], plastic=[False, True])
-    f1 = IN6 + (2 * 2 * 6 + 6) + (10 + 5)
+    f1 = IN6 + (2 * 2 * 6 + 6) + (10 + 5) - (1 + 2 * 4)
     u2 = 10 + 11
     assert cycles.timestep_phases(net, HW, first=True)[1].update == 0
     # global gate off: the forward passes alone
-    assert cycles.timestep_cycles(net, HW, plasticity=False) == f1 + ((2 * 10 + 6) + (3 + 5))
+    assert cycles.timestep_cycles(net, HW, plasticity=False) == f1 + ((2 * 10 + 6) + (3 + 5) - 1)
     assert cycles.epilogue_cycles(net, HW, plasticity=False) == 0
-    assert cycles.timestep_cycles(net, HW, [6, 10]) == max(f1, u2) + ((2 * 10 + 6) + (3 + 5))
+    assert cycles.timestep_cycles(net, HW, [6, 10]) == max(f1, u2) + ((2 * 10 + 6) + (3 + 5) - 1)
 
 
 def test_activity_only_shrinks_the_forward_pass():
