@@ -547,12 +547,11 @@ def _neuron_walks(clk, served: list, lam, v_th, v_reset, geo: NeuronGeometry):
     """One neuron unit for the producers ``served`` (``(start, done, ports, ready, kind)``,
     see :func:`neuron_units`; ``ready``: the psum unit's tiles written, or None where the
     producer's psum words are all there at its start): it latches, with a start, which
-    producer the start came from,
-    that producer's last neuron and whether it is linear, reads that producer's
-    memories through a select by that index (its psum word, V and old trace), and
-    writes to every served producer's memories with only that one's write enables. A
-    unit with one producer sits on that producer's ports, as before the units were
-    shared."""
+    producer the start came from, that producer's last neuron and whether it is linear,
+    reads that producer's memories through a select by that index (its psum word, V and
+    old trace), and writes to every served producer's memories with only that one's write
+    enables. A unit with one producer sits on that producer's ports, as before the units
+    were shared."""
     if len(served) == 1:
         start, done, pr, ready, _ = served[0]
         return _neuron(clk, start, done, lam, v_th, v_reset, pr, ready, geo)
