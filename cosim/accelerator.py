@@ -129,6 +129,12 @@ class Accelerator:
         """Clock cycles the device computed since the last reset (its own counter)."""
         return int(self.read_raw(ReadKind.CYCLES, 0, 1)[0])
 
+    @property
+    def link_words(self) -> tuple[int, int]:
+        """Stream words moved so far, (sent, received): on the board each is four UART
+        bytes (docs/protocol.md)."""
+        return self._link.words_sent, self._link.words_received
+
     def drain(self) -> int:
         """Finish a pending last-layer update; returns the cycle counter."""
         return int(self._link.transact([header(Op.DRAIN)], 1)[0])
@@ -231,8 +237,16 @@ class Accelerator:
 class _ClosedLink:
     """What a closed :class:`Accelerator` talks to."""
 
+    CLOSED = "Accelerator: already closed; open a new one (reset() starts a new episode on an open one)"
+
     def transact(self, *_):
-        raise RuntimeError("Accelerator: already closed; open a new one (reset() starts a new episode on an open one)")
+        raise RuntimeError(self.CLOSED)
+
+    @property
+    def words_sent(self) -> int:
+        raise RuntimeError(self.CLOSED)
+
+    words_received = words_sent
 
     def close(self) -> None:
         pass

@@ -36,10 +36,15 @@ class DeviceTimeout(RuntimeError):
 
 class HostLink(abc.ABC):
     cycles_run = 0  # clock cycles simulated by this link so far (host transfers included)
+    # stream words moved so far, each way: what a step costs on the link (docs/protocol.md)
+    words_sent = 0
+    words_received = 0
 
     def transact(self, words, n_responses: int, max_cycles: int = 50_000_000) -> np.ndarray:
         words = np.ascontiguousarray(words, np.uint32).reshape(-1)
         responses = self._transact(words, int(n_responses), int(max_cycles))
+        self.words_sent += len(words)
+        self.words_received += len(responses)
         return responses
 
     @abc.abstractmethod
@@ -225,6 +230,13 @@ class SerialLink(HostLink):
 
 
 BREAK_SECONDS = 0.01  # 10 000 bit times at 1 Mbaud; the board needs hdl.uart.BREAK_BITS
+LINE_BITS_PER_WORD = 4 * 10  # a word on the UART: four 8N1 frames (start, 8 data, stop)
+
+
+def line_us(words: float, baud: int) -> float:
+    """The time ``words`` stream words spend on a UART at ``baud``: the bytes on the wire
+    alone, without the USB bridge's round trips (which only add to it)."""
+    return words * LINE_BITS_PER_WORD / baud * 1e6
 
 
 def open_serial(device: str, baud: int = 1_000_000, timeout: float = 5.0) -> SerialLink:

@@ -80,6 +80,9 @@ class StepCycles:
     model_answer: int
     cycles: int  # the counter after the step (the update beside the last forward pass included)
     model_cycles: int
+    # stream words the step moved (input, RUN, outputs; not the checks' reads), each way
+    words_sent: int = 0
+    words_received: int = 0
 
 
 class Lockstep:
@@ -119,7 +122,9 @@ class Lockstep:
         """One timestep of ``x`` ``(1, n0)`` on both; returns the device's outputs (the
         golden model's are :attr:`golden_outputs`)."""
         t = len(self.steps)
+        sent, received = self.acc.link_words
         y, y_golden = self.acc.step(x), self.golden.step(x)
+        sent, received = (after - before for after, before in zip(self.acc.link_words, (sent, received)))
         self.golden_outputs = y_golden
         net, hw, first = self.golden.net, self.hw, not self._pending
         active = [int(a[0]) for a in self.golden.active_inputs]
@@ -136,7 +141,7 @@ class Lockstep:
         counted = self.acc.cycles
         if counted != self.model_cycles:
             self.divergences.append(Divergence(t, "cycles", None, (), counted, self.model_cycles))
-        self.steps.append(StepCycles(int(self.acc.answer), model_answer, counted, self.model_cycles))
+        self.steps.append(StepCycles(int(self.acc.answer), model_answer, counted, self.model_cycles, sent, received))
         return y
 
     def check_state(self) -> Divergence | None:

@@ -263,7 +263,9 @@ def rtl_episode(
     from fireflyp import cycles
     from fireflyp.config import board_hardware
     from fireflyp.cosim.accelerator import Accelerator
+    from fireflyp.cosim.host_link import line_us
     from fireflyp.cosim.lockstep import Lockstep
+    from fireflyp.hdl.board import BoardConfig
 
     if not isinstance(policy, Policy):
         policy = load_policy(policy)
@@ -299,6 +301,11 @@ def rtl_episode(
     alone = fp16_episodes(task, policy, targets, jax.random.PRNGKey(seed))
     steady = per_step[1:] if steps > 1 else per_step
     steady_answers = answers[1:] if steps > 1 else answers
+    # every step moves the same words (the protocol fixes them); the largest, to be safe
+    sent, received = (
+        max(getattr(s, name) for s in steps_run[-len(steady) :]) for name in ("words_sent", "words_received")
+    )
+    baud = BoardConfig().baud
     return RtlEpisode(
         task=policy.task,
         policy=policy.meta.get("path"),
@@ -324,6 +331,10 @@ def rtl_episode(
         answer_cycles_mean=float(steady_answers.mean()),
         answer_us_mean=cycles.microseconds(float(steady_answers.mean()), hw),
         answers_equal_model=bool(np.array_equal(answers, predicted_answers)),
+        link_words_sent=int(sent),
+        link_words_received=int(received),
+        link_baud=baud,
+        link_us_per_step=line_us(sent + received, baud),
         wall_s=time.perf_counter() - started,
     )
 

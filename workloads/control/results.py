@@ -47,6 +47,13 @@ class RtlEpisode:
     answer_cycles_mean: float | None = None  # steady state (from the second step)
     answer_us_mean: float | None = None  # at clock_mhz
     answers_equal_model: bool | None = None
+    # what a step costs on the host link (files from before the count lack these): stream
+    # words each way in a steady step (input, RUN, outputs), and their time on the board's
+    # UART at ``link_baud``, the bytes on the wire alone (a lower bound: USB round trips add)
+    link_words_sent: int | None = None
+    link_words_received: int | None = None
+    link_baud: int | None = None
+    link_us_per_step: float | None = None
 
     def summary(self) -> str:
         """The line ``fireflyp control eval --rtl`` prints."""
@@ -55,10 +62,16 @@ class RtlEpisode:
             if self.answer_cycles_mean is None
             else f"; answered after {self.answer_cycles_mean:.0f} cycles = {self.answer_us_mean:.2f} µs"
         )
+        link = (
+            ""
+            if self.link_us_per_step is None
+            else f"; the step's {self.link_words_sent} + {self.link_words_received} stream words take "
+            f"{self.link_us_per_step:.0f} µs on a {self.link_baud:,} baud UART"
+        )
         return (
             f"RTL episode ({self.steps} steps): bit-identical {self.bit_identical}, cycles == model "
             f"{self.cycles_equal_model}, {self.cycles_per_step_mean:.0f} cycles = {self.us_per_step_mean:.2f} µs "
-            f"per control step at {self.clock_mhz:g} MHz{answer}"
+            f"per control step at {self.clock_mhz:g} MHz{answer}{link}"
         )
 
     def to_dict(self) -> dict:
