@@ -26,6 +26,7 @@ Artix-7 (``HardwareConfig()``'s P = 16, 4 pairs), at 200 MHz:
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
@@ -63,7 +64,7 @@ def fully_active_step(net: NetworkConfig, hw: HardwareConfig, steps: int = 4) ->
 
 
 def control_config(name: str, sizes, hw: HardwareConfig, steps: int, seed: int = 0) -> dict:
-    net = NetworkConfig(sizes=sizes, neurons=["lif", "linear"])
+    net = dataclasses.replace(ant_net(), sizes=tuple(sizes))  # a control net: LIF, linear readout, dense input
     rng = np.random.default_rng(seed)
     coeffs = random_coeffs(net, rng)
     xs = random_inputs(rng, steps, sizes[0], "values")

@@ -194,6 +194,13 @@ class NetworkConfig(_JsonMixin):
         If set, every weight is clipped to ``[-w_max, w_max]`` after its update.
     plastic : sequence of bool, optional
         Per-layer plasticity enable (default: all layers plastic).
+    dense_input : bool
+        How the accelerator feeds the input vector to layer 0 (the numbers are the same
+        either way: a zero input adds +0, which changes no sum, docs/cycles.md). ``False``:
+        layer 0's psum visits the non-zero inputs only, after the input stage has listed
+        them (spikes, as MNIST's). ``True``: it visits every input, starting as the input
+        stage lists the first, so the listing hides under the pass; for real-valued
+        observations, where nearly every input is non-zero (the control tasks).
 
     Raises
     ------
@@ -210,6 +217,7 @@ class NetworkConfig(_JsonMixin):
     v_reset: float = 0.0
     w_max: float | None = None
     plastic: Sequence[bool] = None  # type: ignore[assignment]
+    dense_input: bool = False
 
     def __post_init__(self) -> None:
         def set_(name: str, value: Any) -> None:  # the dataclass is frozen
@@ -255,6 +263,9 @@ class NetworkConfig(_JsonMixin):
             if not isinstance(flag, (bool, np.bool_)):
                 _fail(f"plastic[{i}]", flag, "must be true or false")
         set_("plastic", tuple(bool(f) for f in plastic))
+        if not isinstance(self.dense_input, (bool, np.bool_)):
+            _fail("dense_input", self.dense_input, "must be true or false")
+        set_("dense_input", bool(self.dense_input))
 
     @property
     def n_layers(self) -> int:
@@ -272,8 +283,9 @@ class NetworkConfig(_JsonMixin):
 
 def ant_net() -> NetworkConfig:
     """The deployed ant controller, the default network of the CLI, demo and benchmarks:
-    27 observations + the target direction as (cos θ, sin θ), 128 LIF, 8 actuators."""
-    return NetworkConfig(sizes=[29, 128, 8], neurons=["lif", "linear"])
+    27 observations + the target direction as (cos θ, sin θ), 128 LIF, 8 actuators; its
+    real-valued inputs are dense (``dense_input``)."""
+    return NetworkConfig(sizes=[29, 128, 8], neurons=["lif", "linear"], dense_input=True)
 
 
 _PART = re.compile(r"xc[0-9a-z]+-[0-9a-z]+")  # fullmatch: "$" would let a trailing newline through

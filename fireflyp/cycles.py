@@ -25,7 +25,9 @@ Engines, per weight layer with ``n_in`` inputs, ``n_out`` outputs and ``P`` lane
   ``ceil(n_out / P) * n_in * interval`` cycles plus the pipeline drain.
 
 * **Input stage**: a ``linear`` neuron walk over the ``n0`` inputs (input trace,
-  layer 0's event list) before layer 0's psum.
+  layer 0's event list) before layer 0's psum; with a dense input
+  (``NetworkConfig.dense_input``) it lists every input and the psum pass over all of
+  them starts :func:`dense_pass_delay` cycles after it, so the stage hides under it.
 
 Schedule of one timestep (the paper's pipelined phases, generalised to ``L``
 layers): phase ``l`` runs ``F_l`` (forward of layer ``l``) beside ``U_{l-1}`` (the
@@ -71,15 +73,30 @@ def neuron_cycles(n_out: int, hw: HardwareConfig, neuron: str = "lif") -> int:
     ``mul > add``) or R (``linear``); the trace add starts when both ``a`` and ``λ·S``
     (issued at cycle R) are there and takes ``add`` more. Pinned by the RTL
     (``hdl/neuron.py``, ``tests/test_neuron.py``)."""
+    return n_out + trace_start(hw, neuron) + hw.add_latency
+
+
+def trace_start(hw: HardwareConfig, neuron: str = "lif") -> int:
+    """Cycles from a neuron's issue to its trace add, where its output also goes into
+    the next layer's event list: both ``a`` (``R - 1`` plus the kind's output latency)
+    and ``λ·S`` (``R + mul``) are there."""
     R = hw.mem_latency
     a_ready = NEURON_KINDS[neuron].output_latency(hw.add_latency, hw.mul_latency) + R - 1
-    return n_out + max(a_ready, R + hw.mul_latency) + hw.add_latency
+    return max(a_ready, R + hw.mul_latency)
 
 
 def input_cycles(n0: int, hw: HardwareConfig) -> int:
     """The input stage: a ``linear`` neuron unit over the ``n0`` inputs that
     updates the input trace and writes layer 0's event list (``hdl/accelerator.py``)."""
     return neuron_cycles(n0, hw, "linear")
+
+
+def dense_pass_delay(hw: HardwareConfig) -> int:
+    """With a dense input (``NetworkConfig.dense_input``): from the input stage's start to
+    layer 0's psum pass. The stage issues input ``e`` in cycle ``1 + e`` and lists it at its
+    trace start; the pass starts the cycle after input 0 is listed and reads entry ``e``
+    ``e * k`` cycles after entry 0, so every entry is there before it is read."""
+    return 1 + trace_start(hw, "linear")
 
 
 def update_latency(hw: HardwareConfig) -> int:
@@ -188,6 +205,21 @@ def _update(net: NetworkConfig, hw: HardwareConfig, layer: int | None, plasticit
     return layer, update_cycles(n_in, n_out, hw)
 
 
+def _first_forward(net: NetworkConfig, hw: HardwareConfig, active: int) -> int:
+    """The input stage and layer 0's forward pass. Sparse: the pass starts when the stage
+    is done, over the ``active`` non-zero inputs. Dense (``net.dense_input``): the pass
+    runs over every input from :func:`dense_pass_delay`. Its neuron walk starts only when
+    the stage is done (one unit walks both), but it would wait anyway: the pass writes
+    its first tile after the last input's round of ``k`` slots and its pipeline, later
+    than the stage ends (``tests/test_cycles.py`` checks it over every latency), so the
+    walk trails the pass as if it had started with it."""
+    n_out, n_in = net.layer_shape(0)
+    kind = net.neurons[0]
+    if not net.dense_input:
+        return input_cycles(net.sizes[0], hw) + forward_cycles(n_in, n_out, active, hw, kind)
+    return dense_pass_delay(hw) + forward_cycles(n_in, n_out, n_in, hw, kind)
+
+
 def timestep_phases(
     net: NetworkConfig, hw: HardwareConfig, active: Active = None, *, first: bool = False, plasticity: bool = True
 ) -> list[Phase]:
@@ -203,11 +235,11 @@ def timestep_phases(
     phases = []
     for l in range(L):
         n_out, n_in = net.layer_shape(l)
-        fwd = forward_cycles(n_in, n_out, active[l], hw, net.neurons[l])
         if l == 0:
-            fwd += input_cycles(net.sizes[0], hw)
+            fwd = _first_forward(net, hw, active[0])
             previous = None if (first or L == 1) else L - 1
         else:
+            fwd = forward_cycles(n_in, n_out, active[l], hw, net.neurons[l])
             previous = l - 1
         up_layer, up = _update(net, hw, previous, plasticity)
         phases.append(Phase(l, up_layer, fwd, up, int(hw.start_register)))

@@ -54,6 +54,7 @@ from .protocol import COUNT_BITS, MAX_LAYERS, ReadKind, Reg, WriteKind
 from .psum import PsumGeometry, psum_unit
 from .scheduler import scheduler
 from .design import Design, Port, hdl_source_key
+from .fp16 import _delay_line
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,6 +72,7 @@ class AcceleratorGeometry:
     mem_latency: int = 1  # the memories the engines read (weights, coefficients, events, traces, psums, V, inputs)
     start_register: bool = False  # the scheduler's start lines from a register (one cycle more per phase)
     add_on_dsp: bool = False  # every FP16 adder's alignment and sum on a DSP48E1
+    dense_input: bool = False  # layer 0's psum visits every input, from the input stage's first (NetworkConfig)
 
     @classmethod
     def from_configs(cls, net, hw) -> "AcceleratorGeometry":
@@ -93,6 +95,7 @@ class AcceleratorGeometry:
             hw.mem_latency,
             hw.start_register,
             hw.add_on_dsp,
+            net.dense_input,
         )
 
     def __post_init__(self):
@@ -131,7 +134,13 @@ class AcceleratorGeometry:
     def psum(self) -> PsumGeometry:
         """The one psum unit, for every layer."""
         return PsumGeometry(
-            self.shapes, self.lanes, self.add_latency, self.mul_latency, self.mem_latency, add_on_dsp=self.add_on_dsp
+            self.shapes,
+            self.lanes,
+            self.add_latency,
+            self.mul_latency,
+            self.mem_latency,
+            add_on_dsp=self.add_on_dsp,
+            dense=self.dense_input,
         )
 
     @property
@@ -156,7 +165,7 @@ class AcceleratorGeometry:
             f"_a{self.add_latency}_m{self.mul_latency}_r{self.plasticity_pairs}{'_h' if self.trace_halving else ''}"
             f"{f'_c{self.coeff_beats}' if self.coeff_beats > 1 else ''}"
             f"{f'_d{self.mem_latency}' if self.mem_latency > 1 else ''}{'_s' if self.start_register else ''}"
-            f"{'_dspadd' if self.add_on_dsp else ''}"
+            f"{'_dspadd' if self.add_on_dsp else ''}{'_dense' if self.dense_input else ''}"
         )
 
 
@@ -316,9 +325,9 @@ def accelerator(
             latency=geo.mem_latency,
         ),
     ]
-    # every producer's neuron walk, (start, done, ports, ready tiles or None), in producer
-    # order: neuron_units walks them. The input stage reads the input memory, written before the run.
-    walks = [(input_start, input_done, pr, None)]
+    # every producer's neuron walk, in producer order: neuron_units walks them. The input
+    # stage reads the input memory, written before the run; a dense input lists every input.
+    walks = [_Walk(input_start, input_done, pr, None, geo.producer_kinds[0], geo.dense_input)]
 
     # --- the plasticity engine, shared by the layers (the schedule runs one update at a time)
     ug = geo.plasticity
@@ -360,8 +369,16 @@ def accelerator(
     p_w, res = ReadPort(pg.row_bits, WIDE), WritePort(pg.tile_bits, WIDE)
     p_written = _sig(pg.tile_bits)  # the pass's tiles written so far: the neuron walk trails them
     forward_start = [input_done] + psum_start[1:]  # a layer's psum pass and its neuron walk start together
+    psum_go = forward_start
+    if geo.dense_input:
+        # ... but for a dense input the pass starts the cycle after the input stage lists its
+        # first input, at its trace start: entry e is listed e cycles later, and read e*k later
+        # (fireflyp.cycles.dense_pass_delay)
+        [input_unit] = [ng for ng, producers in neuron_units(geo) if 0 in producers]
+        psum_go = [_flag()] + forward_start[1:]
+        parts.append(_delay_line(clk, input_start, psum_go[0], 1 + input_unit.trace_start))
     parts += [
-        _first_start(forward_start, p_start, p_layer_bits),
+        _first_start(psum_go, p_start, p_layer_bits),
         psum_unit(clk, p_start, p_layer, p_current, p_events, p_ev, p_w, res, p_done, pg, p_written),
     ]
     ev_lists, event_counts = [], []  # per layer, widened to the unit's ports
@@ -460,7 +477,7 @@ def accelerator(
             ]
         # a linear layer has no V memory: out.v.rdata stays an undriven +0 (a constant wire)
         host_v.append(out.v.rdata)
-        walks.append((forward_start[l], neuron_done[l], out, p_written))
+        walks.append(_Walk(forward_start[l], neuron_done[l], out, p_written, geo.producer_kinds[l + 1]))
 
         # the plasticity engine reads this layer's traces while it updates it;
         # U_{L-1} (L >= 2) runs in the next timestep: old bank
@@ -469,13 +486,12 @@ def accelerator(
         packed_readers[l + 1].append((post.raddr, upd_busy[l], old_bank))
 
     for ng, producers in neuron_units(geo):
-        served = [(*walks[g], geo.producer_kinds[g]) for g in producers]
-        parts.append(_neuron_walks(clk, served, lam, v_th, v_reset, ng))
+        parts.append(_neuron_walks(clk, [walks[g] for g in producers], lam, v_th, v_reset, ng))
     parts += [
         select_by(u_current, host_weights, u_w.rdata),
         select_by(p_current, host_weights, p_w.rdata),
         select_by(p_current, ev_lists, p_ev.rdata),
-        _pick_by_start(forward_start, event_counts, p_events),
+        _pick_by_start(psum_go, event_counts, p_events),
     ]  # sampled with the start
 
     # packed trace read ports: the layer the plasticity engine updates now
@@ -512,10 +528,40 @@ class _NeuronPorts:
         self.n_events = _sig(n.bit_length())
 
 
+@dataclasses.dataclass(frozen=True)
+class _Walk:
+    """One producer's neuron walk, as a neuron unit serves it: its start and done lines,
+    its memories, the psum unit's tiles written (``ready``; None where the producer's
+    psum words are all there at its start: the input stage), its neuron kind, and whether
+    every neuron goes into the event list (a dense input, ``NetworkConfig.dense_input``)."""
+
+    start: Signal
+    done: Signal
+    ports: _NeuronPorts
+    ready: Signal | None
+    kind: str
+    every_event: bool = False
+
+
 @block
-def _neuron(clk, start, done, lam, v_th, v_reset, pr: _NeuronPorts, ready, geo: NeuronGeometry):
+def _neuron(clk, walk: _Walk, lam, v_th, v_reset, geo: NeuronGeometry):
+    pr = walk.ports
     return neuron_unit(
-        clk, start, done, lam, v_th, v_reset, pr.p, pr.v, pr.s, pr.ev, pr.act, pr.n_events, geo, ready=ready
+        clk,
+        walk.start,
+        walk.done,
+        lam,
+        v_th,
+        v_reset,
+        pr.p,
+        pr.v,
+        pr.s,
+        pr.ev,
+        pr.act,
+        pr.n_events,
+        geo,
+        ready=walk.ready,
+        every_event=True if walk.every_event else None,
     )
 
 
@@ -544,31 +590,29 @@ def neuron_units(geo: AcceleratorGeometry) -> list[tuple[NeuronGeometry, tuple[i
 
 @block
 def _neuron_walks(clk, served: list, lam, v_th, v_reset, geo: NeuronGeometry):
-    """One neuron unit for the producers ``served`` (``(start, done, ports, ready, kind)``,
-    see :func:`neuron_units`; ``ready``: the psum unit's tiles written, or None where the
-    producer's psum words are all there at its start): it latches, with a start, which
-    producer the start came from, that producer's last neuron and whether it is linear,
-    reads that producer's memories through a select by that index (its psum word, V and
-    old trace), and writes to every served producer's memories with only that one's write
-    enables. A unit with one producer sits on that producer's ports, as before the units
-    were shared."""
+    """One neuron unit for the walks ``served`` (:class:`_Walk`, see :func:`neuron_units`):
+    it latches, with a start, which producer the start came from, that producer's last
+    neuron, whether it is linear and whether it lists every neuron, reads that producer's
+    memories through a select by that index (its psum word, V and old trace), and writes
+    to every served producer's memories with only that one's write enables. A unit with
+    one producer sits on that producer's ports, as before the units were shared."""
     if len(served) == 1:
-        start, done, pr, ready, _ = served[0]
-        return _neuron(clk, start, done, lam, v_th, v_reset, pr, ready, geo)
+        return _neuron(clk, served[0], lam, v_th, v_reset, geo)
     P = geo.lanes
     shared = _NeuronPorts(geo.n_out, geo.tiles, P)
     start, finished = _flag(), _flag()
     which_bits = [_flag() for _ in range(address_bits(len(served)))]
-    which, last, linear_now = _sig(len(which_bits)), _sig(geo.neuron_bits), _flag()
+    which, last, linear_now, every_now = _sig(len(which_bits)), _sig(geo.neuron_bits), _flag(), _flag()
     chosen = which_bits[0] if len(which_bits) == 1 else ConcatSignal(*reversed(which_bits))
-    lasts = tuple(pr.n - 1 for _, _, pr, _, _ in served)
-    linear = tuple(int(kind == "linear") for *_, kind in served)
-    readies = [ready for _, _, _, ready, _ in served]
+    lasts = tuple(w.ports.n - 1 for w in served)
+    linear = tuple(int(w.kind == "linear") for w in served)
+    every = tuple(int(w.every_event) for w in served)
+    readies = [w.ready for w in served]
     ready = _sig(max(len(r) for r in readies if r is not None)) if any(r is not None for r in readies) else None
     parts = [
-        select_by(which, [pr.p.rdata for _, _, pr, _, _ in served], shared.p.rdata),
-        _first_start([line for line, *_ in served], start, which_bits),
-        _serving(clk, start, chosen, lasts, linear, which, last, linear_now),
+        select_by(which, [w.ports.p.rdata for w in served], shared.p.rdata),
+        _first_start([w.start for w in served], start, which_bits),
+        _serving(clk, start, chosen, lasts, linear, every, which, last, linear_now, every_now),
         neuron_unit(
             clk,
             start,
@@ -586,18 +630,19 @@ def _neuron_walks(clk, served: list, lam, v_th, v_reset, geo: NeuronGeometry):
             last,
             linear_now if geo.walks_linear else None,
             ready,
+            every_now if any(every) else None,
         ),
-        select_by(which, [pr.s.rdata for _, _, pr, _, _ in served], shared.s.rdata),
+        select_by(which, [w.ports.s.rdata for w in served], shared.s.rdata),
     ]
     if ready is not None:
         parts.append(_ready_of(which, readies, ready))
-    with_v = [pr.v.rdata for _, _, pr, _, kind in served if config.NEURON_KINDS[kind].thresholded]
+    with_v = [w.ports.v.rdata for w in served if config.NEURON_KINDS[w.kind].thresholded]
     if len(with_v) == 1:  # a linear producer has no V memory, and its walk ignores V
         parts.append(connect(with_v[0], shared.v.rdata))
     elif with_v:
-        parts.append(select_by(which, [pr.v.rdata for _, _, pr, _, _ in served], shared.v.rdata))
-    for k, (_, done, pr, _, kind) in enumerate(served):
-        parts += [_layer_done(finished, which, k, done), _routed(which, k, shared, pr, kind)]
+        parts.append(select_by(which, [w.ports.v.rdata for w in served], shared.v.rdata))
+    for k, w in enumerate(served):
+        parts += [_layer_done(finished, which, k, w.done), _routed(which, k, shared, w.ports, w.kind)]
     return parts
 
 
@@ -624,10 +669,10 @@ def _ready_of(which, readies: list, ready):
 
 
 @block
-def _serving(clk, start, chosen, lasts: tuple, linear: tuple, which, last, linear_now):
+def _serving(clk, start, chosen, lasts: tuple, linear: tuple, every: tuple, which, last, linear_now, every_now):
     """``which``: the producer a shared neuron unit's walk serves, latched with its start
     (``chosen``: the index the start lines encode); ``last``: that producer's last neuron;
-    ``linear_now``: whether it is linear."""
+    ``linear_now``: whether it is linear; ``every_now``: whether it lists every neuron."""
 
     @always(clk.posedge)
     def latch():
@@ -635,6 +680,7 @@ def _serving(clk, start, chosen, lasts: tuple, linear: tuple, which, last, linea
             which.next = chosen
             last.next = lasts[chosen]
             linear_now.next = linear[chosen]
+            every_now.next = every[chosen]
 
     return latch
 

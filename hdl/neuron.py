@@ -139,6 +139,7 @@ def neuron_unit(
     last_index=None,
     linear_now=None,
     ready=None,
+    every_event=None,
 ):
     """Ports: ``clk``; ``start`` (in), ``done`` (out pulse); the constants ``lam``,
     ``v_th``, ``v_reset`` (in, 16 bits); ``p``: the psum results' read port (one
@@ -152,7 +153,11 @@ def neuron_unit(
     walked group is linear (``a = I``, no V written); ``ready`` (in, optional): how many
     of the walk's tiles have their psum word written (the psum unit's ``written``): the
     walk holds, issuing nothing, while its next neuron's tile is not among them, so it
-    can start with the psum pass and trail it; without it every tile is ready."""
+    can start with the psum pass and trail it; without it every tile is ready;
+    ``every_event`` (optional): ``True``, or an input that says so for the walked group:
+    every neuron is written to the event list, ±0 too (a dense input list, whose psum
+    pass starts before the walk ends and reads entry ``e`` as the ``e``-th neuron);
+    without it only the non-zero ones are."""
     # the side of each interface this unit drives (no locals: MyHDL names signals after the block's locals)
     p.take("reader", "neuron_unit")
     v.take("user", "neuron_unit")
@@ -352,10 +357,28 @@ def neuron_unit(
     parts.append(tag_line(clk, tag_d, tag_s, done_s, K))
 
     count = Signal(intbv(0)[geo.count_bits :])
+    event = Signal(bool(0))  # the neuron at D goes into the event list
+    if every_event is None:
+
+        @always_comb
+        def is_event():
+            event.next = tag_d[nb + 1] and a_d[15:0] != 0  # ±0 is no event
+
+    elif every_event is True:
+
+        @always_comb
+        def is_event():
+            event.next = tag_d[nb + 1]
+
+    else:
+
+        @always_comb
+        def is_event():
+            event.next = tag_d[nb + 1] and (every_event or a_d[15:0] != 0)
 
     @always_comb
     def outputs():
-        ev.we.next = tag_d[nb + 1] and a_d[15:0] != 0  # ±0 is no event
+        ev.we.next = event
         ev.waddr.next = count[nb:]
         ev.wdata.next = concat(tag_d[nb:0], a_d)
         act.we.next = tag_d[nb + 1]
@@ -371,10 +394,10 @@ def neuron_unit(
     def events():
         if start and not busy:
             count.next = 0
-        elif tag_d[nb + 1] and a_d[15:0] != 0:
+        elif event:
             count.next = count + 1
 
-    parts += [outputs, events]
+    parts += [is_event, outputs, events]
     return parts
 
 

@@ -48,7 +48,11 @@ ONE = 0x3C00
 
 @dataclasses.dataclass(frozen=True)
 class PsumGeometry(EngineGeometry):
-    """Elaboration constants of the psum unit, for every layer it computes."""
+    """Elaboration constants of the psum unit, for every layer it computes. ``dense``:
+    whether layer 0's event list holds every input, zero or not (``NetworkConfig.dense_input``):
+    its count is then ``n_in``, not the producer's, and an event of value ±0 adds +0."""
+
+    dense: bool = False
 
     @classmethod
     def layer(
@@ -128,8 +132,11 @@ def psum_unit(
 ):
     """Ports: ``clk``; ``start`` (in, pulse) with ``layer`` (in: which layer),
     ``current`` (out: the layer of the run in progress, held until the next start),
-    ``n_events`` (in: events in the list, sampled with ``start``); ``ev``: the event list's read port
-    (``rdata`` = ``{j, a}``); ``w``: the weights' read port (one ``16*P``-bit word);
+    ``n_events`` (in: events in the list, sampled with ``start``; a ``dense`` layer 0
+    has ``n_in``, and its list may still be being written: event ``e`` must be there
+    ``e * k`` cycles after the first slot, which a walk that writes one per cycle
+    keeps); ``ev``: the event list's read port (``rdata`` = ``{j, a}``); ``w``: the
+    weights' read port (one ``16*P``-bit word);
     ``res``: the results' write port (one tile's sums); ``done`` (out, pulse with
     the last result); ``written`` (out, optional): the tiles whose sums are written since
     the last start, a register (the tiles are written in ascending order, each once, so
@@ -146,6 +153,7 @@ def psum_unit(
     LAST_TILE = tuple(geo.tiles_of(l) - 1 for l in range(geo.layers))
     LAST_GROUP = tuple(geo.groups_of(l) - 1 for l in range(geo.layers))
     N_IN = tuple(geo.n_in_of(l) for l in range(geo.layers))
+    DENSE, N_IN0 = int(geo.dense), geo.n_in_of(0)  # a dense layer 0 lists every input
     GROUP_ROWS = tuple(K * geo.n_in_of(l) for l in range(geo.layers))
 
     # A: the sequencer. tile = group*k + slot and row = tile*n_in are kept as
@@ -197,8 +205,12 @@ def psum_unit(
                 last_group.next = LAST_GROUP[layer]
                 n_in.next = N_IN[layer]
                 group_rows.next = GROUP_ROWS[layer]
-                events.next = n_events
-                empty.next = n_events == 0
+                if DENSE == 1 and layer == 0:
+                    events.next = N_IN0
+                    empty.next = 0
+                else:
+                    events.next = n_events
+                    empty.next = n_events == 0
         elif s != K - 1:
             s.next = s + 1
             tile.next = tile + 1
@@ -245,7 +257,11 @@ def psum_unit(
     # C: the weight word arrives, R cycles after B; multiply (or bypass spikes)
     @always(clk.posedge)
     def to_c():
-        flags_b1.next = tag_b[len(tag_b) : rb]
+        slot_flags = intbv(0)[5 + tb :]  # (a name no signal of the top has: Verilog would hide it)
+        slot_flags[:] = tag_b[len(tag_b) : rb]
+        if DENSE == 1 and ev.rdata[15:0] == 0:  # an input of ±0 (dense lists hold them): +0, the dummy's term
+            slot_flags[tb] = 1
+        flags_b1.next = slot_flags
         a_b1.next = ev.rdata[16:0]
         spike_b1.next = ev.rdata[16:0] == ONE
 

@@ -292,17 +292,49 @@ def test_driver_rejects_bad_input():
         acc.step(np.zeros((1, 3), F16))
 
 
+# a dense input (NetworkConfig.dense_input): layer 0's pass visits every input, ±0, inf and
+# NaN among them ("mixed"), from the input stage's first listing; the same numbers, and the
+# cycles of fireflyp.cycles. Cases: a shared neuron unit, add 1 / mul 0 (the listing's
+# tightest margin), a unit per kind with the input stage alone on the linear one, L = 1
+DENSE = [
+    ([3, 5, 2], ["lif", "linear"], HardwareConfig(lanes=2)),
+    ([6, 9, 4], ["lif", "linear"], HardwareConfig(lanes=2, add_latency=1, mul_latency=0)),
+    ([5, 7, 3], ["lif", "lif"], HardwareConfig(lanes=3, add_latency=3, mul_latency=1)),
+    ([4, 3], ["lif"], HardwareConfig(lanes=2)),
+]
+
+
+@pytest.mark.parametrize("case", range(len(DENSE)))
+@pytest.mark.parametrize("backend", ["myhdl", "icarus"], indirect=True)
+def test_a_dense_input(case, backend):
+    sizes, neurons, hw = DENSE[case]
+    net, coeffs, rng = _net(sizes, seed=40 + case, neurons=neurons, dense_input=True)
+    _check(net, coeffs, rng, hw, backend, steps=3, kind="mixed")
+
+
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_ant_on_the_board_default_with_a_dense_input(backend):
+    net, coeffs, rng = _net(ant_net().sizes, seed=41, dense_input=True)
+    hw = board_hardware()
+    _check(net, coeffs, rng, hw, backend, steps=3, kind="values")
+    _check(net, coeffs, rng, hw, backend, steps=4, kind="mixed", state_every_step=False)
+    for sizes, neurons, small in DENSE:
+        net, coeffs, rng = _net(sizes, seed=42, neurons=neurons, dense_input=True)
+        _check(net, coeffs, rng, dataclasses.replace(small, mem_latency=2, start_register=True), backend, steps=3)
+
+
 @pytest.mark.parametrize(
-    "sizes, neurons, lanes, dsp",
+    "sizes, neurons, lanes, dsp, dense",
     [
-        ([6, 10, 3], ["lif", "linear"], 4, False),
-        ([5, 3], ["lif"], 1, False),
-        ([4, 8, 6, 2], ["linear", "lif", "lif"], 3, False),
-        ([6, 10, 3], ["lif", "linear"], 4, True),
+        ([6, 10, 3], ["lif", "linear"], 4, False, False),
+        ([5, 3], ["lif"], 1, False, False),
+        ([4, 8, 6, 2], ["linear", "lif", "lif"], 3, False, False),
+        ([6, 10, 3], ["lif", "linear"], 4, True, False),
+        ([6, 10, 3], ["lif", "linear"], 4, False, True),
     ],
 )
-def test_top_lints_clean(tmp_path, sizes, neurons, lanes, dsp):
-    net = NetworkConfig(sizes=sizes, neurons=neurons)
+def test_top_lints_clean(tmp_path, sizes, neurons, lanes, dsp, dense):
+    net = NetworkConfig(sizes=sizes, neurons=neurons, dense_input=dense)
     design = accelerator_design(AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=lanes, add_on_dsp=dsp)))
     warnings = lint(convert(design, tmp_path))
     serious = [w for w in warnings if not lint_waived(w)]

@@ -24,6 +24,11 @@ def test_json_file_round_trip(tmp_path):
     net = NetworkConfig(sizes=[784, 1024, 10], w_max=4.0, plastic=[True, False])
     net.to_json(path)
     assert NetworkConfig.from_json(path) == net
+    dense = NetworkConfig(sizes=[29, 128, 8], dense_input=True)
+    assert NetworkConfig.from_json(dense.to_json()) == dense != NetworkConfig(sizes=[29, 128, 8])
+    older = dense.to_dict()
+    del older["dense_input"]  # a file from before the field: the sparse list it ran with
+    assert NetworkConfig.from_dict(older).dense_input is False
 
 
 @pytest.mark.parametrize(
@@ -46,6 +51,7 @@ def test_json_file_round_trip(tmp_path):
         (dict(sizes=[4, 2], w_max=-1.0), "w_max=-1.0: must be > 0"),
         (dict(sizes=[4, 2], plastic=[True, True]), "plastic=.*one bool per layer"),
         (dict(sizes=[4, 2], plastic=[1]), r"plastic\[0\]=1: must be true or false"),
+        (dict(sizes=[4, 2], dense_input="yes"), "dense_input='yes': must be true or false"),
     ],
 )
 def test_bad_network_config_names_the_field(kwargs, match):

@@ -132,6 +132,36 @@ def test_the_lower_bound_is_the_update_or_the_serial_forward_passes():
             assert cycles.timestep_cycles(net, hw, active) >= cycles.lower_bound_cycles(net, hw)
 
 
+def test_a_dense_input_hides_the_input_stage_under_layer_0s_pass():
+    import dataclasses
+
+    # the stage lists input 0 at its trace start, max(1, 1 + 2) = 3 cycles after its issue
+    # (the cycle after its start); the pass starts the cycle after: 1 + 3
+    assert cycles.dense_pass_delay(HW) == 4
+    dense = NetworkConfig(sizes=[6, 10, 3], neurons=["lif", "linear"], dense_input=True)
+    sparse = dataclasses.replace(dense, dense_input=False)
+    layer_0 = (2 * 2 * 6 + 6) + (10 + 5) - (1 + 2 * 4)  # every input visited, as in the worst case
+    for active in (None, [6, 10], [0, 10], [2, 4]):  # whatever is non-zero
+        assert cycles.timestep_phases(dense, HW, active, first=True)[0].forward == 4 + layer_0
+    assert cycles.timestep_phases(sparse, HW, first=True)[0].forward == IN6 + layer_0  # 11 - 4 cycles more
+    assert cycles.timestep_phases(sparse, HW, [2, 4], first=True)[0].forward == IN6 + cycles.forward_cycles(
+        6, 10, 2, HW
+    )  # fewer events than inputs: the sparse pass is the shorter one
+    # the walk starts when the stage ends, yet never before the pass has written tile 0
+    # (after the last input's round and the pipeline): the model's "as if started with the pass"
+    for k in (1, 2, 3, 6):
+        for mul in (0, 1, 2, 7):
+            for reads in (1, 2):
+                for lanes in (1, 3, 8):
+                    hw = HardwareConfig(lanes=lanes, add_latency=k, mul_latency=mul, mem_latency=reads)
+                    for n0 in (1, 2, 5, 29, 64):
+                        for n_out in (1, 4, 9, 128):
+                            groups = config.tiles(config.tiles(n_out, lanes), k)
+                            first_write = cycles.psum_cycles(n0, n_out, n0, hw) - (groups - 1) * k * n0 - (k - 1)
+                            walk_start = cycles.input_cycles(n0, hw) - cycles.dense_pass_delay(hw)
+                            assert first_write >= walk_start, (hw, n0, n_out)
+
+
 def test_time_and_rate_conversions():
     hw = HardwareConfig(clock_mhz=200)
     assert cycles.microseconds(1600, hw) == 8.0

@@ -26,7 +26,9 @@ WEIGHT_SCALE = (0.3, 0.1)  # input → hidden, hidden → readout
 
 
 def control_net(input_size: int, action_size: int, controller: str) -> NetworkConfig:
-    """obs → 128 LIF → actions (linear readout), docs/design.md §3; plastic only for ``plastic``."""
+    """obs → 128 LIF → actions (linear readout), docs/design.md §3; plastic only for
+    ``plastic``. Observations are real-valued, so nearly every input is non-zero: the
+    accelerator visits them all (``dense_input``)."""
     plastic = controller == "plastic"
     return NetworkConfig(
         sizes=[input_size, HIDDEN, action_size],
@@ -36,6 +38,7 @@ def control_net(input_size: int, action_size: int, controller: str) -> NetworkCo
         v_reset=0.0,
         w_max=W_MAX if plastic else None,
         plastic=[plastic, plastic],
+        dense_input=True,
     )
 
 
