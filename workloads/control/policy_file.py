@@ -74,6 +74,10 @@ def load_policy(path) -> Policy:
             task, controller, net_dict = meta["task"], meta["controller"], meta["net"]
         except (KeyError, OSError, ValueError, TypeError, zipfile.BadZipFile) as err:
             raise ValueError(f"{path}: not a fireflyp control policy ({type(err).__name__}: {err})") from None
+    if isinstance(net_dict, dict) and "dense_input" not in net_dict:
+        # a file from before the field: its net is a control net, whose observations are
+        # dense (control_net); the field changes how the accelerator is fed, not a number
+        net_dict = {**net_dict, "dense_input": True}
     net = NetworkConfig.from_dict(net_dict, where=f"{path}: meta.net")
     if not isinstance(controller, str) or controller not in CONTROLLERS:
         raise ValueError(f"{path}: controller={controller!r}, expected one of {CONTROLLERS}")
