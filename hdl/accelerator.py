@@ -535,10 +535,10 @@ class _Walk:
     psum words are all there at its start: the input stage), its neuron kind, and whether
     every neuron goes into the event list (a dense input, ``NetworkConfig.dense_input``)."""
 
-    start: Signal
-    done: Signal
+    start: object  # each a myhdl Signal (Signal is a factory function, not a type)
+    done: object
     ports: _NeuronPorts
-    ready: Signal | None
+    ready: object  # or None
     kind: str
     every_event: bool = False
 
