@@ -122,9 +122,9 @@ class Lockstep:
         """One timestep of ``x`` ``(1, n0)`` on both; returns the device's outputs (the
         golden model's are :attr:`golden_outputs`)."""
         t = len(self.steps)
-        sent, received = self.acc.link_words
+        words_before = self.acc.link_words
         y, y_golden = self.acc.step(x), self.golden.step(x)
-        sent, received = (after - before for after, before in zip(self.acc.link_words, (sent, received)))
+        sent, received = (after - before for after, before in zip(self.acc.link_words, words_before))
         self.golden_outputs = y_golden
         net, hw, first = self.golden.net, self.hw, not self._pending
         active = [int(a[0]) for a in self.golden.active_inputs]
