@@ -26,21 +26,27 @@ Artix-7 (``HardwareConfig()``'s P = 16, 4 pairs), at 200 MHz:
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 
 import numpy as np
 
 from fireflyp import cycles
-from fireflyp.config import HardwareConfig, NetworkConfig, ant_net, board_hardware
+from fireflyp.config import HardwareConfig, NetworkConfig, board_hardware
 from fireflyp.cosim.accelerator import Accelerator
 from fireflyp.cosim.accelerator_check import random_inputs
 from fireflyp.golden import Golden, random_coeffs
 from fireflyp.provenance import write_result
 
 PAPER_CONTROL_US, PAPER_FPS = 8.0, 32.0
-# the deployed controllers: observation + target encoding, 128 LIF, one output per actuator
-CONTROL = {"ant": ant_net().sizes, "halfcheetah": [18, 128, 6]}
+# the shipped controllers' tasks: their nets are the policy files' (observation + target
+# encoding, 128 LIF, one output per actuator, a dense input list)
+CONTROL = {"ant": "ant_dir", "halfcheetah": "halfcheetah_vel"}
+
+
+def shipped_net(task: str) -> NetworkConfig:
+    from fireflyp.workloads.control.policy_file import load_policy, shipped_policy
+
+    return load_policy(shipped_policy(task, "plastic")).net
 
 
 def fully_active_step(net: NetworkConfig, hw: HardwareConfig, steps: int = 4) -> dict:
@@ -63,8 +69,8 @@ def fully_active_step(net: NetworkConfig, hw: HardwareConfig, steps: int = 4) ->
     raise RuntimeError(f"{net.sizes}: no fully active step within {steps} steps")
 
 
-def control_config(name: str, sizes, hw: HardwareConfig, steps: int, seed: int = 0) -> dict:
-    net = dataclasses.replace(ant_net(), sizes=tuple(sizes))  # a control net: LIF, linear readout, dense input
+def control_config(name: str, net: NetworkConfig, hw: HardwareConfig, steps: int, seed: int = 0) -> dict:
+    sizes = list(net.sizes)
     rng = np.random.default_rng(seed)
     coeffs = random_coeffs(net, rng)
     xs = random_inputs(rng, steps, sizes[0], "values")
@@ -140,7 +146,7 @@ def main() -> None:
     parser.add_argument("--json")
     args = parser.parse_args()
     hw = board_hardware() if args.hardware == "board" else HardwareConfig(clock_mhz=200)
-    rows = [control_config(name, sizes, hw, args.steps) for name, sizes in CONTROL.items()]
+    rows = [control_config(name, shipped_net(task), hw, args.steps) for name, task in CONTROL.items()]
     print(
         f"P = {hw.lanes}, {hw.plasticity_pairs} pairs, {hw.clock_mhz:g} MHz; RTL = Verilator model's cycle counter, "
         "steady state"

@@ -4,7 +4,7 @@ netlist, its cycles from the cycle model, and the µs and frames/s at the clock 
 
     python benchmarks/pareto.py [--lanes 4 8 16] [--pairs 1 2 4] [--json docs/results/pareto.json]
 
-Every shape runs the ant controller (29-128-8) with the board default's latencies (FP16
+Every shape runs the ant controller (``fireflyp.config.ant_net``) with the board default's latencies (FP16
 adder 6, multiplier 7, registered block-RAM reads and start lines:
 ``fireflyp.config.board_shape``). Per shape: ``synth_xilinx -family xc7 -flatten`` of the
 converted top (the locked Yosys, one run: its cells are the resources, its ``write_json``
@@ -159,7 +159,10 @@ def main() -> None:
     record = record or provenance()
     grid = [(lanes, pairs) for lanes in args.lanes for pairs in args.pairs]
     version = yosys_version()
-    print(f"{version} synth_xilinx -flatten, ant 29-128-8 at the board default's latencies; {len(done)} shapes kept")
+    print(
+        f"{version} synth_xilinx -flatten, ant {ant_net().shape} at the board default's latencies; "
+        f"{len(done)} shapes kept"
+    )
     for n, (lanes, pairs) in enumerate(grid, 1):
         if (lanes, pairs) not in done:
             done[(lanes, pairs)] = measure(board_shape(lanes, pairs))

@@ -6,7 +6,7 @@ the paper's Table I and the xc7a35t's capacity.
     python benchmarks/resources.py [--lanes 4 8 16] [--pairs 1 2 4] [--beats 1] [--flat]
                                    [--json docs/results/resources.json]
 
-Every configuration is the ant controller (29-128-8, λ = 0.5, trace decay built as
+Every configuration is the ant controller (``fireflyp.config.ant_net``, λ = 0.5, trace decay built as
 a halving). Resources come from :func:`fireflyp.bitstream.yosys.estimate_composed`
 (everything but the FP16 operators synthesised in one run, each operator kind once,
 times its count in the netlist; it agrees with a flat synthesis of a small top,
@@ -169,7 +169,7 @@ def main() -> None:
     args = parser.parse_args()
     board = board_hardware()
     version = yosys_version()
-    print(f"{version} synth_xilinx -family xc7, ant 29-128-8, trace decay as a halving")
+    print(f"{version} synth_xilinx -family xc7, ant {ant_net().shape}, trace decay as a halving")
     rows = []
     for lanes in args.lanes:
         for pairs in args.pairs:

@@ -4,7 +4,7 @@
                                                 [--nets ant mnist] [--configs board p16_pairs4 two_stage]
                                                 [--repeats N] [--json OUT]
 
-For the ant (29-128-8) and MNIST (784-1024-10) nets, on the board default and on
+For the ant (``fireflyp.config.ant_net``) and MNIST (784-1024-10) nets, on the board default and on
 P = 16 with four operator pairs (the fast configuration), in one process so the
 configurations share the machine's state: the model is built or loaded first
 (not timed), then ``--steps`` timesteps of random signed inputs with random

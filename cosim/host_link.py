@@ -23,6 +23,7 @@ import tempfile
 
 import numpy as np
 
+from fireflyp.config import BOARD_BAUD
 from fireflyp.hdl.design import Design
 
 from .backends import VerilatorBackend, VerilatorModel, get_backend
@@ -239,7 +240,7 @@ def line_us(words: float, baud: int) -> float:
     return words * LINE_BITS_PER_WORD / baud * 1e6
 
 
-def open_serial(device: str, baud: int = 1_000_000, timeout: float = 5.0) -> SerialLink:
+def open_serial(device: str, baud: int = BOARD_BAUD, timeout: float = 5.0) -> SerialLink:
     """A :class:`SerialLink` on a real serial port (needs ``pip install pyserial``)."""
     try:
         import serial

@@ -277,6 +277,11 @@ class NetworkConfig(_JsonMixin):
         return self.sizes[layer + 1], self.sizes[layer]
 
     @property
+    def shape(self) -> str:
+        """The layer sizes as one reads them, ``"29-128-8"``."""
+        return "-".join(map(str, self.sizes))
+
+    @property
     def synapses(self) -> int:
         return sum(a * b for a, b in zip(self.sizes[:-1], self.sizes[1:]))
 
@@ -424,14 +429,19 @@ def hardware(source: str | Path | None = None) -> HardwareConfig:
     return HardwareConfig.from_json(source)
 
 
+BOARD_BAUD = 1_000_000
+"""The board's UART rate, 8N1: the default of ``hdl.board.BoardConfig``, ``fireflyp
+bitstream --baud`` and ``cosim.host_link.open_serial`` (200 core cycles a bit at 200 MHz)."""
+
+
 def board_hardware() -> HardwareConfig:
     """The board default: the configuration built for the Cmod A7-35T (xc7a35t). Its
     shape (P = 8, 2 operator pairs per plasticity lane) is the fastest of the Pareto
     table of docs/resources.md whose Yosys synthesis fits the part; its registers are
     the timing rework's (docs/timing.md): FP16 adder and multiplier at latency 6 and 7,
     block-RAM output registers, registered start lines, so that the static timing
-    estimate reaches 200 MHz (an estimate until Vivado closes timing), where a fully
-    active ant step is answered in 7.7 µs (the paper: 8)."""
+    estimate reaches 200 MHz (an estimate until Vivado closes timing; the µs it gives
+    the ant's steps are in docs/timing.md)."""
     return HardwareConfig(
         lanes=8,
         plasticity_pairs=2,

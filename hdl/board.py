@@ -25,6 +25,8 @@ import dataclasses
 
 from myhdl import Signal, always, always_comb, block, intbv
 
+from fireflyp import config
+
 from .accelerator import AcceleratorGeometry, accelerator
 from .ports import Stream
 from .uart import uart_bridge
@@ -68,7 +70,7 @@ class Mmcm:
 @dataclasses.dataclass(frozen=True)
 class BoardConfig:
     core_mhz: float = 200.0
-    baud: int = 1_000_000
+    baud: int = config.BOARD_BAUD
     clock_in_mhz: float = 12.0
 
     @property

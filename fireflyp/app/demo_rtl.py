@@ -21,7 +21,7 @@ def control_cosim(hw: HardwareConfig, steps: int = 5, seed: int = 0) -> dict:
         ANT, coeffs, hw, "verilator", random_inputs(rng, steps, ANT.sizes[0], "values"), state_every_step=False
     )
     return {
-        "net": "ant " + "-".join(map(str, ANT.sizes)),
+        "net": "ant " + ANT.shape,
         "steps": steps,
         "ok": result.ok,
         "divergence": str(result.divergence or ""),

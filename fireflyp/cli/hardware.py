@@ -273,7 +273,7 @@ def _cmd_cosim(args) -> int:
             print(f"wrote {write_result(args.json, record)}")
         if args.junit:
             print(f"wrote {write_junit(args.junit, record)}")
-    sizes = "-".join(map(str, net.sizes))
+    sizes = net.shape
     if result.ok:
         print(
             f"{sizes} on {args.backend}, {args.steps} timesteps: outputs, W, V, traces bit-identical to the golden "
@@ -379,7 +379,10 @@ def _report(results, *, vivado=None, top=None, out=None) -> int:
 
 
 def add_parsers(sub) -> None:
+    from ..config import BOARD_BAUD, ant_net
     from ..cosim.backends import BACKENDS  # the registry of simulators: the only list of their names
+
+    net_help = f"NetworkConfig JSON (default: the ant controller, {ant_net().shape})"
 
     info = sub.add_parser("info", help="versions, simulators found, cache paths")
     info.set_defaults(func=_cmd_info)
@@ -401,7 +404,7 @@ def add_parsers(sub) -> None:
     demo.set_defaults(func=_cmd_demo)
 
     co = sub.add_parser("cosim", help="run the accelerator RTL beside the golden model on random inputs")
-    co.add_argument("--net", type=config_source, help="NetworkConfig JSON (default: the ant controller, 29-128-8)")
+    co.add_argument("--net", type=config_source, help=net_help)
     co.add_argument("--hw", type=config_source, help=BOARD_HW_HELP)
     co.add_argument("--backend", choices=BACKENDS, default="verilator")
     co.add_argument("--steps", type=positive, default=5)
@@ -423,10 +426,10 @@ def add_parsers(sub) -> None:
         help="Verilog, XDC and Vivado Tcl for the Cmod A7-35T; runs Vivado if present "
         f"(exit {EXIT_NO_VIVADO} when it is not)",
     )
-    bit.add_argument("--net", type=config_source, help="NetworkConfig JSON (default: the ant controller, 29-128-8)")
+    bit.add_argument("--net", type=config_source, help=net_help)
     bit.add_argument("--hw", default=None, type=config_source, help=BOARD_HW_HELP)
     bit.add_argument("--out", required=True, help="build folder", type=output_folder)
-    bit.add_argument("--baud", type=positive, default=1_000_000, help="UART baud rate (default 1 000 000)")
+    bit.add_argument("--baud", type=positive, default=BOARD_BAUD, help=f"UART baud rate (default {BOARD_BAUD:,})")
     bit.set_defaults(func=_cmd_bitstream)
     rep = sub.add_parser("report", help="our measured figures beside the paper's, each with its source")
     rep.add_argument(
@@ -454,9 +457,7 @@ def add_parsers(sub) -> None:
             choices=[*UNITS, "accelerator", "board"],
             help="an FP16 unit, the whole accelerator, or the Cmod A7 board top around it",
         )
-        cmd.add_argument(
-            "--net", type=config_source, help="accelerator: NetworkConfig JSON (default: the ant controller, 29-128-8)"
-        )
+        cmd.add_argument("--net", type=config_source, help=f"accelerator: {net_help}")
         cmd.add_argument("--hw", type=config_source, help=f"accelerator: {BOARD_HW_HELP}")
         cmd.add_argument(
             "--latency", type=operator_latency, default=None, help="pipeline registers (default: the unit's)"
