@@ -65,9 +65,7 @@ def run_psum(geo: PsumGeometry, weights: np.ndarray, a: np.ndarray, backend: str
         rows.append((1, 1, e, (int(index) << 16) | int(a.view(np.uint16)[index]), 0, 0))
     start_at = len(rows)
     rows.append((0, 0, 0, 0, 1, 0))
-    budget = (
-        geo.groups * geo.add_latency * max(len(events), 1) + 2 * geo.mem_latency + geo.mul_latency + geo.add_latency + 8
-    )
+    budget = geo.groups * geo.width * max(len(events), 1) + 2 * geo.mem_latency + geo.mul_latency + geo.add_latency + 8
     rows.extend([(0, 0, 0, 0, 0, 0)] * budget)
     read_at = len(rows)
     rows.extend((0, 0, 0, 0, 0, t) for t in range(geo.tiles))

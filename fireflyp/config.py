@@ -340,6 +340,15 @@ class HardwareConfig(_JsonMixin):
         one DSP48E1 more per adder for a few LUTs and flip-flops fewer; on the board
         default 1 % of its LUTs and a lower estimated clock (176 against 202 MHz), so
         off by default (docs/timing.md).
+    wide_groups : bool
+        The psum unit's tile groups (the tiles one pass interleaves: each event visits
+        every tile of a group, one a cycle, before the next event) as wide as makes the
+        layer's pass shortest (``fireflyp.cycles.group_width``) instead of the adder's latency
+        ``add_latency``: a group of ``m`` tiles keeps its running sums circulating through
+        ``m - add_latency`` registers per lane behind the adder. A layer of 16 tiles at
+        latency 6 then runs two groups of 8 (16 slots an event) instead of three of 6
+        (18 slots, two of them empty); its neuron walk, which trails the pass group by
+        group, is left a larger last group (docs/cycles.md).
     """
 
     lanes: int = 16
@@ -353,6 +362,7 @@ class HardwareConfig(_JsonMixin):
     coeff_beats: int = 1
     start_register: bool = False
     add_on_dsp: bool = False
+    wide_groups: bool = False
 
     def __post_init__(self) -> None:
         bounds = {
@@ -369,7 +379,7 @@ class HardwareConfig(_JsonMixin):
         if isinstance(mul, bool) or not isinstance(mul, (int, np.integer)) or not 0 <= mul <= MAX_OPERATOR_LATENCY:
             _fail("mul_latency", mul, f"must be an integer from 0 to {MAX_OPERATOR_LATENCY}")
         object.__setattr__(self, "mul_latency", int(mul))
-        for name in ("trace_halving", "start_register", "add_on_dsp"):
+        for name in ("trace_halving", "start_register", "add_on_dsp", "wide_groups"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 _fail(name, getattr(self, name), "must be true or false")
             object.__setattr__(self, name, bool(getattr(self, name)))

@@ -11,9 +11,11 @@ Engines, per weight layer with ``n_in`` inputs, ``n_out`` outputs and ``P`` lane
   of ``P`` neurons, one per lane. A psum accumulates sequentially (the numeric
   contract forbids reassociation), so a lane can add into the same neuron only
   once per adder latency ``k``; the psum unit therefore interleaves groups of
-  ``k`` tiles, one tile per cycle, and visits only the non-zero inputs (events).
-  Each group costs ``k`` cycles per event (bubbles where the last group has fewer
-  than ``k`` tiles), and at least one event slot even when no input is active.
+  ``k`` tiles (or, with ``HardwareConfig.wide_groups``, of :func:`group_width`
+  ``m >= k``, the sums circulating through ``m - k`` registers more), one tile per
+  cycle, and visits only the non-zero inputs (events). Each group costs its width in
+  cycles per event (bubbles where the last group has fewer tiles), and at least one
+  event slot even when no input is active.
   The neuron unit starts with the psum unit and walks the neurons one per cycle
   (neuron dynamics, trace update, the next layer's event list in ascending order),
   each tile as soon as its sums are written, so it trails the pass: a group's tiles are
@@ -95,7 +97,8 @@ def dense_pass_delay(hw: HardwareConfig) -> int:
     """With a dense input (``NetworkConfig.dense_input``): from the input stage's start to
     layer 0's psum pass. The stage issues input ``e`` in cycle ``1 + e`` and lists it at its
     trace start; the pass starts the cycle after input 0 is listed and reads entry ``e``
-    ``e * k`` cycles after entry 0, so every entry is there before it is read."""
+    ``e * m`` cycles after entry 0 (``m >= k``, :func:`group_width`), so every entry is
+    there before it is read."""
     return 1 + trace_start(hw, "linear")
 
 
@@ -118,41 +121,75 @@ def _rule_schedule(hw: HardwareConfig) -> RuleSchedule:
 # --- per-engine cycle counts -----------------------------------------------------------
 
 
-def _psum_issue(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
+def group_width(n_in: int, n_out: int, hw: HardwareConfig) -> int:
+    """Tiles per group of a layer's psum pass: the adder's latency ``k`` (a tile's running
+    sum comes back from the adder just when the slot of its next event comes), or with
+    ``hw.wide_groups`` :func:`wide_group_width`. The one place the width is chosen, for
+    this model and the RTL (``hdl/psum.py``)."""
+    if not hw.wide_groups:
+        return hw.add_latency
+    return wide_group_width(n_in, n_out, hw.lanes, hw.add_latency)
+
+
+def wide_group_width(n_in: int, n_out: int, lanes: int, add_latency: int) -> int:
+    """The width ``m >= k`` that makes a layer's forward pass shortest when every input is
+    an event (the worst case, and a dense input's every case): a pass issues
+    ``ceil(T / m) * m`` slots an event for ``T`` tiles, and its neuron walk hides under it
+    all but what :func:`walk_overlap` leaves, so wider groups leave fewer empty slots in
+    the last group and more of the walk behind the pass. The smallest such ``m`` is taken
+    (the fewest registers); ``k`` where the layer has no more than ``k`` tiles."""
+    k, layer_tiles = add_latency, config.tiles(n_out, lanes)
+    if layer_tiles <= k:
+        return k
+
+    def pass_cost(m: int) -> int:  # the terms of forward_cycles that depend on m
+        return _slots(layer_tiles, m, n_in) - _hidden_walk(layer_tiles, m, n_in, lanes)
+
+    return min(range(k, layer_tiles + 1), key=lambda m: (pass_cost(m), m))
+
+
+def _slots(layer_tiles: int, width: int, active: int) -> int:
+    """Slots a pass issues: its tiles in groups of ``width``, each group ``width`` slots an event."""
+    return config.tiles(layer_tiles, width) * width * max(active, 1)
+
+
+def _hidden_walk(layer_tiles: int, width: int, active: int, lanes: int) -> int:
+    return (width - 1) + (config.tiles(layer_tiles, width) - 1) * width * min(max(active, 1), lanes)
+
+
+def psum_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, width: int | None = None) -> int:
+    """Cycles of one layer's psum unit, ``start`` to ``done``, with ``active`` events, its
+    tiles in groups of ``width`` (default: :func:`group_width`)."""
     if not 0 <= active <= n_in:
         raise ValueError(f"active={active}: must be between 0 and n_in={n_in}")
-    tiles = config.tiles(n_out, hw.lanes)
-    k = hw.add_latency
-    return config.tiles(tiles, k) * k * max(active, 1)  # tiles in groups of k
-
-
-def psum_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
-    """Cycles of one layer's psum unit, ``start`` to ``done``, with ``active`` events."""
-    return _psum_issue(n_in, n_out, active, hw) + psum_latency(hw)
+    width = group_width(n_in, n_out, hw) if width is None else width
+    return _slots(config.tiles(n_out, hw.lanes), width, active) + psum_latency(hw)
 
 
 def forward_cycles(n_in: int, n_out: int, active: int, hw: HardwareConfig, neuron: str = "lif") -> int:
     """Cycles of one layer's forward engine with ``active`` non-zero inputs: the psum
     unit and the neuron unit, started together, the walk trailing the pass
     (:func:`walk_overlap`)."""
-    return psum_cycles(n_in, n_out, active, hw) + neuron_cycles(n_out, hw, neuron) - walk_overlap(n_out, active, hw)
+    return (
+        psum_cycles(n_in, n_out, active, hw) + neuron_cycles(n_out, hw, neuron) - walk_overlap(n_in, n_out, active, hw)
+    )
 
 
-def walk_overlap(n_out: int, active: int, hw: HardwareConfig) -> int:
+def walk_overlap(n_in: int, n_out: int, active: int, hw: HardwareConfig) -> int:
     """How much of the neuron walk hides under its layer's psum pass. The pass writes
-    tile ``s`` of group ``g`` (of ``G``, ``k`` tiles each) ``(G - 1 - g) * k * E + (k - 1 - s)``
-    cycles before its last write (``E = max(active, 1)`` events, ``k`` slots each), and the
-    walk issues a neuron once its tile is written (the cycle after), ``P`` neurons per
-    tile; it waits only at a group's first tile. Its last neuron goes out ``max_g`` of
-    (group ``g``'s first write, plus the neurons from ``g``'s first on), which is earlier
-    than a walk started after the pass by ``k - 1 + (G - 1) * k * min(E, P)``: a group of
-    ``k * P`` neurons is walked while the next group's ``k * E`` slots issue, so the walk
-    keeps up with the pass (``E >= P``: it waits at every group and only the last
-    group's walk is left after the pass) or runs free once group 0 is written (``E < P``).
-    Pinned by the RTL (``hdl/neuron.py``'s ``ready``, ``hdl/psum.py``'s ``written``)."""
-    k = hw.add_latency
-    groups = config.tiles(config.tiles(n_out, hw.lanes), k)
-    return (k - 1) + (groups - 1) * k * min(max(active, 1), hw.lanes)
+    tile ``s`` of group ``g`` (of ``G``, ``m`` tiles each: :func:`group_width`)
+    ``(G - 1 - g) * m * E + (m - 1 - s)`` cycles before its last write (``E = max(active, 1)``
+    events, ``m`` slots each), and the walk issues a neuron once its tile is written (the
+    cycle after), ``P`` neurons per tile; it waits only at a group's first tile. Its last
+    neuron goes out ``max_g`` of (group ``g``'s first write, plus the neurons from ``g``'s
+    first on), which is earlier than a walk started after the pass by
+    ``m - 1 + (G - 1) * m * min(E, P)``: a group of ``m * P`` neurons is walked while the
+    next group's ``m * E`` slots issue, so the walk keeps up with the pass (``E >= P``: it
+    waits at every group and only the last group's walk is left after the pass) or runs
+    free once group 0 is written (``E < P``). Pinned by the RTL (``hdl/neuron.py``'s
+    ``ready``, ``hdl/psum.py``'s ``written``)."""
+    layer_tiles = config.tiles(n_out, hw.lanes)
+    return _hidden_walk(layer_tiles, group_width(n_in, n_out, hw), active, hw.lanes)
 
 
 def _update_issue(n_in: int, n_out: int, hw: HardwareConfig) -> int:

@@ -29,7 +29,7 @@ import dataclasses
 
 from myhdl import ConcatSignal, Signal, always, always_comb, block, concat, intbv
 
-from fireflyp import config
+from fireflyp import config, cycles
 
 from .glue import (
     _busy,
@@ -73,6 +73,7 @@ class AcceleratorGeometry:
     start_register: bool = False  # the scheduler's start lines from a register (one cycle more per phase)
     add_on_dsp: bool = False  # every FP16 adder's alignment and sum on a DSP48E1
     dense_input: bool = False  # layer 0's psum visits every input, from the input stage's first (NetworkConfig)
+    wide_groups: bool = False  # the psum unit's groups as wide as shortens each pass (HardwareConfig)
 
     @classmethod
     def from_configs(cls, net, hw) -> "AcceleratorGeometry":
@@ -96,6 +97,7 @@ class AcceleratorGeometry:
             hw.start_register,
             hw.add_on_dsp,
             net.dense_input,
+            hw.wide_groups,
         )
 
     def __post_init__(self):
@@ -141,7 +143,15 @@ class AcceleratorGeometry:
             self.mem_latency,
             add_on_dsp=self.add_on_dsp,
             dense=self.dense_input,
+            widths=self.group_widths,
         )
+
+    @property
+    def group_widths(self) -> tuple:
+        """Each layer's psum group width (``fireflyp.cycles.group_width``); empty: the adder's latency."""
+        if not self.wide_groups:
+            return ()
+        return tuple(cycles.wide_group_width(n_in, n_out, self.lanes, self.add_latency) for n_in, n_out in self.shapes)
 
     @property
     def plasticity(self) -> PlasticityGeometry:
@@ -166,6 +176,7 @@ class AcceleratorGeometry:
             f"{f'_c{self.coeff_beats}' if self.coeff_beats > 1 else ''}"
             f"{f'_d{self.mem_latency}' if self.mem_latency > 1 else ''}{'_s' if self.start_register else ''}"
             f"{'_dspadd' if self.add_on_dsp else ''}{'_dense' if self.dense_input else ''}"
+            f"{'_wide' if self.wide_groups else ''}"
         )
 
 

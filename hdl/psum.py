@@ -4,9 +4,11 @@ Output neurons are grouped into tiles of ``P`` (tile ``t`` holds neurons
 ``t*P .. t*P+P-1``, one per lane). Each psum is a sequential chain of FP16 adds over
 the non-zero inputs in ascending order (the numeric contract forbids reordering), so
 a lane can only add into a given neuron once per adder latency ``k``. The unit
-therefore interleaves ``k`` tiles: in a group of ``k`` tiles, cycle ``c`` serves
-tile ``c mod k`` with event ``c div k``, and each adder's output feeds straight back
-into its own input ``k`` cycles later. Events whose value is exactly 1.0 (spikes)
+therefore interleaves a group of ``m >= k`` tiles (``PsumGeometry.widths``, per layer;
+``k`` unless ``HardwareConfig.wide_groups``): cycle ``c`` serves tile ``c mod m`` with
+event ``c div m``, and each adder's output feeds back into its own input ``m`` cycles
+after it went in, straight from the adder where ``m = k``, else through ``m - k``
+registers behind it (``_circulation``). Events whose value is exactly 1.0 (spikes)
 bypass the multiplier (the weight itself is the product, delayed to match).
 
 Pipeline (one issue per cycle; ``R`` = ``mem_latency``, the block RAMs' read latency)::
@@ -18,7 +20,7 @@ Pipeline (one issue per cycle; ``R`` = ``mem_latency``, the block RAMs' read lat
     E  final sum of a tile           -> result write; ``done`` with the last add_latency after D
 
 From ``start`` (sampled at a rising edge) to ``done`` takes
-``groups * k * max(events, 1) + 2 * R + mul_latency + add_latency`` cycles, which is
+``groups * m * max(events, 1) + 2 * R + mul_latency + add_latency`` cycles, which is
 :func:`fireflyp.cycles.psum_cycles`. With no events each group still issues one
 slot, of +0 products, so every neuron's sum is +0.
 
@@ -37,7 +39,7 @@ from fireflyp import config
 
 from .fp16 import _delay_line, stage
 from .operators import fp_add, fp_mul
-from .lanes import lane_slice
+from .lanes import lane_slice, select_by
 from .geometry import EngineGeometry
 from .memory import address_bits
 from .ports import ReadPort, WritePort
@@ -50,19 +52,48 @@ ONE = 0x3C00
 class PsumGeometry(EngineGeometry):
     """Elaboration constants of the psum unit, for every layer it computes. ``dense``:
     whether layer 0's event list holds every input, zero or not (``NetworkConfig.dense_input``):
-    its count is then ``n_in``, not the producer's, and an event of value ±0 adds +0."""
+    its count is then ``n_in``, not the producer's, and an event of value ±0 adds +0.
+    ``widths``: each layer's tiles per group, ``>= add_latency`` (``fireflyp.cycles.group_width``);
+    empty: the adder's latency for every layer."""
 
     dense: bool = False
+    widths: tuple = ()
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.widths and (len(self.widths) != self.layers or min(self.widths) < self.add_latency):
+            raise ValueError(
+                f"widths={list(self.widths)}: one per layer ({self.layers}), none below add_latency={self.add_latency}"
+            )
 
     @classmethod
     def layer(
-        cls, n_in: int, n_out: int, lanes: int, add_latency: int = 2, mul_latency: int = 2, mem_latency: int = 1
+        cls,
+        n_in: int,
+        n_out: int,
+        lanes: int,
+        add_latency: int = 2,
+        mul_latency: int = 2,
+        mem_latency: int = 1,
+        width: int | None = None,
     ) -> "PsumGeometry":
-        """A unit for one layer (the unit tests' geometry)."""
-        return cls(((n_in, n_out),), lanes, add_latency, mul_latency, mem_latency)
+        """A unit for one layer (the unit tests' geometry); ``width``: its tiles per group."""
+        widths = () if width is None else (width,)
+        return cls(((n_in, n_out),), lanes, add_latency, mul_latency, mem_latency, widths=widths)
+
+    def width_of(self, layer: int) -> int:
+        """Tiles per group: the slots each event takes in a group, and how many cycles a
+        tile's running sum circulates before its next event's slot (the adder's latency,
+        then ``width - add_latency`` registers)."""
+        return self.widths[layer] if self.widths else self.add_latency
+
+    @property
+    def circulates(self) -> bool:
+        """Whether some layer's sums circulate through registers behind the adder."""
+        return any(self.width_of(l) > self.add_latency for l in range(self.layers))
 
     def groups_of(self, layer: int) -> int:
-        return config.tiles(self.tiles_of(layer), self.add_latency)
+        return config.tiles(self.tiles_of(layer), self.width_of(layer))
 
     @property
     def event_bits(self) -> int:
@@ -78,14 +109,19 @@ class PsumGeometry(EngineGeometry):
 
     @property
     def tile_bits(self) -> int:
-        """Wide enough for ``base + k`` after the last group."""
-        return self.largest(lambda l: self.groups_of(l) * self.add_latency).bit_length()
+        """Wide enough for ``base + width`` after the last group."""
+        return self.largest(lambda l: self.groups_of(l) * self.width_of(l)).bit_length()
 
     @property
     def row_bits(self) -> int:
         """Width of a weight-word address as the unit computes it (tile*n_in + j)."""
-        rows = self.largest(lambda l: self.groups_of(l) * self.add_latency * self.n_in_of(l))
+        rows = self.largest(lambda l: self.groups_of(l) * self.width_of(l) * self.n_in_of(l))
         return max(rows.bit_length(), self.event_bits + 1)
+
+    @property
+    def width(self) -> int:
+        self._only()
+        return self.width_of(0)
 
     # the one layer of a unit-test geometry
     def _only(self):
@@ -134,7 +170,7 @@ def psum_unit(
     ``current`` (out: the layer of the run in progress, held until the next start),
     ``n_events`` (in: events in the list, sampled with ``start``; a ``dense`` layer 0
     has ``n_in``, and its list may still be being written: event ``e`` must be there
-    ``e * k`` cycles after the first slot, which a walk that writes one per cycle
+    ``e * m`` cycles after the first slot (m: the group width), which a walk that writes one per cycle
     keeps); ``ev``: the event list's read port (``rdata`` = ``{j, a}``); ``w``: the
     weights' read port (one ``16*P``-bit word);
     ``res``: the results' write port (one tile's sums); ``done`` (out, pulse with
@@ -149,19 +185,33 @@ def psum_unit(
     K, P, R = geo.add_latency, geo.lanes, geo.mem_latency
     tb, eb, cb = geo.tile_bits, geo.event_bits, geo.count_bits
     rb, gb = geo.row_bits, geo.group_bits
-    # per layer, latched at start: last tile, last group, n_in, and the row step of a group
+    # per layer, latched at start: last tile, last group, n_in, the row step of a group,
+    # and where the layers' group widths differ, the width and its last slot
     LAST_TILE = tuple(geo.tiles_of(l) - 1 for l in range(geo.layers))
     LAST_GROUP = tuple(geo.groups_of(l) - 1 for l in range(geo.layers))
     N_IN = tuple(geo.n_in_of(l) for l in range(geo.layers))
     DENSE, N_IN0 = int(geo.dense), geo.n_in_of(0)  # a dense layer 0 lists every input
-    GROUP_ROWS = tuple(K * geo.n_in_of(l) for l in range(geo.layers))
+    WIDTHS = tuple(geo.width_of(l) for l in range(geo.layers))
+    GROUP_ROWS = tuple(WIDTHS[l] * geo.n_in_of(l) for l in range(geo.layers))
+    W = max(WIDTHS)
+    one_width = len(set(WIDTHS)) == 1
+    LAST_SLOTS = tuple(w - 1 for w in WIDTHS)
+    # how long each layer's sums circulate behind the adder before their next slot; a
+    # layer with more than one delay picks it by ``delay_pick`` (0: straight from the adder)
+    DELAYS = tuple(w - K for w in WIDTHS)
+    DELAY_PICKS = tuple(sorted(set(d for d in DELAYS if d)))
+    PICK = tuple(DELAY_PICKS.index(d) if d else 0 for d in DELAYS)
+    CIRCULATES = tuple(int(d > 0) for d in DELAYS)
 
     # A: the sequencer. tile = group*k + slot and row = tile*n_in are kept as
     # counters, so no multiplier is needed to address the weights.
     busy = Signal(bool(0))
     g = Signal(intbv(0)[gb:])
     e = Signal(intbv(0)[cb:])  # event index, as wide as the event count
-    s = Signal(intbv(0)[address_bits(K) :])
+    s = Signal(intbv(0)[address_bits(W) :])
+    last_slot, width = W - 1, W  # the pass's group width and its last slot: constants where all agree
+    if not one_width:
+        last_slot, width = Signal(intbv(W - 1)[address_bits(W) :]), Signal(intbv(W)[tb:])
     base, tile = Signal(intbv(0)[tb:]), Signal(intbv(0)[tb:])
     group_row, row = Signal(intbv(0)[rb:]), Signal(intbv(0)[rb:])
     last_tile, last_group = Signal(intbv(0)[tb:]), Signal(intbv(0)[gb:])
@@ -184,7 +234,7 @@ def psum_unit(
         valid_a.next = busy and tile <= last_tile
         first_a.next = e == 0
         last_a.next = at_last
-        final_a.next = busy and s == K - 1 and at_last and g == last_group
+        final_a.next = busy and s == last_slot and at_last and g == last_group
         dummy_a.next = empty
 
     @always(clk.posedge)
@@ -211,7 +261,7 @@ def psum_unit(
                 else:
                     events.next = n_events
                     empty.next = n_events == 0
-        elif s != K - 1:
+        elif s != last_slot:
             s.next = s + 1
             tile.next = tile + 1
             row.next = row + n_in
@@ -227,8 +277,8 @@ def psum_unit(
                 e1.next = 1
                 if g != last_group:
                     g.next = g + 1
-                    base.next = base + K
-                    tile.next = base + K
+                    base.next = base + width
+                    tile.next = base + width
                     group_row.next = group_row + group_rows
                     row.next = group_row + group_rows
                 else:
@@ -245,12 +295,12 @@ def psum_unit(
     # B: the event arrives; address the weight word
     @always_comb
     def stage_b():
+        # the address is formed only for a valid slot: after a pass the tag keeps its last
+        # row, and the next layer's event beside it may overflow what a valid slot needs
         j = intbv(0)[rb:]
-        addr = intbv(0)[rb:]
         j[:] = concat(intbv(0)[rb - eb :], ev.rdata[eb + 16 : 16])
-        addr[:] = tag_b[rb:0] + j
         if tag_b[VALID_B] and not tag_b[DUMMY_B]:
-            w.raddr.next = addr
+            w.raddr.next = tag_b[rb:0] + j
         else:
             w.raddr.next = 0
 
@@ -304,6 +354,27 @@ def psum_unit(
         _delay_line(clk, spike_b1, spike_c, R - 1),
     ]
     spike_before_d = choice_before_d(1)
+    circulating = delay_pick = None
+    if geo.circulates:  # the pass's circulation, latched at start like the layer's other constants
+        circulating = Signal(bool(0))
+        delay_pick = Signal(intbv(0)[address_bits(len(DELAY_PICKS)) :])
+
+        @always(clk.posedge)
+        def pass_circulation():
+            if start and not busy:
+                circulating.next = CIRCULATES[layer]
+                delay_pick.next = PICK[layer]
+
+        parts.append(pass_circulation)
+    if not one_width:
+
+        @always(clk.posedge)
+        def pass_width():
+            if start and not busy:
+                last_slot.next = LAST_SLOTS[layer]
+                width.next = WIDTHS[layer]
+
+        parts.append(pass_width)
     sums = []
     for p in range(P):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
         weight, product, weight_d, term, acc_in, acc = (Signal(intbv(0)[16:]) for _ in range(6))
@@ -317,7 +388,11 @@ def psum_unit(
         parts.append(_delay_line(clk, weight, weight_before_d, geo.mul_latency - late))
         parts.append(_spike_term(weight_before_d, spike_before_d, spike_term))
         parts.append(stage(clk, spike_term, weight_d, bool(late)))
-        parts.append(_lane_accumulate(product, weight_d, take_product, take_acc, acc, term, acc_in))
+        back = None
+        if geo.circulates:
+            back = Signal(intbv(0)[16:])
+            parts.append(_circulation(clk, acc, circulating, delay_pick, DELAY_PICKS, back))
+        parts.append(_lane_accumulate(product, weight_d, take_product, take_acc, acc, term, acc_in, back, circulating))
         parts.append(fp_add(clk, term, acc_in, acc, latency=K, dsp=geo.add_on_dsp))
         sums.append(acc)
     TILE_BITS = len(res.waddr)
@@ -359,19 +434,65 @@ def _spike_term(weight, take_weight, term):
 
 
 @block
-def _lane_accumulate(product, spike_term, take_product, take_acc, acc, term, acc_in):
+def _lane_accumulate(product, spike_term, take_product, take_acc, acc, term, acc_in, back=None, circulating=None):
     """The adder's operands: the product, else the spike's term (the weight, or +0 for
-    the dummy slot of an empty event list); and the running sum, or +0 to start."""
+    the dummy slot of an empty event list); and the running sum, or +0 to start: the
+    adder's output, or where the pass's sums circulate (``circulating``) the sum that
+    comes ``back`` from the registers behind it (:func:`_circulation`)."""
+    if back is None:
+
+        @always_comb
+        def select():
+            if take_product:
+                term.next = product
+            else:
+                term.next = spike_term
+            if take_acc:
+                acc_in.next = acc
+            else:
+                acc_in.next = 0
+
+        return select
 
     @always_comb
-    def select():
+    def select_circulating():
         if take_product:
             term.next = product
         else:
             term.next = spike_term
-        if take_acc:
-            acc_in.next = acc
-        else:
+        if not take_acc:
             acc_in.next = 0
+        elif circulating:
+            acc_in.next = back
+        else:
+            acc_in.next = acc
 
-    return select
+    return select_circulating
+
+
+@block
+def _circulation(clk, acc, circulating, delay_pick, delays: tuple, back):
+    """A lane's running sums in a group wider than the adder's latency: each comes out
+    of the adder ``width - k`` cycles before its tile's next slot and waits that long
+    (``delays``: the layers' waits above 0, picked by ``delay_pick``) in registers whose
+    last one is fed by logic (the pick, gated by ``circulating``), so that it stays a
+    flip-flop: the adder's operand comes from a flip-flop's clock-to-out, not from a
+    shift register's."""
+    taps = [acc]
+    for _ in range(max(delays) - 1):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
+        taps.append(Signal(intbv(0)[16:]))
+    parts = []
+    for i in range(len(taps) - 1):
+        parts.append(stage(clk, taps[i], taps[i + 1], True))
+    picked = Signal(intbv(0)[16:])
+    parts.append(select_by(delay_pick, [taps[d - 1] for d in delays], picked))
+
+    @always(clk.posedge)
+    def hold():
+        if circulating:
+            back.next = picked
+        else:
+            back.next = 0
+
+    parts.append(hold)
+    return parts

@@ -323,19 +323,62 @@ def test_ant_on_the_board_default_with_a_dense_input(backend):
         _check(net, coeffs, rng, dataclasses.replace(small, mem_latency=2, start_register=True), backend, steps=3)
 
 
+# wide psum groups (HardwareConfig.wide_groups): per layer, the group widths the shapes get
+WIDE = [
+    # three widths (17, 3, 2 = the adder's): two different waits behind the adder, one layer with none
+    ([5, 17, 9, 4], ["lif", "lif", "linear"], False, HardwareConfig(lanes=1, plasticity_pairs=1), (17, 3, 2)),
+    # a dense input; registered reads and start lines
+    (
+        [6, 20, 3],
+        ["lif", "linear"],
+        True,
+        HardwareConfig(lanes=2, add_latency=3, plasticity_pairs=2, mem_latency=2, start_register=True),
+        (5, 3),
+    ),
+    # no multiplier register (the operand choice is a wire); one layer, every group wide
+    ([4, 9], ["lif"], False, HardwareConfig(lanes=1, add_latency=2, mul_latency=0, plasticity_pairs=2), (3,)),
+]
+
+
+@pytest.mark.parametrize("case", range(len(WIDE)))
+@pytest.mark.parametrize("backend", ["myhdl", "icarus"], indirect=True)
+def test_wide_psum_groups(case, backend):
+    sizes, neurons, dense, hw, widths = WIDE[case]
+    hw = dataclasses.replace(hw, wide_groups=True)
+    net, coeffs, rng = _net(sizes, seed=50 + case, neurons=neurons, dense_input=dense)
+    assert AcceleratorGeometry.from_configs(net, hw).group_widths == widths
+    _check(net, coeffs, rng, hw, backend, steps=3, kind="mixed")
+
+
+@pytest.mark.parametrize("backend", ["verilator"], indirect=True)
+def test_ant_on_the_board_default_with_wide_psum_groups(backend):
+    """Layer 0's 16 tiles in two groups of 8 (its sums two cycles behind the adder), the
+    readout's one tile in a group of 6: exact, and the cycles the model counts."""
+    hw = dataclasses.replace(board_hardware(), wide_groups=True)
+    net, coeffs, rng = _net(ant_net().sizes, seed=51, dense_input=True)
+    assert AcceleratorGeometry.from_configs(net, hw).group_widths == (8, 6)
+    _check(net, coeffs, rng, hw, backend, steps=3, kind="values")
+    _check(net, coeffs, rng, hw, backend, steps=4, kind="mixed", state_every_step=False)
+    for sizes, neurons, dense, small, _ in WIDE:
+        net, coeffs, rng = _net(sizes, seed=52, neurons=neurons, dense_input=dense)
+        _check(net, coeffs, rng, dataclasses.replace(small, wide_groups=True), backend, steps=3)
+
+
 @pytest.mark.parametrize(
-    "sizes, neurons, lanes, dsp, dense",
+    "sizes, neurons, lanes, dsp, dense, wide",
     [
-        ([6, 10, 3], ["lif", "linear"], 4, False, False),
-        ([5, 3], ["lif"], 1, False, False),
-        ([4, 8, 6, 2], ["linear", "lif", "lif"], 3, False, False),
-        ([6, 10, 3], ["lif", "linear"], 4, True, False),
-        ([6, 10, 3], ["lif", "linear"], 4, False, True),
+        ([6, 10, 3], ["lif", "linear"], 4, False, False, False),
+        ([5, 3], ["lif"], 1, False, False, False),
+        ([4, 8, 6, 2], ["linear", "lif", "lif"], 3, False, False, False),
+        ([6, 10, 3], ["lif", "linear"], 4, True, False, False),
+        ([6, 10, 3], ["lif", "linear"], 4, False, True, False),
+        ([5, 17, 9, 4], ["lif", "lif", "linear"], 1, False, False, True),
     ],
 )
-def test_top_lints_clean(tmp_path, sizes, neurons, lanes, dsp, dense):
+def test_top_lints_clean(tmp_path, sizes, neurons, lanes, dsp, dense, wide):
     net = NetworkConfig(sizes=sizes, neurons=neurons, dense_input=dense)
-    design = accelerator_design(AcceleratorGeometry.from_configs(net, HardwareConfig(lanes=lanes, add_on_dsp=dsp)))
+    hw = HardwareConfig(lanes=lanes, add_on_dsp=dsp, wide_groups=wide)
+    design = accelerator_design(AcceleratorGeometry.from_configs(net, hw))
     warnings = lint(convert(design, tmp_path))
     serious = [w for w in warnings if not lint_waived(w)]
     assert sum("CASEINCOMPLETE" in w for w in warnings) <= 1  # the host port's FSM only

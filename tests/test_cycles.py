@@ -1,5 +1,7 @@
 """The analytic cycle model: pinned small cases worked by hand, and its structure."""
 
+import dataclasses
+
 import pytest
 
 from fireflyp import config, cycles
@@ -31,7 +33,7 @@ def test_forward_interleaves_tiles_by_adder_latency():
     # the pass, issues neurons 0-7 at 16-23 and 8-9 at 26-27, done 5 later (trace add
     # and its write): 32, where a walk after the pass ends at 26 + 15 = 41.
     assert cycles.forward_cycles(n_in=6, n_out=10, active=5, hw=HW) == 32 == (2 * 2 * 5 + 6) + (10 + 5) - (1 + 2 * 4)
-    assert cycles.walk_overlap(10, 5, HW) == 9
+    assert cycles.walk_overlap(6, 10, 5, HW) == 9
     # two events, fewer than the lanes: group 0 written at 9-10, the walk free after it
     # (neurons at 10-19, group 1 written at 13 long before): done at 24 against 14 + 15.
     assert cycles.forward_cycles(n_in=6, n_out=10, active=2, hw=HW) == 24 == (2 * 2 * 2 + 6) + (10 + 5) - (1 + 2 * 2)
@@ -75,7 +77,6 @@ def test_registered_reads_and_start_lines_by_hand():
     """mem_latency 2: the psum's two reads and the update's one a cycle longer each;
     start_register: one cycle at the head of every phase (the drain's too); a LIF
     output register where mul > add costs nothing."""
-    import dataclasses
 
     registered = dataclasses.replace(HW, mem_latency=2, start_register=True)
     assert cycles.psum_latency(registered) == cycles.psum_latency(HW) + 2
@@ -133,8 +134,6 @@ def test_the_lower_bound_is_the_update_or_the_serial_forward_passes():
 
 
 def test_a_dense_input_hides_the_input_stage_under_layer_0s_pass():
-    import dataclasses
-
     # the stage lists input 0 at its trace start, max(1, 1 + 2) = 3 cycles after its issue
     # (the cycle after its start); the pass starts the cycle after: 1 + 3
     assert cycles.dense_pass_delay(HW) == 4
@@ -152,14 +151,51 @@ def test_a_dense_input_hides_the_input_stage_under_layer_0s_pass():
     for k in (1, 2, 3, 6):
         for mul in (0, 1, 2, 7):
             for reads in (1, 2):
-                for lanes in (1, 3, 8):
-                    hw = HardwareConfig(lanes=lanes, add_latency=k, mul_latency=mul, mem_latency=reads)
+                for lanes, wide in ((1, False), (3, False), (8, False), (1, True), (8, True)):
+                    hw = HardwareConfig(
+                        lanes=lanes, add_latency=k, mul_latency=mul, mem_latency=reads, wide_groups=wide
+                    )
                     for n0 in (1, 2, 5, 29, 64):
                         for n_out in (1, 4, 9, 128):
-                            groups = config.tiles(config.tiles(n_out, lanes), k)
-                            first_write = cycles.psum_cycles(n0, n_out, n0, hw) - (groups - 1) * k * n0 - (k - 1)
+                            m = cycles.group_width(n0, n_out, hw)
+                            groups = config.tiles(config.tiles(n_out, lanes), m)
+                            first_write = cycles.psum_cycles(n0, n_out, n0, hw) - (groups - 1) * m * n0 - (m - 1)
                             walk_start = cycles.input_cycles(n0, hw) - cycles.dense_pass_delay(hw)
                             assert first_write >= walk_start, (hw, n0, n_out)
+
+
+def test_wide_groups_take_the_width_that_shortens_the_pass():
+    """The ant's layer 0 on the board default: 16 tiles at adder latency 6 in three groups
+    of 6 (18 slots an event, 2 empty) or, wide, two of 8 (16 slots): 29 inputs cost 464
+    slots against 522, and the walk trailing the pass is left a group of 8 tiles (64
+    neurons) where it was left one of 4 (32): 28 cycles less. One tile (the readout) keeps
+    the adder's latency: a wider group only adds empty slots."""
+    board = config.board_hardware()
+    wide = dataclasses.replace(board, wide_groups=True)
+    assert [cycles.group_width(29, n, board) for n in (128, 8)] == [6, 6]
+    assert [cycles.group_width(29, n, wide) for n in (128, 8)] == [8, 6]
+    assert cycles.psum_cycles(29, 128, 29, board) - cycles.psum_cycles(29, 128, 29, wide) == 522 - 464
+    assert cycles.walk_overlap(29, 128, 29, board) == 5 + 2 * 6 * 8
+    assert cycles.walk_overlap(29, 128, 29, wide) == 7 + 1 * 8 * 8
+    assert cycles.forward_cycles(29, 128, 29, board) - cycles.forward_cycles(29, 128, 29, wide) == 28
+    ant = config.ant_net()
+    assert cycles.answer_cycles(ant, board) - cycles.answer_cycles(ant, wide) == 28
+    # the width is the shortest pass's over every candidate (the smallest where two tie)
+    for n_in, n_out, lanes, k in ((5, 17, 1, 2), (784, 1024, 8, 6), (29, 128, 16, 2), (3, 40, 2, 3)):
+        hw = HardwareConfig(lanes=lanes, add_latency=k, wide_groups=True)
+        narrow = dataclasses.replace(hw, wide_groups=False)  # groups of the adder's latency
+        assert cycles.group_width(n_in, n_out, hw) >= k == cycles.group_width(n_in, n_out, narrow)
+        assert cycles.forward_cycles(n_in, n_out, n_in, hw) <= cycles.forward_cycles(n_in, n_out, n_in, narrow)
+        for width in range(k, config.tiles(n_out, lanes) + 1):
+            assert cycles.psum_cycles(n_in, n_out, n_in, hw) - cycles.walk_overlap(n_in, n_out, n_in, hw) <= (
+                cycles.psum_cycles(n_in, n_out, n_in, hw, width) - _hidden(n_in, n_out, width, hw)
+            )
+
+
+def _hidden(n_in, n_out, width, hw):
+    """walk_overlap's formula at a given width (the docstring's), for the comparison above."""
+    groups = config.tiles(config.tiles(n_out, hw.lanes), width)
+    return width - 1 + (groups - 1) * width * min(n_in, hw.lanes)
 
 
 def test_time_and_rate_conversions():

@@ -34,7 +34,7 @@ def check(geo, rng, backend, kind="mixed", weights=None):
     hw = HardwareConfig(
         lanes=geo.lanes, add_latency=geo.add_latency, mul_latency=geo.mul_latency, mem_latency=geo.mem_latency
     )
-    assert run.cycles == cycles.psum_cycles(geo.n_in, geo.n_out, run.events, hw), geo
+    assert run.cycles == cycles.psum_cycles(geo.n_in, geo.n_out, run.events, hw, geo.width), geo
     return run
 
 
@@ -52,12 +52,31 @@ def test_small_units_on_every_backend(geo, backend):
     check(geo, rng, backend)
 
 
+@pytest.mark.parametrize(
+    "geo",
+    [
+        PsumGeometry.layer(6, 7, 2, 2, 2, width=3),  # two groups of 3 tiles, the second with one
+        PsumGeometry.layer(4, 9, 1, 2, 0, width=4),  # two waits behind the adder; no multiplier register
+        PsumGeometry.layer(5, 3, 2, 2, 2, mem_latency=2, width=3),  # one group, an empty slot
+    ],
+    ids=str,
+)
+def test_groups_wider_than_the_adder_on_every_backend(geo, backend):
+    """Groups of more tiles than the adder's latency: each running sum circulates through
+    registers behind the adder until its tile's next slot; the sums stay the golden
+    model's and the pass takes ``width`` slots an event per group."""
+    rng = np.random.default_rng(geo.n_in * 11 + geo.width)
+    for kind in ("mixed", "dense", "zeros"):
+        check(geo, rng, backend, kind)
+
+
 @pytest.mark.parametrize("backend", ["verilator"], indirect=True)
 @pytest.mark.parametrize(
     "geo",
     [
         PsumGeometry.layer(28, 16, 4, 3, 2),
         PsumGeometry.layer(28, 16, 4, 3, 2, mem_latency=2),
+        PsumGeometry.layer(28, 40, 4, 3, 2, mem_latency=2, width=4),
         pytest.param(PsumGeometry.layer(9, 11, 4, 2, 2), marks=pytest.mark.slow),
         pytest.param(PsumGeometry.layer(8, 1, 1, 2, 3), marks=pytest.mark.slow),
         pytest.param(PsumGeometry.layer(3, 9, 3, 3, 1), marks=pytest.mark.slow),
@@ -88,8 +107,9 @@ def test_zero_inputs_are_skipped_even_against_infinite_weights(backend):
         PsumGeometry.layer(6, 7, 2, 2, 2),
         PsumGeometry.layer(8, 3, 4, 2, 2),
         PsumGeometry.layer(6, 7, 2, 2, 2, mem_latency=2),
+        PsumGeometry.layer(6, 7, 2, 2, 2, mem_latency=2, width=4),
     ],
-    ids=["general", "single-group", "registered-reads"],
+    ids=["general", "single-group", "registered-reads", "wide-groups"],
 )
 def test_converted_psum_unit_passes_lint(tmp_path, geo):
     # The single group (its group-advance branch never runs) used to overflow a
