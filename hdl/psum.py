@@ -203,7 +203,7 @@ def psum_unit(
     PICK = tuple(DELAY_PICKS.index(d) if d else 0 for d in DELAYS)
     CIRCULATES = tuple(int(d > 0) for d in DELAYS)
 
-    # A: the sequencer. tile = group*k + slot and row = tile*n_in are kept as
+    # A: the sequencer. tile = group*width + slot and row = tile*n_in are kept as
     # counters, so no multiplier is needed to address the weights.
     busy = Signal(bool(0))
     g = Signal(intbv(0)[gb:])
