@@ -350,6 +350,7 @@ def test_wide_psum_groups(case, backend):
     _check(net, coeffs, rng, hw, backend, steps=3, kind="mixed")
 
 
+@pytest.mark.slow  # a cold Verilator build of the whole board top; the default tier runs the shapes above
 @pytest.mark.parametrize("backend", ["verilator"], indirect=True)
 def test_ant_on_the_board_default_with_wide_psum_groups(backend):
     """Layer 0's 16 tiles in two groups of 8 (its sums two cycles behind the adder), the
