@@ -288,9 +288,10 @@ class NetworkConfig(_JsonMixin):
 
 def ant_net() -> NetworkConfig:
     """The deployed ant controller, the default network of the CLI, demo and benchmarks:
-    27 observations + the target direction as (cos θ, sin θ), 128 LIF, 8 actuators; its
-    real-valued inputs are dense (``dense_input``)."""
-    return NetworkConfig(sizes=[29, 128, 8], neurons=["lif", "linear"], dense_input=True)
+    27 observations + the target direction as 8 von Mises units + a constant bias input
+    (task version 2, docs/control.md), 128 LIF, 8 actuators; its real-valued inputs are
+    dense (``dense_input``)."""
+    return NetworkConfig(sizes=[36, 128, 8], neurons=["lif", "linear"], dense_input=True)
 
 
 _PART = re.compile(r"xc[0-9a-z]+-[0-9a-z]+")  # fullmatch: "$" would let a trailing newline through
@@ -451,7 +452,8 @@ def board_hardware() -> HardwareConfig:
     the timing rework's (docs/timing.md): FP16 adder and multiplier at latency 6 and 7,
     block-RAM output registers, registered start lines, so that the static timing
     estimate reaches 200 MHz (an estimate until Vivado closes timing; the µs it gives
-    the ant's steps are in docs/timing.md)."""
+    the ant's steps are in docs/timing.md); its psum groups as wide as shortens each
+    layer's pass (``wide_groups``)."""
     return HardwareConfig(
         lanes=8,
         plasticity_pairs=2,
@@ -460,6 +462,7 @@ def board_hardware() -> HardwareConfig:
         mul_latency=7,
         mem_latency=2,
         start_register=True,
+        wide_groups=True,
     )
 
 

@@ -355,26 +355,15 @@ def psum_unit(
     ]
     spike_before_d = choice_before_d(1)
     circulating = delay_pick = None
-    if geo.circulates:  # the pass's circulation, latched at start like the layer's other constants
+    per_pass = []  # (register, its value per layer): latched at start like the layer's other constants
+    if geo.circulates:  # the pass's circulation
         circulating = Signal(bool(0))
         delay_pick = Signal(intbv(0)[address_bits(len(DELAY_PICKS)) :])
-
-        @always(clk.posedge)
-        def pass_circulation():
-            if start and not busy:
-                circulating.next = CIRCULATES[layer]
-                delay_pick.next = PICK[layer]
-
-        parts.append(pass_circulation)
+        per_pass += [(circulating, CIRCULATES), (delay_pick, PICK)]
     if not one_width:
-
-        @always(clk.posedge)
-        def pass_width():
-            if start and not busy:
-                last_slot.next = LAST_SLOTS[layer]
-                width.next = WIDTHS[layer]
-
-        parts.append(pass_width)
+        per_pass += [(last_slot, LAST_SLOTS), (width, WIDTHS)]
+    for register, by_layer in per_pass:  # a plain loop, as for the lanes below
+        parts.append(_per_pass(clk, start, busy, layer, register, by_layer))
     sums = []
     for p in range(P):  # a plain loop: MyHDL wants sub-blocks created in the block's own frame
         weight, product, weight_d, term, acc_in, acc = (Signal(intbv(0)[16:]) for _ in range(6))
@@ -416,6 +405,19 @@ def psum_unit(
             written.next = written + 1
 
     return (event_count, stage_a, sequencer, stage_b, to_c, narrow_tag, parts, stage_e, count_written)
+
+
+@block
+def _per_pass(clk, start, busy, layer, register, by_layer: tuple):
+    """A constant of the pass's layer, latched when a pass starts (so the layer's
+    select stays off the sequencer's paths)."""
+
+    @always(clk.posedge)
+    def latch():
+        if start and not busy:
+            register.next = by_layer[layer]
+
+    return latch
 
 
 @block

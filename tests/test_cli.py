@@ -4,6 +4,7 @@ import sys
 import pytest
 
 from fireflyp.cli import main
+from fireflyp.config import ant_net
 
 
 @pytest.mark.smoke
@@ -57,7 +58,7 @@ def test_demo_prints_a_report():
     assert out.returncode == 0, out.stderr
     assert "Layer-2 outputs" in out.stdout and "frames/s" in out.stdout and "mean |W1|" in out.stdout
     assert "classified correctly by the learned rule" in out.stdout
-    assert "ant 29-128-8, 5 timesteps: outputs, W, V, traces bit-identical" in out.stdout, out.stdout[-2000:]
+    assert f"ant {ant_net().shape}, 5 timesteps: outputs, W, V, traces bit-identical" in out.stdout, out.stdout[-2000:]
     assert "= model" in out.stdout and ": True;" in out.stdout
 
 

@@ -165,13 +165,16 @@ def test_a_dense_input_hides_the_input_stage_under_layer_0s_pass():
 
 
 def test_wide_groups_take_the_width_that_shortens_the_pass():
-    """The ant's layer 0 on the board default: 16 tiles at adder latency 6 in three groups
-    of 6 (18 slots an event, 2 empty) or, wide, two of 8 (16 slots): 29 inputs cost 464
-    slots against 522, and the walk trailing the pass is left a group of 8 tiles (64
-    neurons) where it was left one of 4 (32): 28 cycles less. One tile (the readout) keeps
-    the adder's latency: a wider group only adds empty slots."""
-    board = config.board_hardware()
-    wide = dataclasses.replace(board, wide_groups=True)
+    """The ant's layer 0 on the board default (wide groups) and with groups of the adder's
+    latency: 16 tiles at adder latency 6 in three groups of 6 (18 slots an event, 2 empty)
+    or, wide, two of 8 (16 slots): 29 inputs cost 464 slots against 522, and the walk
+    trailing the pass is left a group of 8 tiles (64 neurons) where it was left one of 4
+    (32): 28 cycles less; the shipped 36 inputs, 72 slots less and the same 30 cycles of
+    walk: 42. One tile (the readout) keeps the adder's latency: a wider group only adds
+    empty slots."""
+    wide = config.board_hardware()
+    board = dataclasses.replace(wide, wide_groups=False)
+    assert wide.wide_groups
     assert [cycles.group_width(29, n, board) for n in (128, 8)] == [6, 6]
     assert [cycles.group_width(29, n, wide) for n in (128, 8)] == [8, 6]
     assert cycles.psum_cycles(29, 128, 29, board) - cycles.psum_cycles(29, 128, 29, wide) == 522 - 464
@@ -179,7 +182,7 @@ def test_wide_groups_take_the_width_that_shortens_the_pass():
     assert cycles.walk_overlap(29, 128, 29, wide) == 7 + 1 * 8 * 8
     assert cycles.forward_cycles(29, 128, 29, board) - cycles.forward_cycles(29, 128, 29, wide) == 28
     ant = config.ant_net()
-    assert cycles.answer_cycles(ant, board) - cycles.answer_cycles(ant, wide) == 28
+    assert ant.sizes[0] == 36 and cycles.answer_cycles(ant, board) - cycles.answer_cycles(ant, wide) == 2 * 36 - 30
     # the width is the shortest pass's over every candidate (the smallest where two tie)
     for n_in, n_out, lanes, k in ((5, 17, 1, 2), (784, 1024, 8, 6), (29, 128, 16, 2), (3, 40, 2, 3)):
         hw = HardwareConfig(lanes=lanes, add_latency=k, wide_groups=True)
