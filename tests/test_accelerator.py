@@ -352,14 +352,16 @@ def test_wide_psum_groups(case, backend):
 
 @pytest.mark.slow  # a cold Verilator build of the whole board top; the default tier runs the shapes above
 @pytest.mark.parametrize("backend", ["verilator"], indirect=True)
-def test_ant_on_the_board_default_with_wide_psum_groups(backend):
-    """Layer 0's 16 tiles in two groups of 8 (its sums two cycles behind the adder), the
-    readout's one tile in a group of 6: exact, and the cycles the model counts."""
-    hw = dataclasses.replace(board_hardware(), wide_groups=True)
+def test_ant_on_the_board_default_with_and_without_wide_psum_groups(backend):
+    """The board default's wide groups (layer 0's 16 tiles in two groups of 8, its sums two
+    cycles behind the adder; the readout's one tile in a group of 6) and, with the knob
+    off, groups of the adder's latency (three of 6, two slots empty): exact, and the
+    cycles the model counts."""
     net, coeffs, rng = _net(ant_net().sizes, seed=51, dense_input=True)
-    assert AcceleratorGeometry.from_configs(net, hw).group_widths == (8, 6)
-    _check(net, coeffs, rng, hw, backend, steps=3, kind="values")
-    _check(net, coeffs, rng, hw, backend, steps=4, kind="mixed", state_every_step=False)
+    for hw, widths in ((board_hardware(), (8, 6)), (dataclasses.replace(board_hardware(), wide_groups=False), (6, 6))):
+        assert AcceleratorGeometry.from_configs(net, hw).group_widths == widths
+        _check(net, coeffs, rng, hw, backend, steps=3, kind="values")
+        _check(net, coeffs, rng, hw, backend, steps=4, kind="mixed", state_every_step=False)
     for sizes, neurons, dense, small, _ in WIDE:
         net, coeffs, rng = _net(sizes, seed=52, neurons=neurons, dense_input=dense)
         _check(net, coeffs, rng, dataclasses.replace(small, wide_groups=True), backend, steps=3)
