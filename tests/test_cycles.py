@@ -173,16 +173,16 @@ def test_wide_groups_take_the_width_that_shortens_the_pass():
     walk: 42. One tile (the readout) keeps the adder's latency: a wider group only adds
     empty slots."""
     wide = config.board_hardware()
-    board = dataclasses.replace(wide, wide_groups=False)
+    narrow = dataclasses.replace(wide, wide_groups=False)  # groups of the adder's latency
     assert wide.wide_groups
-    assert [cycles.group_width(29, n, board) for n in (128, 8)] == [6, 6]
+    assert [cycles.group_width(29, n, narrow) for n in (128, 8)] == [6, 6]
     assert [cycles.group_width(29, n, wide) for n in (128, 8)] == [8, 6]
-    assert cycles.psum_cycles(29, 128, 29, board) - cycles.psum_cycles(29, 128, 29, wide) == 522 - 464
-    assert cycles.walk_overlap(29, 128, 29, board) == 5 + 2 * 6 * 8
+    assert cycles.psum_cycles(29, 128, 29, narrow) - cycles.psum_cycles(29, 128, 29, wide) == 522 - 464
+    assert cycles.walk_overlap(29, 128, 29, narrow) == 5 + 2 * 6 * 8
     assert cycles.walk_overlap(29, 128, 29, wide) == 7 + 1 * 8 * 8
-    assert cycles.forward_cycles(29, 128, 29, board) - cycles.forward_cycles(29, 128, 29, wide) == 28
+    assert cycles.forward_cycles(29, 128, 29, narrow) - cycles.forward_cycles(29, 128, 29, wide) == 28
     ant = config.ant_net()
-    assert ant.sizes[0] == 36 and cycles.answer_cycles(ant, board) - cycles.answer_cycles(ant, wide) == 2 * 36 - 30
+    assert ant.sizes[0] == 36 and cycles.answer_cycles(ant, narrow) - cycles.answer_cycles(ant, wide) == 2 * 36 - 30
     # the width is the shortest pass's over every candidate (the smallest where two tie)
     for n_in, n_out, lanes, k in ((5, 17, 1, 2), (784, 1024, 8, 6), (29, 128, 16, 2), (3, 40, 2, 3)):
         hw = HardwareConfig(lanes=lanes, add_latency=k, wide_groups=True)

@@ -273,9 +273,7 @@ def test_a_hostile_input_is_refused_in_one_line_and_changes_nothing(
         status = main([a.replace("{arg}", str(arg)) for a in argv])
     except SystemExit as exit_:  # argparse's refusals
         status = exit_.code
-    # refused before any work: a run that trained or built a model first takes minutes; the
-    # bound leaves room for the imports (jax, brax) on a loaded 2-core machine (55 s seen)
-    assert time.monotonic() - began < 120
+    assert time.monotonic() - began < 30
     err = capsys.readouterr().err
     assert status == EXIT_BAD_INPUT, err
     assert message in err and "Traceback" not in err
