@@ -50,8 +50,27 @@ SIMD_LEVELS = ("avx512f", "avx2", "avx", "sse4_2")
 
 
 def file_digest(path: str | Path) -> str:
-    """``sha256:<hex>`` of a file's bytes (coefficients, a policy, an HDL source)."""
+    """``sha256:<hex>`` of a file's bytes (coefficients, a policy, an HDL source); a
+    relative path not found from the working directory is one :func:`recorded_path`
+    wrote, from the repository's top."""
+    path = Path(path)
+    if not path.is_absolute() and not path.exists() and (REPO_ROOT / path).exists():
+        path = REPO_ROOT / path
     return "sha256:" + sha256_of(path)
+
+
+def recorded_path(path: str | Path) -> str:
+    """How a result names a file it used: from the repository's top where the file lies in
+    the checkout this code runs from (a worktree's as well as the main one's), else from
+    the working directory, else as given; so a record does not carry the machine's folder
+    names and reads the same from any clone."""
+    resolved = Path(path).resolve()
+    for root in (REPO_ROOT, Path.cwd().resolve()):
+        try:
+            return str(resolved.relative_to(root))
+        except ValueError:
+            continue
+    return str(path)
 
 
 def _git(*args: str) -> str | None:

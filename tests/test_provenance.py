@@ -105,3 +105,38 @@ def test_the_cpu_record_names_the_model_and_the_widest_simd_extension(tmp_path):
     old.write_text("processor\t: 0\nflags\t\t: fpu sse2\n")
     assert provenance.cpu(old) == {"model": None, "simd": None}
     assert provenance.cpu(tmp_path / "absent") == {"model": None, "simd": None}
+
+
+def test_a_file_in_the_repository_is_recorded_from_its_top_and_found_again(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # a run started outside the checkout
+    recorded = provenance.recorded_path(SHIPPED.resolve())
+    assert not Path(recorded).is_absolute() and (provenance.REPO_ROOT / recorded).resolve() == SHIPPED.resolve()
+    assert provenance.file_digest(recorded) == provenance.file_digest(SHIPPED)
+    outside = tmp_path.parent / "elsewhere.npz"
+    assert provenance.recorded_path(outside) == str(outside)  # neither under the repository nor here: as given
+    (tmp_path / "mine.npz").write_bytes(b"x")
+    assert provenance.recorded_path(tmp_path / "mine.npz") == "mine.npz"
+
+
+def _repository_files_named_absolutely(value, where=""):
+    """The ``policy`` and ``coeffs`` fields of a result that name a file of the repository
+    by an absolute path (a machine's folder in front of a path that is in the checkout)."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            if key in ("policy", "coeffs") and isinstance(item, str) and item.startswith("/"):
+                parts = Path(item).parts[1:]
+                if any((provenance.REPO_ROOT / Path(*parts[k:])).is_file() for k in range(len(parts) - 1)):
+                    yield f"{where}.{key}"
+            yield from _repository_files_named_absolutely(item, f"{where}.{key}")
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            yield from _repository_files_named_absolutely(item, f"{where}[{i}]")
+
+
+def test_no_committed_result_names_a_repository_file_by_a_machine_folder():
+    found = {
+        str(path.relative_to(RESULTS)): fields
+        for path in sorted(RESULTS.rglob("*.json"))
+        if (fields := list(_repository_files_named_absolutely(json.loads(path.read_text()))))
+    }
+    assert not found, found

@@ -21,6 +21,7 @@ import numpy as np
 from tqdm import tqdm
 
 from fireflyp.golden import COEFF_NAMES, F16, Golden
+from fireflyp.provenance import recorded_path
 
 from . import following
 from .policy import normalize
@@ -30,6 +31,11 @@ from .rollout import NO_PERTURBATION, Perturbation, episode_keys, injury_masks, 
 from .tasks import N_TRAIN, make_task
 
 NUMERICS = ("float32", "fp16")
+
+
+def _recorded(policy: Policy) -> str | None:
+    path = policy.meta.get("path")
+    return recorded_path(path) if path else None
 
 
 def task_of(policy: Policy, episode_length: int | None = None, backend: str | None = None):
@@ -104,7 +110,7 @@ def evaluate(
         targets=np.asarray(targets).tolist(),
         returns=returns.tolist(),
         mean_return=float(returns.mean()),
-        policy=policy.meta.get("path"),
+        policy=_recorded(policy),
         achieved={name: value.tolist() for name, value in reached.items()},
     )
     if sweep:
@@ -308,7 +314,7 @@ def rtl_episode(
     baud = BoardConfig().baud
     return RtlEpisode(
         task=policy.task,
-        policy=policy.meta.get("path"),
+        policy=_recorded(policy),
         target=targets[0].tolist(),
         steps=steps,
         backend=backend,

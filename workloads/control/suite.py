@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from fireflyp.provenance import recorded_path
 from fireflyp.readers import read_json
 from fireflyp.workloads.control import CONTROLLERS, TASKS
 
@@ -50,7 +51,7 @@ def run_suite(
         rows = {}
         for controller, policy in policies.items():
             row = rows[controller] = {
-                "policy": _relative(paths[controller]),
+                "policy": recorded_path(paths[controller]),
                 "training": policy.meta.get("training"),
                 "env_steps": policy.meta.get("env_steps"),
             }
@@ -88,7 +89,7 @@ def run_suite(
                     "file": name,
                 }
         summary["tasks"][task] = rows
-        logs = {plots.LABELS[c]: (c, _relative(_log_of(paths[c]))) for c in policies if _log_of(paths[c]).exists()}
+        logs = {plots.LABELS[c]: (c, recorded_path(_log_of(paths[c]))) for c in policies if _log_of(paths[c]).exists()}
         summary["logs"][task] = logs
         summary["files"][task] = _figures(out, task, rows, logs)
     if rtl_steps and "ant_dir" in tasks and "plastic" in summary["tasks"].get("ant_dir", {}):
@@ -104,14 +105,6 @@ def run_suite(
     policies_used = {f"{task}_{c}": row["policy"] for task, rows in summary["tasks"].items() for c, row in rows.items()}
     write_json(summary, out / "summary.json", inputs=policies_used)
     return summary
-
-
-def _relative(path: Path) -> str:
-    """Paths in the results relative to the working directory where possible (the repository)."""
-    try:
-        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
-    except ValueError:
-        return str(path)
 
 
 def _log_of(policy_path: Path) -> Path:
