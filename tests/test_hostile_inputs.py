@@ -268,12 +268,16 @@ def test_a_hostile_input_is_refused_in_one_line_and_changes_nothing(
     monkeypatch.chdir(Path(__file__).parents[1])  # docs/results and the shipped files, as a user has them
     arg = setup(tmp_path)
     before = _snapshot(tmp_path)
-    began = time.monotonic()
+    # no input makes a run work for long before it is refused: the bound is on this
+    # process's own CPU time (what the refusal cost), which other load on the machine
+    # does not inflate as it does the wall clock; the imports (jax, brax) are most of it
+    began = time.process_time()
     try:
         status = main([a.replace("{arg}", str(arg)) for a in argv])
     except SystemExit as exit_:  # argparse's refusals
         status = exit_.code
-    assert time.monotonic() - began < 30
+    spent = time.process_time() - began
+    assert spent < 30, f"{spent:.0f} CPU seconds before the refusal"
     err = capsys.readouterr().err
     assert status == EXIT_BAD_INPUT, err
     assert message in err and "Traceback" not in err
