@@ -132,7 +132,7 @@ bench-latency: setup
 
 # Yosys synth_xilinx: the Pareto grid by parts and the board default flat (~12 min)
 bench-resources: setup
-	$(PY) benchmarks/resources.py --flat --json docs/results/resources.json
+	$(PY) benchmarks/resources.py --beats 1 2 4 --flat --json docs/results/resources.json
 
 # the Pareto grid at the board default's registers: each shape synthesised flat with its
 # timing estimate, then the shipped ant episode on each shape's RTL (~50 min)

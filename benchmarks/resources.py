@@ -162,7 +162,7 @@ def main() -> None:
         nargs="+",
         default=[1],
         help="coefficient rows per weight word, those a pairs choice allows (default 1: the "
-        "Pareto table; 2 4 add the rows of docs/results/resources_beats.json)",
+        "Pareto table; make bench-resources asks for 1 2 4)",
     )
     parser.add_argument("--flat", action="store_true", help="also synthesise the board default flat")
     parser.add_argument("--json", help="write the figures here")
