@@ -22,6 +22,7 @@ from fireflyp.config import HardwareConfig, NetworkConfig, board_hardware
 from fireflyp.executors import check_executor, unordered
 from fireflyp.cosim.backends import BACKENDS as SIMULATORS
 from fireflyp.golden import Golden
+from fireflyp.provenance import recorded_path
 
 from .data import pixels_fp16, split_arrays
 from .results import MnistEvaluation
@@ -139,7 +140,7 @@ def evaluate(
     return MnistEvaluation(
         backend=backend,
         engine=engine,
-        coeffs=str(coeffs_path or "shipped"),
+        coeffs=recorded_path(coeffs_path) if coeffs_path else "shipped",
         split=split,
         start=start,
         count=stop - start,
@@ -412,7 +413,7 @@ def _evaluate_rtl(
     return MnistEvaluation(
         backend=job["backend"],
         engine="rtl",
-        coeffs=str(job["coeffs"] or "shipped"),
+        coeffs=recorded_path(job["coeffs"]) if job["coeffs"] else "shipped",
         split=job["split"],
         start=job["first"],
         count=len(records),
