@@ -350,6 +350,16 @@ class HardwareConfig(_JsonMixin):
         latency 6 then runs two groups of 8 (16 slots an event) instead of three of 6
         (18 slots, two of them empty); its neuron walk, which trails the pass group by
         group, is left a larger last group (docs/cycles.md).
+    early_update : bool
+        Start the update of layer 0 inside the timestep's first phase, as soon as the
+        plasticity engine is free (the last layer's pending update is done) and layer 0's
+        neuron walk has written its first tile's traces, instead of after layer 0's
+        forward pass. The update then runs while the pass still reads layer 0's weights,
+        so the psum unit reads a copy of them that the update writes beside the first
+        (one weight memory more). The answer comes in the same cycle; the timestep ends
+        sooner. Built where it is exact (``fireflyp.cycles.early_update_applies``: two
+        or more layers, and layer 0's update no faster per tile than its neuron walk),
+        else ignored (docs/cycles.md).
     """
 
     lanes: int = 16
@@ -364,6 +374,7 @@ class HardwareConfig(_JsonMixin):
     start_register: bool = False
     add_on_dsp: bool = False
     wide_groups: bool = False
+    early_update: bool = False
 
     def __post_init__(self) -> None:
         bounds = {
@@ -380,7 +391,7 @@ class HardwareConfig(_JsonMixin):
         if isinstance(mul, bool) or not isinstance(mul, (int, np.integer)) or not 0 <= mul <= MAX_OPERATOR_LATENCY:
             _fail("mul_latency", mul, f"must be an integer from 0 to {MAX_OPERATOR_LATENCY}")
         object.__setattr__(self, "mul_latency", int(mul))
-        for name in ("trace_halving", "start_register", "add_on_dsp", "wide_groups"):
+        for name in ("trace_halving", "start_register", "add_on_dsp", "wide_groups", "early_update"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 _fail(name, getattr(self, name), "must be true or false")
             object.__setattr__(self, name, bool(getattr(self, name)))

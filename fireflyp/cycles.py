@@ -37,7 +37,10 @@ update of the previous layer, whose traces ``F_l``'s predecessor has just
 produced); phase 1 runs the input stage and ``F_1`` beside ``U_L`` of the
 *previous* timestep. A phase lasts as long as its longer engine; the next starts
 in the cycle the last engine of this one is done. With ``L = 1`` forward and
-update share one weight memory and run one after the other.
+update share one weight memory and run one after the other. With
+``HardwareConfig.early_update`` ``U_1`` (layer 0's update) starts inside phase 1, once the
+plasticity engine is free and layer 0's walk has written its first tile's traces
+(:func:`first_tile_traces`), and the next phase waits for it (``Phase.ahead``).
 
 ``first=True`` is a timestep with no update of the previous one pending: after a
 reset, or after the device drained it (it does so before the host reads weights
@@ -216,10 +219,11 @@ class Phase:
     forward: int  # cycles the forward engine needs (0 if idle)
     update: int  # cycles the plasticity engine needs (0 if idle)
     start: int = 0  # the start lines' register (HardwareConfig.start_register): 0 or 1
+    ahead: int = 0  # cycles the update started before this phase would have started it (early_update)
 
     @property
     def cycles(self) -> int:
-        return self.start + max(self.forward, self.update)
+        return self.start + max(self.forward, self.update - self.ahead)
 
 
 # per layer, the non-zero inputs of its psum (a list, an array); None: every input (the worst case)
@@ -257,6 +261,49 @@ def _first_forward(net: NetworkConfig, hw: HardwareConfig, active: int) -> int:
     return dense_pass_delay(hw) + forward_cycles(n_in, n_out, n_in, hw, kind)
 
 
+def early_update_applies(net: NetworkConfig, hw: HardwareConfig) -> bool:
+    """Whether hardware built with ``hw.early_update`` starts layer 0's update in phase 0
+    (:func:`first_tile_traces`), the one test for this model and the RTL. It needs a
+    layer after layer 0 (with one layer forward and update share one weight memory and
+    run one after the other), and it is exact only where the update never overtakes the
+    neuron walk: the update reaches tile ``t`` ``t * n_in * interval`` cycles after its
+    start, the walk writes tile ``t``'s traces no later than ``t * P`` cycles after
+    tile 0's within a group, and ``g * m * E`` (``E <= n_in`` events) later for group
+    ``g``'s first tile, so ``n_in * interval >= P`` is enough. The pass reads the words of
+    a tile before the walk of that tile, so the update never rewrites a word the pass has
+    yet to read."""
+    if not hw.early_update or net.n_layers < 2:
+        return False
+    n_in = net.sizes[0]
+    return n_in * _rule_schedule(hw).interval >= hw.lanes
+
+
+def first_tile_traces(net: NetworkConfig, hw: HardwareConfig, active: int) -> int:
+    """Cycles from the start of phase 0 (its start lines, ``start`` cycles after the phase
+    begins) to the cycle layer 0's neuron walk writes its first tile's last trace, with
+    ``active`` events into layer 0. The pass writes tile 0 of group 0 ``(G - 1) * m * E
+    + m - 1`` cycles before the write a walk started after the pass would wait for
+    (:func:`walk_overlap`); the walk issues its neurons from the cycle after, one a cycle,
+    and writes a neuron's trace :func:`trace_start` plus the adder's latency after its
+    issue. Pinned by the RTL (``tests/test_accelerator.py``)."""
+    n_out, n_in = net.layer_shape(0)
+    kind = net.neurons[0]
+    if net.dense_input:
+        pass_start, active = dense_pass_delay(hw), n_in
+    else:
+        pass_start = input_cycles(net.sizes[0], hw)
+    layer_tiles, width = config.tiles(n_out, hw.lanes), group_width(n_in, n_out, hw)
+    events = max(active, 1)
+    tile0_written = (
+        pass_start
+        + psum_cycles(n_in, n_out, active, hw)
+        - (config.tiles(layer_tiles, width) - 1) * width * events
+        - (width - 1)
+    )
+    last_of_tile0 = min(hw.lanes, n_out) - 1
+    return tile0_written + 1 + last_of_tile0 + trace_start(hw, kind) + hw.add_latency
+
+
 def timestep_phases(
     net: NetworkConfig, hw: HardwareConfig, active: Active = None, *, first: bool = False, plasticity: bool = True
 ) -> list[Phase]:
@@ -280,11 +327,24 @@ def timestep_phases(
             previous = l - 1
         up_layer, up = _update(net, hw, previous, plasticity)
         phases.append(Phase(l, up_layer, fwd, up, int(hw.start_register)))
+    if early_update_applies(net, hw) and phases[1].update_layer == 0:
+        phases[1] = dataclasses.replace(phases[1], ahead=_early_lead(net, hw, phases[0], active[0]))
     if L == 1:
         up_layer, up = _update(net, hw, 0, plasticity)
         if up:  # with no update the scheduler skips this phase
             phases.append(Phase(None, up_layer, 0, up, int(hw.start_register)))
     return phases
+
+
+def _early_lead(net: NetworkConfig, hw: HardwareConfig, phase0: Phase, active: int) -> int:
+    """How many cycles before phase 1's start lines an early update of layer 0 starts
+    (:func:`early_update_applies`): the scheduler decides it in the first cycle, counted
+    from phase 0's start, that layer 0's first tile of traces is written (the cycle after
+    :func:`first_tile_traces`, from a register) and the pending update is done; if phase 0
+    ends in or before that cycle, phase 1 starts it as without the early start (0)."""
+    s = phase0.start
+    decided = max(s + first_tile_traces(net, hw, active) + 1, s + phase0.update)
+    return max(phase0.cycles - decided, 0)
 
 
 def timestep_cycles(

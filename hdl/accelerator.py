@@ -6,7 +6,9 @@ Per weight layer ``l`` (``n_in -> n_out``, ``tiles = ceil(n_out / P)``):
 * weight memory ``W_l``: ``tiles*n_in`` words of ``16*P`` bits (word ``(tile, j)``
   at ``tile*n_in + j``, lane ``p`` = synapse ``(tile*P + p, j)``), read by the psum
   unit, read and written by the plasticity engine, never both at once (the
-  schedule keeps ``F_l`` and ``U_l`` in different phases);
+  schedule keeps ``F_l`` and ``U_l`` in different phases), except that with an early
+  update of layer 0 (``HardwareConfig.early_update``) the psum unit reads a copy of
+  ``W_0`` that the plasticity engine writes beside it;
 * coefficient memory ``C_l``: the same words, ``64*P`` bits (``{δ,γ,β,α}`` per lane),
   or ``coeff_beats`` rows of ``64*P/coeff_beats`` bits per word;
 * psum results ``R_l``, the event list of its inputs ``E_l``, membrane ``V_l``;
@@ -74,6 +76,7 @@ class AcceleratorGeometry:
     add_on_dsp: bool = False  # every FP16 adder's alignment and sum on a DSP48E1
     dense_input: bool = False  # layer 0's psum visits every input, from the input stage's first (NetworkConfig)
     wide_groups: bool = False  # the psum unit's groups as wide as shortens each pass (HardwareConfig)
+    early_update: bool = False  # layer 0's update starts in phase 0; the psum unit reads a copy of its weights
 
     @classmethod
     def from_configs(cls, net, hw) -> "AcceleratorGeometry":
@@ -98,6 +101,7 @@ class AcceleratorGeometry:
             hw.add_on_dsp,
             net.dense_input,
             hw.wide_groups,
+            cycles.early_update_applies(net, hw),
         )
 
     def __post_init__(self):
@@ -176,7 +180,7 @@ class AcceleratorGeometry:
             f"{f'_c{self.coeff_beats}' if self.coeff_beats > 1 else ''}"
             f"{f'_d{self.mem_latency}' if self.mem_latency > 1 else ''}{'_s' if self.start_register else ''}"
             f"{'_dspadd' if self.add_on_dsp else ''}{'_dense' if self.dense_input else ''}"
-            f"{'_wide' if self.wide_groups else ''}"
+            f"{'_wide' if self.wide_groups else ''}{'_early' if self.early_update else ''}"
         )
 
 
@@ -290,7 +294,10 @@ def accelerator(
     input_start, psum_start, upd_start = engines.input_start, engines.psum_start, engines.upd_start
     npar = _flag()
     parts.append(_invert(par, npar))
-    parts.append(scheduler(clk, ctl, engines, upd_en, par, first, fresh, fresh_soon, L, geo.start_register))
+    traces_ready = _flag() if geo.early_update else None  # layer 0's first tile of traces written
+    parts.append(
+        scheduler(clk, ctl, engines, upd_en, par, first, fresh, fresh_soon, L, geo.start_register, traces_ready)
+    )
 
     # --- neuron groups: producers' ports and the trace memories ------------------------
     sizes = geo.sizes
@@ -314,7 +321,12 @@ def accelerator(
         host_trace.append(pr.s.rdata)
         q_ra, q_rdata = _sig(tb + 1), _sig(WIDE)
         produced = input_done if g == 0 else neuron_done[g - 1]  # with the producer's last trace write
-        parts.append(_packed_traces(clk, pr.s.we, produced, pr.s.wdata, par, q_ra, q_rdata, g, tb, P, geo.mem_latency))
+        first_tile = traces_ready if g == 1 else None
+        parts.append(
+            _packed_traces(
+                clk, pr.s.we, produced, pr.s.wdata, par, q_ra, q_rdata, g, tb, P, geo.mem_latency, first_tile
+            )
+        )
         packed.append((q_ra, q_rdata))
 
     # the input stage: the input memory; its linear walk over the inputs is a neuron unit's
@@ -395,7 +407,7 @@ def accelerator(
     ev_lists, event_counts = [], []  # per layer, widened to the unit's ports
 
     # --- the layers -----------------------------------------------------------------------
-    host_weights, host_v = [], []
+    host_weights, host_v, pass_weights = [], [], []  # per layer: what the host and update read, the pass
     for l in range(L):
         n_in, n_out = sizes[l], sizes[l + 1]
         src, out = prod[l], prod[l + 1]
@@ -421,36 +433,54 @@ def accelerator(
         ev_lists.append(_widened(ev_rdata, len(p_ev.rdata)))
         event_counts.append(_widened(src.n_events, len(p_events)))
 
-        # weights: one reader at a time (host, plasticity engine or psum unit)
-        w_ra, w_raw = _sig(ab), _sig(WIDE)
-        w_ok = _flag() if (1 << ab) > words else None  # an address that cannot pass the words needs no guard
+        # weights: one reader at a time (host, plasticity engine or psum unit), or with an
+        # early update of layer 0 (which runs while its pass reads) a copy for the pass
+        pass_copy = geo.early_update and l == 0
         w_we, w_wa = _flag(), _sig(ab)
-        # a fresh layer reads +0: behind an output register that register loads it (no
-        # gate between the memory and the readers' selects), else a mask behind the read
-        registered = geo.mem_latency == 2
-        w_eff = w_raw if registered else _sig(WIDE)
         parts += [
             _layer_done(u_done, u_current, l, plast_done[l]),
             _busy(clk, upd_start[l], plast_done[l], upd_busy[l]),
-            _weight_read(h.reading, h.raddr, upd_busy[l], u_w.raddr, p_current, l, p_w.raddr, w_ra, w_ok, words),
             _layer_write(u_w.we, u_w.waddr, u_current, l, w_we, w_wa),
-            sdp_ram(
-                clk,
-                w_we,
-                w_wa,
-                u_w.wdata,
-                w_ra,
-                w_raw,
-                words,
-                contents=f"weights {l}",
-                latency=geo.mem_latency,
-                read_ok=w_ok,
-                clear=fresh_soon(l) if registered else None,
-            ),
         ]
-        if not registered:
-            parts.append(_mask(fresh(l), w_raw, w_eff))
-        host_weights.append(w_eff)
+        # (name, whether the host and the update read it, whether the psum unit does)
+        memories = [(f"weights {l}", True, not pass_copy)] + (
+            [(f"weights {l} pass copy", False, True)] if pass_copy else []
+        )
+        for contents, engine_reads, pass_reads in memories:
+            w_ra, w_raw = _sig(ab), _sig(WIDE)
+            w_ok = _flag() if (1 << ab) > words else None  # an address that cannot pass the words needs no guard
+            # a fresh layer reads +0: behind an output register that register loads it (no
+            # gate between the memory and the readers' selects), else a mask behind the read
+            registered = geo.mem_latency == 2
+            w_eff = w_raw if registered else _sig(WIDE)
+            if engine_reads:
+                read = _weight_read(
+                    h.reading, h.raddr, upd_busy[l], u_w.raddr, p_current, l, p_w.raddr, w_ra, w_ok, words, pass_reads
+                )
+            else:
+                read = _pass_read(p_current, l, p_w.raddr, w_ra, w_ok)
+            parts += [
+                read,
+                sdp_ram(
+                    clk,
+                    w_we,
+                    w_wa,
+                    u_w.wdata,
+                    w_ra,
+                    w_raw,
+                    words,
+                    contents=contents,
+                    latency=geo.mem_latency,
+                    read_ok=w_ok,
+                    clear=fresh_soon(l) if registered else None,
+                ),
+            ]
+            if not registered:
+                parts.append(_mask(fresh(l), w_raw, w_eff))
+            if engine_reads:
+                host_weights.append(w_eff)
+            if pass_reads:
+                pass_weights.append(w_eff)
 
         # the forward engine: the shared psum unit's results, and this layer's neuron walk
         # beside the pass, each tile walked once its sums are written
@@ -500,7 +530,7 @@ def accelerator(
         parts.append(_neuron_walks(clk, [walks[g] for g in producers], lam, v_th, v_reset, ng))
     parts += [
         select_by(u_current, host_weights, u_w.rdata),
-        select_by(p_current, host_weights, p_w.rdata),
+        select_by(p_current, pass_weights, p_w.rdata),
         select_by(p_current, ev_lists, p_ev.rdata),
         _pick_by_start(psum_go, event_counts, p_events),
     ]  # sampled with the start
@@ -763,9 +793,12 @@ def _host_or(h_reading, h_raddr, raddr, q):
 
 
 @block
-def _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_layer, layer: int, psum_raddr, q, ok, words: int):
+def _weight_read(
+    h_reading, h_raddr, upd_busy, u_raddr, psum_layer, layer: int, psum_raddr, q, ok, words: int, pass_reads: bool
+):
     """Layer ``layer``'s weight read address ``q`` (the host's, the update engine's, else
-    the psum unit's) and its read enable ``ok``: no read where the address is past the
+    the psum unit's where ``pass_reads``; without, the pass reads a copy: :func:`_pass_read`)
+    and its read enable ``ok``: no read where the address is past the
     layer's words (the host's shared address, the update engine's in the first cycles of
     a run), so the memory keeps its last word. The psum unit's address is in range while
     it runs this layer (``psum_layer``), so ``ok`` needs no compare behind its address
@@ -787,7 +820,14 @@ def _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_layer, layer: int, 
         else:
             q.next = psum_raddr[ab:]
 
-    parts = [cut, select]
+    @always_comb
+    def select_two():
+        if h_reading:
+            q.next = host
+        else:
+            q.next = engine
+
+    parts = [cut, select if pass_reads else select_two]
     if ok is not None:
 
         @always_comb
@@ -799,8 +839,36 @@ def _weight_read(h_reading, h_raddr, upd_busy, u_raddr, psum_layer, layer: int, 
             else:
                 ok.next = psum_layer == layer
 
-        parts.append(enable)
+        @always_comb
+        def enable_two():
+            if h_reading:
+                ok.next = host < words
+            else:
+                ok.next = upd_busy and engine < words
+
+        parts.append(enable if pass_reads else enable_two)
     return parts
+
+
+@block
+def _pass_read(psum_layer, layer: int, psum_raddr, q, ok):
+    """The read address of the copy of layer ``layer``'s weights that only the psum unit
+    reads (``HardwareConfig.early_update``), and its read enable: while the pass runs
+    this layer."""
+    ab = len(q)
+
+    @always_comb
+    def select():
+        q.next = psum_raddr[ab:]
+
+    if ok is None:
+        return select
+
+    @always_comb
+    def enable():
+        ok.next = psum_layer == layer
+
+    return select, enable
 
 
 @block
@@ -858,7 +926,9 @@ def _packed_read(par, npar, readers, q):
 
 
 @block
-def _packed_traces(clk, we, last, wdata, par, raddr, rdata, group: int, tile_bits: int, lanes: int, latency: int):
+def _packed_traces(
+    clk, we, last, wdata, par, raddr, rdata, group: int, tile_bits: int, lanes: int, latency: int, first_tile=None
+):
     """The lane-packed copy of group ``group``'s traces, written as they stream out
     (one per cycle, ascending from index 0; ``last`` with the stream's last write, the
     producer's ``done``) into bank ``par``: one memory per lane, each written in the
@@ -866,7 +936,9 @@ def _packed_traces(clk, we, last, wdata, par, raddr, rdata, group: int, tile_bit
     ``16*P``-bit word (``raddr`` = bank, tile). No word is assembled in holding
     registers first, and a lane past the group's last neuron keeps +0. The lane and
     tile come from counters the last write resets, not from the write address, so no
-    address compare sits between the producer's delay line and the write enables."""
+    address compare sits between the producer's delay line and the write enables.
+    ``first_tile`` (out, optional): high in the cycle the first tile's last trace is
+    written (its lane ``P - 1``, or the group's last neuron where it has fewer)."""
     P, lb = lanes, address_bits(lanes)
     lane, tile = Signal(intbv(0)[lb:]), Signal(intbv(0)[tile_bits:])
     waddr = Signal(intbv(0)[tile_bits + 1 :])
@@ -885,6 +957,13 @@ def _packed_traces(clk, we, last, wdata, par, raddr, rdata, group: int, tile_bit
                 lane.next = lane + 1
 
     parts = [_concat2(par, tile, waddr), advance]
+    if first_tile is not None:
+
+        @always_comb
+        def first_written():
+            first_tile.next = we and tile == 0 and (lane == P - 1 or last)
+
+        parts.append(first_written)
     for p in range(P):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
         lane_we = Signal(bool(0))
         parts += [

@@ -10,7 +10,10 @@ pending update would change is read. A phase ends in the cycle its last engine
 reports done, and the next phase's engines start in that same cycle (or, built with
 ``start_register``, from a register one cycle later: every phase one cycle longer,
 and the phase decode no longer in the same cycle as the engines' counters), so a run
-lasts exactly the sum of its phases.
+lasts exactly the sum of its phases. Built with ``traces_ready``
+(``HardwareConfig.early_update``), the update of layer 0 starts inside phase 0 instead,
+once the engine is free and layer 0's walk has written its first tile's traces, and
+phase 1 waits for it (``fireflyp.cycles.first_tile_traces``).
 
 A run is answered (``done``) in the cycle its final timestep's last forward pass is
 done: the outputs exist, and the update of layer ``L - 2`` beside it runs on (``busy``)
@@ -50,6 +53,7 @@ def scheduler(
     fresh_soon,
     layers: int,
     start_register: bool = False,
+    traces_ready=None,
 ):
     """``ctl``: the host port's requests, answered with ``done``, ``pending`` and
     ``cycles``; ``engines``: the engines' start lines (driven here) and done lines;
@@ -129,6 +133,30 @@ def scheduler(
         else:
             fresh_soon.next = fresh & ~upd_done
 
+    EARLY = traces_ready is not None and L > 1
+    in_zero, seen, early_started, early_now = (Signal(bool(0)) for _ in range(4))
+    if EARLY:
+
+        @always_comb
+        def early_start():
+            # the pending update's done frees the engine in its own cycle, as a phase's
+            # end starts the next phase's engines in the cycle of the last done line
+            free = not upd_out or upd_done != 0
+            early_now.next = running and in_zero and upd_en[0] and seen and not early_started and free and not complete
+
+        @always(clk.posedge)
+        def early_track():
+            if go and sp == 0:
+                seen.next = 0
+                early_started.next = 0
+            else:
+                if traces_ready:
+                    seen.next = 1
+                if early_now:
+                    early_started.next = 1
+            if go:
+                in_zero.next = sp == 0 and not chosen[DRAINS]
+
     input_now = Signal(bool(0))
 
     @always_comb
@@ -144,7 +172,7 @@ def scheduler(
     for l in range(L):  # plain loop: MyHDL wants sub-blocks created in the block's own frame
         psum_now, upd_now = Signal(bool(0)), Signal(bool(0))
         parts += [
-            _layer_start(go, sp, chosen, psum_now, upd_now, l),
+            _layer_start(go, sp, chosen, psum_now, upd_now, l, early_now, early_started, EARLY and l == 0),
             stage(clk, psum_now, psum_start[l], start_register),
             stage(clk, upd_now, upd_start[l], start_register),
         ]
@@ -209,6 +237,8 @@ def scheduler(
                 steps.next = steps - 1
                 final_step.next = steps == 2
 
+    if EARLY:
+        parts += [early_start, early_track]
     return progress, next_phase, finished, fresh_ahead, starts, control, parts
 
 
@@ -266,10 +296,12 @@ def _phase_lines(c, kicked: bool, pending, upd_en, lines, layers: int):
 
 
 @block
-def _layer_start(go, sp, chosen, psum_start, upd_start, layer: int):
+def _layer_start(go, sp, chosen, psum_start, upd_start, layer: int, early_now, early_started, early: bool):
     """Start lines of one layer's psum unit (phase ``layer``; layer 0's psum is
     started by the input stage instead) and plasticity engine, from the next phase
-    ``sp`` and its decoded lines ``chosen`` (:func:`_phase_lines`)."""
+    ``sp`` and its decoded lines ``chosen`` (:func:`_phase_lines`); with ``early``
+    (layer 0 only) its update also starts with ``early_now``, and its phase does not
+    start it again once it has (``early_started``)."""
     forward_phase = layer if layer > 0 else (1 << len(sp)) - 1  # unreachable (phases <= 14) for layer 0
 
     @always_comb
@@ -277,4 +309,11 @@ def _layer_start(go, sp, chosen, psum_start, upd_start, layer: int):
         psum_start.next = go and sp == forward_phase
         upd_start.next = go and chosen[UPDATES] and chosen[LAYER_HIGH:LAYER_LOW] == layer
 
-    return lines
+    @always_comb
+    def early_lines():
+        psum_start.next = go and sp == forward_phase
+        upd_start.next = early_now or (
+            go and chosen[UPDATES] and chosen[LAYER_HIGH:LAYER_LOW] == layer and not early_started
+        )
+
+    return early_lines if early else lines

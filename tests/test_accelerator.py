@@ -368,19 +368,20 @@ def test_ant_on_the_board_default_with_and_without_wide_psum_groups(backend):
 
 
 @pytest.mark.parametrize(
-    "sizes, neurons, lanes, dsp, dense, wide",
+    "sizes, neurons, lanes, dsp, dense, wide, early",
     [
-        ([6, 10, 3], ["lif", "linear"], 4, False, False, False),
-        ([5, 3], ["lif"], 1, False, False, False),
-        ([4, 8, 6, 2], ["linear", "lif", "lif"], 3, False, False, False),
-        ([6, 10, 3], ["lif", "linear"], 4, True, False, False),
-        ([6, 10, 3], ["lif", "linear"], 4, False, True, False),
-        ([5, 17, 9, 4], ["lif", "lif", "linear"], 1, False, False, True),
+        ([6, 10, 3], ["lif", "linear"], 4, False, False, False, False),
+        ([5, 3], ["lif"], 1, False, False, False, False),
+        ([4, 8, 6, 2], ["linear", "lif", "lif"], 3, False, False, False, False),
+        ([6, 10, 3], ["lif", "linear"], 4, True, False, False, False),
+        ([6, 10, 3], ["lif", "linear"], 4, False, True, False, False),
+        ([5, 17, 9, 4], ["lif", "lif", "linear"], 1, False, False, True, False),
+        ([8, 10, 3], ["lif", "linear"], 3, False, True, True, True),
     ],
 )
-def test_top_lints_clean(tmp_path, sizes, neurons, lanes, dsp, dense, wide):
+def test_top_lints_clean(tmp_path, sizes, neurons, lanes, dsp, dense, wide, early):
     net = NetworkConfig(sizes=sizes, neurons=neurons, dense_input=dense)
-    hw = HardwareConfig(lanes=lanes, add_on_dsp=dsp, wide_groups=wide)
+    hw = HardwareConfig(lanes=lanes, add_on_dsp=dsp, wide_groups=wide, early_update=early)
     design = accelerator_design(AcceleratorGeometry.from_configs(net, hw))
     warnings = lint(convert(design, tmp_path))
     serious = [w for w in warnings if not lint_waived(w)]
@@ -415,3 +416,63 @@ def test_a_neuron_kind_without_a_design_letter_is_refused_by_name():
     assert AcceleratorGeometry((3, 5, 2), ("lif", "linear"), 2).name.startswith("fireflyp_3_5_2_ln_")
     with pytest.raises(ValueError, match=r"builds \['lif', 'linear'\], not \['izh'\]"):
         AcceleratorGeometry((3, 5, 2), ("lif", "izh"), 2)
+
+
+# (sizes, neurons, dense input, hardware): early updates of layer 0 whose lead the cycle
+# count pins (the update, not the readout's pass, ends phase 1) in a first or steady step
+EARLY = [
+    ([9, 6, 5], ["lif", "linear"], False, HardwareConfig(lanes=2, plasticity_pairs=2)),
+    (
+        [8, 10, 3],
+        ["lif", "linear"],
+        True,
+        HardwareConfig(lanes=3, plasticity_pairs=2, mem_latency=2, start_register=True, wide_groups=True),
+    ),
+    (
+        [7, 12, 4],
+        ["lif", "linear"],
+        True,
+        HardwareConfig(
+            lanes=2, plasticity_pairs=2, add_latency=3, mem_latency=2, start_register=True, wide_groups=True
+        ),
+    ),
+    (
+        [5, 9, 6, 4],
+        ["lif", "lif", "linear"],
+        False,
+        HardwareConfig(lanes=2, add_latency=3, mul_latency=1, plasticity_pairs=1),
+    ),
+    ([4, 9, 3], ["lif", "lif"], False, HardwareConfig(lanes=1, plasticity_pairs=2, mul_latency=0, add_latency=1)),
+]
+
+
+def _lead_pinned(phases) -> bool:
+    follow = phases[1]
+    return follow.ahead > 0 and follow.update - follow.ahead > follow.forward
+
+
+@pytest.mark.parametrize("case", range(len(EARLY)))
+@pytest.mark.parametrize("backend", ["myhdl", "icarus"], indirect=True)
+def test_an_early_update_of_layer_0(case, backend):
+    """Layer 0's update started inside phase 0, while its pass still reads (a copy of) its
+    weights: bit-exact, and the count the model gives with the lead, on shapes where the
+    update and not the next pass ends phase 1, so that a start a cycle off would show."""
+    sizes, neurons, dense, hw = EARLY[case]
+    hw = dataclasses.replace(hw, early_update=True)
+    net, coeffs, rng = _net(sizes, seed=60 + case, neurons=neurons, dense_input=dense)
+    assert AcceleratorGeometry.from_configs(net, hw).early_update
+    assert _lead_pinned(cycles.timestep_phases(net, hw, first=True)) or _lead_pinned(cycles.timestep_phases(net, hw))
+    _check(net, coeffs, rng, hw, backend, steps=3, kind="values")
+    _check(net, coeffs, rng, hw, backend, steps=3, kind="mixed", state_every_step=False)
+
+
+def test_an_early_update_is_built_only_where_it_is_exact():
+    hw = HardwareConfig(lanes=4, plasticity_pairs=4, early_update=True)
+    two = NetworkConfig(sizes=[4, 10, 3], neurons=["lif", "linear"])
+    assert AcceleratorGeometry.from_configs(two, hw).early_update  # 4 inputs x 1 cycle >= 4 lanes
+    # an update of layer 0 faster per tile than its walk would overtake it: built without
+    narrow = NetworkConfig(sizes=[3, 10, 3], neurons=["lif", "linear"])
+    assert not AcceleratorGeometry.from_configs(narrow, hw).early_update
+    # one layer: forward and update share one memory and run one after the other
+    assert not AcceleratorGeometry.from_configs(NetworkConfig(sizes=[4, 10], neurons=["lif"]), hw).early_update
+    assert not AcceleratorGeometry.from_configs(two, dataclasses.replace(hw, early_update=False)).early_update

@@ -201,6 +201,37 @@ def _hidden(n_in, n_out, width, hw):
     return width - 1 + (groups - 1) * width * min(n_in, hw.lanes)
 
 
+def test_an_early_update_of_layer_0_starts_once_its_first_tile_is_walked():
+    hw = dataclasses.replace(HW, plasticity_pairs=2, early_update=True)
+    net = NetworkConfig(sizes=[6, 10, 3], neurons=["lif", "linear"])
+    # every input active: layer 0's pass starts after the input stage (11 cycles) and
+    # writes tile 0 at 11 + (2*2*6 + 6) - 2*6 - 1 = 28; the walk issues its neurons 0-3
+    # at 29-32 and writes neuron 3's trace 3 + 2 cycles after its issue: 37
+    assert cycles.first_tile_traces(net, hw, 6) == 37
+    # the scheduler sees it in the next cycle, 38, when the pending update (32) is done
+    # already: layer 0's update (48) starts 47 - 38 = 9 cycles before phase 1 would have
+    f1, f2, u1, u2 = IN6 + (2 * 2 * 6 + 6) + (10 + 5) - (1 + 2 * 4), (2 * 10 + 6) + (3 + 5) - 1, 48, 32
+    assert cycles.update_cycles(6, 10, hw) == u1 and cycles.update_cycles(10, 3, hw) == u2
+    steady = cycles.timestep_phases(net, hw)
+    assert steady[1].ahead == 9
+    assert cycles.timestep_cycles(net, hw) == max(f1, u2) + max(f2, u1 - 9) == 86
+    off = dataclasses.replace(hw, early_update=False)
+    assert cycles.timestep_cycles(net, off) == max(f1, u2) + max(f2, u1) == 95
+    assert cycles.answer_cycles(net, hw) == cycles.answer_cycles(net, off)  # the answer does not move
+    # a pending update longer than layer 0's pass (one operator pair: 50 > 47) ends phase 0
+    # itself, and phase 1 starts layer 0's update as without the knob ...
+    slow = dataclasses.replace(hw, plasticity_pairs=1)
+    assert cycles.update_cycles(10, 3, slow) == 50 and cycles.timestep_phases(net, slow)[1].ahead == 0
+    # ... but in the first timestep nothing is pending: 9 ahead again, phase 1 = 82 - 9
+    assert cycles.timestep_cycles(net, slow, first=True) == f1 + (cycles.update_cycles(6, 10, slow) - 9) == 47 + 73
+    # built only where it is exact: two or more layers, and no faster per tile than the walk
+    assert not cycles.early_update_applies(NetworkConfig(sizes=[6, 10], neurons=["lif"]), hw)
+    fast = dataclasses.replace(hw, plasticity_pairs=4)  # a word a cycle
+    assert cycles.early_update_applies(NetworkConfig(sizes=[4, 10, 3], neurons=["lif", "linear"]), fast)
+    assert not cycles.early_update_applies(NetworkConfig(sizes=[3, 10, 3], neurons=["lif", "linear"]), fast)
+    assert not cycles.early_update_applies(net, off)
+
+
 def test_time_and_rate_conversions():
     hw = HardwareConfig(clock_mhz=200)
     assert cycles.microseconds(1600, hw) == 8.0
