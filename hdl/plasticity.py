@@ -162,13 +162,16 @@ def plasticity_unit(
 
     # the sequencer: word address, (tile, j) with j split as (j div P, j mod P), and
     # the issue cycle within a word (free-running, so the lanes' phase runs on
-    # through the drain); the last word and j of the layer, latched at start
+    # through the drain); the last word and j of the layer, latched at start; the
+    # word's coefficients at the layer's base plus the word address, a counter of its
+    # own beside ``addr`` (no adder between the base and the memory's address)
     busy = Signal(bool(0))
     addr, j = Signal(intbv(0)[ab:]), Signal(intbv(0)[jb:])
     tile, jt, jl = Signal(intbv(0)[tb:]), Signal(intbv(0)[pb:]), Signal(intbv(0)[lb:])
     sub, phase = Signal(intbv(0)[address_bits(II) :]), Signal(intbv(0)[address_bits(II) :])
     phase_soon = Signal(intbv(0)[address_bits(II) :])  # the value phase takes at the next edge
-    last_word, last_j, base = Signal(intbv(0)[ab:]), Signal(intbv(0)[jb:]), Signal(intbv(0)[ab:])
+    last_word, last_j = Signal(intbv(0)[ab:]), Signal(intbv(0)[jb:])
+    c_word = c.raddr if geo.beats == 1 else Signal(intbv(0)[ab:])  # the word; its rows follow the issue cycle
 
     @always(clk.posedge)
     def sequencer():
@@ -177,7 +180,6 @@ def plasticity_unit(
             current.next = layer
             last_word.next = LAST_WORD[layer]
             last_j.next = LAST_J[layer]
-            base.next = BASE[layer]
         elif sub == II - 1:
             sub.next = 0
         else:
@@ -186,6 +188,7 @@ def plasticity_unit(
             if start:
                 busy.next = 1
                 addr.next = 0
+                c_word.next = BASE[layer]
                 j.next = 0
                 tile.next = 0
                 jt.next = 0
@@ -195,6 +198,7 @@ def plasticity_unit(
                 busy.next = 0
             else:
                 addr.next = addr + 1
+                c_word.next = c_word + 1
                 if j == last_j:
                     j.next = 0
                     jt.next = 0
@@ -209,7 +213,6 @@ def plasticity_unit(
                         jl.next = jl + 1
 
     tag0 = Signal(intbv(0)[2 + ab + lb :])  # issued, last, address, lane of j
-    c_word = c.raddr if geo.beats == 1 else Signal(intbv(0)[ab:])  # the word; its rows follow the issue cycle
     tag1 = Signal(intbv(0)[len(tag0) :])
 
     @always_comb
@@ -219,7 +222,6 @@ def plasticity_unit(
         first = busy and sub == 0
         last = busy and sub == 0 and addr == last_word
         tag0.next = concat(first, last, addr, jl)
-        c_word.next = base + addr
         post.raddr.next = tile
         pre.raddr.next = jt
 
