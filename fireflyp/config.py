@@ -464,7 +464,8 @@ def board_hardware() -> HardwareConfig:
     block-RAM output registers, registered start lines, so that the static timing
     estimate reaches 200 MHz (an estimate until Vivado closes timing; the µs it gives
     the ant's steps are in docs/timing.md); its psum groups as wide as shortens each
-    layer's pass (``wide_groups``)."""
+    layer's pass (``wide_groups``); layer 0's update started inside the timestep's
+    first phase (``early_update``)."""
     return HardwareConfig(
         lanes=8,
         plasticity_pairs=2,
@@ -474,6 +475,7 @@ def board_hardware() -> HardwareConfig:
         mem_latency=2,
         start_register=True,
         wide_groups=True,
+        early_update=True,
     )
 
 

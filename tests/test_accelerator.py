@@ -358,7 +358,8 @@ def test_ant_on_the_board_default_with_and_without_wide_psum_groups(backend):
     off, groups of the adder's latency (three of 6, two slots empty): exact, and the
     cycles the model counts."""
     net, coeffs, rng = _net(ant_net().sizes, seed=51, dense_input=True)
-    for hw, widths in ((board_hardware(), (8, 6)), (dataclasses.replace(board_hardware(), wide_groups=False), (6, 6))):
+    narrow = dataclasses.replace(board_hardware(), wide_groups=False)  # group_widths (): the adder's latency
+    for hw, widths in ((board_hardware(), (8, 6)), (narrow, ())):
         assert AcceleratorGeometry.from_configs(net, hw).group_widths == widths
         _check(net, coeffs, rng, hw, backend, steps=3, kind="values")
         _check(net, coeffs, rng, hw, backend, steps=4, kind="mixed", state_every_step=False)
