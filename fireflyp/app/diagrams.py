@@ -44,8 +44,9 @@ def draw_phase_timeline(net, hw, path, *, steps: int = 2, active=None):
             if phase.update_layer is not None:
                 u = phase.update_layer
                 label = f"U{u}(t-1)" if u > (phase.forward_layer or 0) else f"U{u}"
-                ax.broken_barh([(t, phase.update)], (0.1, 0.8), facecolors="#f0b27a", edgecolor="black", lw=0.5)
-                ax.text(t + phase.update / 2, 0.5, label, ha="center", va="center", fontsize=7)
+                begin = t - phase.ahead  # an early update (HardwareConfig.early_update) began in the phase before
+                ax.broken_barh([(begin, phase.update)], (0.1, 0.8), facecolors="#f0b27a", edgecolor="black", lw=0.5)
+                ax.text(begin + phase.update / 2, 0.5, label, ha="center", va="center", fontsize=7)
             t += phase.cycles
             ax.axvline(t, color="grey", ls="--", lw=0.8)
         ax.text(t, 2.05, f"timestep {step + 1} ends: {t} cycles", ha="right", fontsize=7)
