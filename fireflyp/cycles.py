@@ -255,10 +255,17 @@ def _first_forward(net: NetworkConfig, hw: HardwareConfig, active: int) -> int:
     than the stage ends (``tests/test_cycles.py`` checks it over every latency), so the
     walk trails the pass as if it had started with it."""
     n_out, n_in = net.layer_shape(0)
-    kind = net.neurons[0]
-    if not net.dense_input:
-        return input_cycles(net.sizes[0], hw) + forward_cycles(n_in, n_out, active, hw, kind)
-    return dense_pass_delay(hw) + forward_cycles(n_in, n_out, n_in, hw, kind)
+    start, events = _first_pass(net, hw, active)
+    return start + forward_cycles(n_in, n_out, events, hw, net.neurons[0])
+
+
+def _first_pass(net: NetworkConfig, hw: HardwareConfig, active: int) -> tuple[int, int]:
+    """When layer 0's pass starts, from phase 0's start lines, and the events it visits:
+    after the input stage over the ``active`` non-zero inputs, or (``net.dense_input``)
+    :func:`dense_pass_delay` after its start over every input."""
+    if net.dense_input:
+        return dense_pass_delay(hw), net.sizes[0]
+    return input_cycles(net.sizes[0], hw), active
 
 
 def early_update_applies(net: NetworkConfig, hw: HardwareConfig) -> bool:
@@ -287,21 +294,16 @@ def first_tile_traces(net: NetworkConfig, hw: HardwareConfig, active: int) -> in
     and writes a neuron's trace :func:`trace_start` plus the adder's latency after its
     issue. Pinned by the RTL (``tests/test_accelerator.py``)."""
     n_out, n_in = net.layer_shape(0)
-    kind = net.neurons[0]
-    if net.dense_input:
-        pass_start, active = dense_pass_delay(hw), n_in
-    else:
-        pass_start = input_cycles(net.sizes[0], hw)
+    pass_start, active = _first_pass(net, hw, active)
     layer_tiles, width = config.tiles(n_out, hw.lanes), group_width(n_in, n_out, hw)
-    events = max(active, 1)
     tile0_written = (
         pass_start
         + psum_cycles(n_in, n_out, active, hw)
-        - (config.tiles(layer_tiles, width) - 1) * width * events
+        - (config.tiles(layer_tiles, width) - 1) * width * max(active, 1)
         - (width - 1)
     )
     last_of_tile0 = min(hw.lanes, n_out) - 1
-    return tile0_written + 1 + last_of_tile0 + trace_start(hw, kind) + hw.add_latency
+    return tile0_written + 1 + last_of_tile0 + trace_start(hw, net.neurons[0]) + hw.add_latency
 
 
 def timestep_phases(

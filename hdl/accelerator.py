@@ -446,12 +446,12 @@ def accelerator(
         memories = [(f"weights {l}", True, not pass_copy)] + (
             [(f"weights {l} pass copy", False, True)] if pass_copy else []
         )
+        # a fresh layer reads +0: behind an output register that register loads it (no
+        # gate between the memory and the readers' selects), else a mask behind the read
+        registered = geo.mem_latency == 2
         for contents, engine_reads, pass_reads in memories:
             w_ra, w_raw = _sig(ab), _sig(WIDE)
             w_ok = _flag() if (1 << ab) > words else None  # an address that cannot pass the words needs no guard
-            # a fresh layer reads +0: behind an output register that register loads it (no
-            # gate between the memory and the readers' selects), else a mask behind the read
-            registered = geo.mem_latency == 2
             w_eff = w_raw if registered else _sig(WIDE)
             if engine_reads:
                 read = _weight_read(
