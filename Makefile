@@ -19,7 +19,7 @@ SYSTOOLS := iverilog vvp iverilog-vpi verilator yosys
 APT_PACKAGES := iverilog verilator yosys
 PYTEST := $(PY) -m pytest
 
-.PHONY: setup sysdeps lock check-lock lint typecheck docs smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-components bench-timing bench-pareto control-train control-campaign control-paired control-suite docs-figures notebooks verify-fp16-exhaustive info clean
+.PHONY: setup sysdeps lock check-lock lint typecheck docs smoke test test-slow demo bench bench-sim bench-latency bench-resources bench-components bench-timing bench-pareto control-train control-campaign control-history control-paired control-suite docs-figures notebooks verify-fp16-exhaustive info clean
 
 setup: sysdeps $(STAMP) $(VPI)
 	@$(VENV)/bin/fireflyp mnist fetch >/dev/null
@@ -162,27 +162,43 @@ control-train: setup
 	  cp $$run/log.jsonl workloads/control/trained/$$name.log.jsonl; \
 	done
 
-# The training campaign (docs/control.md): CAMPAIGN_STEPS environment steps per variant,
-# the plastic rule (pre/post factors) and the weight-trained SNN side by side, each run
-# pinned to one core with single-threaded XLA (2.9x the steps/s of one run on both cores).
-# Resumable: run it again after an interruption, or with a larger CAMPAIGN_STEPS to go on.
-CAMPAIGN_STEPS ?= 30000000
-CAMPAIGN_TASKS ?= ant_dir halfcheetah_vel
+# The training campaigns behind the shipped policies (docs/control.md): per task the plastic
+# rule (pre/post factors) and the weight-trained SNN side by side, each run pinned to one core
+# with single-threaded XLA and niced, at the search the paired experiment chose (population 64,
+# ClipUp step 0.1; task version 2's defaults besides), to the task's budget: the cheetah 1.5e8
+# environment steps per run, the ant 3e8, the arm 3e7 (CAMPAIGN_STEPS sets one for all). The
+# run folders are the committed ones, so a call resumes them from their checkpoints, or goes
+# on past a budget when given a larger one (CAMPAIGN_SEED=1: the cheetah's second seed).
+CAMPAIGN_TASKS ?= halfcheetah_vel
 CAMPAIGN_SEED ?= 0
-CAMPAIGN_RUNS := $(CONTROL_RUNS)/campaign
+CAMPAIGN_STEPS ?=
+CAMPAIGN_RUNS ?= docs/results/control/campaign
 # (only XLA flags here: a bare word such as TensorFlow's intra_op_parallelism_threads=1 makes XLA drop
 # every flag after it, the package's own --xla_cpu_max_isa among them; measured 2026-12-20)
 ONE_CORE := XLA_FLAGS="--xla_cpu_multi_thread_eigen=false" taskset -c
-CAMPAIGN_TRAIN = $(VENV)/bin/fireflyp control train --population 32 --episode-length 200 --generations 100000 \
-	  --max-env-steps $(CAMPAIGN_STEPS) --seed $(CAMPAIGN_SEED)
+CAMPAIGN_TRAIN = nice -n 19 $(VENV)/bin/fireflyp control train --population 64 --max-speed 0.1 --sigma-init 1 \
+	  --task-version 2 --episode-length 200 --generations 100000 --seed $(CAMPAIGN_SEED)
 control-campaign: setup
 	@set -e; for task in $(CAMPAIGN_TASKS); do \
-	  $(ONE_CORE) 0 $(CAMPAIGN_TRAIN) --task $$task --controller plastic --coefficients factored \
-	    --out $(CAMPAIGN_RUNS)/$${task}_plastic_s$(CAMPAIGN_SEED) & plastic=$$!; \
-	  $(ONE_CORE) 1 $(CAMPAIGN_TRAIN) --task $$task --controller weights \
-	    --out $(CAMPAIGN_RUNS)/$${task}_weights_s$(CAMPAIGN_SEED) & weights=$$!; \
+	  case $$task in \
+	    halfcheetah_vel) name=halfcheetah; steps=150000000;; \
+	    ant_dir) name=ant_dir; steps=300000000;; \
+	    *) name=$$task; steps=30000000;; \
+	  esac; steps=$(or $(CAMPAIGN_STEPS),$$steps); \
+	  $(ONE_CORE) 0 $(CAMPAIGN_TRAIN) --task $$task --max-env-steps $$steps --controller plastic \
+	    --coefficients factored --out $(CAMPAIGN_RUNS)/$${name}_plastic_s$(CAMPAIGN_SEED) & plastic=$$!; \
+	  $(ONE_CORE) 1 $(CAMPAIGN_TRAIN) --task $$task --max-env-steps $$steps --controller weights \
+	    --coefficients synapse --out $(CAMPAIGN_RUNS)/$${name}_weights_s$(CAMPAIGN_SEED) & weights=$$!; \
 	  wait $$plastic; wait $$weights; \
 	done
+
+# Following on the steps axis: every committed checkpoint of the cheetah's campaign runs, both
+# seeds, read back from git and run on the 64 novel targets (benchmarks/control_history.py;
+# ~20 s per checkpoint) -> docs/control.md's figure of the two seeds
+HISTORY_RUNS := $(foreach seed,0 1,$(foreach c,plastic weights,$(CAMPAIGN_RUNS)/halfcheetah_$(c)_s$(seed)))
+control-history: setup
+	$(PY) benchmarks/control_history.py $(HISTORY_RUNS) --every 5e6 \
+	  --json $(CAMPAIGN_RUNS)/history_halfcheetah_vel.json --plot $(CAMPAIGN_RUNS)/history_halfcheetah_vel.png
 
 # Decide before scaling (docs/control.md, "The paired experiment"): on the cheetah's reachable
 # targets, today's plastic rule (plain target code, one term scale for both layers, summed
