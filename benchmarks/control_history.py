@@ -40,7 +40,10 @@ CLIPPED_FLOOR = 0.3
 
 
 def _git(*args: str, cwd: Path) -> str:
-    return subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True, text=True).stdout
+    done = subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True)
+    if done.returncode:  # a folder outside a checkout, or a path git does not know
+        raise SystemExit(f"{cwd}: git {' '.join(args)} failed: {done.stderr.strip()}")
+    return done.stdout
 
 
 def checkpoint_commits(run: Path) -> list[str]:
@@ -60,7 +63,9 @@ def restore(run: Path, commit: str, into: Path) -> Path:
     out = into / commit[:12] / run.name
     out.mkdir(parents=True)
     for name in ("checkpoint.npz", "log.jsonl"):
-        blob = subprocess.run(["git", "show", f"{commit}:{folder / name}"], cwd=top, check=True, capture_output=True)
+        blob = subprocess.run(["git", "show", f"{commit}:{folder / name}"], cwd=top, capture_output=True)
+        if blob.returncode:  # a checkpoint committed without its log
+            raise SystemExit(f"{run}: commit {commit[:12]} has no {name}: {blob.stderr.decode().strip()}")
         (out / name).write_bytes(blob.stdout)
     return out
 
