@@ -60,6 +60,7 @@ def adaptation(source: Path, switch_step: int | None) -> dict:
         "source": str(source),
         "task": policy.task,
         "controller": policy.controller,
+        "env_steps": policy.meta.get("env_steps"),  # the training steps behind it (a run still going moves on)
         "switch_step": switch,
         "targets_before": targets[:, 0].tolist(),
         "targets_after": after.tolist(),
