@@ -10,7 +10,7 @@ restores each with the log committed beside it (into a scratch folder; the run f
 the working tree are not touched). Checkpoints closer than ``--every`` environment steps to
 the last one kept are skipped; the newest is always kept. Each point: the mean policy on the
 task's 64 novel targets in float32 (one episode each, seed 0), the clipped share and the
-search diagnostics of the log row at that checkpoint. The figure draws the task's following
+search diagnostics of the log committed with it. The figure draws the task's following
 figure (the cheetah's r(v, v*), the ant's mean angular error, the arm's goals per episode)
 and the clipped share against steps, each with its floor dotted, plastic in red and weights in blue, one line style per
 seed, so two seeds of a campaign read side by side.
@@ -26,8 +26,6 @@ from pathlib import Path
 import numpy as np
 from control_paired import summarize
 from tqdm import tqdm
-
-from fireflyp.readers import read_json_lines
 
 # The following figure each task's page quotes, and the floor docs/control.md holds it to
 # (the arm has none), drawn dotted; beside it the clipped share's floor, < 30 %.
@@ -46,26 +44,29 @@ def _git(*args: str, cwd: Path) -> str:
     return done.stdout
 
 
-def checkpoint_commits(run: Path) -> list[str]:
-    """The commits that changed ``run``'s checkpoint, oldest first."""
+def in_checkout(run: Path) -> tuple[Path, Path]:
+    """``(top, folder)``: the checkout ``run`` lies in, and ``run`` relative to its top."""
     top = Path(_git("rev-parse", "--show-toplevel", cwd=run).strip())
-    path = run.resolve().relative_to(top) / "checkpoint.npz"
+    return top, run.resolve().relative_to(top)
+
+
+def checkpoint_commits(top: Path, folder: Path) -> list[str]:
+    """The commits that changed ``folder``'s checkpoint, oldest first."""
+    path = folder / "checkpoint.npz"
     commits = _git("log", "--format=%H", "--", str(path), cwd=top).split()
     if not commits:
-        raise SystemExit(f"{run}: no committed checkpoint.npz (git log -- {path} is empty)")
+        raise SystemExit(f"{folder}: no committed checkpoint.npz (git log -- {path} is empty)")
     return commits[::-1]
 
 
-def restore(run: Path, commit: str, into: Path) -> Path:
-    """``run``'s checkpoint and log as ``commit`` holds them, written under ``into``."""
-    top = Path(_git("rev-parse", "--show-toplevel", cwd=run).strip())
-    folder = run.resolve().relative_to(top)
-    out = into / commit[:12] / run.name
+def restore(top: Path, folder: Path, commit: str, into: Path) -> Path:
+    """``folder``'s checkpoint and log as ``commit`` holds them, written under ``into``."""
+    out = into / commit[:12] / folder.name
     out.mkdir(parents=True)
     for name in ("checkpoint.npz", "log.jsonl"):
         blob = subprocess.run(["git", "show", f"{commit}:{folder / name}"], cwd=top, capture_output=True)
         if blob.returncode:  # a checkpoint committed without its log
-            raise SystemExit(f"{run}: commit {commit[:12]} has no {name}: {blob.stderr.decode().strip()}")
+            raise SystemExit(f"{folder}: commit {commit[:12]} has no {name}: {blob.stderr.decode().strip()}")
         (out / name).write_bytes(blob.stdout)
     return out
 
@@ -77,7 +78,8 @@ def _env_steps(folder: Path) -> int:
 
 def history(run: Path, every: float, scratch: Path) -> list[dict]:
     """One row per kept checkpoint of ``run``, oldest first."""
-    restored = [(commit, restore(run, commit, scratch)) for commit in checkpoint_commits(run)]
+    top, folder = in_checkout(run)
+    restored = [(commit, restore(top, folder, commit, scratch)) for commit in checkpoint_commits(top, folder)]
     steps = [_env_steps(folder) for _, folder in restored]
     kept, last = [], -np.inf
     for index, step in enumerate(steps):
@@ -88,15 +90,8 @@ def history(run: Path, every: float, scratch: Path) -> list[dict]:
     rows = []
     for index in tqdm(kept, desc=run.name, unit="checkpoint"):
         commit, folder = restored[index]
-        row = summarize(folder)
-        log = {r["env_steps"]: r for r in read_json_lines(folder / "log.jsonl", "training log")}
-        at = log.get(steps[index], {})  # the log row of the checkpoint's generation
-        row.update(
-            run=run.name,
-            commit=commit,
-            env_steps=steps[index],
-            mean_policy_clipped=at.get("mean_policy_clipped", row["mean_policy_clipped"]),
-        )
+        row = summarize(folder)  # its diagnostics: the log's last row, committed with the checkpoint
+        row.update(run=run.name, commit=commit, env_steps=steps[index])
         rows.append(row)
     return rows
 
@@ -145,14 +140,14 @@ def main() -> None:
                 raise SystemExit(f"{run}: not a run folder (no checkpoint.npz)")
             runs[run.name] = history(run, args.every, Path(tmp) / run.name)
             tasks.add(runs[run.name][0]["task"])
+            if len(tasks) > 1:  # before the next runs' evaluations, not after them
+                raise SystemExit(f"runs of several tasks ({sorted(tasks)}): one task per figure")
             for row in runs[run.name]:
                 print(
                     f"{run.name} {row['env_steps']:>11,d} {row['commit'][:9]}: "
                     f"{row['novel_following']} clipped {row['mean_policy_clipped']:.3f}",
                     flush=True,
                 )
-    if len(tasks) > 1:
-        raise SystemExit(f"runs of several tasks ({sorted(tasks)}): one task per figure")
     if args.json:
         from fireflyp.provenance import write_result
 
