@@ -67,6 +67,44 @@ def test_checkpoint_of_other_settings_is_refused(runs):
         train(root / "whole", TrainConfig(generations=4, **{**TINY, "population": 6}), progress=False)
 
 
+def test_a_warm_start_goes_on_from_another_run_s_checkpoint_and_leaves_it_alone(runs, tmp_path):
+    root, whole, _ = runs
+    source = root / "whole"
+    before = {name: (source / name).read_bytes() for name in ("checkpoint.npz", "log.jsonl")}
+    continued = tmp_path / "continued"
+    shutil.copytree(source, continued)
+    going_on = train(continued, TrainConfig(generations=5, **TINY), progress=False)
+    # the same fitness from the same checkpoint: the run it starts from, continued, number for number
+    tuned = train(tmp_path / "tuned", TrainConfig(generations=5, start_from=str(source), **TINY), progress=False)
+    np.testing.assert_array_equal(tuned.theta, going_on.theta)
+    np.testing.assert_array_equal(tuned.norm.total, going_on.norm.total)
+    assert tuned.meta["env_steps"] == going_on.meta["env_steps"] == 5 * 5 * 8 * 4
+    lines = [json.loads(line) for line in (tmp_path / "tuned" / "log.jsonl").read_text().splitlines()]
+    assert [line["generation"] for line in lines] == [3, 4]  # its log goes on from the checkpoint
+    assert {name: (source / name).read_bytes() for name in before} == before
+    assert "--start-from" in tuned.meta["command"]
+    # another fitness may differ; the search's settings may not, and the folder must hold a checkpoint
+    costly = TrainConfig(generations=4, clip_cost=0.5, fitness="sum", start_from=str(source), **TINY)
+    assert train(tmp_path / "costly", costly, progress=False).meta["generations_done"] == 4
+    with pytest.raises(ValueError, match=r"population.*a warm start may change only fitness, clip_cost"):
+        other = {**TINY, "population": 6}
+        train(tmp_path / "other", TrainConfig(generations=4, start_from=str(source), **other), progress=False)
+    with pytest.raises(ValueError, match="no checkpoint.npz there"):
+        train(tmp_path / "none", TrainConfig(generations=4, start_from=str(tmp_path / "empty"), **TINY), progress=False)
+
+
+def test_clip_cost_charges_the_fitness_for_clipped_actions_not_the_logged_returns():
+    from fireflyp.workloads.control.train import charged
+
+    result = {"returns": np.array([[-10.0, -20.0], [-12.0, -20.0]]), "clipped_rate": np.array([[0.5, 0.0], [0.0, 1.0]])}
+    np.testing.assert_array_equal(charged(result, TrainConfig(episode_length=200)), result["returns"])
+    cost = charged(result, TrainConfig(episode_length=200, clip_cost=0.1))  # 0.1 a step at 100 % clipped
+    np.testing.assert_allclose(cost, [[-20.0, -20.0], [-12.0, -40.0]])
+    for bad in (-0.1, float("nan"), float("inf"), True):
+        with pytest.raises(ValueError, match="clip_cost"):
+            TrainConfig(clip_cost=bad)
+
+
 def test_an_environment_step_budget_stops_the_run_and_a_larger_one_goes_on(tmp_path):
     """Equal budgets for runs whose episodes end early: --max-env-steps; 160 steps a generation here."""
     config = TrainConfig(generations=50, max_env_steps=300, coefficients="factored", **TINY)

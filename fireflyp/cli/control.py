@@ -10,6 +10,7 @@ from .arguments import (
     finite_float,
     input_file,
     non_negative,
+    non_negative_float,
     output_file,
     output_folder,
     population,
@@ -52,6 +53,8 @@ def _cmd_control_train(args) -> int:
         rank_check_every=args.rank_check_every,
         key_sets=args.key_sets,
         switch_step=args.switch_step,
+        clip_cost=args.clip_cost,
+        start_from=None if args.start_from is None else str(args.start_from),
         devices=args.devices,
     )
     policy = train(args.out, config)
@@ -285,6 +288,21 @@ def add_parsers(sub) -> None:
         default=-1,
         help="train on episodes whose target switches at step S (the ant turns about, the cheetah's "
         "velocity is mirrored), so the return rewards re-adapting; -1: none",
+    )
+    tr.add_argument(
+        "--clip-cost",
+        type=non_negative_float,
+        default=0.0,
+        help="charge the fitness C per step of fully clipped actions (the share of action components "
+        "outside [-1, 1]); the logged returns stay the task's (0: none)",
+    )
+    tr.add_argument(
+        "--start-from",
+        type=Path,
+        default=None,
+        metavar="RUN",
+        help="start a new --out from RUN's last checkpoint (a fine-tune: only --fitness, --clip-cost "
+        "and --switch-step may differ from RUN's settings); resume --out with the same command",
     )
     tr.add_argument(
         "--max-env-steps",

@@ -22,6 +22,15 @@ With ``switch_step`` S every training episode's target switches at step S to the
 mirrored in its range), so the return rewards re-adapting as well as following: the
 adaptation test's switch, trained for.
 
+With ``clip_cost`` c > 0 the fitness (not the logged returns) charges each episode
+c × (its share of action components outside [-1, 1]) × ``episode_length``: the reward's
+own action cost sees the clipped action, so nothing else asks a search for actions in
+range (docs/control.md, "Where the results stand"). ``start_from`` RUN starts a new run
+folder from another run's last checkpoint (its search state, observation statistics and
+step count) where only the fitness may differ (:data:`WARM_START_MAY_DIFFER`): a
+fine-tune of a trained search under another fitness, its log going on from that
+generation.
+
 The run folder holds:
 
 * ``checkpoint.npz``: PGPE state (mean, σ, ClipUp velocity, random key), observation
@@ -78,6 +87,8 @@ class TrainConfig:
     rank_check_every: int = 10  # generations between rank checks; 0: none
     key_sets: int = 1  # environment key sets a candidate's returns are averaged over
     switch_step: int = -1  # train on episodes whose target switches at this step (-1: none)
+    clip_cost: float = 0.0  # the fitness's cost per step of fully clipped actions (0: none)
+    start_from: str | None = None  # a run folder whose last checkpoint this run starts from
 
     def __post_init__(self):
         import math
@@ -92,6 +103,10 @@ class TrainConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ValueError(f"{name}={value!r}: must be an integer >= {least}")
+        if isinstance(self.clip_cost, bool) or not isinstance(self.clip_cost, (int, float)):
+            raise ValueError(f"clip_cost={self.clip_cost!r}: must be a number >= 0")
+        if not 0 <= self.clip_cost < math.inf:
+            raise ValueError(f"clip_cost={self.clip_cost!r}: must be a finite number >= 0")
         for name in ("sigma_init", "max_speed", "readout_scale"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
@@ -132,6 +147,9 @@ BEFORE_FIELDS = dict(
 # fitness, not the search's state: a run whose ranks turn out to be luck can go on with more;
 # each log line names its own)
 BUDGET = ("generations", "max_env_steps", "envs_per_call", "rank_check_every", "devices", "key_sets")
+# may differ between a warm start (``start_from``) and the run it starts from: what the
+# fitness asks for, not the search space, the task or PGPE's settings
+WARM_START_MAY_DIFFER = ("fitness", "clip_cost", "switch_step", "start_from")
 
 
 def saved_config(data) -> dict:
@@ -214,16 +232,18 @@ def export_policy(run: str | Path, out: str | Path) -> Policy:
     return policy
 
 
-def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int):
+def _load_checkpoint(path: Path, config: TrainConfig, pgpe: Pgpe, norm_size: int, may_differ: tuple = ()):
     with open_npz(path, "PGPE checkpoint") as data:
         try:
             saved = saved_config(data)
             asked = json.loads(json.dumps(dataclasses.asdict(config)))  # tuples compare as the saved lists
-            diff = {k: (saved[k], v) for k, v in asked.items() if k not in BUDGET and saved[k] != v}
+            free = BUDGET + may_differ
+            diff = {k: (saved[k], v) for k, v in asked.items() if k not in free and saved[k] != v}
             if diff:  # a larger budget than before is a resume that goes further
                 raise ValueError(
                     f"{path}: checkpoint of a different run (saved vs asked: {diff}); "
                     "use another --out or the same settings"
+                    + (f" (a warm start may change only {', '.join(may_differ)})" if may_differ else "")
                 )
             pgpe.load_state_dict(data)  # takes its own fields; it knows the numpy PGPE's checkpoints
             try:
@@ -279,6 +299,11 @@ def _train(out: Path, config: TrainConfig, progress: bool, writes: bool) -> Poli
     checkpoint, log = out / "checkpoint.npz", out / "log.jsonl"
     if checkpoint.exists():
         norm, env_steps = _load_checkpoint(checkpoint, config, pgpe, task.obs_size)
+    elif config.start_from is not None:
+        source = Path(config.start_from) / "checkpoint.npz"
+        if not source.exists():
+            raise ValueError(f"start_from={config.start_from!r}: no checkpoint.npz there to start from")
+        norm, env_steps = _load_checkpoint(source, config, pgpe, task.obs_size, WARM_START_MAY_DIFFER)
     if writes:
         _trim_log(log, pgpe.generation)
     null = NullWalk(space.dim, config, pgpe.generation)
@@ -317,11 +342,11 @@ def _train(out: Path, config: TrainConfig, progress: bool, writes: bool) -> Poli
                 "candidate(s) with a non-finite return (the simulation diverged); "
                 "the last checkpoint is kept"
             )
-        fitness = shaped_fitness(returns[:-1], config.fitness)
+        fitness = shaped_fitness(charged(result, config)[:-1], config.fitness)
         entry: dict[str, Any] = {"generation": generation, "key_sets": config.key_sets}
         if config.rank_check_every and generation % config.rank_check_every == 0:
             again = scored(thetas[:-1], jax.random.fold_in(key, RANK_CHECK_KEY))
-            rho = spearman(fitness, shaped_fitness(again["returns"], config.fitness))
+            rho = spearman(fitness, shaped_fitness(charged(again, config), config.fitness))
             entry.update(
                 rank_rho=rho if np.isfinite(rho) else None,  # None: a constant fitness, no ranks
                 check_env_steps=int(again["length"].sum()),
@@ -415,6 +440,15 @@ def _episodes(rollout, thetas, targets, norm: RunningNorm, key, chunk: int, pert
         values = [part[name] for part in parts]
         merged[name] = sum(values) if name.startswith("obs_") else np.concatenate(values)
     return merged
+
+
+def charged(result: dict, config: TrainConfig) -> np.ndarray:
+    """``(C, K)`` returns as the fitness sees them: less ``clip_cost`` per step of fully
+    clipped actions, over the episode's nominal length (the logged returns stay the task's)."""
+    returns = np.asarray(result["returns"], np.float64)
+    if not config.clip_cost:
+        return returns
+    return returns - config.clip_cost * config.episode_length * np.asarray(result["clipped_rate"], np.float64)
 
 
 def shaped_fitness(returns: np.ndarray, how: str) -> np.ndarray:
@@ -513,6 +547,8 @@ def _command(config: TrainConfig, out: Path) -> list[str]:
         str(config.rank_check_every),
         *(["--key-sets", str(config.key_sets)] if config.key_sets > 1 else []),
         *(["--switch-step", str(config.switch_step)] if config.switch_step != -1 else []),
+        *(["--clip-cost", f"{config.clip_cost:g}"] if config.clip_cost else []),
+        *(["--start-from", config.start_from] if config.start_from is not None else []),
         *(["--devices", str(config.devices)] if config.devices > 1 else []),
         "--out",
         str(out),
