@@ -41,7 +41,8 @@ def summarize(run: Path) -> dict:
         "drift_over_noise": last["mean_rms"] / last["null_mean_rms"],
         "rank_rho_mean": float(np.mean(ranks)) if ranks else None,
         "rank_checks": len(ranks),
-        "mean_policy_clipped": last["mean_policy_clipped"],
+        "mean_policy_clipped": last["mean_policy_clipped"],  # the log's last generation, training targets
+        "novel_clipped": result["clipped"]["novel"],  # this evaluation's, on the 64 novel targets
         "train_mean_return": result["train_mean"],
         "novel_mean_return": result["novel_mean"],
         "novel_following": novel,
@@ -67,6 +68,7 @@ def main() -> None:
                         "drift_over_noise",
                         "rank_rho_mean",
                         "mean_policy_clipped",
+                        "novel_clipped",
                         "novel_mean_return",
                     )
                 }

@@ -345,9 +345,18 @@ def test_recorded_weight_change_is_the_rule_s_update_and_an_injury_s_cut():
     change = np.asarray(plastic["weight_change"])
     assert (change[..., 0] > 0).all()  # the hidden layer's rule runs every step from W = 0
     # the FP16 host loop does not record it
-    assert "weight_change" not in evaluate(
-        _random_policy("halfcheetah_vel", 6), targets=targets, numerics="fp16", progress=False
-    )
+    fp16 = evaluate(_random_policy("halfcheetah_vel", 6), targets=targets, numerics="fp16", progress=False)
+    assert "weight_change" not in fp16 and "clipped" not in fp16  # the FP16 host loop records neither
+
+
+def test_the_evaluation_counts_the_actions_the_clip_cuts():
+    targets = [[0.5], [2.5]]
+    still = _random_policy("halfcheetah_vel", 6)
+    still = dataclasses.replace(still, theta=np.zeros_like(still.theta))  # no rule: W stays 0, y = 0
+    assert evaluate(still, targets=targets, progress=False)["clipped"] == {"all": 0.0}
+    strong = _random_policy("halfcheetah_vel", 6, controller="weights")  # 5x the search scale: large actions
+    share = evaluate(strong, targets=targets, progress=False)["clipped"]["all"]
+    assert 0 < share <= 1
 
 
 def test_ant_episode_on_the_rtl_is_bit_identical_and_cycle_exact(tmp_path):

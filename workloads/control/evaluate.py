@@ -65,7 +65,8 @@ def evaluate(
 
     The result's ``returns`` is ``(episodes, targets)``; ``train_mean`` and
     ``novel_mean`` split the default sweep into its 8 training and 64 novel
-    targets. With ``record``: per-step ``reward`` and ``progress`` ``(episodes,
+    targets, as ``following`` and (float32 only) ``clipped`` do: the share of action
+    components outside [-1, 1] before the clip. With ``record``: per-step ``reward`` and ``progress`` ``(episodes,
     targets, T)``, and in float32 ``weight_change`` ``(episodes, targets, T, layers)``
     (:func:`.rollout.make_rollout`; the FP16 host loop does not record it).
     """
@@ -122,6 +123,9 @@ def evaluate(
         part: following.summarize(policy.task, {k: v[:, cut] for k, v in reached.items()}, np.asarray(targets)[cut])
         for part, cut in parts.items()
     }
+    if "clipped_rate" in episodes_out[0]:  # float32: the share of action components the clip cut
+        clipped = np.stack([o["clipped_rate"] for o in episodes_out])  # (episodes, targets)
+        result["clipped"] = {part: float(clipped[:, cut].mean()) for part, cut in parts.items()}
     if record or numerics == "fp16":
         for name in ("reward", "progress", "weight_change"):
             if name in episodes_out[0]:
