@@ -103,10 +103,9 @@ class TrainConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ValueError(f"{name}={value!r}: must be an integer >= {least}")
-        if isinstance(self.clip_cost, bool) or not isinstance(self.clip_cost, (int, float)):
-            raise ValueError(f"clip_cost={self.clip_cost!r}: must be a number >= 0")
-        if not 0 <= self.clip_cost < math.inf:
-            raise ValueError(f"clip_cost={self.clip_cost!r}: must be a finite number >= 0")
+        cost = self.clip_cost  # 0 is allowed (no cost), unlike the positive settings below
+        if isinstance(cost, bool) or not isinstance(cost, (int, float)) or not 0 <= cost < math.inf:
+            raise ValueError(f"clip_cost={cost!r}: must be a finite number >= 0")
         for name in ("sigma_init", "max_speed", "readout_scale"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
